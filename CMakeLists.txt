@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.25)
+project(mtk VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(MTK_BUILD_TESTS "Build the test suite" ON)
+option(MTK_BUILD_EXAMPLES "Build the examples" ON)
+
+include(GNUInstallDirs)
+# Plugins are found next to the install: <prefix>/lib/mtk/plugins.
+set(MTK_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/mtk/plugins")
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
+# GCC 12 warns falsely about std::string concatenation (GCC bug 105329).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-restrict)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+
+include(cmake/mtk_plugin.cmake)
+
+add_subdirectory(core)
+# Every folder under formats/ and plugins/ is a plugin; adding one needs no edit here.
+mtk_add_plugin_folders(formats)
+mtk_add_plugin_folders(plugins)
+mtk_generate_builtin_registry()
+add_subdirectory(bench)
+add_subdirectory(cli)
+
+if(MTK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

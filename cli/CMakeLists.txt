@@ -1,0 +1,11 @@
+find_package(CLI11 REQUIRED)
+add_executable(mtk
+  main.cpp
+  convert.cpp
+  info.cpp
+  plugins.cpp
+  bench.cpp
+)
+target_compile_definitions(mtk PRIVATE MTK_VERSION="${PROJECT_VERSION}")
+target_link_libraries(mtk PRIVATE mtk::core mtk::builtins mtk_bench_baselines CLI11::CLI11 Threads::Threads)
+install(TARGETS mtk RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,137 @@
+// mtk info FILE: what a motion file holds.
+#include "cli.hpp"
+
+#include <mtk/fk.hpp>
+
+#include <iomanip>
+#include <map>
+#include <sstream>
+
+namespace mtk::cli {
+
+namespace {
+
+struct InfoSettings {
+  std::string input;
+  std::string skeleton;
+  std::string from;
+  std::vector<std::string> options;
+  bool json = false;
+};
+
+std::string layout_of(const Joint& joint) {
+  std::string out;
+  for (Channel c : joint.channels) out += (out.empty() ? "" : " ") + std::string(to_string(c));
+  return out.empty() ? "none" : out;
+}
+
+// "tx ty tz rx ry rz x1 (root), rx ry rz x16, ..." in order of first appearance.
+std::vector<std::pair<std::string, std::vector<std::string>>> layout_groups(const Skeleton& skeleton) {
+  std::vector<std::pair<std::string, std::vector<std::string>>> groups;
+  for (const Joint& j : skeleton.joints) {
+    std::string key = layout_of(j);
+    auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == key; });
+    if (it == groups.end()) groups.push_back({key, {j.name}});
+    else it->second.push_back(j.name);
+  }
+  return groups;
+}
+
+std::string json_escape(const std::string& s) {
+  std::string out;
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') out += '\\', out += static_cast<char>(c);
+    else if (c < 0x20) {
+      char tmp[8];
+      std::snprintf(tmp, sizeof tmp, "\\u%04x", c);
+      out += tmp;
+    } else out += static_cast<char>(c);
+  }
+  return out;
+}
+
+std::string vec(const Vec3& v, int precision) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(precision) << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
+  return s.str();
+}
+
+}  // namespace
+
+Command add_info(CLI::App& parent, Context& context) {
+  auto s = std::make_shared<InfoSettings>();
+  CLI::App* app = parent.add_subcommand("info", "show joints, frames, frame rate, units, channels and bounds of a motion file");
+  app->add_option("input", s->input, "motion file")->required();
+  app->add_option("--skeleton", s->skeleton, "ASF skeleton for an AMC input")->type_name("ASF");
+  app->add_option("--from", s->from, "input format (importer name)")->type_name("FMT");
+  app->add_option("--opt", s->options, "importer option KEY=VALUE; repeatable")->type_name("KEY=VALUE");
+  app->add_flag("--json", s->json, "one JSON object instead of text");
+  return {app, [&context, s] {
+            InputSource source = InputSource::from_file(s->input);
+            const Importer& importer = context.registry.importer_for(source, s->from);
+            OptionValues in_options, unused;
+            route_options(s->options, &importer, nullptr, in_options, unused);
+            add_skeleton_option(s->skeleton, importer, in_options);
+            Clip clip = context.registry.read(importer, source, in_options, context.diagnostics);
+            const Skeleton& sk = clip.skeleton;
+            const Motion& m = clip.motion;
+            const Metadata& md = clip.metadata;
+            int end_sites = 0, animated = 0;
+            for (const Joint& j : sk.joints) {
+              end_sites += j.end_site ? 1 : 0;
+              animated += j.channels.empty() ? 0 : 1;
+            }
+            Bounds bounds = world_bounds(clip);
+            auto groups = layout_groups(sk);
+            const char* composition = "BVH (first channel outermost)";
+            for (const Joint& j : sk.joints)
+              if (j.composition == RotationComposition::first_innermost)
+                composition = "Acclaim (first dof applied first, about each bone's axis frame)";
+            std::ostringstream out;
+            if (s->json) {
+              out << std::setprecision(10) << "{\"file\":\"" << json_escape(s->input) << "\",\"format\":\"" << json_escape(importer.info().name)
+                  << "\",\"name\":\"" << json_escape(md.name) << "\",\"joints\":" << sk.size() << ",\"animated_joints\":" << animated
+                  << ",\"end_sites\":" << end_sites << ",\"frames\":" << m.frame_count() << ",\"frame_rate\":" << m.frame_rate
+                  << ",\"duration\":" << m.duration() << ",\"channels_per_frame\":" << sk.channel_count() << ",\"unit\":\""
+                  << json_escape(md.unit_name) << "\",\"metres_per_unit\":" << md.metres_per_unit
+                  << ",\"unit_guessed\":" << (md.unit_guessed ? "true" : "false") << ",\"up\":\"" << to_string(md.up)
+                  << "\",\"rest_height\":" << rest_height(sk, md.up) << ",\"layout\":[";
+              for (std::size_t g = 0; g < groups.size(); ++g)
+                out << (g ? "," : "") << "{\"channels\":\"" << groups[g].first << "\",\"joints\":" << groups[g].second.size() << "}";
+              out << "]";
+              if (!bounds.empty())
+                out << ",\"bounds\":{\"min\":[" << bounds.min.x() << "," << bounds.min.y() << "," << bounds.min.z() << "],\"max\":["
+                    << bounds.max.x() << "," << bounds.max.y() << "," << bounds.max.z() << "]}";
+              out << "}\n";
+            } else {
+              out << "file:        " << s->input << "\n"
+                  << "format:      " << importer.info().name << (md.name.empty() ? "" : " (" + md.name + ")") << "\n"
+                  << "joints:      " << sk.size() << " (" << animated << " animated, " << end_sites << " end sites)\n"
+                  << "frames:      " << m.frame_count() << "\n"
+                  << "frame rate:  " << m.frame_rate << " fps\n"
+                  << std::fixed << std::setprecision(3) << "duration:    " << m.duration() << " s\n"
+                  << std::defaultfloat << std::setprecision(6) << "units:       " << md.unit_name << " (" << md.metres_per_unit
+                  << " m per unit" << (md.unit_guessed ? ", guessed from the skeleton's height; set with --opt unit=..." : "")
+                  << ")\n"
+                  << "up axis:     " << to_string(md.up) << "\n"
+                  << "rest height: " << rest_height(sk, md.up) << " units\n"
+                  << "channels:    " << sk.channel_count() << " per frame, " << composition << "\n";
+              for (const auto& [layout, names] : groups) {
+                out << "  " << std::setw(22) << std::left << layout << std::right << " x" << names.size();
+                if (names.size() <= 3) {
+                  out << " (";
+                  for (std::size_t n = 0; n < names.size(); ++n) out << (n ? ", " : "") << names[n];
+                  out << ")";
+                }
+                out << "\n";
+              }
+              if (!bounds.empty())
+                out << "bounds:      min " << vec(bounds.min, 3) << " max " << vec(bounds.max, 3) << " size " << vec(bounds.size(), 3)
+                    << " units\n";
+            }
+            std::cout << out.str();
+            return 0;
+          }};
+}
+
+}  // namespace mtk::cli

@@ -1,0 +1,108 @@
+// mtk: the motion toolkit command line.
+#include "cli.hpp"
+
+#include <mtk/plugin/builtins.hpp>
+
+#include <unistd.h>
+
+namespace mtk::cli {
+
+void StderrDiagnostics::warning(const std::string& message) {
+  if (!quiet_) std::cerr << "mtk: warning: " << message << "\n";
+}
+
+namespace {
+
+bool declares(const Plugin* plugin, const std::string& key) {
+  if (!plugin) return false;
+  for (const auto& o : plugin->info().options)
+    if (o.name == key) return true;
+  return false;
+}
+
+std::string option_names(const Plugin* plugin) {
+  if (!plugin) return "";
+  std::string out;
+  for (const auto& o : plugin->info().options) out += (out.empty() ? "" : ", ") + o.name;
+  return std::string(to_string(plugin->kind())) + " " + plugin->info().name + ": " + (out.empty() ? "none" : out);
+}
+
+}  // namespace
+
+void route_options(const std::vector<std::string>& assignments, const Plugin* importer, const Plugin* exporter,
+                   OptionValues& importer_options, OptionValues& exporter_options) {
+  for (const std::string& text : assignments) {
+    OptionValues one;
+    parse_option_assignment(text, one);
+    auto [key, value] = *one.begin();
+    if (key.rfind("in.", 0) == 0) {
+      importer_options[key.substr(3)] = value;
+      continue;
+    }
+    if (key.rfind("out.", 0) == 0) {
+      exporter_options[key.substr(4)] = value;
+      continue;
+    }
+    bool to_importer = declares(importer, key);
+    bool to_exporter = declares(exporter, key);
+    if (!to_importer && !to_exporter) {
+      std::string known = option_names(importer);
+      std::string other = option_names(exporter);
+      if (!other.empty()) known += (known.empty() ? "" : "; ") + other;
+      throw Error(ErrorCode::usage, "no plugin here takes option '" + key + "' (" + known + ")");
+    }
+    if (to_importer) importer_options[key] = value;
+    if (to_exporter) exporter_options[key] = value;
+  }
+}
+
+void add_skeleton_option(const std::string& skeleton, const Importer& importer, OptionValues& importer_options) {
+  if (skeleton.empty()) return;
+  if (!declares(&importer, "skeleton"))
+    throw Error(ErrorCode::usage, "--skeleton applies to formats with a separate skeleton file (ASF/AMC); the " +
+                                      importer.info().name + " importer takes none");
+  importer_options["skeleton"] = skeleton;
+}
+
+}  // namespace mtk::cli
+
+int main(int argc, char** argv) {
+  using namespace mtk;
+  cli::Context context;
+  CLI::App app{"mtk - motion toolkit: read, convert, clean and generate motion capture"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("mtk ") + MTK_VERSION);
+  app.add_option("--plugin-path", context.plugin_paths, "extra plugin library or folder (repeatable)")->type_name("PATH");
+  app.add_flag("-q,--quiet", context.quiet, "no warnings");
+
+  std::vector<cli::Command> commands = {
+      cli::add_convert(app, context),
+      cli::add_info(app, context),
+      cli::add_plugins(app, context),
+      cli::add_bench(app, context),
+  };
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    int status = app.exit(e);
+    return status == 0 ? 0 : 1;
+  }
+
+  try {
+    register_builtin_plugins(context.registry);
+    std::vector<std::filesystem::path> paths(context.plugin_paths.begin(), context.plugin_paths.end());
+    for (const auto& dir : plugin_search_path(paths)) context.registry.load(dir);
+    for (const auto& failure : context.registry.failures())
+      context.diagnostics.warning("plugin refused: " + failure.to_string());
+    for (const auto& command : commands)
+      if (command.app->parsed()) return command.run();
+  } catch (const Error& e) {
+    std::cerr << "mtk: " << e.what() << "\n";
+    return exit_status(e.code());
+  } catch (const std::exception& e) {
+    std::cerr << "mtk: internal error: " << e.what() << "\n";
+    return 2;
+  }
+  return 1;
+}

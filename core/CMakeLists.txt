@@ -1,0 +1,23 @@
+# mtk_core: the skeleton/motion model, FK, errors, I/O and the plugin registry.
+# Depends on Eigen only and knows no file format.
+add_library(mtk_core SHARED
+  src/error.cpp
+  src/math.cpp
+  src/skeleton.cpp
+  src/motion.cpp
+  src/clip.cpp
+  src/fk.cpp
+  src/options.cpp
+  src/io.cpp
+  src/registry.cpp
+  src/units.cpp
+)
+add_library(mtk::core ALIAS mtk_core)
+target_include_directories(mtk_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(mtk_core PUBLIC Eigen3::Eigen PRIVATE ${CMAKE_DL_LIBS})
+target_compile_features(mtk_core PUBLIC cxx_std_20)
+set_target_properties(mtk_core PROPERTIES OUTPUT_NAME mtk_core VERSION ${PROJECT_VERSION} SOVERSION 0)
+install(TARGETS mtk_core EXPORT mtkTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/mtk DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,0 +1,58 @@
+#pragma once
+// Rotation helpers shared by every format: axis rotations, Euler sequences in any order
+// (and any subset of axes), and their decomposition back to angles.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <span>
+
+namespace mtk {
+
+using Vec3 = Eigen::Vector3d;
+using Quat = Eigen::Quaterniond;
+using Mat3 = Eigen::Matrix3d;
+
+enum class Axis : unsigned char { x = 0, y = 1, z = 2 };
+
+constexpr double degrees_to_radians(double degrees) { return degrees * (std::numbers::pi / 180.0); }
+constexpr double radians_to_degrees(double radians) { return radians * (180.0 / std::numbers::pi); }
+
+// Rotation by `radians` about a coordinate axis (right-handed, column vectors).
+Quat axis_rotation(Axis axis, double radians);
+
+// R = R(axes[0], angles[0]) * R(axes[1], angles[1]) * ...: the first axis is the outermost,
+// i.e. applied last to a column vector. This is the BVH reading of a channel list.
+Quat compose_rotation(std::span<const Axis> axes, std::span<const double> radians);
+
+// q * R(axis, radians), written out: multiplying by an axis rotation touches only a few
+// terms, and this runs once per channel per frame in every importer.
+inline void multiply_axis_rotation(Quat& q, Axis axis, double radians) {
+  if (radians == 0.0) return;  // exact, and mocap files are full of zero channels
+  double s, c;
+  ::sincos(0.5 * radians, &s, &c);
+  const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
+  switch (axis) {
+    case Axis::x: q = Quat(w * c - x * s, x * c + w * s, y * c + z * s, z * c - y * s); break;
+    case Axis::y: q = Quat(w * c - y * s, x * c - z * s, y * c + w * s, z * c + x * s); break;
+    case Axis::z: q = Quat(w * c - z * s, x * c + y * s, y * c - x * s, z * c + w * s); break;
+  }
+}
+
+// Angles such that compose_rotation(axes, angles) == q, for 1 to 3 distinct axes.
+// With fewer than three axes the rotation may not be representable; the return value is
+// the angle (radians) between q and the rotation the angles describe, 0 when exact.
+// When `near` is given, the solution equivalent to q closest to it is chosen (and angles
+// are unwrapped towards it), so curves exported frame by frame stay continuous.
+double decompose_rotation(const Quat& q, std::span<const Axis> axes, std::span<double> radians,
+                          std::span<const double> near = {});
+
+// Angle in radians between two rotations (0..pi), insensitive to quaternion sign.
+double rotation_distance(const Quat& a, const Quat& b);
+
+char axis_letter(Axis axis);  // 'X', 'Y' or 'Z'
+
+}  // namespace mtk

@@ -1,0 +1,48 @@
+#pragma once
+// Plugin options: each plugin declares what it accepts (name, type, default, help), and
+// user-given KEY=VALUE pairs are checked against that before the plugin runs.
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace mtk {
+
+enum class OptionType { boolean, integer, number, string, choice, path };
+const char* to_string(OptionType type);
+
+struct OptionSpec {
+  std::string name;
+  OptionType type = OptionType::string;
+  std::string default_value;         // empty: no default (the option is optional and absent)
+  std::string help;
+  std::vector<std::string> choices;  // for OptionType::choice
+};
+
+// Resolved options: every declared option with a default is present, values are checked.
+class Options {
+ public:
+  Options() = default;
+
+  // Checks `given` against `specs` and fills in defaults. Throws Error(usage) naming the
+  // plugin and the key for an unknown key or a value of the wrong type.
+  static Options resolve(const std::vector<OptionSpec>& specs, const std::map<std::string, std::string>& given,
+                         const std::string& plugin);
+
+  bool has(const std::string& key) const { return values_.count(key) != 0; }
+  const std::string& get(const std::string& key) const;  // throws Error(internal) if absent
+  bool get_bool(const std::string& key) const;
+  long long get_int(const std::string& key) const;
+  double get_number(const std::string& key) const;
+
+  const std::map<std::string, std::string>& values() const { return values_; }
+  void set(const std::string& key, std::string value) { values_[key] = std::move(value); }
+
+ private:
+  std::map<std::string, std::string> values_;
+};
+
+// Parses "KEY=VALUE" into the map; throws Error(usage) without '='.
+void parse_option_assignment(const std::string& text, std::map<std::string, std::string>& into);
+
+}  // namespace mtk

@@ -1,0 +1,92 @@
+#pragma once
+// The one place plugins are registered and looked up. Built-in formats and outside plugin
+// libraries go through the same add() calls; nothing in mtk switches on a format name.
+// The registry is also the exception boundary: whatever a plugin throws comes out as an
+// mtk::Error naming the plugin (and the file).
+
+#include <mtk/plugin/abi.hpp>
+#include <mtk/plugin/exporter.hpp>
+#include <mtk/plugin/filter.hpp>
+#include <mtk/plugin/importer.hpp>
+#include <mtk/plugin/synthesizer.hpp>
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace mtk {
+
+struct PluginRecord {
+  std::shared_ptr<const Plugin> plugin;
+  std::string library;  // entry name (e.g. "bvh")
+  std::string version;  // the library's version string
+  std::string origin;   // "built-in" or the path of the shared library
+};
+
+struct PluginLoadFailure {
+  std::string path;
+  std::string reason;
+  std::string to_string() const { return path + ": " + reason; }
+};
+
+using OptionValues = std::map<std::string, std::string>;
+
+class Registry {
+ public:
+  Registry();
+  ~Registry();
+  Registry(const Registry&) = delete;
+  Registry& operator=(const Registry&) = delete;
+
+  // Called from a plugin's register function.
+  void add(std::shared_ptr<const Plugin> plugin);
+
+  // Runs an entry's register function; everything it adds is recorded with `origin`.
+  // Throws Error(plugin) if the entry is refused (ABI version, name clash, exception).
+  void add_entry(const MtkPluginEntry& entry, const std::string& origin);
+
+  // Loads one shared library, or every *.so in a directory (sorted). Refusals are
+  // recorded (see failures()) and returned; they never stop mtk.
+  std::vector<PluginLoadFailure> load(const std::filesystem::path& path);
+  const std::vector<PluginLoadFailure>& failures() const { return failures_; }
+
+  const std::vector<PluginRecord>& plugins() const { return records_; }
+  const PluginRecord* find(PluginKind kind, const std::string& name) const;
+
+  // Lookup: an explicit name wins; else the file extension; else content sniffing
+  // (importers). Throw Error(usage) saying what is known when nothing fits.
+  const Importer& importer_for(const InputSource& source, const std::string& from = {}) const;
+  const Exporter& exporter_for(const std::filesystem::path& path, const std::string& to = {}) const;
+  const Filter& filter(const std::string& name) const;
+  const Synthesizer& synthesizer(const std::string& name) const;
+
+  // The calls into plugin code, each behind the exception boundary.
+  Clip read(const Importer& importer, const InputSource& source, const OptionValues& options, Diagnostics& diagnostics) const;
+  void write(const Exporter& exporter, const Clip& clip, OutputSink& sink, const OptionValues& options,
+             Diagnostics& diagnostics) const;
+  Clip apply(const Filter& filter, Clip clip, const OptionValues& options, Diagnostics& diagnostics) const;
+  std::vector<Clip> synthesize(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed,
+                               const OptionValues& options, Diagnostics& diagnostics) const;
+
+  // Convenience: select, read (validated) / validate, write atomically to a file.
+  Clip import_file(const std::filesystem::path& path, const std::string& from, const OptionValues& options,
+                   Diagnostics& diagnostics) const;
+  void export_file(const Clip& clip, const std::filesystem::path& path, const std::string& to,
+                   const OptionValues& options, Diagnostics& diagnostics) const;
+
+ private:
+  struct Library;
+  std::vector<PluginRecord> records_;
+  std::vector<PluginLoadFailure> failures_;
+  std::vector<std::unique_ptr<Library>> libraries_;
+  // While an entry registers: where its plugins go before they are accepted.
+  std::vector<std::shared_ptr<const Plugin>>* staging_ = nullptr;
+};
+
+// The directories searched for plugin libraries: each --plugin-path given, then every entry
+// of MTK_PLUGIN_PATH (colon-separated), then <prefix>/lib/mtk/plugins of this mtk.
+std::vector<std::filesystem::path> plugin_search_path(const std::vector<std::filesystem::path>& explicit_paths);
+
+}  // namespace mtk

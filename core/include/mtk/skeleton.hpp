@@ -1,0 +1,69 @@
+#pragma once
+// The joint hierarchy of a clip, with enough of each joint's channel layout to write the
+// source file back channel for channel.
+
+#include <mtk/math.hpp>
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace mtk {
+
+// One animated value of a joint, as a file lists it.
+enum class Channel : unsigned char {
+  tx, ty, tz,  // translation along the parent's axes (replaces that offset component)
+  rx, ry, rz,  // rotation about an axis of the joint's channel frame
+  length,      // Acclaim "l": change of bone length (kept for the layout; see formats/asf_amc)
+};
+
+const char* to_string(Channel channel);  // "tx", "ry", ...
+bool is_rotation(Channel channel);
+bool is_translation(Channel channel);
+Axis channel_axis(Channel channel);  // tx/rx -> x, ...; not for `length`
+
+// How a list of rotation channels composes into one rotation.
+enum class RotationComposition : unsigned char {
+  first_outermost,  // BVH: "Zrotation Xrotation Yrotation" is Rz * Rx * Ry
+  first_innermost,  // Acclaim: "dof rx ry rz" is Rz * Ry * Rx (first listed applied first)
+};
+
+struct Joint {
+  std::string name;
+  int parent = -1;               // index of the parent joint, -1 for a root; always < own index
+  Vec3 offset = Vec3::Zero();    // rest translation from the parent joint, in the parent's frame
+  std::vector<Channel> channels; // in file order
+  RotationComposition composition = RotationComposition::first_outermost;
+  // Rotation channels act about the axes of this frame: local = C * M * C^-1 (Acclaim
+  // `axis`); identity for BVH.
+  Quat channel_frame = Quat::Identity();
+  std::optional<Vec3> end_site;  // tip of a leaf, in this joint's frame
+};
+
+class Skeleton {
+ public:
+  std::vector<Joint> joints;
+
+  int size() const { return static_cast<int>(joints.size()); }
+  const Joint& operator[](int j) const { return joints[static_cast<std::size_t>(j)]; }
+  Joint& operator[](int j) { return joints[static_cast<std::size_t>(j)]; }
+
+  // Index of the joint with this name, -1 if none.
+  int find(std::string_view name) const;
+  std::vector<int> children(int joint) const;
+  int depth(int joint) const;  // 0 for a root
+
+  // Rotation axes of a joint, outermost first (composition already applied).
+  std::vector<Axis> rotation_axes(int joint) const;
+  int channel_count() const;  // over all joints
+
+  // Problems with the hierarchy itself (parent order, names, finite offsets); empty if none.
+  std::vector<std::string> problems() const;
+};
+
+// The local rotation a joint's rotation channel values (radians, in channel order)
+// describe, channel frame included.
+Quat channel_rotation(const Joint& joint, std::span<const double> rotation_radians);
+
+}  // namespace mtk

@@ -1,0 +1,24 @@
+#pragma once
+// Length units by name, and a guess for files that do not say (BVH).
+
+#include <optional>
+#include <string>
+
+namespace mtk {
+
+struct LengthUnit {
+  double metres = 1.0;  // metres per unit
+  std::string name;     // "m", "cm", "mm", "in", "ft", "cmu"
+};
+
+// CMU ASF/AMC and its BVH conversions: (1/0.45) inch, per the CMU FAQ.
+inline constexpr double cmu_unit_metres = 0.0254 / 0.45;
+
+// "m", "cm", "mm", "in", "ft", "cmu", or a positive number of metres per unit.
+std::optional<LengthUnit> parse_length_unit(const std::string& text);
+
+// The unit among m, cm, mm, in and cmu that makes a skeleton of this rest height closest
+// to a standing adult (1.7 m). A guess, meant for human skeletons.
+LengthUnit guess_length_unit(double rest_height);
+
+}  // namespace mtk

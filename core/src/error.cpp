@@ -1,0 +1,62 @@
+#include <mtk/error.hpp>
+
+namespace mtk {
+
+const char* to_string(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::usage: return "usage";
+    case ErrorCode::bad_input: return "bad input";
+    case ErrorCode::io: return "i/o";
+    case ErrorCode::unsupported: return "unsupported";
+    case ErrorCode::plugin: return "plugin";
+    case ErrorCode::internal: return "internal";
+  }
+  return "unknown";
+}
+
+int exit_status(ErrorCode code) { return code == ErrorCode::usage ? 1 : 2; }
+
+std::string SourceLocation::to_string() const {
+  std::string out = file;
+  if (line > 0) {
+    out += ':' + std::to_string(line);
+    if (column > 0) out += ':' + std::to_string(column);
+  }
+  return out;
+}
+
+Error::Error(ErrorCode code, std::string message, SourceLocation where, std::string plugin)
+    : std::runtime_error(format(message, where, plugin)),
+      code_(code),
+      message_(std::move(message)),
+      where_(std::move(where)),
+      plugin_(std::move(plugin)) {}
+
+std::string Error::format(const std::string& message, const SourceLocation& where, const std::string& plugin) {
+  std::string out;
+  std::string place = where.to_string();
+  if (!place.empty()) out = place + ": ";
+  out += message;
+  if (!plugin.empty()) out += " [" + plugin + "]";
+  return out;
+}
+
+Error Error::with_plugin(const std::string& plugin) const {
+  if (!plugin_.empty()) return *this;
+  return Error(code_, message_, where_, plugin);
+}
+
+Error Error::with_file(const std::string& file) const {
+  if (!where_.file.empty()) return *this;
+  SourceLocation where = where_;
+  where.file = file;
+  return Error(code_, message_, where, plugin_);
+}
+
+void throw_usage(const std::string& message) { throw Error(ErrorCode::usage, message); }
+
+void throw_bad_input(const std::string& message, SourceLocation where) {
+  throw Error(ErrorCode::bad_input, message, std::move(where));
+}
+
+}  // namespace mtk

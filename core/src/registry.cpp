@@ -1,0 +1,287 @@
+#include <mtk/plugin/registry.hpp>
+
+#include <dlfcn.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <new>
+#include <system_error>
+
+namespace mtk {
+
+namespace fs = std::filesystem;
+
+const char* to_string(PluginKind kind) {
+  switch (kind) {
+    case PluginKind::importer: return "importer";
+    case PluginKind::exporter: return "exporter";
+    case PluginKind::filter: return "filter";
+    case PluginKind::synthesizer: return "synthesizer";
+  }
+  return "?";
+}
+
+// A loaded shared library. Never unloaded: plugin objects and their vtables live in it
+// for as long as the process runs.
+struct Registry::Library {
+  fs::path path;
+  void* handle = nullptr;
+};
+
+Registry::Registry() = default;
+Registry::~Registry() = default;
+
+void Registry::add(std::shared_ptr<const Plugin> plugin) {
+  if (!plugin) throw Error(ErrorCode::plugin, "registered a null plugin");
+  if (!staging_) throw Error(ErrorCode::internal, "Registry::add called outside a plugin's register function");
+  staging_->push_back(std::move(plugin));
+}
+
+void Registry::add_entry(const MtkPluginEntry& entry, const std::string& origin) {
+  if (entry.abi_version != MTK_PLUGIN_ABI_VERSION)
+    throw Error(ErrorCode::plugin, "plugin ABI version " + std::to_string(entry.abi_version) + ", this mtk needs " +
+                                       std::to_string(MTK_PLUGIN_ABI_VERSION) + " (rebuild the plugin against this mtk)");
+  if (!entry.name || !entry.register_plugins) throw Error(ErrorCode::plugin, "plugin entry has no name or no register function");
+  std::vector<std::shared_ptr<const Plugin>> staged;
+  staging_ = &staged;
+  try {
+    entry.register_plugins(*this);
+  } catch (const std::exception& e) {
+    staging_ = nullptr;
+    throw Error(ErrorCode::plugin, std::string("plugin '") + entry.name + "' failed to register: " + e.what());
+  } catch (...) {
+    staging_ = nullptr;
+    throw Error(ErrorCode::plugin, std::string("plugin '") + entry.name + "' failed to register");
+  }
+  staging_ = nullptr;
+  // Accept all or nothing, so a clash leaves no half-registered library behind.
+  for (std::size_t i = 0; i < staged.size(); ++i) {
+    const PluginInfo& info = staged[i]->info();
+    if (info.name.empty()) throw Error(ErrorCode::plugin, std::string("plugin '") + entry.name + "' registered a plugin without a name");
+    const PluginRecord* clash = find(staged[i]->kind(), info.name);
+    bool clash_within = std::any_of(staged.begin(), staged.begin() + static_cast<std::ptrdiff_t>(i), [&](const auto& other) {
+      return other->kind() == staged[i]->kind() && other->info().name == info.name;
+    });
+    if (clash || clash_within)
+      throw Error(ErrorCode::plugin, std::string("an ") + to_string(staged[i]->kind()) + " named '" + info.name +
+                                         "' is already registered" + (clash ? " (from " + clash->origin + ")" : ""));
+  }
+  for (auto& plugin : staged) records_.push_back(PluginRecord{std::move(plugin), entry.name, entry.version ? entry.version : "", origin});
+}
+
+std::vector<PluginLoadFailure> Registry::load(const fs::path& path) {
+  std::vector<PluginLoadFailure> found;
+  auto refuse = [&](const fs::path& file, std::string reason) {
+    found.push_back(PluginLoadFailure{file.string(), std::move(reason)});
+  };
+  std::error_code ec;
+  std::vector<fs::path> files;
+  if (fs::is_directory(path, ec)) {
+    for (const auto& item : fs::directory_iterator(path, ec))
+      if (item.path().extension() == ".so") files.push_back(item.path());
+    std::sort(files.begin(), files.end());
+  } else if (fs::exists(path, ec)) {
+    files.push_back(path);
+  } else {
+    refuse(path, "no such file or directory");
+  }
+  for (const fs::path& file : files) {
+    fs::path canonical = fs::weakly_canonical(file, ec);
+    bool already = std::any_of(libraries_.begin(), libraries_.end(), [&](const auto& lib) { return lib->path == canonical; });
+    if (already) continue;
+    dlerror();
+    void* handle = dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!handle) {
+      const char* why = dlerror();
+      refuse(file, std::string("cannot load: ") + (why ? why : "unknown error"));
+      continue;
+    }
+    auto library = std::make_unique<Library>();
+    library->path = canonical;
+    library->handle = handle;
+    libraries_.push_back(std::move(library));
+    using EntryFunction = const MtkPluginEntry* (*)();
+    auto function = reinterpret_cast<EntryFunction>(dlsym(handle, MTK_PLUGIN_ENTRY_SYMBOL));
+    if (!function) {
+      refuse(file, "no " MTK_PLUGIN_ENTRY_SYMBOL "() symbol: not an mtk plugin (build it with mtk_add_plugin)");
+      continue;
+    }
+    const MtkPluginEntry* entry = function();
+    if (!entry) {
+      refuse(file, MTK_PLUGIN_ENTRY_SYMBOL "() returned null");
+      continue;
+    }
+    try {
+      add_entry(*entry, file.string());
+    } catch (const Error& e) {
+      refuse(file, e.message());
+    }
+  }
+  failures_.insert(failures_.end(), found.begin(), found.end());
+  return found;
+}
+
+const PluginRecord* Registry::find(PluginKind kind, const std::string& name) const {
+  for (const auto& r : records_)
+    if (r.plugin->kind() == kind && r.plugin->info().name == name) return &r;
+  return nullptr;
+}
+
+namespace {
+
+std::string names_of(const std::vector<PluginRecord>& records, PluginKind kind) {
+  std::string out;
+  for (const auto& r : records)
+    if (r.plugin->kind() == kind) out += (out.empty() ? "" : ", ") + r.plugin->info().name;
+  return out.empty() ? "none" : out;
+}
+
+std::string lower_extension(const fs::path& path) {
+  std::string ext = path.extension().string();
+  if (!ext.empty()) ext.erase(0, 1);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+template <class T>
+const T& by_name(const Registry& registry, const std::vector<PluginRecord>& records, PluginKind kind, const std::string& name) {
+  const PluginRecord* r = registry.find(kind, name);
+  if (!r) throw Error(ErrorCode::usage, std::string("no ") + to_string(kind) + " named '" + name + "' (known: " + names_of(records, kind) + ")");
+  return static_cast<const T&>(*r->plugin);
+}
+
+template <class T>
+const T* by_extension(const std::vector<PluginRecord>& records, PluginKind kind, const std::string& ext) {
+  if (ext.empty()) return nullptr;
+  for (const auto& r : records) {
+    if (r.plugin->kind() != kind) continue;
+    const auto& exts = r.plugin->info().extensions;
+    if (std::find(exts.begin(), exts.end(), ext) != exts.end()) return static_cast<const T*>(r.plugin.get());
+  }
+  return nullptr;
+}
+
+// Runs plugin code; whatever escapes becomes an Error naming the plugin and the file.
+template <class F>
+auto guarded(const Plugin& plugin, const std::string& file, F&& body) -> decltype(body()) {
+  const std::string& name = plugin.info().name;
+  try {
+    return body();
+  } catch (const Error& e) {
+    throw e.with_plugin(name).with_file(file);
+  } catch (const std::bad_alloc&) {
+    throw Error(ErrorCode::bad_input, "out of memory", SourceLocation{file, 0, 0}, name);
+  } catch (const std::exception& e) {
+    throw Error(ErrorCode::plugin, std::string("plugin failed: ") + e.what(), SourceLocation{file, 0, 0}, name);
+  } catch (...) {
+    throw Error(ErrorCode::plugin, "plugin threw an unknown exception", SourceLocation{file, 0, 0}, name);
+  }
+}
+
+}  // namespace
+
+const Importer& Registry::importer_for(const InputSource& source, const std::string& from) const {
+  if (!from.empty()) return by_name<Importer>(*this, records_, PluginKind::importer, from);
+  if (const Importer* i = by_extension<Importer>(records_, PluginKind::importer, source.extension())) return *i;
+  std::string_view head = source.head();
+  for (const auto& r : records_) {
+    if (r.plugin->kind() != PluginKind::importer) continue;
+    const auto& importer = static_cast<const Importer&>(*r.plugin);
+    if (guarded(importer, source.name(), [&] { return importer.can_read(head); })) return importer;
+  }
+  std::string ext = source.extension();
+  throw Error(ErrorCode::usage, "cannot tell the format of this file (" + (ext.empty() ? std::string("no extension") : "extension ." + ext) +
+                                    ", content not recognised); name it with --from (importers: " +
+                                    names_of(records_, PluginKind::importer) + ")",
+              SourceLocation{source.name(), 0, 0});
+}
+
+const Exporter& Registry::exporter_for(const fs::path& path, const std::string& to) const {
+  if (!to.empty()) return by_name<Exporter>(*this, records_, PluginKind::exporter, to);
+  std::string ext = lower_extension(path);
+  if (const Exporter* e = by_extension<Exporter>(records_, PluginKind::exporter, ext)) return *e;
+  throw Error(ErrorCode::usage, "no exporter for " + (ext.empty() ? std::string("a file without extension") : "extension ." + ext) +
+                                    "; name one with --to (exporters: " + names_of(records_, PluginKind::exporter) + ")",
+              SourceLocation{path.string(), 0, 0});
+}
+
+const Filter& Registry::filter(const std::string& name) const {
+  return by_name<Filter>(*this, records_, PluginKind::filter, name);
+}
+
+const Synthesizer& Registry::synthesizer(const std::string& name) const {
+  return by_name<Synthesizer>(*this, records_, PluginKind::synthesizer, name);
+}
+
+Clip Registry::read(const Importer& importer, const InputSource& source, const OptionValues& options,
+                    Diagnostics& diagnostics) const {
+  Options resolved = Options::resolve(importer.info().options, options, "importer " + importer.info().name);
+  Clip clip = guarded(importer, source.name(), [&] { return importer.read(ImportContext{source, resolved, diagnostics}); });
+  if (clip.metadata.source_path.empty()) clip.metadata.source_path = source.name();
+  if (clip.metadata.source_format.empty()) clip.metadata.source_format = importer.info().name;
+  validate(clip, source.name());
+  return clip;
+}
+
+void Registry::write(const Exporter& exporter, const Clip& clip, OutputSink& sink, const OptionValues& options,
+                     Diagnostics& diagnostics) const {
+  Options resolved = Options::resolve(exporter.info().options, options, "exporter " + exporter.info().name);
+  validate(clip, clip.metadata.source_path.empty() ? sink.path().string() : clip.metadata.source_path);
+  guarded(exporter, sink.path().string(), [&] { exporter.write(clip, ExportContext{sink, resolved, diagnostics}); });
+}
+
+Clip Registry::apply(const Filter& filter, Clip clip, const OptionValues& options, Diagnostics& diagnostics) const {
+  Options resolved = Options::resolve(filter.info().options, options, "filter " + filter.info().name);
+  std::string what = clip.metadata.source_path;
+  Clip out = guarded(filter, what, [&] { return filter.apply(std::move(clip), FilterContext{resolved, diagnostics}); });
+  validate(out, what.empty() ? "filter " + filter.info().name : what);
+  return out;
+}
+
+std::vector<Clip> Registry::synthesize(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed,
+                                       const OptionValues& options, Diagnostics& diagnostics) const {
+  Options resolved = Options::resolve(synthesizer.info().options, options, "synthesizer " + synthesizer.info().name);
+  std::vector<Clip> clips = guarded(synthesizer, std::string(), [&] {
+    return synthesizer.synthesize(SynthesisRequest{frames, count, seed, resolved, diagnostics});
+  });
+  for (const Clip& c : clips) validate(c, "synthesizer " + synthesizer.info().name);
+  return clips;
+}
+
+Clip Registry::import_file(const fs::path& path, const std::string& from, const OptionValues& options,
+                           Diagnostics& diagnostics) const {
+  InputSource source = InputSource::from_file(path);
+  return read(importer_for(source, from), source, options, diagnostics);
+}
+
+void Registry::export_file(const Clip& clip, const fs::path& path, const std::string& to, const OptionValues& options,
+                           Diagnostics& diagnostics) const {
+  const Exporter& exporter = exporter_for(path, to);
+  FileOutputSink sink(path);
+  write(exporter, clip, sink, options, diagnostics);
+  sink.commit();
+}
+
+std::vector<fs::path> plugin_search_path(const std::vector<fs::path>& explicit_paths) {
+  std::vector<fs::path> out(explicit_paths);
+  if (const char* env = std::getenv("MTK_PLUGIN_PATH")) {
+    std::string value(env);
+    std::size_t start = 0;
+    while (start <= value.size()) {
+      std::size_t colon = value.find(':', start);
+      if (colon == std::string::npos) colon = value.size();
+      if (colon > start) out.emplace_back(value.substr(start, colon - start));
+      start = colon + 1;
+    }
+  }
+  // <libdir>/mtk/plugins beside the core library, wherever it was installed (or built).
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&plugin_search_path), &info) && info.dli_fname) {
+    std::error_code ec;
+    fs::path dir = fs::path(info.dli_fname).parent_path() / "mtk" / "plugins";
+    if (fs::is_directory(dir, ec)) out.push_back(dir);
+  }
+  return out;
+}
+
+}  // namespace mtk

@@ -1,0 +1,110 @@
+#include <mtk/skeleton.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_set>
+
+namespace mtk {
+
+const char* to_string(Channel channel) {
+  switch (channel) {
+    case Channel::tx: return "tx";
+    case Channel::ty: return "ty";
+    case Channel::tz: return "tz";
+    case Channel::rx: return "rx";
+    case Channel::ry: return "ry";
+    case Channel::rz: return "rz";
+    case Channel::length: return "l";
+  }
+  return "?";
+}
+
+bool is_rotation(Channel c) { return c == Channel::rx || c == Channel::ry || c == Channel::rz; }
+bool is_translation(Channel c) { return c == Channel::tx || c == Channel::ty || c == Channel::tz; }
+
+Axis channel_axis(Channel c) {
+  switch (c) {
+    case Channel::tx:
+    case Channel::rx: return Axis::x;
+    case Channel::ty:
+    case Channel::ry: return Axis::y;
+    default: return Axis::z;
+  }
+}
+
+int Skeleton::find(std::string_view name) const {
+  for (int j = 0; j < size(); ++j)
+    if (joints[static_cast<std::size_t>(j)].name == name) return j;
+  return -1;
+}
+
+std::vector<int> Skeleton::children(int joint) const {
+  std::vector<int> out;
+  for (int j = joint + 1; j < size(); ++j)
+    if ((*this)[j].parent == joint) out.push_back(j);
+  return out;
+}
+
+int Skeleton::depth(int joint) const {
+  int d = 0;
+  for (int p = (*this)[joint].parent; p >= 0; p = (*this)[p].parent) ++d;
+  return d;
+}
+
+std::vector<Axis> Skeleton::rotation_axes(int joint) const {
+  const Joint& jt = (*this)[joint];
+  std::vector<Axis> axes;
+  for (Channel c : jt.channels)
+    if (is_rotation(c)) axes.push_back(channel_axis(c));
+  if (jt.composition == RotationComposition::first_innermost) std::reverse(axes.begin(), axes.end());
+  return axes;
+}
+
+int Skeleton::channel_count() const {
+  int n = 0;
+  for (const Joint& j : joints) n += static_cast<int>(j.channels.size());
+  return n;
+}
+
+std::vector<std::string> Skeleton::problems() const {
+  std::vector<std::string> out;
+  if (joints.empty()) out.push_back("skeleton has no joints");
+  std::unordered_set<std::string_view> names;
+  for (int j = 0; j < size(); ++j) {
+    const Joint& jt = (*this)[j];
+    std::string who = "joint " + std::to_string(j) + " '" + jt.name + "'";
+    if (jt.name.empty()) out.push_back("joint " + std::to_string(j) + " has no name");
+    if (!names.insert(jt.name).second) out.push_back(who + ": duplicate joint name");
+    if (jt.parent >= j || jt.parent < -1) out.push_back(who + ": parent index must come before the joint");
+    if (!jt.offset.allFinite()) out.push_back(who + ": offset is not finite");
+    if (jt.end_site && !jt.end_site->allFinite()) out.push_back(who + ": end site is not finite");
+    if (std::abs(jt.channel_frame.norm() - 1.0) > 1e-9) out.push_back(who + ": channel frame is not a unit quaternion");
+    bool seen[7] = {};
+    for (Channel c : jt.channels) {
+      if (seen[static_cast<int>(c)]) out.push_back(who + ": channel " + to_string(c) + " listed twice");
+      seen[static_cast<int>(c)] = true;
+    }
+  }
+  return out;
+}
+
+Quat channel_rotation(const Joint& joint, std::span<const double> rotation_radians) {
+  Axis axes[3];
+  double angles[3];
+  std::size_t n = 0;
+  for (Channel c : joint.channels) {
+    if (!is_rotation(c) || n == 3) continue;
+    axes[n] = channel_axis(c);
+    angles[n] = rotation_radians[n];
+    ++n;
+  }
+  if (joint.composition == RotationComposition::first_innermost) {
+    std::reverse(axes, axes + n);
+    std::reverse(angles, angles + n);
+  }
+  Quat m = compose_rotation(std::span<const Axis>(axes, n), std::span<const double>(angles, n));
+  if (joint.channel_frame.coeffs() == Quat::Identity().coeffs()) return m;
+  return joint.channel_frame * m * joint.channel_frame.conjugate();
+}
+
+}  // namespace mtk

@@ -1,0 +1,26 @@
+#pragma once
+// Biovision BVH: a HIERARCHY of ROOT/JOINT/End Site blocks with OFFSET and CHANNELS, then
+// MOTION with one line of channel values per frame (angles in degrees).
+
+#include <mtk/clip.hpp>
+#include <mtk/io.hpp>
+#include <mtk/options.hpp>
+
+namespace mtk::bvh {
+
+struct ReadSettings {
+  std::string unit = "auto";  // see unit_choices() in bvh_plugin.cpp
+  std::string up = "y";
+  int threads = 1;  // motion rows of large files are parsed on this many threads
+};
+
+Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& diagnostics);
+
+struct WriteSettings {
+  std::string rotation_order = "source";  // or XYZ, ZXY, ...: outermost first, as BVH lists it
+  int precision = 6;                      // decimals of every value
+};
+
+void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, Diagnostics& diagnostics);
+
+}  // namespace mtk::bvh

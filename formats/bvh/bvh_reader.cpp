@@ -1,0 +1,405 @@
+#include "bvh.hpp"
+
+#include <mtk/fk.hpp>
+#include <mtk/text_scanner.hpp>
+#include <mtk/units.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <thread>
+
+namespace mtk::bvh {
+
+namespace {
+
+// Deeper hierarchies than this are hostile or broken; real skeletons stay far below.
+constexpr int max_depth = 256;
+constexpr std::size_t max_name_length = 1024;
+
+bool equal_ignoring_case(std::string_view a, std::string_view b) {
+  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
+           return std::tolower(static_cast<unsigned char>(x)) == std::tolower(static_cast<unsigned char>(y));
+         });
+}
+
+bool parse_channel(std::string_view word, Channel& out) {
+  static const std::pair<const char*, Channel> names[] = {
+      {"Xposition", Channel::tx}, {"Yposition", Channel::ty}, {"Zposition", Channel::tz},
+      {"Xrotation", Channel::rx}, {"Yrotation", Channel::ry}, {"Zrotation", Channel::rz},
+  };
+  for (const auto& [name, channel] : names)
+    if (equal_ignoring_case(word, name)) {
+      out = channel;
+      return true;
+    }
+  return false;
+}
+
+class HierarchyParser {
+ public:
+  HierarchyParser(TextScanner& in, Diagnostics& diagnostics) : in_(in), diagnostics_(diagnostics) {}
+
+  Skeleton parse() {
+    in_.expect_word("HIERARCHY");
+    in_.expect_line_end("HIERARCHY");
+    for (;;) {
+      in_.skip_space();
+      const char* at = in_.position();
+      std::string_view w = in_.peek_word();
+      if (w == "ROOT") {
+        in_.word();
+        joint(-1, 0);
+      } else if (w == "MOTION") {
+        break;
+      } else if (in_.at_end()) {
+        in_.fail("file ends inside the HIERARCHY section (expected ROOT or MOTION)");
+      } else {
+        in_.fail_at(at, "expected ROOT or MOTION, found '" + std::string(w) + "'");
+      }
+    }
+    if (skeleton_.joints.empty()) in_.fail("HIERARCHY has no ROOT joint");
+    return std::move(skeleton_);
+  }
+
+ private:
+  // The name after ROOT/JOINT: the rest of the line, which may hold spaces, colons or an
+  // opening brace some writers put on the same line.
+  std::string joint_name(bool& brace_on_line) {
+    const char* at = in_.position();
+    std::string_view rest = in_.rest_of_line();
+    brace_on_line = false;
+    if (!rest.empty() && rest.back() == '{') {
+      brace_on_line = true;
+      rest.remove_suffix(1);
+      while (!rest.empty() && TextScanner::is_blank(rest.back())) rest.remove_suffix(1);
+    }
+    if (rest.empty()) in_.fail_at(at, "expected a joint name");
+    if (rest.size() > max_name_length) in_.fail_at(at, "joint name longer than " + std::to_string(max_name_length) + " bytes");
+    return std::string(rest);
+  }
+
+  void open_brace(bool brace_on_line) {
+    if (brace_on_line) return;
+    in_.skip_space();
+    if (in_.at_end()) in_.fail("file ends inside the HIERARCHY section (expected '{')");
+    if (in_.peek() != '{') in_.fail("expected '{', found '" + std::string(in_.peek_word()) + "'");
+    in_.word();
+  }
+
+  Vec3 offset() {
+    in_.expect_word("OFFSET");
+    Vec3 v;
+    for (int a = 0; a < 3; ++a) v[a] = in_.number_in_line("OFFSET value");
+    in_.expect_line_end("OFFSET");
+    return v;
+  }
+
+  void joint(int parent, int depth) {
+    if (depth >= max_depth) in_.fail("hierarchy nested deeper than " + std::to_string(max_depth) + " levels");
+    bool brace_on_line = false;
+    Joint j;
+    j.name = joint_name(brace_on_line);
+    j.parent = parent;
+    open_brace(brace_on_line);
+    j.offset = offset();
+    in_.skip_space();
+    if (in_.peek_word() == "CHANNELS") {
+      in_.word();
+      const char* at = in_.position();
+      long long n = in_.integer_in_line("channel count");
+      if (n < 0 || n > 6) in_.fail_at(at, "channel count must be 0 to 6, found " + std::to_string(n));
+      bool seen[7] = {};
+      for (long long c = 0; c < n; ++c) {
+        in_.skip_blank();
+        const char* word_at = in_.position();
+        std::string_view w = in_.word_in_line();
+        if (w.empty()) in_.fail("CHANNELS declares " + std::to_string(n) + " channels but lists " + std::to_string(c));
+        Channel channel;
+        if (!parse_channel(w, channel)) in_.fail_at(word_at, "unknown channel '" + std::string(w) + "'");
+        if (seen[static_cast<int>(channel)]) in_.fail_at(word_at, "channel '" + std::string(w) + "' listed twice");
+        seen[static_cast<int>(channel)] = true;
+        j.channels.push_back(channel);
+      }
+      in_.expect_line_end("CHANNELS");
+    }
+    if (std::find_if(skeleton_.joints.begin(), skeleton_.joints.end(), [&](const Joint& o) { return o.name == j.name; }) !=
+        skeleton_.joints.end())
+      in_.fail("joint name '" + j.name + "' used twice");
+    const int index = skeleton_.size();
+    skeleton_.joints.push_back(std::move(j));
+    for (;;) {
+      in_.skip_space();
+      const char* at = in_.position();
+      if (in_.at_end()) in_.fail("file ends inside joint '" + skeleton_[index].name + "' (missing '}')");
+      std::string_view w = in_.peek_word();
+      if (w == "}") {
+        in_.word();
+        return;
+      }
+      if (w == "JOINT") {
+        in_.word();
+        joint(index, depth + 1);
+      } else if (w == "End") {
+        in_.word();
+        std::string_view site = in_.rest_of_line();
+        bool brace = !site.empty() && site.back() == '{';
+        open_brace(brace);
+        Vec3 tip = offset();
+        in_.expect_word("}");
+        if (skeleton_[index].end_site)
+          diagnostics_.warning(in_.location_at(at).to_string() + ": joint '" + skeleton_[index].name +
+                               "' has a second End Site; kept the first");
+        else
+          skeleton_[index].end_site = tip;
+      } else if (w == "OFFSET" || w == "CHANNELS") {
+        in_.fail_at(at, std::string(w) + " must come right after the joint's '{'");
+      } else {
+        in_.fail_at(at, "expected JOINT, End Site or '}', found '" + std::string(w) + "'");
+      }
+    }
+  }
+
+  TextScanner& in_;
+  Diagnostics& diagnostics_;
+  Skeleton skeleton_;
+};
+
+// Per-channel instruction for turning one motion row into the clip.
+struct ChannelSlot {
+  int joint;
+  int track;  // translation track, or -1 for a rotation channel
+  int axis;   // translation axis, or rotation slot within the joint
+};
+
+double snap_frame_rate(double rate) {
+  // "Frame Time: .0083333" means 120 fps; keep rates like 29.97 as they are.
+  double nearest = std::round(rate);
+  if (nearest > 0 && std::abs(rate - nearest) <= 1e-4 * nearest) return nearest;
+  return rate;
+}
+
+// Parses the motion rows into the clip, in parallel chunks for large files: the rows are
+// independent, and turning angles into quaternions costs as much as reading them.
+class MotionRows {
+ public:
+  MotionRows(const InputSource& source, const Skeleton& skeleton, const std::vector<ChannelSlot>& slots,
+             const std::vector<int>& rotation_count, Motion& motion, int frames_line)
+      : source_(source), skeleton_(skeleton), slots_(slots), rotation_count_(rotation_count), motion_(motion), frames_line_(frames_line) {
+    axes_.resize(static_cast<std::size_t>(skeleton.size()));
+    for (int j = 0; j < skeleton.size(); ++j) {
+      int n = 0;
+      for (Channel c : skeleton[j].channels)
+        if (is_rotation(c)) axes_[static_cast<std::size_t>(j)][static_cast<std::size_t>(n++)] = channel_axis(c);
+    }
+  }
+
+  // `in` stands at the first row.
+  void parse(TextScanner& in, Diagnostics& diagnostics, int threads) {
+    const std::string_view all = source_.bytes();
+    const std::size_t begin = in.offset();
+    const int frames = motion_.frame_count();
+    // Below this size a thread costs more than it saves.
+    constexpr std::size_t min_bytes_per_thread = std::size_t{256} << 10;
+    std::size_t parts = std::max(1, std::min(threads, 8));
+    parts = std::min<std::size_t>(parts, std::max<std::size_t>(1, (all.size() - begin) / min_bytes_per_thread));
+    // Split at line starts; count the rows (non-blank lines) and lines before each split.
+    std::vector<Chunk> chunks;
+    chunks.push_back({begin, 0, in.line()});
+    std::size_t offset = begin;
+    int row = 0, line = in.line();
+    for (std::size_t p = 1; p < parts; ++p) {
+      std::size_t target = begin + (all.size() - begin) * p / parts;
+      bool blank = true;
+      while (offset < target) {
+        const void* nl = std::memchr(all.data() + offset, '\n', all.size() - offset);
+        std::size_t stop = nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - all.data()) : all.size();
+        for (std::size_t i = offset; i < stop && blank; ++i) blank = TextScanner::is_blank(all[i]);
+        if (!blank) ++row;
+        blank = true;
+        if (!nl) {
+          offset = all.size();
+          break;
+        }
+        offset = stop + 1;
+        ++line;
+      }
+      if (row >= frames || offset >= all.size()) break;  // the rest belongs to the last chunk
+      chunks.push_back({offset, row, line});
+    }
+    std::vector<std::exception_ptr> errors(chunks.size());
+    auto run = [&](std::size_t c) {
+      try {
+        const Chunk& chunk = chunks[c];
+        const bool last = c + 1 == chunks.size();
+        const std::size_t stop = last ? all.size() : chunks[c + 1].offset;
+        const int end_frame = last ? frames : chunks[c + 1].first_frame;
+        TextScanner part(all.substr(chunk.offset, stop - chunk.offset), source_.name(), chunk.first_line);
+        rows(part, chunk.offset, chunk.first_frame, end_frame);
+        if (last) extra_rows(part, diagnostics);
+      } catch (...) {
+        errors[c] = std::current_exception();
+      }
+    };
+    std::vector<std::thread> workers;
+    for (std::size_t c = 1; c < chunks.size(); ++c) workers.emplace_back(run, c);
+    run(0);
+    for (auto& w : workers) w.join();
+    for (auto& e : errors)
+      if (e) std::rethrow_exception(e);  // the earliest in the file
+  }
+
+ private:
+  struct Chunk {
+    std::size_t offset;
+    int first_frame;
+    int first_line;
+  };
+
+  void rows(TextScanner& in, std::size_t base, int first_frame, int end_frame) {
+    const std::size_t channel_count = slots_.size();
+    const auto& translated = motion_.translated_joints();
+    std::vector<double> angles(static_cast<std::size_t>(skeleton_.size()) * 3);
+    constexpr std::size_t release_every = std::size_t{4} << 20;
+    std::size_t released = 0;
+    for (int f = first_frame; f < end_frame; ++f) {
+      in.skip_space();  // blank lines between rows are tolerated
+      if (in.at_end()) {
+        if (end_frame == motion_.frame_count())
+          in.fail("file ends after " + std::to_string(f) + " of the " + std::to_string(end_frame) + " frames declared on line " +
+                  std::to_string(frames_line_));
+        in.fail("motion row of frame " + std::to_string(f) + " is missing");
+      }
+      // Rest translations first, so position channels on only some axes keep the others.
+      for (std::size_t t = 0; t < translated.size(); ++t) motion_.translation(f, static_cast<int>(t)) = skeleton_[translated[t]].offset;
+      for (std::size_t c = 0; c < channel_count; ++c) {
+        const ChannelSlot& s = slots_[c];
+        double v;
+        if (!in.next_number_in_row(v, "channel value"))
+          in.fail("motion row of frame " + std::to_string(f) + " has " + std::to_string(c) + " values, expected " +
+                  std::to_string(channel_count));
+        if (s.track >= 0)
+          motion_.translation(f, s.track)[s.axis] = v;
+        else
+          angles[static_cast<std::size_t>(s.joint) * 3 + static_cast<std::size_t>(s.axis)] = degrees_to_radians(v);
+      }
+      if (!in.at_line_end())
+        in.fail("motion row of frame " + std::to_string(f) + " has more than the expected " + std::to_string(channel_count) + " values");
+      std::span<Quat> rotations = motion_.frame_rotations(f);
+      for (std::size_t j = 0; j < rotations.size(); ++j) {
+        Quat q = Quat::Identity();
+        for (int a = 0; a < rotation_count_[j]; ++a)
+          multiply_axis_rotation(q, axes_[j][static_cast<std::size_t>(a)], angles[j * 3 + static_cast<std::size_t>(a)]);
+        rotations[j] = q;
+      }
+      if (in.offset() >= released + release_every) {
+        source_.release(base + released, base + in.offset());
+        released = in.offset();
+      }
+    }
+  }
+
+  // Rows past the declared count: read what was declared and say so.
+  void extra_rows(TextScanner& in, Diagnostics& diagnostics) {
+    int extra = 0;
+    const int extra_line = in.line() + 1;
+    for (;;) {
+      in.next_line();
+      in.skip_space();
+      if (in.at_end()) break;
+      ++extra;
+    }
+    const int frames = motion_.frame_count();
+    if (extra > 0)
+      diagnostics.warning(source_.name() + ":" + std::to_string(extra_line) + ": " + std::to_string(extra) + " more motion line" +
+                          (extra == 1 ? "" : "s") + " than 'Frames: " + std::to_string(frames) + "' declares; read " +
+                          std::to_string(frames) + " frames");
+  }
+
+  const InputSource& source_;
+  const Skeleton& skeleton_;
+  const std::vector<ChannelSlot>& slots_;
+  const std::vector<int>& rotation_count_;
+  Motion& motion_;
+  int frames_line_;
+  std::vector<std::array<Axis, 3>> axes_;
+};
+
+}  // namespace
+
+Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& diagnostics) {
+  TextScanner in(source.bytes(), source.name());
+  in.skip_space();
+  if (in.at_end()) in.fail("empty file (expected HIERARCHY)");
+
+  Clip clip;
+  clip.skeleton = HierarchyParser(in, diagnostics).parse();
+  Skeleton& skeleton = clip.skeleton;
+
+  in.expect_word("MOTION");
+  in.expect_line_end("MOTION");
+  in.expect_word("Frames:");
+  const int frames_line = in.line();
+  const char* frames_at = (in.skip_blank(), in.position());
+  long long declared = in.integer_in_line("frame count");
+  if (declared < 0) in.fail_at(frames_at, "frame count must not be negative, found " + std::to_string(declared));
+  in.expect_line_end("the frame count");
+  in.expect_word("Frame");
+  in.expect_word("Time:");
+  const char* time_at = (in.skip_blank(), in.position());
+  double frame_time = in.number_in_line("frame time");
+  if (!(frame_time > 0)) in.fail_at(time_at, "frame time must be positive, found " + std::to_string(frame_time));
+  in.expect_line_end("the frame time");
+
+  // Which translation tracks and rotation slots the channels feed.
+  std::vector<int> translated;
+  for (int j = 0; j < skeleton.size(); ++j)
+    if (std::any_of(skeleton[j].channels.begin(), skeleton[j].channels.end(), is_translation)) translated.push_back(j);
+  std::vector<ChannelSlot> slots;
+  std::vector<int> rotation_count(static_cast<std::size_t>(skeleton.size()), 0);
+  for (int j = 0, track = 0; j < skeleton.size(); ++j) {
+    bool has_track = !translated.empty() && track < static_cast<int>(translated.size()) && translated[static_cast<std::size_t>(track)] == j;
+    for (Channel c : skeleton[j].channels) {
+      if (is_translation(c))
+        slots.push_back({j, track, static_cast<int>(channel_axis(c))});
+      else
+        slots.push_back({j, -1, rotation_count[static_cast<std::size_t>(j)]++});
+    }
+    if (has_track) ++track;
+  }
+  const std::size_t channel_count = slots.size();
+
+  // Every value takes at least two bytes ("0 "); a count the file cannot hold is refused
+  // before anything is allocated for it.
+  const std::size_t remaining = source.bytes().size() - in.offset();
+  const std::size_t per_frame = std::max<std::size_t>(1, 2 * channel_count);
+  if (static_cast<unsigned long long>(declared) > remaining / per_frame + 1)
+    throw Error(ErrorCode::bad_input,
+                "Frames: " + std::to_string(declared) + " cannot fit in the " + std::to_string(remaining) +
+                    " bytes left in the file (" + std::to_string(channel_count) + " channels per frame)",
+                SourceLocation{source.name(), frames_line, 0});
+  const int frame_count = static_cast<int>(declared);
+
+  clip.motion = Motion(frame_count, skeleton.size(), snap_frame_rate(1.0 / frame_time), translated);
+  MotionRows rows{source, skeleton, slots, rotation_count, clip.motion, frames_line};
+  rows.parse(in, diagnostics, settings.threads);
+
+  clip.metadata.name = std::filesystem::path(source.name()).stem().string();
+  clip.metadata.up = settings.up == "z" ? UpAxis::z : UpAxis::y;
+  if (settings.unit == "auto") {
+    LengthUnit unit = guess_length_unit(rest_height(skeleton, clip.metadata.up));
+    clip.metadata.metres_per_unit = unit.metres;
+    clip.metadata.unit_name = unit.name;
+    clip.metadata.unit_guessed = true;
+  } else {
+    auto unit = parse_length_unit(settings.unit);
+    if (!unit) throw Error(ErrorCode::usage, "unknown length unit '" + settings.unit + "' (m, cm, mm, in, ft, cmu or metres per unit)");
+    clip.metadata.metres_per_unit = unit->metres;
+    clip.metadata.unit_name = unit->name;
+  }
+  return clip;
+}
+
+}  // namespace mtk::bvh

@@ -1,0 +1,255 @@
+#include "bvh.hpp"
+
+#include <mtk/error.hpp>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+
+namespace mtk::bvh {
+
+namespace {
+
+// What one joint writes: its position channels and its rotation axes (outermost first).
+struct JointLayout {
+  std::vector<Channel> positions;
+  std::vector<Axis> rotations;
+};
+
+const char* channel_name(Channel c) {
+  switch (c) {
+    case Channel::tx: return "Xposition";
+    case Channel::ty: return "Yposition";
+    case Channel::tz: return "Zposition";
+    case Channel::rx: return "Xrotation";
+    case Channel::ry: return "Yrotation";
+    case Channel::rz: return "Zrotation";
+    default: return "?";
+  }
+}
+
+Channel rotation_channel(Axis a) {
+  return a == Axis::x ? Channel::rx : a == Axis::y ? Channel::ry : Channel::rz;
+}
+
+std::vector<Axis> parse_order(const std::string& order) {
+  std::vector<Axis> axes;
+  for (char c : order) axes.push_back(c == 'X' ? Axis::x : c == 'Y' ? Axis::y : Axis::z);
+  return axes;
+}
+
+// Completes a list of distinct axes to all three, missing ones innermost.
+std::vector<Axis> complete_axes(std::vector<Axis> axes) {
+  for (Axis a : {Axis::z, Axis::y, Axis::x})
+    if (std::find(axes.begin(), axes.end(), a) == axes.end()) axes.push_back(a);
+  return axes;
+}
+
+// The source layout where it can represent the motion exactly; otherwise the nearest
+// layout that can (missing axes added), so no export silently loses motion.
+std::vector<JointLayout> plan_layout(const Clip& clip, const WriteSettings& settings, Diagnostics& diagnostics) {
+  const Skeleton& skeleton = clip.skeleton;
+  const Motion& motion = clip.motion;
+  std::vector<JointLayout> layout(static_cast<std::size_t>(skeleton.size()));
+  for (int j = 0; j < skeleton.size(); ++j) {
+    const Joint& joint = skeleton[j];
+    JointLayout& out = layout[static_cast<std::size_t>(j)];
+    // Translation: the joint's own position channels, and all three if its track moves on
+    // an axis that has none.
+    for (Channel c : joint.channels)
+      if (is_translation(c)) out.positions.push_back(c);
+    int track = motion.track_of(j);
+    if (track >= 0) {
+      bool moves_elsewhere = false;
+      for (int a = 0; a < 3 && !moves_elsewhere; ++a) {
+        Channel c = static_cast<Channel>(static_cast<int>(Channel::tx) + a);
+        if (std::find(out.positions.begin(), out.positions.end(), c) != out.positions.end()) continue;
+        for (int f = 0; f < motion.frame_count(); ++f)
+          if (std::abs(motion.translation(f, track)[a] - joint.offset[a]) > 1e-9 * (1 + std::abs(joint.offset[a]))) {
+            moves_elsewhere = true;
+            break;
+          }
+      }
+      if (moves_elsewhere) out.positions = {Channel::tx, Channel::ty, Channel::tz};
+    }
+    // Rotation.
+    const bool bvh_like = joint.composition == RotationComposition::first_outermost &&
+                          joint.channel_frame.coeffs() == Quat::Identity().coeffs();
+    if (settings.rotation_order != "source") {
+      out.rotations = parse_order(settings.rotation_order);
+    } else if (bvh_like) {
+      out.rotations = skeleton.rotation_axes(j);
+      if (out.rotations.size() < 3) {
+        double worst = 0;
+        std::vector<double> angles(out.rotations.size());
+        for (int f = 0; f < motion.frame_count() && !out.rotations.empty(); ++f)
+          worst = std::max(worst, decompose_rotation(motion.rotation(f, j), out.rotations, angles));
+        if (out.rotations.empty())
+          for (int f = 0; f < motion.frame_count(); ++f) worst = std::max(worst, rotation_distance(motion.rotation(f, j), Quat::Identity()));
+        if (worst > 1e-9) {
+          out.rotations = complete_axes(out.rotations);
+          diagnostics.warning("joint '" + joint.name + "': its channels cannot hold its rotations; writing three rotation channels");
+        }
+      }
+    } else {
+      // Acclaim-style channels (another composition or a channel frame) have no BVH
+      // equivalent; write all three axes in the order the source applies them.
+      out.rotations = complete_axes(skeleton.rotation_axes(j));
+    }
+  }
+  return layout;
+}
+
+class Writer {
+ public:
+  Writer(std::ostream& out, int precision) : out_(out), precision_(precision) { buffer_.reserve(1 << 16); }
+  ~Writer() { flush(); }
+
+  void text(std::string_view s) { buffer_.append(s); }
+  void number(double v) {
+    char tmp[64];
+    auto [p, ec] = std::to_chars(tmp, tmp + sizeof tmp, v, std::chars_format::fixed, precision_);
+    if (ec != std::errc()) throw Error(ErrorCode::internal, "number does not fit the output format");
+    std::string_view s(tmp, static_cast<std::size_t>(p - tmp));
+    // "-0.000000" would read back the same but looks like noise.
+    if (s.front() == '-' && s.find_first_not_of("-0.") == std::string_view::npos) s.remove_prefix(1);
+    buffer_.append(s);
+    if (buffer_.size() > (1 << 16)) flush();
+  }
+  void indent(int depth) { buffer_.append(static_cast<std::size_t>(depth), '\t'); }
+  void flush() {
+    out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+    buffer_.clear();
+  }
+
+ private:
+  std::ostream& out_;
+  int precision_;
+  std::string buffer_;
+};
+
+void write_offset(Writer& w, const Vec3& v, int depth) {
+  w.indent(depth);
+  w.text("OFFSET ");
+  for (int a = 0; a < 3; ++a) {
+    if (a) w.text(" ");
+    w.number(v[a]);
+  }
+  w.text("\n");
+}
+
+void write_joint(Writer& w, const Skeleton& skeleton, const std::vector<JointLayout>& layout,
+                 const std::vector<std::vector<int>>& children, int j, int depth) {
+  const Joint& joint = skeleton[j];
+  const JointLayout& l = layout[static_cast<std::size_t>(j)];
+  w.indent(depth);
+  w.text(joint.parent < 0 ? "ROOT " : "JOINT ");
+  w.text(joint.name);
+  w.text("\n");
+  w.indent(depth);
+  w.text("{\n");
+  write_offset(w, joint.offset, depth + 1);
+  w.indent(depth + 1);
+  w.text("CHANNELS ");
+  w.text(std::to_string(l.positions.size() + l.rotations.size()));
+  for (Channel c : l.positions) {
+    w.text(" ");
+    w.text(channel_name(c));
+  }
+  for (Axis a : l.rotations) {
+    w.text(" ");
+    w.text(channel_name(rotation_channel(a)));
+  }
+  w.text("\n");
+  for (int child : children[static_cast<std::size_t>(j)]) write_joint(w, skeleton, layout, children, child, depth + 1);
+  if (joint.end_site) {
+    w.indent(depth + 1);
+    w.text("End Site\n");
+    w.indent(depth + 1);
+    w.text("{\n");
+    write_offset(w, *joint.end_site, depth + 2);
+    w.indent(depth + 1);
+    w.text("}\n");
+  }
+  w.indent(depth);
+  w.text("}\n");
+}
+
+}  // namespace
+
+void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, Diagnostics& diagnostics) {
+  const Skeleton& skeleton = clip.skeleton;
+  const Motion& motion = clip.motion;
+  std::vector<JointLayout> layout = plan_layout(clip, settings, diagnostics);
+  std::vector<std::vector<int>> children(static_cast<std::size_t>(skeleton.size()));
+  for (int j = 0; j < skeleton.size(); ++j)
+    if (skeleton[j].parent >= 0) children[static_cast<std::size_t>(skeleton[j].parent)].push_back(j);
+
+  Writer w(out, settings.precision);
+  w.text("HIERARCHY\n");
+  for (int j = 0; j < skeleton.size(); ++j)
+    if (skeleton[j].parent < 0) write_joint(w, skeleton, layout, children, j, 0);
+
+  // Values go out in hierarchy (depth-first) order, which is how the file lists joints.
+  std::vector<int> order;
+  std::vector<int> stack;
+  for (int j = skeleton.size() - 1; j >= 0; --j)
+    if (skeleton[j].parent < 0) stack.push_back(j);
+  while (!stack.empty()) {
+    int j = stack.back();
+    stack.pop_back();
+    order.push_back(j);
+    const auto& c = children[static_cast<std::size_t>(j)];
+    for (auto it = c.rbegin(); it != c.rend(); ++it) stack.push_back(*it);
+  }
+
+  w.text("MOTION\nFrames: ");
+  w.text(std::to_string(motion.frame_count()));
+  w.text("\nFrame Time: ");
+  {
+    char tmp[64];
+    auto [p, ec] = std::to_chars(tmp, tmp + sizeof tmp, 1.0 / motion.frame_rate, std::chars_format::general, 10);
+    (void)ec;
+    w.text(std::string_view(tmp, static_cast<std::size_t>(p - tmp)));
+  }
+  w.text("\n");
+
+  // Previous frame's angles per joint, so every curve stays continuous.
+  std::vector<std::array<double, 3>> previous(static_cast<std::size_t>(skeleton.size()));
+  std::vector<bool> have_previous(static_cast<std::size_t>(skeleton.size()), false);
+  for (int f = 0; f < motion.frame_count(); ++f) {
+    bool first_value = true;
+    for (int j : order) {
+      const JointLayout& l = layout[static_cast<std::size_t>(j)];
+      if (!l.positions.empty()) {
+        int track = motion.track_of(j);
+        Vec3 t = track >= 0 ? motion.translation(f, track) : skeleton[j].offset;
+        for (Channel c : l.positions) {
+          if (!first_value) w.text(" ");
+          first_value = false;
+          w.number(t[static_cast<int>(channel_axis(c))]);
+        }
+      }
+      if (!l.rotations.empty()) {
+        const auto u = static_cast<std::size_t>(j);
+        std::array<double, 3> angles{};
+        std::span<double> out_angles(angles.data(), l.rotations.size());
+        std::span<const double> near;
+        if (have_previous[u]) near = std::span<const double>(previous[u].data(), l.rotations.size());
+        decompose_rotation(motion.rotation(f, j), l.rotations, out_angles, near);
+        previous[u] = angles;
+        have_previous[u] = true;
+        for (std::size_t a = 0; a < l.rotations.size(); ++a) {
+          if (!first_value) w.text(" ");
+          first_value = false;
+          w.number(radians_to_degrees(angles[a]));
+        }
+      }
+    }
+    w.text("\n");
+  }
+  w.flush();
+  if (!out) throw Error(ErrorCode::io, "write failed");
+}
+
+}  // namespace mtk::bvh
