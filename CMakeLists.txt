@@ -10,7 +10,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(MTK_BUILD_TESTS "Build the test suite" ON)
+option(MTK_BUILD_TESTS "Build the test suite (scripts/test.sh turns it on)" OFF)
 option(MTK_BUILD_EXAMPLES "Build the examples" ON)
 
 include(GNUInstallDirs)

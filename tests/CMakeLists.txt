@@ -1,1 +1,50 @@
-# (filled in below)
+find_package(GTest REQUIRED)
+find_package(assimp REQUIRED)
+include(GoogleTest)
+
+# Where the tests find data: the samples in the repo, and the shared corpus when present.
+set(MTK_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "real mocap corpus used by the corpus tests (skipped if absent)")
+
+add_library(mtk_test_support STATIC support/test_support.cpp support/assimp_check.cpp)
+target_include_directories(mtk_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(mtk_test_support PUBLIC mtk::core mtk::builtins GTest::gtest PRIVATE assimp::assimp)
+target_compile_definitions(mtk_test_support PUBLIC
+  MTK_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  MTK_SHARED_DATA="${MTK_SHARED_DATA}"
+  MTK_BINARY="$<TARGET_FILE:mtk>"
+  MTK_TEST_PLUGIN_DIR="${CMAKE_CURRENT_BINARY_DIR}/plugins")
+
+function(mtk_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE mtk_test_support GTest::gtest_main ${ARG_LIBRARIES})
+  add_dependencies(${name} mtk)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+mtk_add_test(core_tests SOURCES
+  core/math_test.cpp core/skeleton_fk_test.cpp core/clip_test.cpp core/options_test.cpp
+  core/io_test.cpp core/text_scanner_test.cpp core/registry_test.cpp)
+mtk_add_test(bvh_tests SOURCES formats/bvh_test.cpp)
+mtk_add_test(asf_amc_tests SOURCES formats/asf_amc_test.cpp)
+mtk_add_test(csv_tests SOURCES formats/csv_test.cpp)
+mtk_add_test(cli_tests SOURCES cli/cli_test.cpp)
+mtk_add_test(corpus_tests SOURCES corpus/corpus_test.cpp)
+
+add_subdirectory(plugins)
+add_dependencies(core_tests mtk_test_plugins)
+add_dependencies(cli_tests mtk_test_plugins)
+
+# Every public header compiles on its own (no hidden include-order dependencies).
+file(GLOB_RECURSE public_headers RELATIVE "${CMAKE_SOURCE_DIR}/core/include" "${CMAKE_SOURCE_DIR}/core/include/mtk/*.hpp")
+set(header_units "")
+foreach(header IN LISTS public_headers)
+  string(MAKE_C_IDENTIFIER "${header}" id)
+  set(unit "${CMAKE_CURRENT_BINARY_DIR}/include_checks/${id}.cpp")
+  file(CONFIGURE OUTPUT "${unit}" CONTENT "#include <${header}>\n#include <${header}>  // include guard works\n")
+  list(APPEND header_units "${unit}")
+endforeach()
+add_library(mtk_header_checks OBJECT ${header_units})
+target_link_libraries(mtk_header_checks PRIVATE mtk::core)
+add_test(NAME public_headers_compile_alone
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target mtk_header_checks)

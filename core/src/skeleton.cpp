@@ -107,4 +107,25 @@ Quat channel_rotation(const Joint& joint, std::span<const double> rotation_radia
   return joint.channel_frame * m * joint.channel_frame.conjugate();
 }
 
+double channel_values(const Joint& joint, const Quat& local, std::span<double> rotation_radians,
+                      std::span<const double> near) {
+  Axis axes[3];
+  std::size_t n = 0;
+  for (Channel c : joint.channels)
+    if (is_rotation(c) && n < 3) axes[n++] = channel_axis(c);
+  if (n == 0) return rotation_distance(local, Quat::Identity());
+  const bool innermost = joint.composition == RotationComposition::first_innermost;
+  if (innermost) std::reverse(axes, axes + n);
+  Quat m = joint.channel_frame.conjugate() * local * joint.channel_frame;
+  double reversed_near[3];
+  std::span<const double> near_outer = near;
+  if (innermost && near.size() == n) {
+    std::reverse_copy(near.begin(), near.end(), reversed_near);
+    near_outer = std::span<const double>(reversed_near, n);
+  }
+  double residual = decompose_rotation(m, std::span<const Axis>(axes, n), rotation_radians.first(n), near_outer);
+  if (innermost) std::reverse(rotation_radians.begin(), rotation_radians.begin() + static_cast<std::ptrdiff_t>(n));
+  return residual;
+}
+
 }  // namespace mtk

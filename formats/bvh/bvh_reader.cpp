@@ -1,6 +1,7 @@
 #include "bvh.hpp"
 
 #include <mtk/fk.hpp>
+#include <mtk/text_chunks.hpp>
 #include <mtk/text_scanner.hpp>
 #include <mtk/units.hpp>
 
@@ -10,6 +11,7 @@
 #include <exception>
 #include <filesystem>
 #include <thread>
+#include <unordered_set>
 
 namespace mtk::bvh {
 
@@ -98,16 +100,19 @@ class HierarchyParser {
   }
 
   void joint(int parent, int depth) {
-    if (depth >= max_depth) in_.fail("hierarchy nested deeper than " + std::to_string(max_depth) + " levels");
     bool brace_on_line = false;
     Joint j;
+    in_.skip_blank();
+    const char* name_at = in_.position();
     j.name = joint_name(brace_on_line);
+    if (!names_.insert(j.name).second) in_.fail_at(name_at, "joint name '" + j.name + "' used twice");
     j.parent = parent;
     open_brace(brace_on_line);
     j.offset = offset();
     in_.skip_space();
     if (in_.peek_word() == "CHANNELS") {
       in_.word();
+      in_.skip_blank();
       const char* at = in_.position();
       long long n = in_.integer_in_line("channel count");
       if (n < 0 || n > 6) in_.fail_at(at, "channel count must be 0 to 6, found " + std::to_string(n));
@@ -125,9 +130,6 @@ class HierarchyParser {
       }
       in_.expect_line_end("CHANNELS");
     }
-    if (std::find_if(skeleton_.joints.begin(), skeleton_.joints.end(), [&](const Joint& o) { return o.name == j.name; }) !=
-        skeleton_.joints.end())
-      in_.fail("joint name '" + j.name + "' used twice");
     const int index = skeleton_.size();
     skeleton_.joints.push_back(std::move(j));
     for (;;) {
@@ -140,6 +142,7 @@ class HierarchyParser {
         return;
       }
       if (w == "JOINT") {
+        if (depth + 1 >= max_depth) in_.fail_at(at, "hierarchy nested deeper than " + std::to_string(max_depth) + " levels");
         in_.word();
         joint(index, depth + 1);
       } else if (w == "End") {
@@ -165,6 +168,7 @@ class HierarchyParser {
   TextScanner& in_;
   Diagnostics& diagnostics_;
   Skeleton skeleton_;
+  std::unordered_set<std::string> names_;
 };
 
 // Per-channel instruction for turning one motion row into the clip.
@@ -199,45 +203,34 @@ class MotionRows {
   // `in` stands at the first row.
   void parse(TextScanner& in, Diagnostics& diagnostics, int threads) {
     const std::string_view all = source_.bytes();
-    const std::size_t begin = in.offset();
     const int frames = motion_.frame_count();
     // Below this size a thread costs more than it saves.
     constexpr std::size_t min_bytes_per_thread = std::size_t{256} << 10;
-    std::size_t parts = std::max(1, std::min(threads, 8));
-    parts = std::min<std::size_t>(parts, std::max<std::size_t>(1, (all.size() - begin) / min_bytes_per_thread));
-    // Split at line starts; count the rows (non-blank lines) and lines before each split.
-    std::vector<Chunk> chunks;
-    chunks.push_back({begin, 0, in.line()});
-    std::size_t offset = begin;
-    int row = 0, line = in.line();
-    for (std::size_t p = 1; p < parts; ++p) {
-      std::size_t target = begin + (all.size() - begin) * p / parts;
-      bool blank = true;
-      while (offset < target) {
-        const void* nl = std::memchr(all.data() + offset, '\n', all.size() - offset);
-        std::size_t stop = nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - all.data()) : all.size();
-        for (std::size_t i = offset; i < stop && blank; ++i) blank = TextScanner::is_blank(all[i]);
-        if (!blank) ++row;
-        blank = true;
-        if (!nl) {
-          offset = all.size();
-          break;
-        }
-        offset = stop + 1;
-        ++line;
+    std::size_t parts = static_cast<std::size_t>(std::clamp(threads, 1, 8));
+    parts = std::min<std::size_t>(parts, std::max<std::size_t>(1, (all.size() - in.offset()) / min_bytes_per_thread));
+    // A row is any line that is not blank.
+    RecordCount split = split_records(all, in.offset(), in.line(), parts, [](std::string_view line) {
+      for (char c : line)
+        if (!TextScanner::is_blank(c)) return true;
+      return false;
+    });
+    // Rows past the declared count all go to the last chunk that starts within it.
+    std::vector<TextChunk> chunks;
+    for (const TextChunk& c : split.chunks) {
+      if (!chunks.empty() && c.first_record >= frames) {
+        chunks.back().end = all.size();
+        break;
       }
-      if (row >= frames || offset >= all.size()) break;  // the rest belongs to the last chunk
-      chunks.push_back({offset, row, line});
+      chunks.push_back(c);
     }
     std::vector<std::exception_ptr> errors(chunks.size());
     auto run = [&](std::size_t c) {
       try {
-        const Chunk& chunk = chunks[c];
+        const TextChunk& chunk = chunks[c];
         const bool last = c + 1 == chunks.size();
-        const std::size_t stop = last ? all.size() : chunks[c + 1].offset;
-        const int end_frame = last ? frames : chunks[c + 1].first_frame;
-        TextScanner part(all.substr(chunk.offset, stop - chunk.offset), source_.name(), chunk.first_line);
-        rows(part, chunk.offset, chunk.first_frame, end_frame);
+        const int end_frame = last ? frames : chunks[c + 1].first_record;
+        TextScanner part(all.substr(chunk.begin, chunk.end - chunk.begin), source_.name(), chunk.first_line);
+        rows(part, chunk.begin, chunk.first_record, end_frame);
         if (last) extra_rows(part, diagnostics);
       } catch (...) {
         errors[c] = std::current_exception();
@@ -252,12 +245,6 @@ class MotionRows {
   }
 
  private:
-  struct Chunk {
-    std::size_t offset;
-    int first_frame;
-    int first_line;
-  };
-
   void rows(TextScanner& in, std::size_t base, int first_frame, int end_frame) {
     const std::size_t channel_count = slots_.size();
     const auto& translated = motion_.translated_joints();

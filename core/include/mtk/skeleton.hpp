@@ -66,4 +66,10 @@ class Skeleton {
 // describe, channel frame included.
 Quat channel_rotation(const Joint& joint, std::span<const double> rotation_radians);
 
+// The inverse: rotation channel values (radians, channel order) for a local rotation.
+// Returns the angle between `local` and what the values describe (0 when the joint's
+// channels can express it). `near` (same size) picks the solution closest to it.
+double channel_values(const Joint& joint, const Quat& local, std::span<double> rotation_radians,
+                      std::span<const double> near = {});
+
 }  // namespace mtk

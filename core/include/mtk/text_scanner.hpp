@@ -96,6 +96,12 @@ class TextScanner {
     skip_blank();
     return take_word();
   }
+  // From here to the end of the line, without moving.
+  std::string_view line_ahead() const {
+    const char* q = p_;
+    while (q < end_ && *q != '\n') ++q;
+    return {p_, static_cast<std::size_t>(q - p_)};
+  }
   std::string_view peek_word() const {
     const char* q = p_;
     while (q < end_ && !is_space(*q)) ++q;

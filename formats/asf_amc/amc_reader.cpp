@@ -1,0 +1,252 @@
+#include "asf_amc.hpp"
+
+#include <mtk/text_chunks.hpp>
+#include <mtk/text_scanner.hpp>
+
+#include <algorithm>
+#include <exception>
+#include <filesystem>
+#include <thread>
+#include <unordered_map>
+
+namespace mtk::asf_amc {
+
+namespace {
+
+// A frame starts on a line holding only an integer.
+bool is_frame_number_line(std::string_view line) {
+  std::size_t i = 0;
+  while (i < line.size() && TextScanner::is_blank(line[i])) ++i;
+  std::size_t digits = i;
+  while (i < line.size() && line[i] >= '0' && line[i] <= '9') ++i;
+  if (i == digits) return false;
+  while (i < line.size() && TextScanner::is_blank(line[i])) ++i;
+  return i == line.size();
+}
+
+std::string dof_list(const Joint& joint) {
+  std::string out;
+  for (Channel c : joint.channels) out += (out.empty() ? "" : " ") + std::string(to_string(c));
+  return out.empty() ? "none" : out;
+}
+
+class AmcParser {
+ public:
+  AmcParser(const InputSource& source, const Skeleton& asf, double frame_rate, Diagnostics& diagnostics)
+      : source_(source), asf_(asf), joints_(asf.joints), frame_rate_(frame_rate), diagnostics_(diagnostics) {
+    for (int j = 0; j < joints_.size(); ++j) index_.emplace(joints_[j].name, j);
+  }
+
+  Clip parse(int threads) {
+    TextScanner in(source_.bytes(), source_.name());
+    header(in);
+    const std::string_view all = source_.bytes();
+    constexpr std::size_t min_bytes_per_thread = std::size_t{256} << 10;
+    std::size_t parts = static_cast<std::size_t>(std::clamp(threads, 1, 8));
+    parts = std::min<std::size_t>(parts, std::max<std::size_t>(1, (all.size() - in.offset()) / min_bytes_per_thread));
+    // Counting frames first sizes the motion exactly: no growth, no over-allocation.
+    RecordCount split = split_records(all, in.offset(), in.line(), parts, is_frame_number_line);
+    if (split.records == 0) {
+      in.skip_space();
+      if (in.at_end()) in.fail("no frames (expected a frame number)");
+      in.fail("expected a frame number, found '" + std::string(in.peek_word()) + "'");
+    }
+
+    plan_translations();
+    Clip clip;
+    clip.skeleton = joints_;
+    clip.motion = Motion(split.records, joints_.size(), frame_rate_, translated_);
+    std::vector<std::exception_ptr> errors(split.chunks.size());
+    std::vector<long long> first_numbers(split.chunks.size());
+    auto run = [&](std::size_t c) {
+      try {
+        const TextChunk& chunk = split.chunks[c];
+        TextScanner part(all.substr(chunk.begin, chunk.end - chunk.begin), source_.name(), chunk.first_line);
+        int end_frame = c + 1 < split.chunks.size() ? split.chunks[c + 1].first_record : split.records;
+        first_numbers[c] = frames(part, clip.motion, chunk.begin, chunk.first_record, end_frame);
+      } catch (...) {
+        errors[c] = std::current_exception();
+      }
+    };
+    std::vector<std::thread> workers;
+    for (std::size_t c = 1; c < split.chunks.size(); ++c) workers.emplace_back(run, c);
+    run(0);
+    for (auto& w : workers) w.join();
+    for (auto& e : errors)
+      if (e) std::rethrow_exception(e);
+    for (std::size_t c = 1; c < split.chunks.size(); ++c) {
+      long long expected = first_numbers[c - 1] + (split.chunks[c].first_record - split.chunks[c - 1].first_record);
+      if (first_numbers[c] != expected)
+        throw Error(ErrorCode::bad_input, "frame number " + std::to_string(first_numbers[c]) + " where " + std::to_string(expected) + " was expected",
+                    SourceLocation{source_.name(), split.chunks[c].first_line, 0});
+    }
+
+    clip.metadata.name = std::filesystem::path(source_.name()).stem().string();
+    clip.metadata.metres_per_unit = metres_per_unit(asf_);
+    clip.metadata.unit_name = asf_.length_multiplier == 0.45 ? "cmu" : "(1/" + std::to_string(asf_.length_multiplier) + ") in";
+    clip.metadata.up = UpAxis::y;
+    clip.metadata.properties.push_back({"skeleton", asf_.file});
+    return clip;
+  }
+
+ private:
+  void header(TextScanner& in) {
+    degrees_ = asf_.degrees;
+    for (;;) {
+      in.skip_space();
+      if (in.at_end()) in.fail(source_.bytes().empty() ? "empty file (expected AMC motion)" : "no frames (expected a frame number)");
+      const char c = in.peek();
+      if (c == '#') {
+        in.next_line();
+      } else if (c == ':') {
+        const char* at = in.position();
+        std::string_view keyword = in.word_in_line();
+        if (keyword == ":DEGREES") degrees_ = true;
+        else if (keyword == ":RADIANS") degrees_ = false;
+        else if (keyword != ":FULLY-SPECIFIED")
+          diagnostics_.warning(in.location_at(at).to_string() + ": unknown keyword " + std::string(keyword) + " ignored");
+        in.next_line();
+      } else {
+        return;
+      }
+    }
+  }
+
+  // Which joints get a translation track: the root for its T channels, a bone for its
+  // tx/ty/tz dofs, and the children of a bone with an `l` dof (the bone's end moves).
+  void plan_translations() {
+    std::vector<bool> moves(static_cast<std::size_t>(joints_.size()), false);
+    for (int j = 0; j < joints_.size(); ++j) {
+      for (Channel c : joints_[j].channels) {
+        if (is_translation(c)) moves[static_cast<std::size_t>(j)] = true;
+        if (c == Channel::length)
+          for (int k : joints_.children(j)) moves[static_cast<std::size_t>(k)] = true;
+      }
+    }
+    for (int j = 0; j < joints_.size(); ++j)
+      if (moves[static_cast<std::size_t>(j)]) translated_.push_back(j);
+  }
+
+  // Parses frames [first_frame, end_frame) of one chunk; returns the first frame's number.
+  long long frames(TextScanner& in, Motion& motion, std::size_t base, int first_frame, int end_frame) {
+    const auto joint_count = static_cast<std::size_t>(joints_.size());
+    std::vector<double> values(joint_count * 7, 0.0);
+    std::vector<int> seen(joint_count, -1);  // frame in which each joint was last given
+    std::vector<int> order;                  // bone order of the previous frame, to guess the next name
+    order.reserve(joint_count);
+    long long first_number = 0, previous_number = 0;
+    constexpr std::size_t release_every = std::size_t{4} << 20;
+    std::size_t released = 0;
+    for (int f = first_frame; f < end_frame; ++f) {
+      in.skip_space();
+      const char* at = in.position();
+      long long number = in.integer_in_line("frame number");
+      if (f == first_frame) first_number = number;
+      else if (number != previous_number + 1)
+        in.fail_at(at, "frame number " + std::to_string(number) + " follows " + std::to_string(previous_number));
+      previous_number = number;
+      in.expect_line_end("the frame number");
+      std::fill(values.begin(), values.end(), 0.0);
+      std::size_t guess = 0;
+      std::vector<int> this_order;
+      this_order.reserve(order.size());
+      for (;;) {
+        in.skip_space();
+        if (in.at_end()) break;
+        // Only a line holding nothing but an integer starts the next frame.
+        if (std::isdigit(static_cast<unsigned char>(in.peek())) && is_frame_number_line(in.line_ahead())) break;
+        const char* name_at = in.position();
+        std::string_view name = in.word_in_line();
+        int j = -1;
+        if (guess < order.size() && joints_[order[guess]].name == name) j = order[guess];
+        else {
+          auto it = index_.find(name);
+          if (it == index_.end()) in.fail_at(name_at, "unknown bone '" + std::string(name) + "' (not in " + asf_.file + ")");
+          j = it->second;
+        }
+        ++guess;
+        const auto u = static_cast<std::size_t>(j);
+        if (seen[u] == f) in.fail_at(name_at, "bone '" + std::string(name) + "' given twice in frame " + std::to_string(number));
+        seen[u] = f;
+        this_order.push_back(j);
+        const Joint& joint = joints_[j];
+        const std::size_t n = joint.channels.size();
+        for (std::size_t c = 0; c < n; ++c) {
+          if (!in.next_number_in_row(values[u * 7 + c], "dof value"))
+            in.fail("bone '" + joint.name + "' has " + std::to_string(c) + " value" + (c == 1 ? "" : "s") + ", its dof list (" +
+                    dof_list(joint) + ") needs " + std::to_string(n));
+        }
+        if (!in.at_line_end())
+          in.fail("bone '" + joint.name + "' has more than the " + std::to_string(n) + " values of its dof list (" + dof_list(joint) + ")");
+        in.next_line();
+      }
+      order.swap(this_order);
+      store(motion, f, values);
+      if (in.offset() >= released + release_every) {
+        source_.release(base + released, base + in.offset());
+        released = in.offset();
+      }
+    }
+    return first_number;
+  }
+
+  // Turns one frame's dof values into rotations and translations.
+  void store(Motion& motion, int f, const std::vector<double>& values) {
+    std::span<Quat> rotations = motion.frame_rotations(f);
+    for (std::size_t t = 0; t < translated_.size(); ++t) motion.translation(f, static_cast<int>(t)) = joints_[translated_[t]].offset;
+    for (int j = 0; j < joints_.size(); ++j) {
+      const Joint& joint = joints_[j];
+      const auto u = static_cast<std::size_t>(j);
+      double angles[3];
+      std::size_t rotations_seen = 0;
+      Vec3 shift = Vec3::Zero();
+      bool shifted = false;
+      double length_change = 0;
+      for (std::size_t c = 0; c < joint.channels.size(); ++c) {
+        const double v = values[u * 7 + c];
+        const Channel ch = joint.channels[c];
+        if (is_rotation(ch)) angles[rotations_seen++] = degrees_ ? degrees_to_radians(v) : v;
+        else if (is_translation(ch)) {
+          shift[static_cast<int>(channel_axis(ch))] = v;
+          shifted = true;
+        } else {
+          length_change = v;
+        }
+      }
+      rotations[u] = channel_rotation(joint, std::span<const double>(angles, rotations_seen));
+      if (shifted) {
+        Vec3& t = motion.translation(f, motion.track_of(j));
+        if (joint.parent < 0) {
+          // Root translation is absolute, in the world frame.
+          for (Channel ch : joint.channels)
+            if (is_translation(ch)) t[static_cast<int>(channel_axis(ch))] = shift[static_cast<int>(channel_axis(ch))];
+        } else {
+          t += joint.channel_frame * shift;  // a bone moves along its own axes
+        }
+      }
+      if (length_change != 0) {
+        const Vec3& bone = asf_.bone_vector[u];
+        const double len = bone.norm();
+        if (len > 0)
+          for (int k : joints_.children(j)) motion.translation(f, motion.track_of(k)) += bone / len * length_change;
+      }
+    }
+  }
+
+  const InputSource& source_;
+  const Skeleton& asf_;
+  const mtk::Skeleton& joints_;
+  double frame_rate_;
+  Diagnostics& diagnostics_;
+  bool degrees_ = true;
+  std::unordered_map<std::string_view, int> index_;
+  std::vector<int> translated_;
+};
+
+}  // namespace
+
+Clip read_amc(const InputSource& source, const Skeleton& skeleton, double frame_rate, Diagnostics& diagnostics) {
+  return AmcParser(source, skeleton, frame_rate, diagnostics).parse(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+}
+
+}  // namespace mtk::asf_amc

@@ -1,0 +1,114 @@
+// Registers the AMC (motion) and ASF (skeleton) importers.
+#include "asf_amc.hpp"
+
+#include <mtk/plugin/registry.hpp>
+
+#include <algorithm>
+#include <filesystem>
+
+namespace mtk::asf_amc {
+namespace {
+
+namespace fs = std::filesystem;
+
+bool has_asf_extension(const fs::path& p) {
+  std::string ext = p.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".asf";
+}
+
+// --skeleton, else NN.asf beside NN_MM.amc (any prefix of the name up to an '_', longest
+// first, which also finds HDM05's HDM_bd.asf for HDM_bd_..._120.amc), else the only .asf
+// in the folder.
+fs::path find_skeleton(const InputSource& source, const std::string& given) {
+  if (!given.empty()) return given;
+  if (!source.path())
+    throw Error(ErrorCode::usage, "an AMC file needs its ASF skeleton: pass --skeleton FILE.asf", SourceLocation{source.name(), 0, 0});
+  const fs::path amc = *source.path();
+  const fs::path dir = amc.parent_path().empty() ? fs::path(".") : amc.parent_path();
+  std::vector<fs::path> candidates;
+  std::error_code ec;
+  for (const auto& item : fs::directory_iterator(dir, ec))
+    if (item.is_regular_file(ec) && has_asf_extension(item.path())) candidates.push_back(item.path());
+  std::sort(candidates.begin(), candidates.end());
+  std::string stem = amc.stem().string();
+  for (std::size_t cut = stem.rfind('_'); cut != std::string::npos && cut > 0; cut = stem.rfind('_', cut - 1)) {
+    std::string prefix = stem.substr(0, cut);
+    for (const auto& c : candidates)
+      if (c.stem().string() == prefix) return c;
+    if (cut == 0) break;
+  }
+  if (candidates.size() == 1) return candidates.front();
+  std::string why = candidates.empty() ? "no .asf file in " + dir.string()
+                                       : std::to_string(candidates.size()) + " .asf files in " + dir.string() + " and none named after it";
+  throw Error(ErrorCode::usage, "cannot find the ASF skeleton for this AMC (" + why + "); pass --skeleton FILE.asf",
+              SourceLocation{source.name(), 0, 0});
+}
+
+class AmcImporter final : public Importer {
+ public:
+  AmcImporter()
+      : Importer(PluginInfo{
+            "amc",
+            "Acclaim AMC motion (CMU, HDM05) with its ASF skeleton",
+            {"amc"},
+            {
+                {"skeleton", OptionType::path, "", "ASF skeleton file (default: NN.asf beside NN_MM.amc, or the only .asf there)"},
+                {"fps", OptionType::string, "auto",
+                 "frame rate; auto is 120, or 60 for the CMU trials CMU lists at 60 fps (subjects 33, 34, 42, 60-62, 74, 75, 77, "
+                 "79, 80, 87-89, trial 136_19)"},
+            }}) {}
+
+  bool can_read(std::string_view head) const override {
+    return head.find(":FULLY-SPECIFIED") != std::string_view::npos || head.find("#!OML:ASF") != std::string_view::npos;
+  }
+
+  Clip read(const ImportContext& context) const override {
+    const InputSource& source = context.source;
+    std::string skeleton_option = context.options.has("skeleton") ? context.options.get("skeleton") : std::string();
+    fs::path skeleton_path = find_skeleton(source, skeleton_option);
+    InputSource asf_source = InputSource::from_file(skeleton_path);
+    Skeleton skeleton = read_asf(asf_source, context.diagnostics);
+
+    double fps = 0;
+    const std::string& fps_text = context.options.get("fps");
+    if (fps_text == "auto") {
+      fps = cmu_frame_rate(fs::path(source.name()).filename().string());
+      if (fps == 60) context.diagnostics.warning(source.name() + ": CMU lists this trial at 60 fps; using 60 (override with --opt fps=...)");
+      if (fps == 0) fps = 120;
+    } else {
+      Options probe;
+      probe.set("fps", fps_text);
+      fps = probe.get_number("fps");
+      if (!(fps > 0)) throw Error(ErrorCode::usage, "fps must be positive, got " + fps_text);
+    }
+    return read_amc(source, skeleton, fps, context.diagnostics);
+  }
+};
+
+class AsfImporter final : public Importer {
+ public:
+  AsfImporter() : Importer(make_info()) {}
+
+  static PluginInfo make_info() {
+    PluginInfo info{"asf", "Acclaim ASF skeleton (no motion: the rest pose)", {"asf"}, {}};
+    info.has_motion = false;
+    return info;
+  }
+
+  bool can_read(std::string_view head) const override {
+    return head.find(":bonedata") != std::string_view::npos || head.find(":hierarchy") != std::string_view::npos;
+  }
+
+  Clip read(const ImportContext& context) const override {
+    return skeleton_clip(read_asf(context.source, context.diagnostics));
+  }
+};
+
+}  // namespace
+}  // namespace mtk::asf_amc
+
+MTK_PLUGIN(asf_amc, "1.0.0") {
+  registry.add(std::make_shared<mtk::asf_amc::AmcImporter>());
+  registry.add(std::make_shared<mtk::asf_amc::AsfImporter>());
+}

@@ -1,0 +1,1 @@
+mtk_add_plugin(csv SOURCES csv_exporter.cpp)

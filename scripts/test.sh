@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Builds mtk with its tests and runs the whole suite (CTest). The corpus tests use
+# ../shared/data when it exists and say they skipped when it does not.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/build.sh -DMTK_BUILD_TESTS=ON
+ctest --test-dir build --output-on-failure -j "$(nproc)"

@@ -1,0 +1,128 @@
+#include "test_support.hpp"
+
+namespace mtk {
+namespace {
+
+using test::run_mtk;
+using test::sample;
+using test::temp_dir;
+namespace fs = std::filesystem;
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+TEST(Cli, ConvertsTheCmuSampleAndDescribesTheResult) {
+  fs::path out = temp_dir() / "out.bvh";
+  auto r = run_mtk({"convert", sample("01_01.amc").string(), out.string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  auto info = run_mtk({"info", out.string()});
+  ASSERT_EQ(info.status, 0) << info.err;
+  EXPECT_TRUE(contains(info.out, "frames:      2751")) << info.out;
+  EXPECT_TRUE(contains(info.out, "frame rate:  120 fps"));
+  EXPECT_TRUE(contains(info.out, "joints:      31"));
+  EXPECT_TRUE(contains(info.out, "bounds:"));
+}
+
+TEST(Cli, InfoJsonIsOneObject) {
+  auto r = run_mtk({"info", "--json", sample("07_01.amc").string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out.front(), '{');
+  EXPECT_TRUE(contains(r.out, "\"frames\":316"));
+  EXPECT_TRUE(contains(r.out, "\"format\":\"amc\""));
+}
+
+TEST(Cli, BadInputExitsTwoNamingTheFileAndWritesNothing) {
+  fs::path dir = temp_dir();
+  test::write_file(dir / "broken.bvh", "HIERARCHY\nROOT a\n{\n  OFFSET 0 0 x\n");
+  test::write_file(dir / "existing.csv", "keep me");
+  auto r = run_mtk({"convert", (dir / "broken.bvh").string(), (dir / "existing.csv").string()});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "broken.bvh:4:14: expected OFFSET value (a number), found 'x' [bvh]")) << r.err;
+  EXPECT_EQ(test::read_file(dir / "existing.csv"), "keep me");
+  auto listing = fs::directory_iterator(dir);
+  EXPECT_EQ(std::distance(listing, fs::directory_iterator()), 2) << "a temporary file was left behind";
+  auto missing = run_mtk({"info", (dir / "nope.bvh").string()});
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_TRUE(contains(missing.err, "nope.bvh: cannot open: No such file or directory"));
+}
+
+TEST(Cli, UsageErrorsExitOne) {
+  fs::path out = temp_dir() / "x.bvh";
+  auto no_args = run_mtk({"convert"});
+  EXPECT_EQ(no_args.status, 1);
+  auto bad_to = run_mtk({"convert", sample("09_06.bvh").string(), out.string(), "--to", "fbx"});
+  EXPECT_EQ(bad_to.status, 1);
+  EXPECT_TRUE(contains(bad_to.err, "no exporter named 'fbx'")) << bad_to.err;
+  auto bad_opt = run_mtk({"convert", sample("09_06.bvh").string(), out.string(), "--opt", "precison=3"});
+  EXPECT_EQ(bad_opt.status, 1);
+  EXPECT_TRUE(contains(bad_opt.err, "no plugin here takes option 'precison'")) << bad_opt.err;
+  auto bad_value = run_mtk({"convert", sample("09_06.bvh").string(), out.string(), "--opt", "precision=many"});
+  EXPECT_EQ(bad_value.status, 1);
+  auto skeleton_for_bvh = run_mtk({"convert", sample("09_06.bvh").string(), out.string(), "--skeleton", sample("07.asf").string()});
+  EXPECT_EQ(skeleton_for_bvh.status, 1);
+  EXPECT_TRUE(contains(skeleton_for_bvh.err, "--skeleton applies to formats with a separate skeleton file"));
+  auto unknown_ext = run_mtk({"convert", sample("09_06.bvh").string(), (temp_dir() / "x.xyz").string()});
+  EXPECT_EQ(unknown_ext.status, 1);
+  EXPECT_TRUE(contains(unknown_ext.err, "no exporter for extension .xyz"));
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, OptionsReachTheRightPlugin) {
+  fs::path dir = temp_dir();
+  auto r = run_mtk({"convert", sample("09_06.bvh").string(), (dir / "a.bvh").string(), "--opt", "precision=2", "--opt", "in.unit=cm"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::string text = test::read_file(dir / "a.bvh");
+  EXPECT_TRUE(contains(text, "OFFSET 0.00 20.69 -0.73")) << text.substr(0, 300);
+  auto explicit_skeleton = run_mtk({"convert", sample("07_01.amc").string(), (dir / "b.csv").string(), "--skeleton", sample("07.asf").string()});
+  EXPECT_EQ(explicit_skeleton.status, 0) << explicit_skeleton.err;
+  EXPECT_TRUE(fs::exists(dir / "b_hierarchy.csv"));
+}
+
+TEST(Cli, FolderConversionGoesOnPastFailuresAndSummarises) {
+  fs::path in = temp_dir(), out = temp_dir() / "converted";
+  fs::create_directories(in / "walks");
+  fs::copy_file(sample("07.asf"), in / "walks" / "07.asf");
+  fs::copy_file(sample("07_01.amc"), in / "walks" / "07_01.amc");
+  fs::copy_file(sample("09_06.bvh"), in / "09_06.bvh");
+  test::write_file(in / "bad.bvh", "HIERARCHY\nROOT a\n");
+  auto r = run_mtk({"convert", in.string(), out.string(), "--to", "bvh", "-j", "2"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "converted 2 of 3 files")) << r.err;
+  EXPECT_TRUE(contains(r.err, "bad.bvh:3:1: file ends inside the HIERARCHY section (expected '{')")) << r.err;
+  EXPECT_TRUE(fs::exists(out / "walks" / "07_01.bvh"));
+  EXPECT_TRUE(fs::exists(out / "09_06.bvh"));
+  EXPECT_FALSE(fs::exists(out / "bad.bvh"));
+  EXPECT_FALSE(fs::exists(out / "walks" / "07.bvh")) << "skeleton files are not motion";
+  auto needs_to = run_mtk({"convert", in.string(), out.string()});
+  EXPECT_EQ(needs_to.status, 1);
+}
+
+TEST(Cli, PluginsListsBuiltinsAndOutsidePluginsAndRefusals) {
+  auto r = run_mtk({"plugins"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* name : {"  bvh  [.bvh]", "  amc  [.amc]", "  asf  [.asf]", "  csv  [.csv]", "from built-in", "--opt precision=<int> (default 6)"})
+    EXPECT_TRUE(contains(r.out, name)) << name;
+  auto with = run_mtk({"plugins"}, std::string("MTK_PLUGIN_PATH=") + MTK_TEST_PLUGIN_DIR);
+  ASSERT_EQ(with.status, 0) << with.err;
+  EXPECT_TRUE(contains(with.out, "joint-list  [.joints]"));
+  EXPECT_TRUE(contains(with.out, "good_plugin.so (good 2.3.4)"));
+  EXPECT_TRUE(contains(with.out, "refused:"));
+  EXPECT_TRUE(contains(with.out, "wrong_abi_plugin.so: plugin ABI version 42, this mtk needs 1"));
+  EXPECT_TRUE(contains(with.err, "plugin refused:"));
+  // The outside exporter works end to end, and the built-ins are untouched.
+  fs::path out = temp_dir() / "names.joints";
+  auto used = run_mtk({"--plugin-path", MTK_TEST_PLUGIN_DIR, "convert", sample("09_06.bvh").string(), out.string()});
+  ASSERT_EQ(used.status, 0) << used.err;
+  EXPECT_EQ(test::read_file(out).substr(0, 12), "hip\nabdomen\n");
+}
+
+TEST(Cli, BenchImportPrintsOneJsonLine) {
+  auto r = run_mtk({"bench", "import", sample("09_06.bvh").string(), "--repeat", "1"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* key : {"\"bytes\":189583", "\"frames\":142", "\"mb_per_s\":", "\"frames_per_s\":", "\"peak_memory_bytes\":",
+                          "\"assimp\":{\"seconds\":", "\"from_chars_scan\":"})
+    EXPECT_TRUE(contains(r.out, key)) << key << " in " << r.out;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1);
+}
+
+}  // namespace
+}  // namespace mtk

@@ -1,0 +1,81 @@
+#include <mtk/error.hpp>
+#include <mtk/io.hpp>
+
+#include "test_support.hpp"
+
+namespace mtk {
+namespace {
+
+using test::read_file;
+using test::temp_dir;
+using test::write_file;
+
+TEST(FileOutputSink, NothingAppearsUntilCommit) {
+  auto dir = temp_dir();
+  auto path = dir / "out.txt";
+  {
+    FileOutputSink sink(path);
+    sink.stream() << "half written";
+    EXPECT_FALSE(std::filesystem::exists(path));
+  }  // destroyed without commit: a failed export
+  EXPECT_FALSE(std::filesystem::exists(path));
+  EXPECT_TRUE(std::filesystem::is_empty(dir)) << "temporary file left behind";
+}
+
+TEST(FileOutputSink, AnExistingFileSurvivesAFailedWrite) {
+  auto path = temp_dir() / "keep.txt";
+  write_file(path, "precious");
+  {
+    FileOutputSink sink(path);
+    sink.stream() << "garbage";
+  }
+  EXPECT_EQ(read_file(path), "precious");
+}
+
+TEST(FileOutputSink, CommitWritesMainAndSiblingTogether) {
+  auto dir = temp_dir();
+  FileOutputSink sink(dir / "a.csv");
+  sink.stream() << "main";
+  sink.sibling(dir / "a_hierarchy.csv") << "side";
+  sink.commit();
+  EXPECT_EQ(read_file(dir / "a.csv"), "main");
+  EXPECT_EQ(read_file(dir / "a_hierarchy.csv"), "side");
+}
+
+TEST(FileOutputSink, MissingFolderNamesTheFile) {
+  auto path = temp_dir() / "no" / "such" / "dir" / "x.bvh";
+  Error e = test::error_of([&] {
+    FileOutputSink sink(path);
+    sink.stream() << "x";
+  });
+  EXPECT_EQ(e.code(), ErrorCode::io);
+  EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos);
+}
+
+TEST(InputSource, MissingFileIsAnIoErrorNamingIt) {
+  Error e = test::error_of([] { InputSource::from_file("/definitely/not/here.bvh"); });
+  EXPECT_EQ(e.code(), ErrorCode::io);
+  EXPECT_EQ(std::string(e.what()), "/definitely/not/here.bvh: cannot open: No such file or directory");
+}
+
+TEST(InputSource, DirectoryIsRefused) {
+  Error e = test::error_of([] { InputSource::from_file(temp_dir()); });
+  EXPECT_NE(e.message().find("is a directory"), std::string::npos);
+}
+
+TEST(InputSource, FileMemoryAndEmptyFileReadTheSame) {
+  auto path = temp_dir() / "x.BVH";
+  write_file(path, "HIERARCHY\n");
+  InputSource file = InputSource::from_file(path);
+  EXPECT_EQ(file.bytes(), "HIERARCHY\n");
+  EXPECT_EQ(file.extension(), "bvh");
+  file.release(0, 1 << 20);  // a hint only; the bytes stay readable
+  EXPECT_EQ(file.bytes(), "HIERARCHY\n");
+  auto empty = temp_dir() / "empty.bvh";
+  write_file(empty, "");
+  EXPECT_TRUE(InputSource::from_file(empty).bytes().empty());
+  EXPECT_EQ(InputSource::from_memory("abc", "m.amc").extension(), "amc");
+}
+
+}  // namespace
+}  // namespace mtk

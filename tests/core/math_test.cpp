@@ -1,0 +1,104 @@
+#include <mtk/math.hpp>
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace mtk {
+namespace {
+
+const std::vector<std::vector<Axis>> all_orders = {
+    {Axis::x, Axis::y, Axis::z}, {Axis::x, Axis::z, Axis::y}, {Axis::y, Axis::x, Axis::z},
+    {Axis::y, Axis::z, Axis::x}, {Axis::z, Axis::x, Axis::y}, {Axis::z, Axis::y, Axis::x},
+};
+
+Eigen::Vector3d unit(Axis a) { return Eigen::Vector3d::Unit(static_cast<int>(a)); }
+
+TEST(Math, AxisRotationMatchesAngleAxis) {
+  for (Axis a : {Axis::x, Axis::y, Axis::z})
+    for (double angle : {-3.0, -0.5, 0.0, 0.7, 2.9}) {
+      Quat expected(Eigen::AngleAxisd(angle, unit(a)));
+      EXPECT_LT(rotation_distance(axis_rotation(a, angle), expected), 1e-14);
+    }
+}
+
+TEST(Math, ComposeIsFirstAxisOutermost) {
+  // BVH "Zrotation Xrotation Yrotation" is Rz * Rx * Ry on column vectors.
+  double z = 0.3, x = -1.1, y = 2.0;
+  Axis axes[] = {Axis::z, Axis::x, Axis::y};
+  double angles[] = {z, x, y};
+  Mat3 expected = (Eigen::AngleAxisd(z, Vec3::UnitZ()) * Eigen::AngleAxisd(x, Vec3::UnitX()) * Eigen::AngleAxisd(y, Vec3::UnitY()))
+                      .toRotationMatrix();
+  EXPECT_TRUE(compose_rotation(axes, angles).toRotationMatrix().isApprox(expected, 1e-14));
+}
+
+TEST(Math, DecomposeInvertsComposeForEveryOrder) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> angle(-3.1, 3.1), middle(-1.5, 1.5);
+  for (const auto& order : all_orders) {
+    for (int trial = 0; trial < 200; ++trial) {
+      double in[3] = {angle(rng), middle(rng), angle(rng)};
+      Quat q = compose_rotation(order, in);
+      double out[3];
+      EXPECT_EQ(decompose_rotation(q, order, out), 0.0);
+      for (int a = 0; a < 3; ++a) EXPECT_NEAR(out[a], in[a], 1e-9);
+    }
+  }
+}
+
+TEST(Math, DecomposeHandlesGimbalLock) {
+  for (const auto& order : all_orders) {
+    for (double middle : {std::numbers::pi / 2, -std::numbers::pi / 2}) {
+      double in[3] = {0.4, middle, -0.3};
+      Quat q = compose_rotation(order, in);
+      double out[3];
+      decompose_rotation(q, order, out);
+      EXPECT_LT(rotation_distance(compose_rotation(order, out), q), 1e-7);
+    }
+  }
+}
+
+TEST(Math, DecomposeWithFewerAxesIsExactWhenRepresentable) {
+  Axis two[] = {Axis::z, Axis::x};
+  double in[] = {0.8, -0.4};
+  double out[2];
+  EXPECT_LT(decompose_rotation(compose_rotation(two, in), two, out), 1e-12);
+  EXPECT_NEAR(out[0], 0.8, 1e-12);
+  EXPECT_NEAR(out[1], -0.4, 1e-12);
+
+  Axis one[] = {Axis::y};
+  double single[] = {1.3};
+  double got[1];
+  EXPECT_LT(decompose_rotation(compose_rotation(one, single), one, got), 1e-12);
+  EXPECT_NEAR(got[0], 1.3, 1e-12);
+}
+
+TEST(Math, DecomposeReportsWhatFewerAxesCannotHold) {
+  Axis one[] = {Axis::x};
+  double out[1];
+  double residual = decompose_rotation(axis_rotation(Axis::y, 0.5), one, out);
+  EXPECT_NEAR(residual, 0.5, 1e-9);
+}
+
+TEST(Math, NearPicksTheContinuousSolution) {
+  // Frame after frame, a rotation passing 180 degrees must not jump by 360.
+  Axis order[] = {Axis::z, Axis::y, Axis::x};
+  double previous[3] = {3.1, 0.2, 0.1};
+  double next_in[3] = {3.2, 0.2, 0.1};  // beyond pi
+  double out[3];
+  decompose_rotation(compose_rotation(order, next_in), order, out, previous);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(out[a], next_in[a], 1e-9);
+}
+
+TEST(Math, MultiplyAxisRotationMatchesQuaternionProduct) {
+  Quat q = Quat(0.3, -0.2, 0.9, 0.1).normalized();
+  for (Axis a : {Axis::x, Axis::y, Axis::z}) {
+    Quat expected = q * axis_rotation(a, 0.77);
+    Quat got = q;
+    multiply_axis_rotation(got, a, 0.77);
+    EXPECT_LT((got.coeffs() - expected.coeffs()).norm(), 1e-15);
+  }
+}
+
+}  // namespace
+}  // namespace mtk

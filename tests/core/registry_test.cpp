@@ -1,0 +1,116 @@
+#include <mtk/plugin/builtins.hpp>
+#include <mtk/plugin/registry.hpp>
+
+#include "test_support.hpp"
+
+#include <stdexcept>
+
+namespace mtk {
+namespace {
+
+const std::filesystem::path plugin_dir = MTK_TEST_PLUGIN_DIR;
+
+class Thrower final : public Importer {
+ public:
+  Thrower() : Importer(PluginInfo{"thrower", "throws std::runtime_error", {"thr"}, {}}) {}
+  Clip read(const ImportContext&) const override { throw std::runtime_error("boom"); }
+};
+
+class Sniffer final : public Importer {
+ public:
+  Sniffer() : Importer(PluginInfo{"sniffer", "recognises MAGIC", {"snf"}, {}}) {}
+  bool can_read(std::string_view head) const override { return head.substr(0, 5) == "MAGIC"; }
+  Clip read(const ImportContext&) const override {
+    Clip c;
+    c.skeleton.joints = {Joint{"root"}};
+    c.motion = Motion(1, 1, 30, {});
+    return c;
+  }
+};
+
+const MtkPluginEntry& local_entry() {
+  static const MtkPluginEntry entry{MTK_PLUGIN_ABI_VERSION, "local", "1.0", [](Registry& r) {
+                                      r.add(std::make_shared<Thrower>());
+                                      r.add(std::make_shared<Sniffer>());
+                                    }};
+  return entry;
+}
+
+TEST(Registry, PluginExceptionsBecomeErrorsNamingPluginAndFile) {
+  Registry r;
+  r.add_entry(local_entry(), "test");
+  InputSource src = InputSource::from_memory("x", "walk.thr");
+  CollectedDiagnostics d;
+  Error e = test::error_of([&] { r.read(r.importer_for(src), src, {}, d); });
+  EXPECT_EQ(e.code(), ErrorCode::plugin);
+  EXPECT_EQ(std::string(e.what()), "walk.thr: plugin failed: boom [thrower]");
+}
+
+TEST(Registry, LookupByNameThenExtensionThenContent) {
+  Registry r;
+  r.add_entry(local_entry(), "test");
+  EXPECT_EQ(r.importer_for(InputSource::from_memory("", "a.THR")).info().name, "thrower");
+  EXPECT_EQ(r.importer_for(InputSource::from_memory("MAGIC...", "a.dat")).info().name, "sniffer");
+  EXPECT_EQ(r.importer_for(InputSource::from_memory("", "a.thr"), "sniffer").info().name, "sniffer");
+  Error e = test::error_of([&] { r.importer_for(InputSource::from_memory("???", "a.dat")); });
+  EXPECT_EQ(e.code(), ErrorCode::usage);
+  EXPECT_NE(e.message().find("name it with --from"), std::string::npos);
+  EXPECT_NE(e.message().find("thrower, sniffer"), std::string::npos);
+  Error unknown = test::error_of([&] { r.importer_for(InputSource::from_memory("", "a.thr"), "fbx"); });
+  EXPECT_EQ(unknown.message(), "no importer named 'fbx' (known: thrower, sniffer)");
+}
+
+TEST(Registry, WrongAbiVersionIsRefused) {
+  Registry r;
+  MtkPluginEntry entry = local_entry();
+  entry.abi_version = 99;
+  Error e = test::error_of([&] { r.add_entry(entry, "test"); });
+  EXPECT_EQ(e.code(), ErrorCode::plugin);
+  EXPECT_NE(e.message().find("ABI version 99"), std::string::npos);
+  EXPECT_TRUE(r.plugins().empty());
+}
+
+TEST(Registry, NameClashRefusesTheWholeLibrary) {
+  Registry r;
+  r.add_entry(local_entry(), "first");
+  EXPECT_THROW(r.add_entry(local_entry(), "second"), Error);
+  EXPECT_EQ(r.plugins().size(), 2u);
+  EXPECT_EQ(r.plugins()[0].origin, "first");
+}
+
+TEST(Registry, AddOutsideRegistrationIsAnInternalError) {
+  Registry r;
+  EXPECT_THROW(r.add(std::make_shared<Thrower>()), Error);
+}
+
+TEST(Registry, LoadsAGoodModuleAndRefusesBadOnesByName) {
+  Registry r;
+  auto failures = r.load(plugin_dir);
+  ASSERT_NE(r.find(PluginKind::exporter, "joint-list"), nullptr);
+  const PluginRecord* good = r.find(PluginKind::exporter, "joint-list");
+  EXPECT_EQ(good->version, "2.3.4");
+  EXPECT_NE(good->origin.find("good_plugin.so"), std::string::npos);
+  auto reason_for = [&](const std::string& file) {
+    for (const auto& f : failures)
+      if (f.path.find(file) != std::string::npos) return f.reason;
+    return std::string("(not refused)");
+  };
+  EXPECT_NE(reason_for("wrong_abi_plugin.so").find("plugin ABI version 42, this mtk needs 1"), std::string::npos);
+  EXPECT_NE(reason_for("not_a_plugin.so").find("no mtk_plugin_entry() symbol"), std::string::npos);
+  EXPECT_NE(reason_for("garbage.so").find("cannot load"), std::string::npos);
+  EXPECT_NE(reason_for("throwing_plugin.so").find("cannot find my licence file"), std::string::npos);
+  EXPECT_EQ(r.find(PluginKind::exporter, "half-registered"), nullptr) << "a failed library must leave nothing behind";
+  // The clashing plugin is accepted here (no built-in bvh in this registry) ...
+  EXPECT_NE(r.find(PluginKind::importer, "bvh"), nullptr);
+  // ... and refused where the built-in exists.
+  Registry with_builtins;
+  register_builtin_plugins(with_builtins);
+  auto clash = with_builtins.load(plugin_dir / "clashing_plugin.so");
+  ASSERT_EQ(clash.size(), 1u);
+  EXPECT_EQ(clash[0].reason, "an importer named 'bvh' is already registered (from built-in)");
+  EXPECT_EQ(with_builtins.find(PluginKind::importer, "bvh")->origin, "built-in");
+  EXPECT_EQ(with_builtins.load(plugin_dir / "missing.so").at(0).reason, "no such file or directory");
+}
+
+}  // namespace
+}  // namespace mtk

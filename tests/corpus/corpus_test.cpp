@@ -1,0 +1,88 @@
+// Every file of the shared corpus (../shared/data), when it is present.
+#include <mtk/fk.hpp>
+
+#include "assimp_check.hpp"
+#include "test_support.hpp"
+
+namespace mtk {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<fs::path> corpus(const std::vector<std::string>& extensions) {
+  auto data = test::shared_data();
+  if (!data) return {};
+  return test::files_with_extension(*data, extensions);
+}
+
+#define SKIP_WITHOUT_CORPUS()                                              \
+  if (!test::shared_data()) GTEST_SKIP() << "../shared/data not present; corpus tests skipped"
+
+// Import, write BVH, read back: same frames, same world positions (1e-4 of the height);
+// and Assimp reads the written file to the same positions.
+TEST(Corpus, EveryBvhRoundTripsAndAssimpReadsTheResult) {
+  SKIP_WITHOUT_CORPUS();
+  auto files = corpus({"bvh"});
+  ASSERT_GT(files.size(), 100u);
+  int checked = 0;
+  for (const auto& file : files) {
+    SCOPED_TRACE(file.string());
+    Clip clip;
+    ASSERT_NO_THROW(clip = test::import_path(file)) << file;
+    fs::path out = test::temp_dir() / file.filename();
+    CollectedDiagnostics d;
+    test::registry().export_file(clip, out, "", {}, d);
+    Clip back = test::import_path(out);
+    ASSERT_EQ(back.motion.frame_count(), clip.motion.frame_count());
+    const double height = rest_height(clip.skeleton, clip.metadata.up);
+    WorldError e = world_position_error(clip, back);
+    EXPECT_LT(e.max, 1e-4 * height) << e.joint << " @ " << e.frame;
+    test::AssimpComparison a = test::compare_with_assimp(out, clip, 7);
+    EXPECT_TRUE(a.read) << a.error;
+    EXPECT_EQ(a.frames, clip.motion.frame_count());
+    EXPECT_LT(a.max_error, 1e-4 * height) << a.worst;
+    fs::remove(out);
+    ++checked;
+  }
+  std::cout << "[ corpus ] " << checked << " BVH files round-tripped and read by Assimp\n";
+}
+
+TEST(Corpus, EveryAmcWithItsSkeletonImportsAndConverts) {
+  SKIP_WITHOUT_CORPUS();
+  auto files = corpus({"amc"});
+  int imported = 0, without_skeleton = 0;
+  for (const auto& file : files) {
+    SCOPED_TRACE(file.string());
+    if (file.string().find("/_no_asf/") != std::string::npos) {
+      // No skeleton exists for these: the error must say how to give one.
+      Error e = test::error_of([&] { test::import_path(file); });
+      EXPECT_EQ(e.code(), ErrorCode::usage);
+      EXPECT_NE(e.message().find("--skeleton"), std::string::npos);
+      ++without_skeleton;
+      continue;
+    }
+    Clip clip;
+    ASSERT_NO_THROW(clip = test::import_path(file));
+    EXPECT_GT(clip.motion.frame_count(), 0);
+    std::string bvh = test::export_text(clip, "bvh");
+    Clip back = test::import_text(bvh, "back.bvh");
+    EXPECT_LT(world_position_error(clip, back).max, 1e-4 * rest_height(clip.skeleton, UpAxis::y));
+    ++imported;
+  }
+  EXPECT_GT(imported, 250);
+  EXPECT_EQ(without_skeleton, 6);
+  std::cout << "[ corpus ] " << imported << " AMC files imported and converted\n";
+}
+
+TEST(Corpus, EveryAsfSkeletonReads) {
+  SKIP_WITHOUT_CORPUS();
+  for (const auto& file : corpus({"asf"})) {
+    SCOPED_TRACE(file.string());
+    Clip clip;
+    ASSERT_NO_THROW(clip = test::import_path(file));
+    EXPECT_EQ(clip.skeleton.size(), 31);
+  }
+}
+
+}  // namespace
+}  // namespace mtk

@@ -1,0 +1,19 @@
+# Outside plugins the loader must accept or refuse. Built as modules like a third party would.
+set(dir "${CMAKE_CURRENT_BINARY_DIR}")
+function(mtk_test_plugin name)
+  add_library(${name} MODULE ${ARGN})
+  target_link_libraries(${name} PRIVATE mtk::core)
+  target_compile_definitions(${name} PRIVATE MTK_PLUGIN_AS_MODULE)
+  set_target_properties(${name} PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY "${dir}"
+    CXX_VISIBILITY_PRESET hidden)
+endfunction()
+mtk_test_plugin(good_plugin good_plugin.cpp)
+mtk_test_plugin(wrong_abi_plugin wrong_abi_plugin.cpp)
+mtk_test_plugin(throwing_plugin throwing_plugin.cpp)
+mtk_test_plugin(clashing_plugin clashing_plugin.cpp)
+# A shared library that is not an mtk plugin at all.
+add_library(not_a_plugin MODULE not_a_plugin.cpp)
+set_target_properties(not_a_plugin PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY "${dir}")
+add_custom_target(mtk_test_plugins DEPENDS good_plugin wrong_abi_plugin throwing_plugin clashing_plugin not_a_plugin)
+# A file with the .so extension that is not a library.
+file(WRITE "${dir}/garbage.so" "this is not an ELF file\n")

@@ -1,0 +1,96 @@
+#include "assimp_check.hpp"
+
+#include <mtk/fk.hpp>
+
+#include <assimp/Importer.hpp>
+#include <assimp/scene.h>
+
+#include <map>
+
+namespace mtk::test {
+
+namespace {
+
+Eigen::Matrix4d to_eigen(const aiMatrix4x4& m) {
+  Eigen::Matrix4d out;
+  out << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3, m.d4;
+  return out;
+}
+
+struct Walker {
+  std::map<std::string, const aiNodeAnim*> channels;
+  std::map<std::string, Eigen::Vector3d> world;
+  unsigned key = 0;
+
+  void visit(const aiNode* node, const Eigen::Matrix4d& parent) {
+    Eigen::Matrix4d local = to_eigen(node->mTransformation);
+    auto it = channels.find(node->mName.C_Str());
+    if (it != channels.end()) {
+      const aiNodeAnim* a = it->second;
+      Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+      if (a->mNumRotationKeys) {
+        const aiQuaternion& q = a->mRotationKeys[std::min(key, a->mNumRotationKeys - 1)].mValue;
+        m.block<3, 3>(0, 0) = Eigen::Quaterniond(q.w, q.x, q.y, q.z).toRotationMatrix();
+      } else {
+        m.block<3, 3>(0, 0) = local.block<3, 3>(0, 0);
+      }
+      if (a->mNumPositionKeys) {
+        const aiVector3D& p = a->mPositionKeys[std::min(key, a->mNumPositionKeys - 1)].mValue;
+        m.block<3, 1>(0, 3) = Eigen::Vector3d(p.x, p.y, p.z);
+      } else {
+        m.block<3, 1>(0, 3) = local.block<3, 1>(0, 3);
+      }
+      local = m;
+    }
+    Eigen::Matrix4d global = parent * local;
+    world[node->mName.C_Str()] = global.block<3, 1>(0, 3);
+    for (unsigned c = 0; c < node->mNumChildren; ++c) visit(node->mChildren[c], global);
+  }
+};
+
+}  // namespace
+
+AssimpComparison compare_with_assimp(const std::filesystem::path& file, const Clip& clip, int frame_step) {
+  AssimpComparison out;
+  Assimp::Importer importer;
+  const aiScene* scene = importer.ReadFile(file.string(), 0);
+  if (!scene) {
+    out.error = importer.GetErrorString();
+    return out;
+  }
+  out.read = true;
+  if (scene->mNumAnimations == 0) {
+    out.error = "no animation";
+    return out;
+  }
+  Walker walker;
+  const aiAnimation* anim = scene->mAnimations[0];
+  for (unsigned c = 0; c < anim->mNumChannels; ++c) {
+    walker.channels[anim->mChannels[c]->mNodeName.C_Str()] = anim->mChannels[c];
+    out.frames = std::max<int>(out.frames, static_cast<int>(anim->mChannels[c]->mNumRotationKeys));
+  }
+  const int frames = clip.motion.frame_count();
+  std::vector<Quat> rotations(static_cast<std::size_t>(clip.skeleton.size()));
+  std::vector<Vec3> positions(rotations.size());
+  for (int f = 0; f < frames; f += std::max(1, frame_step)) {
+    walker.key = static_cast<unsigned>(f);
+    walker.world.clear();
+    walker.visit(scene->mRootNode, Eigen::Matrix4d::Identity());
+    world_pose(clip.skeleton, clip.motion, f, rotations, positions);
+    int compared = 0;
+    for (int j = 0; j < clip.skeleton.size(); ++j) {
+      auto it = walker.world.find(clip.skeleton[j].name);
+      if (it == walker.world.end()) continue;
+      ++compared;
+      double d = (it->second - positions[static_cast<std::size_t>(j)]).norm();
+      if (d > out.max_error) {
+        out.max_error = d;
+        out.worst = clip.skeleton[j].name + " @ frame " + std::to_string(f);
+      }
+    }
+    out.joints_compared = compared;
+  }
+  return out;
+}
+
+}  // namespace mtk::test

@@ -1,0 +1,128 @@
+#include "test_support.hpp"
+
+#include <mtk/plugin/builtins.hpp>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace mtk::test {
+
+fs::path sample(const std::string& name) { return fs::path(MTK_SOURCE_DIR) / "examples" / "data" / name; }
+
+std::optional<fs::path> shared_data() {
+  fs::path p(MTK_SHARED_DATA);
+  std::error_code ec;
+  if (fs::is_directory(p, ec)) return fs::canonical(p);
+  return std::nullopt;
+}
+
+const Registry& registry() {
+  static Registry* r = [] {
+    auto* reg = new Registry();
+    register_builtin_plugins(*reg);
+    return reg;
+  }();
+  return *r;
+}
+
+Clip import_text(const std::string& text, const std::string& name, const OptionValues& options, std::vector<std::string>* warnings) {
+  InputSource source = InputSource::from_memory(text, name);
+  CollectedDiagnostics diagnostics;
+  Clip clip = registry().read(registry().importer_for(source), source, options, diagnostics);
+  if (warnings) *warnings = diagnostics.warnings;
+  return clip;
+}
+
+Clip import_path(const fs::path& path, const OptionValues& options, std::vector<std::string>* warnings) {
+  CollectedDiagnostics diagnostics;
+  Clip clip = registry().import_file(path, "", options, diagnostics);
+  if (warnings) *warnings = diagnostics.warnings;
+  return clip;
+}
+
+std::string export_text(const Clip& clip, const std::string& exporter, const OptionValues& options, std::vector<std::string>* warnings) {
+  MemoryOutputSink sink("out." + exporter);
+  CollectedDiagnostics diagnostics;
+  registry().write(registry().exporter_for("", exporter), clip, sink, options, diagnostics);
+  if (warnings) *warnings = diagnostics.warnings;
+  return sink.text();
+}
+
+Error error_of(const std::function<void()>& body) {
+  try {
+    body();
+  } catch (const Error& e) {
+    return e;
+  }
+  ADD_FAILURE() << "expected an mtk::Error, none was thrown";
+  return Error(ErrorCode::internal, "no error thrown");
+}
+
+namespace {
+std::string quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+}  // namespace
+
+RunResult run_mtk(const std::vector<std::string>& args, const std::string& environment) {
+  fs::path dir = temp_dir();
+  fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
+  std::string command = environment + (environment.empty() ? "" : " ") + quote(MTK_BINARY);
+  for (const auto& a : args) command += " " + quote(a);
+  command += " >" + quote(out.string()) + " 2>" + quote(err.string()) + " </dev/null";
+  int raw = std::system(command.c_str());
+  RunResult r;
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
+  r.out = read_file(out);
+  r.err = read_file(err);
+  return r;
+}
+
+fs::path temp_dir() {
+  static int counter = 0;
+  static fs::path root = [] {
+    fs::path r = fs::temp_directory_path() / ("mtk-tests-" + std::to_string(::getpid()));
+    fs::create_directories(r);
+    std::atexit([] {
+      std::error_code ec;
+      fs::remove_all(fs::temp_directory_path() / ("mtk-tests-" + std::to_string(::getpid())), ec);
+    });
+    return r;
+  }();
+  fs::path dir = root / std::to_string(counter++);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string read_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write_file(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+std::vector<fs::path> files_with_extension(const fs::path& root, const std::vector<std::string>& extensions) {
+  std::vector<fs::path> out;
+  for (const auto& item : fs::recursive_directory_iterator(root)) {
+    if (!item.is_regular_file()) continue;
+    std::string ext = item.path().extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (!ext.empty()) ext.erase(0, 1);
+    if (std::find(extensions.begin(), extensions.end(), ext) != extensions.end()) out.push_back(item.path());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace mtk::test

@@ -1,0 +1,49 @@
+#pragma once
+// Helpers shared by the tests: the built-in registry, in-memory import/export, running the
+// mtk binary, data paths, temporary folders.
+
+#include <mtk/plugin/registry.hpp>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace mtk::test {
+
+namespace fs = std::filesystem;
+
+fs::path sample(const std::string& name);         // examples/data/<name>
+std::optional<fs::path> shared_data();            // ../shared/data if it exists
+const Registry& registry();                       // all built-in plugins
+
+Clip import_text(const std::string& text, const std::string& name, const OptionValues& options = {},
+                 std::vector<std::string>* warnings = nullptr);
+Clip import_path(const fs::path& path, const OptionValues& options = {}, std::vector<std::string>* warnings = nullptr);
+std::string export_text(const Clip& clip, const std::string& exporter, const OptionValues& options = {},
+                        std::vector<std::string>* warnings = nullptr);
+
+// Runs `body` and returns the mtk::Error it throws; fails the test if it throws nothing.
+Error error_of(const std::function<void()>& body);
+
+struct RunResult {
+  int status = -1;
+  std::string out;
+  std::string err;
+};
+// Runs the mtk binary with these arguments (shell-quoted) and extra environment assignments.
+RunResult run_mtk(const std::vector<std::string>& args, const std::string& environment = "");
+
+// A fresh empty folder for this test, removed at exit.
+fs::path temp_dir();
+
+std::string read_file(const fs::path& path);
+void write_file(const fs::path& path, const std::string& text);
+
+// Every regular file under `root` with one of these (lower-case) extensions, sorted.
+std::vector<fs::path> files_with_extension(const fs::path& root, const std::vector<std::string>& extensions);
+
+}  // namespace mtk::test
