@@ -1,10 +1,10 @@
 #include "asf_amc.hpp"
 
+#include <mtk/parallel.hpp>
 #include <mtk/text_chunks.hpp>
 #include <mtk/text_scanner.hpp>
 
 #include <algorithm>
-#include <exception>
 #include <filesystem>
 #include <thread>
 #include <unordered_map>
@@ -41,9 +41,7 @@ class AmcParser {
     TextScanner in(source_.bytes(), source_.name());
     header(in);
     const std::string_view all = source_.bytes();
-    constexpr std::size_t min_bytes_per_thread = std::size_t{256} << 10;
-    std::size_t parts = static_cast<std::size_t>(std::clamp(threads, 1, 8));
-    parts = std::min<std::size_t>(parts, std::max<std::size_t>(1, (all.size() - in.offset()) / min_bytes_per_thread));
+    const std::size_t parts = chunk_count(all.size() - in.offset(), threads);
     // Counting frames first sizes the motion exactly: no growth, no over-allocation.
     RecordCount split = split_records(all, in.offset(), in.line(), parts, is_frame_number_line);
     if (split.records == 0) {
@@ -56,24 +54,13 @@ class AmcParser {
     Clip clip;
     clip.skeleton = joints_;
     clip.motion = Motion(split.records, joints_.size(), frame_rate_, translated_);
-    std::vector<std::exception_ptr> errors(split.chunks.size());
     std::vector<long long> first_numbers(split.chunks.size());
-    auto run = [&](std::size_t c) {
-      try {
-        const TextChunk& chunk = split.chunks[c];
-        TextScanner part(all.substr(chunk.begin, chunk.end - chunk.begin), source_.name(), chunk.first_line);
-        int end_frame = c + 1 < split.chunks.size() ? split.chunks[c + 1].first_record : split.records;
-        first_numbers[c] = frames(part, clip.motion, chunk.begin, chunk.first_record, end_frame);
-      } catch (...) {
-        errors[c] = std::current_exception();
-      }
-    };
-    std::vector<std::thread> workers;
-    for (std::size_t c = 1; c < split.chunks.size(); ++c) workers.emplace_back(run, c);
-    run(0);
-    for (auto& w : workers) w.join();
-    for (auto& e : errors)
-      if (e) std::rethrow_exception(e);
+    run_parts(split.chunks.size(), [&](std::size_t c) {
+      const TextChunk& chunk = split.chunks[c];
+      TextScanner part(all.substr(chunk.begin, chunk.end - chunk.begin), source_.name(), chunk.first_line);
+      int end_frame = c + 1 < split.chunks.size() ? split.chunks[c + 1].first_record : split.records;
+      first_numbers[c] = frames(part, clip.motion, chunk.begin, chunk.first_record, end_frame);
+    });
     for (std::size_t c = 1; c < split.chunks.size(); ++c) {
       long long expected = first_numbers[c - 1] + (split.chunks[c].first_record - split.chunks[c - 1].first_record);
       if (first_numbers[c] != expected)

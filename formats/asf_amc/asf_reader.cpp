@@ -171,18 +171,7 @@ class AsfParser {
       const char* at = in_.position();
       std::string_view key = in_.word_in_line();
       if (key == "order") {
-        root_order_.clear();
-        for (;;) {
-          in_.skip_blank();
-          const char* word_at = in_.position();
-          std::string_view w = in_.word_in_line();
-          if (w.empty()) break;
-          Channel c;
-          if (!parse_dof(w, c) || c == Channel::length) in_.fail_at(word_at, "unknown root channel '" + std::string(w) + "' (TX TY TZ RX RY RZ)");
-          if (std::find(root_order_.begin(), root_order_.end(), c) != root_order_.end())
-            in_.fail_at(word_at, "root channel '" + std::string(w) + "' listed twice");
-          root_order_.push_back(c);
-        }
+        root_order_ = channel_list(false);
       } else if (key == "axis") {
         in_.skip_blank();
         const char* word_at = in_.position();
@@ -198,6 +187,23 @@ class AsfParser {
         in_.fail_at(at, "unknown :root field '" + std::string(key) + "' (order, axis, position, orientation)");
       }
       in_.expect_line_end("the :root field");
+    }
+  }
+
+  // The rest of the line as channels: a bone's `dof` list (with `l`) or the root's `order`.
+  std::vector<Channel> channel_list(bool bone) {
+    std::vector<Channel> out;
+    const char* what = bone ? "dof" : "root channel";
+    for (;;) {
+      in_.skip_blank();
+      const char* word_at = in_.position();
+      std::string_view w = in_.word_in_line();
+      if (w.empty()) return out;
+      Channel c;
+      if (!parse_dof(w, c) || (!bone && c == Channel::length))
+        in_.fail_at(word_at, "unknown " + std::string(what) + " '" + std::string(w) + (bone ? "' (rx ry rz tx ty tz l)" : "' (TX TY TZ RX RY RZ)"));
+      if (std::find(out.begin(), out.end(), c) != out.end()) in_.fail_at(word_at, std::string(what) + " '" + std::string(w) + "' listed twice");
+      out.push_back(c);
     }
   }
 
@@ -253,7 +259,6 @@ class AsfParser {
       bone.line = in_.line();
       in_.expect_word("begin");
       in_.expect_line_end("begin");
-      bool limits_seen = false;
       for (;;) {
         if (!next_content_line()) in_.fail("file ends inside a bone (missing 'end')");
         const char* at = in_.position();
@@ -289,21 +294,10 @@ class AsfParser {
           if (!valid_axis_order(order)) in_.fail_at(order_at, "axis order must be a permutation of XYZ, found '" + std::string(order) + "'");
           bone.axis_order = std::string(order);
         } else if (key == "dof") {
-          for (;;) {
-            in_.skip_blank();
-            const char* word_at = in_.position();
-            std::string_view w = in_.word_in_line();
-            if (w.empty()) break;
-            Channel c;
-            if (!parse_dof(w, c)) in_.fail_at(word_at, "unknown dof '" + std::string(w) + "' (rx ry rz tx ty tz l)");
-            if (std::find(bone.dofs.begin(), bone.dofs.end(), c) != bone.dofs.end())
-              in_.fail_at(word_at, "dof '" + std::string(w) + "' listed twice");
-            bone.dofs.push_back(c);
-          }
+          bone.dofs = channel_list(true);
         } else if (key == "limits") {
           if (bone.dofs.empty()) in_.fail_at(at, "limits given for a bone without dof");
           limits(bone.dofs.size());
-          limits_seen = true;
           continue;  // limits() already moved past its lines
         } else if (key == "bodymass" || key == "cofmass") {
           in_.rest_of_line();
@@ -312,7 +306,6 @@ class AsfParser {
         }
         in_.expect_line_end("the bone field");
       }
-      (void)limits_seen;
       if (bone.name.empty()) throw Error(ErrorCode::bad_input, "bone without a name", SourceLocation{source_.name(), bone.line, 0});
       if (!bone.has_direction || !bone.has_length)
         throw Error(ErrorCode::bad_input, "bone '" + bone.name + "' needs a direction and a length", SourceLocation{source_.name(), bone.line, 0});

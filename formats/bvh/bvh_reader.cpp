@@ -1,6 +1,7 @@
 #include "bvh.hpp"
 
 #include <mtk/fk.hpp>
+#include <mtk/parallel.hpp>
 #include <mtk/text_chunks.hpp>
 #include <mtk/text_scanner.hpp>
 #include <mtk/units.hpp>
@@ -8,9 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <exception>
 #include <filesystem>
-#include <thread>
 #include <unordered_set>
 
 namespace mtk::bvh {
@@ -204,10 +203,7 @@ class MotionRows {
   void parse(TextScanner& in, Diagnostics& diagnostics, int threads) {
     const std::string_view all = source_.bytes();
     const int frames = motion_.frame_count();
-    // Below this size a thread costs more than it saves.
-    constexpr std::size_t min_bytes_per_thread = std::size_t{256} << 10;
-    std::size_t parts = static_cast<std::size_t>(std::clamp(threads, 1, 8));
-    parts = std::min<std::size_t>(parts, std::max<std::size_t>(1, (all.size() - in.offset()) / min_bytes_per_thread));
+    const std::size_t parts = chunk_count(all.size() - in.offset(), threads);
     // A row is any line that is not blank.
     RecordCount split = split_records(all, in.offset(), in.line(), parts, [](std::string_view line) {
       for (char c : line)
@@ -223,25 +219,14 @@ class MotionRows {
       }
       chunks.push_back(c);
     }
-    std::vector<std::exception_ptr> errors(chunks.size());
-    auto run = [&](std::size_t c) {
-      try {
-        const TextChunk& chunk = chunks[c];
-        const bool last = c + 1 == chunks.size();
-        const int end_frame = last ? frames : chunks[c + 1].first_record;
-        TextScanner part(all.substr(chunk.begin, chunk.end - chunk.begin), source_.name(), chunk.first_line);
-        rows(part, chunk.begin, chunk.first_record, end_frame);
-        if (last) extra_rows(part, diagnostics);
-      } catch (...) {
-        errors[c] = std::current_exception();
-      }
-    };
-    std::vector<std::thread> workers;
-    for (std::size_t c = 1; c < chunks.size(); ++c) workers.emplace_back(run, c);
-    run(0);
-    for (auto& w : workers) w.join();
-    for (auto& e : errors)
-      if (e) std::rethrow_exception(e);  // the earliest in the file
+    run_parts(chunks.size(), [&](std::size_t c) {
+      const TextChunk& chunk = chunks[c];
+      const bool last = c + 1 == chunks.size();
+      const int end_frame = last ? frames : chunks[c + 1].first_record;
+      TextScanner part(all.substr(chunk.begin, chunk.end - chunk.begin), source_.name(), chunk.first_line);
+      rows(part, chunk.begin, chunk.first_record, end_frame);
+      if (last) extra_rows(part, diagnostics);
+    });
   }
 
  private:

@@ -20,6 +20,15 @@ struct RecordCount {
   int records = 0;  // records in [begin, end of text)
 };
 
+// How many chunks `bytes` of text are worth on `threads` threads: a thread costs more than
+// it saves below a few hundred kilobytes.
+inline std::size_t chunk_count(std::size_t bytes, int threads) {
+  constexpr std::size_t min_bytes_per_thread = std::size_t{256} << 10;
+  std::size_t parts = threads < 1 ? 1 : threads > 8 ? 8 : static_cast<std::size_t>(threads);
+  std::size_t affordable = bytes / min_bytes_per_thread;
+  return affordable < 1 ? 1 : (parts < affordable ? parts : affordable);
+}
+
 // Counts the records of text[begin..] (a record starts on each line for which
 // `is_record_start(line)` holds; lines exclude their '\n') and cuts the text into at most
 // `parts` chunks of similar size, each beginning on a record's first line.
