@@ -2,6 +2,7 @@ find_package(CLI11 REQUIRED)
 add_executable(mtk
   main.cpp
   convert.cpp
+  filter.cpp
   info.cpp
   plugins.cpp
   bench.cpp

@@ -36,6 +36,7 @@ struct Command {
 };
 
 Command add_convert(CLI::App& parent, Context& context);
+Command add_filter(CLI::App& parent, Context& context);
 Command add_info(CLI::App& parent, Context& context);
 Command add_plugins(CLI::App& parent, Context& context);
 Command add_bench(CLI::App& parent, Context& context);

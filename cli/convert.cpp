@@ -1,5 +1,6 @@
-// mtk convert IN OUT: one file, or a whole folder tree in parallel.
-#include "cli.hpp"
+// Reading, filtering and writing, shared by `mtk convert` and `mtk filter`: one file, or a
+// whole folder tree in parallel.
+#include "conversion.hpp"
 
 #include <unistd.h>
 
@@ -15,16 +16,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct ConvertSettings {
-  std::string input;
-  std::string output;
-  std::string skeleton;
-  std::string from;
-  std::string to;
-  std::vector<std::string> options;
-  unsigned jobs = 0;
-};
-
 void convert_one(Context& context, const ConvertSettings& s, const fs::path& in, const fs::path& out,
                  Diagnostics& diagnostics) {
   InputSource source = InputSource::from_file(in);
@@ -34,6 +25,7 @@ void convert_one(Context& context, const ConvertSettings& s, const fs::path& in,
   route_options(s.options, &importer, &exporter, in_options, out_options);
   add_skeleton_option(s.skeleton, importer, in_options);
   Clip clip = context.registry.read(importer, source, in_options, diagnostics);
+  for (const auto& [name, options] : s.filters) clip = context.registry.apply(context.registry.filter(name), std::move(clip), options, diagnostics);
   FileOutputSink sink(out);
   context.registry.write(exporter, clip, sink, out_options, diagnostics);
   sink.commit();
@@ -146,23 +138,57 @@ int convert_tree(Context& context, const ConvertSettings& s) {
 
 }  // namespace
 
+void add_conversion_options(CLI::App& app, ConvertSettings& settings) {
+  app.add_option("input", settings.input, "input file, or a folder to convert recursively")->required();
+  app.add_option("output", settings.output, "output file, or output folder for a folder input")->required();
+  app.add_option("--skeleton", settings.skeleton, "ASF skeleton for an AMC input (default: found beside it)")->type_name("ASF");
+  app.add_option("--from", settings.from, "input format (importer name), instead of the extension")->type_name("FMT");
+  app.add_option("--to", settings.to, "output format (exporter name), instead of the extension")->type_name("FMT");
+  app.add_option("--opt", settings.options, "plugin option KEY=VALUE (in.KEY / out.KEY to pick a side); repeatable")
+      ->type_name("KEY=VALUE");
+  app.add_option("--filter", settings.filter_specs, "filter NAME[:KEY=VALUE[,KEY=VALUE...]], applied in order; repeatable")
+      ->type_name("FILTER");
+  app.add_option("-j,--jobs", settings.jobs, "parallel conversions for a folder (default: all cores)")->type_name("N");
+}
+
+std::pair<std::string, OptionValues> parse_filter_spec(const std::string& spec) {
+  std::size_t colon = spec.find(':');
+  std::string name = spec.substr(0, colon);
+  if (name.empty()) throw Error(ErrorCode::usage, "--filter needs a name: NAME[:KEY=VALUE,...], got '" + spec + "'");
+  OptionValues options;
+  if (colon != std::string::npos) {
+    std::string rest = spec.substr(colon + 1);
+    std::size_t start = 0;
+    while (start <= rest.size()) {
+      std::size_t comma = rest.find(',', start);
+      if (comma == std::string::npos) comma = rest.size();
+      std::string item = rest.substr(start, comma - start);
+      if (!item.empty()) parse_option_assignment(item, options);
+      start = comma + 1;
+    }
+  }
+  return {name, options};
+}
+
+int run_conversion(Context& context, ConvertSettings& settings) {
+  settings.filters.clear();
+  for (const auto& spec : settings.filter_specs) {
+    auto parsed = parse_filter_spec(spec);
+    const Filter& filter = context.registry.filter(parsed.first);  // unknown names fail before any work
+    Options::resolve(filter.info().options, parsed.second, "filter " + filter.info().name);
+    settings.filters.push_back(std::move(parsed));
+  }
+  std::error_code ec;
+  if (fs::is_directory(settings.input, ec)) return convert_tree(context, settings);
+  convert_one(context, settings, settings.input, settings.output, context.diagnostics);
+  return 0;
+}
+
 Command add_convert(CLI::App& parent, Context& context) {
   auto settings = std::make_shared<ConvertSettings>();
-  CLI::App* app = parent.add_subcommand("convert", "convert a motion file (or a folder of them) to another format");
-  app->add_option("input", settings->input, "input file, or a folder to convert recursively")->required();
-  app->add_option("output", settings->output, "output file, or output folder for a folder input")->required();
-  app->add_option("--skeleton", settings->skeleton, "ASF skeleton for an AMC input (default: found beside it)")->type_name("ASF");
-  app->add_option("--from", settings->from, "input format (importer name), instead of the extension")->type_name("FMT");
-  app->add_option("--to", settings->to, "output format (exporter name), instead of the extension")->type_name("FMT");
-  app->add_option("--opt", settings->options, "plugin option KEY=VALUE (in.KEY / out.KEY to pick a side); repeatable")
-      ->type_name("KEY=VALUE");
-  app->add_option("-j,--jobs", settings->jobs, "parallel conversions for a folder (default: all cores)")->type_name("N");
-  return {app, [&context, settings] {
-            std::error_code ec;
-            if (fs::is_directory(settings->input, ec)) return convert_tree(context, *settings);
-            convert_one(context, *settings, settings->input, settings->output, context.diagnostics);
-            return 0;
-          }};
+  CLI::App* app = parent.add_subcommand("convert", "convert a motion file (or a folder of them) to another format, optionally filtered");
+  add_conversion_options(*app, *settings);
+  return {app, [&context, settings] { return run_conversion(context, *settings); }};
 }
 
 }  // namespace mtk::cli

@@ -77,6 +77,7 @@ int main(int argc, char** argv) {
 
   std::vector<cli::Command> commands = {
       cli::add_convert(app, context),
+      cli::add_filter(app, context),
       cli::add_info(app, context),
       cli::add_plugins(app, context),
       cli::add_bench(app, context),

@@ -11,6 +11,8 @@ add_library(mtk_core SHARED
   src/io.cpp
   src/registry.cpp
   src/units.cpp
+  src/clip_ops.cpp
+  src/signal.cpp
 )
 add_library(mtk::core ALIAS mtk_core)
 target_include_directories(mtk_core PUBLIC

@@ -29,6 +29,7 @@ mtk_add_test(bvh_tests SOURCES formats/bvh_test.cpp)
 mtk_add_test(asf_amc_tests SOURCES formats/asf_amc_test.cpp)
 mtk_add_test(csv_tests SOURCES formats/csv_test.cpp)
 mtk_add_test(cli_tests SOURCES cli/cli_test.cpp)
+mtk_add_test(filter_tests SOURCES filters/filters_test.cpp)
 mtk_add_test(corpus_tests SOURCES corpus/corpus_test.cpp)
 
 add_subdirectory(plugins)

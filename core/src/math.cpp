@@ -65,8 +65,9 @@ Quat compose_rotation(std::span<const Axis> axes, std::span<const double> radian
 }
 
 double rotation_distance(const Quat& a, const Quat& b) {
-  double d = std::abs(a.normalized().dot(b.normalized()));
-  return 2.0 * std::acos(std::min(1.0, d));
+  // atan2 of the relative rotation keeps full precision for tiny angles (acos does not).
+  Quat r = a.normalized().conjugate() * b.normalized();
+  return 2.0 * std::atan2(r.vec().norm(), std::abs(r.w()));
 }
 
 double decompose_rotation(const Quat& q, std::span<const Axis> axes, std::span<double> radians,

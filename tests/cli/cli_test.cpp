@@ -99,7 +99,8 @@ TEST(Cli, FolderConversionGoesOnPastFailuresAndSummarises) {
 TEST(Cli, PluginsListsBuiltinsAndOutsidePluginsAndRefusals) {
   auto r = run_mtk({"plugins"});
   ASSERT_EQ(r.status, 0) << r.err;
-  for (const char* name : {"  bvh  [.bvh]", "  amc  [.amc]", "  asf  [.asf]", "  csv  [.csv]", "from built-in", "--opt precision=<int> (default 6)"})
+  for (const char* name : {"  bvh  [.bvh]", "  amc  [.amc]", "  asf  [.asf]", "  csv  [.csv]", "from built-in", "--opt precision=<int> (default 6)",
+                           "filters:", "  lowpass  ", "--opt cutoff=<number>", "  retarget  ", "  mirror  ", "  resample  "})
     EXPECT_TRUE(contains(r.out, name)) << name;
   auto with = run_mtk({"plugins"}, std::string("MTK_PLUGIN_PATH=") + MTK_TEST_PLUGIN_DIR);
   ASSERT_EQ(with.status, 0) << with.err;
@@ -113,6 +114,29 @@ TEST(Cli, PluginsListsBuiltinsAndOutsidePluginsAndRefusals) {
   auto used = run_mtk({"--plugin-path", MTK_TEST_PLUGIN_DIR, "convert", sample("09_06.bvh").string(), out.string()});
   ASSERT_EQ(used.status, 0) << used.err;
   EXPECT_EQ(test::read_file(out).substr(0, 12), "hip\nabdomen\n");
+}
+
+TEST(Cli, FiltersRunInOrderInConvertAndFilter) {
+  fs::path dir = temp_dir();
+  auto r = run_mtk({"filter", sample("01_01.amc").string(), (dir / "rig.bvh").string(), "--filter", "resample:fps=30",
+                    "--filter", "retarget:map=cmu-asf", "--filter", "lowpass:cutoff=6,order=2"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  auto info = run_mtk({"info", "--json", (dir / "rig.bvh").string()});
+  EXPECT_TRUE(contains(info.out, "\"joints\":19")) << info.out;
+  EXPECT_TRUE(contains(info.out, "\"frames\":688"));
+  EXPECT_TRUE(contains(info.out, "\"frame_rate\":30"));
+  auto unknown = run_mtk({"convert", sample("07_01.amc").string(), (dir / "x.bvh").string(), "--filter", "blur:radius=2"});
+  EXPECT_EQ(unknown.status, 1);
+  EXPECT_TRUE(contains(unknown.err, "no filter named 'blur'")) << unknown.err;
+  auto bad_key = run_mtk({"convert", sample("07_01.amc").string(), (dir / "x.bvh").string(), "--filter", "lowpass:cutof=6"});
+  EXPECT_EQ(bad_key.status, 1);
+  EXPECT_TRUE(contains(bad_key.err, "unknown option 'cutof' for filter lowpass")) << bad_key.err;
+  auto nyquist = run_mtk({"convert", sample("07_01.amc").string(), (dir / "x.bvh").string(), "--filter", "lowpass:cutoff=90"});
+  EXPECT_EQ(nyquist.status, 1);
+  EXPECT_TRUE(contains(nyquist.err, "Nyquist")) << nyquist.err;
+  auto none = run_mtk({"filter", sample("07_01.amc").string(), (dir / "x.bvh").string()});
+  EXPECT_EQ(none.status, 1);
+  EXPECT_FALSE(fs::exists(dir / "x.bvh"));
 }
 
 TEST(Cli, BenchImportPrintsOneJsonLine) {

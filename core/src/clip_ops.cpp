@@ -1,0 +1,121 @@
+#include <mtk/clip_ops.hpp>
+
+#include <algorithm>
+#include <string>
+
+namespace mtk {
+
+namespace {
+
+Quat conjugated(const Mat3& m, const Quat& q) {
+  // M R M^T is a proper rotation even for a reflection M (det -1 twice).
+  Mat3 r = m * q.toRotationMatrix() * m.transpose();
+  Quat out(r);
+  return out.normalized();
+}
+
+}  // namespace
+
+void change_basis(Clip& clip, const Mat3& m) {
+  const bool proper = m.determinant() > 0;
+  for (Joint& j : clip.skeleton.joints) {
+    j.offset = m * j.offset;
+    if (j.end_site) *j.end_site = m * *j.end_site;
+    // An Acclaim axis frame C turns with the body (C' = M C), so the dof values that
+    // C' M C'^T describes stay the same. A reflection cannot be folded into C (it would
+    // be improper): the frame is conjugated and the values change sign as mirroring must.
+    // BVH joints keep the identity frame; exporters decompose the new rotations.
+    const bool identity = j.channel_frame.coeffs() == Quat::Identity().coeffs();
+    if (!proper) j.channel_frame = conjugated(m, j.channel_frame);
+    else if (!identity) j.channel_frame = Quat(Mat3(m * j.channel_frame.toRotationMatrix())).normalized();
+  }
+  for (Quat& q : clip.motion.rotations()) q = conjugated(m, q);
+  for (Vec3& t : clip.motion.translations()) t = m * t;
+}
+
+void scale_lengths(Clip& clip, double factor) {
+  for (Joint& j : clip.skeleton.joints) {
+    j.offset *= factor;
+    if (j.end_site) *j.end_site *= factor;
+  }
+  for (Vec3& t : clip.motion.translations()) t *= factor;
+}
+
+MirrorPairs mirror_pairs(const Skeleton& skeleton) {
+  const auto n = static_cast<std::size_t>(skeleton.size());
+  MirrorPairs out{std::vector<int>(n), std::vector<int>(n, 0)};
+  for (std::size_t j = 0; j < n; ++j) out.partner[j] = static_cast<int>(j);
+  struct Candidate {
+    std::string name;
+    int side;  // side of the original name when this rule applies
+  };
+  // Candidate counterpart names of a name without its namespace, most specific first.
+  auto candidates = [](const std::string& name) {
+    std::vector<Candidate> out;
+    auto swap_word = [&](const std::string& a, const std::string& b, int side) {
+      for (std::size_t at = name.find(a); at != std::string::npos; at = name.find(a, at + 1))
+        out.push_back({name.substr(0, at) + b + name.substr(at + a.size()), side});
+    };
+    swap_word("Left", "Right", +1);
+    swap_word("Right", "Left", -1);
+    swap_word("left", "right", +1);
+    swap_word("right", "left", -1);
+    auto swap_suffix = [&](const std::string& a, const std::string& b, int side) {
+      if (name.size() > a.size() && name.compare(name.size() - a.size(), a.size(), a) == 0)
+        out.push_back({name.substr(0, name.size() - a.size()) + b, side});
+    };
+    for (const char* l : {"_L", ".L", "_l"}) {
+      std::string left(l), right(l);
+      right.back() = left.back() == 'L' ? 'R' : 'r';
+      swap_suffix(left, right, +1);
+      swap_suffix(right, left, -1);
+    }
+    if (name.size() > 1) {
+      const char first = name[0];
+      const char other = first == 'l' ? 'r' : first == 'r' ? 'l' : first == 'L' ? 'R' : first == 'R' ? 'L' : 0;
+      if (other) out.push_back({std::string(1, other) + name.substr(1), (first == 'l' || first == 'L') ? +1 : -1});
+    }
+    return out;
+  };
+  for (std::size_t j = 0; j < n; ++j) {
+    const std::string& full = skeleton.joints[j].name;
+    std::size_t colon = full.rfind(':');
+    std::string prefix = colon == std::string::npos ? "" : full.substr(0, colon + 1);
+    for (const Candidate& c : candidates(full.substr(prefix.size()))) {
+      int k = skeleton.find(prefix + c.name);
+      if (k >= 0 && static_cast<std::size_t>(k) != j) {
+        out.partner[j] = k;
+        out.side[j] = c.side;
+        break;
+      }
+    }
+  }
+  // Keep only symmetric pairs with opposite sides, so a lone or ambiguous name stays itself.
+  for (std::size_t j = 0; j < n; ++j) {
+    auto k = static_cast<std::size_t>(out.partner[j]);
+    if (k != j && (out.partner[k] != static_cast<int>(j) || out.side[k] != -out.side[j])) {
+      out.partner[j] = static_cast<int>(j);
+      out.side[j] = 0;
+    }
+  }
+  for (std::size_t j = 0; j < n; ++j)
+    if (out.partner[j] == static_cast<int>(j)) out.side[j] = 0;
+  return out;
+}
+
+void align_hemispheres(Motion& motion) {
+  for (int f = 1; f < motion.frame_count(); ++f)
+    for (int j = 0; j < motion.joint_count(); ++j) {
+      Quat& q = motion.rotation(f, j);
+      if (q.dot(motion.rotation(f - 1, j)) < 0) q.coeffs() = -q.coeffs();
+    }
+}
+
+Mat3 up_axis_conversion(UpAxis from, UpAxis to) {
+  if (from == to) return Mat3::Identity();
+  // Z-up to Y-up: rotate -90 degrees about X (z goes to y, y goes to -z).
+  Mat3 z_to_y = Eigen::AngleAxisd(-std::numbers::pi / 2, Vec3::UnitX()).toRotationMatrix();
+  return from == UpAxis::z ? z_to_y : Mat3(z_to_y.transpose());
+}
+
+}  // namespace mtk

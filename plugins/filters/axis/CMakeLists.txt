@@ -1,0 +1,1 @@
+mtk_add_plugin(axis SOURCES axis.cpp)

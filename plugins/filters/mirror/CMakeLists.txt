@@ -1,0 +1,1 @@
+mtk_add_plugin(mirror SOURCES mirror.cpp)

@@ -1,0 +1,1 @@
+mtk_add_plugin(resample SOURCES resample.cpp)

@@ -1,0 +1,1 @@
+mtk_add_plugin(retarget SOURCES retarget.cpp)

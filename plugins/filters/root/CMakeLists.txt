@@ -1,0 +1,1 @@
+mtk_add_plugin(root SOURCES root.cpp)

@@ -1,0 +1,1 @@
+mtk_add_plugin(savgol SOURCES savgol.cpp)

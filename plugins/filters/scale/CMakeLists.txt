@@ -1,0 +1,1 @@
+mtk_add_plugin(scale SOURCES scale.cpp)

@@ -1,0 +1,1 @@
+mtk_add_plugin(trim SOURCES trim.cpp)

@@ -1,0 +1,1 @@
+mtk_add_plugin(units SOURCES units.cpp)

@@ -1,0 +1,261 @@
+#include <mtk/clip_ops.hpp>
+#include <mtk/fk.hpp>
+#include <mtk/signal.hpp>
+
+#include "test_support.hpp"
+
+#include <cmath>
+
+namespace mtk {
+namespace {
+
+using test::error_of;
+
+Clip apply(Clip clip, const std::string& filter, const OptionValues& options = {}) {
+  CollectedDiagnostics d;
+  return test::registry().apply(test::registry().filter(filter), std::move(clip), options, d);
+}
+
+const Clip& cmu_jumps() {
+  static const Clip clip = test::import_path(test::sample("01_01.amc"));
+  return clip;
+}
+const Clip& cmu_walk() {
+  static const Clip clip = test::import_path(test::sample("07_01.amc"));
+  return clip;
+}
+const Clip& daz_run() {
+  static const Clip clip = test::import_path(test::sample("09_06.bvh"));
+  return clip;
+}
+
+// Mean |d^3 p / dt^3| of world joint positions, in metres per second cubed.
+double jerk(const Clip& clip) {
+  auto p = world_positions(clip);
+  const auto j = static_cast<std::size_t>(clip.skeleton.size());
+  const double rate = clip.motion.frame_rate;
+  double sum = 0;
+  long n = 0;
+  for (std::size_t f = 3; f < p.size() / j; ++f)
+    for (std::size_t k = 0; k < j; ++k) {
+      Vec3 d3 = p[f * j + k] - 3 * p[(f - 1) * j + k] + 3 * p[(f - 2) * j + k] - p[(f - 3) * j + k];
+      sum += d3.norm() * rate * rate * rate;
+      ++n;
+    }
+  return sum / static_cast<double>(n) * clip.metadata.metres_per_unit;
+}
+
+// A one-joint clip whose root x follows `signal(t)`.
+Clip signal_clip(double rate, int frames, const std::function<double(double)>& signal) {
+  Clip clip;
+  clip.skeleton.joints = {Joint{"root", -1, Vec3::Zero(), {Channel::tx, Channel::ty, Channel::tz}}};
+  clip.motion = Motion(frames, 1, rate, {0});
+  for (int f = 0; f < frames; ++f) clip.motion.translation(f, 0) = Vec3(signal(f / rate), 0, 0);
+  return clip;
+}
+
+double amplitude_in_middle(const Clip& clip) {
+  double peak = 0;
+  const int n = clip.motion.frame_count();
+  for (int f = n / 4; f < 3 * n / 4; ++f) peak = std::max(peak, std::abs(clip.motion.translation(f, 0).x()));
+  return peak;
+}
+
+TEST(Resample, CmuQuarterRateKeepsEveryFourthFrameExactly) {
+  Clip out = apply(cmu_jumps(), "resample", {{"fps", "30"}});
+  const Motion& in = cmu_jumps().motion;
+  EXPECT_DOUBLE_EQ(out.motion.frame_rate, 30.0);
+  ASSERT_EQ(out.motion.frame_count(), (in.frame_count() - 1) / 4 + 1);
+  for (int k = 0; k < out.motion.frame_count(); ++k) {
+    for (int j = 0; j < in.joint_count(); ++j) ASSERT_EQ(out.motion.rotation(k, j).coeffs(), in.rotation(4 * k, j).coeffs());
+    ASSERT_EQ(out.motion.translation(k, 0), in.translation(4 * k, 0));
+  }
+}
+
+TEST(Resample, NonIntegerRatioInterpolatesBetweenNeighbours) {
+  Clip walk = cmu_walk();
+  Clip out = apply(walk, "resample", {{"fps", "50"}});  // 120 -> 50: ratio 2.4
+  EXPECT_EQ(out.motion.frame_count(), static_cast<int>(std::floor((walk.motion.frame_count() - 1) * 50.0 / 120.0 + 1e-9)) + 1);
+  // Output frame 1 sits at input 2.4: slerp 40 % of the way from frame 2 to 3.
+  for (int j = 0; j < walk.skeleton.size(); ++j) {
+    Quat expected = walk.motion.rotation(2, j).slerp(0.4, walk.motion.rotation(3, j));
+    EXPECT_LT(rotation_distance(out.motion.rotation(1, j), expected), 1e-12);
+  }
+  Vec3 t = 0.6 * walk.motion.translation(2, 0) + 0.4 * walk.motion.translation(3, 0);
+  EXPECT_LT((out.motion.translation(1, 0) - t).norm(), 1e-12);
+  // Upsampling then coming back lands on the original frames.
+  Clip up = apply(walk, "resample", {{"fps", "240"}});
+  Clip back = apply(up, "resample", {{"fps", "120"}});
+  EXPECT_LT(world_position_error(walk, back).max, 1e-12);
+}
+
+TEST(Lowpass, ButterworthAttenuatesTenHertzAndPassesOneHertzAtThirtyFps) {
+  const double rate = 30, cutoff = 6;
+  auto sine = [](double hz) { return [hz](double t) { return std::sin(2 * std::numbers::pi * hz * t); }; };
+  // Amplitudes against the unfiltered signal sampled the same way (a 10 Hz sine sampled at
+  // 30 fps peaks at sin(120 degrees), not 1).
+  Clip ten_in = signal_clip(rate, 600, sine(10));
+  Clip ten = apply(ten_in, "lowpass", {{"cutoff", "6"}, {"order", "2"}});
+  double expected_db = 20 * std::log10(zero_phase_butterworth_gain(2, cutoff, rate, 10));
+  EXPECT_NEAR(expected_db, -30.4, 0.1);  // the design's own figure
+  EXPECT_NEAR(20 * std::log10(amplitude_in_middle(ten) / amplitude_in_middle(ten_in)), expected_db, 0.1);
+  Clip one_in = signal_clip(rate, 600, sine(1));
+  Clip one = apply(one_in, "lowpass", {{"cutoff", "6"}, {"order", "2"}});
+  EXPECT_NEAR(amplitude_in_middle(one) / amplitude_in_middle(one_in), 1.0, 0.01);
+}
+
+TEST(Lowpass, EdgesNeitherJumpNorSag) {
+  Clip constant = apply(signal_clip(30, 100, [](double) { return 2.5; }), "lowpass", {{"cutoff", "3"}});
+  for (int f = 0; f < 100; ++f) EXPECT_NEAR(constant.motion.translation(f, 0).x(), 2.5, 1e-12) << f;
+  // A ramp continues straight through the odd reflection: only a tiny start-up transient.
+  Clip ramp = apply(signal_clip(30, 100, [](double t) { return 2 + 3 * t; }), "lowpass", {{"cutoff", "3"}});
+  for (int f = 0; f < 100; ++f) EXPECT_NEAR(ramp.motion.translation(f, 0).x(), 2 + 3 * f / 30.0, 1e-5 * 10) << f;
+}
+
+TEST(Lowpass, SixHertzOnACmuClipHalvesJerkAndBarelyMovesJoints) {
+  const Clip& in = cmu_jumps();
+  Clip out = apply(in, "lowpass", {{"cutoff", "6"}});
+  EXPECT_LT(jerk(out), 0.5 * jerk(in));
+  WorldError e = world_position_error(in, out);
+  EXPECT_LT(e.mean * in.metadata.metres_per_unit, 0.015);
+}
+
+TEST(Savgol, PolynomialOfItsOrderPassesExactly) {
+  auto cubic = [](double t) { return 1 - 2 * t + 0.5 * t * t - 0.25 * t * t * t; };
+  Clip out = apply(signal_clip(30, 50, cubic), "savgol", {{"window", "11"}, {"order", "3"}});
+  for (int f = 0; f < 50; ++f) EXPECT_NEAR(out.motion.translation(f, 0).x(), cubic(f / 30.0), 1e-9) << f;
+}
+
+TEST(Savgol, SmoothsACmuClip) {
+  Clip out = apply(cmu_jumps(), "savgol", {{"window", "15"}, {"order", "3"}});
+  EXPECT_LT(jerk(out), 0.5 * jerk(cmu_jumps()));
+}
+
+TEST(Trim, FramesAndTimesAreHalfOpen) {
+  Clip a = apply(cmu_walk(), "trim", {{"start", "10"}, {"end", "20"}});
+  EXPECT_EQ(a.motion.frame_count(), 10);
+  EXPECT_EQ(a.motion.rotation(0, 3).coeffs(), cmu_walk().motion.rotation(10, 3).coeffs());
+  Clip b = apply(cmu_walk(), "trim", {{"start-time", "0.5"}, {"end-time", "1.0"}});
+  EXPECT_EQ(b.motion.frame_count(), 60);
+  EXPECT_EQ(b.motion.translation(0, 0), cmu_walk().motion.translation(60, 0));
+}
+
+TEST(Mirror, TwiceIsTheIdentity) {
+  for (const Clip* clip : {&cmu_jumps(), &daz_run()}) {
+    Clip twice = apply(apply(*clip, "mirror"), "mirror");
+    EXPECT_LT(world_position_error(*clip, twice).max, 1e-9);
+    for (int f = 0; f < clip->motion.frame_count(); f += 37)
+      for (int j = 0; j < clip->skeleton.size(); ++j) EXPECT_LT(rotation_distance(clip->motion.rotation(f, j), twice.motion.rotation(f, j)), 1e-9);
+  }
+}
+
+TEST(Mirror, LeftTakesTheReflectedPathOfRight) {
+  const Clip& in = cmu_walk();
+  Clip out = apply(in, "mirror", {{"axis", "x"}});
+  auto p = world_positions(in), q = world_positions(out);
+  const auto n = static_cast<std::size_t>(in.skeleton.size());
+  const std::size_t lfoot = static_cast<std::size_t>(in.skeleton.find("lfoot")), rfoot = static_cast<std::size_t>(in.skeleton.find("rfoot"));
+  for (std::size_t f = 0; f < p.size() / n; f += 20) {
+    Vec3 reflected = p[f * n + rfoot];
+    reflected.x() = -reflected.x();
+    EXPECT_LT((q[f * n + lfoot] - reflected).norm(), 1e-9);
+  }
+  auto pairs = mirror_pairs(in.skeleton);
+  EXPECT_EQ(in.skeleton[pairs.partner[lfoot]].name, "rfoot");
+  EXPECT_EQ(pairs.side[lfoot], 1);
+  EXPECT_EQ(in.skeleton[pairs.partner[static_cast<std::size_t>(in.skeleton.find("lowerback"))]].name, "lowerback");
+}
+
+TEST(Units, ConvertsLengthsNotSize) {
+  Clip m = apply(cmu_walk(), "units", {{"to", "m"}});
+  EXPECT_DOUBLE_EQ(m.metadata.metres_per_unit, 1.0);
+  auto a = world_positions(cmu_walk()), b = world_positions(m);
+  EXPECT_LT((b[500] - a[500] * cmu_walk().metadata.metres_per_unit).norm(), 1e-12);
+  Clip big = apply(cmu_walk(), "scale", {{"factor", "2"}});
+  EXPECT_LT((world_positions(big)[500] - 2 * a[500]).norm(), 1e-12);
+  EXPECT_DOUBLE_EQ(big.metadata.metres_per_unit, cmu_walk().metadata.metres_per_unit);
+}
+
+TEST(Axis, ZUpAndBackKeepsPositionsAndChannelValues) {
+  Clip z = apply(cmu_walk(), "axis", {{"up", "z"}});
+  EXPECT_EQ(z.metadata.up, UpAxis::z);
+  auto a = world_positions(cmu_walk()), b = world_positions(z);
+  EXPECT_LT((b[300] - Vec3(a[300].x(), -a[300].z(), a[300].y())).norm(), 1e-9);  // y up becomes z up
+  double before[3], after[3];
+  const int j = cmu_walk().skeleton.find("lfemur");
+  channel_values(cmu_walk().skeleton[j], cmu_walk().motion.rotation(9, j), before);
+  channel_values(z.skeleton[j], z.motion.rotation(9, j), after);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(before[k], after[k], 1e-9);
+  Clip y = apply(z, "axis", {{"up", "y"}});
+  EXPECT_LT(world_position_error(cmu_walk(), y).max, 1e-9);
+}
+
+TEST(Root, StartsAtTheOriginFacingPlusZ) {
+  for (const std::string facing : {"+z", "-x"}) {
+    Clip out = apply(cmu_walk(), "root", {{"origin", "first"}, {"facing", facing}});
+    auto p = world_positions(out.skeleton, out.motion, 0, 1);
+    EXPECT_NEAR(p[0].x(), 0, 1e-9);
+    EXPECT_NEAR(p[0].z(), 0, 1e-9);
+    EXPECT_NEAR(p[0].y(), world_positions(cmu_walk().skeleton, cmu_walk().motion, 0, 1)[0].y(), 1e-9);
+    // The hips' left-to-right axis is now perpendicular to the facing direction.
+    Vec3 left = p[static_cast<std::size_t>(out.skeleton.find("lfemur"))] - p[static_cast<std::size_t>(out.skeleton.find("rfemur"))];
+    Vec3 forward = left.normalized().cross(Vec3::UnitY());
+    Vec3 wanted = facing == "+z" ? Vec3::UnitZ() : Vec3(-1, 0, 0);
+    EXPECT_GT(forward.dot(wanted), 0.9);
+  }
+}
+
+TEST(Retarget, PresetsKeepTheWorldPositionsOfTheMappedJoints) {
+  const Clip& asf = cmu_walk();
+  Clip rig = apply(asf, "retarget", {{"map", "cmu-asf"}});
+  ASSERT_EQ(rig.skeleton.size(), 19);
+  EXPECT_EQ(rig.skeleton[0].name, "Hips");
+  auto a = world_positions(asf), b = world_positions(rig);
+  const std::size_t na = static_cast<std::size_t>(asf.skeleton.size()), nb = 19;
+  for (std::size_t f = 0; f < a.size() / na; f += 10) {
+    EXPECT_LT((b[f * nb + static_cast<std::size_t>(rig.skeleton.find("LeftHand"))] - a[f * na + static_cast<std::size_t>(asf.skeleton.find("lwrist"))]).norm(), 1e-9);
+    EXPECT_LT((b[f * nb + static_cast<std::size_t>(rig.skeleton.find("Neck1"))] - a[f * na + static_cast<std::size_t>(asf.skeleton.find("upperneck"))]).norm(), 1e-9);
+  }
+  // Daz: the toes come from the foot's End Site; auto finds the preset.
+  Clip daz = apply(daz_run(), "retarget");
+  ASSERT_EQ(daz.skeleton.size(), 19);
+  auto tips = world_end_sites(daz_run().skeleton, daz_run().motion, 5, 6);
+  auto d = world_positions(daz.skeleton, daz.motion, 5, 6);
+  int lfoot = daz_run().skeleton.find("lFoot");
+  int tip_index = 0;
+  for (int j = 0; j < lfoot; ++j) tip_index += daz_run().skeleton[j].end_site ? 1 : 0;
+  EXPECT_LT((d[static_cast<std::size_t>(daz.skeleton.find("LeftToeBase"))] - tips[static_cast<std::size_t>(tip_index)]).norm(), 1e-9);
+}
+
+TEST(Retarget, MapFileAndMissingJointsNamed) {
+  auto dir = test::temp_dir();
+  test::write_file(dir / "map.txt", "# target source\nPelvis root\nKnee ltibia\nFoot lfoot\n");
+  Clip small = apply(cmu_walk(), "retarget", {{"map", (dir / "map.txt").string()}});
+  ASSERT_EQ(small.skeleton.size(), 3);
+  EXPECT_EQ(small.skeleton[1].name, "Knee");
+  EXPECT_EQ(small.skeleton[1].parent, 0);
+  test::write_file(dir / "bad.txt", "Pelvis root\nKnee lknee\nFoot lankle\n");
+  Error e = error_of([&] { apply(cmu_walk(), "retarget", {{"map", (dir / "bad.txt").string()}}); });
+  EXPECT_NE(e.message().find("joints not in the skeleton: lknee (for Knee), lankle (for Foot)"), std::string::npos) << e.message();
+  Error preset = error_of([&] { apply(daz_run(), "retarget", {{"map", "cmu-asf"}}); });
+  EXPECT_NE(preset.message().find("root (for Hips)"), std::string::npos);
+}
+
+TEST(FilterBadOptions, ClearUsageErrors) {
+  auto code_and_message = [](const std::function<void()>& f) { return error_of(f); };
+  Error unknown_key = code_and_message([] { apply(cmu_walk(), "lowpass", {{"cutof", "6"}}); });
+  EXPECT_EQ(unknown_key.code(), ErrorCode::usage);
+  EXPECT_NE(unknown_key.message().find("unknown option 'cutof' for filter lowpass (known: cutoff, order)"), std::string::npos);
+  Error nyquist = code_and_message([] { apply(cmu_walk(), "lowpass", {{"cutoff", "70"}}); });
+  EXPECT_EQ(nyquist.code(), ErrorCode::usage);
+  EXPECT_NE(nyquist.message().find("Nyquist frequency (60.000000 Hz)"), std::string::npos) << nyquist.message();
+  Error beyond = code_and_message([] { apply(cmu_walk(), "trim", {{"end", "5000"}}); });
+  EXPECT_NE(beyond.message().find("trim end 5000 is past the clip's 316 frames"), std::string::npos) << beyond.message();
+  Error window = code_and_message([] { apply(cmu_walk(), "savgol", {{"window", "4"}}); });
+  EXPECT_NE(window.message().find("window must be odd"), std::string::npos);
+  Error unknown_filter = code_and_message([] { test::registry().filter("blur"); });
+  EXPECT_NE(unknown_filter.message().find("no filter named 'blur' (known: "), std::string::npos);
+}
+
+}  // namespace
+}  // namespace mtk
