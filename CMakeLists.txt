@@ -39,6 +39,19 @@ mtk_generate_builtin_registry()
 add_subdirectory(bench)
 add_subdirectory(cli)
 
+# The SDK: find_package(mtk) with mtk::core and mtk_add_plugin().
+include(CMakePackageConfigHelpers)
+file(STRINGS core/include/mtk/plugin/abi.hpp abi_line REGEX "define MTK_PLUGIN_ABI_VERSION")
+string(REGEX MATCH "[0-9]+" MTK_PLUGIN_ABI_VERSION "${abi_line}")
+set(MTK_CMAKE_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/mtk")
+install(EXPORT mtkTargets NAMESPACE mtk:: DESTINATION ${MTK_CMAKE_INSTALL_DIR})
+configure_package_config_file(cmake/mtkConfig.cmake.in "${CMAKE_BINARY_DIR}/mtkConfig.cmake"
+  INSTALL_DESTINATION ${MTK_CMAKE_INSTALL_DIR})
+write_basic_package_version_file("${CMAKE_BINARY_DIR}/mtkConfigVersion.cmake" COMPATIBILITY SameMinorVersion)
+install(FILES "${CMAKE_BINARY_DIR}/mtkConfig.cmake" "${CMAKE_BINARY_DIR}/mtkConfigVersion.cmake" cmake/mtkPluginModule.cmake
+  DESTINATION ${MTK_CMAKE_INSTALL_DIR})
+install(DIRECTORY DESTINATION ${MTK_PLUGIN_INSTALL_DIR})
+
 if(MTK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -2,6 +2,7 @@
 # plugins in this tree) or as a loadable module (MODULE), from the same sources: the
 # MTK_PLUGIN() macro in <mtk/plugin/abi.hpp> picks the entry symbol to match.
 include_guard(GLOBAL)
+include(${CMAKE_CURRENT_LIST_DIR}/mtkPluginModule.cmake)
 
 define_property(GLOBAL PROPERTY MTK_BUILTIN_PLUGINS
   BRIEF_DOCS "embedded plugin entry names" FULL_DOCS "filled by mtk_add_plugin")
@@ -11,16 +12,17 @@ function(mtk_add_plugin name)
   set(target mtk_plugin_${name})
   if(ARG_MODULE)
     add_library(${target} MODULE ${ARG_SOURCES})
-    target_compile_definitions(${target} PRIVATE MTK_PLUGIN_AS_MODULE)
-    set_target_properties(${target} PROPERTIES PREFIX "" OUTPUT_NAME "mtk_${name}"
-      LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib/mtk/plugins"
-      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+    mtk_configure_plugin_module(${target} ${name})
+    set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib/mtk/plugins")
     install(TARGETS ${target} LIBRARY DESTINATION ${MTK_PLUGIN_INSTALL_DIR})
   else()
     add_library(${target} STATIC ${ARG_SOURCES})
     set_property(GLOBAL APPEND PROPERTY MTK_BUILTIN_PLUGINS ${name})
   endif()
-  target_link_libraries(${target} PUBLIC mtk::core ${ARG_LIBRARIES})
+  target_link_libraries(${target} PUBLIC mtk::core)
+  if(ARG_LIBRARIES)
+    target_link_libraries(${target} PRIVATE ${ARG_LIBRARIES})
+  endif()
   if(ARG_INCLUDES)
     target_include_directories(${target} PUBLIC ${ARG_INCLUDES})
   endif()

@@ -20,6 +20,6 @@ target_include_directories(mtk_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(mtk_core PUBLIC Eigen3::Eigen PRIVATE ${CMAKE_DL_LIBS})
 target_compile_features(mtk_core PUBLIC cxx_std_20)
-set_target_properties(mtk_core PROPERTIES OUTPUT_NAME mtk_core VERSION ${PROJECT_VERSION} SOVERSION 0)
+set_target_properties(mtk_core PROPERTIES OUTPUT_NAME mtk_core EXPORT_NAME core VERSION ${PROJECT_VERSION} SOVERSION 0)
 install(TARGETS mtk_core EXPORT mtkTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/mtk DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
