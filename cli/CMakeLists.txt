@@ -6,6 +6,11 @@ add_executable(mtk
   info.cpp
   plugins.cpp
   bench.cpp
+  synth.cpp
+  train.cpp
+  eval.cpp
+  features.cpp
+  tasks.cpp
 )
 target_compile_definitions(mtk PRIVATE MTK_VERSION="${PROJECT_VERSION}")
 target_link_libraries(mtk PRIVATE mtk::core mtk::builtins mtk_bench_baselines CLI11::CLI11 Threads::Threads)

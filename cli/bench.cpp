@@ -1,6 +1,7 @@
 // mtk bench import FILE: import speed and memory, side by side with Assimp and the
 // from_chars ceiling, in one run. Prints one JSON line.
 #include "cli.hpp"
+#include "tasks.hpp"
 
 #include <baselines.hpp>
 
@@ -108,7 +109,11 @@ int bench_import(Context& context, const BenchImportSettings& s) {
 
 Command add_bench(CLI::App& parent, Context& context) {
   CLI::App* app = parent.add_subcommand("bench", "benchmarks (one JSON line each)");
-  app->require_subcommand(1);
+  // `mtk bench NAME-TASK ...` runs synthesizer NAME's "bench-TASK" (mtk bench vrnn-train).
+  app->require_subcommand(0, 1);
+  auto synth_bench = std::make_shared<std::string>();
+  app->add_option("benchmark", *synth_bench, "a synthesizer's benchmark, NAME-TASK (e.g. vrnn-train, vrnn-generate)");
+  app->prefix_command();
   auto s = std::make_shared<BenchImportSettings>();
   CLI::App* import = app->add_subcommand("import", "import speed (MB/s, frames/s) and peak memory, against Assimp and a from_chars scan");
   import->add_option("input", s->input, "motion file")->required();
@@ -117,9 +122,12 @@ Command add_bench(CLI::App& parent, Context& context) {
   import->add_option("--opt", s->options, "importer option KEY=VALUE; repeatable")->type_name("KEY=VALUE");
   import->add_option("--repeat", s->repeat, "timed runs (median reported)")->capture_default_str();
   import->add_flag("!--no-baseline", s->baseline, "skip the Assimp and from_chars baselines");
-  return {app, [&context, s, import] {
+  return {app, [&context, s, import, synth_bench, app] {
             if (import->parsed()) return bench_import(context, *s);
-            return 1;
+            auto dash = synth_bench->find('-');
+            if (synth_bench->empty() || dash == std::string::npos)
+              throw Error(ErrorCode::usage, "mtk bench: name a benchmark: import, or a synthesizer's NAME-TASK such as vrnn-train");
+            return run_synthesizer_task(context, synth_bench->substr(0, dash), "bench-" + synth_bench->substr(dash + 1), app->remaining());
           }};
 }
 

@@ -17,6 +17,7 @@ class StderrDiagnostics : public Diagnostics {
  public:
   explicit StderrDiagnostics(const bool& quiet) : quiet_(quiet) {}
   void warning(const std::string& message) override;
+  void note(const std::string& message) override;
 
  private:
   const bool& quiet_;
@@ -40,6 +41,10 @@ Command add_filter(CLI::App& parent, Context& context);
 Command add_info(CLI::App& parent, Context& context);
 Command add_plugins(CLI::App& parent, Context& context);
 Command add_bench(CLI::App& parent, Context& context);
+Command add_synth(CLI::App& parent, Context& context);
+Command add_train(CLI::App& parent, Context& context);
+Command add_eval(CLI::App& parent, Context& context);
+Command add_features(CLI::App& parent, Context& context);
 
 // Splits --opt values between an importer and an exporter: a bare KEY goes to whichever
 // declares it (both if both do); "in.KEY" and "out.KEY" pick one. Unknown keys are a usage

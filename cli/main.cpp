@@ -11,6 +11,10 @@ void StderrDiagnostics::warning(const std::string& message) {
   if (!quiet_) std::cerr << "mtk: warning: " << message << "\n";
 }
 
+void StderrDiagnostics::note(const std::string& message) {
+  if (!quiet_) std::cerr << "mtk: note: " << message << "\n";
+}
+
 namespace {
 
 bool declares(const Plugin* plugin, const std::string& key) {
@@ -81,6 +85,10 @@ int main(int argc, char** argv) {
       cli::add_info(app, context),
       cli::add_plugins(app, context),
       cli::add_bench(app, context),
+      cli::add_synth(app, context),
+      cli::add_train(app, context),
+      cli::add_eval(app, context),
+      cli::add_features(app, context),
   };
 
   try {

@@ -20,6 +20,11 @@ target_include_directories(mtk_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(mtk_core PUBLIC Eigen3::Eigen PRIVATE ${CMAKE_DL_LIBS})
 target_compile_features(mtk_core PUBLIC cxx_std_20)
+# One Eigen memory layout for mtk and every plugin, whatever CPU flags each is built with:
+# fixed-size types (Vec3, Quat) 16-byte aligned, heap arrays 64-byte aligned. The first
+# keeps the structs plugins share with core identical; the second makes vectorized sums
+# independent of where a buffer happens to land, so training is bit-reproducible.
+target_compile_definitions(mtk_core PUBLIC EIGEN_MAX_ALIGN_BYTES=64 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
 set_target_properties(mtk_core PROPERTIES OUTPUT_NAME mtk_core EXPORT_NAME core VERSION ${PROJECT_VERSION} SOVERSION 0)
 install(TARGETS mtk_core EXPORT mtkTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/mtk DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -248,6 +248,22 @@ std::vector<Clip> Registry::synthesize(const Synthesizer& synthesizer, int frame
   return clips;
 }
 
+void Registry::run_task(const Synthesizer& synthesizer, const std::string& task, std::vector<fs::path> inputs, fs::path output,
+                        const OptionValues& options, Diagnostics& diagnostics, std::ostream& out, std::ostream& progress) const {
+  const std::string& name = synthesizer.info().name;
+  std::vector<TaskInfo> tasks = guarded(synthesizer, std::string(), [&] { return synthesizer.tasks(); });
+  auto found = std::find_if(tasks.begin(), tasks.end(), [&](const TaskInfo& t) { return t.name == task; });
+  if (found == tasks.end()) {
+    std::string known;
+    for (const auto& t : tasks) known += (known.empty() ? "" : ", ") + t.name;
+    throw Error(ErrorCode::usage, "synthesizer " + name + " has no task '" + task + "' (tasks: " + (known.empty() ? "none" : known) + ")");
+  }
+  Options resolved = Options::resolve(found->options, options, name + " " + task);
+  guarded(synthesizer, std::string(), [&] {
+    synthesizer.run_task(task, TaskRequest{*this, std::move(inputs), std::move(output), resolved, diagnostics, out, progress});
+  });
+}
+
 Clip Registry::import_file(const fs::path& path, const std::string& from, const OptionValues& options,
                            Diagnostics& diagnostics) const {
   InputSource source = InputSource::from_file(path);

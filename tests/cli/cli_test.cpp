@@ -107,7 +107,7 @@ TEST(Cli, PluginsListsBuiltinsAndOutsidePluginsAndRefusals) {
   EXPECT_TRUE(contains(with.out, "joint-list  [.joints]"));
   EXPECT_TRUE(contains(with.out, "good_plugin.so (good 2.3.4)"));
   EXPECT_TRUE(contains(with.out, "refused:"));
-  EXPECT_TRUE(contains(with.out, "wrong_abi_plugin.so: plugin ABI version 42, this mtk needs 1"));
+  EXPECT_TRUE(contains(with.out, "wrong_abi_plugin.so: plugin ABI version " + std::to_string(MTK_PLUGIN_ABI_VERSION + 41) + ", this mtk needs " + std::to_string(MTK_PLUGIN_ABI_VERSION)));
   EXPECT_TRUE(contains(with.err, "plugin refused:"));
   // The outside exporter works end to end, and the built-ins are untouched.
   fs::path out = temp_dir() / "names.joints";

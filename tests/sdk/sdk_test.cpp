@@ -57,7 +57,7 @@ TEST(Sdk, OutsidePluginBuildsAgainstTheInstallAndLoads) {
   fs::copy_file(fs::path(MTK_TEST_PLUGIN_DIR) / "wrong_abi_plugin.so", prefix / "lib" / "mtk" / "plugins" / "wrong_abi_plugin.so");
   ASSERT_EQ(shell("'" + mtk + "' plugins", &log), 0) << log;
   EXPECT_NE(log.find("ground  shift the clip vertically"), std::string::npos) << log;
-  EXPECT_NE(log.find("wrong_abi_plugin.so: plugin ABI version 42, this mtk needs 1"), std::string::npos) << log;
+  EXPECT_NE(log.find("wrong_abi_plugin.so: plugin ABI version " + std::to_string(MTK_PLUGIN_ABI_VERSION + 41) + ", this mtk needs " + std::to_string(MTK_PLUGIN_ABI_VERSION)), std::string::npos) << log;
 }
 
 }  // namespace

@@ -90,12 +90,15 @@ class Diagnostics {
  public:
   virtual ~Diagnostics() = default;
   virtual void warning(const std::string& message) = 0;
+  // Something the user should know that is not a problem (a fit error, a skipped file).
+  virtual void note(const std::string& message) { (void)message; }
 };
 
 class CollectedDiagnostics : public Diagnostics {
  public:
   void warning(const std::string& message) override { warnings.push_back(message); }
-  std::vector<std::string> warnings;
+  void note(const std::string& message) override { notes.push_back(message); }
+  std::vector<std::string> warnings, notes;
 };
 
 // Reads a whole small file (skeletons, maps); throws Error(io) naming it.

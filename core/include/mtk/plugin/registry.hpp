@@ -69,6 +69,10 @@ class Registry {
   Clip apply(const Filter& filter, Clip clip, const OptionValues& options, Diagnostics& diagnostics) const;
   std::vector<Clip> synthesize(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed,
                                const OptionValues& options, Diagnostics& diagnostics) const;
+  // Runs a synthesizer's task (train, eval, ...): the task must exist, options are checked.
+  void run_task(const Synthesizer& synthesizer, const std::string& task, std::vector<std::filesystem::path> inputs,
+                std::filesystem::path output, const OptionValues& options, Diagnostics& diagnostics, std::ostream& out,
+                std::ostream& progress) const;
 
   // Convenience: select, read (validated) / validate, write atomically to a file.
   Clip import_file(const std::filesystem::path& path, const std::string& from, const OptionValues& options,

@@ -1,0 +1,61 @@
+// mtk synth NAME --frames F [--count N] [--seed S] [-o OUT]: new clips from a synthesizer,
+// written through the exporters (the output's extension picks the format).
+#include "cli.hpp"
+
+#include <cstdio>
+
+namespace mtk::cli {
+
+namespace {
+struct SynthSettings {
+  std::string name, output, to, model;
+  int frames = 128, count = 1;
+  std::uint64_t seed = 0;
+  std::vector<std::string> options;
+};
+
+// name.ext -> name_007.ext
+std::filesystem::path numbered(const std::filesystem::path& path, int index, int count) {
+  if (count == 1) return path;
+  char digits[16];
+  std::snprintf(digits, sizeof digits, "_%03d", index);
+  return path.parent_path() / (path.stem().string() + digits + path.extension().string());
+}
+}  // namespace
+
+Command add_synth(CLI::App& parent, Context& context) {
+  CLI::App* app = parent.add_subcommand("synth", "generate new motion: mtk synth vrnn --frames 128 [--count N] [-o OUT.bvh]");
+  auto s = std::make_shared<SynthSettings>();
+  app->add_option("synthesizer", s->name, "synthesizer (mtk plugins lists them)")->required();
+  app->add_option("--frames", s->frames, "frames per clip")->capture_default_str()->check(CLI::Range(1, 1 << 24));
+  app->add_option("--count", s->count, "number of clips (files NAME_000.EXT ...)")->capture_default_str()->check(CLI::Range(1, 100000));
+  app->add_option("--seed", s->seed, "random seed (same seed, same files)")->capture_default_str();
+  app->add_option("--model", s->model, "model file (default: the synthesizer's bundled model)")->type_name("FILE");
+  app->add_option("-o,--output", s->output, "output file (default: NAME.bvh here)")->type_name("OUT");
+  app->add_option("--to", s->to, "output format (exporter name)")->type_name("FMT");
+  app->add_option("--opt", s->options, "synthesizer option KEY=VALUE; repeatable")->type_name("KEY=VALUE");
+  return {app, [&context, s] {
+            const Synthesizer& synthesizer = context.registry.synthesizer(s->name);
+            OptionValues options;
+            for (const auto& o : s->options) parse_option_assignment(o, options);
+            if (!s->model.empty()) options["model"] = s->model;
+            std::filesystem::path out = s->output.empty() ? std::filesystem::path(s->name + ".bvh") : std::filesystem::path(s->output);
+            const Exporter& exporter = context.registry.exporter_for(out, s->to);
+            std::vector<Clip> clips = context.registry.synthesize(synthesizer, s->frames, s->count, s->seed, options, context.diagnostics);
+            if (static_cast<int>(clips.size()) != s->count)
+              throw Error(ErrorCode::plugin, "synthesizer " + s->name + " made " + std::to_string(clips.size()) + " clips, not " + std::to_string(s->count));
+            // Write every file to its temporary first: a failure leaves none of them.
+            std::vector<std::unique_ptr<FileOutputSink>> sinks;
+            for (int i = 0; i < s->count; ++i) {
+              sinks.push_back(std::make_unique<FileOutputSink>(numbered(out, i, s->count)));
+              context.registry.write(exporter, clips[static_cast<std::size_t>(i)], *sinks.back(), {}, context.diagnostics);
+            }
+            for (auto& sink : sinks) sink->commit();
+            if (!context.quiet)
+              std::cerr << "mtk: wrote " << s->count << (s->count == 1 ? " clip" : " clips") << " of " << s->frames << " frames to "
+                        << (s->count == 1 ? out.string() : numbered(out, 0, s->count).string() + " ...") << "\n";
+            return 0;
+          }};
+}
+
+}  // namespace mtk::cli
