@@ -1,0 +1,123 @@
+#pragma once
+// One training step over a batch: the batch is cut into fixed-size tiles of sequences
+// that run on the available threads, each into its own gradient buffer, summed in tile
+// order afterwards. The noise of sequence k comes from (seed, step, k) alone. So a seed
+// gives bit-identical training whatever the thread count.
+
+#include "adam.hpp"
+#include "vrnn.hpp"
+
+#include <memory>
+#include <numbers>
+#include <vector>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
+
+namespace mtk::vrnn {
+
+// Standard normal noise for `rows` x `cols`, from the counter-based generator: uniform
+// pairs, then Box-Muller vectorised.
+template <class S>
+void fill_normal(Matrix<S>& out, Random& rng) {
+  const Eigen::Index n = out.size(), half = (n + 1) / 2;
+  Eigen::Array<S, Eigen::Dynamic, 1> u1(half), u2(half);
+  for (Eigen::Index i = 0; i < half; ++i) {
+    u1(i) = static_cast<S>(rng.uniform());
+    u2(i) = static_cast<S>(rng.uniform());
+  }
+  Eigen::Array<S, Eigen::Dynamic, 1> r = (S(-2) * u1.log()).sqrt(), a = S(2 * std::numbers::pi) * u2;
+  Eigen::Array<S, Eigen::Dynamic, 1> c = r * a.cos(), s = r * a.sin();
+  S* data = out.data();
+  for (Eigen::Index i = 0; i < half; ++i) {
+    data[2 * i] = c(i);
+    if (2 * i + 1 < n) data[2 * i + 1] = s(i);
+  }
+}
+
+
+
+template <class S>
+class BatchTrainer {
+ public:
+  BatchTrainer(const Layout& layout, int steps, int tile_size, int threads)
+      : layout_(layout), steps_(steps), tile_(tile_size), threads_(std::max(1, threads)) {}
+
+  // `windows` [count x steps*x], one standardized window per row; `first`..`first+count`
+  // are their indices in the epoch's order (for the noise). Fills `grads` with the
+  // gradient of the batch loss (mean over sequences) and returns the loss terms.
+  TileLoss gradient(const Buffer<S>& params, Buffer<S>& grads, const Matrix<S>& windows, std::uint64_t seed,
+                    std::uint64_t step, S kl_weight, bool standard_first_prior) {
+    return run(params, &grads, windows, seed, stream_training_noise, step, kl_weight, standard_first_prior);
+  }
+  // The loss terms alone (mean over the windows), with noise from `stream`.
+  TileLoss loss(const Buffer<S>& params, const Matrix<S>& windows, std::uint64_t seed, std::uint64_t stream, std::uint64_t step,
+                S kl_weight, bool standard_first_prior) {
+    return run(params, nullptr, windows, seed, stream, step, kl_weight, standard_first_prior);
+  }
+
+  int threads() const { return threads_; }
+
+ private:
+  TileLoss run(const Buffer<S>& params, Buffer<S>* grads, const Matrix<S>& windows, std::uint64_t seed, std::uint64_t stream,
+               std::uint64_t step, S kl_weight, bool standard_first_prior) {
+    const Dims& d = layout_.dims();
+    const int count = static_cast<int>(windows.rows());
+    const int tiles = (count + tile_ - 1) / tile_;
+    tile_grads_.resize(static_cast<std::size_t>(tiles));
+    tile_loss_.assign(static_cast<std::size_t>(tiles), TileLoss{});
+    const S scale = S(1) / S(count);
+    if (workers_.size() != static_cast<std::size_t>(threads_)) {
+      workers_.clear();
+      workers_.resize(static_cast<std::size_t>(threads_));
+    }
+#pragma omp parallel for schedule(static, 1) num_threads(threads_)
+    for (int k = 0; k < tiles; ++k) {
+#if defined(_OPENMP)
+      Worker& w = workers_[static_cast<std::size_t>(omp_get_thread_num())];
+#else
+      Worker& w = workers_[0];
+#endif
+      const int first = k * tile_, b = std::min(tile_, count - first);
+      if (!w.trainer || w.trainer->batch() != b) w.trainer = std::make_unique<TileTrainer<S>>(layout_, b, steps_);
+      w.x.resize(static_cast<Eigen::Index>(b) * steps_, d.x);
+      w.eps.resize(static_cast<Eigen::Index>(b) * steps_, d.z);
+      w.noise.resize(steps_, d.z);
+      for (int i = 0; i < b; ++i) {
+        // Time-major tile; the sequence's own noise stream.
+        for (int t = 0; t < steps_; ++t) w.x.row(t * b + i) = windows.row(first + i).segment(static_cast<Eigen::Index>(t) * d.x, d.x);
+        Random rng(seed, stream, (step << 24) ^ static_cast<std::uint64_t>(first + i));
+        fill_normal(w.noise, rng);
+        for (int t = 0; t < steps_; ++t) w.eps.row(t * b + i) = w.noise.row(t);
+      }
+      auto& g = tile_grads_[static_cast<std::size_t>(k)];
+      if (grads) g.assign(layout_.size(), S(0));
+      tile_loss_[static_cast<std::size_t>(k)] =
+          w.trainer->run(params.data(), grads ? g.data() : nullptr, w.x, w.eps, scale, kl_weight, standard_first_prior, grads != nullptr);
+    }
+    if (grads) grads->assign(layout_.size(), S(0));
+    TileLoss total;
+    for (int k = 0; k < tiles; ++k) {
+      if (grads) {
+        const auto& g = tile_grads_[static_cast<std::size_t>(k)];
+        for (std::size_t i = 0; i < grads->size(); ++i) (*grads)[i] += g[i];
+      }
+      total.reconstruction += tile_loss_[static_cast<std::size_t>(k)].reconstruction;
+      total.kl += tile_loss_[static_cast<std::size_t>(k)].kl;
+    }
+    return total;
+  }
+
+  struct Worker {
+    std::unique_ptr<TileTrainer<S>> trainer;
+    Matrix<S> x, eps, noise;
+  };
+  const Layout& layout_;
+  int steps_, tile_, threads_;
+  std::vector<Worker> workers_;
+  std::vector<Buffer<S>> tile_grads_;
+  std::vector<TileLoss> tile_loss_;
+};
+
+}  // namespace mtk::vrnn

@@ -1,0 +1,276 @@
+#pragma once
+// The VRNN of Murakami and Ikuzawa, forward and backward written by hand.
+//
+// Per step t, with x_t the standardized frame and (h, c) the LSTM state:
+//   x''_t        = relu(f2(relu(f1(x_t))))                  feature extractor
+//   mu_q, sig_q  = enc([x''_t, h_{t-1}])  (sigma: sigmoid)    q(z_t | x_<=t, z_<t)
+//   mu_p, sig_p  = prior(h_{t-1})         (sigma: sigmoid)    p(z_t | x_<t, z_<t); N(0, I) at t = 0
+//   z_t          = mu_q + sig_q * eps_t                        (training)
+//   x~_t         = g2(relu(g1(relu(psi([z_t, h_{t-1}])))))     decoder
+//   h_t, c_t     = LSTM([x''_t, z_t], h_{t-1}, c_{t-1})
+// Loss: (sum_t |x~_t - x_t|^2 + beta * sum_t KL(q_t || p_t)) / batch.
+//
+// A tile of b sequences runs all T steps together, time-major (row t*b + i). Everything
+// that does not depend on the recurrence is one matrix product over all T*b rows: the
+// feature extractor and the x'' parts of the encoder and LSTM before the time loop; the
+// prior, the decoder and the losses after it; and, in the backward pass, every weight
+// gradient. Only the h- and z-dependent products stay inside the loop.
+
+#include "layers.hpp"
+#include "params.hpp"
+#include "rng.hpp"
+
+#include <cmath>
+
+namespace mtk::vrnn {
+
+struct Config {
+  Dims dims;
+  // The paper: the prior at t = 0 is N(0, I). The PyTorch reference instead applies the
+  // prior network to h = 0; false reproduces that.
+  bool standard_first_prior = true;
+};
+
+struct TileLoss {
+  double reconstruction = 0;  // sum of squared errors, times `scale`
+  double kl = 0;              // sum of KL terms, times `scale` (not beta)
+};
+
+template <class S>
+class TileTrainer {
+ public:
+  TileTrainer(const Layout& layout, int batch, int steps) : layout_(layout), b_(batch), t_(steps) {
+    const Dims& d = layout.dims();
+    const int n = b_ * t_;
+    a1_.resize(n, d.f1), xf_.resize(n, d.f2), enc_.resize(n, 2 * d.z), gates_.resize(n, d.gates());
+    h_.resize(n + b_, d.h), c_.resize(n + b_, d.h), tanh_c_.resize(n, d.h), z_.resize(n, d.z);
+    prior_.resize(n, 2 * d.z), d1_.resize(n, d.psi), d2_.resize(n, d.f1), xhat_.resize(n, d.x);
+    dxhat_.resize(n, d.x), dd2_.resize(n, d.f1), dd1_.resize(n, d.psi), dz_.resize(n, d.z), dhp_.resize(n, d.h);
+    dprior_.resize(n, 2 * d.z), denc_.resize(n, 2 * d.z), dgates_.resize(n, d.gates()), dxf_.resize(n, d.f2), da1_.resize(n, d.f1);
+    dh_.resize(b_, d.h), dc_.resize(b_, d.h), dz_step_.resize(b_, d.z);
+  }
+
+  int batch() const { return b_; }
+  int steps() const { return t_; }
+
+  // x [T*b x dims.x] and eps [T*b x dims.z], time-major. Adds scale * d(loss)/d(params)
+  // to `grads` when `backward`; returns the two loss terms times `scale`.
+  TileLoss run(const S* params, S* grads, const Matrix<S>& x, const Matrix<S>& eps, S scale, S kl_weight,
+               bool standard_first_prior, bool backward = true) {
+    const Dims& d = layout_.dims();
+    const int n = b_ * t_, b = b_, hd = d.h, zd = d.z;
+    Views<S> p(layout_, const_cast<S*>(params));
+    Views<S> g(layout_, grads ? grads : const_cast<S*>(params));
+    Linear<S> f1{p(Param::f1_w), p(Param::f1_b), g(Param::f1_w), g(Param::f1_b)};
+    Linear<S> f2{p(Param::f2_w), p(Param::f2_b), g(Param::f2_w), g(Param::f2_b)};
+    Linear<S> enc{p(Param::enc_w), p(Param::enc_b), g(Param::enc_w), g(Param::enc_b)};
+    Linear<S> pri{p(Param::pri_w), p(Param::pri_b), g(Param::pri_w), g(Param::pri_b)};
+    Linear<S> psi{p(Param::psi_w), p(Param::psi_b), g(Param::psi_w), g(Param::psi_b)};
+    Linear<S> g1{p(Param::g1_w), p(Param::g1_b), g(Param::g1_w), g(Param::g1_b)};
+    Linear<S> g2{p(Param::g2_w), p(Param::g2_b), g(Param::g2_w), g(Param::g2_b)};
+    // The LSTM's input product is a Linear over [x'', z]; the recurrent one has no bias.
+    Linear<S> lstm_x{p(Param::lstm_wx), p(Param::lstm_b), g(Param::lstm_wx), g(Param::lstm_b)};
+    auto wh = p(Param::lstm_wh);
+    auto enc_wh = enc.w.bottomRows(hd);  // [h x 2z]
+    auto lstm_wz = lstm_x.w.bottomRows(zd);  // [z x 4h]
+
+    // ---- forward, bulk before the loop
+    f1.forward(x, a1_);
+    relu(a1_);
+    f2.forward(a1_, xf_);
+    relu(xf_);
+    enc_.noalias() = xf_ * enc.w.topRows(d.f2);  // + h part per step
+    enc_.rowwise() += enc.b.row(0);
+    gates_.noalias() = xf_ * lstm_x.w.topRows(d.f2);  // + z and h parts per step
+    gates_.rowwise() += lstm_x.b.row(0);
+    h_.topRows(b).setZero();
+    c_.topRows(b).setZero();
+
+    // ---- forward, the recurrence
+    for (int t = 0; t < t_; ++t) {
+      const int r = t * b;
+      auto hp = h_.middleRows(r, b);
+      auto enc_t = enc_.middleRows(r, b);
+      enc_t.noalias() += hp * enc_wh;
+      gaussian_head(enc_t, zd);
+      auto z_t = z_.middleRows(r, b);
+      z_t = enc_t.leftCols(zd).array() + enc_t.rightCols(zd).array() * eps.middleRows(r, b).array();
+      auto gates_t = gates_.middleRows(r, b);
+      gates_t.noalias() += z_t * lstm_wz;
+      gates_t.noalias() += hp * wh;
+      lstm_forward(gates_t, c_.middleRows(r, b), c_.middleRows(r + b, b), tanh_c_.middleRows(r, b), h_.middleRows(r + b, b), hd);
+    }
+
+    // ---- forward, bulk after the loop
+    auto hp_all = h_.topRows(n);  // h_{t-1} of every row
+    pri.forward(hp_all, prior_);
+    gaussian_head(prior_, zd);
+    if (standard_first_prior) {
+      prior_.topRows(b).leftCols(zd).setZero();
+      prior_.topRows(b).rightCols(zd).setOnes();
+    }
+    if (d.decoder_uses_h) psi.forward(z_, hp_all, d1_);
+    else psi.forward(z_, d1_);
+    relu(d1_);
+    g1.forward(d1_, d2_);
+    relu(d2_);
+    g2.forward(d2_, xhat_);
+
+    auto mq = enc_.leftCols(zd).array(), sq = enc_.rightCols(zd).array();
+    auto mp = prior_.leftCols(zd).array(), sp = prior_.rightCols(zd).array();
+    TileLoss loss;
+    dxhat_ = xhat_ - x;
+    loss.reconstruction = static_cast<double>(dxhat_.squaredNorm()) * static_cast<double>(scale);
+    loss.kl = static_cast<double>((sp.log() - sq.log() + (sq.square() + (mq - mp).square()) / (2 * sp.square()) - S(0.5)).sum()) *
+              static_cast<double>(scale);
+    if (!backward) return loss;
+
+    // ---- backward, bulk: decoder, prior, KL
+    dxhat_ *= 2 * scale;
+    g2.accumulate(d2_, dxhat_);
+    g2.input_gradient(dxhat_, dd2_);
+    relu_backward(d2_, dd2_);
+    g1.accumulate(d1_, dd2_);
+    g1.input_gradient(dd2_, dd1_);
+    relu_backward(d1_, dd1_);
+    if (d.decoder_uses_h) {
+      psi.accumulate(z_, hp_all, dd1_);
+      psi.input_gradient(dd1_, dz_, 0, zd);
+      psi.input_gradient(dd1_, dhp_, zd, hd);
+    } else {
+      psi.accumulate(z_, dd1_);
+      psi.input_gradient(dd1_, dz_, 0, zd);
+      dhp_.setZero();
+    }
+    const S c = scale * kl_weight;
+    auto diff = (mq - mp);
+    auto inv_sp2 = sp.square().inverse();
+    // KL(q || p) per element: log sp - log sq + (sq^2 + (mq - mp)^2) / (2 sp^2) - 1/2
+    denc_.leftCols(zd) = c * diff * inv_sp2;                                      // d/d mu_q
+    denc_.rightCols(zd) = c * (sq * inv_sp2 - sq.inverse());                      // d/d sigma_q
+    dprior_.leftCols(zd) = -c * diff * inv_sp2;                                   // d/d mu_p
+    dprior_.rightCols(zd) = c * (sp.inverse() - (sq.square() + diff.square()) * inv_sp2 / sp);  // d/d sigma_p
+    if (standard_first_prior) dprior_.topRows(b).setZero();
+    gaussian_head_backward(prior_, dprior_, zd);
+    pri.accumulate(hp_all, dprior_);
+    dhp_.noalias() += dprior_ * pri.w.transpose();
+
+    // ---- backward, the recurrence (t = T-1 .. 0)
+    dh_.setZero();  // gradient reaching h_t from the in-loop consumers of step t+1
+    dc_.setZero();
+    for (int t = t_ - 1; t >= 0; --t) {
+      const int r = t * b;
+      if (t + 1 < t_) dh_ += dhp_.middleRows(r + b, b);  // decoder and prior of step t+1 read h_t
+      auto dgates_t = dgates_.middleRows(r, b);
+      lstm_backward(gates_.middleRows(r, b), c_.middleRows(r, b), tanh_c_.middleRows(r, b), dh_, dc_, dgates_t, hd);
+      dz_step_.noalias() = dgates_t * lstm_wz.transpose();
+      dz_step_ += dz_.middleRows(r, b);
+      auto denc_t = denc_.middleRows(r, b);
+      denc_t.leftCols(zd) += dz_step_;
+      denc_t.rightCols(zd).array() += dz_step_.array() * eps.middleRows(r, b).array();
+      gaussian_head_backward(enc_.middleRows(r, b), denc_t, zd);
+      dh_.noalias() = dgates_t * wh.transpose();
+      dh_.noalias() += denc_t * enc_wh.transpose();
+    }
+
+    // ---- backward, bulk: every weight touched inside the loop, then the extractor
+    g(Param::lstm_wh).noalias() += hp_all.transpose() * dgates_;
+    lstm_x.accumulate(xf_, z_, dgates_);
+    enc.accumulate(xf_, hp_all, denc_);
+    dxf_.noalias() = denc_ * enc.w.topRows(d.f2).transpose();
+    dxf_.noalias() += dgates_ * lstm_x.w.topRows(d.f2).transpose();
+    relu_backward(xf_, dxf_);
+    f2.accumulate(a1_, dxf_);
+    f2.input_gradient(dxf_, da1_);
+    relu_backward(a1_, da1_);
+    f1.accumulate(x, da1_);
+    return loss;
+  }
+
+  const Matrix<S>& reconstruction() const { return xhat_; }
+
+ private:
+  const Layout& layout_;
+  int b_, t_;
+  Matrix<S> a1_, xf_, enc_, gates_, h_, c_, tanh_c_, z_, prior_, d1_, d2_, xhat_;
+  Matrix<S> dxhat_, dd2_, dd1_, dz_, dhp_, dprior_, denc_, dgates_, dxf_, da1_, dh_, dc_, dz_step_;
+};
+
+// Sampling from the learned prior, feeding each decoded frame back in.
+template <class S>
+class Generator {
+ public:
+  Generator(const Layout& layout, int count) : layout_(layout), n_(count) {
+    const Dims& d = layout.dims();
+    h_.setZero(n_, d.h), c_.setZero(n_, d.h), tanh_c_.resize(n_, d.h), prior_.resize(n_, 2 * d.z), z_.resize(n_, d.z);
+    d1_.resize(n_, d.psi), d2_.resize(n_, d.f1), xhat_.resize(n_, d.x), a1_.resize(n_, d.f1), xf_.resize(n_, d.f2);
+    gates_.resize(n_, d.gates()), c_next_.resize(n_, d.h);
+  }
+
+  // eps [n x T*z]: row i holds sequence i's noise, step after step. out [n x T*x].
+  void run(const S* params, const Matrix<S>& eps, int steps, bool standard_first_prior, Matrix<S>& out) {
+    const Dims& d = layout_.dims();
+    Views<S> p(layout_, const_cast<S*>(params));
+    Linear<S> f1{p(Param::f1_w), p(Param::f1_b), p(Param::f1_w), p(Param::f1_b)};
+    Linear<S> f2{p(Param::f2_w), p(Param::f2_b), p(Param::f2_w), p(Param::f2_b)};
+    Linear<S> pri{p(Param::pri_w), p(Param::pri_b), p(Param::pri_w), p(Param::pri_b)};
+    Linear<S> psi{p(Param::psi_w), p(Param::psi_b), p(Param::psi_w), p(Param::psi_b)};
+    Linear<S> g1{p(Param::g1_w), p(Param::g1_b), p(Param::g1_w), p(Param::g1_b)};
+    Linear<S> g2{p(Param::g2_w), p(Param::g2_b), p(Param::g2_w), p(Param::g2_b)};
+    Linear<S> lstm_x{p(Param::lstm_wx), p(Param::lstm_b), p(Param::lstm_wx), p(Param::lstm_b)};
+    auto wh = p(Param::lstm_wh);
+    out.resize(n_, static_cast<Eigen::Index>(steps) * d.x);
+    h_.setZero();
+    c_.setZero();
+    for (int t = 0; t < steps; ++t) {
+      if (t == 0 && standard_first_prior) {
+        prior_.leftCols(d.z).setZero();
+        prior_.rightCols(d.z).setOnes();
+      } else {
+        pri.forward(h_, prior_);
+        gaussian_head(prior_, d.z);
+      }
+      z_ = prior_.leftCols(d.z).array() + prior_.rightCols(d.z).array() * eps.middleCols(static_cast<Eigen::Index>(t) * d.z, d.z).array();
+      if (d.decoder_uses_h) psi.forward(z_, h_, d1_);
+      else psi.forward(z_, d1_);
+      relu(d1_);
+      g1.forward(d1_, d2_);
+      relu(d2_);
+      g2.forward(d2_, xhat_);
+      out.middleCols(static_cast<Eigen::Index>(t) * d.x, d.x) = xhat_;
+      f1.forward(xhat_, a1_);
+      relu(a1_);
+      f2.forward(a1_, xf_);
+      relu(xf_);
+      lstm_x.forward(xf_, z_, gates_);
+      gates_.noalias() += h_ * wh;
+      lstm_forward(gates_, c_, c_next_, tanh_c_, h_, d.h);
+      c_.swap(c_next_);
+    }
+  }
+
+ private:
+  const Layout& layout_;
+  int n_;
+  Matrix<S> h_, c_, tanh_c_, prior_, z_, d1_, d2_, xhat_, a1_, xf_, gates_, c_next_;
+};
+
+// Glorot-uniform weights, zero biases, LSTM forget-gate bias 1: a standard start.
+template <class S>
+void initialize(const Layout& layout, S* params, Random& rng) {
+  Views<S> p(layout, params);
+  for (int i = 0; i < param_count; ++i) {
+    auto m = p(static_cast<Param>(i));
+    const Tensor& t = layout[static_cast<Param>(i)];
+    if (t.rows == 1) {
+      m.setZero();
+      continue;
+    }
+    const double limit = std::sqrt(6.0 / (t.rows + t.cols));
+    for (Eigen::Index k = 0; k < m.size(); ++k) m.data()[k] = static_cast<S>((2 * rng.uniform() - 1) * limit);
+  }
+  const int h = layout.dims().h;
+  p(Param::lstm_b).middleCols(h, h).setOnes();
+}
+
+}  // namespace mtk::vrnn
