@@ -9,7 +9,8 @@ packages=(
   libcli11-dev            # command line
   libgtest-dev libgmock-dev googletest  # tests
   libassimp-dev           # peer importer (benchmark baseline, cross-checks)
-  nlohmann-json3-dev      # JSON reading (fixtures, model card)
+  nlohmann-json3-dev      # JSON (fixtures, VRNN model header)
+  zlib1g-dev              # CRC-32 of VRNN model files
 )
 if [ "${MTK_DEPS_EXTRA:-}" != "" ]; then
   read -r -a extra <<<"$MTK_DEPS_EXTRA"

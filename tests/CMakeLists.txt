@@ -36,6 +36,12 @@ target_compile_definitions(sdk_tests PRIVATE MTK_CMAKE="${CMAKE_COMMAND}" MTK_BU
 add_dependencies(sdk_tests mtk_test_plugins)
 mtk_add_test(corpus_tests SOURCES corpus/corpus_test.cpp)
 
+mtk_add_test(vrnn_model_tests SOURCES vrnn/model_test.cpp LIBRARIES nlohmann_json::nlohmann_json)
+target_include_directories(vrnn_model_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn)
+target_link_libraries(vrnn_model_tests PRIVATE mtk_vrnn_flags)
+mtk_add_test(vrnn_plugin_tests SOURCES vrnn/plugin_test.cpp LIBRARIES mtk_plugin_vrnn mtk_vrnn_flags)
+target_include_directories(vrnn_plugin_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn/src)
+
 add_subdirectory(plugins)
 add_dependencies(core_tests mtk_test_plugins)
 add_dependencies(cli_tests mtk_test_plugins)

@@ -1,0 +1,57 @@
+# The VRNN synthesizer. The model (model/) is header-only and templated on the scalar;
+# src/ holds data, training, generation, evaluation and the plugin.
+find_package(OpenMP REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+option(MTK_VRNN_NATIVE "Compile the VRNN for this machine's CPU (-march=native): AVX2/FMA make training ~2x faster" ON)
+
+# The bundled model is compiled in, so `mtk synth vrnn` works with no files around.
+set(bundled "${CMAKE_CURRENT_SOURCE_DIR}/models/cmu.vrnn")
+set(bundled_cpp "${CMAKE_CURRENT_BINARY_DIR}/bundled_model.cpp")
+if(EXISTS "${bundled}")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${bundled}")
+  file(READ "${bundled}" hex HEX)
+  string(LENGTH "${hex}" hex_length)
+  math(EXPR byte_count "${hex_length} / 2")
+  string(REGEX REPLACE "([0-9a-f][0-9a-f])" "0x\\1," bytes "${hex}")
+  string(REGEX REPLACE "(0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,)" "\\1\n" bytes "${bytes}")
+  set(body "static const unsigned char bytes[${byte_count}] = {\n${bytes}};\nreturn decode_model(std::string_view(reinterpret_cast<const char*>(bytes), sizeof bytes), \"the bundled model (plugins/vrnn/models/cmu.vrnn)\");")
+else()
+  set(body "throw Error(ErrorCode::usage, \"this build has no bundled VRNN model (plugins/vrnn/models/cmu.vrnn was missing): pass --model FILE\");")
+endif()
+file(CONFIGURE OUTPUT "${bundled_cpp}" CONTENT "// Generated from plugins/vrnn/models/cmu.vrnn by plugins/vrnn/CMakeLists.txt.
+#include \"model_file.hpp\"
+namespace mtk::vrnn {
+Model bundled_model() {
+@body@
+}
+}  // namespace mtk::vrnn
+" @ONLY)
+
+mtk_add_plugin(vrnn SOURCES
+  src/rig.cpp
+  src/features.cpp
+  src/dataset.cpp
+  src/model_file.cpp
+  src/training.cpp
+  src/generate.cpp
+  src/evaluation.cpp
+  src/vrnn_plugin.cpp
+  "${bundled_cpp}"
+  LIBRARIES OpenMP::OpenMP_CXX ZLIB::ZLIB
+)
+target_link_libraries(mtk_plugin_vrnn PUBLIC nlohmann_json::nlohmann_json)
+target_include_directories(mtk_plugin_vrnn PRIVATE src PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+# How the VRNN code is compiled, shared with its tests (template code instantiated in both
+# must be compiled alike).
+add_library(mtk_vrnn_flags INTERFACE)
+# Eigen's own OpenMP would nest inside ours: with one thread asked it made training 7x slower.
+target_compile_definitions(mtk_vrnn_flags INTERFACE EIGEN_DONT_PARALLELIZE)
+if(MTK_VRNN_NATIVE)
+  # GCC 12 warns falsely inside Eigen's AVX-512 kernels.
+  target_compile_options(mtk_vrnn_flags INTERFACE -march=native -Wno-maybe-uninitialized)
+  # mtk_core fixes Eigen's alignment for everyone (see core/CMakeLists.txt), so AVX here
+  # does not change the layout of the Vec3 and Quat storage shared with core.
+endif()
+target_link_libraries(mtk_plugin_vrnn PRIVATE mtk_vrnn_flags)

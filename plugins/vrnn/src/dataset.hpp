@@ -1,0 +1,62 @@
+#pragma once
+// Training data: every motion file under the given folders, brought onto the rig, turned
+// into features, cut into windows (128 frames, hop 64), split 80/10/10 with a fixed seed.
+
+#include "features.hpp"
+
+#include <mtk/io.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace mtk {
+class Registry;
+}
+
+namespace mtk::vrnn {
+
+struct DataOptions {
+  std::string map = "auto";
+  int window = 128;
+  int hop = 64;
+  std::uint64_t split_seed = 1;
+};
+
+struct Dataset {
+  struct ClipFeatures {
+    std::string source;
+    int frames = 0;
+    std::vector<double> features;  // frames x 58
+    std::array<double, rig_joints> bone_length{};  // mean distance to the parent over the clip
+  };
+  std::vector<ClipFeatures> clips;
+  // Windows as (clip, first frame), split.
+  struct Window {
+    int clip;
+    int first;
+  };
+  std::vector<Window> train, validation, test;
+  std::vector<std::string> skipped;  // "file: why", for the notes
+  int window = 128;
+
+  // One window's features, frames x 58.
+  const double* frames_of(const Window& w) const {
+    return clips[static_cast<std::size_t>(w.clip)].features.data() + static_cast<std::size_t>(w.first) * feature_dims;
+  }
+};
+
+// Every file below `inputs` an importer with motion reads (ASF skeletons are found by the
+// AMC importer). Unreadable files and, with map=auto, skeletons no preset fits are skipped
+// with a warning; with an explicit map, unmapped joints are an error. An input with no
+// usable clip is an error.
+Dataset load_dataset(const Registry& registry, const std::vector<std::filesystem::path>& inputs, const DataOptions& options,
+                     Diagnostics& diagnostics, std::ostream* progress);
+
+// Windows of one clip's features.
+std::vector<Dataset::Window> clip_windows(int clip, int frames, int window, int hop);
+
+// The motion files below `inputs`, sorted, and the importer-less ones left out.
+std::vector<std::filesystem::path> motion_files(const Registry& registry, const std::vector<std::filesystem::path>& inputs);
+
+}  // namespace mtk::vrnn

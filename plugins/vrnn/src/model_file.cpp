@@ -1,0 +1,164 @@
+#include "model_file.hpp"
+
+#include <mtk/error.hpp>
+#include <mtk/io.hpp>
+
+#include <zlib.h>
+
+#include <cmath>
+#include <cstring>
+
+namespace mtk::vrnn {
+
+namespace {
+
+constexpr char magic[8] = {'M', 'T', 'K', 'V', 'R', 'N', 'N', '\n'};
+constexpr std::size_t prefix_size = 8 + 4 + 4 + 8 + 4;
+constexpr int max_dimension = 4096;
+
+template <class T>
+void put(std::string& out, T value) {
+  char bytes[sizeof(T)];
+  std::memcpy(bytes, &value, sizeof(T));  // the machine is little-endian (x86-64, arm64)
+  out.append(bytes, sizeof(T));
+}
+template <class T>
+T get(std::string_view bytes, std::size_t at) {
+  T value;
+  std::memcpy(&value, bytes.data() + at, sizeof(T));
+  return value;
+}
+
+std::uint32_t checksum(std::string_view bytes) {
+  uLong crc = crc32(0L, Z_NULL, 0);
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const auto n = static_cast<uInt>(std::min<std::size_t>(bytes.size() - done, 1u << 30));
+    crc = crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + done), n);
+    done += n;
+  }
+  return static_cast<std::uint32_t>(crc);
+}
+
+nlohmann::json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+}  // namespace
+
+std::string encode_model(const Model& model) {
+  const Dims& d = model.config.dims;
+  nlohmann::json header = {
+      {"format", "mtk-vrnn"},
+      {"dims", {{"x", d.x}, {"f1", d.f1}, {"f2", d.f2}, {"z", d.z}, {"h", d.h}, {"psi", d.psi}, {"decoder_uses_h", d.decoder_uses_h}}},
+      {"standard_first_prior", model.config.standard_first_prior},
+      {"kl_weight", model.kl_weight},
+      {"feature_fps", feature_fps},
+      {"features", feature_names()},
+      {"mean", model.mean},
+      {"std", model.stdev},
+      {"record", model.record},
+      {"state", model.state},
+  };
+  nlohmann::json rest = nlohmann::json::array();
+  for (const Vec3& v : model.rest_offsets) rest.push_back(vec(v));
+  header["rest_offsets"] = rest;
+  std::vector<std::pair<std::string, const Buffer<float>*>> blobs = {{"params", &model.params}};
+  for (const auto& [name, values] : model.extra) blobs.emplace_back(name, &values);
+  nlohmann::json list = nlohmann::json::array();
+  std::string blob_bytes;
+  for (const auto& [name, values] : blobs) {
+    list.push_back({{"name", name}, {"count", values->size()}});
+    blob_bytes.append(reinterpret_cast<const char*>(values->data()), values->size() * sizeof(float));
+  }
+  header["blobs"] = list;
+  const std::string text = header.dump(1);
+  std::string out(magic, sizeof magic);
+  put<std::uint32_t>(out, model_format_version);
+  put<std::uint32_t>(out, static_cast<std::uint32_t>(text.size()));
+  put<std::uint64_t>(out, blob_bytes.size());
+  put<std::uint32_t>(out, checksum(text + blob_bytes));
+  out += text;
+  out += blob_bytes;
+  return out;
+}
+
+Model decode_model(std::string_view bytes, const std::string& what) {
+  auto fail = [&](const std::string& why) { return Error(ErrorCode::bad_input, why, SourceLocation{what, 0, 0}); };
+  if (bytes.size() < prefix_size || std::memcmp(bytes.data(), magic, sizeof magic) != 0)
+    throw fail(bytes.size() < sizeof magic ? "not an mtk VRNN model (file too short)" : "not an mtk VRNN model (bad magic number)");
+  const auto version = get<std::uint32_t>(bytes, 8);
+  if (version != model_format_version)
+    throw fail("VRNN model format version " + std::to_string(version) + ", this mtk reads version " + std::to_string(model_format_version) +
+               " (retrain it or use a matching mtk)");
+  const auto header_size = get<std::uint32_t>(bytes, 12);
+  const auto blob_size = get<std::uint64_t>(bytes, 16);
+  const auto crc = get<std::uint32_t>(bytes, 24);
+  const std::size_t body = bytes.size() - prefix_size;
+  if (header_size > body || blob_size != body - header_size)
+    throw fail("model file is truncated or has trailing bytes (" + std::to_string(bytes.size()) + " bytes, header says " +
+               std::to_string(prefix_size + header_size + blob_size) + ")");
+  if (checksum(bytes.substr(prefix_size)) != crc) throw fail("model file is corrupted (checksum mismatch)");
+
+  nlohmann::json header = nlohmann::json::parse(bytes.substr(prefix_size, header_size), nullptr, false);
+  if (header.is_discarded() || !header.is_object()) throw fail("model header is not valid JSON");
+  Model model;
+  try {
+    const auto& d = header.at("dims");
+    Dims& dims = model.config.dims;
+    dims.x = d.at("x").get<int>(), dims.f1 = d.at("f1").get<int>(), dims.f2 = d.at("f2").get<int>(), dims.z = d.at("z").get<int>();
+    dims.h = d.at("h").get<int>(), dims.psi = d.at("psi").get<int>(), dims.decoder_uses_h = d.at("decoder_uses_h").get<bool>();
+    for (int v : {dims.f1, dims.f2, dims.z, dims.h, dims.psi})
+      if (v < 1 || v > max_dimension) throw fail("model has an impossible layer size " + std::to_string(v));
+    if (dims.x != feature_dims) throw fail("model expects " + std::to_string(dims.x) + " features per frame, mtk computes " + std::to_string(feature_dims));
+    model.config.standard_first_prior = header.at("standard_first_prior").get<bool>();
+    model.kl_weight = header.at("kl_weight").get<double>();
+    model.mean = header.at("mean").get<std::vector<double>>();
+    model.stdev = header.at("std").get<std::vector<double>>();
+    if (model.mean.size() != feature_dims || model.stdev.size() != feature_dims) throw fail("model standardization has the wrong size");
+    for (std::size_t i = 0; i < feature_dims; ++i)
+      if (!std::isfinite(model.mean[i]) || !std::isfinite(model.stdev[i]) || !(model.stdev[i] > 0)) throw fail("model standardization is not finite and positive");
+    const auto& rest = header.at("rest_offsets");
+    if (!rest.is_array() || rest.size() != rig_joints) throw fail("model rest offsets have the wrong size");
+    for (int j = 0; j < rig_joints; ++j) {
+      auto v = rest.at(static_cast<std::size_t>(j)).get<std::vector<double>>();
+      if (v.size() != 3 || !std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) throw fail("model rest offset is not a finite 3-vector");
+      model.rest_offsets[static_cast<std::size_t>(j)] = Vec3(v[0], v[1], v[2]);
+    }
+    if (header.contains("record")) model.record = header.at("record");
+    if (header.contains("state")) model.state = header.at("state");
+    std::size_t offset = prefix_size + header_size;
+    const std::size_t end = bytes.size();
+    for (const auto& blob : header.at("blobs")) {
+      const auto name = blob.at("name").get<std::string>();
+      const auto count = blob.at("count").get<std::uint64_t>();
+      if (count > (end - offset) / sizeof(float)) throw fail("model blob '" + name + "' runs past the end of the file");
+      Buffer<float> values(static_cast<std::size_t>(count));
+      std::memcpy(values.data(), bytes.data() + offset, values.size() * sizeof(float));
+      offset += values.size() * sizeof(float);
+      for (float v : values)
+        if (!std::isfinite(v)) throw fail("model blob '" + name + "' holds a non-finite value");
+      if (name == "params") model.params = std::move(values);
+      else model.extra[name] = std::move(values);
+    }
+    if (offset != end) throw fail("model blobs do not fill the file");
+  } catch (const nlohmann::json::exception& e) {
+    throw fail(std::string("model header is incomplete: ") + e.what());
+  }
+  const std::size_t expected = model.layout().size();
+  if (model.params.size() != expected)
+    throw fail("model has " + std::to_string(model.params.size()) + " parameters, its sizes need " + std::to_string(expected));
+  return model;
+}
+
+void save_model(const Model& model, const std::filesystem::path& path) {
+  FileOutputSink sink(path);
+  const std::string bytes = encode_model(model);
+  sink.stream().write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  sink.commit();
+}
+
+Model load_model(const std::filesystem::path& path) {
+  InputSource source = InputSource::from_file(path);
+  return decode_model(source.bytes(), path.string());
+}
+
+}  // namespace mtk::vrnn

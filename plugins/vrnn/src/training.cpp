@@ -1,0 +1,244 @@
+#include "training.hpp"
+
+#include "../model/batch.hpp"
+
+#include <mtk/error.hpp>
+#include <mtk/io.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numeric>
+#include <ostream>
+
+namespace mtk::vrnn {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string duration_text(double seconds) {
+  char text[32];
+  const long s = std::lround(seconds);
+  if (s >= 3600) std::snprintf(text, sizeof text, "%ldh%02ldm", s / 3600, (s / 60) % 60);
+  else std::snprintf(text, sizeof text, "%ldm%02lds", s / 60, s % 60);
+  return text;
+}
+
+// Rig rest pose: the mean bone length along a fixed direction for the limbs (legs down,
+// arms out to the side, feet forward), and the mean body-frame offset for the rigid
+// torso pieces (hip and shoulder joints, spine, neck), in world axes facing +Z.
+std::array<Vec3, rig_joints> rest_offsets(const Dataset& data) {
+  std::array<double, rig_joints> length{};
+  std::array<Vec3, rig_joints> mean_offset{};
+  mean_offset.fill(Vec3::Zero());
+  std::size_t frames = 0;
+  for (const auto& c : data.clips) {
+    for (int j = 1; j < rig_joints; ++j) length[static_cast<std::size_t>(j)] += c.bone_length[static_cast<std::size_t>(j)] * c.frames;
+    for (int f = 0; f < c.frames; ++f) {
+      const double* row = &c.features[static_cast<std::size_t>(f) * feature_dims];
+      auto local = [&](int j) { return j == hips ? Vec3(0, row[0], 0) : Vec3(row[1 + 3 * (j - 1)], row[2 + 3 * (j - 1)], row[3 + 3 * (j - 1)]); };
+      for (int j = 1; j < rig_joints; ++j) mean_offset[static_cast<std::size_t>(j)] += local(j) - local(rig_parents[static_cast<std::size_t>(j)]);
+    }
+    frames += static_cast<std::size_t>(c.frames);
+  }
+  std::array<Vec3, rig_joints> out{};
+  out.fill(Vec3::Zero());
+  const Vec3 body_to_world(-1, 1, 1);  // body x is the right side, world +X the left when facing +Z
+  for (int j = 1; j < rig_joints; ++j) {
+    const double l = length[static_cast<std::size_t>(j)] / static_cast<double>(frames);
+    Vec3 direction;
+    switch (j) {
+      case left_leg: case left_foot: case right_leg: case right_foot: direction = Vec3(0, -1, 0); break;
+      case left_fore_arm: case left_hand: direction = Vec3(1, 0, 0); break;
+      case right_fore_arm: case right_hand: direction = Vec3(-1, 0, 0); break;
+      case left_toe: case right_toe: direction = Vec3(0, -0.3, 1).normalized(); break;
+      default: direction = (mean_offset[static_cast<std::size_t>(j)].cwiseProduct(body_to_world)).normalized(); break;
+    }
+    out[static_cast<std::size_t>(j)] = l * direction;
+  }
+  return out;
+}
+
+}  // namespace
+
+void fit_standardization(const Dataset& data, Model& model) {
+  std::vector<double> sum(feature_dims, 0.0), sum2(feature_dims, 0.0);
+  double n = 0;
+  for (const auto& w : data.train) {
+    const double* x = data.frames_of(w);
+    for (int t = 0; t < data.window; ++t)
+      for (int k = 0; k < feature_dims; ++k) {
+        const double v = x[static_cast<std::size_t>(t) * feature_dims + static_cast<std::size_t>(k)];
+        sum[static_cast<std::size_t>(k)] += v, sum2[static_cast<std::size_t>(k)] += v * v;
+      }
+    n += data.window;
+  }
+  model.mean.assign(feature_dims, 0.0);
+  model.stdev.assign(feature_dims, 1.0);
+  for (int k = 0; k < feature_dims; ++k) {
+    const double m = sum[static_cast<std::size_t>(k)] / n;
+    const double var = std::max(0.0, sum2[static_cast<std::size_t>(k)] / n - m * m);
+    model.mean[static_cast<std::size_t>(k)] = m;
+    // A constant feature would divide by zero; it carries nothing, leave it unscaled.
+    model.stdev[static_cast<std::size_t>(k)] = std::sqrt(var) > 1e-8 ? std::sqrt(var) : 1.0;
+  }
+  model.rest_offsets = rest_offsets(data);
+}
+
+Matrix<float> window_matrix(const Dataset& data, const std::vector<Dataset::Window>& windows, const Model& model) {
+  Matrix<float> out(static_cast<Eigen::Index>(windows.size()), static_cast<Eigen::Index>(data.window) * feature_dims);
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    const double* x = data.frames_of(windows[i]);
+    float* row = out.row(static_cast<Eigen::Index>(i)).data();
+    for (int t = 0; t < data.window; ++t)
+      for (int k = 0; k < feature_dims; ++k) {
+        const std::size_t at = static_cast<std::size_t>(t) * feature_dims + static_cast<std::size_t>(k);
+        row[at] = static_cast<float>((x[at] - model.mean[static_cast<std::size_t>(k)]) / model.stdev[static_cast<std::size_t>(k)]);
+      }
+  }
+  return out;
+}
+
+LossSummary evaluate_loss(const Model& model, const Matrix<float>& windows, int window, int threads) {
+  const Layout layout = model.layout();
+  BatchTrainer<float> trainer(layout, window, 64, threads);
+  Buffer<float> params = model.params;
+  TileLoss l = trainer.loss(params, windows, 0, stream_validation_noise, 0, static_cast<float>(model.kl_weight), model.config.standard_first_prior);
+  return {l.reconstruction + model.kl_weight * l.kl, l.reconstruction, l.kl};
+}
+
+Model train(const Dataset& data, const TrainingOptions& options, std::ostream& progress, bool interactive) {
+  Model model;
+  model.config.dims = options.dims;
+  model.config.standard_first_prior = options.standard_first_prior;
+  model.kl_weight = options.kl_weight;
+  fit_standardization(data, model);
+  const Layout layout = model.layout();
+  model.params.assign(layout.size(), 0.0f);
+  {
+    Random init(options.seed, stream_init, 0);
+    initialize(layout, model.params.data(), init);
+  }
+  Adam<float> adam;
+  adam.learning_rate = options.learning_rate;
+  int first_epoch = 0;
+  double best_validation = std::numeric_limits<double>::infinity();
+  int best_epoch = -1;
+  Buffer<float> best = model.params;
+  double previous_seconds = 0;
+
+  if (options.resume) {
+    Model checkpoint = load_model(*options.resume);
+    const std::string what = options.resume->string();
+    if (checkpoint.layout().size() != layout.size() || checkpoint.config.dims.h != options.dims.h || checkpoint.config.dims.z != options.dims.z)
+      throw Error(ErrorCode::usage, "checkpoint has other model sizes than the options", SourceLocation{what, 0, 0});
+    for (int k = 0; k < feature_dims; ++k)
+      if (std::abs(checkpoint.mean[static_cast<std::size_t>(k)] - model.mean[static_cast<std::size_t>(k)]) > 1e-9 * (1 + std::abs(model.mean[static_cast<std::size_t>(k)])))
+        throw Error(ErrorCode::usage, "the training data differ from the checkpoint's (other standardization): pass the same --data", SourceLocation{what, 0, 0});
+    if (!checkpoint.extra.count("adam_m") || !checkpoint.extra.count("adam_v") || !checkpoint.extra.count("best"))
+      throw Error(ErrorCode::bad_input, "not a training checkpoint (no optimizer state)", SourceLocation{what, 0, 0});
+    model.params = checkpoint.params;
+    adam.m = checkpoint.extra.at("adam_m");
+    adam.v = checkpoint.extra.at("adam_v");
+    best = checkpoint.extra.at("best");
+    adam.steps = checkpoint.state.at("adam_steps").get<std::uint64_t>();
+    first_epoch = checkpoint.state.at("epoch").get<int>();
+    best_validation = checkpoint.state.at("best_validation").get<double>();
+    best_epoch = checkpoint.state.at("best_epoch").get<int>();
+    previous_seconds = checkpoint.state.value("seconds", 0.0);
+    if (adam.m.size() != layout.size() || adam.v.size() != layout.size() || best.size() != layout.size())
+      throw Error(ErrorCode::bad_input, "checkpoint optimizer state has the wrong size", SourceLocation{what, 0, 0});
+  }
+
+  const Matrix<float> validation = window_matrix(data, data.validation, model);
+  const int n = static_cast<int>(data.train.size());
+  const int batch = std::min(options.batch, n);
+  BatchTrainer<float> trainer(layout, data.window, options.tile, options.threads);
+  Buffer<float> grads;
+  std::vector<int> order(static_cast<std::size_t>(n));
+  Matrix<float> batch_windows;
+  std::vector<Dataset::Window> chosen;
+
+  std::ofstream log;
+  if (!options.log.empty()) {
+    log.open(options.log, first_epoch > 0 ? std::ios::app : std::ios::trunc);
+    if (!log) throw Error(ErrorCode::io, "cannot write the training log", SourceLocation{options.log.string(), 0, 0});
+    if (first_epoch == 0) log << "epoch,loss,reconstruction,kl,kl_weight,val_loss,val_reconstruction,val_kl,frames_per_s,seconds\n";
+  }
+  auto save_checkpoint = [&](int epoch, double seconds) {
+    if (options.checkpoint.empty()) return;
+    Model c = model;
+    c.extra = {{"adam_m", adam.m}, {"adam_v", adam.v}, {"best", best}};
+    c.state = {{"epoch", epoch}, {"adam_steps", adam.steps}, {"best_validation", best_validation}, {"best_epoch", best_epoch}, {"seconds", seconds}};
+    save_model(c, options.checkpoint);
+  };
+
+  const auto start = Clock::now();
+  double train_seconds = 0;
+  LossSummary last{};
+  for (int epoch = first_epoch; epoch < options.epochs; ++epoch) {
+    const auto epoch_start = Clock::now();
+    std::iota(order.begin(), order.end(), 0);
+    Random shuffle(options.seed, stream_shuffle, static_cast<std::uint64_t>(epoch));
+    for (std::size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[static_cast<std::size_t>(shuffle.next() % (i + 1))]);
+    const double beta = options.kl_warmup > 0 ? options.kl_weight * std::min(1.0, static_cast<double>(epoch + 1) / options.kl_warmup) : options.kl_weight;
+    double rec = 0, kl = 0;
+    int batches = 0;
+    for (int first = 0; first + batch <= n; first += batch) {  // a ragged last batch is dropped (it changes each epoch)
+      chosen.clear();
+      for (int i = first; i < first + batch; ++i) chosen.push_back(data.train[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])]);
+      batch_windows = window_matrix(data, chosen, model);
+      TileLoss l = trainer.gradient(model.params, grads, batch_windows, options.seed, adam.steps, static_cast<float>(beta), options.standard_first_prior);
+      adam.step(model.params, grads);
+      rec += l.reconstruction, kl += l.kl;
+      ++batches;
+    }
+    for (float v : model.params)
+      if (!std::isfinite(v)) throw Error(ErrorCode::internal, "training diverged (non-finite parameters) at epoch " + std::to_string(epoch + 1) + "; lower --lr");
+    const double seconds = std::chrono::duration<double>(Clock::now() - epoch_start).count();
+    train_seconds += seconds;
+    last = {(rec + beta * kl) / batches, rec / batches, kl / batches};
+    const LossSummary val = evaluate_loss(model, validation, data.window, options.threads);
+    if (val.loss < best_validation) best_validation = val.loss, best_epoch = epoch + 1, best = model.params;
+    const double fps = static_cast<double>(batches) * batch * data.window / seconds;
+    const double elapsed = previous_seconds + std::chrono::duration<double>(Clock::now() - start).count();
+    if (log) {
+      char line[256];
+      std::snprintf(line, sizeof line, "%d,%.6g,%.6g,%.6g,%.4g,%.6g,%.6g,%.6g,%.0f,%.2f\n", epoch + 1, last.loss, last.reconstruction, last.kl, beta,
+                    val.loss, val.reconstruction, val.kl, fps, elapsed);
+      log << line << std::flush;
+    }
+    const int done = epoch + 1 - first_epoch;
+    const double eta = std::chrono::duration<double>(Clock::now() - start).count() / done * (options.epochs - epoch - 1);
+    const bool show = interactive || done == 1 || (epoch + 1) % std::max(1, options.epochs / 20) == 0 || epoch + 1 == options.epochs;
+    if (show) {
+      char line[256];
+      std::snprintf(line, sizeof line, "epoch %d/%d  loss %.2f  rec %.2f  kl %.2f  val %.2f  %.0fk frames/s  ETA %s", epoch + 1, options.epochs,
+                    last.loss, last.reconstruction, last.kl, val.loss, fps / 1000, duration_text(eta).c_str());
+      progress << (interactive ? "\r" : "") << line << (interactive ? "  " : "\n") << std::flush;
+    }
+    if (options.checkpoint_every > 0 && (epoch + 1) % options.checkpoint_every == 0) save_checkpoint(epoch + 1, elapsed);
+  }
+  if (interactive) progress << "\n";
+  const double total_seconds = previous_seconds + std::chrono::duration<double>(Clock::now() - start).count();
+  save_checkpoint(options.epochs, total_seconds);
+
+  model.params = best;
+  model.extra.clear();
+  model.state = nlohmann::json::object();
+  model.record["best_epoch"] = best_epoch;
+  model.record["epochs"] = options.epochs;
+  model.record["batch"] = batch;
+  model.record["learning_rate"] = options.learning_rate;
+  model.record["kl_warmup"] = options.kl_warmup;
+  model.record["seed"] = options.seed;
+  model.record["threads"] = options.threads;
+  model.record["wall_seconds"] = total_seconds;
+  model.record["train_seconds_this_run"] = train_seconds;
+  model.record["final_train_loss"] = last.loss;
+  return model;
+}
+
+}  // namespace mtk::vrnn
