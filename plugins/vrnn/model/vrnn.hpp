@@ -15,6 +15,11 @@
 // feature extractor and the x'' parts of the encoder and LSTM before the time loop; the
 // prior, the decoder and the losses after it; and, in the backward pass, every weight
 // gradient. Only the h- and z-dependent products stay inside the loop.
+//
+// The encoder and the LSTM read the same inputs (x'' and h_{t-1}), so their
+// pre-activations sit side by side in one matrix [enc | gates] and each input takes one
+// product with the joined weights [enc_w | lstm_w] (a copy made per run); likewise their
+// gradients [denc | dgates]. That halves the number of small products in the loop.
 
 #include "layers.hpp"
 #include "params.hpp"
@@ -42,12 +47,13 @@ class TileTrainer {
   TileTrainer(const Layout& layout, int batch, int steps) : layout_(layout), b_(batch), t_(steps) {
     const Dims& d = layout.dims();
     const int n = b_ * t_;
-    a1_.resize(n, d.f1), xf_.resize(n, d.f2), enc_.resize(n, 2 * d.z), gates_.resize(n, d.gates());
+    a1_.resize(n, d.f1), xf_.resize(n, d.f2), pre_.resize(n, 2 * d.z + d.gates());
     h_.resize(n + b_, d.h), c_.resize(n + b_, d.h), tanh_c_.resize(n, d.h), z_.resize(n, d.z);
     prior_.resize(n, 2 * d.z), d1_.resize(n, d.psi), d2_.resize(n, d.f1), xhat_.resize(n, d.x);
     dxhat_.resize(n, d.x), dd2_.resize(n, d.f1), dd1_.resize(n, d.psi), dz_.resize(n, d.z), dhp_.resize(n, d.h);
-    dprior_.resize(n, 2 * d.z), denc_.resize(n, 2 * d.z), dgates_.resize(n, d.gates()), dxf_.resize(n, d.f2), da1_.resize(n, d.f1);
+    dprior_.resize(n, 2 * d.z), dpre_.resize(n, 2 * d.z + d.gates()), dxf_.resize(n, d.f2), da1_.resize(n, d.f1);
     dh_.resize(b_, d.h), dc_.resize(b_, d.h), dz_step_.resize(b_, d.z);
+    wx_.resize(d.f2, 2 * d.z + d.gates()), wh_.resize(d.h, 2 * d.z + d.gates()), dw_.resize(d.f2 + d.h, 2 * d.z + d.gates());
   }
 
   int batch() const { return b_; }
@@ -70,19 +76,23 @@ class TileTrainer {
     Linear<S> g2{p(Param::g2_w), p(Param::g2_b), g(Param::g2_w), g(Param::g2_b)};
     // The LSTM's input product is a Linear over [x'', z]; the recurrent one has no bias.
     Linear<S> lstm_x{p(Param::lstm_wx), p(Param::lstm_b), g(Param::lstm_wx), g(Param::lstm_b)};
-    auto wh = p(Param::lstm_wh);
-    auto enc_wh = enc.w.bottomRows(hd);  // [h x 2z]
     auto lstm_wz = lstm_x.w.bottomRows(zd);  // [z x 4h]
+    const int e = 2 * zd;                     // the encoder's columns in [enc | gates]
+    auto enc_pre = pre_.leftCols(e);
+    auto gates_pre = pre_.rightCols(d.gates());
+    auto d_enc = dpre_.leftCols(e);
+    auto d_gates = dpre_.rightCols(d.gates());
+    wx_ << enc.w.topRows(d.f2), lstm_x.w.topRows(d.f2);  // [f2 x (2z + 4h)]
+    wh_ << enc.w.bottomRows(hd), p(Param::lstm_wh);      // [h x (2z + 4h)]
 
     // ---- forward, bulk before the loop
     f1.forward(x, a1_);
     relu(a1_);
     f2.forward(a1_, xf_);
     relu(xf_);
-    enc_.noalias() = xf_ * enc.w.topRows(d.f2);  // + h part per step
-    enc_.rowwise() += enc.b.row(0);
-    gates_.noalias() = xf_ * lstm_x.w.topRows(d.f2);  // + z and h parts per step
-    gates_.rowwise() += lstm_x.b.row(0);
+    pre_.noalias() = xf_ * wx_;  // + h and z parts per step
+    enc_pre.rowwise() += enc.b.row(0);
+    gates_pre.rowwise() += lstm_x.b.row(0);
     h_.topRows(b).setZero();
     c_.topRows(b).setZero();
 
@@ -90,14 +100,13 @@ class TileTrainer {
     for (int t = 0; t < t_; ++t) {
       const int r = t * b;
       auto hp = h_.middleRows(r, b);
-      auto enc_t = enc_.middleRows(r, b);
-      enc_t.noalias() += hp * enc_wh;
+      pre_.middleRows(r, b).noalias() += hp * wh_;
+      auto enc_t = enc_pre.middleRows(r, b);
       gaussian_head(enc_t, zd);
       auto z_t = z_.middleRows(r, b);
       z_t = enc_t.leftCols(zd).array() + enc_t.rightCols(zd).array() * eps.middleRows(r, b).array();
-      auto gates_t = gates_.middleRows(r, b);
+      auto gates_t = gates_pre.middleRows(r, b);
       gates_t.noalias() += z_t * lstm_wz;
-      gates_t.noalias() += hp * wh;
       lstm_forward(gates_t, c_.middleRows(r, b), c_.middleRows(r + b, b), tanh_c_.middleRows(r, b), h_.middleRows(r + b, b), hd);
     }
 
@@ -116,7 +125,7 @@ class TileTrainer {
     relu(d2_);
     g2.forward(d2_, xhat_);
 
-    auto mq = enc_.leftCols(zd).array(), sq = enc_.rightCols(zd).array();
+    auto mq = enc_pre.leftCols(zd).array(), sq = enc_pre.rightCols(zd).array();
     auto mp = prior_.leftCols(zd).array(), sp = prior_.rightCols(zd).array();
     TileLoss loss;
     dxhat_ = xhat_ - x;
@@ -146,8 +155,8 @@ class TileTrainer {
     auto diff = (mq - mp);
     auto inv_sp2 = sp.square().inverse();
     // KL(q || p) per element: log sp - log sq + (sq^2 + (mq - mp)^2) / (2 sp^2) - 1/2
-    denc_.leftCols(zd) = c * diff * inv_sp2;                                      // d/d mu_q
-    denc_.rightCols(zd) = c * (sq * inv_sp2 - sq.inverse());                      // d/d sigma_q
+    d_enc.leftCols(zd) = c * diff * inv_sp2;                                      // d/d mu_q
+    d_enc.rightCols(zd) = c * (sq * inv_sp2 - sq.inverse());                      // d/d sigma_q
     dprior_.leftCols(zd) = -c * diff * inv_sp2;                                   // d/d mu_p
     dprior_.rightCols(zd) = c * (sp.inverse() - (sq.square() + diff.square()) * inv_sp2 / sp);  // d/d sigma_p
     if (standard_first_prior) dprior_.topRows(b).setZero();
@@ -161,24 +170,28 @@ class TileTrainer {
     for (int t = t_ - 1; t >= 0; --t) {
       const int r = t * b;
       if (t + 1 < t_) dh_ += dhp_.middleRows(r + b, b);  // decoder and prior of step t+1 read h_t
-      auto dgates_t = dgates_.middleRows(r, b);
-      lstm_backward(gates_.middleRows(r, b), c_.middleRows(r, b), tanh_c_.middleRows(r, b), dh_, dc_, dgates_t, hd);
+      auto dgates_t = d_gates.middleRows(r, b);
+      lstm_backward(gates_pre.middleRows(r, b), c_.middleRows(r, b), tanh_c_.middleRows(r, b), dh_, dc_, dgates_t, hd);
       dz_step_.noalias() = dgates_t * lstm_wz.transpose();
       dz_step_ += dz_.middleRows(r, b);
-      auto denc_t = denc_.middleRows(r, b);
+      auto denc_t = d_enc.middleRows(r, b);
       denc_t.leftCols(zd) += dz_step_;
       denc_t.rightCols(zd).array() += dz_step_.array() * eps.middleRows(r, b).array();
-      gaussian_head_backward(enc_.middleRows(r, b), denc_t, zd);
-      dh_.noalias() = dgates_t * wh.transpose();
-      dh_.noalias() += denc_t * enc_wh.transpose();
+      gaussian_head_backward(enc_pre.middleRows(r, b), denc_t, zd);
+      dh_.noalias() = dpre_.middleRows(r, b) * wh_.transpose();
     }
 
     // ---- backward, bulk: every weight touched inside the loop, then the extractor
-    g(Param::lstm_wh).noalias() += hp_all.transpose() * dgates_;
-    lstm_x.accumulate(xf_, z_, dgates_);
-    enc.accumulate(xf_, hp_all, denc_);
-    dxf_.noalias() = denc_ * enc.w.topRows(d.f2).transpose();
-    dxf_.noalias() += dgates_ * lstm_x.w.topRows(d.f2).transpose();
+    dw_.topRows(d.f2).noalias() = xf_.transpose() * dpre_;
+    dw_.bottomRows(hd).noalias() = hp_all.transpose() * dpre_;
+    enc.dw.topRows(d.f2) += dw_.topLeftCorner(d.f2, e);
+    enc.dw.bottomRows(hd) += dw_.bottomLeftCorner(hd, e);
+    lstm_x.dw.topRows(d.f2) += dw_.topRightCorner(d.f2, d.gates());
+    g(Param::lstm_wh) += dw_.bottomRightCorner(hd, d.gates());
+    enc.db.row(0) += d_enc.colwise().sum();
+    lstm_x.db.row(0) += d_gates.colwise().sum();
+    lstm_x.dw.bottomRows(zd).noalias() += z_.transpose() * d_gates;
+    dxf_.noalias() = dpre_ * wx_.transpose();
     relu_backward(xf_, dxf_);
     f2.accumulate(a1_, dxf_);
     f2.input_gradient(dxf_, da1_);
@@ -192,8 +205,9 @@ class TileTrainer {
  private:
   const Layout& layout_;
   int b_, t_;
-  Matrix<S> a1_, xf_, enc_, gates_, h_, c_, tanh_c_, z_, prior_, d1_, d2_, xhat_;
-  Matrix<S> dxhat_, dd2_, dd1_, dz_, dhp_, dprior_, denc_, dgates_, dxf_, da1_, dh_, dc_, dz_step_;
+  Matrix<S> a1_, xf_, pre_, h_, c_, tanh_c_, z_, prior_, d1_, d2_, xhat_;  // pre_: [enc | gates]
+  Matrix<S> dxhat_, dd2_, dd1_, dz_, dhp_, dprior_, dpre_, dxf_, da1_, dh_, dc_, dz_step_;
+  Matrix<S> wx_, wh_, dw_;  // joined weights [enc | lstm] for x'' and h, and their gradient
 };
 
 // Sampling from the learned prior, feeding each decoded frame back in.
