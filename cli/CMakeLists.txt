@@ -11,6 +11,8 @@ add_executable(mtk
   eval.cpp
   features.cpp
   tasks.cpp
+  render.cpp
+  plot.cpp
 )
 target_compile_definitions(mtk PRIVATE MTK_VERSION="${PROJECT_VERSION}")
 target_link_libraries(mtk PRIVATE mtk::core mtk::builtins mtk_bench_baselines CLI11::CLI11 Threads::Threads)

@@ -45,6 +45,8 @@ Command add_synth(CLI::App& parent, Context& context);
 Command add_train(CLI::App& parent, Context& context);
 Command add_eval(CLI::App& parent, Context& context);
 Command add_features(CLI::App& parent, Context& context);
+Command add_render(CLI::App& parent, Context& context);
+Command add_plot(CLI::App& parent, Context& context);
 
 // Splits --opt values between an importer and an exporter: a bare KEY goes to whichever
 // declares it (both if both do); "in.KEY" and "out.KEY" pick one. Unknown keys are a usage

@@ -89,6 +89,8 @@ int main(int argc, char** argv) {
       cli::add_train(app, context),
       cli::add_eval(app, context),
       cli::add_features(app, context),
+      cli::add_render(app, context),
+      cli::add_plot(app, context),
   };
 
   try {

@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev googletest  # tests
   libassimp-dev           # peer importer (benchmark baseline, cross-checks)
   nlohmann-json3-dev      # JSON (fixtures, VRNN model header)
+  libcairo2-dev libgif-dev  # pictures: PNG/SVG/PDF contact sheets, GIF previews, plots
   zlib1g-dev              # CRC-32 of VRNN model files
 )
 if [ "${MTK_DEPS_EXTRA:-}" != "" ]; then

@@ -230,6 +230,16 @@ void Registry::write(const Exporter& exporter, const Clip& clip, OutputSink& sin
   guarded(exporter, sink.path().string(), [&] { exporter.write(clip, ExportContext{sink, resolved, diagnostics}); });
 }
 
+void Registry::write_many(const Exporter& exporter, const std::vector<const Clip*>& clips, OutputSink& sink, const OptionValues& options,
+                          Diagnostics& diagnostics) const {
+  if (!exporter.writes_many())
+    throw Error(ErrorCode::usage, "the " + exporter.info().name + " exporter writes one clip per file", SourceLocation{sink.path().string(), 0, 0});
+  if (clips.empty()) throw Error(ErrorCode::usage, "no clips to write", SourceLocation{sink.path().string(), 0, 0});
+  Options resolved = Options::resolve(exporter.info().options, options, "exporter " + exporter.info().name);
+  for (const Clip* c : clips) validate(*c, c->metadata.source_path.empty() ? sink.path().string() : c->metadata.source_path);
+  guarded(exporter, sink.path().string(), [&] { exporter.write_many(clips, ExportContext{sink, resolved, diagnostics}); });
+}
+
 Clip Registry::apply(const Filter& filter, Clip clip, const OptionValues& options, Diagnostics& diagnostics) const {
   Options resolved = Options::resolve(filter.info().options, options, "filter " + filter.info().name);
   std::string what = clip.metadata.source_path;

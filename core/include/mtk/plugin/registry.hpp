@@ -66,6 +66,9 @@ class Registry {
   Clip read(const Importer& importer, const InputSource& source, const OptionValues& options, Diagnostics& diagnostics) const;
   void write(const Exporter& exporter, const Clip& clip, OutputSink& sink, const OptionValues& options,
              Diagnostics& diagnostics) const;
+  // Several clips into one file; the exporter must declare writes_many().
+  void write_many(const Exporter& exporter, const std::vector<const Clip*>& clips, OutputSink& sink, const OptionValues& options,
+                  Diagnostics& diagnostics) const;
   Clip apply(const Filter& filter, Clip clip, const OptionValues& options, Diagnostics& diagnostics) const;
   std::vector<Clip> synthesize(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed,
                                const OptionValues& options, Diagnostics& diagnostics) const;
