@@ -3,6 +3,8 @@
 find_package(OpenMP REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
 option(MTK_VRNN_NATIVE "Compile the VRNN for this machine's CPU (-march=native): AVX2/FMA make training ~2x faster" ON)
 
@@ -37,9 +39,10 @@ mtk_add_plugin(vrnn SOURCES
   src/training.cpp
   src/generate.cpp
   src/evaluation.cpp
+  src/plot.cpp
   src/vrnn_plugin.cpp
   "${bundled_cpp}"
-  LIBRARIES OpenMP::OpenMP_CXX ZLIB::ZLIB
+  LIBRARIES OpenMP::OpenMP_CXX ZLIB::ZLIB PkgConfig::CAIRO
 )
 target_link_libraries(mtk_plugin_vrnn PUBLIC nlohmann_json::nlohmann_json)
 target_include_directories(mtk_plugin_vrnn PRIVATE src PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
@@ -50,7 +53,7 @@ add_library(mtk_vrnn_flags INTERFACE)
 target_compile_definitions(mtk_vrnn_flags INTERFACE EIGEN_DONT_PARALLELIZE)
 if(MTK_VRNN_NATIVE)
   # GCC 12 warns falsely inside Eigen's AVX-512 kernels.
-  target_compile_options(mtk_vrnn_flags INTERFACE -march=native -Wno-maybe-uninitialized)
+  target_compile_options(mtk_vrnn_flags INTERFACE -march=native -Wno-maybe-uninitialized -Wno-uninitialized)
   # mtk_core fixes Eigen's alignment for everyone (see core/CMakeLists.txt), so AVX here
   # does not change the layout of the Vec3 and Quat storage shared with core.
 endif()

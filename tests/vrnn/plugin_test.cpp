@@ -92,6 +92,17 @@ TEST(VrnnFeatures, RoundTripOnTheSharedCorpus) {
   EXPECT_GT(checked, 5);
 }
 
+TEST(VrnnFeatures, EveryCmuBvhConversionFitsAPreset) {
+  auto data = test::shared_data();
+  if (!data) GTEST_SKIP() << "../shared/data absent";
+  const auto files = test::files_with_extension(*data / "cmu-bvh", {"bvh"});
+  ASSERT_FALSE(files.empty());
+  for (const auto& file : files) {
+    CollectedDiagnostics d;
+    EXPECT_NO_THROW(to_rig(test::registry(), test::import_path(file), "auto", d)) << file;
+  }
+}
+
 TEST(VrnnFeatures, UnmappedJointsAreNamed) {
   const fs::path dir = test::temp_dir();
   test::write_file(dir / "partial.map", "Hips root\nLeftUpLeg lfemur\n");

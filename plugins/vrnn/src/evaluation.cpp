@@ -186,6 +186,14 @@ nlohmann::json Evaluation::to_json() const {
           {"pose_fit_error_m", fit_error_mean}};
 }
 
+namespace {
+std::string hz_text(double hz) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", hz);
+  return text;
+}
+}  // namespace
+
 std::string Evaluation::to_table() const {
   char text[1200];
   std::snprintf(text, sizeof text,
@@ -200,7 +208,7 @@ std::string Evaluation::to_table() const {
                 "diversity                  %9.3f %8.3f %8.3f\n"
                 "Frechet distance           %.3f\n"
                 "pose fit error (mean)      %.1f mm",
-                test_windows, generated_windows, window, smooth_hz > 0 ? (std::to_string(smooth_hz) + " Hz").c_str() : "off", reconstruction_per_frame,
+                test_windows, generated_windows, window, smooth_hz > 0 ? (hz_text(smooth_hz) + " Hz").c_str() : "off", reconstruction_per_frame,
                 kl_per_frame, negative_elbo, generated.jerk, real.jerk, jerk_ratio(), generated.high_frequency_share, real.high_frequency_share,
                 high_frequency_ratio(), generated.foot_skating, real.foot_skating, generated.diversity, real.diversity, diversity_ratio(), frechet,
                 fit_error_mean * 1000);

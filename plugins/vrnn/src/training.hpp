@@ -21,7 +21,7 @@ struct TrainingOptions {
   int kl_warmup = 0;  // epochs over which the KL weight ramps from 0 to kl_weight
   std::uint64_t seed = 1;
   int threads = 1;
-  int tile = 64;                 // sequences per tile of work
+  int tile = 16;                 // sequences per tile of work (small tiles stay in cache)
   int checkpoint_every = 50;     // epochs
   std::filesystem::path output;  // the model (best on validation)
   std::filesystem::path checkpoint, log;

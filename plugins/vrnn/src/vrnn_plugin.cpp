@@ -3,6 +3,7 @@
 #include "dataset.hpp"
 #include "evaluation.hpp"
 #include "generate.hpp"
+#include "plot.hpp"
 #include "training.hpp"
 
 #include "../model/batch.hpp"
@@ -23,10 +24,11 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 const OptionSpec model_option{"model", OptionType::path, "", "model file (default: the bundled model)"};
-const OptionSpec map_option{"map", OptionType::string, "auto", "joint map: a retarget preset (cmu-asf, hdm05, cmu-mb, cmu-daz, mixamo) or a map file"};
+const OptionSpec map_option{"map", OptionType::string, "auto", "joint map: a retarget preset (cmu-asf, hdm05, cmu-mb, cmu-daz, cmu-max, cmu-asf-hip, mixamo) or a map file"};
 const OptionSpec threads_option{"threads", OptionType::integer, "1", "threads"};
-const OptionSpec smooth_option{"smooth", OptionType::number, "0",
-                               "zero-phase low-pass of generated positions, cutoff in Hz (0: off); the jitter remedy, see the model card"};
+// 8 Hz brings the bundled model's jerk to that of real motion (see its model card).
+const OptionSpec smooth_option{"smooth", OptionType::number, "8",
+                               "zero-phase low-pass of generated positions, cutoff in Hz (0: off): the jitter remedy, see the model card"};
 
 Model model_from(const Options& options) {
   return options.has("model") && !options.get("model").empty() ? load_model(options.get("model")) : bundled_model();
@@ -79,7 +81,7 @@ void write_features(const std::vector<double>& features, int frames, const std::
 class VrnnSynthesizer : public Synthesizer {
  public:
   VrnnSynthesizer()
-      : Synthesizer(PluginInfo{"vrnn", "human motion VRNN (Murakami and Ikuzawa), trained on CMU mocap; tasks: train, eval, features, bench-train, bench-generate",
+      : Synthesizer(PluginInfo{"vrnn", "human motion VRNN (Murakami and Ikuzawa), trained on CMU mocap; tasks: train, eval, features, plot, bench-train, bench-generate",
                                {},
                                {model_option, smooth_option}}) {}
 
@@ -139,9 +141,10 @@ class VrnnSynthesizer : public Synthesizer {
           {"seed", OptionType::integer, "1", "seed of the generated windows"},
           {"json", OptionType::boolean, "false", "one JSON line instead of a table"}}},
         {"features", "the paper's 58 features per frame of a clip, as CSV or .npy", {map_option}},
+        {"plot", "training curves of a training log (CSV) as PNG, SVG or PDF", {{"size", OptionType::string, "900x600", "picture size WxH"}}},
         {"bench-train", "training speed: frame-steps per second (one JSON line)",
          {{"batch", OptionType::integer, "1600", "windows per batch"}, threads_option, {"seconds", OptionType::number, "5", "timed seconds"},
-          {"tile", OptionType::integer, "64", "sequences per tile of work"}}},
+          {"tile", OptionType::integer, "16", "sequences per tile of work"}}},
         {"bench-generate", "generation latency: milliseconds for COUNT sequences of FRAMES (one JSON line)",
          {model_option, {"count", OptionType::integer, "1", "sequences"}, {"frames", OptionType::integer, "128", "frames"},
           {"repeat", OptionType::integer, "200", "timed runs (median reported)"}}},
@@ -152,6 +155,7 @@ class VrnnSynthesizer : public Synthesizer {
     if (task == "train") train_task(request);
     else if (task == "eval") eval_task(request);
     else if (task == "features") features_task(request);
+    else if (task == "plot") plot_task(request);
     else if (task == "bench-train") bench_train(request);
     else if (task == "bench-generate") bench_generate(request);
   }
@@ -237,6 +241,16 @@ class VrnnSynthesizer : public Synthesizer {
     const RigMotion rig = to_rig(r.registry, std::move(clip), r.options.get("map"), r.diagnostics);
     if (rig.frames() == 0) throw Error(ErrorCode::bad_input, "the clip has no frames", SourceLocation{r.inputs[0].string(), 0, 0});
     write_features(compute_features(rig), rig.frames(), r.output);
+  }
+
+  static void plot_task(const TaskRequest& r) {
+    if (r.inputs.size() != 1 || r.output.empty()) throw Error(ErrorCode::usage, "plot: one training log and -o OUT.png|svg|pdf");
+    const std::string size = r.options.get("size");
+    int width = 0, height = 0;
+    char tail = 0;
+    if (std::sscanf(size.c_str(), "%dx%d%c", &width, &height, &tail) != 2 || width < 200 || height < 150 || width > 10000 || height > 10000)
+      throw Error(ErrorCode::usage, "size must be WxH between 200x150 and 10000x10000 (got '" + size + "')");
+    plot_training_log(r.inputs[0], r.output, width, height);
   }
 
   static void bench_train(const TaskRequest& r) {
