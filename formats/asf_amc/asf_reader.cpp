@@ -14,6 +14,7 @@ namespace mtk::asf_amc {
 namespace {
 
 constexpr std::size_t max_name_length = 1024;
+constexpr int max_depth = 256;  // as in the BVH reader: real skeletons are a few dozen deep
 
 struct Bone {
   std::string name;
@@ -369,14 +370,20 @@ class AsfParser {
     out_.joints.joints.push_back(root_joint);
     out_.bone_vector.push_back(Vec3::Zero());
     // Depth-first from the root, children in the order :hierarchy lists them.
-    std::vector<std::pair<int, int>> stack;  // (bone, parent joint)
+    struct Pending {
+      int bone, parent_joint, depth;
+    };
+    std::vector<Pending> stack;
     for (auto it = children_[static_cast<std::size_t>(root)].rbegin(); it != children_[static_cast<std::size_t>(root)].rend(); ++it)
-      stack.push_back({*it, 0});
+      stack.push_back({*it, 0, 1});
     std::vector<bool> placed(bones_.size(), false);
     while (!stack.empty()) {
-      auto [b, parent_joint] = stack.back();
+      const auto [b, parent_joint, depth] = stack.back();
       stack.pop_back();
       const Bone& bone = bones_[static_cast<std::size_t>(b)];
+      if (depth > max_depth)
+        throw Error(ErrorCode::bad_input, "hierarchy nested deeper than " + std::to_string(max_depth) + " levels (at bone '" + bone.name + "')",
+                    SourceLocation{source_.name(), bone.line, 0});
       placed[static_cast<std::size_t>(b)] = true;
       Joint j;
       j.name = bone.name;
@@ -391,7 +398,7 @@ class AsfParser {
       const int index = out_.joints.size();
       out_.joints.joints.push_back(std::move(j));
       out_.bone_vector.push_back(vector);
-      for (auto it = kids.rbegin(); it != kids.rend(); ++it) stack.push_back({*it, index});
+      for (auto it = kids.rbegin(); it != kids.rend(); ++it) stack.push_back({*it, index, depth + 1});
     }
     for (std::size_t b = 0; b < bones_.size(); ++b) {
       if (placed[b]) continue;

@@ -237,6 +237,20 @@ TEST(AsfAmcBadInput, EachFailsWithAClearLocatedMessage) {
   }
 }
 
+TEST(AsfAmcBadInput, HierarchyDepthIsBounded) {
+  // A chain of 300 bones: hostile files must not drive depth-dependent work without limit.
+  std::string asf = ":version 1.10\n:name chain\n:units\n  mass 1.0\n  length 1.0\n  angle deg\n:root\n  order TX TY TZ RX RY RZ\n"
+                    "  axis XYZ\n  position 0 0 0\n  orientation 0 0 0\n:bonedata\n";
+  for (int b = 0; b < 300; ++b)
+    asf += "  begin\n    id " + std::to_string(b + 1) + "\n    name b" + std::to_string(b) +
+           "\n    direction 0 1 0\n    length 1\n    axis 0 0 0 XYZ\n  end\n";
+  asf += ":hierarchy\n  begin\n    root b0\n";
+  for (int b = 0; b + 1 < 300; ++b) asf += "    b" + std::to_string(b) + " b" + std::to_string(b + 1) + "\n";
+  asf += "  end\n";
+  const std::string message = what(asf, ":DEGREES\n1\n");
+  EXPECT_NE(message.find("hierarchy nested deeper than 256 levels (at bone 'b256')"), std::string::npos) << message;
+}
+
 TEST(AsfAmcBadInput, CycleDetachedFromTheRootIsACycle) {
   std::string asf = replace(asf_text, "    root upper\n    upper lower\n", "    root upper\n");
   // lower is now defined but not placed: a warning, not an error.
