@@ -295,6 +295,25 @@ TEST(VrnnCli, SynthWritesNumberedFilesIdenticalForTheSameSeed) {
   EXPECT_EQ(clip.skeleton.size(), 19);
 }
 
+TEST(VrnnCli, TheBundledModelGeneratesWithNoFilesAround) {
+  const fs::path dir = test::temp_dir();
+  auto r = test::run_mtk({"synth", "vrnn", "--frames", "128", "-o", (dir / "vrnn.bvh").string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const Clip clip = test::import_path(dir / "vrnn.bvh");
+  EXPECT_EQ(clip.motion.frame_count(), 128);
+  EXPECT_DOUBLE_EQ(clip.motion.frame_rate, 30.0);
+  // Standing people: the hips stay between half a metre and 1.3 m above the floor.
+  const auto world = world_positions(clip);
+  for (int f = 0; f < 128; f += 16) {
+    const double hips = world[static_cast<std::size_t>(f) * 19].y();
+    EXPECT_GT(hips, 0.5) << f;
+    EXPECT_LT(hips, 1.3) << f;
+  }
+  const Model bundled = bundled_model();
+  EXPECT_EQ(bundled.params.size(), 21050u);
+  EXPECT_TRUE(bundled.record.contains("data"));
+}
+
 TEST(VrnnCli, BadModelFilesFailClearlyAndWriteNothing) {
   const fs::path dir = test::temp_dir();
   std::string bytes = encode_model(small_model());
