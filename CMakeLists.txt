@@ -12,6 +12,8 @@ endif()
 
 option(MTK_BUILD_TESTS "Build the test suite (scripts/test.sh turns it on)" OFF)
 option(MTK_BUILD_EXAMPLES "Build the examples" ON)
+option(MTK_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/test-sanitized.sh)" OFF)
+option(MTK_BUILD_FUZZERS "Build the libFuzzer harnesses of tests/fuzz (needs clang; scripts/fuzz.sh)" OFF)
 
 include(GNUInstallDirs)
 # Plugins are found next to the install: <prefix>/lib/mtk/plugins.
@@ -24,6 +26,18 @@ add_compile_options(-Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
 # GCC 12 warns falsely about std::string concatenation (GCC bug 105329).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_compile_options(-Wno-restrict)
+endif()
+
+if(MTK_SANITIZE OR MTK_BUILD_FUZZERS)
+  # Any undefined behaviour stops the program, so a test or a fuzzer sees it.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(MTK_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MTK_BUILD_FUZZERS needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -55,4 +69,7 @@ install(DIRECTORY DESTINATION ${MTK_PLUGIN_INSTALL_DIR})
 if(MTK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(MTK_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -45,6 +45,11 @@ target_link_libraries(vrnn_model_tests PRIVATE mtk_vrnn_flags)
 mtk_add_test(vrnn_plugin_tests SOURCES vrnn/plugin_test.cpp LIBRARIES mtk_plugin_vrnn mtk_vrnn_flags)
 target_include_directories(vrnn_plugin_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn/src)
 
+find_package(ZLIB REQUIRED)
+mtk_add_test(fuzz_regression_tests SOURCES fuzz/regression_test.cpp fuzz/targets.cpp LIBRARIES mtk_plugin_vrnn mtk_vrnn_flags ZLIB::ZLIB)
+target_include_directories(fuzz_regression_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn/src)
+target_compile_definitions(fuzz_regression_tests PRIVATE MTK_FUZZ_SKELETON="${CMAKE_SOURCE_DIR}/examples/data/01.asf")
+
 add_subdirectory(plugins)
 add_dependencies(core_tests mtk_test_plugins)
 add_dependencies(cli_tests mtk_test_plugins)

@@ -52,8 +52,11 @@ add_library(mtk_vrnn_flags INTERFACE)
 # Eigen's own OpenMP would nest inside ours: with one thread asked it made training 7x slower.
 target_compile_definitions(mtk_vrnn_flags INTERFACE EIGEN_DONT_PARALLELIZE)
 if(MTK_VRNN_NATIVE)
-  # GCC 12 warns falsely inside Eigen's AVX-512 kernels.
-  target_compile_options(mtk_vrnn_flags INTERFACE -march=native -Wno-maybe-uninitialized -Wno-uninitialized)
+  target_compile_options(mtk_vrnn_flags INTERFACE -march=native)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # GCC 12 warns falsely inside Eigen's AVX-512 kernels.
+    target_compile_options(mtk_vrnn_flags INTERFACE -Wno-maybe-uninitialized -Wno-uninitialized)
+  endif()
   # mtk_core fixes Eigen's alignment for everyone (see core/CMakeLists.txt), so AVX here
   # does not change the layout of the Vec3 and Quat storage shared with core.
 endif()

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer harnesses with clang (build-san/, see test-sanitized.sh) and runs each for SECONDS
+# (default 60) from a seed corpus of the repo's real files and the kept regressions, with
+# the format's dictionary. A crash, a sanitizer report, a timeout (10 s on one input) or
+# more than 2 GB of memory fails the run; the input that did it is copied to
+# tests/fuzz/regressions/<target>/ so it becomes a test. Prints one line per target.
+#   scripts/fuzz.sh [SECONDS] [TARGET...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds="${1:-60}"
+shift || true
+targets=("$@")
+[ ${#targets[@]} -gt 0 ] || targets=(bvh asf amc vrnn_model)
+scripts/test-sanitized.sh --build-only >/dev/null
+
+seeds() {  # the real files of the repo each target reads
+  case "$1" in
+    bvh) ls examples/data/*.bvh ;;
+    asf) ls examples/data/*.asf ;;
+    amc) ls examples/data/*.amc ;;
+    vrnn_model) ls plugins/vrnn/models/*.vrnn ;;
+  esac
+}
+
+export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+status=0
+for t in "${targets[@]}"; do
+  work="build-san/fuzz/$t"
+  rm -rf "$work" && mkdir -p "$work/corpus" "$work/findings"
+  # Inputs up to 64 KB (a model file is 100 KB): a prefix of a big real file is still a
+  # good seed, and small inputs run hundreds of times faster under the sanitizers.
+  max_len=65536
+  [ "$t" = vrnn_model ] && max_len=262144
+  for f in $(seeds "$t") tests/fuzz/regressions/"$t"/*; do
+    [ "$(basename "$f")" = README.md ] || head -c "$max_len" "$f" >"$work/corpus/$(basename "$f")"
+  done
+  log="$work/log.txt"
+  if build-san/bin/fuzz_"$t" "$work/corpus" -dict=tests/fuzz/dict/"$t".dict -max_total_time="$seconds" \
+      -timeout=10 -rss_limit_mb=2048 -max_len="$max_len" -print_final_stats=1 -artifact_prefix="$work/findings/" >"$log" 2>&1; then
+    runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')
+    echo "fuzz $t: ${seconds}s, $runs executions, no findings"
+  else
+    status=1
+    echo "fuzz $t: FINDING (log: $log)"
+    tail -n 30 "$log" >&2
+    for finding in "$work"/findings/*; do
+      [ -f "$finding" ] && cp "$finding" tests/fuzz/regressions/"$t"/ && echo "  kept tests/fuzz/regressions/$t/$(basename "$finding")"
+    done
+  fi
+done
+exit $status

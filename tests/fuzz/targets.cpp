@@ -1,0 +1,72 @@
+#include "targets.hpp"
+
+#include "model_file.hpp"
+
+#include <mtk/plugin/builtins.hpp>
+#include <mtk/plugin/registry.hpp>
+
+#include <zlib.h>
+
+#include <cstring>
+#include <string_view>
+
+namespace mtk::fuzz {
+
+namespace {
+
+const Registry& registry() {
+  static const Registry* r = [] {
+    auto* reg = new Registry;
+    register_builtin_plugins(*reg);
+    return reg;
+  }();
+  return *r;
+}
+
+std::string_view bytes(const std::uint8_t* data, std::size_t size) { return {reinterpret_cast<const char*>(data), size}; }
+
+void import(const char* importer, const char* name, const std::uint8_t* data, std::size_t size, const OptionValues& options = {}) {
+  const Registry& r = registry();
+  CollectedDiagnostics diagnostics;
+  try {
+    InputSource source = InputSource::from_memory(bytes(data, size), name);
+    r.read(static_cast<const Importer&>(*r.find(PluginKind::importer, importer)->plugin), source, options, diagnostics);
+  } catch (const Error&) {
+    // A clear refusal is the right answer to a bad file.
+  }
+}
+
+void bvh(const std::uint8_t* data, std::size_t size) { import("bvh", "fuzz.bvh", data, size, {{"threads", "1"}}); }
+void asf(const std::uint8_t* data, std::size_t size) { import("asf", "fuzz.asf", data, size); }
+// AMC needs a skeleton: the CMU subject 01 skeleton shipped in the repo.
+void amc(const std::uint8_t* data, std::size_t size) { import("amc", "fuzz.amc", data, size, {{"skeleton", MTK_FUZZ_SKELETON}}); }
+// The model's CRC-32 is recomputed first, so that mutations get past it to the header
+// parser and the blob checks (a wrong checksum alone is refused at once, and tested).
+void vrnn_model(const std::uint8_t* data, std::size_t size) {
+  std::string input(reinterpret_cast<const char*>(data), size);
+  constexpr std::size_t crc_at = 24, body_at = 28;
+  if (input.size() >= body_at) {
+    const auto crc = static_cast<std::uint32_t>(
+        crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(input.data() + body_at), static_cast<uInt>(input.size() - body_at)));
+    std::memcpy(input.data() + crc_at, &crc, sizeof crc);
+  }
+  try {
+    vrnn::decode_model(input, "fuzz.vrnn");
+  } catch (const Error&) {
+  }
+}
+
+}  // namespace
+
+const std::vector<Target>& targets() {
+  static const std::vector<Target> all = {{"bvh", bvh}, {"asf", asf}, {"amc", amc}, {"vrnn_model", vrnn_model}};
+  return all;
+}
+
+const Target* find_target(const std::string& name) {
+  for (const auto& t : targets())
+    if (name == t.name) return &t;
+  return nullptr;
+}
+
+}  // namespace mtk::fuzz
