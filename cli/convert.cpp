@@ -45,9 +45,7 @@ std::vector<fs::path> motion_files(const Registry& registry, const fs::path& roo
        it != fs::recursive_directory_iterator(); it.increment(ec)) {
     if (ec) break;
     if (!it->is_regular_file(ec)) continue;
-    std::string ext = it->path().extension().string();
-    if (!ext.empty()) ext.erase(0, 1);
-    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    const std::string ext = lower_extension(it->path());
     if (std::find(extensions.begin(), extensions.end(), ext) != extensions.end()) out.push_back(it->path());
   }
   std::sort(out.begin(), out.end());

@@ -108,13 +108,14 @@ const std::string& InputSource::name() const { return state_->name; }
 
 const std::optional<fs::path>& InputSource::path() const { return state_->path; }
 
-std::string InputSource::extension() const {
-  fs::path p = state_->path ? *state_->path : fs::path(state_->name);
-  std::string ext = p.extension().string();
+std::string lower_extension(const fs::path& path) {
+  std::string ext = path.extension().string();
   if (!ext.empty() && ext[0] == '.') ext.erase(0, 1);
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return ext;
 }
+
+std::string InputSource::extension() const { return lower_extension(state_->path ? *state_->path : fs::path(state_->name)); }
 
 void InputSource::release(std::size_t begin, std::size_t end) const {
   if (!state_->mapped) return;

@@ -136,13 +136,6 @@ std::string names_of(const std::vector<PluginRecord>& records, PluginKind kind) 
   return out.empty() ? "none" : out;
 }
 
-std::string lower_extension(const fs::path& path) {
-  std::string ext = path.extension().string();
-  if (!ext.empty()) ext.erase(0, 1);
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return ext;
-}
-
 template <class T>
 const T& by_name(const Registry& registry, const std::vector<PluginRecord>& records, PluginKind kind, const std::string& name) {
   const PluginRecord* r = registry.find(kind, name);

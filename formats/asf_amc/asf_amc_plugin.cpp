@@ -11,11 +11,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-bool has_asf_extension(const fs::path& p) {
-  std::string ext = p.extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return ext == ".asf";
-}
+bool has_asf_extension(const fs::path& p) { return lower_extension(p) == "asf"; }
 
 // --skeleton, else NN.asf beside NN_MM.amc (any prefix of the name up to an '_', longest
 // first, which also finds HDM05's HDM_bd.asf for HDM_bd_..._120.amc), else the only .asf

@@ -101,6 +101,9 @@ class CollectedDiagnostics : public Diagnostics {
   std::vector<std::string> warnings, notes;
 };
 
+// A path's extension, lower-case, without the dot ("Walk.BVH" -> "bvh"); empty if none.
+std::string lower_extension(const std::filesystem::path& path);
+
 // Reads a whole small file (skeletons, maps); throws Error(io) naming it.
 std::string read_text_file(const std::filesystem::path& path);
 

@@ -14,13 +14,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string lower_extension(const fs::path& path) {
-  std::string ext = path.extension().string();
-  if (!ext.empty()) ext.erase(0, 1);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
-
 bool has_motion_importer(const Registry& registry, const std::string& ext) {
   for (const auto& r : registry.plugins()) {
     if (r.plugin->kind() != PluginKind::importer || !r.plugin->info().has_motion) continue;

@@ -160,18 +160,17 @@ void panel(cairo_t* cr, const std::map<std::string, std::vector<double>>& data, 
 }  // namespace
 
 void plot_training_log(const std::filesystem::path& log, const std::filesystem::path& output, int width, int height) {
-  std::string ext = output.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (ext != ".png" && ext != ".svg" && ext != ".pdf") throw Error(ErrorCode::usage, "plots are written as .png, .svg or .pdf", SourceLocation{output.string(), 0, 0});
+  const std::string ext = lower_extension(output);
+  if (ext != "png" && ext != "svg" && ext != "pdf") throw Error(ErrorCode::usage, "plots are written as .png, .svg or .pdf", SourceLocation{output.string(), 0, 0});
   const auto data = read_log(log);
   FileOutputSink sink(output);
   std::ostream& out = sink.stream();
   using Surface = std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)>;
-  Surface surface(ext == ".png"   ? cairo_image_surface_create(CAIRO_FORMAT_ARGB32, width, height)
-                  : ext == ".svg" ? cairo_svg_surface_create_for_stream(to_stream, &out, width, height)
+  Surface surface(ext == "png"   ? cairo_image_surface_create(CAIRO_FORMAT_ARGB32, width, height)
+                  : ext == "svg" ? cairo_svg_surface_create_for_stream(to_stream, &out, width, height)
                                   : cairo_pdf_surface_create_for_stream(to_stream, &out, width, height),
                   cairo_surface_destroy);
-  if (ext == ".pdf") cairo_pdf_surface_set_metadata(surface.get(), CAIRO_PDF_METADATA_CREATE_DATE, "2000-01-01T00:00:00Z");
+  if (ext == "pdf") cairo_pdf_surface_set_metadata(surface.get(), CAIRO_PDF_METADATA_CREATE_DATE, "2000-01-01T00:00:00Z");
   cairo_t* cr = cairo_create(surface.get());
   cairo_set_source_rgb(cr, 1, 1, 1);
   cairo_paint(cr);
@@ -189,7 +188,7 @@ void plot_training_log(const std::filesystem::path& log, const std::filesystem::
   cairo_show_page(cr);
   cairo_destroy(cr);
   cairo_surface_flush(surface.get());
-  if (ext == ".png") cairo_surface_write_to_png_stream(surface.get(), to_stream, &out);
+  if (ext == "png") cairo_surface_write_to_png_stream(surface.get(), to_stream, &out);
   cairo_surface_finish(surface.get());
   if (cairo_surface_status(surface.get()) != CAIRO_STATUS_SUCCESS)
     throw Error(ErrorCode::io, std::string("cannot draw the plot: ") + cairo_status_to_string(cairo_surface_status(surface.get())),

@@ -46,12 +46,11 @@ int positive(const Options& o, const std::string& key, long long max = 1 << 24) 
 }
 
 void write_features(const std::vector<double>& features, int frames, const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (ext != ".csv" && ext != ".npy") throw Error(ErrorCode::usage, "features are written as .csv or .npy", SourceLocation{path.string(), 0, 0});
+  const std::string ext = lower_extension(path);
+  if (ext != "csv" && ext != "npy") throw Error(ErrorCode::usage, "features are written as .csv or .npy", SourceLocation{path.string(), 0, 0});
   FileOutputSink sink(path);
   std::ostream& out = sink.stream();
-  if (ext == ".csv") {
+  if (ext == "csv") {
     const auto names = feature_names();
     for (std::size_t k = 0; k < names.size(); ++k) out << (k ? "," : "") << names[k];
     out << "\n";
