@@ -36,6 +36,12 @@ struct Config {
   bool standard_first_prior = true;
 };
 
+// The layer whose weight and bias are these two tensors, with its gradient views.
+template <class S>
+Linear<S> linear(const Views<S>& params, const Views<S>& grads, Param weight, Param bias) {
+  return {params(weight), params(bias), grads(weight), grads(bias)};
+}
+
 struct TileLoss {
   double reconstruction = 0;  // sum of squared errors, times `scale`
   double kl = 0;              // sum of KL terms, times `scale` (not beta)
@@ -67,15 +73,15 @@ class TileTrainer {
     const int n = b_ * t_, b = b_, hd = d.h, zd = d.z;
     Views<S> p(layout_, const_cast<S*>(params));
     Views<S> g(layout_, grads ? grads : const_cast<S*>(params));
-    Linear<S> f1{p(Param::f1_w), p(Param::f1_b), g(Param::f1_w), g(Param::f1_b)};
-    Linear<S> f2{p(Param::f2_w), p(Param::f2_b), g(Param::f2_w), g(Param::f2_b)};
-    Linear<S> enc{p(Param::enc_w), p(Param::enc_b), g(Param::enc_w), g(Param::enc_b)};
-    Linear<S> pri{p(Param::pri_w), p(Param::pri_b), g(Param::pri_w), g(Param::pri_b)};
-    Linear<S> psi{p(Param::psi_w), p(Param::psi_b), g(Param::psi_w), g(Param::psi_b)};
-    Linear<S> g1{p(Param::g1_w), p(Param::g1_b), g(Param::g1_w), g(Param::g1_b)};
-    Linear<S> g2{p(Param::g2_w), p(Param::g2_b), g(Param::g2_w), g(Param::g2_b)};
+    Linear<S> f1 = linear(p, g, Param::f1_w, Param::f1_b);
+    Linear<S> f2 = linear(p, g, Param::f2_w, Param::f2_b);
+    Linear<S> enc = linear(p, g, Param::enc_w, Param::enc_b);
+    Linear<S> pri = linear(p, g, Param::pri_w, Param::pri_b);
+    Linear<S> psi = linear(p, g, Param::psi_w, Param::psi_b);
+    Linear<S> g1 = linear(p, g, Param::g1_w, Param::g1_b);
+    Linear<S> g2 = linear(p, g, Param::g2_w, Param::g2_b);
     // The LSTM's input product is a Linear over [x'', z]; the recurrent one has no bias.
-    Linear<S> lstm_x{p(Param::lstm_wx), p(Param::lstm_b), g(Param::lstm_wx), g(Param::lstm_b)};
+    Linear<S> lstm_x = linear(p, g, Param::lstm_wx, Param::lstm_b);
     auto lstm_wz = lstm_x.w.bottomRows(zd);  // [z x 4h]
     const int e = 2 * zd;                     // the encoder's columns in [enc | gates]
     auto enc_pre = pre_.leftCols(e);
@@ -225,13 +231,14 @@ class Generator {
   void run(const S* params, const Matrix<S>& eps, int steps, bool standard_first_prior, Matrix<S>& out) {
     const Dims& d = layout_.dims();
     Views<S> p(layout_, const_cast<S*>(params));
-    Linear<S> f1{p(Param::f1_w), p(Param::f1_b), p(Param::f1_w), p(Param::f1_b)};
-    Linear<S> f2{p(Param::f2_w), p(Param::f2_b), p(Param::f2_w), p(Param::f2_b)};
-    Linear<S> pri{p(Param::pri_w), p(Param::pri_b), p(Param::pri_w), p(Param::pri_b)};
-    Linear<S> psi{p(Param::psi_w), p(Param::psi_b), p(Param::psi_w), p(Param::psi_b)};
-    Linear<S> g1{p(Param::g1_w), p(Param::g1_b), p(Param::g1_w), p(Param::g1_b)};
-    Linear<S> g2{p(Param::g2_w), p(Param::g2_b), p(Param::g2_w), p(Param::g2_b)};
-    Linear<S> lstm_x{p(Param::lstm_wx), p(Param::lstm_b), p(Param::lstm_wx), p(Param::lstm_b)};
+    // No gradients in generation: the gradient views just alias the parameters.
+    Linear<S> f1 = linear(p, p, Param::f1_w, Param::f1_b);
+    Linear<S> f2 = linear(p, p, Param::f2_w, Param::f2_b);
+    Linear<S> pri = linear(p, p, Param::pri_w, Param::pri_b);
+    Linear<S> psi = linear(p, p, Param::psi_w, Param::psi_b);
+    Linear<S> g1 = linear(p, p, Param::g1_w, Param::g1_b);
+    Linear<S> g2 = linear(p, p, Param::g2_w, Param::g2_b);
+    Linear<S> lstm_x = linear(p, p, Param::lstm_wx, Param::lstm_b);
     auto wh = p(Param::lstm_wh);
     out.resize(n_, static_cast<Eigen::Index>(steps) * d.x);
     h_.setZero();

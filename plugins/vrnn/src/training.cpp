@@ -104,8 +104,7 @@ Matrix<float> window_matrix(const Dataset& data, const std::vector<Dataset::Wind
 LossSummary evaluate_loss(const Model& model, const Matrix<float>& windows, int window, int threads) {
   const Layout layout = model.layout();
   BatchTrainer<float> trainer(layout, window, 64, threads);
-  Buffer<float> params = model.params;
-  TileLoss l = trainer.loss(params, windows, 0, stream_validation_noise, 0, static_cast<float>(model.kl_weight), model.config.standard_first_prior);
+  TileLoss l = trainer.loss(model.params, windows, 0, stream_validation_noise, 0, static_cast<float>(model.kl_weight), model.config.standard_first_prior);
   return {l.reconstruction + model.kl_weight * l.kl, l.reconstruction, l.kl};
 }
 
