@@ -29,11 +29,20 @@ void change_basis(Clip& clip, const Mat3& m) {
     if (!proper) j.channel_frame = conjugated(m, j.channel_frame);
     else if (!identity) j.channel_frame = Quat(Mat3(m * j.channel_frame.toRotationMatrix())).normalized();
   }
-  for (Quat& q : clip.motion.rotations()) q = conjugated(m, q);
+  if (m == Mat3::Identity()) return;
+  if (proper) {
+    // A rotation conjugates as a quaternion: the same result, without matrices.
+    const Quat r = Quat(m).normalized();
+    const Quat r_inverse = r.conjugate();
+    for (Quat& q : clip.motion.rotations()) q = (r * q * r_inverse).normalized();
+  } else {
+    for (Quat& q : clip.motion.rotations()) q = conjugated(m, q);
+  }
   for (Vec3& t : clip.motion.translations()) t = m * t;
 }
 
 void scale_lengths(Clip& clip, double factor) {
+  if (factor == 1.0) return;
   for (Joint& j : clip.skeleton.joints) {
     j.offset *= factor;
     if (j.end_site) *j.end_site *= factor;
