@@ -1,5 +1,7 @@
 // mtk bench import FILE: import speed and memory, side by side with Assimp and the
 // from_chars ceiling, in one run. Prints one JSON line.
+// mtk bench export FILE [--to FMT]...: each exporter's speed on that clip, against the BVH
+// importer's frames/s on the same clip in the same run. One JSON line per exporter.
 #include "cli.hpp"
 #include "tasks.hpp"
 
@@ -105,6 +107,119 @@ int bench_import(Context& context, const BenchImportSettings& s) {
   return 0;
 }
 
+// Where a benchmarked exporter writes: bytes are counted and dropped, so the figure is the
+// exporter's own work and not the growth of a string or the speed of a disk.
+class CountingSink final : public OutputSink {
+ public:
+  explicit CountingSink(std::filesystem::path path) : path_(std::move(path)), main_(&counter_), sibling_(&counter_) {}
+  std::ostream& stream() override { return main_; }
+  std::ostream& sibling(const std::filesystem::path&) override { return sibling_; }
+  const std::filesystem::path& path() const override { return path_; }
+  std::size_t bytes() const { return counter_.bytes; }
+
+ private:
+  struct Counter final : std::streambuf {
+    std::size_t bytes = 0;
+    int_type overflow(int_type c) override {
+      if (!traits_type::eq_int_type(c, traits_type::eof())) ++bytes;
+      return traits_type::not_eof(c);
+    }
+    std::streamsize xsputn(const char*, std::streamsize n) override {
+      bytes += static_cast<std::size_t>(n);
+      return n;
+    }
+  };
+  std::filesystem::path path_;
+  Counter counter_;
+  std::ostream main_, sibling_;
+};
+
+struct BenchExportSettings {
+  std::string input;
+  std::string from;
+  std::string skeleton;
+  std::vector<std::string> to;
+  std::vector<std::string> options;
+  int repeat = 7;
+};
+
+int bench_export(Context& context, const BenchExportSettings& s) {
+  if (s.repeat < 1) throw Error(ErrorCode::usage, "--repeat must be at least 1");
+  InputSource source = InputSource::from_file(s.input);
+  const Importer& importer = context.registry.importer_for(source, s.from);
+  OptionValues in_options;
+  add_skeleton_option(s.skeleton, importer, in_options);
+  CollectedDiagnostics quiet;
+  const Clip clip = context.registry.read(importer, source, in_options, quiet);
+  const int frames = clip.motion.frame_count();
+
+  std::vector<const Exporter*> exporters;
+  if (s.to.empty()) {
+    for (const auto& r : context.registry.plugins())
+      if (r.plugin->kind() == PluginKind::exporter) exporters.push_back(static_cast<const Exporter*>(r.plugin.get()));
+  } else {
+    for (const std::string& name : s.to) exporters.push_back(&context.registry.exporter_for("", name));
+  }
+
+  // Each --opt goes to the exporters that declare it (pixel=half to exr only, say).
+  std::vector<OptionValues> options_of(exporters.size());
+  for (const std::string& text : s.options) {
+    OptionValues one;
+    parse_option_assignment(text, one);
+    const auto& [key, value] = *one.begin();
+    bool taken = false;
+    for (std::size_t e = 0; e < exporters.size(); ++e) {
+      for (const OptionSpec& spec : exporters[e]->info().options) {
+        if (spec.name != key) continue;
+        options_of[e][key] = value;
+        taken = true;
+      }
+    }
+    if (!taken) throw Error(ErrorCode::usage, "no exporter measured here takes option '" + key + "'");
+  }
+
+  // Baseline: the BVH importer reading this clip back from its BVH text, interleaved with
+  // every exporter so machine noise hits all alike.
+  const Exporter& bvh_exporter = context.registry.exporter_for("clip.bvh");
+  MemoryOutputSink bvh_sink("clip.bvh");
+  context.registry.write(bvh_exporter, clip, bvh_sink, {}, quiet);
+  const InputSource bvh_text = InputSource::from_memory(bvh_sink.text(), "clip.bvh");
+  const Importer& bvh_importer = context.registry.importer_for(bvh_text);
+
+  std::vector<double> baseline;
+  std::vector<std::vector<double>> times(exporters.size());
+  std::vector<std::size_t> sizes(exporters.size());
+  for (int r = 0; r < s.repeat; ++r) {
+    auto start = std::chrono::steady_clock::now();
+    { Clip back = context.registry.read(bvh_importer, bvh_text, {}, quiet); }
+    baseline.push_back(seconds_since(start));
+    for (std::size_t e = 0; e < exporters.size(); ++e) {
+      const Exporter& exporter = *exporters[e];
+      const OptionValues& out_options = options_of[e];
+      const std::string ext = exporter.info().extensions.empty() ? "out" : exporter.info().extensions.front();
+      CountingSink sink("clip." + ext);
+      start = std::chrono::steady_clock::now();
+      context.registry.write(exporter, clip, sink, out_options, quiet);
+      times[e].push_back(seconds_since(start));
+      sizes[e] = sink.bytes();
+    }
+  }
+  const double base = median(baseline);
+  const double base_fps = frames / base;
+  for (std::size_t e = 0; e < exporters.size(); ++e) {
+    const double t = median(times[e]);
+    std::ostringstream out;
+    out.precision(6);
+    out << "{\"bench\":\"export\",\"file\":\"" << s.input << "\",\"exporter\":\"" << exporters[e]->info().name << "\",\"frames\":" << frames
+        << ",\"joints\":" << clip.skeleton.size() << ",\"repeats\":" << s.repeat << ",\"bytes\":" << sizes[e] << ",\"seconds\":" << t
+        << ",\"mb_per_s\":" << static_cast<double>(sizes[e]) / 1e6 / t << ",\"frames_per_s\":" << frames / t
+        << ",\"bvh_import\":{\"bytes\":" << bvh_sink.text().size() << ",\"seconds\":" << base << ",\"frames_per_s\":" << base_fps
+        << "},\"frames_per_s_vs_bvh_import\":" << (frames / t) / base_fps << "}\n";
+    std::cout << out.str();
+  }
+  return 0;
+}
+
 }  // namespace
 
 Command add_bench(CLI::App& parent, Context& context) {
@@ -122,11 +237,20 @@ Command add_bench(CLI::App& parent, Context& context) {
   import->add_option("--opt", s->options, "importer option KEY=VALUE; repeatable")->type_name("KEY=VALUE");
   import->add_option("--repeat", s->repeat, "timed runs (median reported)")->capture_default_str();
   import->add_flag("!--no-baseline", s->baseline, "skip the Assimp and from_chars baselines");
-  return {app, [&context, s, import, synth_bench, app] {
+  auto x = std::make_shared<BenchExportSettings>();
+  CLI::App* exp = app->add_subcommand("export", "each exporter's speed (MB/s, frames/s) on one clip, against the BVH importer on the same clip");
+  exp->add_option("input", x->input, "motion file to export")->required();
+  exp->add_option("--from", x->from, "input format (importer name)")->type_name("FMT");
+  exp->add_option("--skeleton", x->skeleton, "ASF skeleton for an AMC input")->type_name("ASF");
+  exp->add_option("--to", x->to, "exporter to measure; repeatable (default: every exporter)")->type_name("FMT");
+  exp->add_option("--opt", x->options, "exporter option KEY=VALUE; repeatable")->type_name("KEY=VALUE");
+  exp->add_option("--repeat", x->repeat, "timed runs (median reported)")->capture_default_str();
+  return {app, [&context, s, import, x, exp, synth_bench, app] {
             if (import->parsed()) return bench_import(context, *s);
+            if (exp->parsed()) return bench_export(context, *x);
             auto dash = synth_bench->find('-');
             if (synth_bench->empty() || dash == std::string::npos)
-              throw Error(ErrorCode::usage, "mtk bench: name a benchmark: import, or a synthesizer's NAME-TASK such as vrnn-train");
+              throw Error(ErrorCode::usage, "mtk bench: name a benchmark: import, export, or a synthesizer's NAME-TASK such as vrnn-train");
             return run_synthesizer_task(context, synth_bench->substr(0, dash), "bench-" + synth_bench->substr(dash + 1), app->remaining());
           }};
 }

@@ -12,6 +12,8 @@ packages=(
   nlohmann-json3-dev      # JSON (fixtures, VRNN model header)
   libcairo2-dev libgif-dev  # pictures: PNG/SVG/PDF contact sheets, GIF previews, plots
   zlib1g-dev              # CRC-32 of VRNN model files
+  libtinygltf-dev         # glTF 2.0 export
+  libopenexr-dev openexr  # EXR animation textures (openexr: exrheader, used by the tests)
 )
 if [ "${MTK_DEPS_EXTRA:-}" != "" ]; then
   read -r -a extra <<<"$MTK_DEPS_EXTRA"
@@ -23,12 +25,20 @@ for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 
-if [ ${#missing[@]} -eq 0 ]; then
-  exit 0
-fi
+# The Khronos glTF-Validator (npm) checks the glTF exports in the tests; it needs Node.js,
+# which the machine has or Debian provides.
+command -v npm >/dev/null 2>&1 || missing+=(nodejs npm)
 
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-echo "installing: ${missing[*]}" >&2
-$SUDO apt-get update -qq
-DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "installing: ${missing[*]}" >&2
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+tools="$(dirname "$0")/../tests/tools"
+if [ ! -d "$tools/node_modules/gltf-validator" ]; then
+  echo "installing: gltf-validator (npm, tests/tools)" >&2
+  npm ci --prefix "$tools" --no-audit --no-fund --loglevel=error >/dev/null
+fi

@@ -21,4 +21,9 @@ struct AssimpComparison {
 // mtk's FK of `clip`, joint by joint (matched by name), on every `frame_step`-th frame.
 AssimpComparison compare_with_assimp(const std::filesystem::path& file, const Clip& clip, int frame_step = 1);
 
+// The same at times rather than key indices, for clips resampled from keys: frame f is
+// `first key + f / clip frame rate`, where Assimp's keys are interpolated here (positions
+// and scales linearly, rotations by slerp) and composed as full 4x4 matrices, scale and all.
+AssimpComparison compare_with_assimp_at_frame_times(const std::filesystem::path& file, const Clip& clip, int frame_step = 1);
+
 }  // namespace mtk::test

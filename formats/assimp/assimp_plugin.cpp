@@ -1,0 +1,48 @@
+// Registers the Assimp importer: every animated format Assimp reads that mtk has no
+// importer of its own for.
+#include "assimp_reader.hpp"
+
+#include <mtk/plugin/registry.hpp>
+
+#include <charconv>
+
+namespace mtk::assimp {
+namespace {
+
+class AssimpImporter final : public Importer {
+ public:
+  AssimpImporter()
+      : Importer(PluginInfo{
+            "assimp",
+            "animated skeletons from FBX, COLLADA, glTF/GLB, X, MD5, ... through Assimp (any Assimp format with --from assimp)",
+            animated_extensions(),
+            {
+                {"animation", OptionType::string, "0", "which animation of the file: its index or its name"},
+                {"fps", OptionType::string, "auto",
+                 "frame rate to resample keys at; auto: the source's key spacing when it is regular, else 30"},
+                {"unit", OptionType::string, "auto",
+                 "length unit: m, cm, mm, in, ft, cmu, a number of metres, or auto (FBX's stated unit, metres for glTF, else guessed)"},
+                {"up", OptionType::choice, "auto", "up axis: auto (FBX's stated axis, else y), y or z", {"auto", "y", "z"}},
+            }}) {}
+
+  Clip read(const ImportContext& context) const override {
+    ReadSettings settings;
+    settings.animation = context.options.get("animation");
+    const std::string fps = context.options.get("fps");
+    if (fps != "auto") {
+      double value = 0;
+      auto [end, ec] = std::from_chars(fps.data(), fps.data() + fps.size(), value);
+      if (ec != std::errc() || end != fps.data() + fps.size() || !(value > 0) || value > 1000)
+        throw Error(ErrorCode::usage, "fps must be auto or a frame rate in (0, 1000], got '" + fps + "'");
+      settings.fps = value;
+    }
+    settings.unit = context.options.get("unit");
+    settings.up = context.options.get("up");
+    return assimp::read(context.source, settings, context.diagnostics);
+  }
+};
+
+}  // namespace
+}  // namespace mtk::assimp
+
+MTK_PLUGIN(assimp, "1.0.0") { registry.add(std::make_shared<mtk::assimp::AssimpImporter>()); }

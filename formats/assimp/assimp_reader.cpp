@@ -1,0 +1,410 @@
+#include "assimp_reader.hpp"
+
+#include <mtk/error.hpp>
+#include <mtk/fk.hpp>
+#include <mtk/units.hpp>
+
+#include <assimp/Importer.hpp>
+#include <assimp/config.h>
+#include <assimp/importerdesc.h>
+#include <assimp/scene.h>
+
+#include <Eigen/SVD>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <set>
+
+namespace mtk::assimp {
+namespace {
+
+using Mat4 = Eigen::Matrix4d;
+
+Mat4 to_eigen(const aiMatrix4x4& m) {
+  Mat4 out;
+  out << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3, m.d4;
+  return out;
+}
+
+Vec3 to_eigen(const aiVector3D& v) { return Vec3(v.x, v.y, v.z); }
+Quat to_eigen(const aiQuaternion& q) { return Quat(q.w, q.x, q.y, q.z).normalized(); }
+
+// A rigid transform with uniform scale: what mtk's joints can express.
+struct Similarity {
+  Quat rotation = Quat::Identity();
+  Vec3 translation = Vec3::Zero();
+  double scale = 1.0;
+  double anisotropy = 0.0;  // relative spread of the scale factors (0: uniform)
+};
+
+Similarity decompose(const Mat4& m) {
+  Similarity out;
+  out.translation = m.block<3, 1>(0, 3);
+  Eigen::JacobiSVD<Mat3> svd(m.block<3, 3>(0, 0), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 r = svd.matrixU() * svd.matrixV().transpose();
+  Vec3 s = svd.singularValues();
+  if (r.determinant() < 0) {  // a mirroring transform: keep a proper rotation, flip one scale
+    Mat3 u = svd.matrixU();
+    u.col(2) = -u.col(2);
+    r = u * svd.matrixV().transpose();
+    s[2] = -s[2];
+  }
+  out.rotation = Quat(r).normalized();
+  out.scale = s.mean();
+  out.anisotropy = out.scale != 0 ? (s.maxCoeff() - s.minCoeff()) / std::abs(out.scale) : 0.0;
+  return out;
+}
+
+// Keys of one channel sampled at increasing times.
+template <class Key, class Value, class Blend>
+class Track {
+ public:
+  Track(const Key* keys, unsigned count, Blend blend) : keys_(keys), count_(count), blend_(blend) {}
+  bool empty() const { return count_ == 0; }
+  Value at(double time) {
+    if (time <= keys_[0].mTime) return convert(keys_[0].mValue);
+    while (cursor_ + 1 < count_ && keys_[cursor_ + 1].mTime <= time) ++cursor_;
+    if (cursor_ + 1 >= count_) return convert(keys_[count_ - 1].mValue);
+    const Key& a = keys_[cursor_];
+    const Key& b = keys_[cursor_ + 1];
+    const double span = b.mTime - a.mTime;
+    const double t = span > 0 ? (time - a.mTime) / span : 0.0;
+    return blend_(convert(a.mValue), convert(b.mValue), t);
+  }
+
+ private:
+  static Value convert(const decltype(Key::mValue)& v) { return to_eigen(v); }
+  const Key* keys_;
+  unsigned count_;
+  unsigned cursor_ = 0;
+  Blend blend_;
+};
+
+auto lerp = [](const Vec3& a, const Vec3& b, double t) -> Vec3 { return a + t * (b - a); };
+auto slerp = [](const Quat& a, const Quat& b, double t) -> Quat { return a.slerp(t, b).normalized(); };
+
+bool is_ancestor(const aiNode* ancestor, const aiNode* node) {
+  for (; node; node = node->mParent)
+    if (node == ancestor) return true;
+  return false;
+}
+
+const aiAnimation& choose_animation(const aiScene& scene, const std::string& wanted, const std::string& file, Diagnostics& diagnostics) {
+  const unsigned count = scene.mNumAnimations;
+  std::string names;
+  for (unsigned a = 0; a < count; ++a) names += (a ? ", " : "") + std::to_string(a) + " '" + scene.mAnimations[a]->mName.C_Str() + "'";
+  const aiAnimation* chosen = nullptr;
+  for (unsigned a = 0; a < count && !chosen; ++a)
+    if (wanted == scene.mAnimations[a]->mName.C_Str()) chosen = scene.mAnimations[a];
+  if (!chosen) {
+    char* end = nullptr;
+    const long index = std::strtol(wanted.c_str(), &end, 10);
+    if (!wanted.empty() && *end == '\0' && index >= 0 && static_cast<unsigned long>(index) < count) chosen = scene.mAnimations[index];
+  }
+  if (!chosen) throw Error(ErrorCode::usage, "no animation '" + wanted + "' in this file; it has " + names, SourceLocation{file});
+  if (count > 1) diagnostics.note(file + ": " + std::to_string(count) + " animations (" + names + "); reading '" + chosen->mName.C_Str() +
+                                  "'; pick another with --opt animation=NAME|INDEX");
+  return *chosen;
+}
+
+// The regular spacing of all key times, in ticks, when there is one.
+std::optional<double> key_spacing(const aiAnimation& animation) {
+  std::vector<double> times;
+  for (unsigned c = 0; c < animation.mNumChannels; ++c) {
+    const aiNodeAnim& ch = *animation.mChannels[c];
+    for (unsigned k = 0; k < ch.mNumPositionKeys; ++k) times.push_back(ch.mPositionKeys[k].mTime);
+    for (unsigned k = 0; k < ch.mNumRotationKeys; ++k) times.push_back(ch.mRotationKeys[k].mTime);
+  }
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  if (times.size() < 2) return std::nullopt;
+  // Key times are often stored as floats: take the typical gap, then the exact step that
+  // fits a whole number of them between the first and last key, and check every key
+  // lies on that grid within 1% of a step.
+  std::vector<double> gaps;
+  for (std::size_t i = 1; i < times.size(); ++i) gaps.push_back(times[i] - times[i - 1]);
+  std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
+  const double typical = gaps[gaps.size() / 2];
+  if (!(typical > 0)) return std::nullopt;
+  const double span = times.back() - times.front();
+  const double steps = std::round(span / typical);
+  if (!(steps >= 1)) return std::nullopt;
+  const double step = span / steps;
+  for (double t : times) {
+    const double n = (t - times.front()) / step;
+    if (std::abs(n - std::round(n)) > 1e-2) return std::nullopt;
+  }
+  return step;
+}
+
+double ticks_per_second(const aiAnimation& animation) {
+  // Assimp leaves 0 when the format does not say; its own viewers then use 25.
+  return animation.mTicksPerSecond > 0 ? animation.mTicksPerSecond : 25.0;
+}
+
+std::optional<double> scene_metadata_number(const aiScene& scene, const char* key) {
+  if (!scene.mMetaData) return std::nullopt;
+  int i = 0;
+  double d = 0;
+  float f = 0;
+  if (scene.mMetaData->Get(key, i)) return static_cast<double>(i);
+  if (scene.mMetaData->Get(key, d)) return d;
+  if (scene.mMetaData->Get(key, f)) return static_cast<double>(f);
+  return std::nullopt;
+}
+
+std::string format_name(const Assimp::Importer& importer, const std::string& extension) {
+  const int index = importer.GetImporterIndex(extension.c_str());
+  const aiImporterDesc* desc = index >= 0 ? importer.GetImporterInfo(static_cast<std::size_t>(index)) : nullptr;
+  return desc ? desc->mName : extension;
+}
+
+
+// A binary glTF's container is checked here: Assimp reads past a wrong declared length
+// or a short chunk, and a file cut short must not pass as a shorter animation.
+void check_glb_container(std::string_view bytes, const std::string& file) {
+  if (bytes.size() < 4 || bytes.substr(0, 4) != "glTF") return;
+  auto u32 = [&](std::size_t at) {
+    std::uint32_t v = 0;
+    std::memcpy(&v, bytes.data() + at, 4);
+    return static_cast<std::size_t>(v);
+  };
+  auto fail = [&](const std::string& why) { throw Error(ErrorCode::bad_input, "broken .glb container: " + why, SourceLocation{file}); };
+  if (bytes.size() < 20) fail("the file ends inside its 12-byte header");
+  if (u32(4) != 2) fail("version " + std::to_string(u32(4)) + ", expected 2");
+  if (u32(8) != bytes.size()) fail("the header declares " + std::to_string(u32(8)) + " bytes, the file has " + std::to_string(bytes.size()) + " (truncated?)");
+  for (std::size_t at = 12; at < bytes.size();) {
+    if (bytes.size() - at < 8) fail("a chunk header is cut at byte " + std::to_string(at));
+    const std::size_t length = u32(at);
+    if (length > bytes.size() - at - 8) fail("the chunk at byte " + std::to_string(at) + " declares " + std::to_string(length) + " bytes past the end of the file");
+    at += 8 + length;
+  }
+}
+
+}  // namespace
+
+const std::vector<std::string>& animated_extensions() {
+  static const std::vector<std::string> extensions{"fbx", "dae", "gltf", "glb", "x", "md5mesh", "md5anim", "ms3d", "b3d", "smd", "ogex", "3ds"};
+  return extensions;
+}
+
+Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& diagnostics) {
+  const std::string& file = source.name();
+  check_glb_container(source.bytes(), file);
+  Assimp::Importer importer;
+  // Pivots as separate "$AssimpFbx$" helper nodes would become joints; fold them in.
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_FBX_PRESERVE_PIVOTS, false);
+  const aiScene* scene = nullptr;
+  if (source.path()) {
+    // From the path, so files beside it (a .gltf's .bin, textures) are found.
+    scene = importer.ReadFile(source.path()->string(), 0);
+  } else {
+    const std::string_view bytes = source.bytes();
+    scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), 0, source.extension().c_str());
+  }
+  if (!scene || !scene->mRootNode) {
+    std::string why = importer.GetErrorString();
+    throw Error(ErrorCode::bad_input, "Assimp cannot read this file: " + (why.empty() ? std::string("unknown format") : why), SourceLocation{file});
+  }
+  if (scene->mNumAnimations == 0)
+    throw Error(ErrorCode::bad_input,
+                "no animation in this file (" + std::to_string(scene->mNumMeshes) + " meshes, " + std::to_string(scene->mNumAnimations) +
+                    " animations): mtk reads animated skeletons",
+                SourceLocation{file});
+  const aiAnimation& animation = choose_animation(*scene, settings.animation, file, diagnostics);
+
+  // The nodes that matter: every node the animation drives, and every mesh bone.
+  std::map<const aiNode*, const aiNodeAnim*> channel_of;
+  std::set<const aiNode*> marked;
+  for (unsigned c = 0; c < animation.mNumChannels; ++c) {
+    const aiNodeAnim* channel = animation.mChannels[c];
+    const aiNode* node = scene->mRootNode->FindNode(channel->mNodeName);
+    if (!node) {
+      diagnostics.warning(file + ": animation channel for '" + channel->mNodeName.C_Str() + "', which is no node of the scene; ignored");
+      continue;
+    }
+    if (channel->mNumPositionKeys + channel->mNumRotationKeys + channel->mNumScalingKeys == 0) continue;
+    channel_of[node] = channel;
+    marked.insert(node);
+  }
+  if (channel_of.empty())
+    throw Error(ErrorCode::bad_input, std::string("animation '") + animation.mName.C_Str() + "' has no keys on any node of the scene", SourceLocation{file});
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m)
+    for (unsigned b = 0; b < scene->mMeshes[m]->mNumBones; ++b)
+      if (const aiNode* node = scene->mRootNode->FindNode(scene->mMeshes[m]->mBones[b]->mName)) marked.insert(node);
+
+  // Their lowest common ancestor is the root joint.
+  const aiNode* root = *marked.begin();
+  for (const aiNode* node : marked)
+    while (!is_ancestor(root, node)) root = root->mParent;
+
+  // Joints: the root and every node on a path from it to a marked node, parents first.
+  std::set<const aiNode*> needed;
+  for (const aiNode* node : marked)
+    for (const aiNode* n = node; n && n != root->mParent; n = n->mParent) needed.insert(n);
+  std::vector<const aiNode*> nodes;
+  std::vector<int> parents;
+  std::vector<std::pair<const aiNode*, int>> stack{{root, -1}};
+  while (!stack.empty()) {
+    auto [node, parent] = stack.back();
+    stack.pop_back();
+    const int index = static_cast<int>(nodes.size());
+    nodes.push_back(node);
+    parents.push_back(parent);
+    for (unsigned c = node->mNumChildren; c-- > 0;)
+      if (needed.count(node->mChildren[c])) stack.emplace_back(node->mChildren[c], index);
+  }
+
+  // Everything above the root joint is folded into it.
+  Mat4 above = Mat4::Identity();
+  for (const aiNode* n = root->mParent; n; n = n->mParent) above = to_eigen(n->mTransformation) * above;
+  const Similarity base = decompose(above);
+
+  Clip clip;
+  Skeleton& skeleton = clip.skeleton;
+  const int joint_count = static_cast<int>(nodes.size());
+  std::vector<Similarity> rest(static_cast<std::size_t>(joint_count));
+  std::vector<double> inherited_scale(static_cast<std::size_t>(joint_count));  // scale applied to a joint's own translation
+  std::set<std::string> used_names;
+  bool warned_anisotropy = base.anisotropy > 1e-4;
+  if (warned_anisotropy) diagnostics.warning(file + ": non-uniform scale above the skeleton; mtk keeps its mean");
+  for (int j = 0; j < joint_count; ++j) {
+    const aiNode* node = nodes[static_cast<std::size_t>(j)];
+    Similarity local = decompose(to_eigen(node->mTransformation));
+    if (local.anisotropy > 1e-4 && !warned_anisotropy) {
+      diagnostics.warning(file + ": non-uniform scale on node '" + node->mName.C_Str() + "'; mtk keeps its mean");
+      warned_anisotropy = true;
+    }
+    const int parent = parents[static_cast<std::size_t>(j)];
+    const double scale_above = parent < 0 ? base.scale : inherited_scale[static_cast<std::size_t>(parent)] * rest[static_cast<std::size_t>(parent)].scale;
+    inherited_scale[static_cast<std::size_t>(j)] = scale_above;
+    rest[static_cast<std::size_t>(j)] = local;
+
+    Joint joint;
+    std::string name = node->mName.C_Str();
+    if (name.empty()) name = "joint" + std::to_string(j);
+    std::string unique = name;
+    for (int k = 2; used_names.count(unique); ++k) unique = name + "_" + std::to_string(k);
+    used_names.insert(unique);
+    joint.name = unique;
+    joint.parent = parent;
+    joint.offset = parent < 0 ? Vec3(base.translation + base.scale * (base.rotation * local.translation)) : Vec3(scale_above * local.translation);
+    joint.channels = {Channel::rz, Channel::rx, Channel::ry};
+    joint.composition = RotationComposition::first_outermost;
+    // A leaf joint's first child that is not a joint (a Blender "_end" tip) marks where
+    // its bone ends.
+    bool leaf = true;
+    for (unsigned c = 0; c < node->mNumChildren; ++c) leaf = leaf && !needed.count(node->mChildren[c]);
+    if (leaf && node->mNumChildren > 0 && node->mChildren[0]->mNumMeshes == 0) {
+      Similarity tip = decompose(to_eigen(node->mChildren[0]->mTransformation));
+      joint.end_site = scale_above * local.scale * tip.translation;
+    }
+    skeleton.joints.push_back(std::move(joint));
+  }
+
+  // Frames: the source's key spacing when regular, else the requested or default rate.
+  const double tps = ticks_per_second(animation);
+  double fps = 30.0;
+  if (settings.fps) {
+    fps = *settings.fps;
+  } else if (auto step = key_spacing(animation)) {
+    fps = tps / *step;
+    if (std::abs(fps - std::round(fps)) < 1e-3 * fps) fps = std::round(fps);
+    if (fps < 1.0 || fps > 1000.0) fps = 30.0;
+  } else {
+    diagnostics.note(file + ": keys are not evenly spaced; resampled at 30 fps (choose with --opt fps=N)");
+  }
+  double first = std::numeric_limits<double>::infinity(), last = -first;
+  for (const auto& [node, ch] : channel_of) {
+    for (unsigned k = 0; k < ch->mNumPositionKeys; ++k) first = std::min(first, ch->mPositionKeys[k].mTime), last = std::max(last, ch->mPositionKeys[k].mTime);
+    for (unsigned k = 0; k < ch->mNumRotationKeys; ++k) first = std::min(first, ch->mRotationKeys[k].mTime), last = std::max(last, ch->mRotationKeys[k].mTime);
+    for (unsigned k = 0; k < ch->mNumScalingKeys; ++k) first = std::min(first, ch->mScalingKeys[k].mTime), last = std::max(last, ch->mScalingKeys[k].mTime);
+  }
+  const double seconds = (last - first) / tps;
+  // Key times stored as floats land a hair before the last frame: allow 1% of a frame.
+  const double frame_estimate = std::floor(seconds * fps + 1e-2) + 1;
+  if (!(frame_estimate >= 1) || frame_estimate > 1e7)
+    throw Error(ErrorCode::bad_input, "animation spans " + std::to_string(seconds) + " s, which is no usable length", SourceLocation{file});
+  const int frames = static_cast<int>(frame_estimate);
+
+  // Joints whose translation moves get a track; the root always does when it has keys.
+  std::vector<int> translated;
+  for (int j = 0; j < joint_count; ++j) {
+    auto it = channel_of.find(nodes[static_cast<std::size_t>(j)]);
+    if (it == channel_of.end() || it->second->mNumPositionKeys == 0) continue;
+    const aiNodeAnim& ch = *it->second;
+    bool moves = j == 0;
+    const Vec3 r = rest[static_cast<std::size_t>(j)].translation;
+    const double tolerance = 1e-6 * std::max(1.0, r.norm());
+    for (unsigned k = 0; k < ch.mNumPositionKeys && !moves; ++k) moves = (to_eigen(ch.mPositionKeys[k].mValue) - r).norm() > tolerance;
+    if (moves) translated.push_back(j);
+  }
+  for (int j : translated) skeleton[j].channels.insert(skeleton[j].channels.begin(), {Channel::tx, Channel::ty, Channel::tz});
+
+  Motion& motion = clip.motion;
+  motion = Motion(frames, joint_count, fps, translated);
+  bool warned_scale_keys = false;
+  for (int j = 0; j < joint_count; ++j) {
+    const Similarity& r = rest[static_cast<std::size_t>(j)];
+    auto it = channel_of.find(nodes[static_cast<std::size_t>(j)]);
+    const aiNodeAnim* ch = it == channel_of.end() ? nullptr : it->second;
+    if (ch && ch->mNumScalingKeys > 0 && !warned_scale_keys) {
+      for (unsigned k = 0; k < ch->mNumScalingKeys; ++k) {
+        const aiVector3D& s = ch->mScalingKeys[k].mValue;
+        if (std::abs(s.x - r.scale) + std::abs(s.y - r.scale) + std::abs(s.z - r.scale) > 1e-4 * 3 * std::abs(r.scale)) {
+          diagnostics.warning(file + ": scale keys on '" + nodes[static_cast<std::size_t>(j)]->mName.C_Str() + "' (and maybe others) ignored: mtk joints do not scale");
+          warned_scale_keys = true;
+          break;
+        }
+      }
+    }
+    Track<aiQuatKey, Quat, decltype(slerp)> rotations(ch ? ch->mRotationKeys : nullptr, ch ? ch->mNumRotationKeys : 0, slerp);
+    Track<aiVectorKey, Vec3, decltype(lerp)> positions(ch ? ch->mPositionKeys : nullptr, ch ? ch->mNumPositionKeys : 0, lerp);
+    const int track = motion.track_of(j);
+    const double scale_above = inherited_scale[static_cast<std::size_t>(j)];
+    for (int f = 0; f < frames; ++f) {
+      const double time = first + f * tps / fps;
+      Quat q = rotations.empty() ? r.rotation : rotations.at(time);
+      if (j == 0) q = base.rotation * q;
+      motion.rotation(f, j) = q.normalized();
+      if (track >= 0) {
+        const Vec3 t = positions.at(time);
+        motion.translation(f, track) = j == 0 ? Vec3(base.translation + base.scale * (base.rotation * t)) : Vec3(scale_above * t);
+      }
+    }
+  }
+
+  // Units and up axis: what the file states, else glTF's metres, else a guess from height.
+  const std::string extension = source.extension();
+  Metadata& meta = clip.metadata;
+  meta.name = animation.mName.length ? animation.mName.C_Str() : (source.path() ? source.path()->stem().string() : file);
+  meta.source_format = "assimp";
+  meta.properties.emplace_back("assimp importer", format_name(importer, extension));
+  if (settings.up == "z") {
+    meta.up = UpAxis::z;
+  } else if (settings.up == "auto" && scene_metadata_number(*scene, "UpAxis").value_or(1) == 2) {
+    meta.up = UpAxis::z;
+  }
+  if (settings.unit != "auto") {
+    auto unit = parse_length_unit(settings.unit);
+    if (!unit) throw Error(ErrorCode::usage, "unit must be m, cm, mm, in, ft, cmu, auto or a number of metres, got '" + settings.unit + "'");
+    meta.metres_per_unit = unit->metres;
+    meta.unit_name = unit->name;
+  } else if (auto factor = scene_metadata_number(*scene, "UnitScaleFactor"); factor && *factor > 0) {
+    meta.metres_per_unit = *factor * 0.01;  // FBX: centimetres per unit
+    meta.unit_name = *factor == 1.0 ? "cm" : std::to_string(meta.metres_per_unit) + " m";
+  } else if (extension == "gltf" || extension == "glb") {
+    meta.metres_per_unit = 1.0;
+    meta.unit_name = "m";
+  } else {
+    LengthUnit guess = guess_length_unit(rest_height(skeleton, meta.up));
+    meta.metres_per_unit = guess.metres;
+    meta.unit_name = guess.name;
+    meta.unit_guessed = true;
+  }
+  return clip;
+}
+
+}  // namespace mtk::assimp

@@ -1,0 +1,209 @@
+#include "exr.hpp"
+#include "exr_layout.hpp"
+
+#include <mtk/error.hpp>
+
+#include <ImfChannelList.h>
+#include <ImfDoubleAttribute.h>
+#include <ImfFloatVectorAttribute.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfIntAttribute.h>
+#include <ImfStringAttribute.h>
+#include <ImfStringVectorAttribute.h>
+#include <ImfVersion.h>
+
+#include <charconv>
+#include <cmath>
+
+namespace mtk::exr {
+namespace {
+
+class HeaderReader {
+ public:
+  HeaderReader(const Imf::Header& header, const std::string& file) : header_(header), file_(file) {}
+
+  template <class Attribute>
+  const auto& get(const char* name) const {
+    const Attribute* a = header_.findTypedAttribute<Attribute>(name);
+    if (!a) fail(std::string("missing header attribute ") + name + " (of type " + Attribute::staticTypeName() + ")");
+    return a->value();
+  }
+  template <class Attribute>
+  const auto& sized(const char* name, std::size_t count) const {
+    const auto& v = get<Attribute>(name);
+    if (v.size() != count)
+      fail(std::string("header attribute ") + name + " has " + std::to_string(v.size()) + " values, expected " + std::to_string(count));
+    return v;
+  }
+  [[noreturn]] void fail(const std::string& message) const {
+    throw Error(ErrorCode::bad_input, message + " (an mtk animation texture, layout version " + std::to_string(layout_version) + ", was expected)",
+                SourceLocation{file_});
+  }
+
+ private:
+  const Imf::Header& header_;
+  const std::string& file_;
+};
+
+std::vector<int> parse_parents(const std::string& text, const HeaderReader& header) {
+  std::vector<int> out;
+  const char* p = text.data();
+  const char* end = p + text.size();
+  while (p < end) {
+    if (*p == ' ') { ++p; continue; }
+    int v = 0;
+    auto [next, ec] = std::from_chars(p, end, v);
+    if (ec != std::errc()) header.fail(std::string("header attribute ") + attribute::parents + " holds '" + text.substr(static_cast<std::size_t>(p - text.data()), 12) + "', not joint indices");
+    out.push_back(v);
+    p = next;
+  }
+  return out;
+}
+
+}  // namespace
+
+bool is_exr(std::string_view head) {
+  return head.size() >= 4 && Imf::isImfMagic(head.data());
+}
+
+Clip read(const InputSource& source, Diagnostics& diagnostics) {
+  (void)diagnostics;
+  const std::string& file = source.name();
+  const std::string_view bytes = source.bytes();
+  if (!is_exr(bytes)) throw Error(ErrorCode::bad_input, "not an OpenEXR file (no EXR magic number)", SourceLocation{file});
+  try {
+    MemoryIStream stream(bytes, file);
+    Imf::InputFile input(stream);
+    const Imf::Header& header = input.header();
+    HeaderReader attributes(header, file);
+    const int version = attributes.get<Imf::IntAttribute>(attribute::layout_version);
+    if (version != layout_version)
+      throw Error(ErrorCode::unsupported, "animation texture layout version " + std::to_string(version) + "; this mtk reads version " + std::to_string(layout_version),
+                  SourceLocation{file});
+
+    const Imath::Box2i window = header.dataWindow();
+    const long long width = static_cast<long long>(window.max.x) - window.min.x + 1;
+    const long long height = static_cast<long long>(window.max.y) - window.min.y + 1;
+    const auto& names = attributes.get<Imf::StringVectorAttribute>(attribute::joint_names);
+    if (width < 1 || height < 1 || static_cast<std::size_t>(width) != names.size())
+      attributes.fail("image is " + std::to_string(width) + " x " + std::to_string(height) + " pixels for " + std::to_string(names.size()) +
+                      " joints; the width must be the joint count and the height at least one frame");
+    // Pixels decoded from this many bytes cannot exceed zlib's best ratio (about 1032:1):
+    // a header claiming more is corrupt, and must not make mtk allocate for it.
+    const double pixel_bytes = 8.0 * 4.0;
+    if (static_cast<double>(width) * static_cast<double>(height) * pixel_bytes > 1100.0 * static_cast<double>(bytes.size()) + 1e6)
+      attributes.fail(std::to_string(width) + " x " + std::to_string(height) + " pixels cannot be stored in a file of " + std::to_string(bytes.size()) + " bytes");
+    for (const char* name : position_channels)
+      if (!header.channels().findChannel(name)) attributes.fail(std::string("missing channel ") + name);
+    for (const char* name : rotation_channels)
+      if (!header.channels().findChannel(name)) attributes.fail(std::string("missing channel ") + name);
+
+    const auto joints = static_cast<std::size_t>(width);
+    const int frames = static_cast<int>(height);
+    const auto parents = parse_parents(attributes.get<Imf::StringAttribute>(attribute::parents), attributes);
+    if (parents.size() != joints) attributes.fail(std::string("header attribute ") + attribute::parents + " has " + std::to_string(parents.size()) + " values, expected " + std::to_string(joints));
+    const auto& offsets = attributes.sized<Imf::FloatVectorAttribute>(attribute::rest_offsets, 3 * joints);
+    const auto& channels = attributes.sized<Imf::StringVectorAttribute>(attribute::channels, joints);
+    const auto& composition = attributes.sized<Imf::StringVectorAttribute>(attribute::composition, joints);
+    const auto& channel_frames = attributes.sized<Imf::FloatVectorAttribute>(attribute::channel_frames, 4 * joints);
+    const auto& end_sites = attributes.sized<Imf::FloatVectorAttribute>(attribute::end_sites, 4 * joints);
+    const double fps = attributes.get<Imf::DoubleAttribute>(attribute::frame_rate);
+
+    Clip clip;
+    Skeleton& skeleton = clip.skeleton;
+    std::vector<int> translated;
+    for (std::size_t j = 0; j < joints; ++j) {
+      Joint joint;
+      joint.name = names[j];
+      joint.parent = parents[j];
+      if (joint.parent < -1 || joint.parent >= static_cast<int>(j))
+        attributes.fail("joint " + std::to_string(j) + " ('" + joint.name + "') has parent " + std::to_string(joint.parent) + "; parents come before their children");
+      joint.offset = Vec3(offsets[3 * j], offsets[3 * j + 1], offsets[3 * j + 2]);
+      if (!parse_channel_list(channels[j], joint.channels)) attributes.fail("joint '" + joint.name + "' has unknown channels '" + channels[j] + "'");
+      if (composition[j] == "first_innermost") {
+        joint.composition = RotationComposition::first_innermost;
+      } else if (composition[j] != "first_outermost") {
+        attributes.fail("joint '" + joint.name + "' has rotation composition '" + composition[j] + "'");
+      }
+      joint.channel_frame = Quat(channel_frames[4 * j + 3], channel_frames[4 * j], channel_frames[4 * j + 1], channel_frames[4 * j + 2]);
+      if (!(std::abs(joint.channel_frame.norm() - 1.0) < 1e-3)) attributes.fail("joint '" + joint.name + "' has a channel frame that is no rotation");
+      joint.channel_frame.normalize();
+      if (end_sites[4 * j] != 0.0f) joint.end_site = Vec3(end_sites[4 * j + 1], end_sites[4 * j + 2], end_sites[4 * j + 3]);
+      bool moves = false;
+      for (Channel c : joint.channels) moves = moves || is_translation(c);
+      if (moves) translated.push_back(static_cast<int>(j));
+      skeleton.joints.push_back(std::move(joint));
+    }
+
+    std::vector<float> positions(4 * joints * static_cast<std::size_t>(frames)), rotations(positions.size());
+    Imf::FrameBuffer buffer;
+    const std::size_t x_stride = 4 * sizeof(float);
+    const std::size_t y_stride = x_stride * joints;
+    // Slices are addressed by absolute pixel coordinates: shift the base by the window origin.
+    const std::ptrdiff_t origin = static_cast<std::ptrdiff_t>(window.min.x) * static_cast<std::ptrdiff_t>(x_stride) +
+                                  static_cast<std::ptrdiff_t>(window.min.y) * static_cast<std::ptrdiff_t>(y_stride);
+    for (int k = 0; k < 4; ++k) {
+      buffer.insert(position_channels[static_cast<std::size_t>(k)],
+                    Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(positions.data() + k) - origin, x_stride, y_stride));
+      buffer.insert(rotation_channels[static_cast<std::size_t>(k)],
+                    Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(rotations.data() + k) - origin, x_stride, y_stride));
+    }
+    input.setFrameBuffer(buffer);
+    input.readPixels(window.min.y, window.max.y);
+
+    Motion& motion = clip.motion;
+    motion = Motion(frames, static_cast<int>(joints), fps, translated);
+    std::vector<Quat> world(joints);
+    for (int f = 0; f < frames; ++f) {
+      for (std::size_t j = 0; j < joints; ++j) {
+        const std::size_t i = static_cast<std::size_t>(f) * joints + j;
+        Quat q(rotations[4 * i + 3], rotations[4 * i], rotations[4 * i + 1], rotations[4 * i + 2]);
+        const double norm = q.norm();
+        if (!(norm > 0.5 && norm < 1.5))
+          throw Error(ErrorCode::bad_input, "pixel (" + std::to_string(j) + ", " + std::to_string(f) + ") of layer Q is no rotation (|q| = " + std::to_string(norm) + ")",
+                      SourceLocation{file});
+        q.normalize();
+        motion.rotation(f, static_cast<int>(j)) = q;
+        const int parent = skeleton[static_cast<int>(j)].parent;
+        world[j] = parent < 0 ? q : Quat(world[static_cast<std::size_t>(parent)] * q);
+      }
+      // Animated translations from the world positions: local = R_parent^-1 (P - P_parent).
+      for (std::size_t t = 0; t < translated.size(); ++t) {
+        const auto j = static_cast<std::size_t>(translated[t]);
+        const std::size_t i = static_cast<std::size_t>(f) * joints + j;
+        Vec3 p(positions[4 * i], positions[4 * i + 1], positions[4 * i + 2]);
+        const int parent = skeleton[static_cast<int>(j)].parent;
+        if (parent >= 0) {
+          const std::size_t ip = static_cast<std::size_t>(f) * joints + static_cast<std::size_t>(parent);
+          const Vec3 pp(positions[4 * ip], positions[4 * ip + 1], positions[4 * ip + 2]);
+          p = world[static_cast<std::size_t>(parent)].conjugate() * (p - pp);
+        }
+        motion.translation(f, static_cast<int>(t)) = p;
+      }
+    }
+
+    Metadata& meta = clip.metadata;
+    meta.name = attributes.get<Imf::StringAttribute>(attribute::clip_name);
+    meta.unit_name = attributes.get<Imf::StringAttribute>(attribute::length_unit);
+    meta.metres_per_unit = attributes.get<Imf::DoubleAttribute>(attribute::metres_per_unit);
+    if (!(meta.metres_per_unit > 0)) attributes.fail("the length unit is not positive");
+    const std::string up = attributes.get<Imf::StringAttribute>(attribute::up_axis);
+    if (up == "Y" || up == "y") {
+      meta.up = UpAxis::y;
+    } else if (up == "Z" || up == "z") {
+      meta.up = UpAxis::z;
+    } else {
+      attributes.fail("up axis '" + up + "' is neither Y nor Z");
+    }
+    return clip;
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    // OpenEXR's own messages (Iex) for truncated or corrupt data.
+    throw Error(ErrorCode::bad_input, std::string("corrupt or truncated EXR: ") + e.what(), SourceLocation{file});
+  }
+}
+
+}  // namespace mtk::exr

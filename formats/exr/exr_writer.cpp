@@ -1,0 +1,134 @@
+#include "exr.hpp"
+#include "exr_layout.hpp"
+
+#include <mtk/error.hpp>
+#include <mtk/fk.hpp>
+
+#include <ImfChannelList.h>
+#include <ImfDoubleAttribute.h>
+#include <ImfFloatVectorAttribute.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfIntAttribute.h>
+#include <ImfOutputFile.h>
+#include <ImfStandardAttributes.h>
+#include <ImfStringAttribute.h>
+#include <ImfStringVectorAttribute.h>
+#include <ImfVecAttribute.h>
+#include <half.h>
+
+#include <cmath>
+#include <algorithm>
+#include <mutex>
+#include <thread>
+#include <ImfThreading.h>
+
+namespace mtk::exr {
+namespace {
+
+// The closest rational with a small denominator, for the standard framesPerSecond
+// attribute (mtkFrameRate keeps the exact value).
+Imf::Rational rational_rate(double fps) {
+  for (unsigned d : {1u, 1001u, 1000u, 100000u}) {
+    const double n = std::round(fps * d);
+    if (std::abs(n / d - fps) < 1e-9 * fps && n < 2147483647.0) return Imf::Rational(static_cast<int>(n), d);
+  }
+  return Imf::Rational(fps);
+}
+
+}  // namespace
+
+void write(const Clip& clip, std::ostream& out, const WriteSettings& settings) {
+  const Skeleton& skeleton = clip.skeleton;
+  const Motion& motion = clip.motion;
+  const int joints = skeleton.size();
+  const int frames = motion.frame_count();
+  if (frames == 0) throw Error(ErrorCode::bad_input, "the clip has no frames to store");
+
+  // Pixels: 4 floats per joint per frame for each layer, frame-major like the image rows.
+  const std::size_t pixels = static_cast<std::size_t>(joints) * static_cast<std::size_t>(frames);
+  std::vector<float> positions(4 * pixels), rotations(4 * pixels);
+  const std::vector<Vec3> world = world_positions(clip);
+  Bounds bounds;
+  for (std::size_t i = 0; i < pixels; ++i) {
+    bounds.add(world[i]);
+    for (int k = 0; k < 3; ++k) positions[4 * i + static_cast<std::size_t>(k)] = static_cast<float>(world[i][k]);
+    positions[4 * i + 3] = 1.0f;
+    const Quat q = motion.rotations()[i].normalized();
+    rotations[4 * i + 0] = static_cast<float>(q.x());
+    rotations[4 * i + 1] = static_cast<float>(q.y());
+    rotations[4 * i + 2] = static_cast<float>(q.z());
+    rotations[4 * i + 3] = static_cast<float>(q.w());
+  }
+
+  Imf::Header header(joints, frames);
+  header.compression() = settings.compression;
+  // Blocks compress in parallel on OpenEXR's pool; ZIP (zlib) is most of the export's time.
+  static std::once_flag pool;
+  std::call_once(pool, [] { Imf::setGlobalThreadCount(static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))); });
+  const Imf::PixelType type = settings.half ? Imf::HALF : Imf::FLOAT;
+  for (const char* name : position_channels) header.channels().insert(name, Imf::Channel(type));
+  for (const char* name : rotation_channels) header.channels().insert(name, Imf::Channel(type));
+
+  std::vector<std::string> names, channels, composition;
+  std::vector<float> offsets, frames_of_channels, end_sites;
+  std::string parents;
+  for (int j = 0; j < joints; ++j) {
+    const Joint& joint = skeleton[j];
+    names.push_back(joint.name);
+    channels.push_back(channel_list(joint));
+    composition.push_back(joint.composition == RotationComposition::first_innermost ? "first_innermost" : "first_outermost");
+    if (j) parents += ' ';
+    parents += std::to_string(joint.parent);
+    for (int k = 0; k < 3; ++k) offsets.push_back(static_cast<float>(joint.offset[k]));
+    const Quat& c = joint.channel_frame;
+    for (double v : {c.x(), c.y(), c.z(), c.w()}) frames_of_channels.push_back(static_cast<float>(v));
+    end_sites.push_back(joint.end_site ? 1.0f : 0.0f);
+    for (int k = 0; k < 3; ++k) end_sites.push_back(joint.end_site ? static_cast<float>((*joint.end_site)[k]) : 0.0f);
+  }
+  const Metadata& meta = clip.metadata;
+  header.insert(attribute::layout_version, Imf::IntAttribute(layout_version));
+  header.insert(attribute::frame_rate, Imf::DoubleAttribute(motion.frame_rate));
+  Imf::addFramesPerSecond(header, rational_rate(motion.frame_rate));
+  header.insert(attribute::clip_name, Imf::StringAttribute(meta.name));
+  header.insert(attribute::joint_names, Imf::StringVectorAttribute(names));
+  header.insert(attribute::parents, Imf::StringAttribute(parents));
+  header.insert(attribute::rest_offsets, Imf::FloatVectorAttribute(offsets));
+  header.insert(attribute::channels, Imf::StringVectorAttribute(channels));
+  header.insert(attribute::composition, Imf::StringVectorAttribute(composition));
+  header.insert(attribute::channel_frames, Imf::FloatVectorAttribute(frames_of_channels));
+  header.insert(attribute::end_sites, Imf::FloatVectorAttribute(end_sites));
+  header.insert(attribute::length_unit, Imf::StringAttribute(meta.unit_name));
+  header.insert(attribute::metres_per_unit, Imf::DoubleAttribute(meta.metres_per_unit));
+  header.insert(attribute::up_axis, Imf::StringAttribute(to_string(meta.up)));
+  auto v3f = [](const Vec3& v) { return Imath::V3f(static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())); };
+  header.insert(attribute::position_min, Imf::V3fAttribute(v3f(bounds.min)));
+  header.insert(attribute::position_max, Imf::V3fAttribute(v3f(bounds.max)));
+
+  // The whole file is built in memory: OpenEXR seeks back to write its offset table.
+  MemoryOStream stream(2 * positions.size() * sizeof(float) + 65536);
+  {
+    Imf::OutputFile file(stream, header);
+    // OpenEXR writes a channel only from a slice of its own pixel type.
+    std::vector<Imath::half> half_positions, half_rotations;
+    if (settings.half) {
+      half_positions.assign(positions.begin(), positions.end());
+      half_rotations.assign(rotations.begin(), rotations.end());
+    }
+    char* p = settings.half ? reinterpret_cast<char*>(half_positions.data()) : reinterpret_cast<char*>(positions.data());
+    char* q = settings.half ? reinterpret_cast<char*>(half_rotations.data()) : reinterpret_cast<char*>(rotations.data());
+    const std::size_t value_size = settings.half ? sizeof(Imath::half) : sizeof(float);
+    const std::size_t x_stride = 4 * value_size;
+    const std::size_t y_stride = x_stride * static_cast<std::size_t>(joints);
+    Imf::FrameBuffer buffer;
+    for (std::size_t k = 0; k < 4; ++k) {
+      buffer.insert(position_channels[k], Imf::Slice(type, p + k * value_size, x_stride, y_stride));
+      buffer.insert(rotation_channels[k], Imf::Slice(type, q + k * value_size, x_stride, y_stride));
+    }
+    file.setFrameBuffer(buffer);
+    file.writePixels(frames);
+  }
+  out.write(stream.bytes().data(), static_cast<std::streamsize>(stream.bytes().size()));
+}
+
+}  // namespace mtk::exr

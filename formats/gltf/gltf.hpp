@@ -1,0 +1,22 @@
+#pragma once
+// glTF 2.0 export: a joint node hierarchy with a skin, one animation (a rotation channel
+// per joint, translation channels for animated translations), and by default a plain
+// box-per-bone body. Y-up and metres, as the glTF spec requires.
+
+#include <mtk/clip.hpp>
+#include <mtk/io.hpp>
+
+#include <ostream>
+
+namespace mtk::gltf {
+
+enum class Container { gltf_embedded, gltf_with_bin, glb };
+
+struct WriteSettings {
+  Container container = Container::gltf_embedded;
+  bool body = true;  // false: skeleton only
+};
+
+void write(const Clip& clip, OutputSink& sink, const WriteSettings& settings);
+
+}  // namespace mtk::gltf

@@ -1,0 +1,140 @@
+// The Assimp importer: real glTF files, mtk's own glTF exports read back, resampling, and
+// files it must refuse (no animation, truncated, corrupt).
+#include <mtk/clip_ops.hpp>
+#include <mtk/fk.hpp>
+
+#include "assimp_check.hpp"
+#include "test_support.hpp"
+
+namespace mtk {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SharedGltf {
+  const char* file;
+  int joints;  // the skin's joints
+};
+
+TEST(AssimpImport, SharedGltfFilesImportMatchAssimpsSceneAndConvertToBvh) {
+  auto data = test::shared_data();
+  if (!data) GTEST_SKIP() << "../shared/data not present; the shared glTF files are not checked";
+  for (const SharedGltf& g : {SharedGltf{"CesiumMan.gltf", 19}, SharedGltf{"RiggedSimple.gltf", 2}, SharedGltf{"simple_skin.gltf", 2}}) {
+    SCOPED_TRACE(g.file);
+    const fs::path path = *data / "gltf" / g.file;
+    std::vector<std::string> warnings;
+    const Clip clip = test::import_path(path, {}, &warnings);
+    EXPECT_EQ(clip.skeleton.size(), g.joints);
+    EXPECT_GT(clip.motion.frame_count(), 1);
+    EXPECT_EQ(clip.metadata.unit_name, "m");
+    // World positions at each frame's time, against Assimp's own scene evaluated here.
+    auto cmp = test::compare_with_assimp_at_frame_times(path, clip);
+    ASSERT_TRUE(cmp.read) << cmp.error;
+    EXPECT_EQ(cmp.joints_compared, g.joints);
+    EXPECT_LT(cmp.max_error, 1e-4 * std::max(1.0, rest_height(clip.skeleton, UpAxis::y))) << "worst " << cmp.worst;
+    // And on to BVH, read back in metres: the same motion.
+    const Clip bvh = test::import_text(test::export_text(clip, "bvh"), "back.bvh", {{"unit", "m"}});
+    WorldError e = world_position_error(clip, bvh);
+    EXPECT_EQ(e.compared_joints, g.joints);
+    EXPECT_LT(e.max, 1e-5) << e.joint << " @ " << e.frame;
+  }
+}
+
+TEST(AssimpImport, MtkGltfExportsReadBackWithinOneMillimetre) {
+  const fs::path dir = test::temp_dir();
+  for (const char* sample : {"01_01.amc", "09_06.bvh"}) {
+    SCOPED_TRACE(sample);
+    const Clip source = test::import_path(test::sample(sample));
+    Clip expected = source;
+    change_basis(expected, up_axis_conversion(expected.metadata.up, UpAxis::y));
+    scale_lengths(expected, expected.metadata.metres_per_unit);
+    for (const char* name : {"x.glb", "x.gltf"}) {
+      CollectedDiagnostics d;
+      test::registry().export_file(source, dir / name, "", {}, d);
+      const Clip back = test::import_path(dir / name);
+      EXPECT_EQ(back.motion.frame_count(), source.motion.frame_count());
+      EXPECT_DOUBLE_EQ(back.motion.frame_rate, source.motion.frame_rate);
+      int end_sites = 0;
+      for (const Joint& j : back.skeleton.joints) end_sites += j.end_site.has_value();
+      EXPECT_GT(end_sites, 0) << "bone tips read back as end sites";
+      WorldError e = world_position_error(expected, back);
+      EXPECT_EQ(e.compared_joints, source.skeleton.size());
+      EXPECT_LT(e.max, 1e-3) << e.joint << " @ " << e.frame;
+    }
+  }
+}
+
+TEST(AssimpImport, FrameRateIsTheSourceKeySpacingUnlessTheFpsOptionSaysOtherwise) {
+  auto data = test::shared_data();
+  if (!data) GTEST_SKIP() << "../shared/data not present";
+  const fs::path path = *data / "gltf" / "CesiumMan.gltf";
+  const Clip source_rate = test::import_path(path);
+  EXPECT_DOUBLE_EQ(source_rate.motion.frame_rate, 24.0);  // its keys lie on a 1/24 s grid (stored as floats)
+  const Clip at_60 = test::import_path(path, {{"fps", "60"}});
+  EXPECT_DOUBLE_EQ(at_60.motion.frame_rate, 60.0);
+  EXPECT_NEAR(at_60.motion.duration(), source_rate.motion.duration(), 1.0 / 24);
+  auto cmp = test::compare_with_assimp_at_frame_times(path, at_60);
+  EXPECT_LT(cmp.max_error, 1e-4) << cmp.worst;
+  Error e = test::error_of([&] { test::import_path(path, {{"fps", "fast"}}); });
+  EXPECT_EQ(e.code(), ErrorCode::usage);
+  e = test::error_of([&] { test::import_path(path, {{"animation", "dance"}}); });
+  EXPECT_NE(std::string(e.what()).find("no animation 'dance'"), std::string::npos) << e.what();
+}
+
+// A valid glTF with a triangle and no animation.
+const char* mesh_only_gltf = R"({
+  "asset": {"version": "2.0"},
+  "scenes": [{"nodes": [0]}], "scene": 0,
+  "nodes": [{"mesh": 0, "name": "triangle"}],
+  "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+  "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}],
+  "bufferViews": [{"buffer": 0, "byteLength": 36}],
+  "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}]
+})";
+
+TEST(AssimpImport, FilesWithoutAnimationAreRefusedClearly) {
+  const fs::path dir = test::temp_dir();
+  test::write_file(dir / "triangle.gltf", mesh_only_gltf);
+  Error e = test::error_of([&] { test::import_path(dir / "triangle.gltf"); });
+  EXPECT_EQ(e.code(), ErrorCode::bad_input);
+  EXPECT_NE(std::string(e.what()).find("no animation"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("triangle.gltf"), std::string::npos) << e.what();
+  // Any other Assimp format with --from assimp: a Wavefront OBJ mesh.
+  test::write_file(dir / "triangle.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  e = test::error_of([&] { test::import_path(dir / "triangle.obj", {}); });
+  EXPECT_EQ(e.code(), ErrorCode::usage) << "no importer claims .obj by extension";
+  auto r = test::run_mtk({"convert", "--from", "assimp", (dir / "triangle.obj").string(), (dir / "out.bvh").string()});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("no animation"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out.bvh"));
+}
+
+TEST(AssimpImport, TruncatedAndCorruptGlbFailWithNoOutput) {
+  const fs::path dir = test::temp_dir();
+  const Clip source = test::import_path(test::sample("09_06.bvh"));
+  CollectedDiagnostics d;
+  test::registry().export_file(source, dir / "walk.glb", "", {}, d);
+  const std::string bytes = test::read_file(dir / "walk.glb");
+  struct Broken {
+    std::string name;
+    std::string bytes;
+  };
+  std::string corrupt = bytes;
+  for (std::size_t i = 20; i < 400; ++i) corrupt[i] = '#';  // the JSON chunk
+  std::string wrong_length = bytes;
+  wrong_length[8] = static_cast<char>(0xff);  // declared total length
+  for (const Broken& b : {Broken{"half.glb", bytes.substr(0, bytes.size() / 2)}, Broken{"header.glb", bytes.substr(0, 16)},
+                          Broken{"corrupt.glb", corrupt}, Broken{"length.glb", wrong_length}}) {
+    SCOPED_TRACE(b.name);
+    test::write_file(dir / b.name, b.bytes);
+    Error e = test::error_of([&] { test::import_path(dir / b.name); });
+    EXPECT_EQ(e.code(), ErrorCode::bad_input) << e.what();
+    EXPECT_NE(std::string(e.what()).find(b.name), std::string::npos) << e.what();
+    auto r = test::run_mtk({"convert", (dir / b.name).string(), (dir / (b.name + ".bvh")).string()});
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_FALSE(fs::exists(dir / (b.name + ".bvh")));
+  }
+}
+
+}  // namespace
+}  // namespace mtk

@@ -1,0 +1,207 @@
+// EXR animation textures: round trips at both pixel types, the layout as exrheader (the
+// OpenEXR tool) sees it, and corrupt, truncated and foreign files.
+#include <mtk/fk.hpp>
+
+#include "test_support.hpp"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfIntAttribute.h>
+#include <ImfOutputFile.h>
+#include <ImfStringAttribute.h>
+#include <ImfStringVectorAttribute.h>
+#include <ImfRgbaFile.h>
+
+#include <cstdio>
+#include <cstdlib>
+
+namespace mtk {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Case {
+  const char* file;
+  OptionValues options;
+};
+const std::vector<Case> cases = {{"01_01.amc", {}}, {"07_01.amc", {}}, {"09_06.bvh", {}}};
+
+Clip from_exr(const std::string& bytes, const std::string& name = "clip.exr") {
+  return test::import_text(bytes, name);
+}
+
+void expect_same_motion(const Clip& source, const Clip& back, double tolerance) {
+  ASSERT_EQ(back.skeleton.size(), source.skeleton.size());
+  ASSERT_EQ(back.motion.frame_count(), source.motion.frame_count());
+  EXPECT_DOUBLE_EQ(back.motion.frame_rate, source.motion.frame_rate);
+  WorldError e = world_position_error(source, back);
+  EXPECT_EQ(e.compared_joints, source.skeleton.size());
+  EXPECT_LT(e.max, tolerance) << "worst " << e.joint << " @ frame " << e.frame;
+}
+
+TEST(ExrTexture, FloatRoundTripThroughBvhEqualsTheSourceWithinFloatPrecision) {
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.file);
+    const Clip source = test::import_path(test::sample(c.file), c.options);
+    const double height = rest_height(source.skeleton, source.metadata.up);
+    const Clip back = from_exr(test::export_text(source, "exr"));
+    expect_same_motion(source, back, 1e-5 * height);
+    // The header holds the skeleton: names, hierarchy, layout, units.
+    for (int j = 0; j < source.skeleton.size(); ++j) {
+      EXPECT_EQ(back.skeleton[j].name, source.skeleton[j].name);
+      EXPECT_EQ(back.skeleton[j].parent, source.skeleton[j].parent);
+      EXPECT_EQ(back.skeleton[j].channels, source.skeleton[j].channels);
+      EXPECT_EQ(back.skeleton[j].end_site.has_value(), source.skeleton[j].end_site.has_value());
+    }
+    EXPECT_EQ(back.metadata.unit_name, source.metadata.unit_name);
+    EXPECT_DOUBLE_EQ(back.metadata.metres_per_unit, source.metadata.metres_per_unit);
+    EXPECT_EQ(back.metadata.up, source.metadata.up);
+    // ... and on to BVH: the same motion as the source's own BVH.
+    const Clip via_bvh = test::import_text(test::export_text(back, "bvh"), "back.bvh", {{"unit", "cmu"}});
+    const Clip direct = test::import_text(test::export_text(source, "bvh"), "direct.bvh", {{"unit", "cmu"}});
+    expect_same_motion(direct, via_bvh, 1e-5 * height);
+  }
+}
+
+TEST(ExrTexture, HalfRoundTripWithinOneThousandthOfHeight) {
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.file);
+    const Clip source = test::import_path(test::sample(c.file), c.options);
+    const double height = rest_height(source.skeleton, source.metadata.up);
+    const std::string half = test::export_text(source, "exr", {{"pixel", "half"}});
+    EXPECT_LT(half.size(), test::export_text(source, "exr").size());
+    expect_same_motion(source, from_exr(half), 1e-3 * height);
+  }
+}
+
+TEST(ExrTexture, PositionsAreWorldFkPixelByPixel) {
+  const Clip source = test::import_path(test::sample("09_06.bvh"));
+  const fs::path path = test::temp_dir() / "walk.exr";
+  CollectedDiagnostics d;
+  test::registry().export_file(source, path, "", {{"compression", "none"}}, d);
+  Imf::RgbaInputFile unused_check(path.c_str());  // a plain OpenEXR reader opens it
+  (void)unused_check;
+  const Clip back = test::import_path(path);
+  const auto world = world_positions(source);
+  const auto world_back = world_positions(back);
+  ASSERT_EQ(world.size(), world_back.size());
+  for (std::size_t i = 0; i < world.size(); i += 97) EXPECT_LT((world[i] - world_back[i]).norm(), 1e-4) << i;
+}
+
+TEST(ExrTexture, ExrheaderListsBothLayersAndEveryAttribute) {
+  if (std::system("command -v exrheader >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "exrheader missing (Debian package openexr, installed by scripts/install-deps.sh)";
+  const Clip source = test::import_path(test::sample("07_01.amc"));
+  const fs::path path = test::temp_dir() / "07_01.exr";
+  CollectedDiagnostics d;
+  test::registry().export_file(source, path, "", {}, d);
+  std::string out;
+  FILE* pipe = popen(("exrheader '" + path.string() + "' 2>&1").c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char buffer[4096];
+  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) out.append(buffer, n);
+  ASSERT_EQ(pclose(pipe), 0) << out;
+  for (const char* channel : {"P.R", "P.G", "P.B", "P.A", "Q.R", "Q.G", "Q.B", "Q.A"})
+    EXPECT_NE(out.find(std::string(channel) + ", 32-bit floating-point"), std::string::npos) << channel << "\n" << out;
+  for (const char* attribute : {"mtkLayoutVersion (type int): 1", "mtkFrameRate (type double): 120", "framesPerSecond (type rational): 120/1",
+                                "mtkJointNames (type stringvector)", "\"lfemur\"", "mtkParents (type string)", "mtkRestOffsets (type floatvector)",
+                                "mtkJointChannels (type stringvector)", "mtkLengthUnit (type string): \"cmu\"", "mtkMetresPerUnit (type double)",
+                                "mtkUpAxis (type string): \"Y\"", "mtkPositionMin (type v3f)", "mtkPositionMax (type v3f)",
+                                "compression (type compression): zip", "dataWindow (type box2i): (0 0) - (30 315)"})
+    EXPECT_NE(out.find(attribute), std::string::npos) << attribute << "\n" << out;
+}
+
+TEST(ExrTexture, TruncatedFileFailsNamingItAndLeavesNoOutput) {
+  const Clip source = test::import_path(test::sample("07_01.amc"));
+  const std::string bytes = test::export_text(source, "exr");
+  for (std::size_t cut : {bytes.size() / 2, bytes.size() - 10, std::size_t{300}, std::size_t{3}}) {
+    SCOPED_TRACE(cut);
+    Error e = test::error_of([&] { from_exr(bytes.substr(0, cut), "cut.exr"); });
+    EXPECT_EQ(e.code(), ErrorCode::bad_input) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cut.exr"), std::string::npos) << e.what();
+  }
+  // Through the command line: exit status 2, and no BVH appears.
+  const fs::path dir = test::temp_dir();
+  test::write_file(dir / "cut.exr", bytes.substr(0, bytes.size() / 2));
+  auto r = test::run_mtk({"convert", (dir / "cut.exr").string(), (dir / "out.bvh").string()});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("cut.exr"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out.bvh"));
+}
+
+TEST(ExrTexture, CorruptedPixelDataFails) {
+  const Clip source = test::import_path(test::sample("07_01.amc"));
+  std::string bytes = test::export_text(source, "exr");
+  // Overwrite a stretch of compressed pixel blocks: zlib notices.
+  for (std::size_t i = bytes.size() / 2; i < bytes.size() / 2 + 4096; ++i) bytes[i] = static_cast<char>(bytes[i] ^ 0x5a);
+  Error e = test::error_of([&] { from_exr(bytes, "corrupt.exr"); });
+  EXPECT_EQ(e.code(), ErrorCode::bad_input) << e.what();
+  EXPECT_NE(std::string(e.what()).find("corrupt.exr"), std::string::npos);
+}
+
+TEST(ExrTexture, PlainImageWithoutAnimationIsRefusedClearly) {
+  // An ordinary RGBA picture: a valid EXR, but no mtk layout in it.
+  const fs::path path = test::temp_dir() / "picture.exr";
+  {
+    Imf::RgbaOutputFile file(path.c_str(), 4, 4, Imf::WRITE_RGBA);
+    std::vector<Imf::Rgba> pixels(16, Imf::Rgba(0.5f, 0.25f, 0.125f, 1.0f));
+    file.setFrameBuffer(pixels.data(), 1, 4);
+    file.writePixels(4);
+  }
+  Error e = test::error_of([&] { test::import_path(path); });
+  EXPECT_EQ(e.code(), ErrorCode::bad_input);
+  EXPECT_NE(std::string(e.what()).find("mtkLayoutVersion"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("picture.exr"), std::string::npos) << e.what();
+}
+
+// Rewrites an mtk texture with one header attribute replaced, pixels unchanged.
+template <class Attribute>
+std::string with_attribute(const fs::path& original, const char* name, const Attribute& value) {
+  Imf::InputFile in(original.c_str());
+  Imf::Header header = in.header();
+  header.insert(name, value);
+  const Imath::Box2i w = header.dataWindow();
+  const int width = w.max.x - w.min.x + 1, height = w.max.y - w.min.y + 1;
+  std::vector<float> pixels(8 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
+  Imf::FrameBuffer buffer;
+  int k = 0;
+  for (auto c = header.channels().begin(); c != header.channels().end(); ++c, ++k)
+    buffer.insert(c.name(), Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(pixels.data() + k), 8 * sizeof(float), 8 * sizeof(float) * width));
+  in.setFrameBuffer(buffer);
+  in.readPixels(w.min.y, w.max.y);
+  const fs::path out_path = original.parent_path() / "edited.exr";
+  {
+    Imf::OutputFile out(out_path.c_str(), header);
+    out.setFrameBuffer(buffer);
+    out.writePixels(height);
+  }
+  return test::read_file(out_path);
+}
+
+TEST(ExrTexture, HeaderThatDisagreesWithTheImageIsRefused) {
+  const Clip source = test::import_path(test::sample("09_06.bvh"));
+  const fs::path path = test::temp_dir() / "walk.exr";
+  CollectedDiagnostics d;
+  test::registry().export_file(source, path, "", {}, d);
+  ASSERT_NO_THROW(from_exr(with_attribute(path, "mtkClipName", Imf::StringAttribute("renamed"))));
+
+  std::vector<std::string> names;
+  for (int j = 0; j + 1 < source.skeleton.size(); ++j) names.push_back(source.skeleton[j].name);
+  Error e = test::error_of([&] { from_exr(with_attribute(path, "mtkJointNames", Imf::StringVectorAttribute(names)), "short.exr"); });
+  EXPECT_NE(std::string(e.what()).find("joints"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("short.exr"), std::string::npos) << e.what();
+
+  std::string parents = "-1";
+  for (int j = 1; j < source.skeleton.size(); ++j) parents += " " + std::to_string(j + 1);  // children before parents
+  e = test::error_of([&] { from_exr(with_attribute(path, "mtkParents", Imf::StringAttribute(parents)), "loop.exr"); });
+  EXPECT_NE(std::string(e.what()).find("parents come before their children"), std::string::npos) << e.what();
+
+  e = test::error_of([&] { from_exr(with_attribute(path, "mtkLayoutVersion", Imf::IntAttribute(2)), "future.exr"); });
+  EXPECT_EQ(e.code(), ErrorCode::unsupported);
+  EXPECT_NE(std::string(e.what()).find("layout version 2"), std::string::npos) << e.what();
+}
+
+}  // namespace
+}  // namespace mtk

@@ -1,0 +1,41 @@
+# Imports a .glb into an empty Blender scene and prints one JSON line: the armatures, their
+# bone counts and the animation's frame range. Run headless:
+#   blender -b --factory-startup --python blender_check.py -- FILE.glb
+# Debian 12's Blender 3.4 add-ons predate Python 3.11 and NumPy 1.24; two shims let the
+# glTF importer run there (the test applies them, not mtk).
+import builtins
+import json
+import sys
+import warnings
+
+import numpy
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    if not isinstance(getattr(numpy, "bool", None), type):
+        numpy.bool = numpy.bool_
+_open = builtins.open
+
+
+def _open_without_U(file, mode="r", *args, **kwargs):
+    return _open(file, mode.replace("U", "") if isinstance(mode, str) else mode, *args, **kwargs)
+
+
+builtins.open = _open_without_U
+
+import bpy  # noqa: E402
+
+path = sys.argv[sys.argv.index("--") + 1]
+bpy.ops.wm.read_factory_settings(use_empty=True)
+bpy.ops.import_scene.gltf(filepath=path)
+armatures = [o for o in bpy.data.objects if o.type == "ARMATURE"]
+actions = [a for a in bpy.data.actions]
+ranges = [list(a.frame_range) for a in actions]
+print("MTK_BLENDER " + json.dumps({
+    "armatures": len(armatures),
+    "bones": [len(a.data.bones) for a in armatures],
+    "meshes": len([o for o in bpy.data.objects if o.type == "MESH"]),
+    "actions": len(actions),
+    "frame_ranges": ranges,
+    "fps": bpy.context.scene.render.fps,
+}))
