@@ -162,6 +162,19 @@ std::string format_name(const Assimp::Importer& importer, const std::string& ext
 }
 
 
+// True when every key of the channel equals the node's rest transform.
+bool is_static(const aiNodeAnim& channel, const aiMatrix4x4& rest_matrix) {
+  const Similarity rest = decompose(to_eigen(rest_matrix));
+  const double length = std::max(1e-9, rest.translation.norm());
+  for (unsigned k = 0; k < channel.mNumPositionKeys; ++k)
+    if ((to_eigen(channel.mPositionKeys[k].mValue) - rest.translation).norm() > 1e-6 * length) return false;
+  for (unsigned k = 0; k < channel.mNumRotationKeys; ++k)
+    if (rotation_distance(to_eigen(channel.mRotationKeys[k].mValue), rest.rotation) > 1e-6) return false;
+  for (unsigned k = 0; k < channel.mNumScalingKeys; ++k)
+    if (std::abs(channel.mScalingKeys[k].mValue.x - rest.scale) > 1e-6 * std::abs(rest.scale)) return false;
+  return true;
+}
+
 // A binary glTF's container is checked here: Assimp reads past a wrong declared length
 // or a short chunk, and a file cut short must not pass as a shorter animation.
 void check_glb_container(std::string_view bytes, const std::string& file) {
@@ -234,6 +247,23 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   for (unsigned m = 0; m < scene->mNumMeshes; ++m)
     for (unsigned b = 0; b < scene->mMeshes[m]->mNumBones; ++b)
       if (const aiNode* node = scene->mRootNode->FindNode(scene->mMeshes[m]->mBones[b]->mName)) marked.insert(node);
+  // A childless node that never moves from its rest transform under a marked parent is a
+  // bone tip (BVH End Sites, which Assimp makes nodes and bones of a stand-in mesh): it
+  // becomes its parent's end site, not a joint.
+  for (auto it = marked.begin(); it != marked.end();) {
+    const aiNode* node = *it;
+    auto channel = channel_of.find(node);
+    const bool tip = node->mNumChildren == 0 && node->mNumMeshes == 0 && node->mParent && marked.count(node->mParent) &&
+                     (channel == channel_of.end() || is_static(*channel->second, node->mTransformation));
+    if (tip) {
+      if (channel != channel_of.end()) channel_of.erase(channel);
+      it = marked.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  if (channel_of.empty())
+    throw Error(ErrorCode::bad_input, std::string("animation '") + animation.mName.C_Str() + "' moves no node of the scene", SourceLocation{file});
 
   // Their lowest common ancestor is the root joint.
   const aiNode* root = *marked.begin();
@@ -305,28 +335,35 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   }
 
   // Frames: the source's key spacing when regular, else the requested or default rate.
-  const double tps = ticks_per_second(animation);
-  double fps = 30.0;
-  if (settings.fps) {
-    fps = *settings.fps;
-  } else if (auto step = key_spacing(animation)) {
-    fps = tps / *step;
-    if (std::abs(fps - std::round(fps)) < 1e-3 * fps) fps = std::round(fps);
-    if (fps < 1.0 || fps > 1000.0) fps = 30.0;
-  } else {
-    diagnostics.note(file + ": keys are not evenly spaced; resampled at 30 fps (choose with --opt fps=N)");
-  }
   double first = std::numeric_limits<double>::infinity(), last = -first;
   for (const auto& [node, ch] : channel_of) {
     for (unsigned k = 0; k < ch->mNumPositionKeys; ++k) first = std::min(first, ch->mPositionKeys[k].mTime), last = std::max(last, ch->mPositionKeys[k].mTime);
     for (unsigned k = 0; k < ch->mNumRotationKeys; ++k) first = std::min(first, ch->mRotationKeys[k].mTime), last = std::max(last, ch->mRotationKeys[k].mTime);
     for (unsigned k = 0; k < ch->mNumScalingKeys; ++k) first = std::min(first, ch->mScalingKeys[k].mTime), last = std::max(last, ch->mScalingKeys[k].mTime);
   }
-  const double seconds = (last - first) / tps;
-  // Key times stored as floats land a hair before the last frame: allow 1% of a frame.
-  const double frame_estimate = std::floor(seconds * fps + 1e-2) + 1;
+  const double tps = ticks_per_second(animation);
+  double fps = 30.0;
+  double frame_ticks = 0;  // ticks from one frame to the next
+  double frame_estimate = 0;
+  if (settings.fps) {
+    fps = *settings.fps;
+  } else if (auto step = key_spacing(animation); step && tps / *step >= 1.0 && tps / *step <= 1000.0) {
+    // Frames sit exactly on the keys; the rate is reported rounded when it is within
+    // 0.1% of a whole number (BVH's "Frame Time: 0.008333" is 120 fps).
+    frame_ticks = *step;
+    frame_estimate = std::round((last - first) / *step) + 1;
+    fps = tps / *step;
+    if (std::abs(fps - std::round(fps)) < 1e-3 * fps) fps = std::round(fps);
+  } else {
+    diagnostics.note(file + ": keys are not evenly spaced; resampled at 30 fps (choose with --opt fps=N)");
+  }
+  if (frame_ticks == 0) {
+    frame_ticks = tps / fps;
+    // Key times stored as floats land a hair before the last frame: allow 1% of a frame.
+    frame_estimate = std::floor((last - first) / frame_ticks + 1e-2) + 1;
+  }
   if (!(frame_estimate >= 1) || frame_estimate > 1e7)
-    throw Error(ErrorCode::bad_input, "animation spans " + std::to_string(seconds) + " s, which is no usable length", SourceLocation{file});
+    throw Error(ErrorCode::bad_input, "animation spans " + std::to_string((last - first) / tps) + " s, which is no usable length", SourceLocation{file});
   const int frames = static_cast<int>(frame_estimate);
 
   // Joints whose translation moves get a track; the root always does when it has keys.
@@ -365,7 +402,7 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
     const int track = motion.track_of(j);
     const double scale_above = inherited_scale[static_cast<std::size_t>(j)];
     for (int f = 0; f < frames; ++f) {
-      const double time = first + f * tps / fps;
+      const double time = first + f * frame_ticks;
       Quat q = rotations.empty() ? r.rotation : rotations.at(time);
       if (j == 0) q = base.rotation * q;
       motion.rotation(f, j) = q.normalized();

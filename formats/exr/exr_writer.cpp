@@ -63,6 +63,9 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings) {
 
   Imf::Header header(joints, frames);
   header.compression() = settings.compression;
+  // zlib level 1: on float mocap the files are as small as at the default 4 (the bytes are
+  // mostly mantissa noise), and deflate is most of the export time.
+  header.zipCompressionLevel() = 1;
   // Blocks compress in parallel on OpenEXR's pool; ZIP (zlib) is most of the export's time.
   static std::once_flag pool;
   std::call_once(pool, [] { Imf::setGlobalThreadCount(static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))); });

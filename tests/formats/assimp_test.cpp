@@ -6,6 +6,8 @@
 #include "assimp_check.hpp"
 #include "test_support.hpp"
 
+#include <cstdio>
+
 namespace mtk {
 namespace {
 
@@ -38,6 +40,53 @@ TEST(AssimpImport, SharedGltfFilesImportMatchAssimpsSceneAndConvertToBvh) {
     EXPECT_EQ(e.compared_joints, g.joints);
     EXPECT_LT(e.max, 1e-5) << e.joint << " @ " << e.frame;
   }
+}
+
+// Every BVH of the shared corpus, read through Assimp (--from assimp), is the motion mtk's
+// own BVH importer reads: same joints, End Sites as end sites, same world positions.
+TEST(AssimpImport, EverySharedBvhMatchesTheNativeImporter) {
+  auto data = test::shared_data();
+  if (!data) GTEST_SKIP() << "../shared/data not present";
+  int compared = 0;
+  double worst_relative = 0;
+  for (const fs::path& path : test::files_with_extension(*data, {"bvh"})) {
+    SCOPED_TRACE(path.string());
+    Clip native;
+    std::vector<std::string> warnings;
+    try {
+      native = test::import_path(path, {}, &warnings);
+    } catch (const Error&) {
+      continue;  // the corpus keeps a few broken files on purpose; the BVH tests cover them
+    }
+    CollectedDiagnostics d;
+    InputSource source = InputSource::from_file(path);
+    Clip through_assimp = test::registry().read(test::registry().importer_for(source, "assimp"), source, {}, d);
+    EXPECT_EQ(through_assimp.skeleton.size(), native.skeleton.size());
+    EXPECT_DOUBLE_EQ(through_assimp.motion.frame_rate, native.motion.frame_rate);
+    // Assimp takes the declared Frames: count where a file has more lines (mtk warns).
+    const int frames = std::min(through_assimp.motion.frame_count(), native.motion.frame_count());
+    EXPECT_LE(std::abs(through_assimp.motion.frame_count() - native.motion.frame_count()), warnings.empty() ? 0 : 1);
+    native.motion = native.motion.slice(0, frames);
+    through_assimp.motion = through_assimp.motion.slice(0, frames);
+    WorldError e = world_position_error(native, through_assimp);
+    EXPECT_EQ(e.compared_joints, native.skeleton.size());
+    // Assimp holds BVH values as floats: agreement to float precision of the largest
+    // coordinate (1.7e-6 at worst over the corpus, measured); a frame sampled between
+    // keys or a misplaced joint is orders of magnitude off.
+    const Bounds b = world_bounds(native);
+    const double scale = std::max({b.max.cwiseAbs().maxCoeff(), b.min.cwiseAbs().maxCoeff(), rest_height(native.skeleton, native.metadata.up)});
+    EXPECT_LT(e.max, 1e-5 * scale) << e.joint << " @ " << e.frame;
+    worst_relative = std::max(worst_relative, e.max / scale);
+    int end_sites = 0, native_end_sites = 0;
+    for (const Joint& j : through_assimp.skeleton.joints) end_sites += j.end_site.has_value();
+    for (const Joint& j : native.skeleton.joints) native_end_sites += j.end_site.has_value();
+    EXPECT_EQ(end_sites, native_end_sites);
+    ++compared;
+  }
+  EXPECT_GT(compared, 20);
+  RecordProperty("files", compared);
+  RecordProperty("worst_relative_error", std::to_string(worst_relative));
+  std::printf("%d files; worst distance %.3g of the largest coordinate\n", compared, worst_relative);
 }
 
 TEST(AssimpImport, MtkGltfExportsReadBackWithinOneMillimetre) {
