@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(bvh asf amc vrnn_model)
+[ ${#targets[@]} -gt 0 ] || targets=(bvh asf amc vrnn_model exr glb)
 scripts/test-sanitized.sh --build-only >/dev/null
 
 seeds() {  # the real files of the repo each target reads
@@ -19,8 +19,22 @@ seeds() {  # the real files of the repo each target reads
     asf) ls examples/data/*.asf ;;
     amc) ls examples/data/*.amc ;;
     vrnn_model) ls plugins/vrnn/models/*.vrnn ;;
+    exr | glb) ls build-san/fuzz/seeds/*."$1" ;;
   esac
 }
+
+# EXR and GLB seeds are exports of the repo's samples, short enough to stay whole under
+# the length limit: every container and compression the exporters write.
+seed_dir=build-san/fuzz/seeds
+rm -rf "$seed_dir" && mkdir -p "$seed_dir"
+for s in 09_06.bvh 07_01.amc; do
+  stem="${s%.*}"
+  build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=24 "$seed_dir/$stem.exr"
+  build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=24 --opt pixel=half --opt compression=none "$seed_dir/${stem}_half.exr"
+  build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=24 --opt compression=piz "$seed_dir/${stem}_piz.exr"
+  build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=12 "$seed_dir/$stem.glb"
+  build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=12 --opt mesh=none "$seed_dir/${stem}_bones.glb"
+done
 
 export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"

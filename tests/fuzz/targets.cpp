@@ -40,6 +40,11 @@ void bvh(const std::uint8_t* data, std::size_t size) { import("bvh", "fuzz.bvh",
 void asf(const std::uint8_t* data, std::size_t size) { import("asf", "fuzz.asf", data, size); }
 // AMC needs a skeleton: the CMU subject 01 skeleton shipped in the repo.
 void amc(const std::uint8_t* data, std::size_t size) { import("amc", "fuzz.amc", data, size, {{"skeleton", MTK_FUZZ_SKELETON}}); }
+// EXR animation textures: OpenEXR's header and block parsing, then mtk's layout checks.
+void exr(const std::uint8_t* data, std::size_t size) { import("exr", "fuzz.exr", data, size); }
+// Binary glTF through the Assimp importer, from memory: mtk's container check, Assimp's
+// glTF 2 reader, then the skeleton and resampling built from whatever scene it accepts.
+void glb(const std::uint8_t* data, std::size_t size) { import("assimp", "fuzz.glb", data, size); }
 // The model's CRC-32 is recomputed first, so that mutations get past it to the header
 // parser and the blob checks (a wrong checksum alone is refused at once, and tested).
 void vrnn_model(const std::uint8_t* data, std::size_t size) {
@@ -59,7 +64,7 @@ void vrnn_model(const std::uint8_t* data, std::size_t size) {
 }  // namespace
 
 const std::vector<Target>& targets() {
-  static const std::vector<Target> all = {{"bvh", bvh}, {"asf", asf}, {"amc", amc}, {"vrnn_model", vrnn_model}};
+  static const std::vector<Target> all = {{"bvh", bvh}, {"asf", asf}, {"amc", amc}, {"vrnn_model", vrnn_model}, {"exr", exr}, {"glb", glb}};
   return all;
 }
 
