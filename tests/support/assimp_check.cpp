@@ -50,52 +50,40 @@ struct Walker {
   }
 };
 
-}  // namespace
-
-AssimpComparison compare_with_assimp(const std::filesystem::path& file, const Clip& clip, int frame_step) {
-  AssimpComparison out;
-  Assimp::Importer importer;
+// Reads the file; on failure (or without animation) says why in `out` and returns null.
+const aiScene* read_animated(Assimp::Importer& importer, const std::filesystem::path& file, AssimpComparison& out) {
   const aiScene* scene = importer.ReadFile(file.string(), 0);
   if (!scene) {
     out.error = importer.GetErrorString();
-    return out;
+    return nullptr;
   }
   out.read = true;
   if (scene->mNumAnimations == 0) {
     out.error = "no animation";
-    return out;
+    return nullptr;
   }
-  Walker walker;
-  const aiAnimation* anim = scene->mAnimations[0];
-  for (unsigned c = 0; c < anim->mNumChannels; ++c) {
-    walker.channels[anim->mChannels[c]->mNodeName.C_Str()] = anim->mChannels[c];
-    out.frames = std::max<int>(out.frames, static_cast<int>(anim->mChannels[c]->mNumRotationKeys));
-  }
-  const int frames = clip.motion.frame_count();
-  std::vector<Quat> rotations(static_cast<std::size_t>(clip.skeleton.size()));
-  std::vector<Vec3> positions(rotations.size());
-  for (int f = 0; f < frames; f += std::max(1, frame_step)) {
-    walker.key = static_cast<unsigned>(f);
-    walker.world.clear();
-    walker.visit(scene->mRootNode, Eigen::Matrix4d::Identity());
-    world_pose(clip.skeleton, clip.motion, f, rotations, positions);
-    int compared = 0;
-    for (int j = 0; j < clip.skeleton.size(); ++j) {
-      auto it = walker.world.find(clip.skeleton[j].name);
-      if (it == walker.world.end()) continue;
-      ++compared;
-      double d = (it->second - positions[static_cast<std::size_t>(j)]).norm();
-      if (d > out.max_error) {
-        out.max_error = d;
-        out.worst = clip.skeleton[j].name + " @ frame " + std::to_string(f);
-      }
-    }
-    out.joints_compared = compared;
-  }
-  return out;
+  return scene;
 }
 
-namespace {
+// Compares Assimp's world positions of one frame with mtk's FK, joint by joint by name.
+void compare_pose(const std::map<std::string, Eigen::Vector3d>& world, const Clip& clip, int f, AssimpComparison& out) {
+  std::vector<Quat> rotations(static_cast<std::size_t>(clip.skeleton.size()));
+  std::vector<Vec3> positions(rotations.size());
+  world_pose(clip.skeleton, clip.motion, f, rotations, positions);
+  int compared = 0;
+  for (int j = 0; j < clip.skeleton.size(); ++j) {
+    auto it = world.find(clip.skeleton[j].name);
+    if (it == world.end()) continue;
+    ++compared;
+    const double d = (it->second - positions[static_cast<std::size_t>(j)]).norm();
+    if (d > out.max_error) {
+      out.max_error = d;
+      out.worst = clip.skeleton[j].name + " @ frame " + std::to_string(f);
+    }
+  }
+  out.joints_compared = compared;
+}
+
 
 template <class Key>
 auto sample_keys(const Key* keys, unsigned count, double time) {
@@ -136,19 +124,31 @@ void world_at(const aiNode* node, const Eigen::Matrix4d& parent, double ticks, c
 
 }  // namespace
 
+AssimpComparison compare_with_assimp(const std::filesystem::path& file, const Clip& clip, int frame_step) {
+  AssimpComparison out;
+  Assimp::Importer importer;
+  const aiScene* scene = read_animated(importer, file, out);
+  if (!scene) return out;
+  Walker walker;
+  const aiAnimation* anim = scene->mAnimations[0];
+  for (unsigned c = 0; c < anim->mNumChannels; ++c) {
+    walker.channels[anim->mChannels[c]->mNodeName.C_Str()] = anim->mChannels[c];
+    out.frames = std::max<int>(out.frames, static_cast<int>(anim->mChannels[c]->mNumRotationKeys));
+  }
+  for (int f = 0; f < clip.motion.frame_count(); f += std::max(1, frame_step)) {
+    walker.key = static_cast<unsigned>(f);
+    walker.world.clear();
+    walker.visit(scene->mRootNode, Eigen::Matrix4d::Identity());
+    compare_pose(walker.world, clip, f, out);
+  }
+  return out;
+}
+
 AssimpComparison compare_with_assimp_at_frame_times(const std::filesystem::path& file, const Clip& clip, int frame_step) {
   AssimpComparison out;
   Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(file.string(), 0);
-  if (!scene) {
-    out.error = importer.GetErrorString();
-    return out;
-  }
-  out.read = true;
-  if (scene->mNumAnimations == 0) {
-    out.error = "no animation";
-    return out;
-  }
+  const aiScene* scene = read_animated(importer, file, out);
+  if (!scene) return out;
   const aiAnimation* anim = scene->mAnimations[0];
   std::map<std::string, const aiNodeAnim*> channels;
   double first = std::numeric_limits<double>::infinity();
@@ -160,25 +160,11 @@ AssimpComparison compare_with_assimp_at_frame_times(const std::filesystem::path&
     if (a->mNumScalingKeys) first = std::min(first, a->mScalingKeys[0].mTime);
   }
   const double tps = anim->mTicksPerSecond > 0 ? anim->mTicksPerSecond : 25.0;
-  std::vector<Quat> rotations(static_cast<std::size_t>(clip.skeleton.size()));
-  std::vector<Vec3> positions(rotations.size());
   std::map<std::string, Eigen::Vector3d> world;
   for (int f = 0; f < clip.motion.frame_count(); f += std::max(1, frame_step)) {
     world.clear();
     world_at(scene->mRootNode, Eigen::Matrix4d::Identity(), first + f * tps / clip.motion.frame_rate, channels, world);
-    world_pose(clip.skeleton, clip.motion, f, rotations, positions);
-    int compared = 0;
-    for (int j = 0; j < clip.skeleton.size(); ++j) {
-      auto it = world.find(clip.skeleton[j].name);
-      if (it == world.end()) continue;
-      ++compared;
-      const double d = (it->second - positions[static_cast<std::size_t>(j)]).norm();
-      if (d > out.max_error) {
-        out.max_error = d;
-        out.worst = clip.skeleton[j].name + " @ frame " + std::to_string(f);
-      }
-    }
-    out.joints_compared = compared;
+    compare_pose(world, clip, f, out);
   }
   out.frames = clip.motion.frame_count();
   return out;
