@@ -36,6 +36,29 @@ Imf::Rational rational_rate(double fps) {
   return Imf::Rational(fps);
 }
 
+// Half keeps 11 significant bits, so a rotation read back is off by up to ~5e-4 rad, and
+// down a chain of local rotations those errors add up. Each joint's stored rotation is
+// instead taken relative to its parent as a reader will rebuild it (rounded, normalized),
+// so every joint's world rotation is within one rounding of the truth, at any depth.
+void compensate_half_rounding(const Skeleton& skeleton, const Motion& motion, std::vector<float>& rotations) {
+  const auto joints = static_cast<std::size_t>(skeleton.size());
+  std::vector<Quat> truth(joints), rebuilt(joints);
+  for (int f = 0; f < motion.frame_count(); ++f) {
+    for (std::size_t j = 0; j < joints; ++j) {
+      const int parent = skeleton[static_cast<int>(j)].parent;
+      const Quat local = motion.rotation(f, static_cast<int>(j)).normalized();
+      truth[j] = parent < 0 ? local : Quat(truth[static_cast<std::size_t>(parent)] * local);
+      Quat wanted = parent < 0 ? local : Quat(rebuilt[static_cast<std::size_t>(parent)].conjugate() * truth[j]);
+      if (wanted.dot(local) < 0) wanted.coeffs() = -wanted.coeffs();  // keep the source's sign
+      float* out = &rotations[4 * (static_cast<std::size_t>(f) * joints + j)];
+      const double values[4] = {wanted.x(), wanted.y(), wanted.z(), wanted.w()};
+      for (int k = 0; k < 4; ++k) out[k] = static_cast<float>(Imath::half(static_cast<float>(values[k])));
+      const Quat stored = Quat(out[3], out[0], out[1], out[2]).normalized();
+      rebuilt[j] = parent < 0 ? stored : Quat(rebuilt[static_cast<std::size_t>(parent)] * stored);
+    }
+  }
+}
+
 }  // namespace
 
 void write(const Clip& clip, std::ostream& out, const WriteSettings& settings) {
@@ -60,6 +83,7 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings) {
     rotations[4 * i + 2] = static_cast<float>(q.z());
     rotations[4 * i + 3] = static_cast<float>(q.w());
   }
+  if (settings.half) compensate_half_rounding(skeleton, motion, rotations);
 
   Imf::Header header(joints, frames);
   header.compression() = settings.compression;

@@ -84,5 +84,39 @@ TEST(Corpus, EveryAsfSkeletonReads) {
   }
 }
 
+// Every clip of the corpus as an EXR animation texture and back, at both pixel types:
+// FLOAT within 1e-5 of the skeleton's height. HALF within 1e-3 of the height plus what
+// half's 11 significant bits cost at the clip's largest coordinate (the root position
+// comes from P: sqrt(3) * 2^-12 of it, 4.3e-4): clips that travel more than about two
+// heights from the origin (runs, dashes) go past 1e-3 of the height on that term alone.
+TEST(Corpus, EveryClipRoundTripsThroughExr) {
+  SKIP_WITHOUT_CORPUS();
+  int clips = 0;
+  double worst_float = 0, worst_half = 0, worst_half_near = 0;
+  for (const auto& file : corpus({"amc", "bvh"})) {
+    Clip clip;
+    try {
+      clip = test::import_path(file);
+    } catch (const Error&) {
+      continue;  // files without a skeleton and the broken ones kept on purpose
+    }
+    SCOPED_TRACE(file.string());
+    const double height = rest_height(clip.skeleton, clip.metadata.up);
+    const double e_float = world_position_error(clip, test::import_text(test::export_text(clip, "exr"), "back.exr")).max / height;
+    const double e_half = world_position_error(clip, test::import_text(test::export_text(clip, "exr", {{"pixel", "half"}}), "back.exr")).max / height;
+    const Bounds b = world_bounds(clip);
+    const double largest = std::max(b.max.cwiseAbs().maxCoeff(), b.min.cwiseAbs().maxCoeff());
+    EXPECT_LT(e_float, 1e-5);
+    EXPECT_LT(e_half, 1e-3 + 4.3e-4 * largest / height) << "largest coordinate " << largest / height << " heights";
+    if (largest < 2 * height) worst_half_near = std::max(worst_half_near, e_half);
+    worst_float = std::max(worst_float, e_float);
+    worst_half = std::max(worst_half, e_half);
+    ++clips;
+  }
+  EXPECT_GT(clips, 350);
+  std::cout << "[ corpus ] " << clips << " clips through EXR; worst error / height: float " << worst_float << ", half " << worst_half
+            << " (clips within two heights of the origin: " << worst_half_near << ")\n";
+}
+
 }  // namespace
 }  // namespace mtk

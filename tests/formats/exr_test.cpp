@@ -39,6 +39,7 @@ void expect_same_motion(const Clip& source, const Clip& back, double tolerance) 
   WorldError e = world_position_error(source, back);
   EXPECT_EQ(e.compared_joints, source.skeleton.size());
   EXPECT_LT(e.max, tolerance) << "worst " << e.joint << " @ frame " << e.frame;
+  std::printf("%s: worst %.3g (tolerance %.3g)\n", source.metadata.name.c_str(), e.max, tolerance);
 }
 
 TEST(ExrTexture, FloatRoundTripThroughBvhEqualsTheSourceWithinFloatPrecision) {
