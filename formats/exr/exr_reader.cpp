@@ -14,7 +14,9 @@
 #include <ImfStringVectorAttribute.h>
 #include <ImfVersion.h>
 
+#include <algorithm>
 #include <charconv>
+#include <cstring>
 #include <cmath>
 
 namespace mtk::exr {
@@ -62,6 +64,32 @@ std::vector<int> parse_parents(const std::string& text, const HeaderReader& head
   return out;
 }
 
+// Walks the header's attribute list (name, type, size, value) and checks every size fits
+// in the file: OpenEXR allocates what an attribute claims before it reads it.
+void check_attribute_sizes(std::string_view bytes, const std::string& file) {
+  std::size_t at = 8;
+  auto fail = [&](const std::string& why) { throw Error(ErrorCode::bad_input, "corrupt or truncated EXR header: " + why, SourceLocation{file}); };
+  auto text = [&](const char* what) {
+    const std::size_t end = bytes.find('\0', at);
+    if (end == std::string_view::npos || end - at > 255) fail(std::string("no end to an attribute ") + what + " at byte " + std::to_string(at));
+    std::string_view out = bytes.substr(at, end - at);
+    at = end + 1;
+    return out;
+  };
+  for (;;) {
+    const std::string_view name = text("name");
+    if (name.empty()) return;
+    text("type");
+    if (bytes.size() - at < 4) fail("attribute '" + std::string(name) + "' has no size");
+    std::int32_t size = 0;
+    std::memcpy(&size, bytes.data() + at, 4);
+    at += 4;
+    if (size < 0 || static_cast<std::size_t>(size) > bytes.size() - at)
+      fail("attribute '" + std::string(name) + "' claims " + std::to_string(size) + " bytes, " + std::to_string(bytes.size() - at) + " are left");
+    at += static_cast<std::size_t>(size);
+  }
+}
+
 }  // namespace
 
 bool is_exr(std::string_view head) {
@@ -74,9 +102,19 @@ Clip read(const InputSource& source, Diagnostics& diagnostics) {
   const std::string_view bytes = source.bytes();
   if (!is_exr(bytes)) throw Error(ErrorCode::bad_input, "not an OpenEXR file (no EXR magic number)", SourceLocation{file});
   try {
-    MemoryIStream stream(bytes, file);
-    Imf::InputFile input(stream);
-    const Imf::Header& header = input.header();
+    // The header is read and checked on its own first: opening the file allocates for the
+    // image the header claims, before mtk could check the claim against the file.
+    if (bytes.size() < 8) throw Error(ErrorCode::bad_input, "corrupt or truncated EXR: the file ends inside its version field", SourceLocation{file});
+    std::uint32_t file_version = 0;
+    std::memcpy(&file_version, bytes.data() + 4, sizeof file_version);  // little-endian, as EXR is
+    if (file_version & (Imf::TILED_FLAG | Imf::NON_IMAGE_FLAG | Imf::MULTI_PART_FILE_FLAG))
+      throw Error(ErrorCode::bad_input, "a tiled, deep or multi-part EXR; an mtk animation texture is one scanline image", SourceLocation{file});
+    check_attribute_sizes(bytes, file);
+    Imf::Header header;
+    MemoryIStream header_stream(bytes, file);
+    header_stream.seekg(8);
+    int version_field = static_cast<int>(file_version);
+    header.readFrom(header_stream, version_field);
     HeaderReader attributes(header, file);
     const int version = attributes.get<Imf::IntAttribute>(attribute::layout_version);
     if (version != layout_version)
@@ -100,6 +138,8 @@ Clip read(const InputSource& source, Diagnostics& diagnostics) {
     for (const char* name : rotation_channels)
       if (!header.channels().findChannel(name)) attributes.fail(std::string("missing channel ") + name);
 
+    MemoryIStream stream(bytes, file);
+    Imf::InputFile input(stream);
     const auto joints = static_cast<std::size_t>(width);
     const int frames = static_cast<int>(height);
     const auto parents = parse_parents(attributes.get<Imf::StringAttribute>(attribute::parents), attributes);
@@ -137,52 +177,64 @@ Clip read(const InputSource& source, Diagnostics& diagnostics) {
       skeleton.joints.push_back(std::move(joint));
     }
 
-    std::vector<float> positions(4 * joints * static_cast<std::size_t>(frames)), rotations(positions.size());
-    Imf::FrameBuffer buffer;
+    // Rows are decoded a block of frames at a time and memory grows with what decoded: a
+    // header that claims more frames than the file holds fails at the first missing block
+    // without mtk allocating for the claim.
+    constexpr int rows_per_read = 256;
+    std::vector<float> positions(4 * joints * rows_per_read), rotations(positions.size());
+    std::vector<Quat> all_rotations;
+    std::vector<Vec3> all_translations;
+    std::vector<Quat> world(joints);
     const std::size_t x_stride = 4 * sizeof(float);
     const std::size_t y_stride = x_stride * joints;
-    // Slices are addressed by absolute pixel coordinates: shift the base by the window origin.
-    const std::ptrdiff_t origin = static_cast<std::ptrdiff_t>(window.min.x) * static_cast<std::ptrdiff_t>(x_stride) +
-                                  static_cast<std::ptrdiff_t>(window.min.y) * static_cast<std::ptrdiff_t>(y_stride);
-    for (int k = 0; k < 4; ++k) {
-      buffer.insert(position_channels[static_cast<std::size_t>(k)],
-                    Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(positions.data() + k) - origin, x_stride, y_stride));
-      buffer.insert(rotation_channels[static_cast<std::size_t>(k)],
-                    Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(rotations.data() + k) - origin, x_stride, y_stride));
+    for (int first_row = window.min.y; first_row <= window.max.y;) {
+      const int last_row = static_cast<int>(std::min<long long>(static_cast<long long>(first_row) + rows_per_read - 1, window.max.y));
+      // Slices are addressed by absolute pixel coordinates: shift the base to this block.
+      const std::ptrdiff_t origin = static_cast<std::ptrdiff_t>(window.min.x) * static_cast<std::ptrdiff_t>(x_stride) +
+                                    static_cast<std::ptrdiff_t>(first_row) * static_cast<std::ptrdiff_t>(y_stride);
+      Imf::FrameBuffer buffer;
+      for (int k = 0; k < 4; ++k) {
+        buffer.insert(position_channels[static_cast<std::size_t>(k)],
+                      Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(positions.data() + k) - origin, x_stride, y_stride));
+        buffer.insert(rotation_channels[static_cast<std::size_t>(k)],
+                      Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(rotations.data() + k) - origin, x_stride, y_stride));
+      }
+      input.setFrameBuffer(buffer);
+      input.readPixels(first_row, last_row);
+      for (int row = 0; row <= last_row - first_row; ++row) {
+        const int f = first_row - window.min.y + row;
+        for (std::size_t j = 0; j < joints; ++j) {
+          const std::size_t i = static_cast<std::size_t>(row) * joints + j;
+          Quat q(rotations[4 * i + 3], rotations[4 * i], rotations[4 * i + 1], rotations[4 * i + 2]);
+          const double norm = q.norm();
+          if (!(norm > 0.5 && norm < 1.5))
+            throw Error(ErrorCode::bad_input, "pixel (" + std::to_string(j) + ", " + std::to_string(f) + ") of layer Q is no rotation (|q| = " + std::to_string(norm) + ")",
+                        SourceLocation{file});
+          q.normalize();
+          all_rotations.push_back(q);
+          const int parent = skeleton[static_cast<int>(j)].parent;
+          world[j] = parent < 0 ? q : Quat(world[static_cast<std::size_t>(parent)] * q);
+        }
+        // Animated translations from the world positions: local = R_parent^-1 (P - P_parent).
+        for (int joint : translated) {
+          const auto j = static_cast<std::size_t>(joint);
+          const std::size_t i = static_cast<std::size_t>(row) * joints + j;
+          Vec3 p(positions[4 * i], positions[4 * i + 1], positions[4 * i + 2]);
+          const int parent = skeleton[joint].parent;
+          if (parent >= 0) {
+            const std::size_t ip = static_cast<std::size_t>(row) * joints + static_cast<std::size_t>(parent);
+            const Vec3 pp(positions[4 * ip], positions[4 * ip + 1], positions[4 * ip + 2]);
+            p = world[static_cast<std::size_t>(parent)].conjugate() * (p - pp);
+          }
+          all_translations.push_back(p);
+        }
+      }
+      first_row = last_row + 1;
     }
-    input.setFrameBuffer(buffer);
-    input.readPixels(window.min.y, window.max.y);
-
     Motion& motion = clip.motion;
     motion = Motion(frames, static_cast<int>(joints), fps, translated);
-    std::vector<Quat> world(joints);
-    for (int f = 0; f < frames; ++f) {
-      for (std::size_t j = 0; j < joints; ++j) {
-        const std::size_t i = static_cast<std::size_t>(f) * joints + j;
-        Quat q(rotations[4 * i + 3], rotations[4 * i], rotations[4 * i + 1], rotations[4 * i + 2]);
-        const double norm = q.norm();
-        if (!(norm > 0.5 && norm < 1.5))
-          throw Error(ErrorCode::bad_input, "pixel (" + std::to_string(j) + ", " + std::to_string(f) + ") of layer Q is no rotation (|q| = " + std::to_string(norm) + ")",
-                      SourceLocation{file});
-        q.normalize();
-        motion.rotation(f, static_cast<int>(j)) = q;
-        const int parent = skeleton[static_cast<int>(j)].parent;
-        world[j] = parent < 0 ? q : Quat(world[static_cast<std::size_t>(parent)] * q);
-      }
-      // Animated translations from the world positions: local = R_parent^-1 (P - P_parent).
-      for (std::size_t t = 0; t < translated.size(); ++t) {
-        const auto j = static_cast<std::size_t>(translated[t]);
-        const std::size_t i = static_cast<std::size_t>(f) * joints + j;
-        Vec3 p(positions[4 * i], positions[4 * i + 1], positions[4 * i + 2]);
-        const int parent = skeleton[static_cast<int>(j)].parent;
-        if (parent >= 0) {
-          const std::size_t ip = static_cast<std::size_t>(f) * joints + static_cast<std::size_t>(parent);
-          const Vec3 pp(positions[4 * ip], positions[4 * ip + 1], positions[4 * ip + 2]);
-          p = world[static_cast<std::size_t>(parent)].conjugate() * (p - pp);
-        }
-        motion.translation(f, static_cast<int>(t)) = p;
-      }
-    }
+    motion.rotations() = std::move(all_rotations);
+    motion.translations() = std::move(all_translations);
 
     Metadata& meta = clip.metadata;
     meta.name = attributes.get<Imf::StringAttribute>(attribute::clip_name);

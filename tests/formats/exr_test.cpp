@@ -15,6 +15,7 @@
 #include <ImfRgbaFile.h>
 
 #include <cstdio>
+#include <cstring>
 #include <cstdlib>
 
 namespace mtk {
@@ -140,6 +141,19 @@ TEST(ExrTexture, CorruptedPixelDataFails) {
   Error e = test::error_of([&] { from_exr(bytes, "corrupt.exr"); });
   EXPECT_EQ(e.code(), ErrorCode::bad_input) << e.what();
   EXPECT_NE(std::string(e.what()).find("corrupt.exr"), std::string::npos);
+}
+
+TEST(ExrTexture, AttributeClaimingMoreBytesThanTheFileIsRefusedBeforeAllocating) {
+  const Clip source = test::import_path(test::sample("09_06.bvh"));
+  std::string bytes = test::export_text(source, "exr");
+  // The first attribute: "channels\0chlist\0" then its 4-byte size.
+  const std::size_t size_at = bytes.find("chlist") + 7;
+  ASSERT_LT(size_at + 4, bytes.size());
+  const std::int32_t huge = 0x7fffff00;
+  std::memcpy(bytes.data() + size_at, &huge, 4);
+  Error e = test::error_of([&] { from_exr(bytes, "huge.exr"); });
+  EXPECT_EQ(e.code(), ErrorCode::bad_input);
+  EXPECT_NE(std::string(e.what()).find("attribute 'channels' claims 2147483392 bytes"), std::string::npos) << e.what();
 }
 
 TEST(ExrTexture, PlainImageWithoutAnimationIsRefusedClearly) {
