@@ -19,9 +19,6 @@
 
 #include <cmath>
 #include <algorithm>
-#include <mutex>
-#include <thread>
-#include <ImfThreading.h>
 
 namespace mtk::exr {
 namespace {
@@ -90,9 +87,6 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings) {
   // zlib level 1: on float mocap the files are as small as at the default 4 (the bytes are
   // mostly mantissa noise), and deflate is most of the export time.
   header.zipCompressionLevel() = 1;
-  // Blocks compress in parallel on OpenEXR's pool; ZIP (zlib) is most of the export's time.
-  static std::once_flag pool;
-  std::call_once(pool, [] { Imf::setGlobalThreadCount(static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))); });
   const Imf::PixelType type = settings.half ? Imf::HALF : Imf::FLOAT;
   for (const char* name : position_channels) header.channels().insert(name, Imf::Channel(type));
   for (const char* name : rotation_channels) header.channels().insert(name, Imf::Channel(type));
@@ -135,6 +129,8 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings) {
   // The whole file is built in memory: OpenEXR seeks back to write its offset table.
   MemoryOStream stream(2 * positions.size() * sizeof(float) + 65536);
   {
+    // No OpenEXR thread pool: it is process-wide state, and it made per-scanline blocks
+    // (none, RLE) 15x slower for 1.5x on ZIP (measured with mtk bench export).
     Imf::OutputFile file(stream, header);
     // OpenEXR writes a channel only from a slice of its own pixel type.
     std::vector<Imath::half> half_positions, half_rotations;
