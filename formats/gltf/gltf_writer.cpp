@@ -8,7 +8,9 @@
 #include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
 
-#include <cstring>
+#include <cctype>
+#include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <sstream>
 
@@ -102,7 +104,11 @@ std::string base64(const std::vector<unsigned char>& bytes) {
 void add_body(tinygltf::Model& model, BufferBuilder& buffer, const Clip& clip, const std::vector<Vec3>& rest) {
   const Skeleton& skeleton = clip.skeleton;
   const int joints = skeleton.size();
-  BodyMesh body = body_mesh(skeleton, rest, rest_height(skeleton, UpAxis::y));
+  // Box sizes follow the skeleton's height; a skeleton with no extent at rest (all joints
+  // on one point, as in glTF's "simple skin") gets boxes sized for a 1 m figure.
+  double height = rest_height(skeleton, UpAxis::y);
+  if (!(height > 1e-6)) height = 1.0;
+  BodyMesh body = body_mesh(skeleton, rest, height);
 
   tinygltf::Primitive primitive;
   primitive.mode = TINYGLTF_MODE_TRIANGLES;

@@ -69,6 +69,14 @@ TEST(GltfExport, KhronosValidatorReportsNoErrorsForEverySample) {
     files.push_back(export_to(clip, dir / (stem + " bin.gltf"), {{"buffer", "bin"}}));  // a space: the .bin URI is escaped
     files.push_back(export_to(clip, dir / (stem + "_bones.glb"), {{"mesh", "none"}}));
   }
+  // The shared glTF files read through Assimp and written back (skeletons glTF-born:
+  // rest rotations folded into the motion, one with every joint on one point).
+  if (auto data = test::shared_data()) {
+    for (const char* name : {"CesiumMan", "RiggedSimple", "simple_skin"}) {
+      Clip clip = test::import_path(*data / "gltf" / (std::string(name) + ".gltf"));
+      files.push_back(export_to(clip, dir / (std::string(name) + ".glb")));
+    }
+  }
   std::string command = "node " + (validator_dir / "validate_gltf.mjs").string();
   for (const fs::path& f : files) command += " '" + f.string() + "'";
   int status = 0;
