@@ -162,9 +162,12 @@ TEST(GltfExport, StructureIsSkinAnimationAndBody) {
 TEST(GltfExport, BlenderImportsOneArmatureWithEveryBoneAndTheFrameRange) {
   if (!have("blender")) GTEST_SKIP() << "Blender not installed (Debian package blender); this check is skipped";
   const Clip clip = test::import_path(test::sample("07_01.amc"));
-  const fs::path path = export_to(clip, test::temp_dir() / "07_01.glb");
+  const fs::path dir = test::temp_dir();
+  const fs::path path = export_to(clip, dir / "07_01.glb");
   int status = 0;
-  const std::string out = run_capture("blender -b --factory-startup --python '" + (validator_dir / "blender_check.py").string() + "' -- '" +
+  // From an empty folder: Blender's image library loads every .so under ./plugins, and
+  // the tests' own folder has mtk's test plugins there.
+  const std::string out = run_capture("cd '" + dir.string() + "' && blender -b --factory-startup --python '" + (validator_dir / "blender_check.py").string() + "' -- '" +
                                           path.string() + "'",
                                       status);
   const std::size_t at = out.find("MTK_BLENDER ");
