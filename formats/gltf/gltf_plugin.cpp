@@ -10,17 +10,15 @@ namespace {
 class GltfExporter final : public Exporter {
  public:
   GltfExporter(std::string name, std::string description, bool binary)
-      : Exporter(PluginInfo{
-            std::move(name),
-            std::move(description),
-            {binary ? "glb" : "gltf"},
-            {
-                {"mesh", OptionType::choice, "box", "body to skin: a box per bone, or none (skeleton only)", {"box", "none"}},
-                {"buffer", OptionType::choice, "embed",
-                 ".gltf only: binary data embedded as a data URI, or in <stem>.bin beside the file",
-                 {"embed", "bin"}},
-            }}),
-        binary_(binary) {}
+      : Exporter(PluginInfo{std::move(name), std::move(description), {binary ? "glb" : "gltf"}, options(binary)}), binary_(binary) {}
+
+  static std::vector<OptionSpec> options(bool binary) {
+    std::vector<OptionSpec> out{
+        {"mesh", OptionType::choice, "box", "body to skin: a box per bone, or none (skeleton only)", {"box", "none"}}};
+    if (!binary)
+      out.push_back({"buffer", OptionType::choice, "embed", "binary data embedded as a data URI, or in <stem>.bin beside the file", {"embed", "bin"}});
+    return out;
+  }
 
   void write(const Clip& clip, const ExportContext& context) const override {
     WriteSettings settings;
@@ -31,7 +29,8 @@ class GltfExporter final : public Exporter {
     if (binary) {
       settings.container = Container::glb;
     } else {
-      settings.container = context.options.get("buffer") == "bin" ? Container::gltf_with_bin : Container::gltf_embedded;
+      const bool bin = context.options.has("buffer") && context.options.get("buffer") == "bin";
+      settings.container = bin ? Container::gltf_with_bin : Container::gltf_embedded;
     }
     gltf::write(clip, context.sink, settings);
   }
