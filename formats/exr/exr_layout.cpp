@@ -6,6 +6,20 @@
 
 namespace mtk::exr {
 
+Imf::FrameBuffer texture_slices(Imf::PixelType type, char* positions, char* rotations, std::size_t joints, int first_x, int first_row) {
+  const std::size_t value_size = type == Imf::HALF ? 2 : 4;
+  const std::size_t x_stride = 4 * value_size;
+  const std::size_t y_stride = x_stride * joints;
+  const std::ptrdiff_t origin = static_cast<std::ptrdiff_t>(first_x) * static_cast<std::ptrdiff_t>(x_stride) +
+                                static_cast<std::ptrdiff_t>(first_row) * static_cast<std::ptrdiff_t>(y_stride);
+  Imf::FrameBuffer buffer;
+  for (std::size_t k = 0; k < 4; ++k) {
+    buffer.insert(position_channels[k], Imf::Slice(type, positions + k * value_size - origin, x_stride, y_stride));
+    buffer.insert(rotation_channels[k], Imf::Slice(type, rotations + k * value_size - origin, x_stride, y_stride));
+  }
+  return buffer;
+}
+
 std::string channel_list(const Joint& joint) {
   std::string out;
   for (Channel c : joint.channels) {

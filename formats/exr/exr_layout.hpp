@@ -8,6 +8,7 @@
 
 #include <mtk/clip.hpp>
 
+#include <ImfFrameBuffer.h>
 #include <ImfIO.h>
 
 #include <array>
@@ -37,6 +38,12 @@ inline constexpr const char* up_axis = "mtkUpAxis";                  // string "
 inline constexpr const char* position_min = "mtkPositionMin";        // v3f, over all frames and joints
 inline constexpr const char* position_max = "mtkPositionMax";        // v3f
 }  // namespace attribute
+
+// The eight slices of the P and Q layers over interleaved pixels (x y z w / x y z 1 per
+// joint, a row per frame) of `type`, whose first pixel is (first_x, first_row): OpenEXR
+// addresses slices by absolute pixel coordinates.
+Imf::FrameBuffer texture_slices(Imf::PixelType type, char* positions, char* rotations, std::size_t joints, int first_x = 0,
+                                int first_row = 0);
 
 // "tx ty tz rz rx ry" and back; parse returns false on an unknown name.
 std::string channel_list(const Joint& joint);

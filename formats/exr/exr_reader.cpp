@@ -133,10 +133,9 @@ Clip read(const InputSource& source, Diagnostics& diagnostics) {
     const double pixel_bytes = 8.0 * 4.0;
     if (static_cast<double>(width) * static_cast<double>(height) * pixel_bytes > 1100.0 * static_cast<double>(bytes.size()) + 1e6)
       attributes.fail(std::to_string(width) + " x " + std::to_string(height) + " pixels cannot be stored in a file of " + std::to_string(bytes.size()) + " bytes");
-    for (const char* name : position_channels)
-      if (!header.channels().findChannel(name)) attributes.fail(std::string("missing channel ") + name);
-    for (const char* name : rotation_channels)
-      if (!header.channels().findChannel(name)) attributes.fail(std::string("missing channel ") + name);
+    for (const auto* layer : {&position_channels, &rotation_channels})
+      for (const char* name : *layer)
+        if (!header.channels().findChannel(name)) attributes.fail(std::string("missing channel ") + name);
 
     MemoryIStream stream(bytes, file);
     Imf::InputFile input(stream);
@@ -185,20 +184,10 @@ Clip read(const InputSource& source, Diagnostics& diagnostics) {
     std::vector<Quat> all_rotations;
     std::vector<Vec3> all_translations;
     std::vector<Quat> world(joints);
-    const std::size_t x_stride = 4 * sizeof(float);
-    const std::size_t y_stride = x_stride * joints;
     for (int first_row = window.min.y; first_row <= window.max.y;) {
       const int last_row = static_cast<int>(std::min<long long>(static_cast<long long>(first_row) + rows_per_read - 1, window.max.y));
-      // Slices are addressed by absolute pixel coordinates: shift the base to this block.
-      const std::ptrdiff_t origin = static_cast<std::ptrdiff_t>(window.min.x) * static_cast<std::ptrdiff_t>(x_stride) +
-                                    static_cast<std::ptrdiff_t>(first_row) * static_cast<std::ptrdiff_t>(y_stride);
-      Imf::FrameBuffer buffer;
-      for (int k = 0; k < 4; ++k) {
-        buffer.insert(position_channels[static_cast<std::size_t>(k)],
-                      Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(positions.data() + k) - origin, x_stride, y_stride));
-        buffer.insert(rotation_channels[static_cast<std::size_t>(k)],
-                      Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(rotations.data() + k) - origin, x_stride, y_stride));
-      }
+      const Imf::FrameBuffer buffer = texture_slices(Imf::FLOAT, reinterpret_cast<char*>(positions.data()),
+                                                     reinterpret_cast<char*>(rotations.data()), joints, window.min.x, first_row);
       input.setFrameBuffer(buffer);
       input.readPixels(first_row, last_row);
       for (int row = 0; row <= last_row - first_row; ++row) {

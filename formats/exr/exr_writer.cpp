@@ -140,14 +140,7 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings) {
     }
     char* p = settings.half ? reinterpret_cast<char*>(half_positions.data()) : reinterpret_cast<char*>(positions.data());
     char* q = settings.half ? reinterpret_cast<char*>(half_rotations.data()) : reinterpret_cast<char*>(rotations.data());
-    const std::size_t value_size = settings.half ? sizeof(Imath::half) : sizeof(float);
-    const std::size_t x_stride = 4 * value_size;
-    const std::size_t y_stride = x_stride * static_cast<std::size_t>(joints);
-    Imf::FrameBuffer buffer;
-    for (std::size_t k = 0; k < 4; ++k) {
-      buffer.insert(position_channels[k], Imf::Slice(type, p + k * value_size, x_stride, y_stride));
-      buffer.insert(rotation_channels[k], Imf::Slice(type, q + k * value_size, x_stride, y_stride));
-    }
+    const Imf::FrameBuffer buffer = texture_slices(type, p, q, static_cast<std::size_t>(joints));
     file.setFrameBuffer(buffer);
     file.writePixels(frames);
   }
