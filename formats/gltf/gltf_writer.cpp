@@ -101,8 +101,7 @@ std::string base64(const std::vector<unsigned char>& bytes) {
 }
 
 // Skin and body: joints 0..J-1 are nodes 0..J-1; the mesh gets the next free node.
-void add_body(tinygltf::Model& model, BufferBuilder& buffer, const Clip& clip, const std::vector<Vec3>& rest) {
-  const Skeleton& skeleton = clip.skeleton;
+void add_body(tinygltf::Model& model, BufferBuilder& buffer, const Skeleton& skeleton, const std::vector<Vec3>& rest) {
   const int joints = skeleton.size();
   // Box sizes follow the skeleton's height; a skeleton with no extent at rest (all joints
   // on one point, as in glTF's "simple skin") gets boxes sized for a 1 m figure.
@@ -255,9 +254,7 @@ void write(const Clip& source, OutputSink& sink, const WriteSettings& settings) 
                                      (1 + 4 * static_cast<std::size_t>(skeleton.size()) + 3 * clip.motion.translated_joints().size());
   BufferBuilder buffer(model, 4 * animated_floats + (settings.body ? 2048 * static_cast<std::size_t>(skeleton.size()) : 0) + 4096);
   if (settings.body) {
-    std::vector<Vec3> rest = rest_positions(skeleton);
-    rest.resize(static_cast<std::size_t>(skeleton.size()));  // joints only, without end sites
-    add_body(model, buffer, clip, rest);
+    add_body(model, buffer, skeleton, rest_positions(skeleton));
   }
   add_animation(model, buffer, clip);
 
