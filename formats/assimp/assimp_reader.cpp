@@ -109,16 +109,21 @@ const aiAnimation& choose_animation(const aiScene& scene, const std::string& wan
   return *chosen;
 }
 
-// The regular spacing of all key times, in ticks, when there is one.
-std::optional<double> key_spacing(const aiAnimation& animation) {
+// Every key time of the channels, in ticks, sorted, each once.
+std::vector<double> key_times(const std::map<const aiNode*, const aiNodeAnim*>& channels) {
   std::vector<double> times;
-  for (unsigned c = 0; c < animation.mNumChannels; ++c) {
-    const aiNodeAnim& ch = *animation.mChannels[c];
-    for (unsigned k = 0; k < ch.mNumPositionKeys; ++k) times.push_back(ch.mPositionKeys[k].mTime);
-    for (unsigned k = 0; k < ch.mNumRotationKeys; ++k) times.push_back(ch.mRotationKeys[k].mTime);
+  for (const auto& [node, ch] : channels) {
+    for (unsigned k = 0; k < ch->mNumPositionKeys; ++k) times.push_back(ch->mPositionKeys[k].mTime);
+    for (unsigned k = 0; k < ch->mNumRotationKeys; ++k) times.push_back(ch->mRotationKeys[k].mTime);
+    for (unsigned k = 0; k < ch->mNumScalingKeys; ++k) times.push_back(ch->mScalingKeys[k].mTime);
   }
   std::sort(times.begin(), times.end());
   times.erase(std::unique(times.begin(), times.end()), times.end());
+  return times;
+}
+
+// The regular spacing of sorted key times, in ticks, when there is one.
+std::optional<double> key_spacing(const std::vector<double>& times) {
   if (times.size() < 2) return std::nullopt;
   // Key times are often stored as floats: take the typical gap, then the exact step that
   // fits a whole number of them between the first and last key, and check every key
@@ -335,19 +340,15 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   }
 
   // Frames: the source's key spacing when regular, else the requested or default rate.
-  double first = std::numeric_limits<double>::infinity(), last = -first;
-  for (const auto& [node, ch] : channel_of) {
-    for (unsigned k = 0; k < ch->mNumPositionKeys; ++k) first = std::min(first, ch->mPositionKeys[k].mTime), last = std::max(last, ch->mPositionKeys[k].mTime);
-    for (unsigned k = 0; k < ch->mNumRotationKeys; ++k) first = std::min(first, ch->mRotationKeys[k].mTime), last = std::max(last, ch->mRotationKeys[k].mTime);
-    for (unsigned k = 0; k < ch->mNumScalingKeys; ++k) first = std::min(first, ch->mScalingKeys[k].mTime), last = std::max(last, ch->mScalingKeys[k].mTime);
-  }
+  const std::vector<double> times = key_times(channel_of);  // not empty: every kept channel has keys
+  const double first = times.front(), last = times.back();
   const double tps = ticks_per_second(animation);
   double fps = 30.0;
   double frame_ticks = 0;  // ticks from one frame to the next
   double frame_estimate = 0;
   if (settings.fps) {
     fps = *settings.fps;
-  } else if (auto step = key_spacing(animation); step && tps / *step >= 1.0 && tps / *step <= 1000.0) {
+  } else if (auto step = key_spacing(times); step && tps / *step >= 1.0 && tps / *step <= 1000.0) {
     // Frames sit exactly on the keys; the rate is reported rounded when it is within
     // 0.1% of a whole number (BVH's "Frame Time: 0.008333" is 120 fps).
     frame_ticks = *step;
