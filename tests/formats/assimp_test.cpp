@@ -98,8 +98,7 @@ TEST(AssimpImport, MtkGltfExportsReadBackWithinOneMillimetre) {
     change_basis(expected, up_axis_conversion(expected.metadata.up, UpAxis::y));
     scale_lengths(expected, expected.metadata.metres_per_unit);
     for (const char* name : {"x.glb", "x.gltf"}) {
-      CollectedDiagnostics d;
-      test::registry().export_file(source, dir / name, "", {}, d);
+      test::export_path(source, dir / name);
       const Clip back = test::import_path(dir / name);
       EXPECT_EQ(back.motion.frame_count(), source.motion.frame_count());
       EXPECT_DOUBLE_EQ(back.motion.frame_rate, source.motion.frame_rate);
@@ -161,8 +160,7 @@ TEST(AssimpImport, FilesWithoutAnimationAreRefusedClearly) {
 TEST(AssimpImport, TruncatedAndCorruptGlbFailWithNoOutput) {
   const fs::path dir = test::temp_dir();
   const Clip source = test::import_path(test::sample("09_06.bvh"));
-  CollectedDiagnostics d;
-  test::registry().export_file(source, dir / "walk.glb", "", {}, d);
+  test::export_path(source, dir / "walk.glb");
   const std::string bytes = test::read_file(dir / "walk.glb");
   struct Broken {
     std::string name;

@@ -16,7 +16,6 @@
 
 #include <cstdio>
 #include <cstring>
-#include <cstdlib>
 
 namespace mtk {
 namespace {
@@ -81,8 +80,7 @@ TEST(ExrTexture, HalfRoundTripWithinOneThousandthOfHeight) {
 TEST(ExrTexture, PositionsAreWorldFkPixelByPixel) {
   const Clip source = test::import_path(test::sample("09_06.bvh"));
   const fs::path path = test::temp_dir() / "walk.exr";
-  CollectedDiagnostics d;
-  test::registry().export_file(source, path, "", {{"compression", "none"}}, d);
+  test::export_path(source, path, {{"compression", "none"}});
   Imf::RgbaInputFile unused_check(path.c_str());  // a plain OpenEXR reader opens it
   (void)unused_check;
   const Clip back = test::import_path(path);
@@ -93,18 +91,13 @@ TEST(ExrTexture, PositionsAreWorldFkPixelByPixel) {
 }
 
 TEST(ExrTexture, ExrheaderListsBothLayersAndEveryAttribute) {
-  if (std::system("command -v exrheader >/dev/null 2>&1") != 0)
+  if (!test::have_tool("exrheader"))
     GTEST_SKIP() << "exrheader missing (Debian package openexr, installed by scripts/install-deps.sh)";
   const Clip source = test::import_path(test::sample("07_01.amc"));
-  const fs::path path = test::temp_dir() / "07_01.exr";
-  CollectedDiagnostics d;
-  test::registry().export_file(source, path, "", {}, d);
-  std::string out;
-  FILE* pipe = popen(("exrheader '" + path.string() + "' 2>&1").c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  char buffer[4096];
-  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) out.append(buffer, n);
-  ASSERT_EQ(pclose(pipe), 0) << out;
+  const fs::path path = test::export_path(source, test::temp_dir() / "07_01.exr");
+  const test::RunResult run = test::run_command("exrheader " + test::quote(path.string()));
+  const std::string& out = run.out;
+  ASSERT_EQ(run.status, 0) << out << run.err;
   for (const char* channel : {"P.R", "P.G", "P.B", "P.A", "Q.R", "Q.G", "Q.B", "Q.A"})
     EXPECT_NE(out.find(std::string(channel) + ", 32-bit floating-point"), std::string::npos) << channel << "\n" << out;
   for (const char* attribute : {"mtkLayoutVersion (type int): 1", "mtkFrameRate (type double): 120", "framesPerSecond (type rational): 120/1",
@@ -197,9 +190,7 @@ std::string with_attribute(const fs::path& original, const char* name, const Att
 
 TEST(ExrTexture, HeaderThatDisagreesWithTheImageIsRefused) {
   const Clip source = test::import_path(test::sample("09_06.bvh"));
-  const fs::path path = test::temp_dir() / "walk.exr";
-  CollectedDiagnostics d;
-  test::registry().export_file(source, path, "", {}, d);
+  const fs::path path = test::export_path(source, test::temp_dir() / "walk.exr");
   ASSERT_NO_THROW(from_exr(with_attribute(path, "mtkClipName", Imf::StringAttribute("renamed"))));
 
   std::vector<std::string> names;

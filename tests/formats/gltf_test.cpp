@@ -8,8 +8,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <cstdio>
-#include <cstdlib>
 
 namespace mtk {
 namespace {
@@ -37,26 +35,8 @@ Clip in_gltf_space(Clip clip) {
   return clip;
 }
 
-fs::path export_to(const Clip& clip, const fs::path& path, const OptionValues& options = {}) {
-  CollectedDiagnostics diagnostics;
-  test::registry().export_file(clip, path, "", options, diagnostics);
-  return path;
-}
-
-std::string run_capture(const std::string& command, int& status) {
-  std::string out;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return out;
-  char buffer[4096];
-  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) out.append(buffer, n);
-  status = pclose(pipe);
-  return out;
-}
-
-bool have(const std::string& tool) { return std::system(("command -v " + tool + " >/dev/null 2>&1").c_str()) == 0; }
-
 TEST(GltfExport, KhronosValidatorReportsNoErrorsForEverySample) {
-  if (!have("node") || !fs::exists(validator_dir / "node_modules" / "gltf-validator"))
+  if (!test::have_tool("node") || !fs::exists(validator_dir / "node_modules" / "gltf-validator"))
     GTEST_SKIP() << "Node.js or gltf-validator missing (scripts/install-deps.sh installs it into tests/tools)";
   const fs::path dir = test::temp_dir();
   std::vector<fs::path> files;
@@ -64,24 +44,24 @@ TEST(GltfExport, KhronosValidatorReportsNoErrorsForEverySample) {
   for (const Sample& s : samples()) {
     Clip clip = test::import_path(test::sample(s.file), s.options);
     const std::string stem = std::to_string(n++) + "_" + fs::path(s.file).stem().string();
-    files.push_back(export_to(clip, dir / (stem + ".glb")));
-    files.push_back(export_to(clip, dir / (stem + ".gltf")));
-    files.push_back(export_to(clip, dir / (stem + " bin.gltf"), {{"buffer", "bin"}}));  // a space: the .bin URI is escaped
-    files.push_back(export_to(clip, dir / (stem + "_bones.glb"), {{"mesh", "none"}}));
+    files.push_back(test::export_path(clip, dir / (stem + ".glb")));
+    files.push_back(test::export_path(clip, dir / (stem + ".gltf")));
+    files.push_back(test::export_path(clip, dir / (stem + " bin.gltf"), {{"buffer", "bin"}}));  // a space: the .bin URI is escaped
+    files.push_back(test::export_path(clip, dir / (stem + "_bones.glb"), {{"mesh", "none"}}));
   }
   // The shared glTF files read through Assimp and written back (skeletons glTF-born:
   // rest rotations folded into the motion, one with every joint on one point).
   if (auto data = test::shared_data()) {
     for (const char* name : {"CesiumMan", "RiggedSimple", "simple_skin"}) {
       Clip clip = test::import_path(*data / "gltf" / (std::string(name) + ".gltf"));
-      files.push_back(export_to(clip, dir / (std::string(name) + ".glb")));
+      files.push_back(test::export_path(clip, dir / (std::string(name) + ".glb")));
     }
   }
   std::string command = "node " + (validator_dir / "validate_gltf.mjs").string();
-  for (const fs::path& f : files) command += " '" + f.string() + "'";
-  int status = 0;
-  const std::string report = run_capture(command, status);
-  EXPECT_EQ(status, 0) << report;
+  for (const fs::path& f : files) command += " " + test::quote(f.string());
+  const test::RunResult run = test::run_command(command);
+  const std::string& report = run.out;
+  EXPECT_EQ(run.status, 0) << report << run.err;
   int checked = 0;
   std::size_t start = 0;
   while (start < report.size()) {
@@ -105,7 +85,7 @@ TEST(GltfExport, AssimpReadsTheExportWithinOneMillimetreOfMtkFk) {
     const Clip clip = test::import_path(test::sample(s.file), s.options);
     const Clip expected = in_gltf_space(clip);
     for (const char* name : {"x.glb", "x.gltf"}) {
-      const fs::path path = export_to(clip, dir / name);
+      const fs::path path = test::export_path(clip, dir / name);
       auto cmp = test::compare_with_assimp(path, expected);
       ASSERT_TRUE(cmp.read) << cmp.error;
       EXPECT_EQ(cmp.frames, clip.motion.frame_count());
@@ -118,7 +98,7 @@ TEST(GltfExport, AssimpReadsTheExportWithinOneMillimetreOfMtkFk) {
 TEST(GltfExport, StructureIsSkinAnimationAndBody) {
   const Clip clip = test::import_path(test::sample("09_06.bvh"));
   const fs::path dir = test::temp_dir();
-  const fs::path path = export_to(clip, dir / "walk.gltf", {{"buffer", "bin"}});
+  const fs::path path = test::export_path(clip, dir / "walk.gltf", {{"buffer", "bin"}});
   ASSERT_TRUE(fs::exists(dir / "walk.bin"));
   auto doc = nlohmann::json::parse(test::read_file(path));
   EXPECT_EQ(doc["asset"]["version"], "2.0");
@@ -160,18 +140,17 @@ TEST(GltfExport, StructureIsSkinAnimationAndBody) {
 }
 
 TEST(GltfExport, BlenderImportsOneArmatureWithEveryBoneAndTheFrameRange) {
-  if (!have("blender")) GTEST_SKIP() << "Blender not installed (Debian package blender); this check is skipped";
+  if (!test::have_tool("blender")) GTEST_SKIP() << "Blender not installed (Debian package blender); this check is skipped";
   const Clip clip = test::import_path(test::sample("07_01.amc"));
   const fs::path dir = test::temp_dir();
-  const fs::path path = export_to(clip, dir / "07_01.glb");
-  int status = 0;
+  const fs::path path = test::export_path(clip, dir / "07_01.glb");
   // From an empty folder: Blender's image library loads every .so under ./plugins, and
   // the tests' own folder has mtk's test plugins there.
-  const std::string out = run_capture("cd '" + dir.string() + "' && blender -b --factory-startup --python '" + (validator_dir / "blender_check.py").string() + "' -- '" +
-                                          path.string() + "'",
-                                      status);
+  const test::RunResult run = test::run_command("cd " + test::quote(dir.string()) + " && blender -b --factory-startup --python " +
+                                                test::quote((validator_dir / "blender_check.py").string()) + " -- " + test::quote(path.string()));
+  const std::string& out = run.out;
   const std::size_t at = out.find("MTK_BLENDER ");
-  ASSERT_NE(at, std::string::npos) << out;
+  ASSERT_NE(at, std::string::npos) << out << run.err;
   auto report = nlohmann::json::parse(out.substr(at + 12, out.find('\n', at) - at - 12));
   EXPECT_EQ(report["armatures"], 1);
   EXPECT_EQ(report["bones"][0], clip.skeleton.size());
@@ -187,7 +166,7 @@ TEST(GltfExport, AnEmptyClipIsRefusedAndNoFileIsLeft) {
   Clip clip = test::import_path(test::sample("09_06.bvh"));
   clip.motion = Motion(0, clip.skeleton.size(), clip.motion.frame_rate, clip.motion.translated_joints());
   const fs::path path = test::temp_dir() / "empty.glb";
-  Error e = test::error_of([&] { export_to(clip, path); });
+  Error e = test::error_of([&] { test::export_path(clip, path); });
   EXPECT_NE(e.message().find("no frames"), std::string::npos) << e.what();
   EXPECT_FALSE(fs::exists(path));
 }

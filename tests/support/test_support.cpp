@@ -52,6 +52,12 @@ std::string export_text(const Clip& clip, const std::string& exporter, const Opt
   return sink.text();
 }
 
+fs::path export_path(const Clip& clip, const fs::path& path, const OptionValues& options) {
+  CollectedDiagnostics diagnostics;
+  registry().export_file(clip, path, "", options, diagnostics);
+  return path;
+}
+
 Error error_of(const std::function<void()>& body) {
   try {
     body();
@@ -62,27 +68,30 @@ Error error_of(const std::function<void()>& body) {
   return Error(ErrorCode::internal, "no error thrown");
 }
 
-namespace {
 std::string quote(const std::string& s) {
   std::string out = "'";
   for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return out + "'";
 }
-}  // namespace
 
-RunResult run_mtk(const std::vector<std::string>& args, const std::string& environment) {
+RunResult run_command(const std::string& command) {
   fs::path dir = temp_dir();
   fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  std::string command = environment + (environment.empty() ? "" : " ") + quote(MTK_BINARY);
-  for (const auto& a : args) command += " " + quote(a);
-  command += " >" + quote(out.string()) + " 2>" + quote(err.string()) + " </dev/null";
-  int raw = std::system(command.c_str());
+  int raw = std::system((command + " >" + quote(out.string()) + " 2>" + quote(err.string()) + " </dev/null").c_str());
   RunResult r;
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
   r.out = read_file(out);
   r.err = read_file(err);
   return r;
 }
+
+RunResult run_mtk(const std::vector<std::string>& args, const std::string& environment) {
+  std::string command = environment + (environment.empty() ? "" : " ") + quote(MTK_BINARY);
+  for (const auto& a : args) command += " " + quote(a);
+  return run_command(command);
+}
+
+bool have_tool(const std::string& name) { return std::system(("command -v " + quote(name) + " >/dev/null 2>&1").c_str()) == 0; }
 
 fs::path temp_dir() {
   static int counter = 0;

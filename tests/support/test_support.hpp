@@ -25,6 +25,8 @@ Clip import_text(const std::string& text, const std::string& name, const OptionV
 Clip import_path(const fs::path& path, const OptionValues& options = {}, std::vector<std::string>* warnings = nullptr);
 std::string export_text(const Clip& clip, const std::string& exporter, const OptionValues& options = {},
                         std::vector<std::string>* warnings = nullptr);
+// Writes the clip to a file, the exporter chosen by its extension; returns the path.
+fs::path export_path(const Clip& clip, const fs::path& path, const OptionValues& options = {});
 
 // Runs `body` and returns the mtk::Error it throws; fails the test if it throws nothing.
 Error error_of(const std::function<void()>& body);
@@ -36,6 +38,10 @@ struct RunResult {
 };
 // Runs the mtk binary with these arguments (shell-quoted) and extra environment assignments.
 RunResult run_mtk(const std::vector<std::string>& args, const std::string& environment = "");
+// Runs a shell command line (stdin from /dev/null), capturing its output.
+RunResult run_command(const std::string& command);
+std::string quote(const std::string& text);  // for the shell
+bool have_tool(const std::string& name);      // on the PATH
 
 // A fresh empty folder for this test, removed at exit.
 fs::path temp_dir();
