@@ -169,11 +169,9 @@ int bench_export(Context& context, const BenchExportSettings& s) {
     const auto& [key, value] = *one.begin();
     bool taken = false;
     for (std::size_t e = 0; e < exporters.size(); ++e) {
-      for (const OptionSpec& spec : exporters[e]->info().options) {
-        if (spec.name != key) continue;
-        options_of[e][key] = value;
-        taken = true;
-      }
+      if (!declares(exporters[e], key)) continue;
+      options_of[e][key] = value;
+      taken = true;
     }
     if (!taken) throw Error(ErrorCode::usage, "no exporter measured here takes option '" + key + "'");
   }

@@ -48,6 +48,9 @@ Command add_features(CLI::App& parent, Context& context);
 Command add_render(CLI::App& parent, Context& context);
 Command add_plot(CLI::App& parent, Context& context);
 
+// True if the plugin (may be null) declares option `key`.
+bool declares(const Plugin* plugin, const std::string& key);
+
 // Splits --opt values between an importer and an exporter: a bare KEY goes to whichever
 // declares it (both if both do); "in.KEY" and "out.KEY" pick one. Unknown keys are a usage
 // error listing what each side accepts.

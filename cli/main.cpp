@@ -15,14 +15,14 @@ void StderrDiagnostics::note(const std::string& message) {
   if (!quiet_) std::cerr << "mtk: note: " << message << "\n";
 }
 
-namespace {
-
 bool declares(const Plugin* plugin, const std::string& key) {
   if (!plugin) return false;
   for (const auto& o : plugin->info().options)
     if (o.name == key) return true;
   return false;
 }
+
+namespace {
 
 std::string option_names(const Plugin* plugin) {
   if (!plugin) return "";
