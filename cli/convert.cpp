@@ -2,12 +2,15 @@
 // whole folder tree in parallel.
 #include "conversion.hpp"
 
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
-#include <chrono>
-#include <mutex>
+#include <cstring>
+#include <functional>
+#include <map>
 #include <thread>
 
 namespace mtk::cli {
@@ -79,56 +82,214 @@ class ProgressBar {
   bool enabled_;
 };
 
+// What one conversion of a batch reports to the parent process.
+struct JobResult {
+  std::string failure;  // empty: converted
+  std::vector<std::string> warnings;
+};
+
+// Each file of a batch is converted in a child process of its own, so that nothing a
+// file does (a stack overflow in a third-party parser, an abort) can take the batch down:
+// the parent reads the child's report from a pipe and names the file if it died.
+class WorkerPool {
+ public:
+  // Starts `job` in a child; its report goes to a pipe the parent reads at wait().
+  void start(std::size_t index, std::string name, const std::function<JobResult()>& job) {
+    int fds[2];
+    if (::pipe2(fds, O_CLOEXEC) != 0) throw Error(ErrorCode::io, std::string("cannot start a worker: ") + std::strerror(errno));
+    std::cout.flush();
+    const pid_t pid = ::fork();
+    if (pid < 0) {
+      ::close(fds[0]), ::close(fds[1]);
+      throw Error(ErrorCode::io, std::string("cannot start a worker: ") + std::strerror(errno));
+    }
+    if (pid == 0) {
+      ::close(fds[0]);
+      JobResult result = job();
+      std::string report = (result.failure.empty() ? "O" : "F" + result.failure) + '\0';
+      for (const auto& w : result.warnings) report += w + '\0';
+      for (std::string_view rest = report; !rest.empty();) {
+        const ssize_t n = ::write(fds[1], rest.data(), rest.size());
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) break;
+        rest.remove_prefix(static_cast<std::size_t>(n));
+      }
+      ::_exit(result.failure.empty() ? 0 : 2);
+    }
+    ::close(fds[1]);
+    running_.push_back({pid, fds[0], index, std::move(name), {}});
+  }
+
+  std::size_t running() const { return running_.size(); }
+
+  // Waits for any child to end; returns its index and report.
+  std::pair<std::size_t, JobResult> wait() {
+    for (;;) {
+      std::vector<pollfd> polls;
+      for (const auto& r : running_) polls.push_back({r.pipe, POLLIN, 0});
+      if (::poll(polls.data(), polls.size(), -1) < 0 && errno != EINTR) throw Error(ErrorCode::io, std::string("poll: ") + std::strerror(errno));
+      for (std::size_t i = 0; i < running_.size(); ++i) {
+        if (!(polls[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+        Running& r = running_[i];
+        char buffer[4096];
+        const ssize_t n = ::read(r.pipe, buffer, sizeof buffer);
+        if (n < 0 && errno == EINTR) continue;
+        if (n > 0) {
+          r.report.append(buffer, static_cast<std::size_t>(n));
+          continue;
+        }
+        // End of the report: the child has exited or is about to.
+        ::close(r.pipe);
+        int status = 0;
+        while (::waitpid(r.pid, &status, 0) < 0 && errno == EINTR) {
+        }
+        JobResult result = parse(r.report);
+        const std::string& name = r.name;
+        if (WIFSIGNALED(status)) {
+          const int sig = WTERMSIG(status);
+          result.failure = name + ": crashed (signal " + std::to_string(sig) + ", " + strsignal(sig) + ") while converting; nothing was written";
+        } else if (r.report.empty()) {
+          result.failure = name + ": the conversion ended without a report (exit status " + std::to_string(WEXITSTATUS(status)) + ")";
+        }
+        const std::size_t index = r.index;
+        running_.erase(running_.begin() + static_cast<std::ptrdiff_t>(i));
+        return {index, std::move(result)};
+      }
+    }
+  }
+
+ private:
+  struct Running {
+    pid_t pid;
+    int pipe;
+    std::size_t index;
+    std::string name;
+    std::string report;
+  };
+  static JobResult parse(const std::string& report) {
+    JobResult result;
+    std::size_t start = 0;
+    bool first = true;
+    while (start < report.size()) {
+      std::size_t end = report.find('\0', start);
+      if (end == std::string::npos) end = report.size();
+      std::string item = report.substr(start, end - start);
+      if (first) {
+        if (!item.empty() && item[0] == 'F') result.failure = item.substr(1);
+        first = false;
+      } else {
+        result.warnings.push_back(std::move(item));
+      }
+      start = end + 1;
+    }
+    return result;
+  }
+  std::vector<Running> running_;
+};
+
+// Folders a batch creates, so that those left empty by failed conversions go again.
+class CreatedFolders {
+ public:
+  void make(const fs::path& dir) {
+    std::vector<fs::path> missing;
+    std::error_code ec;
+    for (fs::path d = dir; !d.empty() && !fs::exists(d, ec); d = d.parent_path()) {
+      missing.push_back(d);
+      if (d == d.parent_path()) break;
+    }
+    fs::create_directories(dir, ec);
+    if (ec) throw Error(ErrorCode::io, "cannot create folder: " + ec.message(), SourceLocation{dir.string(), 0, 0});
+    created_.insert(created_.end(), missing.begin(), missing.end());  // deepest first
+  }
+  void remove_empty() {
+    std::sort(created_.begin(), created_.end(), [](const fs::path& a, const fs::path& b) { return a.native().size() > b.native().size(); });
+    for (const fs::path& d : created_) ::rmdir(d.c_str());  // fails, as it should, on a folder that holds anything
+  }
+
+ private:
+  std::vector<fs::path> created_;
+};
+
 int convert_tree(Context& context, const ConvertSettings& s) {
   if (s.to.empty()) throw Error(ErrorCode::usage, "converting a folder needs --to FORMAT (exporters decide the extension)");
+  if (is_standard_stream(s.output)) throw Error(ErrorCode::usage, "a folder converts into a folder, not standard output");
   const Exporter& exporter = context.registry.exporter_for(fs::path(), s.to);
   if (exporter.info().extensions.empty()) throw Error(ErrorCode::usage, "exporter " + s.to + " declares no file extension");
   const std::string extension = "." + exporter.info().extensions.front();
   const fs::path in_root(s.input), out_root(s.output);
+  std::error_code ec;
+  if (fs::exists(out_root, ec) && !fs::is_directory(out_root, ec))
+    throw Error(ErrorCode::usage, "output must be a folder for a folder input", SourceLocation{s.output});
   std::vector<fs::path> files = motion_files(context.registry, in_root, s.from);
   if (files.empty()) throw Error(ErrorCode::usage, "no motion files found under " + s.input);
 
+  // Outputs, and inputs that would write the same output (07_01.amc and 07_01.bvh): those
+  // are reported, not silently overwritten.
+  std::vector<fs::path> outputs;
+  std::map<fs::path, std::size_t> first_with_output;
+  std::vector<std::string> failures;
+  std::vector<bool> runs(files.size(), true);
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    fs::path out = out_root / fs::relative(files[i], in_root);
+    out.replace_extension(extension);
+    auto [it, fresh] = first_with_output.emplace(out, i);
+    if (!fresh) {
+      for (std::size_t k : {it->second, i}) {
+        if (!runs[k]) continue;
+        runs[k] = false;
+        failures.push_back(files[k].string() + ": would write " + out.string() + ", as " +
+                           files[k == i ? it->second : i].filename().string() + " would; not converted (convert them one by one)");
+      }
+    }
+    outputs.push_back(out);
+  }
+
   unsigned jobs = s.jobs ? s.jobs : std::max(1u, std::thread::hardware_concurrency());
   jobs = std::min<unsigned>(jobs, static_cast<unsigned>(files.size()));
-  std::atomic<std::size_t> next{0}, done{0}, failed{0};
-  std::mutex report;
-  std::vector<std::string> failures;
   ProgressBar bar(files.size(), !context.quiet);
-  auto worker = [&] {
-    for (std::size_t i; (i = next++) < files.size();) {
-      const fs::path& in = files[i];
-      fs::path out = out_root / fs::relative(in, in_root);
-      out.replace_extension(extension);
+  CreatedFolders folders;
+  WorkerPool pool;
+  std::size_t next = 0, done = failures.size();
+  auto collect = [&] {
+    auto [index, result] = pool.wait();
+    if (!result.failure.empty()) failures.push_back(result.failure);
+    for (const auto& w : result.warnings) context.diagnostics.warning(w);
+    bar.update(++done, failures.size());
+  };
+  for (; next < files.size(); ++next) {
+    if (!runs[next]) continue;
+    while (pool.running() >= jobs) collect();
+    try {
+      folders.make(outputs[next].parent_path());
+    } catch (const Error& e) {
+      failures.push_back(files[next].string() + ": " + e.what());
+      bar.update(++done, failures.size());
+      continue;
+    }
+    const fs::path in = files[next], out = outputs[next];
+    pool.start(next, in.string(), [&context, &s, in, out] {
+      JobResult result;
       BufferedDiagnostics diagnostics;
-      std::string failure;
       try {
-        std::error_code ec;
-        fs::create_directories(out.parent_path(), ec);
-        if (ec) throw Error(ErrorCode::io, "cannot create folder: " + ec.message(), SourceLocation{out.parent_path().string(), 0, 0});
         convert_one(context, s, in, out, diagnostics);
       } catch (const Error& e) {
-        failure = e.what();
+        result.failure = e.what();
+        if (e.where().file.empty()) result.failure = in.string() + ": " + result.failure;
       } catch (const std::exception& e) {
-        failure = in.string() + ": internal error: " + e.what();
+        result.failure = in.string() + ": internal error: " + e.what();
       }
-      std::lock_guard lock(report);
-      if (!failure.empty()) {
-        failures.push_back(failure);
-        ++failed;
-      }
-      for (const auto& w : diagnostics.lines) context.diagnostics.warning(w);
-      bar.update(++done, failed);
-    }
-  };
-  std::vector<std::thread> threads;
-  for (unsigned t = 0; t < jobs; ++t) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
+      result.warnings = std::move(diagnostics.lines);
+      return result;
+    });
+  }
+  while (pool.running() > 0) collect();
   bar.finish();
+  folders.remove_empty();
   std::sort(failures.begin(), failures.end());
   std::cerr << "converted " << (files.size() - failures.size()) << " of " << files.size() << " files into " << s.output << "\n";
   if (!failures.empty()) {
     std::cerr << failures.size() << " failed:\n";
-    for (const auto& f : failures) std::cerr << "  " << f << "\n";
+    for (const auto& f : failures) std::cerr << "  " << printable(f) << "\n";
     return 2;
   }
   return 0;

@@ -8,11 +8,11 @@
 namespace mtk::cli {
 
 void StderrDiagnostics::warning(const std::string& message) {
-  if (!quiet_) std::cerr << "mtk: warning: " << message << "\n";
+  if (!quiet_) std::cerr << "mtk: warning: " << printable(message) << "\n";
 }
 
 void StderrDiagnostics::note(const std::string& message) {
-  if (!quiet_) std::cerr << "mtk: note: " << message << "\n";
+  if (!quiet_) std::cerr << "mtk: note: " << printable(message) << "\n";
 }
 
 bool declares(const Plugin* plugin, const std::string& key) {
@@ -101,6 +101,7 @@ int main(int argc, char** argv) {
   }
 
   try {
+    remove_temporaries_on_signals();
     register_builtin_plugins(context.registry);
     std::vector<std::filesystem::path> paths(context.plugin_paths.begin(), context.plugin_paths.end());
     for (const auto& dir : plugin_search_path(paths)) context.registry.load(dir);

@@ -44,11 +44,13 @@ Command add_synth(CLI::App& parent, Context& context) {
             std::vector<Clip> clips = context.registry.synthesize(synthesizer, s->frames, s->count, s->seed, options, context.diagnostics);
             if (static_cast<int>(clips.size()) != s->count)
               throw Error(ErrorCode::plugin, "synthesizer " + s->name + " made " + std::to_string(clips.size()) + " clips, not " + std::to_string(s->count));
-            // Write every file to its temporary first: a failure leaves none of them.
+            // Write every file to its temporary first, closing each (a thousand clips must
+            // not hold a thousand descriptors), then rename them all: a failure leaves none.
             std::vector<std::unique_ptr<FileOutputSink>> sinks;
             for (int i = 0; i < s->count; ++i) {
               sinks.push_back(std::make_unique<FileOutputSink>(numbered(out, i, s->count)));
               context.registry.write(exporter, clips[static_cast<std::size_t>(i)], *sinks.back(), {}, context.diagnostics);
+              sinks.back()->finish();
             }
             for (auto& sink : sinks) sink->commit();
             if (!context.quiet)

@@ -13,6 +13,7 @@ add_library(mtk_core SHARED
   src/units.cpp
   src/clip_ops.cpp
   src/signal.cpp
+  src/nesting.cpp
 )
 add_library(mtk::core ALIAS mtk_core)
 target_include_directories(mtk_core PUBLIC

@@ -37,9 +37,10 @@ std::vector<std::string> problems(const Clip& clip) {
   for (int f = 0; f < motion.frame_count(); ++f) {
     bool bad = false;
     for (std::size_t t = 0; t < tracks; ++t) {
-      if (!motion.translation(f, static_cast<int>(t)).allFinite()) {
+      const Vec3& v = motion.translation(f, static_cast<int>(t));
+      if (!v.allFinite() || v.cwiseAbs().maxCoeff() > max_length_value) {
         out.push_back("frame " + std::to_string(f) + ", joint '" + skeleton[motion.translated_joints()[t]].name +
-                      "': translation is not finite");
+                      "': translation is " + (v.allFinite() ? "beyond " + max_length_text() : std::string("not finite")));
         bad = true;
         break;
       }

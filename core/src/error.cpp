@@ -32,13 +32,36 @@ Error::Error(ErrorCode code, std::string message, SourceLocation where, std::str
       where_(std::move(where)),
       plugin_(std::move(plugin)) {}
 
+std::string printable(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  static const char hex[] = "0123456789abcdef";
+  for (char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u != 0x7f) {
+      out += c;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else {
+      out += "\\x";
+      out += hex[u >> 4];
+      out += hex[u & 15];
+    }
+  }
+  return out;
+}
+
 std::string Error::format(const std::string& message, const SourceLocation& where, const std::string& plugin) {
   std::string out;
   std::string place = where.to_string();
   if (!place.empty()) out = place + ": ";
   out += message;
   if (!plugin.empty()) out += " [" + plugin + "]";
-  return out;
+  return printable(out);
 }
 
 Error Error::with_plugin(const std::string& plugin) const {

@@ -1,6 +1,7 @@
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace mtk {
@@ -100,6 +101,30 @@ double rest_height(const Skeleton& skeleton, UpAxis up) {
   if (b.empty()) return 0.0;
   double h = b.size()[up == UpAxis::y ? 1 : 2];
   return h > 0 ? h : b.size().norm();
+}
+
+double standing_height(const Clip& clip) {
+  const Skeleton& skeleton = clip.skeleton;
+  const double rest = rest_height(skeleton, clip.metadata.up);
+  const int frames = clip.motion.frame_count();
+  if (frames == 0 || clip.motion.joint_count() != skeleton.size()) return rest;
+  const int axis = clip.metadata.up == UpAxis::y ? 1 : 2;
+  const int samples = std::min(frames, 15);
+  std::vector<double> heights;
+  std::vector<Quat> rotations(static_cast<std::size_t>(skeleton.size()));
+  std::vector<Vec3> positions(static_cast<std::size_t>(skeleton.size()));
+  for (int s = 0; s < samples; ++s) {
+    const int f = samples == 1 ? 0 : static_cast<int>(static_cast<long long>(s) * (frames - 1) / (samples - 1));
+    world_pose(skeleton, clip.motion, f, rotations, positions);
+    Bounds b;
+    for (int j = 0; j < skeleton.size(); ++j) {
+      b.add(positions[static_cast<std::size_t>(j)]);
+      if (skeleton[j].end_site) b.add(positions[static_cast<std::size_t>(j)] + rotations[static_cast<std::size_t>(j)] * *skeleton[j].end_site);
+    }
+    heights.push_back(b.size()[axis]);
+  }
+  std::nth_element(heights.begin(), heights.begin() + static_cast<std::ptrdiff_t>(heights.size() / 2), heights.end());
+  return std::max(rest, heights[heights.size() / 2]);
 }
 
 WorldError world_position_error(const Clip& a, const Clip& b) {

@@ -6,8 +6,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <chrono>
+#include <climits>
+#include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 
@@ -43,19 +48,29 @@ std::size_t page_size() {
 
 InputSource InputSource::from_file(const fs::path& path) {
   auto state = std::make_shared<State>();
-  state->name = path.string();
-  state->path = path;
-  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  const bool standard_input = is_standard_stream(path);
+  state->name = standard_input ? "<stdin>" : path.string();
+  if (!standard_input) state->path = path;
+  int fd = standard_input ? STDIN_FILENO : ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) throw_io("cannot open", state->name, errno);
+  auto close_fd = [&] {
+    if (!standard_input) ::close(fd);
+  };
   struct stat st {};
   if (fstat(fd, &st) != 0) {
     int err = errno;
-    ::close(fd);
+    close_fd();
     throw_io("cannot stat", state->name, err);
   }
   if (S_ISDIR(st.st_mode)) {
-    ::close(fd);
+    close_fd();
     throw Error(ErrorCode::io, "is a directory, not a file", SourceLocation{state->name, 0, 0});
+  }
+  if (S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode) || S_ISSOCK(st.st_mode)) {
+    // /dev/zero or a terminal never ends: a device is no motion file.
+    close_fd();
+    throw Error(ErrorCode::io, std::string("is a ") + (S_ISSOCK(st.st_mode) ? "socket" : "device") + ", not a file (read standard input with '-')",
+                SourceLocation{state->name, 0, 0});
   }
   if (S_ISREG(st.st_mode) && st.st_size > 0) {
     void* p = mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
@@ -64,26 +79,31 @@ InputSource InputSource::from_file(const fs::path& path) {
       state->mapped = static_cast<const char*>(p);
       state->mapped_size = static_cast<std::size_t>(st.st_size);
       state->view = std::string_view(state->mapped, state->mapped_size);
-      ::close(fd);
+      close_fd();
       InputSource source;
       source.state_ = std::move(state);
       return source;
     }
   }
-  // Pipes, empty files, and anything mmap refuses: read it.
+  // Pipes, empty files, and anything mmap refuses: read it, up to a bound.
   char buffer[1 << 16];
   for (;;) {
     ssize_t n = ::read(fd, buffer, sizeof buffer);
     if (n < 0) {
       if (errno == EINTR) continue;
       int err = errno;
-      ::close(fd);
+      close_fd();
       throw_io("cannot read", state->name, err);
     }
     if (n == 0) break;
+    if (!S_ISREG(st.st_mode) && state->owned.size() + static_cast<std::size_t>(n) > max_pipe_bytes) {
+      close_fd();
+      throw Error(ErrorCode::bad_input, "stopped reading after " + std::to_string(max_pipe_bytes >> 20) + " MB from a stream that does not end",
+                  SourceLocation{state->name, 0, 0});
+    }
     state->owned.append(buffer, static_cast<std::size_t>(n));
   }
-  ::close(fd);
+  close_fd();
   state->view = state->owned;
   InputSource source;
   source.state_ = std::move(state);
@@ -126,10 +146,207 @@ void InputSource::release(std::size_t begin, std::size_t end) const {
   if (last > first) madvise(const_cast<char*>(state_->mapped) + first, last - first, MADV_DONTNEED);
 }
 
+// ---- temporaries a signal must not leave behind -------------------------------------------
+
+namespace {
+
+// A lock-free list the signal handler can walk: nodes are never freed, only marked free
+// and reused, so the handler never follows a dangling pointer.
+struct TemporaryNode {
+  enum : int { free_node, claimed, live };
+  std::atomic<int> state{claimed};
+  char path[PATH_MAX] = {};
+  TemporaryNode* next = nullptr;
+};
+std::atomic<TemporaryNode*> temporaries{nullptr};
+
+TemporaryNode* remember_temporary(const fs::path& path) {
+  if (path.native().size() >= PATH_MAX) return nullptr;
+  TemporaryNode* node = nullptr;
+  for (TemporaryNode* n = temporaries.load(); n && !node; n = n->next) {
+    int expected = TemporaryNode::free_node;
+    if (n->state.compare_exchange_strong(expected, TemporaryNode::claimed)) node = n;
+  }
+  const bool fresh = !node;
+  if (fresh) node = new TemporaryNode;
+  std::memcpy(node->path, path.c_str(), path.native().size() + 1);
+  node->state.store(TemporaryNode::live);
+  if (fresh) {
+    node->next = temporaries.load();
+    while (!temporaries.compare_exchange_weak(node->next, node)) {
+    }
+  }
+  return node;
+}
+
+void forget_temporary(TemporaryNode* node) {
+  if (node) node->state.store(TemporaryNode::free_node);
+}
+
+void remove_temporaries_and_reraise(int signal) {
+  for (TemporaryNode* n = temporaries.load(); n; n = n->next)
+    if (n->state.load() == TemporaryNode::live) ::unlink(n->path);
+  struct sigaction action {};
+  action.sa_handler = SIG_DFL;
+  sigemptyset(&action.sa_mask);
+  sigaction(signal, &action, nullptr);
+  ::raise(signal);
+}
+
+// The process's file creation mask, read without changing it (umask() would, for every thread).
+mode_t current_umask() {
+  static const mode_t mask = [] {
+    std::ifstream status("/proc/self/status");
+    std::string line;
+    while (std::getline(status, line))
+      if (line.rfind("Umask:", 0) == 0) return static_cast<mode_t>(std::strtoul(line.c_str() + 6, nullptr, 8));
+    return static_cast<mode_t>(022);
+  }();
+  return mask;
+}
+
+// A streambuf over a file descriptor that keeps the errno of a failed write, so the
+// message says why ("No space left on device"), not just that it failed.
+class DescriptorBuffer : public std::streambuf {
+ public:
+  void attach(int fd) {
+    fd_ = fd;
+    setp(buffer_, buffer_ + sizeof buffer_);
+  }
+  int error() const { return error_; }
+  bool drain() {
+    if (!write_all(pbase(), static_cast<std::size_t>(pptr() - pbase()))) return false;
+    setp(buffer_, buffer_ + sizeof buffer_);
+    return true;
+  }
+
+ protected:
+  int overflow(int c) override {
+    if (!drain()) return traits_type::eof();
+    if (!traits_type::eq_int_type(c, traits_type::eof())) {
+      *pptr() = traits_type::to_char_type(c);
+      pbump(1);
+    }
+    return traits_type::not_eof(c);
+  }
+  int sync() override { return drain() ? 0 : -1; }
+  std::streamsize xsputn(const char* s, std::streamsize n) override {
+    const auto room = static_cast<std::streamsize>(epptr() - pptr());
+    if (n <= room) {
+      std::memcpy(pptr(), s, static_cast<std::size_t>(n));
+      pbump(static_cast<int>(n));
+      return n;
+    }
+    if (!drain() || !write_all(s, static_cast<std::size_t>(n))) return 0;
+    return n;
+  }
+
+ private:
+  bool write_all(const char* data, std::size_t size) {
+    if (error_) return false;
+    while (size > 0) {
+      const ssize_t n = ::write(fd_, data, size);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        error_ = errno;
+        return false;
+      }
+      data += n;
+      size -= static_cast<std::size_t>(n);
+    }
+    return true;
+  }
+  int fd_ = -1;
+  int error_ = 0;
+  char buffer_[1 << 16];
+};
+
+bool write_whole(int fd, std::string_view bytes, int& error) {
+  while (!bytes.empty()) {
+    const ssize_t n = ::write(fd, bytes.data(), bytes.size());
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      error = errno;
+      return false;
+    }
+    bytes.remove_prefix(static_cast<std::size_t>(n));
+  }
+  return true;
+}
+
+// Follows a chain of symbolic links to the path they finally name (which may not exist).
+fs::path follow_links(const fs::path& path) {
+  fs::path current = path;
+  for (int hops = 0; hops < 40; ++hops) {
+    struct stat st {};
+    if (::lstat(current.c_str(), &st) != 0 || !S_ISLNK(st.st_mode)) return current;
+    std::error_code ec;
+    fs::path link = fs::read_symlink(current, ec);
+    if (ec) throw_io("cannot follow link", path.string(), ec.value());
+    current = link.is_absolute() ? link : current.parent_path() / link;
+  }
+  throw_io("cannot follow link", path.string(), ELOOP);
+}
+
+// Paths that name a stream of this process or a device: written straight through.
+bool names_process_stream(const fs::path& path) {
+  const std::string text = path.lexically_normal().string();
+  return text.rfind("/dev/", 0) == 0 || text.rfind("/proc/", 0) == 0;
+}
+
+std::string random_suffix() {
+  static std::atomic<unsigned long long> counter{0};
+  static const char alphabet[] = "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789";
+  unsigned long long x = (static_cast<unsigned long long>(::getpid()) << 32) ^ counter++ ^
+                         static_cast<unsigned long long>(std::chrono::steady_clock::now().time_since_epoch().count()) * 0x9E3779B97F4A7C15ull;
+  std::string out;
+  for (int i = 0; i < 8; ++i) {
+    x ^= x >> 29;
+    x *= 0xBF58476D1CE4E5B9ull;
+    out += alphabet[x % 62];
+  }
+  return out;
+}
+
+// A name beside `target` for a temporary or a backup: short, so that targets near the
+// 255-byte name limit still have room ("." + 16 bytes of the name + ".mtk-XXXXXXXX").
+fs::path sibling_name(const fs::path& target, const char* kind) {
+  std::string stem = target.filename().string().substr(0, 16);
+  return target.parent_path() / ("." + stem + "." + kind + "-" + random_suffix());
+}
+
+}  // namespace
+
+void remove_temporaries_on_signals() {
+  for (int signal : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction old {};
+    if (sigaction(signal, nullptr, &old) != 0 || old.sa_handler == SIG_IGN) continue;  // nohup stays nohup
+    struct sigaction action {};
+    action.sa_handler = remove_temporaries_and_reraise;
+    sigemptyset(&action.sa_mask);
+    sigaction(signal, &action, nullptr);
+  }
+}
+
+bool is_standard_stream(const fs::path& path) { return path == "-"; }
+
+// ---- FileOutputSink ----------------------------------------------------------------------
+
 struct FileOutputSink::Pending {
-  fs::path target;
-  fs::path temporary;
-  std::ofstream stream;
+  enum class Kind { replace, held };
+  Kind kind = Kind::replace;
+  fs::path target;      // as given, for messages and lookups
+  fs::path resolved;    // where the bytes go (symlinks followed)
+  fs::path temporary;   // replace: the exclusive temporary beside `resolved`
+  TemporaryNode* remembered = nullptr;
+  int fd = -1;
+  DescriptorBuffer file_buffer;
+  std::stringbuf held;  // held: bytes for a FIFO, device or standard output
+  std::ostream stream{nullptr};
+
+  ~Pending() {
+    if (fd >= 0) ::close(fd);
+  }
 };
 
 FileOutputSink::FileOutputSink(fs::path path) : path_(std::move(path)) {}
@@ -137,21 +354,51 @@ FileOutputSink::FileOutputSink(fs::path path) : path_(std::move(path)) {}
 FileOutputSink::~FileOutputSink() {
   if (committed_) return;
   for (auto& p : pending_) {
-    p->stream.close();
-    std::error_code ignored;
-    fs::remove(p->temporary, ignored);
+    if (p->kind != Pending::Kind::replace) continue;
+    if (p->fd >= 0) ::close(p->fd);
+    p->fd = -1;
+    ::unlink(p->temporary.c_str());
+    forget_temporary(p->remembered);
   }
 }
 
 FileOutputSink::Pending& FileOutputSink::open(const fs::path& target) {
-  static std::atomic<unsigned> counter{0};
   auto pending = std::make_unique<Pending>();
-  pending->target = target;
-  fs::path dir = target.parent_path();
-  pending->temporary = dir / ("." + target.filename().string() + ".mtk-" + std::to_string(::getpid()) + "-" +
-                              std::to_string(counter++) + ".tmp");
-  pending->stream.open(pending->temporary, std::ios::binary | std::ios::trunc);
-  if (!pending->stream) throw_io("cannot write", target.string(), errno);
+  Pending& p = *pending;
+  p.target = target;
+  const std::string name = target.string();
+  if (is_standard_stream(target)) {
+    if (&target != &path_ && target != path_) throw Error(ErrorCode::usage, "standard output holds one file, and this export writes a second one", SourceLocation{name});
+    p.kind = Pending::Kind::held;
+  } else {
+    struct stat st {};
+    const bool exists = ::stat(target.c_str(), &st) == 0;
+    if (exists && S_ISDIR(st.st_mode)) throw Error(ErrorCode::usage, "output is a directory, not a file", SourceLocation{name});
+    if ((exists && !S_ISREG(st.st_mode)) || names_process_stream(target)) {
+      p.kind = Pending::Kind::held;  // a FIFO, device or socket cannot be replaced: write into it
+    }
+    if (p.kind == Pending::Kind::replace) {
+      p.resolved = follow_links(target);
+      mode_t mode = 0666 & ~current_umask();
+      if (exists) mode = st.st_mode & 07777;
+      for (int attempt = 0;; ++attempt) {
+        p.temporary = sibling_name(p.resolved, "mtk");
+        p.fd = ::open(p.temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600);
+        if (p.fd >= 0) break;
+        if (errno != EEXIST || attempt > 100) throw_io("cannot write", name, errno);
+      }
+      p.remembered = remember_temporary(p.temporary);
+      // The replaced file's permissions (and owner, where we may set it), not the
+      // creation mask's.
+      if (::fchmod(p.fd, mode) != 0) {
+      }
+      if (exists && (st.st_uid != ::geteuid() || st.st_gid != ::getegid()))
+        if (::fchown(p.fd, st.st_uid, st.st_gid) != 0) {
+        }
+      p.file_buffer.attach(p.fd);
+    }
+  }
+  p.stream.rdbuf(p.kind == Pending::Kind::replace ? static_cast<std::streambuf*>(&p.file_buffer) : &p.held);
   pending_.push_back(std::move(pending));
   return *pending_.back();
 }
@@ -165,21 +412,103 @@ std::ostream& FileOutputSink::stream() {
 std::ostream& FileOutputSink::sibling(const fs::path& path) {
   for (auto& p : pending_)
     if (p->target == path) return p->stream;
+  if (is_standard_stream(path_))
+    throw Error(ErrorCode::usage, "this export writes a second file (" + path.filename().string() + ") beside its output; standard output holds only one",
+                SourceLocation{"-"});
   return open(path).stream;
 }
 
-void FileOutputSink::commit() {
+void FileOutputSink::finish() {
   for (auto& p : pending_) {
+    if (p->kind != Pending::Kind::replace || p->fd < 0) continue;
     p->stream.flush();
-    if (!p->stream) throw_io("cannot write", p->target.string(), errno ? errno : EIO);
-    p->stream.close();
-    if (p->stream.fail()) throw_io("cannot write", p->target.string(), errno ? errno : EIO);
+    if (!p->file_buffer.drain() || !p->stream) throw_io("cannot write", p->target.string(), p->file_buffer.error() ? p->file_buffer.error() : EIO);
+    const int fd = p->fd;
+    p->fd = -1;
+    if (::close(fd) != 0 && errno != EINTR) throw_io("cannot write", p->target.string(), errno);
   }
-  for (auto& p : pending_) {
-    std::error_code ec;
-    fs::rename(p->temporary, p->target, ec);
-    if (ec) throw Error(ErrorCode::io, "cannot write: " + ec.message(), SourceLocation{p->target.string(), 0, 0});
+}
+
+void FileOutputSink::commit() {
+  if (committed_) return;
+  finish();
+  // Every target is checked, and every device opened, before the first rename.
+  std::vector<int> held_fds(pending_.size(), -1);
+  auto close_held = [&] {
+    for (int& fd : held_fds)
+      if (fd > 1) ::close(fd), fd = -1;
+  };
+  for (std::size_t i = 0; i < pending_.size(); ++i) {
+    Pending& p = *pending_[i];
+    if (p.kind == Pending::Kind::replace) {
+      struct stat st {};
+      if (::lstat(p.resolved.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
+        close_held();
+        throw Error(ErrorCode::usage, "output is a directory, not a file", SourceLocation{p.target.string()});
+      }
+    } else if (is_standard_stream(p.target)) {
+      held_fds[i] = STDOUT_FILENO;
+    } else {
+      held_fds[i] = ::open(p.target.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
+      if (held_fds[i] < 0) {
+        const int err = errno;
+        close_held();
+        throw_io("cannot write", p.target.string(), err);
+      }
+    }
   }
+  // Renames, keeping a hard link to each replaced file while there is more than one, so a
+  // failure half way puts every replaced file back.
+  const bool several = std::count_if(pending_.begin(), pending_.end(), [](const auto& p) { return p->kind == Pending::Kind::replace; }) > 1 ||
+                       std::any_of(pending_.begin(), pending_.end(), [](const auto& p) { return p->kind == Pending::Kind::held; });
+  struct Done {
+    Pending* pending;
+    fs::path backup;  // empty: there was no file before
+  };
+  std::vector<Done> done;
+  auto undo = [&] {
+    for (auto it = done.rbegin(); it != done.rend(); ++it) {
+      if (it->backup.empty())
+        ::unlink(it->pending->resolved.c_str());
+      else
+        ::rename(it->backup.c_str(), it->pending->resolved.c_str());
+    }
+    close_held();
+  };
+  for (auto& owned : pending_) {
+    Pending& p = *owned;
+    if (p.kind != Pending::Kind::replace) continue;
+    fs::path backup;
+    if (several && ::access(p.resolved.c_str(), F_OK) == 0) {
+      for (int attempt = 0; backup.empty() && attempt < 100; ++attempt) {
+        fs::path candidate = sibling_name(p.resolved, "old");
+        if (::link(p.resolved.c_str(), candidate.c_str()) == 0) backup = candidate;
+        else if (errno != EEXIST) break;  // no hard links here: go on without a way back
+      }
+    }
+    if (::rename(p.temporary.c_str(), p.resolved.c_str()) != 0) {
+      const int err = errno;
+      if (!backup.empty()) ::unlink(backup.c_str());
+      undo();
+      throw_io("cannot write", p.target.string(), err);
+    }
+    forget_temporary(p.remembered);
+    p.remembered = nullptr;
+    done.push_back({&p, backup});
+  }
+  for (std::size_t i = 0; i < pending_.size(); ++i) {
+    Pending& p = *pending_[i];
+    if (p.kind != Pending::Kind::held) continue;
+    int err = 0;
+    const std::string bytes = p.held.str();
+    if (!write_whole(held_fds[i], bytes, err)) {
+      undo();
+      throw_io("cannot write", p.target.string(), err);
+    }
+  }
+  close_held();
+  for (const Done& d : done)
+    if (!d.backup.empty()) ::unlink(d.backup.c_str());
   committed_ = true;
 }
 

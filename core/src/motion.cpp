@@ -1,7 +1,11 @@
+#include <mtk/error.hpp>
 #include <mtk/motion.hpp>
 
 #include <algorithm>
 #include <cassert>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
 
 namespace mtk {
 
@@ -50,6 +54,57 @@ void Motion::resize_frames(int frame_count) {
   frames_ = frame_count;
   rotations_.resize(static_cast<std::size_t>(frames_) * static_cast<std::size_t>(joints_), Quat::Identity());
   translations_.resize(static_cast<std::size_t>(frames_) * translated_.size(), Vec3::Zero());
+}
+
+double frame_rate_from_frame_time(double frame_time, int decimals) {
+  if (!(frame_time > 0)) return 0.0;
+  const double rate = 1.0 / frame_time;
+  // Half a unit of the last written digit, plus a hair for the decimal-to-binary step.
+  const double half_digit = 0.5 * std::pow(10.0, -std::clamp(decimals, 0, 17)) * (1 + 1e-9);
+  const double candidates[] = {std::round(rate), 24000.0 / 1001, 30000.0 / 1001, 60000.0 / 1001};
+  for (double candidate : candidates)
+    if (candidate > 0 && std::abs(1.0 / candidate - frame_time) <= half_digit && std::abs(candidate - rate) <= 1e-3 * rate) return candidate;
+  return rate;
+}
+
+int decimals_written(std::string_view text) {
+  const std::size_t point = text.find('.');
+  const std::size_t exponent = text.find_first_of("eE");
+  int decimals = 0;
+  if (point != std::string_view::npos) decimals = static_cast<int>(std::min(exponent, text.size()) - point - 1);
+  if (exponent != std::string_view::npos) {
+    std::size_t digits = exponent + 1;
+    if (digits < text.size() && text[digits] == '+') ++digits;
+    int e = 0;
+    std::from_chars(text.data() + digits, text.data() + text.size(), e);
+    decimals -= std::clamp(e, -400, 400);
+  }
+  return std::max(0, decimals);
+}
+
+std::string shortest_float_text(float value) {
+  char text[32];
+  auto [end, ec] = std::to_chars(text, text + sizeof text, value);
+  return ec == std::errc() ? std::string(text, end) : std::string();
+}
+
+double motion_bytes(double frames, double joints, double translated_joints) {
+  return frames * (joints * static_cast<double>(sizeof(Quat)) + translated_joints * static_cast<double>(sizeof(Vec3)));
+}
+
+double motion_budget_bytes(double max_megabytes, std::size_t input_bytes) {
+  if (max_megabytes > 0) return max_megabytes * 1e6;
+  return 32e6 + 16.0 * static_cast<double>(input_bytes);
+}
+
+void check_motion_budget(double frames, double joints, double translated_joints, double budget_bytes, const std::string& file,
+                         const std::string& how_to_raise) {
+  const double bytes = motion_bytes(frames, joints, translated_joints);
+  if (bytes <= budget_bytes) return;
+  char text[256];
+  std::snprintf(text, sizeof text, "needs %.0f frames x %.0f joints (%.0f MB), over the memory budget of %.0f MB", frames, joints,
+                std::ceil(bytes / 1e6), budget_bytes / 1e6);
+  throw Error(ErrorCode::bad_input, std::string(text) + "; raise it with " + how_to_raise, SourceLocation{file});
 }
 
 }  // namespace mtk

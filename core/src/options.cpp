@@ -3,6 +3,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 
 namespace mtk {
 
@@ -42,11 +43,24 @@ std::string join(const std::vector<std::string>& items) {
   return out;
 }
 
+std::string number_text(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
+std::string range_text(const OptionSpec& spec) {
+  const bool low = std::isfinite(spec.minimum), high = std::isfinite(spec.maximum);
+  if (low && high) return "from " + number_text(spec.minimum) + " to " + number_text(spec.maximum);
+  if (low) return "at least " + number_text(spec.minimum);
+  return "at most " + number_text(spec.maximum);
+}
+
 void check_value(const OptionSpec& spec, const std::string& value, const std::string& plugin) {
   bool ok = true;
   bool b;
-  long long i;
-  double d;
+  long long i = 0;
+  double d = 0;
   switch (spec.type) {
     case OptionType::boolean: ok = parse_bool(value, b); break;
     case OptionType::integer: ok = parse_int(value, i); break;
@@ -65,6 +79,9 @@ void check_value(const OptionSpec& spec, const std::string& value, const std::st
   if (!ok)
     throw Error(ErrorCode::usage, "option '" + spec.name + "' of " + plugin + " expects " + to_string(spec.type) +
                                       ", got '" + value + "'");
+  if (spec.type == OptionType::integer) d = static_cast<double>(i);
+  if ((spec.type == OptionType::integer || spec.type == OptionType::number) && !(d >= spec.minimum && d <= spec.maximum))
+    throw Error(ErrorCode::usage, "option '" + spec.name + "' of " + plugin + " must be " + range_text(spec) + ", got '" + value + "'");
 }
 
 }  // namespace
@@ -112,6 +129,12 @@ double Options::get_number(const std::string& key) const {
   double d = 0;
   if (!parse_number(get(key), d)) throw Error(ErrorCode::usage, "option '" + key + "' is not a number: " + get(key));
   return d;
+}
+
+OptionSpec max_memory_option() {
+  OptionSpec spec{"max-memory", OptionType::number, "0", "megabytes the motion may take (0: 32 MB plus 16 times the input's size)"};
+  spec.minimum = 0;
+  return spec;
 }
 
 void parse_option_assignment(const std::string& text, std::map<std::string, std::string>& into) {

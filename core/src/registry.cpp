@@ -183,7 +183,7 @@ const Importer& Registry::importer_for(const InputSource& source, const std::str
     if (guarded(importer, source.name(), [&] { return importer.can_read(head); })) return importer;
   }
   std::string ext = source.extension();
-  throw Error(ErrorCode::usage, "cannot tell the format of this file (" + (ext.empty() ? std::string("no extension") : "extension ." + ext) +
+  throw Error(ErrorCode::bad_input, "cannot tell the format of this file (" + (ext.empty() ? std::string("no extension") : "extension ." + ext) +
                                     ", content not recognised); name it with --from (importers: " +
                                     names_of(records_, PluginKind::importer) + ")",
               SourceLocation{source.name(), 0, 0});

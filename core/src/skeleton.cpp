@@ -77,7 +77,9 @@ std::vector<std::string> Skeleton::problems() const {
     if (!names.insert(jt.name).second) out.push_back(who + ": duplicate joint name");
     if (jt.parent >= j || jt.parent < -1) out.push_back(who + ": parent index must come before the joint");
     if (!jt.offset.allFinite()) out.push_back(who + ": offset is not finite");
+    else if (jt.offset.cwiseAbs().maxCoeff() > max_length_value) out.push_back(who + ": offset is beyond " + max_length_text());
     if (jt.end_site && !jt.end_site->allFinite()) out.push_back(who + ": end site is not finite");
+    else if (jt.end_site && jt.end_site->cwiseAbs().maxCoeff() > max_length_value) out.push_back(who + ": end site is beyond " + max_length_text());
     if (std::abs(jt.channel_frame.norm() - 1.0) > 1e-9) out.push_back(who + ": channel frame is not a unit quaternion");
     bool seen[7] = {};
     for (Channel c : jt.channels) {

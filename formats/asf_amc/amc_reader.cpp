@@ -30,10 +30,13 @@ std::string dof_list(const Joint& joint) {
   return out.empty() ? "none" : out;
 }
 
+// Frame numbers beyond this are hostile; the bound keeps "number + 1" from overflowing.
+constexpr long long max_frame_number = 1LL << 53;
+
 class AmcParser {
  public:
-  AmcParser(const InputSource& source, const Skeleton& asf, double frame_rate, Diagnostics& diagnostics)
-      : source_(source), asf_(asf), joints_(asf.joints), frame_rate_(frame_rate), diagnostics_(diagnostics) {
+  AmcParser(const InputSource& source, const Skeleton& asf, double frame_rate, double max_memory_mb, Diagnostics& diagnostics)
+      : source_(source), asf_(asf), joints_(asf.joints), frame_rate_(frame_rate), max_memory_mb_(max_memory_mb), diagnostics_(diagnostics) {
     for (int j = 0; j < joints_.size(); ++j) index_.emplace(joints_[j].name, j);
   }
 
@@ -51,6 +54,9 @@ class AmcParser {
     }
 
     plan_translations();
+    // A frame number alone on a line is a few bytes, a frame of every joint is not.
+    check_motion_budget(split.records, joints_.size(), static_cast<double>(translated_.size()),
+                        motion_budget_bytes(max_memory_mb_, all.size()), source_.name(), "--opt max-memory=MB");
     Clip clip;
     clip.skeleton = joints_;
     clip.motion = Motion(split.records, joints_.size(), frame_rate_, translated_);
@@ -70,7 +76,7 @@ class AmcParser {
 
     clip.metadata.name = std::filesystem::path(source_.name()).stem().string();
     clip.metadata.metres_per_unit = metres_per_unit(asf_);
-    clip.metadata.unit_name = asf_.length_multiplier == 0.45 ? "cmu" : "(1/" + std::to_string(asf_.length_multiplier) + ") in";
+    clip.metadata.unit_name = unit_name(asf_);
     clip.metadata.up = UpAxis::y;
     clip.metadata.properties.push_back({"skeleton", asf_.file});
     return clip;
@@ -128,6 +134,8 @@ class AmcParser {
       in.skip_space();
       const char* at = in.position();
       long long number = in.integer_in_line("frame number");
+      if (number < -max_frame_number || number > max_frame_number)
+        in.fail_at(at, "frame number " + std::to_string(number) + " is out of range (at most " + std::to_string(max_frame_number) + ")");
       if (f == first_frame) first_number = number;
       else if (number != previous_number + 1)
         in.fail_at(at, "frame number " + std::to_string(number) + " follows " + std::to_string(previous_number));
@@ -224,6 +232,7 @@ class AmcParser {
   const Skeleton& asf_;
   const mtk::Skeleton& joints_;
   double frame_rate_;
+  double max_memory_mb_;
   Diagnostics& diagnostics_;
   bool degrees_ = true;
   std::unordered_map<std::string_view, int> index_;
@@ -232,8 +241,8 @@ class AmcParser {
 
 }  // namespace
 
-Clip read_amc(const InputSource& source, const Skeleton& skeleton, double frame_rate, Diagnostics& diagnostics) {
-  return AmcParser(source, skeleton, frame_rate, diagnostics).parse(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+Clip read_amc(const InputSource& source, const Skeleton& skeleton, double frame_rate, double max_memory_mb, Diagnostics& diagnostics) {
+  return AmcParser(source, skeleton, frame_rate, max_memory_mb, diagnostics).parse(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
 }
 
 }  // namespace mtk::asf_amc

@@ -22,17 +22,22 @@ struct Skeleton {
   std::string name;              // :name
   std::string documentation;     // :documentation text
   double length_multiplier = 1;  // :units length
+  double stated_metres_per_unit = 0;  // set when :units length names a unit (m, cm, mm, in)
+  std::string stated_unit_name;
   bool degrees = true;           // :units angle
   std::string file;
 };
 
 Skeleton read_asf(const InputSource& source, Diagnostics& diagnostics);
 
-// Metres per ASF length unit: the CMU convention, (1/length_multiplier) inch.
+// Metres per ASF length unit: the unit :units length names, else the CMU convention,
+// (1/length_multiplier) inch.
 double metres_per_unit(const Skeleton& skeleton);
+std::string unit_name(const Skeleton& skeleton);  // "cmu", "cm", "(1/0.5) in"...
 
-// `frame_rate` in frames per second (AMC files do not record one).
-Clip read_amc(const InputSource& source, const Skeleton& skeleton, double frame_rate, Diagnostics& diagnostics);
+// `frame_rate` in frames per second (AMC files do not record one); `max_memory_mb` bounds
+// the motion (0: motion_budget_bytes' default).
+Clip read_amc(const InputSource& source, const Skeleton& skeleton, double frame_rate, double max_memory_mb, Diagnostics& diagnostics);
 
 // A clip of the skeleton alone (no frames), for `mtk info skeleton.asf`.
 Clip skeleton_clip(const Skeleton& skeleton);

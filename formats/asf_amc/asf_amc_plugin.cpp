@@ -37,7 +37,7 @@ fs::path find_skeleton(const InputSource& source, const std::string& given) {
   if (candidates.size() == 1) return candidates.front();
   std::string why = candidates.empty() ? "no .asf file in " + dir.string()
                                        : std::to_string(candidates.size()) + " .asf files in " + dir.string() + " and none named after it";
-  throw Error(ErrorCode::usage, "cannot find the ASF skeleton for this AMC (" + why + "); pass --skeleton FILE.asf",
+  throw Error(ErrorCode::bad_input, "cannot find the ASF skeleton for this AMC (" + why + "); pass --skeleton FILE.asf",
               SourceLocation{source.name(), 0, 0});
 }
 
@@ -53,6 +53,7 @@ class AmcImporter final : public Importer {
                 {"fps", OptionType::string, "auto",
                  "frame rate; auto is 120, or 60 for the CMU trials CMU lists at 60 fps (subjects 33, 34, 42, 60-62, 74, 75, 77, "
                  "79, 80, 87-89, trial 136_19)"},
+                max_memory_option(),
             }}) {}
 
   bool can_read(std::string_view head) const override {
@@ -63,8 +64,14 @@ class AmcImporter final : public Importer {
     const InputSource& source = context.source;
     std::string skeleton_option = context.options.has("skeleton") ? context.options.get("skeleton") : std::string();
     fs::path skeleton_path = find_skeleton(source, skeleton_option);
-    InputSource asf_source = InputSource::from_file(skeleton_path);
-    Skeleton skeleton = read_asf(asf_source, context.diagnostics);
+    Skeleton skeleton;
+    try {
+      InputSource asf_source = InputSource::from_file(skeleton_path);
+      skeleton = read_asf(asf_source, context.diagnostics);
+    } catch (const Error& e) {
+      // The ASF is at fault, but the user asked for the AMC: name both.
+      throw Error(e.code(), e.message() + " (the skeleton of " + source.name() + ")", e.where(), e.plugin());
+    }
 
     double fps = 0;
     const std::string& fps_text = context.options.get("fps");
@@ -78,7 +85,7 @@ class AmcImporter final : public Importer {
       fps = probe.get_number("fps");
       if (!(fps > 0)) throw Error(ErrorCode::usage, "fps must be positive, got " + fps_text);
     }
-    return read_amc(source, skeleton, fps, context.diagnostics);
+    return read_amc(source, skeleton, fps, context.options.get_number("max-memory"), context.diagnostics);
   }
 };
 

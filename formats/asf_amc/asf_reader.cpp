@@ -87,6 +87,7 @@ class AsfParser {
         in_.next_line();
         documentation();
       } else if (keyword == ":root") {
+        if (seen_root_) in_.fail_at(at, "second :root section (the first is on line " + std::to_string(root_line_) + ")");
         in_.expect_line_end(":root");
         root();
       } else if (keyword == ":bonedata") {
@@ -137,8 +138,20 @@ class AsfParser {
       const char* at = in_.position();
       std::string_view key = in_.word_in_line();
       if (key == "length") {
-        out_.length_multiplier = in_.number_in_line("length unit");
-        if (!(out_.length_multiplier > 0)) in_.fail_at(at, "length unit must be positive");
+        // Acclaim's number ((1/N) inch) or, as some exporters write, a unit's name.
+        const char* value_at = (in_.skip_blank(), in_.position());
+        static const std::pair<const char*, double> named[] = {{"m", 1.0}, {"cm", 0.01}, {"mm", 0.001}, {"in", 0.0254}};
+        const std::string_view word = in_.peek_word();
+        const auto* unit = std::find_if(std::begin(named), std::end(named), [&](const auto& u) { return word == u.first; });
+        if (unit != std::end(named)) {
+          in_.word_in_line();
+          out_.stated_metres_per_unit = unit->second;
+          out_.stated_unit_name = unit->first;
+        } else {
+          out_.length_multiplier = in_.number_in_line("length unit (a number, or m, cm, mm, in)");
+          if (!(out_.length_multiplier > 0)) in_.fail_at(value_at, "length unit must be positive");
+          out_.stated_metres_per_unit = 0;
+        }
       } else if (key == "angle") {
         const char* value_at = (in_.skip_blank(), in_.position());
         std::string_view v = in_.word_in_line();
@@ -147,7 +160,7 @@ class AsfParser {
         else in_.fail_at(value_at, "angle unit must be deg or rad, found '" + std::string(v) + "'");
         if (seen_bonedata_ || seen_root_) angle_unit_late_ = true;
       } else if (key == "mass") {
-        in_.number_in_line("mass unit");
+        in_.word_in_line();  // a number or a unit name (kg): mtk keeps no masses
       } else {
         diagnostics_.warning(in_.location_at(at).to_string() + ": unknown unit '" + std::string(key) + "' ignored");
         in_.rest_of_line();
@@ -393,7 +406,18 @@ class AsfParser {
       j.composition = RotationComposition::first_innermost;
       j.channel_frame = axis_frame(bone.axis_angles, bone.axis_order);
       const auto& kids = children_[static_cast<std::size_t>(b)];
-      const Vec3 vector = bone.direction * bone.length;
+      Vec3 direction = bone.direction;
+      // The spec makes direction a unit vector; exporters that write it unnormalised
+      // mean the direction, with `length` the length.
+      const double norm = direction.norm();
+      if (norm > 0 && std::abs(norm - 1) > 1e-4) {
+        direction /= norm;
+        if (!warned_direction_)
+          diagnostics_.warning(SourceLocation{source_.name(), bone.line, 0}.to_string() + ": direction of bone '" + bone.name + "' has length " +
+                               std::to_string(norm) + ", not 1; normalised (and any other such bone)");
+        warned_direction_ = true;
+      }
+      const Vec3 vector = direction * bone.length;
       if (kids.empty()) j.end_site = vector;
       const int index = out_.joints.size();
       out_.joints.joints.push_back(std::move(j));
@@ -426,13 +450,21 @@ class AsfParser {
   Vec3 root_orientation_ = Vec3::Zero();
   int root_line_ = 0;
   bool seen_root_ = false, seen_bonedata_ = false, seen_hierarchy_ = false, angle_unit_late_ = false;
+  bool warned_direction_ = false;
 };
 
 }  // namespace
 
 Skeleton read_asf(const InputSource& source, Diagnostics& diagnostics) { return AsfParser(source, diagnostics).parse(); }
 
-double metres_per_unit(const Skeleton& skeleton) { return 0.0254 / skeleton.length_multiplier; }
+double metres_per_unit(const Skeleton& skeleton) {
+  return skeleton.stated_metres_per_unit > 0 ? skeleton.stated_metres_per_unit : 0.0254 / skeleton.length_multiplier;
+}
+
+std::string unit_name(const Skeleton& skeleton) {
+  if (skeleton.stated_metres_per_unit > 0) return skeleton.stated_unit_name;
+  return skeleton.length_multiplier == 0.45 ? "cmu" : "(1/" + std::to_string(skeleton.length_multiplier) + ") in";
+}
 
 Clip skeleton_clip(const Skeleton& skeleton) {
   Clip clip;
@@ -440,7 +472,7 @@ Clip skeleton_clip(const Skeleton& skeleton) {
   clip.motion = Motion(0, clip.skeleton.size(), 120.0, {});
   clip.metadata.name = skeleton.name;
   clip.metadata.metres_per_unit = metres_per_unit(skeleton);
-  clip.metadata.unit_name = skeleton.length_multiplier == 0.45 ? "cmu" : "(1/" + std::to_string(skeleton.length_multiplier) + ") in";
+  clip.metadata.unit_name = unit_name(skeleton);
   clip.metadata.up = UpAxis::y;
   if (!skeleton.documentation.empty()) clip.metadata.properties.push_back({"documentation", skeleton.documentation});
   return clip;

@@ -23,6 +23,7 @@ class AssimpImporter final : public Importer {
                 {"unit", OptionType::string, "auto",
                  "length unit: m, cm, mm, in, ft, cmu, a number of metres, or auto (FBX's stated unit, metres for glTF, else guessed)"},
                 {"up", OptionType::choice, "auto", "up axis: auto (FBX's stated axis, else y), y or z", {"auto", "y", "z"}},
+                max_memory_option(),
             }}) {}
 
   Clip read(const ImportContext& context) const override {
@@ -38,6 +39,7 @@ class AssimpImporter final : public Importer {
     }
     settings.unit = context.options.get("unit");
     settings.up = context.options.get("up");
+    settings.max_memory_mb = context.options.get_number("max-memory");
     return assimp::read(context.source, settings, context.diagnostics);
   }
 };

@@ -2,9 +2,12 @@
 
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
+#include <mtk/nesting.hpp>
 #include <mtk/units.hpp>
 
+#include <assimp/DefaultIOSystem.h>
 #include <assimp/Importer.hpp>
+#include <assimp/MemoryIOWrapper.h>
 #include <assimp/config.h>
 #include <assimp/importerdesc.h>
 #include <assimp/scene.h>
@@ -12,6 +15,7 @@
 #include <Eigen/SVD>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -197,9 +201,39 @@ void check_glb_container(std::string_view bytes, const std::string& file) {
     if (bytes.size() - at < 8) fail("a chunk header is cut at byte " + std::to_string(at));
     const std::size_t length = u32(at);
     if (length > bytes.size() - at - 8) fail("the chunk at byte " + std::to_string(at) + " declares " + std::to_string(length) + " bytes past the end of the file");
+    constexpr std::size_t json_chunk = 0x4E4F534A;  // "JSON"
+    if (u32(at + 4) == json_chunk) check_bracket_nesting(bytes.substr(at + 8, length), file);
     at += 8 + length;
   }
 }
+
+// What Assimp's recursive parsers would see, measured first: a glTF's JSON, a COLLADA
+// file's elements, the braces of DirectX .x and OpenGEX text.
+void check_nesting(std::string_view bytes, const std::string& extension, const std::string& file) {
+  if (bytes.size() >= 4 && bytes.substr(0, 4) == "glTF") return check_glb_container(bytes, file);
+  if (extension == "gltf" || extension == "x" || extension == "ogex") return check_bracket_nesting(bytes, file);
+  if (extension == "dae") return check_element_nesting(bytes, file);
+}
+
+// Gives Assimp the bytes mtk already read for the main file, NUL-padded (Assimp's format
+// detection runs strlen over what it reads, one byte past a buffer that ends without a
+// NUL), and the file system for the files beside it (a .gltf's .bin, textures).
+class SourceIOSystem : public Assimp::DefaultIOSystem {
+ public:
+  SourceIOSystem(std::string main_path, const std::string& padded, std::size_t size) : main_(std::move(main_path)), padded_(padded), size_(size) {}
+  bool Exists(const char* file) const override { return is_main(file) || Assimp::DefaultIOSystem::Exists(file); }
+  Assimp::IOStream* Open(const char* file, const char* mode) override {
+    if (is_main(file)) return new Assimp::MemoryIOStream(reinterpret_cast<const std::uint8_t*>(padded_.data()), size_, false);
+    return Assimp::DefaultIOSystem::Open(file, mode);
+  }
+  void Close(Assimp::IOStream* stream) override { delete stream; }
+
+ private:
+  bool is_main(const char* file) const { return file && main_ == file; }
+  std::string main_;
+  const std::string& padded_;
+  std::size_t size_;
+};
 
 }  // namespace
 
@@ -210,17 +244,21 @@ const std::vector<std::string>& animated_extensions() {
 
 Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& diagnostics) {
   const std::string& file = source.name();
-  check_glb_container(source.bytes(), file);
+  const std::string_view bytes = source.bytes();
+  check_nesting(bytes, source.extension(), file);
+  std::string padded;
+  padded.reserve(bytes.size() + 16);
+  padded.assign(bytes).append(16, '\0');
   Assimp::Importer importer;
   // Pivots as separate "$AssimpFbx$" helper nodes would become joints; fold them in.
   importer.SetPropertyBool(AI_CONFIG_IMPORT_FBX_PRESERVE_PIVOTS, false);
   const aiScene* scene = nullptr;
   if (source.path()) {
-    // From the path, so files beside it (a .gltf's .bin, textures) are found.
+    // By its path, so that files beside it are found.
+    importer.SetIOHandler(new SourceIOSystem(source.path()->string(), padded, bytes.size()));
     scene = importer.ReadFile(source.path()->string(), 0);
   } else {
-    const std::string_view bytes = source.bytes();
-    scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), 0, source.extension().c_str());
+    scene = importer.ReadFileFromMemory(padded.data(), bytes.size(), 0, source.extension().c_str());
   }
   if (!scene || !scene->mRootNode) {
     std::string why = importer.GetErrorString();
@@ -354,7 +392,16 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
     frame_ticks = *step;
     frame_estimate = std::round((last - first) / *step) + 1;
     fps = tps / *step;
-    if (std::abs(fps - std::round(fps)) < 1e-3 * fps) fps = std::round(fps);
+    if (source.extension() == "bvh") {
+      // Assimp keeps a BVH's "Frame Time" as a float: its shortest decimal is what the file
+      // wrote, so the rate is the one mtk's own BVH importer reads from the same text.
+      const std::string written = shortest_float_text(static_cast<float>(*step / tps));
+      double frame_time = 0;
+      std::from_chars(written.data(), written.data() + written.size(), frame_time);
+      if (frame_time > 0) fps = frame_rate_from_frame_time(frame_time, decimals_written(written));
+    } else if (std::abs(fps - std::round(fps)) < 1e-3 * fps) {
+      fps = std::round(fps);  // key times stored as floats land a hair off whole rates
+    }
   } else {
     diagnostics.note(file + ": keys are not evenly spaced; resampled at 30 fps (choose with --opt fps=N)");
   }
@@ -365,6 +412,8 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   }
   if (!(frame_estimate >= 1) || frame_estimate > 1e7)
     throw Error(ErrorCode::bad_input, "animation spans " + std::to_string((last - first) / tps) + " s, which is no usable length", SourceLocation{file});
+  check_motion_budget(frame_estimate, joint_count, joint_count, motion_budget_bytes(settings.max_memory_mb, bytes.size()), file,
+                      "--opt max-memory=MB (or --opt fps=N for fewer frames)");
   const int frames = static_cast<int>(frame_estimate);
 
   // Joints whose translation moves get a track; the root always does when it has keys.
@@ -437,7 +486,7 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
     meta.metres_per_unit = 1.0;
     meta.unit_name = "m";
   } else {
-    LengthUnit guess = guess_length_unit(rest_height(skeleton, meta.up));
+    LengthUnit guess = guess_length_unit(standing_height(clip));
     meta.metres_per_unit = guess.metres;
     meta.unit_name = guess.name;
     meta.unit_guessed = true;

@@ -12,6 +12,7 @@ struct ReadSettings {
   std::string unit = "auto";  // see unit_choices() in bvh_plugin.cpp
   std::string up = "y";
   int threads = 1;  // motion rows of large files are parsed on this many threads
+  double max_memory_mb = 0;  // what the motion may take; 0: motion_budget_bytes' default
 };
 
 Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& diagnostics);

@@ -22,9 +22,11 @@ class BvhImporter final : public Importer {
                  "unit, or auto (guessed from the skeleton's height)"},
                 {"up", OptionType::choice, "y", "up axis of the file", {"y", "z"}},
                 {"threads", OptionType::integer, "0", "threads for the motion rows of large files (0: all cores)"},
+                max_memory_option(),
             }}) {}
 
   bool can_read(std::string_view head) const override {
+    if (head.substr(0, 3) == "\xEF\xBB\xBF") head.remove_prefix(3);  // UTF-8 byte-order mark
     std::size_t i = head.find_first_not_of(" \t\r\n");
     return i != std::string_view::npos && head.substr(i, 9) == "HIERARCHY";
   }
@@ -33,6 +35,7 @@ class BvhImporter final : public Importer {
     ReadSettings settings;
     settings.unit = context.options.get("unit");
     settings.up = context.options.get("up");
+    settings.max_memory_mb = context.options.get_number("max-memory");
     long long threads = context.options.get_int("threads");
     if (threads < 0) throw Error(ErrorCode::usage, "threads must not be negative");
     settings.threads = threads > 0 ? static_cast<int>(std::min(threads, 64LL)) : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

@@ -177,13 +177,6 @@ struct ChannelSlot {
   int axis;   // translation axis, or rotation slot within the joint
 };
 
-double snap_frame_rate(double rate) {
-  // "Frame Time: .0083333" means 120 fps; keep rates like 29.97 as they are.
-  double nearest = std::round(rate);
-  if (nearest > 0 && std::abs(rate - nearest) <= 1e-4 * nearest) return nearest;
-  return rate;
-}
-
 // Parses the motion rows into the clip, in parallel chunks for large files: the rows are
 // independent, and turning angles into quaternions costs as much as reading them.
 class MotionRows {
@@ -323,6 +316,7 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   const char* time_at = (in.skip_blank(), in.position());
   double frame_time = in.number_in_line("frame time");
   if (!(frame_time > 0)) in.fail_at(time_at, "frame time must be positive, found " + std::to_string(frame_time));
+  const int frame_time_decimals = decimals_written(std::string_view(time_at, static_cast<std::size_t>(in.position() - time_at)));
   in.expect_line_end("the frame time");
 
   // Which translation tracks and rotation slots the channels feed.
@@ -352,16 +346,19 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
                 "Frames: " + std::to_string(declared) + " cannot fit in the " + std::to_string(remaining) +
                     " bytes left in the file (" + std::to_string(channel_count) + " channels per frame)",
                 SourceLocation{source.name(), frames_line, 0});
+  // Joints without channels cost memory in every frame and no bytes in the file.
+  check_motion_budget(static_cast<double>(declared), skeleton.size(), static_cast<double>(translated.size()),
+                      motion_budget_bytes(settings.max_memory_mb, source.bytes().size()), source.name(), "--opt max-memory=MB");
   const int frame_count = static_cast<int>(declared);
 
-  clip.motion = Motion(frame_count, skeleton.size(), snap_frame_rate(1.0 / frame_time), translated);
+  clip.motion = Motion(frame_count, skeleton.size(), frame_rate_from_frame_time(frame_time, frame_time_decimals), translated);
   MotionRows rows{source, skeleton, slots, rotation_count, clip.motion, frames_line};
   rows.parse(in, diagnostics, settings.threads);
 
   clip.metadata.name = std::filesystem::path(source.name()).stem().string();
   clip.metadata.up = settings.up == "z" ? UpAxis::z : UpAxis::y;
   if (settings.unit == "auto") {
-    LengthUnit unit = guess_length_unit(rest_height(skeleton, clip.metadata.up));
+    LengthUnit unit = guess_length_unit(standing_height(clip));
     clip.metadata.metres_per_unit = unit.metres;
     clip.metadata.unit_name = unit.name;
     clip.metadata.unit_guessed = true;

@@ -53,7 +53,7 @@ TEST(Registry, LookupByNameThenExtensionThenContent) {
   EXPECT_EQ(r.importer_for(InputSource::from_memory("MAGIC...", "a.dat")).info().name, "sniffer");
   EXPECT_EQ(r.importer_for(InputSource::from_memory("", "a.thr"), "sniffer").info().name, "sniffer");
   Error e = test::error_of([&] { r.importer_for(InputSource::from_memory("???", "a.dat")); });
-  EXPECT_EQ(e.code(), ErrorCode::usage);
+  EXPECT_EQ(e.code(), ErrorCode::bad_input) << "an unrecognised file is bad input (exit status 2)";
   EXPECT_NE(e.message().find("name it with --from"), std::string::npos);
   EXPECT_NE(e.message().find("thrower, sniffer"), std::string::npos);
   Error unknown = test::error_of([&] { r.importer_for(InputSource::from_memory("", "a.thr"), "fbx"); });

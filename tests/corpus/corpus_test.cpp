@@ -56,7 +56,7 @@ TEST(Corpus, EveryAmcWithItsSkeletonImportsAndConverts) {
     if (file.string().find("/_no_asf/") != std::string::npos) {
       // No skeleton exists for these: the error must say how to give one.
       Error e = test::error_of([&] { test::import_path(file); });
-      EXPECT_EQ(e.code(), ErrorCode::usage);
+      EXPECT_EQ(e.code(), ErrorCode::bad_input);
       EXPECT_NE(e.message().find("--skeleton"), std::string::npos);
       ++without_skeleton;
       continue;

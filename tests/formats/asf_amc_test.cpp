@@ -173,7 +173,7 @@ TEST(AsfAmc, MissingSkeletonSaysHowToPassIt) {
   fs::path dir = temp_dir();
   write_file(dir / "05_01.amc", amc_text);
   Error none = error_of([&] { test::import_path(dir / "05_01.amc"); });
-  EXPECT_EQ(none.code(), ErrorCode::usage);
+  EXPECT_EQ(none.code(), ErrorCode::bad_input) << "a missing skeleton is bad input (exit status 2)";
   EXPECT_NE(none.message().find("no .asf file in"), std::string::npos);
   EXPECT_NE(none.message().find("pass --skeleton FILE.asf"), std::string::npos);
   write_file(dir / "a.asf", asf_text);
@@ -212,23 +212,23 @@ TEST(AsfAmcBadInput, EachFailsWithAClearLocatedMessage) {
       {"empty amc", asf_text, "", "12_01.amc:1:1: empty file (expected AMC motion) [amc]"},
       {"values before a frame", asf_text, ":DEGREES\nroot 0 0 0 0 0 0\n", "12_01.amc:2:1: expected a frame number, found 'root' [amc]"},
       {"no hierarchy", asf_text.substr(0, asf_text.find(":hierarchy")), amc_text,
-       "12.asf: no :hierarchy section: cannot tell how bones connect [amc]"},
+       "12.asf: no :hierarchy section: cannot tell how bones connect (the skeleton of 12_01.amc) [amc]"},
       {"cycle between bones", replace(asf_text, "    root upper\n    upper lower\n", "    upper lower\n    lower upper\n"),
-       amc_text, "12.asf:16: cycle in :hierarchy: bone 'upper' does not lead back to the root [amc]"},
-      {"unknown dof", replace(asf_text, "dof rx\n", "dof rw\n"), amc_text, "12.asf:22:9: unknown dof 'rw' (rx ry rz tx ty tz l) [amc]"},
+       amc_text, "12.asf:16: cycle in :hierarchy: bone 'upper' does not lead back to the root (the skeleton of 12_01.amc) [amc]"},
+      {"unknown dof", replace(asf_text, "dof rx\n", "dof rw\n"), amc_text, "12.asf:22:9: unknown dof 'rw' (rx ry rz tx ty tz l) (the skeleton of 12_01.amc) [amc]"},
       {"unknown bone in hierarchy", replace(asf_text, "upper lower\n", "upper lowr\n"), amc_text,
-       "12.asf:39:11: unknown bone 'lowr' in :hierarchy [amc]"},
+       "12.asf:39:11: unknown bone 'lowr' in :hierarchy (the skeleton of 12_01.amc) [amc]"},
       {"two parents", replace(asf_text, "upper lower\n", "upper lower\n    root lower\n"), amc_text,
-       "12.asf:40:10: bone 'lower' has a second parent [amc]"},
+       "12.asf:40:10: bone 'lower' has a second parent (the skeleton of 12_01.amc) [amc]"},
       {"bad axis order", replace(asf_text, "axis 0 0 90 XYZ", "axis 0 0 90 XYW"), amc_text,
-       "12.asf:21:18: axis order must be a permutation of XYZ, found 'XYW' [amc]"},
+       "12.asf:21:18: axis order must be a permutation of XYZ, found 'XYW' (the skeleton of 12_01.amc) [amc]"},
       {"bad limits", replace(asf_text, "limits (-180.0 180.0)", "limits (-180.0 wide)"), amc_text,
-       "12.asf:23:12: expected a limit pair such as (-10.0 170.0), found '(-180.0 wide)' [amc]"},
+       "12.asf:23:12: expected a limit pair such as (-10.0 170.0), found '(-180.0 wide)' (the skeleton of 12_01.amc) [amc]"},
       {"bone without end", asf_text.substr(0, asf_text.find("  end\n  begin")), amc_text,
-       "12.asf:24:1: file ends inside a bone (missing 'end') [amc]"},
+       "12.asf:24:1: file ends inside a bone (missing 'end') (the skeleton of 12_01.amc) [amc]"},
       {"bad angle unit", replace(asf_text, "angle deg", "angle grad"), amc_text,
-       "12.asf:7:9: angle unit must be deg or rad, found 'grad' [amc]"},
-      {"empty asf", "", amc_text, "12.asf:1:1: empty file (expected an ASF skeleton) [amc]"},
+       "12.asf:7:9: angle unit must be deg or rad, found 'grad' (the skeleton of 12_01.amc) [amc]"},
+      {"empty asf", "", amc_text, "12.asf:1:1: empty file (expected an ASF skeleton) (the skeleton of 12_01.amc) [amc]"},
       {"asf of random bytes", std::string("\x89PNG\r\n\x1a\n", 8), amc_text, "12.asf:1:1: expected a section keyword such as :bonedata"},
   };
   for (const auto& c : cases) {

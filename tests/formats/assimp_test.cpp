@@ -150,7 +150,7 @@ TEST(AssimpImport, FilesWithoutAnimationAreRefusedClearly) {
   // Any other Assimp format with --from assimp: a Wavefront OBJ mesh.
   test::write_file(dir / "triangle.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   e = test::error_of([&] { test::import_path(dir / "triangle.obj", {}); });
-  EXPECT_EQ(e.code(), ErrorCode::usage) << "no importer claims .obj by extension";
+  EXPECT_EQ(e.code(), ErrorCode::bad_input) << "no importer claims .obj by extension";
   auto r = test::run_mtk({"convert", "--from", "assimp", (dir / "triangle.obj").string(), (dir / "out.bvh").string()});
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find("no animation"), std::string::npos) << r.err;

@@ -108,7 +108,7 @@ TEST(BvhBadInput, EachFailsWithAClearLocatedMessage) {
   const std::vector<BadInput> cases = {
       {"empty", "", "walk.bvh:1:1: empty file (expected HIERARCHY) [bvh]"},
       {"blank", " \n\n  \n", "walk.bvh:4:1: empty file (expected HIERARCHY) [bvh]"},
-      {"random bytes", std::string("\x7f" "ELF\x02\x01\x01\0\0\0", 10), "walk.bvh:1:1: expected HIERARCHY, found '\x7f" "ELF\x02\x01\x01"},
+      {"random bytes", std::string("\x7f" "ELF\x02\x01\x01\0\0\0", 10), "walk.bvh:1:1: expected HIERARCHY, found '\\x7fELF\\x02\\x01\\x01\\x00"},  // control bytes escaped
       {"cut in hierarchy", two_frames.substr(0, two_frames.find("End Site")), "walk.bvh:10:5: file ends inside joint 'Leg' (missing '}') [bvh]"},
       {"cut in motion", two_frames.substr(0, two_frames.rfind("1 20")), "walk.bvh:20:1: file ends after 1 of the 2 frames declared on line 17 [bvh]"},
       {"cut mid row", two_frames.substr(0, two_frames.rfind(" 45 0")), "walk.bvh:20:16: motion row of frame 1 has 7 values, expected 9 [bvh]"},

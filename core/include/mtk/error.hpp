@@ -5,6 +5,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace mtk {
 
@@ -51,6 +52,10 @@ class Error : public std::runtime_error {
   SourceLocation where_;
   std::string plugin_;
 };
+
+// `text` with control characters and DEL escaped (\n, \t, \x1b...): what a message shows
+// of file contents and names, so a hostile file cannot drive the user's terminal.
+std::string printable(std::string_view text);
 
 // Shorthands for the common cases.
 [[noreturn]] void throw_usage(const std::string& message);

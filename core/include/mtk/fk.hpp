@@ -46,6 +46,12 @@ Bounds world_bounds(const Clip& clip);
 // bounding-box diagonal when that is zero. The yardstick for relative tolerances.
 double rest_height(const Skeleton& skeleton, UpAxis up);
 
+// The height of a human skeleton standing, for guessing units: the larger of the rest
+// height and the median height (vertical extent) of up to 15 frames spread over the clip,
+// since some rest poses lie along an axis (Bandai Namco's lie along +X) and a clip may
+// start crouched.
+double standing_height(const Clip& clip);
+
 // Worst world-space distance between joints of the same name in two clips, frame by
 // frame (ACL-style comparison). Joints present in only one clip are ignored; both clips
 // must have the same number of frames.

@@ -16,10 +16,15 @@ namespace mtk {
 
 class InputSource {
  public:
-  // Maps (or, for pipes, reads) the whole file. Throws Error(io) naming the file.
+  // Maps a regular file, or reads a pipe (at most max_pipe_bytes); "-" is standard input.
+  // Devices are refused. Throws Error(io) naming the file.
   static InputSource from_file(const std::filesystem::path& path);
   // Copies `data`; `name` is what messages call it.
   static InputSource from_memory(std::string_view data, std::string name);
+
+  // What a pipe or standard input may hold: a stream that does not end (a FIFO fed from
+  // /dev/zero) must not grow without bound.
+  static constexpr std::size_t max_pipe_bytes = std::size_t{1} << 30;
 
   std::string_view bytes() const;
   std::string_view head(std::size_t max_bytes = 4096) const;
@@ -36,6 +41,9 @@ class InputSource {
   std::shared_ptr<State> state_;
 };
 
+// True for "-", which names standard input or output.
+bool is_standard_stream(const std::filesystem::path& path);
+
 class OutputSink {
  public:
   virtual ~OutputSink() = default;
@@ -46,9 +54,12 @@ class OutputSink {
   virtual const std::filesystem::path& path() const = 0;  // the main output's path (for messages, sibling names)
 };
 
-// Writes into temporary files beside the targets; commit() renames them all into place.
-// Until then nothing at the target paths changes, and if commit() never happens the
-// temporaries are removed: a failed export never leaves a partial or clobbered file.
+// Writes a regular file (or a symlink's target) through a temporary file beside it,
+// created exclusively (O_EXCL, never through a planted link) with the replaced file's
+// permissions; commit() renames every temporary into place. Until then nothing at the
+// targets changes; if commit() fails half way, what was replaced is put back; if it never
+// happens, the temporaries are removed. FIFOs, devices and "-" (standard output) cannot be
+// replaced: their bytes are held and written to them at commit().
 class FileOutputSink : public OutputSink {
  public:
   explicit FileOutputSink(std::filesystem::path path);
@@ -59,6 +70,9 @@ class FileOutputSink : public OutputSink {
   std::ostream& stream() override;
   std::ostream& sibling(const std::filesystem::path& path) override;
   const std::filesystem::path& path() const override { return path_; }
+  // Flushes and closes the temporaries (no file descriptor stays open), reporting a failed
+  // write with its reason; commit() calls it too. Many sinks can wait for commit this way.
+  void finish();
   void commit();  // throws Error(io) naming the file
 
  private:
@@ -68,6 +82,10 @@ class FileOutputSink : public OutputSink {
   std::vector<std::unique_ptr<Pending>> pending_;
   bool committed_ = false;
 };
+
+// Installs SIGINT, SIGTERM and SIGHUP handlers that remove every temporary file of every
+// FileOutputSink not yet committed, then end the process as the signal would have.
+void remove_temporaries_on_signals();
 
 class MemoryOutputSink : public OutputSink {
  public:

@@ -5,7 +5,10 @@
 
 #include <mtk/math.hpp>
 
+#include <cstddef>
 #include <span>
+#include <string>
+#include <string_view>
 #include <vector>
 
 namespace mtk {
@@ -54,5 +57,32 @@ class Motion {
   std::vector<Quat> rotations_;
   std::vector<Vec3> translations_;
 };
+
+// The frame rate stated by a frame time written with `decimals` digits after the point: a
+// whole-number rate (or NTSC's 24000/1001, 30000/1001, 60000/1001) whose frame time rounds
+// to the written value ("Frame Time: .03333" is 30 fps), else the exact reciprocal
+// ("0.008342" is 119.875... fps).
+double frame_rate_from_frame_time(double frame_time, int decimals);
+
+// Digits after the decimal point of a number as written ("0.03333" -> 5, "8.3e-3" -> 4).
+int decimals_written(std::string_view number);
+
+// The shortest decimal that reads back as the float `value`, as text: what a file said
+// before a reader stored it as a float (0.008342f -> "0.008342").
+std::string shortest_float_text(float value);
+
+// Bytes a Motion of this shape holds.
+double motion_bytes(double frames, double joints, double translated_joints);
+
+// What importers and filters may allocate for one motion: `max_megabytes` when it is
+// positive, else 32 MB plus 16 times the input's size (a real file's rows cost about as
+// much as the frames they become; a hostile one asks for far more than it holds).
+double motion_budget_bytes(double max_megabytes, std::size_t input_bytes);
+
+// Throws Error(bad_input) naming `file` when a motion of this shape would exceed
+// `budget_bytes`: "needs N frames x J joints (X MB), over the budget of Y MB; raise it
+// with <how_to_raise>".
+void check_motion_budget(double frames, double joints, double translated_joints, double budget_bytes, const std::string& file,
+                         const std::string& how_to_raise);
 
 }  // namespace mtk

@@ -2,6 +2,7 @@
 // Plugin options: each plugin declares what it accepts (name, type, default, help), and
 // user-given KEY=VALUE pairs are checked against that before the plugin runs.
 
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -17,7 +18,15 @@ struct OptionSpec {
   std::string default_value;         // empty: no default (the option is optional and absent)
   std::string help;
   std::vector<std::string> choices;  // for OptionType::choice
+  // Allowed range of an integer or number, both ends included.
+  double minimum = -std::numeric_limits<double>::infinity();
+  double maximum = std::numeric_limits<double>::infinity();
 };
+
+// The "max-memory" option of importers and filters whose output can outgrow their input
+// (frames resampled from sparse keys, rows that become many joints): megabytes the motion
+// may take, 0 for motion_budget_bytes' default.
+OptionSpec max_memory_option();
 
 // Resolved options: every declared option with a default is present, values are checked.
 class Options {

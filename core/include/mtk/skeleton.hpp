@@ -11,6 +11,12 @@
 
 namespace mtk {
 
+// No offset or translation of a real clip comes near this (in any unit): beyond it, world
+// positions summed over a chain could overflow, and float formats (glTF, EXR) cannot hold
+// the value. Clips are refused on import and before every export.
+inline constexpr double max_length_value = 1e30;
+inline std::string max_length_text() { return "1e30 units (no real motion is that large)"; }
+
 // One animated value of a joint, as a file lists it.
 enum class Channel : unsigned char {
   tx, ty, tz,  // translation along the parent's axes (replaces that offset component)

@@ -24,7 +24,10 @@ class TextScanner {
         end_(text.data() + text.size()),
         line_start_(text.data()),
         line_(first_line),
-        file_(std::move(file)) {}
+        file_(std::move(file)) {
+    // A UTF-8 byte-order mark, which some Windows editors write, is no content.
+    if (first_line == 1 && text.substr(0, 3) == "\xEF\xBB\xBF") p_ = line_start_ = begin_ + 3;
+  }
 
   static bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
   static bool is_space(char c) { return is_blank(c) || c == '\n'; }

@@ -2,16 +2,31 @@
 #include <mtk/plugin/registry.hpp>
 
 #include <cmath>
+#include <cstdio>
+#include <limits>
 
 namespace {
 
 using namespace mtk;
 
+std::string format_rate(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
+OptionSpec fps_option() {
+  OptionSpec spec{"fps", OptionType::number, "", "new frame rate, frames per second (required)"};
+  spec.minimum = 1e-3;
+  spec.maximum = 1e5;
+  return spec;
+}
+
 class Resample final : public Filter {
  public:
   Resample()
       : Filter(PluginInfo{"resample", "change the frame rate (rotations slerped, translations linear; coincident frames copied exactly)", {},
-                          {{"fps", OptionType::number, "", "new frame rate, frames per second (required)"}}}) {}
+                          {fps_option(), max_memory_option()}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
     if (!context.options.has("fps")) throw Error(ErrorCode::usage, "resample needs fps=F");
@@ -25,9 +40,14 @@ class Resample final : public Filter {
     }
     // Output frame k is at time k / out_rate, i.e. input frame position k * in_rate / out_rate.
     const double last = in.frame_count() - 1;
-    const long long frames = static_cast<long long>(std::floor(last * out_rate / in_rate + 1e-9)) + 1;
-    if (frames > (1LL << 31) / std::max(1, in.joint_count()))
-      throw Error(ErrorCode::usage, "resampling to " + std::to_string(out_rate) + " fps would make " + std::to_string(frames) + " frames");
+    const double frame_estimate = std::floor(last * out_rate / in_rate + 1e-9) + 1;
+    const double in_bytes = motion_bytes(in.frame_count(), in.joint_count(), static_cast<double>(in.translated_joints().size()));
+    check_motion_budget(frame_estimate, in.joint_count(), static_cast<double>(in.translated_joints().size()),
+                        motion_budget_bytes(context.options.get_number("max-memory"), static_cast<std::size_t>(in_bytes)),
+                        "resample to " + format_rate(out_rate) + " fps", "resample:max-memory=MB");
+    if (frame_estimate > std::numeric_limits<int>::max())
+      throw Error(ErrorCode::usage, "resampling to " + format_rate(out_rate) + " fps would make " + format_rate(frame_estimate) + " frames");
+    const int frames = static_cast<int>(frame_estimate);
     Motion out(static_cast<int>(frames), in.joint_count(), out_rate, in.translated_joints());
     const int tracks = static_cast<int>(in.translated_joints().size());
     for (int k = 0; k < out.frame_count(); ++k) {

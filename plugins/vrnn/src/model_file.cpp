@@ -2,6 +2,7 @@
 
 #include <mtk/error.hpp>
 #include <mtk/io.hpp>
+#include <mtk/nesting.hpp>
 
 #include <zlib.h>
 
@@ -98,6 +99,8 @@ Model decode_model(std::string_view bytes, const std::string& what) {
                std::to_string(prefix_size + header_size + blob_size) + ")");
   if (checksum(bytes.substr(prefix_size)) != crc) throw fail("model file is corrupted (checksum mismatch)");
 
+  // Copying a JSON value recurses: a header nesting 200,000 arrays would overflow the stack.
+  check_bracket_nesting(bytes.substr(prefix_size, header_size), what, 64);
   nlohmann::json header = nlohmann::json::parse(bytes.substr(prefix_size, header_size), nullptr, false);
   if (header.is_discarded() || !header.is_object()) throw fail("model header is not valid JSON");
   Model model;
