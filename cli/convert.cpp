@@ -21,6 +21,8 @@ namespace {
 
 void convert_one(Context& context, const ConvertSettings& s, const fs::path& in, const fs::path& out,
                  Diagnostics& diagnostics) {
+  std::error_code ec;
+  if (fs::is_directory(out, ec)) throw Error(ErrorCode::usage, "output is a directory, not a file (a folder converts only a folder)", SourceLocation{out.string()});
   InputSource source = InputSource::from_file(in);
   const Importer& importer = context.registry.importer_for(source, s.from);
   const Exporter& exporter = context.registry.exporter_for(out, s.to);

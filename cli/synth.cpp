@@ -29,7 +29,7 @@ Command add_synth(CLI::App& parent, Context& context) {
   app->add_option("synthesizer", s->name, "synthesizer (mtk plugins lists them)")->required();
   app->add_option("--frames", s->frames, "frames per clip")->capture_default_str()->check(CLI::Range(1, 1 << 24));
   app->add_option("--count", s->count, "number of clips (files NAME_000.EXT ...)")->capture_default_str()->check(CLI::Range(1, 100000));
-  app->add_option("--seed", s->seed, "random seed (same seed, same files)")->capture_default_str();
+  app->add_option("--seed", s->seed, "random seed, 0 to 2^64-1 (same seed, same files)")->capture_default_str()->check(CLI::NonNegativeNumber);
   app->add_option("--model", s->model, "model file (default: the synthesizer's bundled model)")->type_name("FILE");
   app->add_option("-o,--output", s->output, "output file (default: NAME.bvh here)")->type_name("OUT");
   app->add_option("--to", s->to, "output format (exporter name)")->type_name("FMT");

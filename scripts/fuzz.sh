@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer harnesses with clang (build-san/, see test-sanitized.sh) and runs each for SECONDS
-# (default 60) from a seed corpus of the repo's real files and the kept regressions, with
-# the format's dictionary. A crash, a sanitizer report, a timeout (10 s on one input) or
+# (default 60) from a seed corpus of the repo's real files, the hostile shapes in
+# tests/fuzz/seeds and the kept regressions, then for SECONDS/2 from an empty corpus (a
+# seeded-only run once missed an Assimp over-read an empty start finds in 20 s), with the
+# format's dictionary. A crash, a sanitizer report, a timeout (10 s on one input) or
 # more than 2 GB of memory fails the run; the input that did it is copied to
 # tests/fuzz/regressions/<target>/ so it becomes a test. Prints one line per target.
 #   scripts/fuzz.sh [SECONDS] [TARGET...]
@@ -10,7 +12,7 @@ cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(bvh asf amc vrnn_model exr glb)
+[ ${#targets[@]} -gt 0 ] || targets=(bvh asf amc vrnn_model exr glb gltf)
 scripts/test-sanitized.sh --build-only >/dev/null
 
 seeds() {  # the real files of the repo each target reads
@@ -19,8 +21,9 @@ seeds() {  # the real files of the repo each target reads
     asf) ls examples/data/*.asf ;;
     amc) ls examples/data/*.amc ;;
     vrnn_model) ls plugins/vrnn/models/*.vrnn ;;
-    exr | glb) ls build-san/fuzz/seeds/*."$1" ;;
+    exr | glb | gltf) ls build-san/fuzz/seeds/*."$1" ;;
   esac
+  ls tests/fuzz/seeds/*."${1/vrnn_model/vrnn}" 2>/dev/null || true
 }
 
 # EXR and GLB seeds are exports of the repo's samples, short enough to stay whole under
@@ -34,14 +37,33 @@ for s in 09_06.bvh 07_01.amc; do
   build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=24 --opt compression=piz "$seed_dir/${stem}_piz.exr"
   build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=12 "$seed_dir/$stem.glb"
   build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=12 --opt mesh=none "$seed_dir/${stem}_bones.glb"
+  build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=6 --opt mesh=none "$seed_dir/${stem}.gltf"
 done
 
 export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 status=0
+# One libFuzzer run: fuzz TARGET CORPUS_DIR SECONDS LABEL. Findings fail the run and are kept.
+fuzz() {
+  local t="$1" corpus="$2" secs="$3" label="$4" work="build-san/fuzz/$1"
+  local log="$work/log-$label.txt"
+  if build-san/bin/fuzz_"$t" "$corpus" -dict=tests/fuzz/dict/"$t".dict -max_total_time="$secs" \
+      -timeout=10 -rss_limit_mb=2048 -max_len="$max_len" -print_final_stats=1 -artifact_prefix="$work/findings/" >"$log" 2>&1; then
+    runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')
+    echo "fuzz $t ($label): ${secs}s, $runs executions, no findings"
+  else
+    status=1
+    echo "fuzz $t ($label): FINDING (log: $log)"
+    tail -n 30 "$log" >&2
+    for finding in "$work"/findings/*; do
+      [ -f "$finding" ] && cp "$finding" tests/fuzz/regressions/"$t"/ && echo "  kept tests/fuzz/regressions/$t/$(basename "$finding")"
+    done
+  fi
+}
+
 for t in "${targets[@]}"; do
   work="build-san/fuzz/$t"
-  rm -rf "$work" && mkdir -p "$work/corpus" "$work/findings"
+  rm -rf "$work" && mkdir -p "$work/corpus" "$work/empty" "$work/findings"
   # Inputs up to 64 KB (a model file is 100 KB): a prefix of a big real file is still a
   # good seed, and small inputs run hundreds of times faster under the sanitizers.
   max_len=65536
@@ -49,18 +71,7 @@ for t in "${targets[@]}"; do
   for f in $(seeds "$t") tests/fuzz/regressions/"$t"/*; do
     [ "$(basename "$f")" = README.md ] || head -c "$max_len" "$f" >"$work/corpus/$(basename "$f")"
   done
-  log="$work/log.txt"
-  if build-san/bin/fuzz_"$t" "$work/corpus" -dict=tests/fuzz/dict/"$t".dict -max_total_time="$seconds" \
-      -timeout=10 -rss_limit_mb=2048 -max_len="$max_len" -print_final_stats=1 -artifact_prefix="$work/findings/" >"$log" 2>&1; then
-    runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')
-    echo "fuzz $t: ${seconds}s, $runs executions, no findings"
-  else
-    status=1
-    echo "fuzz $t: FINDING (log: $log)"
-    tail -n 30 "$log" >&2
-    for finding in "$work"/findings/*; do
-      [ -f "$finding" ] && cp "$finding" tests/fuzz/regressions/"$t"/ && echo "  kept tests/fuzz/regressions/$t/$(basename "$finding")"
-    done
-  fi
+  fuzz "$t" "$work/corpus" "$seconds" seeded
+  fuzz "$t" "$work/empty" "$(( (seconds + 1) / 2 ))" empty
 done
 exit $status

@@ -1,4 +1,5 @@
 #include "assimp_reader.hpp"
+#include "gltf_checks.hpp"
 
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
@@ -201,8 +202,6 @@ void check_glb_container(std::string_view bytes, const std::string& file) {
     if (bytes.size() - at < 8) fail("a chunk header is cut at byte " + std::to_string(at));
     const std::size_t length = u32(at);
     if (length > bytes.size() - at - 8) fail("the chunk at byte " + std::to_string(at) + " declares " + std::to_string(length) + " bytes past the end of the file");
-    constexpr std::size_t json_chunk = 0x4E4F534A;  // "JSON"
-    if (u32(at + 4) == json_chunk) check_bracket_nesting(bytes.substr(at + 8, length), file);
     at += 8 + length;
   }
 }
@@ -210,8 +209,12 @@ void check_glb_container(std::string_view bytes, const std::string& file) {
 // What Assimp's recursive parsers would see, measured first: a glTF's JSON, a COLLADA
 // file's elements, the braces of DirectX .x and OpenGEX text.
 void check_nesting(std::string_view bytes, const std::string& extension, const std::string& file) {
-  if (bytes.size() >= 4 && bytes.substr(0, 4) == "glTF") return check_glb_container(bytes, file);
-  if (extension == "gltf" || extension == "x" || extension == "ogex") return check_bracket_nesting(bytes, file);
+  if (bytes.size() >= 4 && bytes.substr(0, 4) == "glTF") {
+    check_glb_container(bytes, file);
+    return check_gltf(bytes, file);
+  }
+  if (extension == "gltf" || extension == "glb") return check_gltf(bytes, file);
+  if (extension == "x" || extension == "ogex") return check_bracket_nesting(bytes, file);
   if (extension == "dae") return check_element_nesting(bytes, file);
 }
 

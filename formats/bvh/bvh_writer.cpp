@@ -248,8 +248,7 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
     }
     w.text("\n");
   }
-  w.flush();
-  if (!out) throw Error(ErrorCode::io, "write failed");
+  w.flush();  // a failed write is reported by the sink, with its reason
 }
 
 }  // namespace mtk::bvh

@@ -160,7 +160,7 @@ class CsvExporter final : public Exporter {
         r.end();
       }
     }
-    if (!out) throw Error(ErrorCode::io, "write failed");
+    // A failed write is reported by the sink, with its reason.
   }
 };
 

@@ -45,6 +45,9 @@ void exr(const std::uint8_t* data, std::size_t size) { import("exr", "fuzz.exr",
 // Binary glTF through the Assimp importer, from memory: mtk's container check, Assimp's
 // glTF 2 reader, then the skeleton and resampling built from whatever scene it accepts.
 void glb(const std::uint8_t* data, std::size_t size) { import("assimp", "fuzz.glb", data, size); }
+// Text glTF through the Assimp importer: the JSON front door mtk checks itself (nesting,
+// sampler counts) before Assimp's glTF 2 reader, then the frame budget and resampling.
+void gltf(const std::uint8_t* data, std::size_t size) { import("assimp", "fuzz.gltf", data, size); }
 // The model's CRC-32 is recomputed first, so that mutations get past it to the header
 // parser and the blob checks (a wrong checksum alone is refused at once, and tested).
 void vrnn_model(const std::uint8_t* data, std::size_t size) {
@@ -64,7 +67,7 @@ void vrnn_model(const std::uint8_t* data, std::size_t size) {
 }  // namespace
 
 const std::vector<Target>& targets() {
-  static const std::vector<Target> all = {{"bvh", bvh}, {"asf", asf}, {"amc", amc}, {"vrnn_model", vrnn_model}, {"exr", exr}, {"glb", glb}};
+  static const std::vector<Target> all = {{"bvh", bvh}, {"asf", asf}, {"amc", amc}, {"vrnn_model", vrnn_model}, {"exr", exr}, {"glb", glb}, {"gltf", gltf}};
   return all;
 }
 

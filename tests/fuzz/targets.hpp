@@ -11,7 +11,7 @@
 namespace mtk::fuzz {
 
 struct Target {
-  const char* name;  // bvh, asf, amc, vrnn_model
+  const char* name;  // bvh, asf, amc, vrnn_model, exr, glb, gltf
   void (*run)(const std::uint8_t* data, std::size_t size);
 };
 

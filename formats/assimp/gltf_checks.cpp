@@ -1,0 +1,65 @@
+// glTF is the one format whose front door mtk owns (it also writes it): the JSON is
+// checked here before Assimp reads it, for what Assimp would read differently instead of
+// refusing.
+#include "gltf_checks.hpp"
+
+#include <mtk/error.hpp>
+#include <mtk/nesting.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <cstring>
+
+namespace mtk::assimp {
+
+namespace {
+
+// The JSON of a .gltf, or of a .glb's first chunk.
+std::string_view gltf_json(std::string_view bytes) {
+  if (bytes.size() >= 20 && bytes.substr(0, 4) == "glTF") {
+    std::uint32_t length = 0;
+    std::memcpy(&length, bytes.data() + 12, 4);
+    return bytes.substr(20, length);
+  }
+  return bytes;
+}
+
+}  // namespace
+
+void check_gltf(std::string_view bytes, const std::string& file) {
+  const std::string_view text = gltf_json(bytes);
+  check_bracket_nesting(text, file);
+  const nlohmann::json json = nlohmann::json::parse(text, nullptr, false);
+  if (json.is_discarded() || !json.is_object()) return;  // Assimp says what is wrong with it
+  auto fail = [&](const std::string& why) { throw Error(ErrorCode::bad_input, why, SourceLocation{file}); };
+  const auto accessors = json.find("accessors");
+  auto count_of = [&](const nlohmann::json& index) -> long long {
+    if (!index.is_number_unsigned() || accessors == json.end() || !accessors->is_array() || index.get<std::size_t>() >= accessors->size()) return -1;
+    const auto& accessor = (*accessors)[index.get<std::size_t>()];
+    const auto count = accessor.find("count");
+    return count != accessor.end() && count->is_number_unsigned() ? count->get<long long>() : -1;
+  };
+  const auto animations = json.find("animations");
+  if (animations == json.end() || !animations->is_array()) return;
+  for (std::size_t a = 0; a < animations->size(); ++a) {
+    const auto samplers = (*animations)[a].find("samplers");
+    if (samplers == (*animations)[a].end() || !samplers->is_array()) continue;
+    for (std::size_t s = 0; s < samplers->size(); ++s) {
+      const auto& sampler = (*samplers)[s];
+      if (!sampler.is_object() || !sampler.contains("input") || !sampler.contains("output")) continue;
+      const long long keys = count_of(sampler["input"]), values = count_of(sampler["output"]);
+      if (keys < 0 || values < 0) continue;
+      const std::string interpolation = sampler.value("interpolation", std::string("LINEAR"));
+      // Values per key: a rotation has one quaternion, a CUBICSPLINE key three (in-tangent,
+      // value, out-tangent); morph weights have several, a whole multiple.
+      const long long per_key = interpolation == "CUBICSPLINE" ? 3 : 1;
+      if (keys == 0 || values % (keys * per_key) != 0)
+        fail("animation " + std::to_string(a) + ", sampler " + std::to_string(s) + ": " + interpolation + " with " + std::to_string(keys) +
+             " keys needs " + (per_key == 3 ? "three outputs per key (" + std::to_string(3 * keys) + ")" : std::to_string(keys) + " outputs") +
+             ", the file has " + std::to_string(values));
+    }
+  }
+}
+
+}  // namespace mtk::assimp

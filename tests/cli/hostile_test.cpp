@@ -1,0 +1,588 @@
+// Hostile files and careless use, each built here: what an attacker or a tired user hands
+// mtk must end in a clear message and a non-zero exit, never a crash, a memory bomb or a
+// lost file. Every command runs as its own process, measured (peak RSS, wall time) against
+// what its input could justify: at most 20x the input's size + 50 MB, 10 s per MB.
+#include <mtk/error.hpp>
+#include <mtk/io.hpp>
+#include <mtk/plugin/registry.hpp>
+
+#include "test_support.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <thread>
+
+namespace mtk {
+namespace {
+
+namespace fs = std::filesystem;
+using test::read_file;
+using test::sample;
+using test::temp_dir;
+using test::write_file;
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+struct Measured {
+  int status = -1;   // exit status, or 128 + signal
+  std::string out, err;
+  double peak_mb = 0;
+  double seconds = 0;
+};
+
+// Runs mtk with `args` (stdin from `input`, or /dev/null), measuring the child alone.
+Measured run_measured(const std::vector<std::string>& args, const std::string& input = "/dev/null") {
+  const fs::path dir = temp_dir();
+  const fs::path out = dir / "out.txt", err = dir / "err.txt";
+  std::vector<std::string> argv{MTK_BINARY};
+  argv.insert(argv.end(), args.begin(), args.end());
+  const auto start = std::chrono::steady_clock::now();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    int in = ::open(input.c_str(), O_RDONLY);
+    int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(in, 0), dup2(o, 1), dup2(e, 2);
+    std::vector<char*> raw;
+    for (auto& a : argv) raw.push_back(a.data());
+    raw.push_back(nullptr);
+    execv(raw[0], raw.data());
+    _exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  wait4(pid, &status, 0, &usage);
+  Measured m;
+  m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  m.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  m.peak_mb = usage.ru_maxrss / 1024.0;
+  m.out = read_file(out);
+  m.err = read_file(err);
+  return m;
+}
+
+// Asserts the run stayed within what its input justifies, and records it.
+void expect_proportionate(const Measured& m, std::size_t input_bytes, const std::string& what) {
+  const double mb = input_bytes / 1e6;
+  const double budget = 20 * mb + 50;
+  EXPECT_LE(m.peak_mb, budget) << what << ": peak RSS " << m.peak_mb << " MB for " << input_bytes << " input bytes";
+  EXPECT_LE(m.seconds, 10 * std::max(mb, 1.0)) << what << ": " << m.seconds << " s";
+  // One line per input for the README's figure: scripts/hostile-figures.sh collects them.
+  std::printf("[ hostile ] %-44s %9zu bytes %7.1f MB peak %6.2f s  %.3f of the bound\n", what.c_str(), input_bytes, m.peak_mb, m.seconds,
+              m.peak_mb / budget);
+}
+
+void expect_clean_refusal(const Measured& m, const std::string& file, const std::string& why) {
+  EXPECT_EQ(m.status, 2) << m.err;
+  EXPECT_TRUE(contains(m.err, file)) << "names the file: " << m.err;
+  EXPECT_TRUE(contains(m.err, why)) << m.err;
+}
+
+std::string repeat(const std::string& s, std::size_t n) {
+  std::string out;
+  out.reserve(s.size() * n);
+  for (std::size_t i = 0; i < n; ++i) out += s;
+  return out;
+}
+
+void put_u32(std::string& out, std::uint32_t v) { out.append(reinterpret_cast<const char*>(&v), 4); }
+
+// A binary glTF container around `json` (and an optional BIN chunk), lengths right.
+std::string glb(std::string json, const std::string& bin = "") {
+  while (json.size() % 4) json += ' ';
+  std::string out = "glTF";
+  put_u32(out, 2);
+  put_u32(out, static_cast<std::uint32_t>(12 + 8 + json.size() + (bin.empty() ? 0 : 8 + bin.size())));
+  put_u32(out, static_cast<std::uint32_t>(json.size()));
+  put_u32(out, 0x4E4F534A);
+  out += json;
+  if (!bin.empty()) {
+    put_u32(out, static_cast<std::uint32_t>(bin.size()));
+    put_u32(out, 0x004E4942);
+    out += bin;
+  }
+  return out;
+}
+
+// A glTF with one node animated by a rotation sampler with these key times; `outputs`
+// quaternions (4 floats each) follow the times in the buffer.
+std::string animated_gltf(const std::vector<float>& times, std::size_t outputs, const std::string& interpolation = "LINEAR",
+                          const std::string& extras = "") {
+  std::string bin(reinterpret_cast<const char*>(times.data()), times.size() * 4);
+  for (std::size_t k = 0; k < outputs; ++k) {
+    const float q[4] = {0, 0, 0, 1};
+    bin.append(reinterpret_cast<const char*>(q), 16);
+  }
+  static const char* alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string b64;
+  for (std::size_t i = 0; i < bin.size(); i += 3) {
+    std::uint32_t v = static_cast<unsigned char>(bin[i]) << 16;
+    if (i + 1 < bin.size()) v |= static_cast<unsigned char>(bin[i + 1]) << 8;
+    if (i + 2 < bin.size()) v |= static_cast<unsigned char>(bin[i + 2]);
+    b64 += alphabet[(v >> 18) & 63];
+    b64 += alphabet[(v >> 12) & 63];
+    b64 += i + 1 < bin.size() ? alphabet[(v >> 6) & 63] : '=';
+    b64 += i + 2 < bin.size() ? alphabet[v & 63] : '=';
+  }
+  const std::size_t t = times.size();
+  const float lo = *std::min_element(times.begin(), times.end()), hi = *std::max_element(times.begin(), times.end());
+  return R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],)"
+         R"("nodes":[{"name":"hips","children":[1]},{"name":"spine","translation":[0,1,0],"children":[2]},{"name":"head","translation":[0,0.5,0]}],)"
+         R"("buffers":[{"byteLength":)" + std::to_string(bin.size()) + R"(,"uri":"data:application/octet-stream;base64,)" + b64 + R"("}],)"
+         R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":)" + std::to_string(t * 4) + R"(},{"buffer":0,"byteOffset":)" +
+         std::to_string(t * 4) + R"(,"byteLength":)" + std::to_string(outputs * 16) + R"(}],)"
+         R"("accessors":[{"bufferView":0,"componentType":5126,"count":)" + std::to_string(t) + R"(,"type":"SCALAR","min":[)" +
+         std::to_string(lo) + "],\"max\":[" + std::to_string(hi) + R"(]},{"bufferView":1,"componentType":5126,"count":)" +
+         std::to_string(outputs) + R"(,"type":"VEC4"}],)"
+         R"("animations":[{"channels":[{"sampler":0,"target":{"node":1,"path":"rotation"}}],"samplers":[{"input":0,"output":1,"interpolation":")" +
+         interpolation + R"("}]}])" + (extras.empty() ? "" : R"(,"extras":)" + extras) + "}";
+}
+
+// A BVH of `joints` chained joints; only the root animates, with `channels` channels.
+std::string wide_bvh(int joints, int channels, long long frames, const std::string& rows) {
+  std::string out = "HIERARCHY\nROOT j0\n{\n  OFFSET 0 0 0\n  CHANNELS " + std::to_string(channels);
+  const char* names[] = {" Yrotation", " Xposition", " Yposition", " Zposition", " Zrotation", " Xrotation"};
+  for (int c = 0; c < channels; ++c) out += names[c];
+  out += "\n";
+  for (int j = 1; j < joints; ++j) out += "  JOINT j" + std::to_string(j) + "\n  {\n    OFFSET 0 1 0\n  }\n";
+  out += "}\nMOTION\nFrames: " + std::to_string(frames) + "\nFrame Time: 0.0333333\n" + rows;
+  return out;
+}
+
+// ---- crashes ------------------------------------------------------------------------------
+
+TEST(HostileInput, GlbWhoseJsonNestsDeeplyIsRefusedBeforeAssimpSeesIt) {
+  const fs::path dir = temp_dir();
+  const std::string nested = repeat("[", 300000) + repeat("]", 300000);
+  write_file(dir / "deep.glb", glb(nested));
+  Measured m = run_measured({"info", (dir / "deep.glb").string()});
+  expect_clean_refusal(m, "deep.glb", "nest deeper than 1000 levels");
+  expect_proportionate(m, fs::file_size(dir / "deep.glb"), "glb nesting 300,000 arrays");
+  // A valid animated file with such "extras", as a .gltf and inside a .glb.
+  const std::string json = animated_gltf({0, 1}, 2, "LINEAR", repeat("[", 200000) + repeat("]", 200000));
+  write_file(dir / "extras.gltf", json);
+  write_file(dir / "extras.glb", glb(json));
+  for (const char* name : {"extras.gltf", "extras.glb"}) {
+    m = run_measured({"convert", (dir / name).string(), (dir / "out.bvh").string()});
+    expect_clean_refusal(m, name, "nest deeper than 1000 levels");
+    EXPECT_FALSE(fs::exists(dir / "out.bvh"));
+  }
+  // The same file with shallow extras reads: the guard refuses depth, not extras.
+  write_file(dir / "fine.gltf", animated_gltf({0, 1}, 2, "LINEAR", "[[1],[2]]"));
+  m = run_measured({"info", (dir / "fine.gltf").string()});
+  EXPECT_EQ(m.status, 0) << m.err;
+}
+
+TEST(HostileInput, ModelWhoseHeaderNestsDeeplyIsRefused) {
+  std::string model = read_file(fs::path(MTK_SOURCE_DIR) / "plugins/vrnn/models/cmu.vrnn");
+  constexpr std::size_t prefix = 28;
+  std::uint32_t header_size = 0;
+  std::memcpy(&header_size, model.data() + 12, 4);
+  std::string header = model.substr(prefix, header_size);
+  const std::string blobs = model.substr(prefix + header_size);
+  header = "{\"state\":" + repeat("[", 200000) + repeat("]", 200000) + "," + header.substr(1);
+  header_size = static_cast<std::uint32_t>(header.size());
+  std::string body = header + blobs;
+  const auto crc = static_cast<std::uint32_t>(crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size())));
+  std::string file = model.substr(0, 12);
+  put_u32(file, header_size);
+  file += model.substr(16, 8);
+  put_u32(file, crc);
+  file += body;
+  const fs::path dir = temp_dir();
+  write_file(dir / "deep.vrnn", file);
+  Measured m = run_measured({"synth", "vrnn", "--model", (dir / "deep.vrnn").string(), "--frames", "8", "-o", (dir / "x.bvh").string()});
+  expect_clean_refusal(m, "deep.vrnn", "nest deeper than 64 levels");
+  expect_proportionate(m, file.size(), "model header nesting 200,000 arrays");
+  EXPECT_FALSE(fs::exists(dir / "x.bvh"));
+}
+
+TEST(HostileInput, ABatchOutlivesAFileThatCrashesItsConverter) {
+  const fs::path in = temp_dir(), out = temp_dir() / "converted";
+  fs::copy_file(sample("09_06.bvh"), in / "a.bvh");
+  fs::copy_file(sample("09_06.bvh"), in / "z.bvh");
+  write_file(in / "boom.crash", "anything");
+  Measured m = run_measured({"--plugin-path", std::string(MTK_TEST_PLUGIN_DIR) + "/hostile", "convert", in.string(), out.string(), "--to", "bvh", "-j", "2"});
+  EXPECT_EQ(m.status, 2) << m.err;
+  EXPECT_TRUE(contains(m.err, "converted 2 of 3 files")) << m.err;
+  EXPECT_TRUE(contains(m.err, "boom.crash: crashed (signal 11")) << m.err;
+  EXPECT_TRUE(fs::exists(out / "a.bvh"));
+  EXPECT_TRUE(fs::exists(out / "z.bvh"));
+  EXPECT_FALSE(fs::exists(out / "boom.bvh"));
+}
+
+TEST(HostileInput, AssimpIsHandedTerminatedCopies) {
+  // Found by fuzz_glb from an empty corpus: Assimp's format detection ran strlen one byte
+  // past the buffer. Under the sanitizers this test (and the regression corpus) catches it.
+  const fs::path dir = temp_dir();
+  for (const std::string bytes : {std::string("metricm.etRicmx "), std::string("vmetric ")}) {
+    write_file(dir / "detect.glb", bytes);
+    Measured m = run_measured({"info", (dir / "detect.glb").string()});
+    EXPECT_EQ(m.status, 2) << m.err;
+    EXPECT_TRUE(contains(m.err, "detect.glb")) << m.err;
+    CollectedDiagnostics d;
+    Error e = test::error_of([&] {
+      InputSource source = InputSource::from_memory(bytes, "detect.glb");
+      test::registry().read(test::registry().importer_for(source, "assimp"), source, {}, d);
+    });
+    EXPECT_EQ(e.code(), ErrorCode::bad_input);
+  }
+}
+
+// ---- memory and time out of proportion -----------------------------------------------------
+
+TEST(HostileInput, BvhOfManyStillJointsCannotAskForGigabytes) {
+  const fs::path dir = temp_dir();
+  // Rows of garbage, as many as Frames: declares, so the file can back its count.
+  write_file(dir / "wide.bvh", wide_bvh(2000, 1, 30000, repeat("x\n", 30000)));
+  Measured m = run_measured({"info", (dir / "wide.bvh").string()});
+  expect_clean_refusal(m, "wide.bvh", "over the memory budget");
+  EXPECT_TRUE(contains(m.err, "30000 frames x 2000 joints")) << "says what the file asks for: " << m.err;
+  expect_proportionate(m, fs::file_size(dir / "wide.bvh"), "BVH 2000 still joints, Frames: 30000");
+  // Raising the budget is the user's call, and then the rows are read (and here refused).
+  m = run_measured({"info", (dir / "wide.bvh").string(), "--opt", "max-memory=4000"});
+  EXPECT_EQ(m.status, 2);
+  EXPECT_TRUE(contains(m.err, "wide.bvh:")) << m.err;
+}
+
+TEST(HostileInput, AmcOfBareFrameNumbersCannotAskForGigabytes) {
+  const fs::path dir = temp_dir();
+  std::string frames = ":FULLY-SPECIFIED\n:DEGREES\n";
+  for (int f = 1; f <= 300000; ++f) frames += std::to_string(f) + "\n";
+  write_file(dir / "01_99.amc", frames);
+  fs::copy_file(sample("01.asf"), dir / "01.asf");
+  Measured m = run_measured({"convert", (dir / "01_99.amc").string(), (dir / "out.bvh").string()});
+  expect_clean_refusal(m, "01_99.amc", "over the memory budget");
+  expect_proportionate(m, frames.size(), "AMC of 300,000 bare frame numbers");
+  // 5,000 bones and 10,000 bare frames.
+  std::string asf = ":version 1.10\n:name wide\n:units\n  mass 1.0\n  length 0.45\n  angle deg\n:root\n  order TX TY TZ RX RY RZ\n  axis XYZ\n"
+                    "  position 0 0 0\n  orientation 0 0 0\n:bonedata\n";
+  std::string hierarchy = ":hierarchy\n  begin\n    root";
+  for (int b = 0; b < 5000; ++b) {
+    asf += "  begin\n    id " + std::to_string(b + 1) + "\n    name b" + std::to_string(b) +
+           "\n    direction 0 1 0\n    length 1\n    axis 0 0 0 XYZ\n    dof rx\n    limits (-180 180)\n  end\n";
+    hierarchy += " b" + std::to_string(b);
+  }
+  asf += hierarchy + "\n  end\n";
+  write_file(dir / "wide.asf", asf);
+  frames = ":FULLY-SPECIFIED\n:DEGREES\n";
+  for (int f = 1; f <= 10000; ++f) frames += std::to_string(f) + "\n";
+  write_file(dir / "wide_01.amc", frames);
+  m = run_measured({"convert", (dir / "wide_01.amc").string(), "--skeleton", (dir / "wide.asf").string(), (dir / "wide.bvh").string()});
+  expect_clean_refusal(m, "wide_01.amc", "10000 frames x 5001 joints");
+  expect_proportionate(m, frames.size() + asf.size(), "ASF 5,000 bones + AMC 10,000 bare frames");
+  for (const auto& item : fs::directory_iterator(dir)) EXPECT_FALSE(contains(item.path().filename().string(), ".mtk-")) << "temporary left";
+}
+
+TEST(HostileInput, SparseGltfKeysCannotBecomeMillionsOfFrames) {
+  const fs::path dir = temp_dir();
+  write_file(dir / "long.gltf", animated_gltf({0, 333000}, 2));
+  Measured m = run_measured({"info", (dir / "long.gltf").string()});
+  expect_clean_refusal(m, "long.gltf", "over the memory budget");
+  EXPECT_TRUE(contains(m.err, "9990001 frames x")) << m.err;
+  expect_proportionate(m, fs::file_size(dir / "long.gltf"), "glTF with keys at 0 and 333,000 s");
+  // Fewer frames, asked for, fit.
+  m = run_measured({"info", (dir / "long.gltf").string(), "--opt", "fps=0.001"});
+  EXPECT_EQ(m.status, 0) << m.err;
+}
+
+TEST(HostileInput, ResampleRefusesRatesThatWouldExhaustMemoryOrOverflow) {
+  const fs::path dir = temp_dir();
+  Measured m = run_measured({"convert", sample("09_06.bvh").string(), "--filter", "resample:fps=100000", (dir / "x.bvh").string()});
+  EXPECT_EQ(m.status, 2) << m.err;
+  EXPECT_TRUE(contains(m.err, "needs ")) << m.err;
+  EXPECT_TRUE(contains(m.err, "over the memory budget")) << m.err;
+  expect_proportionate(m, fs::file_size(sample("09_06.bvh")), "resample:fps=100000");
+  m = run_measured({"convert", sample("09_06.bvh").string(), "--filter", "resample:fps=100000,max-memory=200", (dir / "x.bvh").string()});
+  EXPECT_EQ(m.status, 0) << "a budget raised by the user is honoured: " << m.err;
+  fs::remove(dir / "x.bvh");
+  for (const char* rate : {"10000000", "1e300", "inf", "nan", "-5", "0"}) {
+    m = run_measured({"convert", sample("09_06.bvh").string(), "--filter", std::string("resample:fps=") + rate, (dir / "x.bvh").string()});
+    EXPECT_EQ(m.status, 1) << rate << ": " << m.err;
+    EXPECT_TRUE(contains(m.err, "fps")) << m.err;
+  }
+  EXPECT_FALSE(fs::exists(dir / "x.bvh"));
+}
+
+TEST(HostileInput, DevicesAreNoInputFiles) {
+  const fs::path dir = temp_dir();
+  fs::create_symlink("/dev/zero", dir / "zero.bvh");
+  Measured m = run_measured({"info", (dir / "zero.bvh").string()});
+  EXPECT_EQ(m.status, 2) << m.err;
+  EXPECT_TRUE(contains(m.err, "zero.bvh: is a device, not a file")) << m.err;
+  EXPECT_LT(m.seconds, 5);
+  // Standard input is read with '-'.
+  m = run_measured({"info", "-", "--from", "bvh"}, sample("09_06.bvh").string());
+  EXPECT_EQ(m.status, 0) << m.err;
+  EXPECT_TRUE(contains(m.out, "frames")) << m.out;
+}
+
+// ---- careful writes -------------------------------------------------------------------------
+
+TEST(CarefulWrites, SymlinksAreWrittenThroughAndStayLinks) {
+  const fs::path dir = temp_dir();
+  write_file(dir / "real.bvh", "old");
+  ::chmod((dir / "real.bvh").c_str(), 0600);
+  fs::create_symlink("real.bvh", dir / "link.bvh");
+  Measured m = run_measured({"convert", sample("09_06.bvh").string(), (dir / "link.bvh").string()});
+  ASSERT_EQ(m.status, 0) << m.err;
+  EXPECT_TRUE(fs::is_symlink(dir / "link.bvh"));
+  EXPECT_TRUE(contains(read_file(dir / "real.bvh"), "HIERARCHY"));
+  struct stat st {};
+  ::stat((dir / "real.bvh").c_str(), &st);
+  EXPECT_EQ(st.st_mode & 0777, 0600u) << "the replaced file's permissions are kept";
+  // A dangling link creates its target.
+  fs::create_symlink("new.bvh", dir / "dangling.bvh");
+  m = run_measured({"convert", sample("09_06.bvh").string(), (dir / "dangling.bvh").string()});
+  ASSERT_EQ(m.status, 0) << m.err;
+  EXPECT_TRUE(fs::is_symlink(dir / "dangling.bvh"));
+  EXPECT_TRUE(contains(read_file(dir / "new.bvh"), "HIERARCHY"));
+}
+
+TEST(CarefulWrites, StandardOutputFifosAndDevicesAreWrittenDirectly) {
+  const fs::path dir = temp_dir();
+  Measured m = run_measured({"convert", sample("09_06.bvh").string(), "--to", "bvh", "-"});
+  ASSERT_EQ(m.status, 0) << m.err;
+  EXPECT_EQ(m.out.rfind("HIERARCHY", 0), 0u);
+  m = run_measured({"convert", sample("09_06.bvh").string(), "--to", "bvh", "/dev/stdout"});
+  ASSERT_EQ(m.status, 0) << m.err;
+  EXPECT_EQ(m.out.rfind("HIERARCHY", 0), 0u);
+  EXPECT_TRUE(fs::is_symlink("/dev/stdout")) << "/dev/stdout must stay what it was";
+  // A FIFO: its reader gets the file, and it stays a FIFO.
+  ASSERT_EQ(::mkfifo((dir / "pipe.bvh").c_str(), 0600), 0);
+  std::string received;
+  std::thread reader([&] { received = read_file(dir / "pipe.bvh"); });
+  m = run_measured({"convert", sample("09_06.bvh").string(), (dir / "pipe.bvh").string()});
+  reader.join();
+  EXPECT_EQ(m.status, 0) << m.err;
+  EXPECT_EQ(received.rfind("HIERARCHY", 0), 0u);
+  struct stat st {};
+  ::lstat((dir / "pipe.bvh").c_str(), &st);
+  EXPECT_TRUE(S_ISFIFO(st.st_mode));
+  // A full device says why.
+  m = run_measured({"convert", sample("09_06.bvh").string(), "--to", "bvh", "/dev/full"});
+  EXPECT_EQ(m.status, 2);
+  EXPECT_TRUE(contains(m.err, "/dev/full: cannot write: No space left on device")) << m.err;
+  // Standard output holds one file: CSV's hierarchy table cannot go there.
+  m = run_measured({"convert", sample("09_06.bvh").string(), "--to", "csv", "-"});
+  EXPECT_EQ(m.status, 1) << m.err;
+  EXPECT_TRUE(contains(m.err, "standard output holds only one")) << m.err;
+  EXPECT_TRUE(m.out.empty()) << "nothing partial on standard output";
+  m = run_measured({"convert", sample("09_06.bvh").string(), "--to", "csv", "--opt", "hierarchy=false", "-"});
+  EXPECT_EQ(m.status, 0) << m.err;
+  EXPECT_EQ(m.out.rfind("time,", 0), 0u);
+}
+
+TEST(CarefulWrites, APlantedLinkAtEveryPossibleTemporaryNameIsNeverFollowed) {
+  // Temporary names are random and created with O_EXCL: a link planted beside the target
+  // under the old predictable name is left alone, and so is what it points at.
+  const fs::path dir = temp_dir();
+  write_file(dir / "victim.txt", "precious");
+  for (int pid = 0; pid < 3; ++pid) fs::create_symlink(dir / "victim.txt", dir / (".o.bvh.mtk-" + std::to_string(pid) + "-0.tmp"));
+  Measured m = run_measured({"convert", sample("09_06.bvh").string(), (dir / "o.bvh").string()});
+  ASSERT_EQ(m.status, 0) << m.err;
+  EXPECT_EQ(read_file(dir / "victim.txt"), "precious");
+  int temporaries = 0;
+  for (const auto& item : fs::directory_iterator(dir)) temporaries += contains(item.path().filename().string(), ".mtk-") && !fs::is_symlink(item.path());
+  EXPECT_EQ(temporaries, 0);
+}
+
+TEST(CarefulWrites, AnInterruptedWriteLeavesNoTemporary) {
+  const fs::path dir = temp_dir();
+  const std::string plugins = std::string(MTK_TEST_PLUGIN_DIR) + "/hostile";
+  for (int signal : {SIGTERM, SIGINT}) {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      int null = ::open("/dev/null", O_RDWR);
+      dup2(null, 1), dup2(null, 2);
+      execl(MTK_BINARY, MTK_BINARY, "--plugin-path", plugins.c_str(), "convert", sample("09_06.bvh").c_str(), (dir / "out.stall").c_str(), nullptr);
+      _exit(127);
+    }
+    // Wait for the temporary to appear, then interrupt.
+    bool appeared = false;
+    for (int i = 0; i < 200 && !appeared; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      for (const auto& item : fs::directory_iterator(dir)) appeared = appeared || contains(item.path().filename().string(), ".mtk-");
+    }
+    EXPECT_TRUE(appeared);
+    kill(pid, signal);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == signal) << "ends as the signal would";
+    EXPECT_TRUE(fs::is_empty(dir)) << "temporary removed on signal " << signal;
+  }
+}
+
+TEST(CarefulWrites, MultiFileOutputsChangeNothingWhenOneTargetIsBad) {
+  const fs::path dir = temp_dir();
+  write_file(dir / "w.csv", "old main");
+  fs::create_directory(dir / "w_hierarchy.csv");
+  Measured m = run_measured({"convert", sample("09_06.bvh").string(), (dir / "w.csv").string()});
+  EXPECT_EQ(m.status, 1) << m.err;
+  EXPECT_TRUE(contains(m.err, "w_hierarchy.csv: output is a directory")) << m.err;
+  EXPECT_EQ(read_file(dir / "w.csv"), "old main");
+  m = run_measured({"convert", sample("09_06.bvh").string(), dir.string() + "/w_hierarchy.csv"});
+  EXPECT_EQ(m.status, 1) << m.err;
+  // A rename that fails half way puts back what was replaced.
+  fs::create_directory(dir / "side");
+  write_file(dir / "main.txt", "old");
+  {
+    FileOutputSink sink(dir / "main.txt");
+    sink.stream() << "new";
+    sink.sibling(dir / "side" / "b.txt") << "side";
+    sink.finish();
+    fs::remove_all(dir / "side");  // the sibling's temporary goes with it
+    Error e = test::error_of([&] { sink.commit(); });
+    EXPECT_EQ(e.code(), ErrorCode::io);
+  }
+  EXPECT_EQ(read_file(dir / "main.txt"), "old");
+  for (const auto& item : fs::directory_iterator(dir)) EXPECT_FALSE(contains(item.path().filename().string(), ".mtk-")) << item.path();
+}
+
+TEST(CarefulWrites, BatchInputsSharingAStemAreReportedNotOverwritten) {
+  const fs::path in = temp_dir(), out = temp_dir() / "converted";
+  fs::copy_file(sample("09_06.bvh"), in / "09_06.bvh");
+  ASSERT_EQ(run_measured({"convert", sample("09_06.bvh").string(), (in / "09_06.exr").string()}).status, 0);
+  fs::copy_file(sample("07_01.amc"), in / "07_01.amc");
+  fs::copy_file(sample("07.asf"), in / "07.asf");
+  Measured m = run_measured({"convert", in.string(), out.string(), "--to", "bvh"});
+  EXPECT_EQ(m.status, 2) << m.err;
+  EXPECT_TRUE(contains(m.err, "converted 1 of 3 files")) << m.err;
+  EXPECT_TRUE(contains(m.err, "09_06.exr: would write")) << m.err;
+  EXPECT_TRUE(contains(m.err, "09_06.bvh: would write")) << m.err;
+  EXPECT_TRUE(fs::exists(out / "07_01.bvh"));
+  EXPECT_FALSE(fs::exists(out / "09_06.bvh"));
+  // A batch whose only file fails leaves no empty folders behind.
+  const fs::path bad = temp_dir();
+  fs::create_directories(bad / "deep" / "er");
+  write_file(bad / "deep" / "er" / "bad.bvh", "HIERARCHY\n");
+  m = run_measured({"convert", bad.string(), (bad.parent_path() / "fresh_out").string(), "--to", "bvh"});
+  EXPECT_EQ(m.status, 2);
+  EXPECT_FALSE(fs::exists(bad.parent_path() / "fresh_out")) << "no empty output folders";
+}
+
+TEST(CarefulWrites, ExportersRefuseWhatTheirFormatCannotHold) {
+  const fs::path dir = temp_dir();
+  std::string bvh = read_file(sample("09_06.bvh"));
+  const std::size_t end_site = bvh.find("End Site");
+  const std::size_t offset = bvh.find("OFFSET", end_site);
+  bvh.replace(offset, bvh.find('\n', offset) - offset, "OFFSET 1e308 0 0");
+  write_file(dir / "huge.bvh", bvh);
+  for (const char* name : {"x.glb", "x.gltf", "x.exr", "x.csv", "x.bvh"}) {
+    Measured m = run_measured({"convert", (dir / "huge.bvh").string(), (dir / name).string()});
+    EXPECT_EQ(m.status, 2) << name << ": " << m.err;
+    EXPECT_TRUE(contains(m.err, "end site is beyond 1e30")) << m.err;
+    EXPECT_FALSE(fs::exists(dir / name));
+  }
+}
+
+TEST(CarefulWrites, ThousandsOfGeneratedClipsDoNotExhaustFileDescriptors) {
+  const fs::path dir = temp_dir();
+  auto r = test::run_command("ulimit -n 48 && " + test::quote(MTK_BINARY) + " synth vrnn --count 200 --frames 4 -o " + test::quote((dir / "g.bvh").string()));
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "g_199.bvh"));
+}
+
+// ---- smaller ----------------------------------------------------------------------------------
+
+TEST(HostileInput, ExitStatusesFollowTheReadme) {
+  const fs::path dir = temp_dir();
+  fs::copy_file(sample("07_01.amc"), dir / "07_01.amc");
+  EXPECT_EQ(run_measured({"info", (dir / "07_01.amc").string()}).status, 2) << "missing ASF";
+  write_file(dir / "mystery.dat", "no format at all");
+  EXPECT_EQ(run_measured({"info", (dir / "mystery.dat").string()}).status, 2) << "unrecognised format";
+  Measured m = run_measured({"convert", sample("09_06.bvh").string(), dir.string()});
+  EXPECT_EQ(m.status, 1) << "output is a directory: " << m.err;
+  EXPECT_TRUE(contains(m.err, "output is a directory")) << m.err;
+  m = run_measured({"synth", "vrnn", "--seed", "-3", "-o", (dir / "s.bvh").string()});
+  EXPECT_EQ(m.status, 1) << "negative seeds are refused: " << m.err;
+}
+
+TEST(HostileInput, ControlCharactersInNamesAndContentsAreEscaped) {
+  const fs::path dir = temp_dir();
+  const std::string name = "evil\x1b[31mred.bvh";
+  write_file(dir / name, "HIERARCHY\nROOT \x1b]0;owned\x07\n");
+  Measured m = run_measured({"info", (dir / name).string()});
+  EXPECT_EQ(m.status, 2);
+  EXPECT_FALSE(contains(m.err, "\x1b")) << "no raw escape reaches the terminal";
+  EXPECT_TRUE(contains(m.err, "evil\\x1b[31mred.bvh")) << m.err;
+}
+
+TEST(HostileInput, ByteOrderMarksAreAccepted) {
+  const fs::path dir = temp_dir();
+  const std::string bom = "\xEF\xBB\xBF";
+  write_file(dir / "bom.bvh", bom + read_file(sample("09_06.bvh")));
+  write_file(dir / "07.asf", bom + read_file(sample("07.asf")));
+  write_file(dir / "07_01.amc", bom + read_file(sample("07_01.amc")));
+  EXPECT_EQ(test::import_path(dir / "bom.bvh").motion.frame_count(), test::import_path(sample("09_06.bvh")).motion.frame_count());
+  EXPECT_EQ(test::import_path(dir / "07_01.amc").motion.frame_count(), test::import_path(sample("07_01.amc")).motion.frame_count());
+  Measured m = run_measured({"info", "-"}, (dir / "bom.bvh").string());
+  EXPECT_EQ(m.status, 0) << "recognised by content, mark and all: " << m.err;
+}
+
+TEST(CarefulWrites, AFullDiskSaysSoAndKeepsTheOldFile) {
+  const fs::path dir = temp_dir() / "small";
+  fs::create_directory(dir);
+  if (::geteuid() != 0 || std::system(("mount -t tmpfs -o size=128k tmpfs " + test::quote(dir.string()) + " 2>/dev/null").c_str()) != 0)
+    GTEST_SKIP() << "needs root to mount a small tmpfs";
+  write_file(dir / "walk.bvh", "old");
+  for (const char* name : {"walk.bvh", "walk.csv"}) {
+    Measured m = run_measured({"convert", sample("01_01.amc").string(), (dir / name).string()});
+    EXPECT_EQ(m.status, 2) << m.err;
+    EXPECT_TRUE(contains(m.err, std::string(name) + ": cannot write: No space left on device")) << m.err;
+  }
+  EXPECT_EQ(read_file(dir / "walk.bvh"), "old");
+  EXPECT_FALSE(fs::exists(dir / "walk.csv"));
+  int left = 0;
+  for (const auto& item : fs::directory_iterator(dir)) left += item.path().filename() != "walk.bvh";
+  EXPECT_EQ(left, 0) << "no temporaries left";
+  std::system(("umount " + test::quote(dir.string())).c_str());
+}
+
+TEST(CarefulWrites, OutputNamesNearTheNameLimitWork) {
+  const fs::path dir = temp_dir();
+  const std::string name = std::string(250, 'n') + ".bvh";  // 254 bytes
+  Measured m = run_measured({"convert", sample("09_06.bvh").string(), (dir / name).string()});
+  EXPECT_EQ(m.status, 0) << m.err;
+  EXPECT_TRUE(fs::exists(dir / name));
+}
+
+TEST(HostileInput, SmallerParserHoles) {
+  // A second :root.
+  std::string asf = read_file(sample("07.asf"));
+  const std::size_t root = asf.find(":root");
+  const std::size_t bonedata = asf.find(":bonedata");
+  std::string twice = asf.substr(0, bonedata) + asf.substr(root, bonedata - root) + asf.substr(bonedata);
+  Error e = test::error_of([&] { test::import_text(twice, "07.asf"); });
+  EXPECT_NE(e.message().find("second :root section"), std::string::npos) << e.what();
+  // Frame numbers near the integer limit.
+  const fs::path dir = temp_dir();
+  fs::copy_file(sample("07.asf"), dir / "07.asf");
+  std::string amc = read_file(sample("07_01.amc"));
+  const std::size_t first = amc.find("\n1\n");
+  write_file(dir / "07_02.amc", amc.substr(0, first) + "\n9223372036854775807\n" + amc.substr(first + 3));
+  e = test::error_of([&] { test::import_path(dir / "07_02.amc"); });
+  EXPECT_EQ(e.code(), ErrorCode::bad_input);
+  EXPECT_NE(e.message().find("out of range"), std::string::npos) << e.what();
+  // A CUBICSPLINE sampler needs three outputs per key; a wrong count is refused, not
+  // read as something else.
+  write_file(dir / "spline.gltf", animated_gltf({0, 1, 2}, 3, "CUBICSPLINE"));
+  e = test::error_of([&] { test::import_path(dir / "spline.gltf"); });
+  EXPECT_EQ(e.code(), ErrorCode::bad_input);
+  EXPECT_NE(e.message().find("CUBICSPLINE"), std::string::npos) << e.what();
+  write_file(dir / "spline_ok.gltf", animated_gltf({0, 1, 2}, 9, "CUBICSPLINE"));
+  EXPECT_GT(test::import_path(dir / "spline_ok.gltf").motion.frame_count(), 1);
+}
+
+}  // namespace
+}  // namespace mtk
