@@ -56,6 +56,18 @@ std::string vec(const Vec3& v, int precision) {
   return s.str();
 }
 
+const std::string* property(const Metadata& md, const std::string& key) {
+  for (const auto& [k, v] : md.properties)
+    if (k == key) return &v;
+  return nullptr;
+}
+
+// " (Frame Time 0.008333 in the file)": the header's own words beside the rate read.
+std::string stated_rate(const Metadata& md) {
+  const std::string* t = property(md, "frame time");
+  return t ? " (the file states Frame Time " + *t + "; override with --opt fps=N)" : "";
+}
+
 }  // namespace
 
 Command add_info(CLI::App& parent, Context& context) {
@@ -95,7 +107,9 @@ Command add_info(CLI::App& parent, Context& context) {
                   << ",\"duration\":" << m.duration() << ",\"channels_per_frame\":" << sk.channel_count() << ",\"unit\":\""
                   << json_escape(md.unit_name) << "\",\"metres_per_unit\":" << md.metres_per_unit
                   << ",\"unit_guessed\":" << (md.unit_guessed ? "true" : "false") << ",\"up\":\"" << to_string(md.up)
-                  << "\",\"rest_height\":" << rest_height(sk, md.up) << ",\"layout\":[";
+                  << "\",\"rest_height\":" << rest_height(sk, md.up);
+              if (const std::string* t = property(md, "frame time")) out << ",\"stated_frame_time\":\"" << json_escape(*t) << "\"";
+              out << ",\"layout\":[";
               for (std::size_t g = 0; g < groups.size(); ++g)
                 out << (g ? "," : "") << "{\"channels\":\"" << groups[g].first << "\",\"joints\":" << groups[g].second.size() << "}";
               out << "]";
@@ -108,10 +122,10 @@ Command add_info(CLI::App& parent, Context& context) {
                   << "format:      " << importer.info().name << (md.name.empty() ? "" : " (" + md.name + ")") << "\n"
                   << "joints:      " << sk.size() << " (" << animated << " animated, " << end_sites << " end sites)\n"
                   << "frames:      " << m.frame_count() << "\n"
-                  << "frame rate:  " << m.frame_rate << " fps\n"
+                  << "frame rate:  " << m.frame_rate << " fps" << stated_rate(md) << "\n"
                   << std::fixed << std::setprecision(3) << "duration:    " << m.duration() << " s\n"
                   << std::defaultfloat << std::setprecision(6) << "units:       " << md.unit_name << " (" << md.metres_per_unit
-                  << " m per unit" << (md.unit_guessed ? ", guessed from the skeleton's height; set with --opt unit=..." : "")
+                  << " m per unit" << (md.unit_guessed ? ", guessed from the standing height; set with --opt unit=..." : "")
                   << ")\n"
                   << "up axis:     " << to_string(md.up) << "\n"
                   << "rest height: " << rest_height(sk, md.up) << " units\n"

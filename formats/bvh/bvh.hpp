@@ -13,6 +13,7 @@ struct ReadSettings {
   std::string up = "y";
   int threads = 1;  // motion rows of large files are parsed on this many threads
   double max_memory_mb = 0;  // what the motion may take; 0: motion_budget_bytes' default
+  double fps = 0;            // frame rate instead of the header's (0: the header's)
 };
 
 Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& diagnostics);

@@ -22,6 +22,7 @@ class BvhImporter final : public Importer {
                  "unit, or auto (guessed from the skeleton's height)"},
                 {"up", OptionType::choice, "y", "up axis of the file", {"y", "z"}},
                 {"threads", OptionType::integer, "0", "threads for the motion rows of large files (0: all cores)"},
+                {"fps", OptionType::string, "auto", "frame rate; auto: what the file's Frame Time states (a number overrides a wrong header)"},
                 max_memory_option(),
             }}) {}
 
@@ -36,6 +37,12 @@ class BvhImporter final : public Importer {
     settings.unit = context.options.get("unit");
     settings.up = context.options.get("up");
     settings.max_memory_mb = context.options.get_number("max-memory");
+    if (const std::string& fps = context.options.get("fps"); fps != "auto") {
+      Options probe;
+      probe.set("fps", fps);
+      settings.fps = probe.get_number("fps");
+      if (!(settings.fps > 0) || settings.fps > 10000) throw Error(ErrorCode::usage, "fps must be auto or a rate in (0, 10000], got '" + fps + "'");
+    }
     long long threads = context.options.get_int("threads");
     if (threads < 0) throw Error(ErrorCode::usage, "threads must not be negative");
     settings.threads = threads > 0 ? static_cast<int>(std::min(threads, 64LL)) : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

@@ -316,7 +316,8 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   const char* time_at = (in.skip_blank(), in.position());
   double frame_time = in.number_in_line("frame time");
   if (!(frame_time > 0)) in.fail_at(time_at, "frame time must be positive, found " + std::to_string(frame_time));
-  const int frame_time_decimals = decimals_written(std::string_view(time_at, static_cast<std::size_t>(in.position() - time_at)));
+  const auto frame_time_text_size = static_cast<std::size_t>(in.position() - time_at);
+  const int frame_time_decimals = decimals_written(std::string_view(time_at, frame_time_text_size));
   in.expect_line_end("the frame time");
 
   // Which translation tracks and rotation slots the channels feed.
@@ -351,11 +352,15 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
                       motion_budget_bytes(settings.max_memory_mb, source.bytes().size()), source.name(), "--opt max-memory=MB");
   const int frame_count = static_cast<int>(declared);
 
-  clip.motion = Motion(frame_count, skeleton.size(), frame_rate_from_frame_time(frame_time, frame_time_decimals), translated);
+  const double stated_rate = frame_rate_from_frame_time(frame_time, frame_time_decimals);
+  clip.motion = Motion(frame_count, skeleton.size(), settings.fps > 0 ? settings.fps : stated_rate, translated);
   MotionRows rows{source, skeleton, slots, rotation_count, clip.motion, frames_line};
   rows.parse(in, diagnostics, settings.threads);
 
   clip.metadata.name = std::filesystem::path(source.name()).stem().string();
+  // What the header says, for `mtk info`: a wrong header (CMU's salsa takes say 120 fps,
+  // CMU's index 60) is then visible, and --opt fps=N overrides it.
+  clip.metadata.properties.emplace_back("frame time", std::string(time_at, frame_time_text_size));
   clip.metadata.up = settings.up == "z" ? UpAxis::z : UpAxis::y;
   if (settings.unit == "auto") {
     LengthUnit unit = guess_length_unit(standing_height(clip));

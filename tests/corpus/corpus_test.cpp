@@ -120,3 +120,38 @@ TEST(Corpus, EveryClipRoundTripsThroughExr) {
 
 }  // namespace
 }  // namespace mtk
+
+namespace mtk {
+namespace {
+
+TEST(Corpus, BvhUnitsAreGuessedFromTheStandingHeightNotALyingRestPose) {
+  SKIP_WITHOUT_CORPUS();
+  // Bandai Namco's rest poses lie along +X; their frames stand. Guessed from the rest pose
+  // alone they were inches: a 3.46 m figure.
+  int checked = 0;
+  for (const auto& file : corpus({"bvh"})) {
+    if (file.string().find("bandai-namco") == std::string::npos) continue;
+    SCOPED_TRACE(file.string());
+    const Clip clip = test::import_path(file);
+    EXPECT_EQ(clip.metadata.unit_name, "cm");
+    const double metres = standing_height(clip) * clip.metadata.metres_per_unit;
+    EXPECT_GT(metres, 1.2);
+    EXPECT_LT(metres, 2.1);
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);
+}
+
+TEST(Corpus, SalsaHeadersStateTheirRateAndAnOverrideCorrectsIt) {
+  SKIP_WITHOUT_CORPUS();
+  const auto file = *test::shared_data() / "cmu-bvh/beemsoft-salsa/60/60_04_scaled.bvh";
+  if (!fs::exists(file)) GTEST_SKIP() << file;
+  auto r = test::run_mtk({"info", file.string()});
+  EXPECT_TRUE(r.out.find("frame rate:  120 fps (the file states Frame Time 0.008333") != std::string::npos) << r.out;
+  const Clip at60 = test::import_path(file, {{"fps", "60"}});
+  EXPECT_EQ(at60.motion.frame_rate, 60);
+  EXPECT_EQ(at60.motion.frame_count(), test::import_path(file).motion.frame_count());
+}
+
+}  // namespace
+}  // namespace mtk

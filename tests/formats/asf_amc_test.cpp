@@ -264,3 +264,32 @@ TEST(AsfAmcBadInput, CycleDetachedFromTheRootIsACycle) {
 
 }  // namespace
 }  // namespace mtk
+
+namespace mtk {
+namespace {
+
+TEST(AsfAmc, UnitNamesOfRealExportersAreAccepted) {
+  for (const auto& [unit, metres] : {std::pair{"m", 1.0}, {"cm", 0.01}, {"mm", 0.001}, {"in", 0.0254}}) {
+    SCOPED_TRACE(unit);
+    const std::string asf = replace(replace(asf_text, "length 1.0", std::string("length ") + unit), "mass 1.0", "mass kg");
+    const Clip clip = test::import_path(write_pair(asf, amc_text));
+    EXPECT_EQ(clip.metadata.metres_per_unit, metres);
+    EXPECT_EQ(clip.metadata.unit_name, unit);
+  }
+  // A number keeps Acclaim's meaning: (1/N) inch.
+  EXPECT_EQ(test::import_path(write_pair(asf_text, amc_text)).metadata.metres_per_unit, 0.0254);
+  EXPECT_NE(what(replace(asf_text, "length 1.0", "length furlong"), amc_text).find("expected length unit (a number, or m, cm, mm, in)"),
+            std::string::npos);
+}
+
+TEST(AsfAmc, DirectionsThatAreNotUnitLengthAreNormalisedWithAWarning) {
+  const Clip unit = test::import_path(write_pair(asf_text, amc_text));
+  std::vector<std::string> warnings;
+  const Clip scaled = test::import_path(write_pair(replace(asf_text, "direction 1 0 0", "direction 5 0 0"), amc_text), {}, &warnings);
+  EXPECT_TRUE(scaled.skeleton[2].offset.isApprox(unit.skeleton[2].offset)) << "length stays the bone's length";
+  ASSERT_FALSE(warnings.empty());
+  EXPECT_NE(warnings.front().find("direction of bone 'upper' has length 5"), std::string::npos) << warnings.front();
+}
+
+}  // namespace
+}  // namespace mtk

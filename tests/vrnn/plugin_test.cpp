@@ -383,3 +383,20 @@ TEST(VrnnTraining, GradientIsBitIdenticalOnOneOrTwoThreads) {
 }
 }  // namespace
 }  // namespace mtk::vrnn
+
+namespace mtk::vrnn {
+namespace {
+
+TEST(VrnnData, RateOverridesMatchWholePathComponentsLongestFirst) {
+  const auto rates = parse_rate_overrides("data/cmu-bvh=120;data/cmu-bvh/beemsoft-salsa=60;data/x.bvh=30");
+  EXPECT_EQ(rate_override(rates, "data/cmu-bvh/beemsoft-salsa/60/60_04.bvh"), 60);
+  EXPECT_EQ(rate_override(rates, "data/cmu-bvh/cgspeed-daz/02/02_01.bvh"), 120);
+  EXPECT_EQ(rate_override(rates, "data/cmu-bvh2/a.bvh"), 0) << "a prefix must end at a folder boundary";
+  EXPECT_EQ(rate_override(rates, "data/x.bvh"), 30);
+  EXPECT_EQ(rate_override(parse_rate_overrides("60"), "anything/at/all.bvh"), 60);
+  for (const char* bad : {"fast", "a=0", "a=-1", "a=1e9", "a=b"})
+    EXPECT_EQ(test::error_of([&] { parse_rate_overrides(bad); }).code(), ErrorCode::usage) << bad;
+}
+
+}  // namespace
+}  // namespace mtk::vrnn

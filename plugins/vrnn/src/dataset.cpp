@@ -5,6 +5,7 @@
 #include <mtk/plugin/registry.hpp>
 
 #include <algorithm>
+#include <charconv>
 #include <numeric>
 #include <ostream>
 
@@ -52,6 +53,45 @@ std::vector<Dataset::Window> clip_windows(int clip, int frames, int window, int 
   return out;
 }
 
+std::vector<RateOverride> parse_rate_overrides(const std::string& text) {
+  std::vector<RateOverride> out;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find(';', start);
+    if (end == std::string::npos) end = text.size();
+    const std::string item = text.substr(start, end - start);
+    start = end + 1;
+    if (item.empty()) continue;
+    const std::size_t eq = item.rfind('=');
+    RateOverride o;
+    o.path = eq == std::string::npos ? std::string() : item.substr(0, eq);
+    const std::string number = eq == std::string::npos ? item : item.substr(eq + 1);
+    auto [p, ec] = std::from_chars(number.data(), number.data() + number.size(), o.fps);
+    if (ec != std::errc() || p != number.data() + number.size() || !(o.fps > 0) || o.fps > 10000)
+      throw Error(ErrorCode::usage, "rates: expected FPS or PATH=FPS with FPS in (0, 10000], got '" + item + "'");
+    if (!o.path.empty()) o.path = fs::path(o.path).lexically_normal().string();
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
+double rate_override(const std::vector<RateOverride>& overrides, const fs::path& file) {
+  const std::string path = file.lexically_normal().string();
+  double fps = 0;
+  std::size_t best = 0;
+  for (const RateOverride& o : overrides) {
+    // A whole path component must match: "salsa" is not a prefix of "salsa2/x.bvh".
+    std::string prefix = o.path;
+    while (prefix.size() > 1 && prefix.back() == '/') prefix.pop_back();
+    const bool matches = prefix.empty() || path == prefix || (path.rfind(prefix, 0) == 0 && path.size() > prefix.size() && path[prefix.size()] == '/');
+    if (matches && (fps == 0 || prefix.size() >= best)) {
+      fps = o.fps;
+      best = prefix.size();
+    }
+  }
+  return fps;
+}
+
 Dataset load_dataset(const Registry& registry, const std::vector<fs::path>& inputs, const DataOptions& options, Diagnostics& diagnostics,
                      std::ostream* progress) {
   if (inputs.empty()) throw Error(ErrorCode::usage, "no training data: pass --data DIR (repeatable)");
@@ -77,6 +117,7 @@ Dataset load_dataset(const Registry& registry, const std::vector<fs::path>& inpu
       skip(e.what());
       continue;
     }
+    if (const double fps = rate_override(options.rates, file); fps > 0) clip.motion.frame_rate = fps;  // the frames stay, their timing changes
     RigMotion rig;
     try {
       rig = to_rig(registry, std::move(clip), options.map, diagnostics);

@@ -16,8 +16,19 @@ class Registry;
 
 namespace mtk::vrnn {
 
+// Frame rates to use instead of what files state, by path prefix ("" matches every file).
+struct RateOverride {
+  std::string path;
+  double fps = 0;
+};
+// "60" or "dir/a=60;dir/b/x.bvh=30"; throws Error(usage) for anything else.
+std::vector<RateOverride> parse_rate_overrides(const std::string& text);
+// The override for `file` (the longest matching path), or 0.
+double rate_override(const std::vector<RateOverride>& overrides, const std::filesystem::path& file);
+
 struct DataOptions {
   std::string map = "auto";
+  std::vector<RateOverride> rates;
   int window = 128;
   int hop = 64;
   std::uint64_t split_seed = 1;

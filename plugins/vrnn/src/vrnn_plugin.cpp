@@ -26,6 +26,10 @@ using Clock = std::chrono::steady_clock;
 const OptionSpec model_option{"model", OptionType::path, "", "model file (default: the bundled model)"};
 const OptionSpec map_option{"map", OptionType::string, "auto", "joint map: a retarget preset (cmu-asf, hdm05, cmu-mb, cmu-daz, cmu-max, cmu-asf-hip, mixamo) or a map file"};
 const OptionSpec threads_option{"threads", OptionType::integer, "1", "threads"};
+const OptionSpec rates_option{"rates", OptionType::string, "",
+                              "frame rate overrides for sets whose headers state a wrong one: FPS for every file, or PATH=FPS[;PATH=FPS...] "
+                              "for the files under PATH (a file or folder; the longest match wins), e.g. "
+                              "../shared/data/cmu-bvh/beemsoft-salsa=60"};
 // 8 Hz brings the bundled model's jerk to that of real motion (see its model card).
 const OptionSpec smooth_option{"smooth", OptionType::number, "8",
                                "zero-phase low-pass of generated positions, cutoff in Hz (0: off): the jitter remedy, see the model card"};
@@ -113,7 +117,7 @@ class VrnnSynthesizer : public Synthesizer {
   std::vector<TaskInfo> tasks() const override {
     return {
         {"train", "train a model: mtk train vrnn --data DIR [--data DIR...] -o MODEL",
-         {map_option,
+         {map_option, rates_option,
           {"epochs", OptionType::integer, "2000", "epochs (the paper: 2000)"},
           {"batch", OptionType::integer, "1600", "windows per batch (the paper: 1600; capped at the training set)"},
           {"lr", OptionType::number, "0.001", "Adam learning rate"},
@@ -135,7 +139,7 @@ class VrnnSynthesizer : public Synthesizer {
           {"window", OptionType::integer, "128", "window length, frames"},
           {"hop", OptionType::integer, "64", "hop between windows, frames"}}},
         {"eval", "evaluate a model on data: test-split losses and generated-vs-real motion statistics",
-         {model_option, map_option, threads_option, smooth_option,
+         {model_option, map_option, rates_option, threads_option, smooth_option,
           {"samples", OptionType::integer, "0", "generated windows (0: as many as test windows)"},
           {"seed", OptionType::integer, "1", "seed of the generated windows, 0 or more", {}, 0},
           {"json", OptionType::boolean, "false", "one JSON line instead of a table"}}},
@@ -165,6 +169,7 @@ class VrnnSynthesizer : public Synthesizer {
     if (r.output.empty()) throw Error(ErrorCode::usage, "name the model file to write: -o MODEL");
     DataOptions data_options;
     data_options.map = o.get("map");
+    data_options.rates = parse_rate_overrides(o.has("rates") ? o.get("rates") : std::string());
     data_options.window = positive(o, "window", 100000);
     data_options.hop = positive(o, "hop", 100000);
     TrainingOptions t;
@@ -222,6 +227,7 @@ class VrnnSynthesizer : public Synthesizer {
     const Model model = model_from(r.options);
     DataOptions data_options;
     data_options.map = r.options.get("map");
+    data_options.rates = parse_rate_overrides(r.options.has("rates") ? r.options.get("rates") : std::string());
     if (model.record.contains("window")) data_options.window = model.record["window"].get<int>();
     if (model.record.contains("hop")) data_options.hop = model.record["hop"].get<int>();
     Dataset data = load_dataset(r.registry, r.inputs, data_options, r.diagnostics, isatty(STDERR_FILENO) ? &r.progress : nullptr);
