@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <cerrno>
 #include <chrono>
 #include <climits>
@@ -288,10 +289,29 @@ fs::path follow_links(const fs::path& path) {
   throw_io("cannot follow link", path.string(), ELOOP);
 }
 
-// Paths that name a stream of this process or a device: written straight through.
+// Paths that name a stream of this process (/dev/stdout, /dev/fd/N, /proc/self/fd/N):
+// written straight through even when they lead to a regular file, which belongs to
+// whoever opened the stream (a shell's "> out.bvh", perhaps with >>).
 bool names_process_stream(const fs::path& path) {
   const std::string text = path.lexically_normal().string();
-  return text.rfind("/dev/", 0) == 0 || text.rfind("/proc/", 0) == 0;
+  if (text == "/dev/stdout" || text == "/dev/stderr" || text.rfind("/dev/fd/", 0) == 0) return true;
+  return text.rfind("/proc/", 0) == 0 && text.find("/fd/") != std::string::npos;
+}
+
+// The descriptor a process-stream path stands for ("-" and /dev/stdout: 1), or -1.
+int process_stream_descriptor(const fs::path& path) {
+  if (is_standard_stream(path)) return STDOUT_FILENO;
+  const std::string text = path.lexically_normal().string();
+  if (text == "/dev/stdout") return STDOUT_FILENO;
+  if (text == "/dev/stderr") return STDERR_FILENO;
+  for (const char* prefix : {"/dev/fd/", "/proc/self/fd/"}) {
+    if (text.rfind(prefix, 0) != 0) continue;
+    int fd = -1;
+    const char* digits = text.c_str() + std::strlen(prefix);
+    auto [end, ec] = std::from_chars(digits, text.c_str() + text.size(), fd);
+    if (ec == std::errc() && *end == '\0' && fcntl(fd, F_GETFD) >= 0) return fd;
+  }
+  return -1;
 }
 
 std::string random_suffix() {
@@ -434,9 +454,10 @@ void FileOutputSink::commit() {
   finish();
   // Every target is checked, and every device opened, before the first rename.
   std::vector<int> held_fds(pending_.size(), -1);
+  std::vector<bool> opened(pending_.size(), false);
   auto close_held = [&] {
-    for (int& fd : held_fds)
-      if (fd > 1) ::close(fd), fd = -1;
+    for (std::size_t i = 0; i < held_fds.size(); ++i)
+      if (opened[i] && held_fds[i] >= 0) ::close(held_fds[i]), held_fds[i] = -1;
   };
   for (std::size_t i = 0; i < pending_.size(); ++i) {
     Pending& p = *pending_[i];
@@ -446,10 +467,11 @@ void FileOutputSink::commit() {
         close_held();
         throw Error(ErrorCode::usage, "output is a directory, not a file", SourceLocation{p.target.string()});
       }
-    } else if (is_standard_stream(p.target)) {
-      held_fds[i] = STDOUT_FILENO;
+    } else if (const int fd = process_stream_descriptor(p.target); fd >= 0) {
+      held_fds[i] = fd;  // the stream as the caller opened it (a shell's >> appends)
     } else {
       held_fds[i] = ::open(p.target.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
+      opened[i] = held_fds[i] >= 0;
       if (held_fds[i] < 0) {
         const int err = errno;
         close_held();

@@ -72,11 +72,22 @@ Measured run_measured(const std::vector<std::string>& args, const std::string& i
 }
 
 // Asserts the run stayed within what its input justifies, and records it.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define MTK_UNDER_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define MTK_UNDER_ASAN 1
+#endif
+
 void expect_proportionate(const Measured& m, std::size_t input_bytes, const std::string& what) {
   const double mb = input_bytes / 1e6;
   const double budget = 20 * mb + 50;
+#ifndef MTK_UNDER_ASAN  // the sanitizers' shadow memory and slowdown are not mtk's
   EXPECT_LE(m.peak_mb, budget) << what << ": peak RSS " << m.peak_mb << " MB for " << input_bytes << " input bytes";
   EXPECT_LE(m.seconds, 10 * std::max(mb, 1.0)) << what << ": " << m.seconds << " s";
+#endif
   // One line per input for the README's figure: scripts/hostile-figures.sh collects them.
   std::printf("[ hostile ] %-44s %9zu bytes %7.1f MB peak %6.2f s  %.3f of the bound\n", what.c_str(), input_bytes, m.peak_mb, m.seconds,
               m.peak_mb / budget);
@@ -358,6 +369,12 @@ TEST(CarefulWrites, StandardOutputFifosAndDevicesAreWrittenDirectly) {
   ASSERT_EQ(m.status, 0) << m.err;
   EXPECT_EQ(m.out.rfind("HIERARCHY", 0), 0u);
   EXPECT_TRUE(fs::is_symlink("/dev/stdout")) << "/dev/stdout must stay what it was";
+  // Through a shell's >>, /dev/stdout appends: it is the stream the caller opened.
+  write_file(dir / "log.txt", "KEEP\n");
+  auto appended = test::run_command("(" + test::quote(MTK_BINARY) + " convert " + test::quote(sample("09_06.bvh").string()) +
+                                    " --to bvh /dev/stdout >> " + test::quote((dir / "log.txt").string()) + ")");
+  EXPECT_EQ(appended.status, 0) << appended.err;
+  EXPECT_EQ(read_file(dir / "log.txt").rfind("KEEP\nHIERARCHY", 0), 0u);
   // A FIFO: its reader gets the file, and it stays a FIFO.
   ASSERT_EQ(::mkfifo((dir / "pipe.bvh").c_str(), 0600), 0);
   std::string received;
