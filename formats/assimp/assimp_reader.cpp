@@ -10,6 +10,7 @@
 #include <assimp/Importer.hpp>
 #include <assimp/MemoryIOWrapper.h>
 #include <assimp/config.h>
+#include <assimp/BaseImporter.h>
 #include <assimp/importerdesc.h>
 #include <assimp/scene.h>
 
@@ -238,6 +239,28 @@ class SourceIOSystem : public Assimp::DefaultIOSystem {
   std::size_t size_;
 };
 
+// True when some Assimp importer of this extension (glTF 1 and 2 share .gltf) recognises
+// the content, or when no importer claims the extension at all (--from assimp).
+bool claimed_by_its_importers(Assimp::Importer& importer, const std::string& extension, const std::string& path) {
+  bool any = false;
+  for (std::size_t i = 0; i < importer.GetImporterCount(); ++i) {
+    const aiImporterDesc* desc = importer.GetImporterInfo(i);
+    if (!desc || !desc->mFileExtensions) continue;
+    std::string_view list = desc->mFileExtensions;  // "gltf glb"
+    bool claims = false;
+    for (std::size_t at = 0; at < list.size();) {
+      std::size_t end = list.find(' ', at);
+      if (end == std::string_view::npos) end = list.size();
+      claims = claims || list.substr(at, end - at) == extension;
+      at = end + 1;
+    }
+    if (!claims) continue;
+    any = true;
+    if (importer.GetImporter(i)->CanRead(path, importer.GetIOHandler(), true)) return true;
+  }
+  return !any;
+}
+
 }  // namespace
 
 const std::vector<std::string>& animated_extensions() {
@@ -255,14 +278,17 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   Assimp::Importer importer;
   // Pivots as separate "$AssimpFbx$" helper nodes would become joints; fold them in.
   importer.SetPropertyBool(AI_CONFIG_IMPORT_FBX_PRESERVE_PIVOTS, false);
-  const aiScene* scene = nullptr;
-  if (source.path()) {
-    // By its path, so that files beside it are found.
-    importer.SetIOHandler(new SourceIOSystem(source.path()->string(), padded, bytes.size()));
-    scene = importer.ReadFile(source.path()->string(), 0);
-  } else {
-    scene = importer.ReadFileFromMemory(padded.data(), bytes.size(), 0, source.extension().c_str());
-  }
+  // By path, so that files beside it are found; a memory source gets a name of its kind.
+  const std::string extension = source.extension();
+  const std::string path = source.path() ? source.path()->string() : "memory." + extension;
+  importer.SetIOHandler(new SourceIOSystem(path, padded, bytes.size()));
+  // The importer of the file's extension must recognise its content. Otherwise Assimp
+  // tries every other importer on it, and some of those read past their own buffers
+  // (fuzz_glb found one in 20 s): a file is read as what it claims to be, or refused.
+  if (!claimed_by_its_importers(importer, extension, path))
+    throw Error(ErrorCode::bad_input, "not a ." + extension + " file: Assimp's " + format_name(importer, extension) + " does not recognise its content",
+                SourceLocation{file});
+  const aiScene* scene = importer.ReadFile(path, 0);
   if (!scene || !scene->mRootNode) {
     std::string why = importer.GetErrorString();
     throw Error(ErrorCode::bad_input, "Assimp cannot read this file: " + (why.empty() ? std::string("unknown format") : why), SourceLocation{file});
@@ -467,7 +493,6 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   }
 
   // Units and up axis: what the file states, else glTF's metres, else a guess from height.
-  const std::string extension = source.extension();
   Metadata& meta = clip.metadata;
   meta.name = animation.mName.length ? animation.mName.C_Str() : (source.path() ? source.path()->stem().string() : file);
   meta.source_format = "assimp";

@@ -226,7 +226,7 @@ TEST(HostileInput, ABatchOutlivesAFileThatCrashesItsConverter) {
   Measured m = run_measured({"--plugin-path", std::string(MTK_TEST_PLUGIN_DIR) + "/hostile", "convert", in.string(), out.string(), "--to", "bvh", "-j", "2"});
   EXPECT_EQ(m.status, 2) << m.err;
   EXPECT_TRUE(contains(m.err, "converted 2 of 3 files")) << m.err;
-  EXPECT_TRUE(contains(m.err, "boom.crash: crashed (signal 11")) << m.err;
+  EXPECT_TRUE(contains(m.err, "boom.crash: crashed (signal ")) << m.err;  // 11; ASan turns it into 6
   EXPECT_TRUE(fs::exists(out / "a.bvh"));
   EXPECT_TRUE(fs::exists(out / "z.bvh"));
   EXPECT_FALSE(fs::exists(out / "boom.bvh"));
