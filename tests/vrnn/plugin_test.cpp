@@ -400,3 +400,27 @@ TEST(VrnnData, RateOverridesMatchWholePathComponentsLongestFirst) {
 
 }  // namespace
 }  // namespace mtk::vrnn
+
+namespace mtk::vrnn {
+namespace {
+
+TEST(VrnnCli, RateOverridesReachTheDataAndStayWithTheModel) {
+  const fs::path dir = test::temp_dir();
+  fs::create_directories(dir / "data");
+  fs::copy_file(test::sample("01_01.amc"), dir / "data" / "01_01.amc");
+  fs::copy_file(test::sample("01.asf"), dir / "data" / "01.asf");
+  auto train_at = [&](const std::string& rates) {
+    return test::run_mtk({"train", "vrnn", "--data", (dir / "data").string(), "-o", (dir / "m.vrnn").string(), "--epochs", "1", "--batch", "4",
+                          "--window", "32", "--hop", "32", "--rates", rates});
+  };
+  auto r = train_at("60");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(load_model(dir / "m.vrnn").record.at("rates"), "60");
+  // 2,751 frames at 120 fps are 688 frames at 30 fps; read as 60 fps they last twice as long.
+  EXPECT_NE(r.err.find("1376 frames at 30 fps"), std::string::npos) << r.err;
+  r = train_at("nonsense");
+  EXPECT_EQ(r.status, 1) << r.err;
+}
+
+}  // namespace
+}  // namespace mtk::vrnn

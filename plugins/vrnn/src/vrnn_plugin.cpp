@@ -29,7 +29,7 @@ const OptionSpec threads_option{"threads", OptionType::integer, "1", "threads"};
 const OptionSpec rates_option{"rates", OptionType::string, "",
                               "frame rate overrides for sets whose headers state a wrong one: FPS for every file, or PATH=FPS[;PATH=FPS...] "
                               "for the files under PATH (a file or folder; the longest match wins), e.g. "
-                              "../shared/data/cmu-bvh/beemsoft-salsa=60"};
+                              "../shared/data/cmu-bvh/beemsoft-salsa=60; eval uses the model's own unless given"};
 // 8 Hz brings the bundled model's jerk to that of real motion (see its model card).
 const OptionSpec smooth_option{"smooth", OptionType::number, "8",
                                "zero-phase low-pass of generated positions, cutoff in Hz (0: off): the jitter remedy, see the model card"};
@@ -210,6 +210,7 @@ class VrnnSynthesizer : public Synthesizer {
     model.record["windows"] = {{"train", data.train.size()}, {"validation", data.validation.size()}, {"test", data.test.size()}};
     model.record["window"] = data.window;
     model.record["hop"] = data_options.hop;
+    if (o.has("rates") && !o.get("rates").empty()) model.record["rates"] = o.get("rates");  // eval reads the data as training did
     model.record["map"] = data_options.map;
     model.record["load_seconds"] = load_seconds;
     model.record["losses_per_sequence"] = {
@@ -227,7 +228,9 @@ class VrnnSynthesizer : public Synthesizer {
     const Model model = model_from(r.options);
     DataOptions data_options;
     data_options.map = r.options.get("map");
-    data_options.rates = parse_rate_overrides(r.options.has("rates") ? r.options.get("rates") : std::string());
+    std::string rates = r.options.has("rates") ? r.options.get("rates") : std::string();
+    if (rates.empty() && model.record.contains("rates") && model.record["rates"].is_string()) rates = model.record["rates"].get<std::string>();
+    data_options.rates = parse_rate_overrides(rates);
     if (model.record.contains("window")) data_options.window = model.record["window"].get<int>();
     if (model.record.contains("hop")) data_options.hop = model.record["hop"].get<int>();
     Dataset data = load_dataset(r.registry, r.inputs, data_options, r.diagnostics, isatty(STDERR_FILENO) ? &r.progress : nullptr);
