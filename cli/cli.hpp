@@ -54,8 +54,9 @@ bool declares(const Plugin* plugin, const std::string& key);
 // Splits --opt values between an importer and an exporter: a bare KEY goes to whichever
 // declares it (both if both do); "in.KEY" and "out.KEY" pick one. Unknown keys are a usage
 // error listing what each side accepts.
+// With `registry`, a key that only a filter takes says how to give it to the filter.
 void route_options(const std::vector<std::string>& assignments, const Plugin* importer, const Plugin* exporter,
-                   OptionValues& importer_options, OptionValues& exporter_options);
+                   OptionValues& importer_options, OptionValues& exporter_options, const Registry* registry = nullptr);
 
 // Adds --skeleton to an importer's options if it takes one.
 void add_skeleton_option(const std::string& skeleton, const Importer& importer, OptionValues& importer_options);

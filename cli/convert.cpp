@@ -27,7 +27,7 @@ void convert_one(Context& context, const ConvertSettings& s, const fs::path& in,
   const Importer& importer = context.registry.importer_for(source, s.from);
   const Exporter& exporter = context.registry.exporter_for(out, s.to);
   OptionValues in_options, out_options;
-  route_options(s.options, &importer, &exporter, in_options, out_options);
+  route_options(s.options, &importer, &exporter, in_options, out_options, &context.registry);
   add_skeleton_option(s.skeleton, importer, in_options);
   Clip clip = context.registry.read(importer, source, in_options, diagnostics);
   for (const auto& [name, options] : s.filters) clip = context.registry.apply(context.registry.filter(name), std::move(clip), options, diagnostics);

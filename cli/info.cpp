@@ -17,6 +17,7 @@ struct InfoSettings {
   std::string from;
   std::vector<std::string> options;
   bool json = false;
+  bool joints = false;
 };
 
 std::string layout_of(const Joint& joint) {
@@ -78,6 +79,7 @@ Command add_info(CLI::App& parent, Context& context) {
   app->add_option("--from", s->from, "input format (importer name)")->type_name("FMT");
   app->add_option("--opt", s->options, "importer option KEY=VALUE; repeatable")->type_name("KEY=VALUE");
   app->add_flag("--json", s->json, "one JSON object instead of text");
+  app->add_flag("--joints", s->joints, "list every joint: name, parent, offset, channels, end site (what a retarget map needs)");
   return {app, [&context, s] {
             InputSource source = InputSource::from_file(s->input);
             const Importer& importer = context.registry.importer_for(source, s->from);
@@ -116,6 +118,19 @@ Command add_info(CLI::App& parent, Context& context) {
               if (!bounds.empty())
                 out << ",\"bounds\":{\"min\":[" << bounds.min.x() << "," << bounds.min.y() << "," << bounds.min.z() << "],\"max\":["
                     << bounds.max.x() << "," << bounds.max.y() << "," << bounds.max.z() << "]}";
+              if (s->joints) {
+                out << ",\"joint_list\":[";
+                for (int j = 0; j < sk.size(); ++j) {
+                  const Joint& joint = sk[j];
+                  const Vec3& o = joint.offset;
+                  out << (j ? "," : "") << "{\"name\":\"" << json_escape(joint.name) << "\",\"parent\":"
+                      << (joint.parent < 0 ? std::string("null") : "\"" + json_escape(sk[joint.parent].name) + "\"") << ",\"offset\":[" << o.x() << ","
+                      << o.y() << "," << o.z() << "],\"channels\":\"" << (joint.channels.empty() ? "" : layout_of(joint)) << "\"";
+                  if (joint.end_site) out << ",\"end_site\":[" << joint.end_site->x() << "," << joint.end_site->y() << "," << joint.end_site->z() << "]";
+                  out << "}";
+                }
+                out << "]";
+              }
               out << "}\n";
             } else {
               out << "file:        " << s->input << "\n"
@@ -142,6 +157,12 @@ Command add_info(CLI::App& parent, Context& context) {
               if (!bounds.empty())
                 out << "bounds:      min " << vec(bounds.min, 3) << " max " << vec(bounds.max, 3) << " size " << vec(bounds.size(), 3)
                     << " units\n";
+              if (s->joints) {
+                out << "joints (name, parent, offset, channels, end site):\n";
+                for (const Joint& joint : sk.joints)
+                  out << "  " << printable(joint.name) << "  " << (joint.parent < 0 ? std::string("-") : printable(sk[joint.parent].name)) << "  "
+                      << vec(joint.offset, 4) << "  " << layout_of(joint) << (joint.end_site ? "  end " + vec(*joint.end_site, 4) : std::string()) << "\n";
+              }
             }
             std::cout << out.str();
             return 0;

@@ -2,6 +2,7 @@
 #include "cli.hpp"
 
 #include <mtk/plugin/builtins.hpp>
+#include <mtk/suggest.hpp>
 
 #include <unistd.h>
 
@@ -31,10 +32,43 @@ std::string option_names(const Plugin* plugin) {
   return std::string(to_string(plugin->kind())) + " " + plugin->info().name + ": " + (out.empty() ? "none" : out);
 }
 
+// After CLI11 refused the command line: a mistyped subcommand or option, named with the
+// closest real one ("did you mean convert?"); empty when nothing is close.
+std::string command_line_hint(CLI::App& app, int argc, char** argv) {
+  std::vector<std::string> commands;
+  std::vector<CLI::App*> subs = app.get_subcommands([](const CLI::App*) { return true; });
+  for (const CLI::App* sub : subs) commands.push_back(sub->get_name());
+  CLI::App* chosen = nullptr;
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (!chosen && !word.empty() && word[0] != '-') {
+      CLI::App* sub = nullptr;
+      for (CLI::App* candidate : subs)
+        if (candidate->get_name() == word) sub = candidate;
+      if (!sub) {
+        const std::string near = closest_name(word, commands);
+        return near.empty() ? "" : "'" + word + "' is no command; did you mean '" + near + "'?";
+      }
+      chosen = sub;
+      continue;
+    }
+    if (chosen && word.rfind("--", 0) == 0 && word.size() > 2) {
+      const std::string name = word.substr(2, word.find('=') == std::string::npos ? std::string::npos : word.find('=') - 2);
+      if (chosen->get_option_no_throw("--" + name) || app.get_option_no_throw("--" + name)) continue;
+      std::vector<std::string> options;
+      for (const CLI::Option* o : chosen->get_options())
+        for (const std::string& long_name : o->get_lnames()) options.push_back(long_name);
+      const std::string near = closest_name(name, options);
+      if (!near.empty()) return "'--" + name + "' is no option of '" + chosen->get_name() + "'; did you mean '--" + near + "'?";
+    }
+  }
+  return "";
+}
+
 }  // namespace
 
 void route_options(const std::vector<std::string>& assignments, const Plugin* importer, const Plugin* exporter,
-                   OptionValues& importer_options, OptionValues& exporter_options) {
+                   OptionValues& importer_options, OptionValues& exporter_options, const Registry* registry) {
   for (const std::string& text : assignments) {
     OptionValues one;
     parse_option_assignment(text, one);
@@ -53,6 +87,13 @@ void route_options(const std::vector<std::string>& assignments, const Plugin* im
       std::string known = option_names(importer);
       std::string other = option_names(exporter);
       if (!other.empty()) known += (known.empty() ? "" : "; ") + other;
+      std::string filters;
+      if (registry)
+        for (const auto& r : registry->plugins())
+          if (r.plugin->kind() == PluginKind::filter && declares(r.plugin.get(), key)) filters += (filters.empty() ? "" : ", ") + r.plugin->info().name;
+      if (!filters.empty())
+        throw Error(ErrorCode::usage, "'" + key + "' is an option of the " + filters + " filter, given with the filter: --filter " +
+                                          filters.substr(0, filters.find(',')) + ":" + text);
       throw Error(ErrorCode::usage, "no plugin here takes option '" + key + "' (" + known + ")");
     }
     if (to_importer) importer_options[key] = value;
@@ -97,6 +138,8 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     int status = app.exit(e);
+    if (status != 0)
+      if (const std::string hint = cli::command_line_hint(app, argc, argv); !hint.empty()) std::cerr << "mtk: " << hint << "\n";
     return status == 0 ? 0 : 1;
   }
 

@@ -14,6 +14,7 @@ add_library(mtk_core SHARED
   src/clip_ops.cpp
   src/signal.cpp
   src/nesting.cpp
+  src/suggest.cpp
 )
 add_library(mtk::core ALIAS mtk_core)
 target_include_directories(mtk_core PUBLIC

@@ -1,4 +1,5 @@
 #include <mtk/plugin/registry.hpp>
+#include <mtk/suggest.hpp>
 
 #include <dlfcn.h>
 
@@ -139,7 +140,14 @@ std::string names_of(const std::vector<PluginRecord>& records, PluginKind kind) 
 template <class T>
 const T& by_name(const Registry& registry, const std::vector<PluginRecord>& records, PluginKind kind, const std::string& name) {
   const PluginRecord* r = registry.find(kind, name);
-  if (!r) throw Error(ErrorCode::usage, std::string("no ") + to_string(kind) + " named '" + name + "' (known: " + names_of(records, kind) + ")");
+  if (!r) {
+    std::vector<std::string> known;
+    for (const auto& record : records)
+      if (record.plugin->kind() == kind) known.push_back(record.plugin->info().name);
+    const std::string near = closest_name(name, known);
+    throw Error(ErrorCode::usage, std::string("no ") + to_string(kind) + " named '" + name + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") +
+                                      " (known: " + names_of(records, kind) + ")");
+  }
   return static_cast<const T&>(*r->plugin);
 }
 

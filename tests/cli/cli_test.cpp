@@ -150,3 +150,38 @@ TEST(Cli, BenchImportPrintsOneJsonLine) {
 
 }  // namespace
 }  // namespace mtk
+
+namespace mtk {
+namespace {
+
+TEST(Cli, MistypedNamesGetTheClosestRealOne) {
+  const std::string in = test::sample("09_06.bvh").string(), out = (test::temp_dir() / "x.bvh").string();
+  auto r = test::run_mtk({"convrt", in, out});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("'convrt' is no command; did you mean 'convert'?"), std::string::npos) << r.err;
+  r = test::run_mtk({"convert", in, out, "--filtr", "lowpass"});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("did you mean '--filter'?"), std::string::npos) << r.err;
+  r = test::run_mtk({"convert", in, out, "--filter", "lowpas"});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("no filter named 'lowpas'; did you mean 'lowpass'?"), std::string::npos) << r.err;
+  r = test::run_mtk({"convert", in, out, "--opt", "cutoff=6"});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("--filter lowpass:cutoff=6"), std::string::npos) << "a filter's option says how to give it: " << r.err;
+  r = test::run_mtk({"zzzzzz"});
+  EXPECT_EQ(r.err.find("did you mean"), std::string::npos) << "nothing close, no guess: " << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(Cli, InfoListsJointsForWritingAMap) {
+  auto r = test::run_mtk({"info", test::sample("09_06.bvh").string(), "--joints"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("  lShin  lThigh  (0.0000, -36.8199, 0.7315)  rz rx ry\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  hip  -  (0.0000, 0.0000, 0.0000)  tx ty tz rz ry rx\n"), std::string::npos) << r.out;
+  r = test::run_mtk({"info", test::sample("09_06.bvh").string(), "--joints", "--json"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find(R"({"name":"abdomen","parent":"hip","offset":[0,20.6881,-0.73152],"channels":"rz rx ry"})"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace mtk

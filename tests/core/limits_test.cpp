@@ -71,3 +71,21 @@ TEST(FrameRate, TheRateAFrameTimeStatesAtItsWrittenPrecision) {
 
 }  // namespace
 }  // namespace mtk
+
+#include <mtk/suggest.hpp>
+
+namespace mtk {
+namespace {
+
+TEST(Suggest, ClosestNameWithinATypo) {
+  const std::vector<std::string> names{"convert", "filter", "info", "plugins", "lowpass", "resample"};
+  EXPECT_EQ(closest_name("convrt", names), "convert");
+  EXPECT_EQ(closest_name("cnovert", names), "convert");  // neighbours swapped
+  EXPECT_EQ(closest_name("lowpas", names), "lowpass");
+  EXPECT_EQ(closest_name("inf", names), "info");
+  EXPECT_EQ(closest_name("xyz", names), "");
+  EXPECT_EQ(closest_name("convert", names), "") << "an exact name needs no suggestion";
+}
+
+}  // namespace
+}  // namespace mtk
