@@ -206,6 +206,20 @@ mode_t current_umask() {
   return mask;
 }
 
+// Writes all of `bytes`, across short writes and signals; false with `error` set on failure.
+bool write_whole(int fd, std::string_view bytes, int& error) {
+  while (!bytes.empty()) {
+    const ssize_t n = ::write(fd, bytes.data(), bytes.size());
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      error = errno;
+      return false;
+    }
+    bytes.remove_prefix(static_cast<std::size_t>(n));
+  }
+  return true;
+}
+
 // A streambuf over a file descriptor that keeps the errno of a failed write, so the
 // message says why ("No space left on device"), not just that it failed.
 class DescriptorBuffer : public std::streambuf {
@@ -243,37 +257,11 @@ class DescriptorBuffer : public std::streambuf {
   }
 
  private:
-  bool write_all(const char* data, std::size_t size) {
-    if (error_) return false;
-    while (size > 0) {
-      const ssize_t n = ::write(fd_, data, size);
-      if (n < 0) {
-        if (errno == EINTR) continue;
-        error_ = errno;
-        return false;
-      }
-      data += n;
-      size -= static_cast<std::size_t>(n);
-    }
-    return true;
-  }
+  bool write_all(const char* data, std::size_t size) { return !error_ && write_whole(fd_, std::string_view(data, size), error_); }
   int fd_ = -1;
   int error_ = 0;
   char buffer_[1 << 16];
 };
-
-bool write_whole(int fd, std::string_view bytes, int& error) {
-  while (!bytes.empty()) {
-    const ssize_t n = ::write(fd, bytes.data(), bytes.size());
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      error = errno;
-      return false;
-    }
-    bytes.remove_prefix(static_cast<std::size_t>(n));
-  }
-  return true;
-}
 
 // Follows a chain of symbolic links to the path they finally name (which may not exist).
 fs::path follow_links(const fs::path& path) {
@@ -375,9 +363,7 @@ FileOutputSink::~FileOutputSink() {
   if (committed_) return;
   for (auto& p : pending_) {
     if (p->kind != Pending::Kind::replace) continue;
-    if (p->fd >= 0) ::close(p->fd);
-    p->fd = -1;
-    ::unlink(p->temporary.c_str());
+    ::unlink(p->temporary.c_str());  // ~Pending closes its descriptor
     forget_temporary(p->remembered);
   }
 }
