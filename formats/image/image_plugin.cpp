@@ -10,6 +10,7 @@
 #include <cairo-svg.h>
 #include <cairo.h>
 
+#include <filesystem>
 #include <cmath>
 #include <memory>
 #include <ostream>
@@ -91,7 +92,10 @@ class SheetExporter : public Exporter {
     for (int i = 0; i < n; ++i) {
       const View view = choose_view(posed[static_cast<std::size_t>(i)], options.view);
       const double x = (i % columns) * cell_w, y = static_cast<double>(i / columns) * cell_h;
-      draw_row(cr.get(), posed[static_cast<std::size_t>(i)], frames[static_cast<std::size_t>(i)], view, x, y, cell_w, cell_h, cell_h >= 60);
+      const bool labels = cell_h >= 60;
+      // Each cell of a grid is named after its clip's file.
+      const std::string title = n > 1 && labels ? std::filesystem::path(clips[static_cast<std::size_t>(i)]->metadata.source_path).stem().string() : std::string();
+      draw_row(cr.get(), posed[static_cast<std::size_t>(i)], frames[static_cast<std::size_t>(i)], view, x, y, cell_w, cell_h, labels, 0, title);
     }
     cairo_show_page(cr.get());
     cr.reset();

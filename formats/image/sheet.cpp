@@ -152,18 +152,25 @@ View choose_view(const Posed& posed, const std::string& view) {
   return x1 - x0 > z1 - z0 ? View::front : View::side;
 }
 
-double row_scale(const Posed& posed, const std::vector<int>& frames, View view, double w, double h, bool labels) {
+double row_scale(const Posed& posed, const std::vector<int>& frames, View view, double w, double h, bool labels, bool title) {
   const Extent e = figure_extent(posed, frames, view);
   const double cell = w / static_cast<double>(frames.size());
-  const double usable = h - (labels ? label_height : 0) - 0.1 * h;
+  const double usable = h - (labels ? label_height : 0) - (title ? label_height : 0) - 0.1 * h;
   const double sx = e.width > 1e-9 ? 0.9 * cell / e.width : 1e9, sy = e.height > 1e-9 ? usable / e.height : 1e9;
   const double s = std::min(sx, sy);
   return s < 1e8 ? s : 1.0;
 }
 
 void draw_row(cairo_t* cr, const Posed& posed, const std::vector<int>& frames, View view, double x, double y, double w, double h, bool labels,
-              double scale) {
-  if (scale <= 0) scale = row_scale(posed, frames, view, w, h, labels);
+              double scale, const std::string& title) {
+  if (scale <= 0) scale = row_scale(posed, frames, view, w, h, labels, !title.empty());
+  if (!title.empty()) {
+    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+    cairo_set_font_size(cr, 11);
+    cairo_move_to(cr, x + 4, y + 13);
+    cairo_show_text(cr, title.c_str());
+  }
   const double cell = w / static_cast<double>(frames.size());
   const double floor_y = y + h - (labels ? label_height : 0) - 0.04 * h;  // where the floor is drawn
   const double line = std::max(1.0, std::min(cell, h) / 110.0);

@@ -46,10 +46,12 @@ View choose_view(const Posed& posed, const std::string& view);
 // lines, joints as dots, left blue and right red, a floor line with ticks every 0.5 m (they
 // show travel: each figure is centred on itself), the frame number under each. One scale
 // for the whole row, fitted to its largest figure.
+// `title`, when given, is written at the top left (a grid cell's clip name); the figures
+// are scaled to stay below it.
 void draw_row(cairo_t* cr, const Posed& posed, const std::vector<int>& frames, View view, double x, double y, double w, double h,
-              bool labels, double scale = 0);
+              bool labels, double scale = 0, const std::string& title = "");
 
 // The scale draw_row would pick, so that several rows (or GIF frames) can share it.
-double row_scale(const Posed& posed, const std::vector<int>& frames, View view, double w, double h, bool labels);
+double row_scale(const Posed& posed, const std::vector<int>& frames, View view, double w, double h, bool labels, bool title = false);
 
 }  // namespace mtk::image
