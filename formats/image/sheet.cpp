@@ -50,17 +50,21 @@ struct Extent {
 };
 
 // Largest figure (bounding box in the view) over the frames, and the floor.
+// Widest figure, and the height from the row's floor (its lowest point over the drawn
+// frames, where draw_row puts the floor line) to the highest point: a figure in the air
+// still fits.
 Extent figure_extent(const Posed& posed, const std::vector<int>& frames, View view) {
   Extent e;
+  double floor = 1e300, top = -1e300;
   for (int f : frames) {
-    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+    double x0 = 1e300, x1 = -1e300;
     for (int p = 0; p < posed.points; ++p) {
       auto [u, v] = project(posed.at(f, p), view);
-      x0 = std::min(x0, u), x1 = std::max(x1, u), y0 = std::min(y0, v), y1 = std::max(y1, v);
+      x0 = std::min(x0, u), x1 = std::max(x1, u), floor = std::min(floor, v), top = std::max(top, v);
     }
     e.width = std::max(e.width, x1 - x0);
-    e.height = std::max(e.height, y1 - y0);
   }
+  e.height = frames.empty() ? 0 : top - floor;
   return e;
 }
 
