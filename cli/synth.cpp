@@ -3,12 +3,13 @@
 #include "cli.hpp"
 
 #include <cstdio>
+#include <optional>
 
 namespace mtk::cli {
 
 namespace {
 struct SynthSettings {
-  std::string name, output, to, model;
+  std::string name, output, to, model, prime;
   int frames = 128, count = 1;
   std::uint64_t seed = 0;
   std::vector<std::string> options;
@@ -33,6 +34,8 @@ Command add_synth(CLI::App& parent, Context& context) {
   app->add_option("--model", s->model, "model file (default: the synthesizer's bundled model)")->type_name("FILE");
   app->add_option("-o,--output", s->output, "output file (default: NAME.bvh here)")->type_name("OUT");
   app->add_option("--to", s->to, "output format (exporter name)")->type_name("FMT");
+  app->add_option("--prime", s->prime, "continue this clip (motion completion): its frames start the output, --opt keep_prime=false drops them")
+      ->type_name("FILE");
   app->add_option("--opt", s->options, "synthesizer option KEY=VALUE; repeatable")->type_name("KEY=VALUE");
   return {app, [&context, s] {
             const Synthesizer& synthesizer = context.registry.synthesizer(s->name);
@@ -41,7 +44,10 @@ Command add_synth(CLI::App& parent, Context& context) {
             if (!s->model.empty()) options["model"] = s->model;
             std::filesystem::path out = s->output.empty() ? std::filesystem::path(s->name + ".bvh") : std::filesystem::path(s->output);
             const Exporter& exporter = context.registry.exporter_for(out, s->to);
-            std::vector<Clip> clips = context.registry.synthesize(synthesizer, s->frames, s->count, s->seed, options, context.diagnostics);
+            std::optional<Clip> prime;
+            if (!s->prime.empty()) prime = context.registry.import_file(s->prime, {}, {}, context.diagnostics);
+            std::vector<Clip> clips =
+                context.registry.synthesize(synthesizer, s->frames, s->count, s->seed, options, context.diagnostics, prime ? &*prime : nullptr);
             if (static_cast<int>(clips.size()) != s->count)
               throw Error(ErrorCode::plugin, "synthesizer " + s->name + " made " + std::to_string(clips.size()) + " clips, not " + std::to_string(s->count));
             // Write every file to its temporary first, closing each (a thousand clips must
@@ -54,7 +60,9 @@ Command add_synth(CLI::App& parent, Context& context) {
             }
             for (auto& sink : sinks) sink->commit();
             if (!context.quiet)
-              std::cerr << "mtk: wrote " << s->count << (s->count == 1 ? " clip" : " clips") << " of " << s->frames << " frames to "
+              std::cerr << "mtk: wrote " << s->count << (s->count == 1 ? " clip" : " clips") << " of " << clips[0].motion.frame_count() << " frames"
+                        << (prime && clips[0].motion.frame_count() != s->frames ? " (" + std::to_string(s->frames) + " generated after the primed clip)" : "")
+                        << " to "
                         << (s->count == 1 ? out.string() : numbered(out, 0, s->count).string() + " ...") << "\n";
             return 0;
           }};

@@ -250,10 +250,10 @@ Clip Registry::apply(const Filter& filter, Clip clip, const OptionValues& option
 }
 
 std::vector<Clip> Registry::synthesize(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed,
-                                       const OptionValues& options, Diagnostics& diagnostics) const {
+                                       const OptionValues& options, Diagnostics& diagnostics, const Clip* prime) const {
   Options resolved = Options::resolve(synthesizer.info().options, options, "synthesizer " + synthesizer.info().name);
   std::vector<Clip> clips = guarded(synthesizer, std::string(), [&] {
-    return synthesizer.synthesize(SynthesisRequest{frames, count, seed, resolved, diagnostics});
+    return synthesizer.synthesize(SynthesisRequest{frames, count, seed, resolved, diagnostics, this, prime});
   });
   for (const Clip& c : clips) validate(c, "synthesizer " + synthesizer.info().name);
   return clips;

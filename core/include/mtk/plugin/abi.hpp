@@ -14,7 +14,7 @@ class Registry;
 }
 
 // Bumped whenever a header a plugin compiles against changes incompatibly.
-#define MTK_PLUGIN_ABI_VERSION 3u
+#define MTK_PLUGIN_ABI_VERSION 4u
 
 extern "C" {
 struct MtkPluginEntry {

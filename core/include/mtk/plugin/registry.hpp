@@ -70,8 +70,9 @@ class Registry {
   void write_many(const Exporter& exporter, const std::vector<const Clip*>& clips, OutputSink& sink, const OptionValues& options,
                   Diagnostics& diagnostics) const;
   Clip apply(const Filter& filter, Clip clip, const OptionValues& options, Diagnostics& diagnostics) const;
+  // `prime`: motion the synthesizer continues, or none.
   std::vector<Clip> synthesize(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed,
-                               const OptionValues& options, Diagnostics& diagnostics) const;
+                               const OptionValues& options, Diagnostics& diagnostics, const Clip* prime = nullptr) const;
   // Runs a synthesizer's task (train, eval, ...): the task must exist, options are checked.
   void run_task(const Synthesizer& synthesizer, const std::string& task, std::vector<std::filesystem::path> inputs,
                 std::filesystem::path output, const OptionValues& options, Diagnostics& diagnostics, std::ostream& out,

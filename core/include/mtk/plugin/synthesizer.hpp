@@ -19,6 +19,8 @@ struct SynthesisRequest {
   std::uint64_t seed = 0;
   const Options& options;
   Diagnostics& diagnostics;
+  const Registry* registry = nullptr;  // to bring `prime` to the synthesizer's skeleton
+  const Clip* prime = nullptr;         // motion to continue (mtk synth --prime), or none
 };
 
 // A job a synthesizer offers besides synthesis: a trainable model trains, evaluates and
