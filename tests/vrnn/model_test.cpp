@@ -126,7 +126,8 @@ TEST(VrnnLayers, GaussianHeadAndReluGradients) {
 
 // --- the whole loss, in double, both prior conventions and decoder variants
 
-void check_whole_loss(Dims dims, bool standard_first_prior, double kl_weight) {
+// `scheduled`: the LSTM reads other frames than the encoder and the loss (held as data).
+void check_whole_loss(Dims dims, bool standard_first_prior, double kl_weight, bool scheduled = false) {
   Layout layout(dims);
   Buffer<double> params(layout.size()), grads(layout.size(), 0.0);
   Random init(11);
@@ -135,11 +136,13 @@ void check_whole_loss(Dims dims, bool standard_first_prior, double kl_weight) {
   for (double& p : params) p += 0.1 * std::normal_distribution<double>()(rng);  // off the zero biases
   const int b = 3, steps = 5;
   Matrix<double> x = random_matrix<double>(b * steps, dims.x, rng), eps = random_matrix<double>(b * steps, dims.z, rng);
+  const Matrix<double> x_in = random_matrix<double>(b * steps, dims.x, rng);
+  const Matrix<double>* in = scheduled ? &x_in : nullptr;
   TileTrainer<double> trainer(layout, b, steps);
   const double scale = 1.0 / 7;
-  trainer.run(params.data(), grads.data(), x, eps, scale, kl_weight, standard_first_prior);
+  trainer.run(params.data(), grads.data(), x, eps, scale, kl_weight, standard_first_prior, true, in);
   auto loss = [&] {
-    TileLoss l = trainer.run(params.data(), nullptr, x, eps, scale, kl_weight, standard_first_prior, false);
+    TileLoss l = trainer.run(params.data(), nullptr, x, eps, scale, kl_weight, standard_first_prior, false, in);
     return l.reconstruction + kl_weight * l.kl;
   };
   // Every tensor, a spread of entries in each.
@@ -160,6 +163,33 @@ TEST(VrnnModel, WholeLossGradientMatchesFiniteDifferences) {
   small.decoder_uses_h = false;
   check_whole_loss(small, true, 1.0);
   check_whole_loss(Dims{}, false, 1.0);  // the paper's sizes
+  check_whole_loss(small, true, 0.5, true);  // scheduled sampling: the LSTM reads other frames
+}
+
+TEST(VrnnModel, ScheduledSamplingOfRealFramesIsTeacherForcing) {
+  // The LSTM reading the real frames through the second path gives the teacher-forced
+  // loss and gradient (to rounding: the products are blocked differently).
+  Dims dims;
+  dims.x = 7, dims.f1 = 6, dims.f2 = 5, dims.z = 3, dims.h = 4, dims.psi = 5;
+  Layout layout(dims);
+  Buffer<double> params(layout.size()), plain(layout.size(), 0.0), sampled(layout.size(), 0.0);
+  Random init(3);
+  initialize(layout, params.data(), init);
+  std::mt19937 rng(9);
+  const int b = 2, steps = 6;
+  const Matrix<double> x = random_matrix<double>(b * steps, dims.x, rng), eps = random_matrix<double>(b * steps, dims.z, rng);
+  TileTrainer<double> trainer(layout, b, steps);
+  const TileLoss a = trainer.run(params.data(), plain.data(), x, eps, 1.0, 1.0, true);
+  const TileLoss c = trainer.run(params.data(), sampled.data(), x, eps, 1.0, 1.0, true, true, &x);
+  EXPECT_NEAR(a.reconstruction, c.reconstruction, 1e-12 * a.reconstruction);
+  EXPECT_NEAR(a.kl, c.kl, 1e-12 * std::max(1.0, a.kl));
+  for (std::size_t i = 0; i < plain.size(); ++i) EXPECT_NEAR(plain[i], sampled[i], 1e-12 * (1 + std::abs(plain[i]))) << i;
+  // And the model's own predictions differ from the real frames: the path is exercised.
+  trainer.run(params.data(), nullptr, x, eps, 1.0, 1.0, true, false);
+  Matrix<double> predicted;
+  trainer.predict_from_prior(params.data(), eps, predicted);
+  EXPECT_EQ(predicted.rows(), x.rows());
+  EXPECT_GT((predicted - x).norm(), 0.1);
 }
 
 // --- parity with the PyTorch reference (../shared/fixtures/vrnn_parity_pytorch.json)

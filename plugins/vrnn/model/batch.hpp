@@ -47,9 +47,11 @@ class BatchTrainer {
   // `windows` [count x steps*x], one standardized window per row; `first`..`first+count`
   // are their indices in the epoch's order (for the noise). Fills `grads` with the
   // gradient of the batch loss (mean over sequences) and returns the loss terms.
+  // `sampling`: the probability that the LSTM reads the model's own one-step prediction
+  // instead of the real frame, per step and sequence (scheduled sampling; 0: never).
   TileLoss gradient(const Buffer<S>& params, Buffer<S>& grads, const Matrix<S>& windows, std::uint64_t seed,
-                    std::uint64_t step, S kl_weight, bool standard_first_prior) {
-    return run(params, &grads, windows, seed, stream_training_noise, step, kl_weight, standard_first_prior);
+                    std::uint64_t step, S kl_weight, bool standard_first_prior, double sampling = 0) {
+    return run(params, &grads, windows, seed, stream_training_noise, step, kl_weight, standard_first_prior, sampling);
   }
   // The loss terms alone (mean over the windows), with noise from `stream`.
   TileLoss loss(const Buffer<S>& params, const Matrix<S>& windows, std::uint64_t seed, std::uint64_t stream, std::uint64_t step,
@@ -61,7 +63,7 @@ class BatchTrainer {
 
  private:
   TileLoss run(const Buffer<S>& params, Buffer<S>* grads, const Matrix<S>& windows, std::uint64_t seed, std::uint64_t stream,
-               std::uint64_t step, S kl_weight, bool standard_first_prior) {
+               std::uint64_t step, S kl_weight, bool standard_first_prior, double sampling = 0) {
     const Dims& d = layout_.dims();
     const int count = static_cast<int>(windows.rows());
     const int tiles = (count + tile_ - 1) / tile_;
@@ -93,8 +95,29 @@ class BatchTrainer {
       }
       auto& g = tile_grads_[static_cast<std::size_t>(k)];
       if (grads) g.assign(layout_.size(), S(0));
+      const Matrix<S>* x_in = nullptr;
+      if (sampling > 0) {
+        // Pass 1, teacher-forced: what the model would generate at each step; then each
+        // step of each sequence reads that instead of the real frame with probability
+        // `sampling` (the sequence's own stream draws the prior noise and the choices).
+        w.trainer->run(params.data(), nullptr, w.x, w.eps, scale, kl_weight, standard_first_prior, false);
+        w.prior_eps.resize(w.eps.rows(), d.z);
+        w.x_in = w.x;
+        for (int i = 0; i < b; ++i) {
+          Random rng(seed, stream_sampling, (step << 24) ^ static_cast<std::uint64_t>(first + i));
+          fill_normal(w.noise, rng);
+          for (int t = 0; t < steps_; ++t) w.prior_eps.row(t * b + i) = w.noise.row(t);
+        }
+        w.trainer->predict_from_prior(params.data(), w.prior_eps, w.predicted);
+        for (int i = 0; i < b; ++i) {
+          Random rng(seed, stream_sampling, ((step << 24) ^ static_cast<std::uint64_t>(first + i)) + 0x9e3779b97f4a7c15ull);
+          for (int t = 0; t < steps_; ++t)
+            if (rng.uniform() < sampling) w.x_in.row(t * b + i) = w.predicted.row(t * b + i);
+        }
+        x_in = &w.x_in;
+      }
       tile_loss_[static_cast<std::size_t>(k)] =
-          w.trainer->run(params.data(), grads ? g.data() : nullptr, w.x, w.eps, scale, kl_weight, standard_first_prior, grads != nullptr);
+          w.trainer->run(params.data(), grads ? g.data() : nullptr, w.x, w.eps, scale, kl_weight, standard_first_prior, grads != nullptr, x_in);
     }
     if (grads) grads->assign(layout_.size(), S(0));
     TileLoss total;
@@ -111,7 +134,7 @@ class BatchTrainer {
 
   struct Worker {
     std::unique_ptr<TileTrainer<S>> trainer;
-    Matrix<S> x, eps, noise;
+    Matrix<S> x, eps, noise, x_in, prior_eps, predicted;
   };
   const Layout& layout_;
   int steps_, tile_, threads_;

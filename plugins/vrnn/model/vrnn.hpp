@@ -10,6 +10,12 @@
 //   h_t, c_t     = LSTM([x''_t, z_t], h_{t-1}, c_{t-1})
 // Loss: (sum_t |x~_t - x_t|^2 + beta * sum_t KL(q_t || p_t)) / batch.
 //
+// Scheduled sampling (parallel, Duckworth et al. 2019): the LSTM may read other frames
+// than the encoder and the loss, `x_in` instead of `x`. The caller fills x_in with the
+// model's own one-step predictions (decoded from the prior, as generation does: see
+// predict_from_prior) for a share of the steps and real frames elsewhere; x_in is data
+// (no gradient flows into the predictions). Without x_in the pass is the paper's.
+//
 // A tile of b sequences runs all T steps together, time-major (row t*b + i). Everything
 // that does not depend on the recurrence is one matrix product over all T*b rows: the
 // feature extractor and the x'' parts of the encoder and LSTM before the time loop; the
@@ -59,6 +65,7 @@ class TileTrainer {
     dxhat_.resize(n, d.x), dd2_.resize(n, d.f1), dd1_.resize(n, d.psi), dz_.resize(n, d.z), dhp_.resize(n, d.h);
     dprior_.resize(n, 2 * d.z), dpre_.resize(n, 2 * d.z + d.gates()), dxf_.resize(n, d.f2), da1_.resize(n, d.f1);
     dh_.resize(b_, d.h), dc_.resize(b_, d.h), dz_step_.resize(b_, d.z);
+    a1_in_.resize(n, d.f1), xf_in_.resize(n, d.f2), dxf_in_.resize(n, d.f2), da1_in_.resize(n, d.f1);
     wx_.resize(d.f2, 2 * d.z + d.gates()), wh_.resize(d.h, 2 * d.z + d.gates()), dw_.resize(d.f2 + d.h, 2 * d.z + d.gates());
   }
 
@@ -67,8 +74,9 @@ class TileTrainer {
 
   // x [T*b x dims.x] and eps [T*b x dims.z], time-major. Adds scale * d(loss)/d(params)
   // to `grads` when `backward`; returns the two loss terms times `scale`.
+  // x_in [T*b x dims.x]: what the LSTM reads instead of x (scheduled sampling), or null.
   TileLoss run(const S* params, S* grads, const Matrix<S>& x, const Matrix<S>& eps, S scale, S kl_weight,
-               bool standard_first_prior, bool backward = true) {
+               bool standard_first_prior, bool backward = true, const Matrix<S>* x_in = nullptr) {
     const Dims& d = layout_.dims();
     const int n = b_ * t_, b = b_, hd = d.h, zd = d.z;
     Views<S> p(layout_, const_cast<S*>(params));
@@ -96,7 +104,16 @@ class TileTrainer {
     relu(a1_);
     f2.forward(a1_, xf_);
     relu(xf_);
-    pre_.noalias() = xf_ * wx_;  // + h and z parts per step
+    if (x_in) {
+      f1.forward(*x_in, a1_in_);
+      relu(a1_in_);
+      f2.forward(a1_in_, xf_in_);
+      relu(xf_in_);
+      enc_pre.noalias() = xf_ * wx_.leftCols(e);
+      gates_pre.noalias() = xf_in_ * wx_.rightCols(d.gates());
+    } else {
+      pre_.noalias() = xf_ * wx_;  // + h and z parts per step
+    }
     enc_pre.rowwise() += enc.b.row(0);
     gates_pre.rowwise() += lstm_x.b.row(0);
     h_.topRows(b).setZero();
@@ -188,7 +205,12 @@ class TileTrainer {
     }
 
     // ---- backward, bulk: every weight touched inside the loop, then the extractor
-    dw_.topRows(d.f2).noalias() = xf_.transpose() * dpre_;
+    if (x_in) {
+      dw_.topLeftCorner(d.f2, e).noalias() = xf_.transpose() * d_enc;
+      dw_.topRightCorner(d.f2, d.gates()).noalias() = xf_in_.transpose() * d_gates;
+    } else {
+      dw_.topRows(d.f2).noalias() = xf_.transpose() * dpre_;
+    }
     dw_.bottomRows(hd).noalias() = hp_all.transpose() * dpre_;
     enc.dw.topRows(d.f2) += dw_.topLeftCorner(d.f2, e);
     enc.dw.bottomRows(hd) += dw_.bottomLeftCorner(hd, e);
@@ -197,7 +219,17 @@ class TileTrainer {
     enc.db.row(0) += d_enc.colwise().sum();
     lstm_x.db.row(0) += d_gates.colwise().sum();
     lstm_x.dw.bottomRows(zd).noalias() += z_.transpose() * d_gates;
-    dxf_.noalias() = dpre_ * wx_.transpose();
+    if (x_in) {
+      dxf_.noalias() = d_enc * wx_.leftCols(e).transpose();
+      dxf_in_.noalias() = d_gates * wx_.rightCols(d.gates()).transpose();
+      relu_backward(xf_in_, dxf_in_);
+      f2.accumulate(a1_in_, dxf_in_);
+      f2.input_gradient(dxf_in_, da1_in_);
+      relu_backward(a1_in_, da1_in_);
+      f1.accumulate(*x_in, da1_in_);
+    } else {
+      dxf_.noalias() = dpre_ * wx_.transpose();
+    }
     relu_backward(xf_, dxf_);
     f2.accumulate(a1_, dxf_);
     f2.input_gradient(dxf_, da1_);
@@ -208,27 +240,53 @@ class TileTrainer {
 
   const Matrix<S>& reconstruction() const { return xhat_; }
 
+  // After a forward pass: the frames generation would have decoded at each step, from
+  // z = mu_p + sigma_p * eps (eps [T*b x z]) and the pass's h_{t-1}, into `out` [T*b x x].
+  // Overwrites the decoder's buffers: run no backward pass on that forward pass.
+  void predict_from_prior(const S* params, const Matrix<S>& eps, Matrix<S>& out) {
+    const Dims& d = layout_.dims();
+    const int n = b_ * t_;
+    Views<S> p(layout_, const_cast<S*>(params));
+    Linear<S> psi = linear(p, p, Param::psi_w, Param::psi_b);
+    Linear<S> g1 = linear(p, p, Param::g1_w, Param::g1_b);
+    Linear<S> g2 = linear(p, p, Param::g2_w, Param::g2_b);
+    auto hp_all = h_.topRows(n);
+    z_ = prior_.leftCols(d.z).array() + prior_.rightCols(d.z).array() * eps.array();
+    if (d.decoder_uses_h) psi.forward(z_, hp_all, d1_);
+    else psi.forward(z_, d1_);
+    relu(d1_);
+    g1.forward(d1_, d2_);
+    relu(d2_);
+    out.resize(n, d.x);
+    g2.forward(d2_, out);
+  }
+
  private:
   const Layout& layout_;
   int b_, t_;
   Matrix<S> a1_, xf_, pre_, h_, c_, tanh_c_, z_, prior_, d1_, d2_, xhat_;  // pre_: [enc | gates]
   Matrix<S> dxhat_, dd2_, dd1_, dz_, dhp_, dprior_, dpre_, dxf_, da1_, dh_, dc_, dz_step_;
   Matrix<S> wx_, wh_, dw_;  // joined weights [enc | lstm] for x'' and h, and their gradient
+  Matrix<S> a1_in_, xf_in_, dxf_in_, da1_in_;  // the extractor on x_in (scheduled sampling)
 };
 
-// Sampling from the learned prior, feeding each decoded frame back in.
+// Sampling from the learned prior, feeding each decoded frame back in. Optionally primed:
+// the first frames are given (real motion), and the recurrence reads them with z_t the
+// posterior mean, as in training, before generation takes over.
 template <class S>
 class Generator {
  public:
   Generator(const Layout& layout, int count) : layout_(layout), n_(count) {
     const Dims& d = layout.dims();
-    h_.setZero(n_, d.h), c_.setZero(n_, d.h), tanh_c_.resize(n_, d.h), prior_.resize(n_, 2 * d.z), z_.resize(n_, d.z);
+    h_.setZero(n_, d.h), c_.setZero(n_, d.h), tanh_c_.resize(n_, d.h), prior_.resize(n_, 2 * d.z), z_.resize(n_, d.z), enc_.resize(n_, 2 * d.z);
     d1_.resize(n_, d.psi), d2_.resize(n_, d.f1), xhat_.resize(n_, d.x), a1_.resize(n_, d.f1), xf_.resize(n_, d.f2);
     gates_.resize(n_, d.gates()), c_next_.resize(n_, d.h);
   }
 
   // eps [n x T*z]: row i holds sequence i's noise, step after step. out [n x T*x].
-  void run(const S* params, const Matrix<S>& eps, int steps, bool standard_first_prior, Matrix<S>& out) {
+  // prime [n x P*x]: row i holds the P frames sequence i starts after (not in `out`).
+  void run(const S* params, const Matrix<S>& eps, int steps, bool standard_first_prior, Matrix<S>& out, const Matrix<S>* prime = nullptr,
+           int prime_steps = 0) {
     const Dims& d = layout_.dims();
     Views<S> p(layout_, const_cast<S*>(params));
     // No gradients in generation: the gradient views just alias the parameters.
@@ -239,12 +297,24 @@ class Generator {
     Linear<S> g1 = linear(p, p, Param::g1_w, Param::g1_b);
     Linear<S> g2 = linear(p, p, Param::g2_w, Param::g2_b);
     Linear<S> lstm_x = linear(p, p, Param::lstm_wx, Param::lstm_b);
+    Linear<S> enc = linear(p, p, Param::enc_w, Param::enc_b);
     auto wh = p(Param::lstm_wh);
     out.resize(n_, static_cast<Eigen::Index>(steps) * d.x);
     h_.setZero();
     c_.setZero();
+    if (!prime) prime_steps = 0;
+    for (int t = 0; t < prime_steps; ++t) {
+      xhat_ = prime->middleCols(static_cast<Eigen::Index>(t) * d.x, d.x);
+      f1.forward(xhat_, a1_);
+      relu(a1_);
+      f2.forward(a1_, xf_);
+      relu(xf_);
+      enc.forward(xf_, h_, enc_);
+      z_ = enc_.leftCols(d.z);  // the posterior mean (sigma is not needed)
+      recur(lstm_x, wh);
+    }
     for (int t = 0; t < steps; ++t) {
-      if (t == 0 && standard_first_prior) {
+      if (t == 0 && prime_steps == 0 && standard_first_prior) {
         prior_.leftCols(d.z).setZero();
         prior_.rightCols(d.z).setOnes();
       } else {
@@ -263,17 +333,23 @@ class Generator {
       relu(a1_);
       f2.forward(a1_, xf_);
       relu(xf_);
-      lstm_x.forward(xf_, z_, gates_);
-      gates_.noalias() += h_ * wh;
-      lstm_forward(gates_, c_, c_next_, tanh_c_, h_, d.h);
-      c_.swap(c_next_);
+      recur(lstm_x, wh);
     }
   }
 
  private:
+  // h, c <- LSTM([x'', z], h, c) with x'' in xf_ and z in z_.
+  template <class Wh>
+  void recur(const Linear<S>& lstm_x, const Wh& wh) {
+    lstm_x.forward(xf_, z_, gates_);
+    gates_.noalias() += h_ * wh;
+    lstm_forward(gates_, c_, c_next_, tanh_c_, h_, layout_.dims().h);
+    c_.swap(c_next_);
+  }
+
   const Layout& layout_;
   int n_;
-  Matrix<S> h_, c_, tanh_c_, prior_, z_, d1_, d2_, xhat_, a1_, xf_, gates_, c_next_;
+  Matrix<S> h_, c_, tanh_c_, prior_, z_, enc_, d1_, d2_, xhat_, a1_, xf_, gates_, c_next_;
 };
 
 // Glorot-uniform weights, zero biases, LSTM forget-gate bias 1: a standard start.
