@@ -49,6 +49,8 @@ target_include_directories(vrnn_model_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/
 target_link_libraries(vrnn_model_tests PRIVATE mtk_vrnn_flags)
 mtk_add_test(vrnn_plugin_tests SOURCES vrnn/plugin_test.cpp LIBRARIES mtk_plugin_vrnn mtk_vrnn_flags)
 target_include_directories(vrnn_plugin_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn/src)
+mtk_add_test(vrnn_motion_tests SOURCES vrnn/motion_test.cpp LIBRARIES mtk_plugin_vrnn mtk_vrnn_flags)
+target_include_directories(vrnn_motion_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn/src)
 
 find_package(ZLIB REQUIRED)
 mtk_add_test(fuzz_regression_tests SOURCES fuzz/regression_test.cpp fuzz/targets.cpp LIBRARIES mtk_plugin_vrnn mtk_vrnn_flags ZLIB::ZLIB)

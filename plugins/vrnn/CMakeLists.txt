@@ -8,25 +8,27 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
 option(MTK_VRNN_NATIVE "Compile the VRNN for this machine's CPU (-march=native): AVX2/FMA make training ~2x faster" ON)
 
-# The bundled model is compiled in, so `mtk synth vrnn` works with no files around.
-set(bundled "${CMAKE_CURRENT_SOURCE_DIR}/models/cmu.vrnn")
+# The bundled models are compiled in, so `mtk synth vrnn` works with no files around:
+# models/cmu.vrnn (the default) and models/paper.vrnn (the paper's sizes and features).
 set(bundled_cpp "${CMAKE_CURRENT_BINARY_DIR}/bundled_model.cpp")
-if(EXISTS "${bundled}")
-  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${bundled}")
-  file(READ "${bundled}" hex HEX)
-  string(LENGTH "${hex}" hex_length)
-  math(EXPR byte_count "${hex_length} / 2")
-  string(REGEX REPLACE "([0-9a-f][0-9a-f])" "0x\\1," bytes "${hex}")
-  string(REGEX REPLACE "(0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,)" "\\1\n" bytes "${bytes}")
-  set(body "static const unsigned char bytes[${byte_count}] = {\n${bytes}};\nreturn decode_model(std::string_view(reinterpret_cast<const char*>(bytes), sizeof bytes), \"the bundled model (plugins/vrnn/models/cmu.vrnn)\");")
-else()
-  set(body "throw Error(ErrorCode::usage, \"this build has no bundled VRNN model (plugins/vrnn/models/cmu.vrnn was missing): pass --model FILE\");")
-endif()
-file(CONFIGURE OUTPUT "${bundled_cpp}" CONTENT "// Generated from plugins/vrnn/models/cmu.vrnn by plugins/vrnn/CMakeLists.txt.
+set(body "")
+foreach(name cmu paper)
+  set(file "${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.vrnn")
+  if(EXISTS "${file}")
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${file}")
+    file(READ "${file}" hex HEX)
+    string(LENGTH "${hex}" hex_length)
+    math(EXPR byte_count "${hex_length} / 2")
+    string(REGEX REPLACE "([0-9a-f][0-9a-f])" "0x\\1," bytes "${hex}")
+    string(REGEX REPLACE "(0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,0x..,)" "\\1\n" bytes "${bytes}")
+    string(APPEND body "  if (name == \"${name}\") {\n    static const unsigned char bytes[${byte_count}] = {\n${bytes}};\n    return decode_model(std::string_view(reinterpret_cast<const char*>(bytes), sizeof bytes), \"the bundled model ${name} (plugins/vrnn/models/${name}.vrnn)\");\n  }\n")
+  endif()
+endforeach()
+file(CONFIGURE OUTPUT "${bundled_cpp}" CONTENT "// Generated from plugins/vrnn/models/*.vrnn by plugins/vrnn/CMakeLists.txt.
 #include \"model_file.hpp\"
 namespace mtk::vrnn {
-Model bundled_model() {
-@body@
+Model bundled_model(const std::string& name) {
+@body@  throw Error(ErrorCode::usage, \"this build has no bundled VRNN model '\" + name + \"' (plugins/vrnn/models/\" + name + \".vrnn was missing at build time): pass --model FILE\");
 }
 }  // namespace mtk::vrnn
 " @ONLY)
@@ -34,6 +36,7 @@ Model bundled_model() {
 mtk_add_plugin(vrnn SOURCES
   src/rig.cpp
   src/features.cpp
+  src/rotations.cpp
   src/dataset.cpp
   src/model_file.cpp
   src/training.cpp

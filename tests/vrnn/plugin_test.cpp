@@ -309,9 +309,16 @@ TEST(VrnnCli, TheBundledModelGeneratesWithNoFilesAround) {
     EXPECT_GT(hips, 0.5) << f;
     EXPECT_LT(hips, 1.3) << f;
   }
+  // The default model is mtk's own; the paper's is bundled beside it, at the paper's sizes.
   const Model bundled = bundled_model();
-  EXPECT_EQ(bundled.params.size(), 21050u);
+  EXPECT_EQ(bundled.kind, FeatureKind::rotations);
   EXPECT_TRUE(bundled.record.contains("data"));
+  const Model paper = bundled_model("paper");
+  EXPECT_EQ(paper.params.size(), 21050u);
+  EXPECT_EQ(paper.kind, FeatureKind::positions);
+  r = test::run_mtk({"synth", "vrnn", "--model", "paper", "--frames", "16", "-o", (dir / "paper.bvh").string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(test::import_path(dir / "paper.bvh").motion.frame_count(), 16);
 }
 
 TEST(VrnnCli, BadModelFilesFailClearlyAndWriteNothing) {
@@ -336,7 +343,7 @@ TEST(VrnnCli, TrainAndFeaturesRefuseBadInput) {
   EXPECT_NE(r.err.find("no motion files"), std::string::npos) << r.err;
   r = test::run_mtk({"train", "vrnn", "--data", test::sample("01_01.amc").string(), "-o", (dir / "m.vrnn").string(), "--epochs", "0"});
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.err.find("--epochs"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("epochs"), std::string::npos) << r.err;
   r = test::run_mtk({"train", "vrnn", "--data", test::sample("01_01.amc").string(), "-o", (dir / "m.vrnn").string(), "--bogus", "1"});
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.err.find("bogus"), std::string::npos) << r.err;

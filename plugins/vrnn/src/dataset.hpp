@@ -1,8 +1,10 @@
 #pragma once
 // Training data: every motion file under the given folders, brought onto the rig, turned
-// into features, cut into windows (128 frames, hop 64), split 80/10/10 with a fixed seed.
+// into features, cut into windows (128 frames, hop 64). The split is by clip: whole files
+// (with their mirror images) go to training, validation or test, about 80/10/10 of the
+// frames, drawn with a fixed seed, so no held-out frame was seen in training.
 
-#include "features.hpp"
+#include "rotations.hpp"
 
 #include <mtk/io.hpp>
 
@@ -32,13 +34,18 @@ struct DataOptions {
   int window = 128;
   int hop = 64;
   std::uint64_t split_seed = 1;
+  bool mirror = false;  // add every clip mirrored left to right (it stays in its source's split)
+  // Sources to hold out for testing (a model's stored split); empty: draw the split.
+  std::vector<std::string> test_sources, validation_sources;
 };
 
 struct Dataset {
   struct ClipFeatures {
     std::string source;
+    bool mirrored = false;
     int frames = 0;
-    std::vector<double> features;  // frames x 58
+    std::vector<Vec3> positions;   // frames x 19, metres, Y up (as to_rig gives them)
+    std::vector<double> features;  // frames x dims
     std::array<double, rig_joints> bone_length{};  // mean distance to the parent over the clip
   };
   std::vector<ClipFeatures> clips;
@@ -50,12 +57,22 @@ struct Dataset {
   std::vector<Window> train, validation, test;
   std::vector<std::string> skipped;  // "file: why", for the notes
   int window = 128;
+  FeatureKind kind = FeatureKind::positions;
+  int dims = feature_dims;
 
-  // One window's features, frames x 58.
+  // One window's features, frames x dims.
   const double* frames_of(const Window& w) const {
-    return clips[static_cast<std::size_t>(w.clip)].features.data() + static_cast<std::size_t>(w.first) * feature_dims;
+    return clips[static_cast<std::size_t>(w.clip)].features.data() + static_cast<std::size_t>(w.first) * static_cast<std::size_t>(dims);
   }
+  // The sources of the clips in a split, each once (mirror images share their source).
+  std::vector<std::string> sources(const std::vector<Window>& windows) const;
 };
+
+// Recomputes every clip's features as rotations of the rig with these rest offsets.
+void use_rotation_features(Dataset& data, const RestOffsets& rest);
+
+// The clip mirrored left to right (x negated, left and right joints swapped).
+std::vector<Vec3> mirrored_positions(const std::vector<Vec3>& positions);
 
 // Every file below `inputs` an importer with motion reads (ASF skeletons are found by the
 // AMC importer). Unreadable files and, with map=auto, skeletons no preset fits are skipped

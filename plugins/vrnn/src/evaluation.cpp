@@ -9,7 +9,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
+#include <set>
 
 namespace mtk::vrnn {
 
@@ -53,29 +55,47 @@ std::pair<double, double> spectrum(const std::vector<Vec3>& p, int frames) {
   return {high, total};
 }
 
-std::pair<int, int> skating(const std::vector<Vec3>& p, int frames) {
-  double floor = p[0].y();
-  for (int j = 1; j < rig_joints; ++j) floor = std::min(floor, p[static_cast<std::size_t>(j)].y());
-  int skate = 0, count = 0;
-  for (int t = 1; t < frames; ++t)
+// Foot-frames skating (near the floor y = 0 and moving), and frames floating / below.
+struct Ground {
+  int skate = 0, feet = 0, floating = 0, below = 0, frames = 0;
+};
+Ground grounding(const std::vector<Vec3>& p, int frames) {
+  Ground g;
+  for (int t = 0; t < frames; ++t) {
+    double low = std::numeric_limits<double>::infinity();
     for (int j : {left_foot, left_toe, right_foot, right_toe}) {
       const Vec3& a = p[static_cast<std::size_t>(t) * rig_joints + static_cast<std::size_t>(j)];
+      low = std::min(low, a.y());
+      if (t == 0) continue;
       const Vec3& b = p[static_cast<std::size_t>(t - 1) * rig_joints + static_cast<std::size_t>(j)];
       const double speed = std::hypot(a.x() - b.x(), a.z() - b.z()) * feature_fps;
-      ++count;
-      if (a.y() - floor < 0.05 && speed > 0.5) ++skate;
+      ++g.feet;
+      if (a.y() < 0.05 && speed > 0.5) ++g.skate;
     }
-  return {skate, count};
+    ++g.frames;
+    if (low > 0.05) ++g.floating;
+    if (low < -0.02) ++g.below;
+  }
+  return g;
 }
 
-Eigen::MatrixXd standardized_features(const Model& model, const std::vector<Vec3>& positions, int frames) {
+double mean_speed(const std::vector<Vec3>& p, int frames) {
+  double sum = 0;
+  int n = 0;
+  for (int t = 1; t < frames; ++t)
+    for (int j = 0; j < rig_joints; ++j, ++n)
+      sum += (p[static_cast<std::size_t>(t) * rig_joints + static_cast<std::size_t>(j)] - p[static_cast<std::size_t>(t - 1) * rig_joints + static_cast<std::size_t>(j)]).norm();
+  return n ? sum / n * feature_fps : 0;
+}
+
+// The paper's features of world positions, standardized by `mean` and `stdev`.
+Eigen::MatrixXd paper_features(const std::vector<Vec3>& positions, int frames, const Eigen::RowVectorXd& mean, const Eigen::RowVectorXd& stdev) {
   RigMotion rig;
   rig.positions = positions;
   const std::vector<double> f = compute_features(rig);
-  Eigen::MatrixXd out(frames, feature_dims);
-  for (int t = 0; t < frames; ++t)
-    for (int k = 0; k < feature_dims; ++k)
-      out(t, k) = (f[static_cast<std::size_t>(t) * feature_dims + static_cast<std::size_t>(k)] - model.mean[static_cast<std::size_t>(k)]) / model.stdev[static_cast<std::size_t>(k)];
+  Eigen::MatrixXd out = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(f.data(), frames, feature_dims);
+  out.rowwise() -= mean;
+  out.array().rowwise() /= stdev.array();
   return out;
 }
 
@@ -88,7 +108,7 @@ double frechet_distance(const std::vector<Eigen::MatrixXd>& a, const std::vector
   auto moments = [](const std::vector<Eigen::MatrixXd>& windows, Eigen::VectorXd& mean, Eigen::MatrixXd& cov) {
     Eigen::Index rows = 0;
     for (const auto& w : windows) rows += w.rows();
-    Eigen::MatrixXd all(rows, feature_dims);
+    Eigen::MatrixXd all(rows, windows.front().cols());
     Eigen::Index at = 0;
     for (const auto& w : windows) all.middleRows(at, w.rows()) = w, at += w.rows();
     mean = all.colwise().mean().transpose();
@@ -109,16 +129,19 @@ double frechet_distance(const std::vector<Eigen::MatrixXd>& a, const std::vector
 MotionStatistics motion_statistics(const std::vector<std::vector<Vec3>>& positions, const std::vector<Eigen::MatrixXd>& features, int frames) {
   MotionStatistics s;
   double high = 0, total = 0;
-  int skate = 0, feet = 0;
+  Ground g;
   for (const auto& p : positions) {
     s.jerk += jerk(p, frames) / static_cast<double>(positions.size());
+    s.speed += mean_speed(p, frames) / static_cast<double>(positions.size());
     auto [h, t] = spectrum(p, frames);
     high += h, total += t;
-    auto [k, c] = skating(p, frames);
-    skate += k, feet += c;
+    const Ground w = grounding(p, frames);
+    g.skate += w.skate, g.feet += w.feet, g.floating += w.floating, g.below += w.below, g.frames += w.frames;
   }
   s.high_frequency_share = total > 0 ? high / total : 0;
-  s.foot_skating = feet ? static_cast<double>(skate) / feet : 0;
+  s.foot_skating = g.feet ? static_cast<double>(g.skate) / g.feet : 0;
+  s.floating = g.frames ? static_cast<double>(g.floating) / g.frames : 0;
+  s.penetration = g.frames ? static_cast<double>(g.below) / g.frames : 0;
   double distance = 0;
   int pairs = 0;
   // Pairs (i, i + n/2) cover every window once and stay cheap for large n.
@@ -131,59 +154,140 @@ MotionStatistics motion_statistics(const std::vector<std::vector<Vec3>>& positio
   return s;
 }
 
-Evaluation evaluate(const Model& model, const Dataset& data, const EvaluationOptions& options) {
+namespace {
+
+// A real window's positions with the clip's floor (its lowest joint at its first frame) at y = 0.
+std::vector<Vec3> real_window(const Dataset& data, const Dataset::Window& w) {
+  const auto& c = data.clips[static_cast<std::size_t>(w.clip)];
+  double floor = c.positions[0].y();
+  for (int j = 1; j < rig_joints; ++j) floor = std::min(floor, c.positions[static_cast<std::size_t>(j)].y());
+  std::vector<Vec3> out(c.positions.begin() + static_cast<std::ptrdiff_t>(w.first) * rig_joints,
+                        c.positions.begin() + static_cast<std::ptrdiff_t>(w.first + data.window) * rig_joints);
+  for (Vec3& p : out) p.y() -= floor;
+  return out;
+}
+
+}  // namespace
+
+Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& options) {
+  if (model.kind == FeatureKind::rotations && data.kind != FeatureKind::rotations) use_rotation_features(data, model.rest_offsets);
   Evaluation e;
   e.window = data.window;
   e.test_windows = static_cast<int>(data.test.size());
+  e.train_windows = static_cast<int>(data.train.size());
+  e.test_clips = static_cast<int>(data.sources(data.test).size());
   e.smooth_hz = options.smooth_hz;
+  e.ground = options.ground;
+  e.temperature = options.temperature;
+  const int frames = data.window;
   const Matrix<float> test = window_matrix(data, data.test, model);
-  const LossSummary loss = evaluate_loss(model, test, data.window, options.threads);
-  e.reconstruction_per_frame = loss.reconstruction / data.window;
-  e.kl_per_frame = loss.kl / data.window;
+  const LossSummary loss = evaluate_loss(model, test, frames, options.threads);
+  e.reconstruction_per_frame = loss.reconstruction / frames;
+  e.kl_per_frame = loss.kl / frames;
   e.negative_elbo = loss.reconstruction + loss.kl;
 
-  std::vector<std::vector<Vec3>> real_positions, generated_positions;
-  std::vector<Eigen::MatrixXd> real_features, generated_features;
-  for (const auto& w : data.test) {
-    real_positions.push_back(positions_from_features(data.frames_of(w), data.window, start_frame()));
-    real_features.push_back(standardized_features(model, real_positions.back(), data.window));
+  // The feature space of the comparisons: the paper's features, standardized on training clips.
+  std::vector<std::vector<Vec3>> train_positions, real_positions, generated_positions, long_positions;
+  for (const auto& w : data.train) train_positions.push_back(real_window(data, w));
+  for (const auto& w : data.test) real_positions.push_back(real_window(data, w));
+  Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(feature_dims), stdev = Eigen::RowVectorXd::Ones(feature_dims);
+  {
+    const Eigen::RowVectorXd zero = Eigen::RowVectorXd::Zero(feature_dims), one = Eigen::RowVectorXd::Ones(feature_dims);
+    Eigen::RowVectorXd sum = zero, sum2 = zero;
+    double n = 0;
+    for (const auto& p : train_positions) {
+      const Eigen::MatrixXd f = paper_features(p, frames, zero, one);
+      sum += f.colwise().sum(), sum2 += f.array().square().matrix().colwise().sum(), n += frames;
+    }
+    mean = sum / n;
+    stdev = (sum2 / n - mean.array().square().matrix()).cwiseMax(0.0).cwiseSqrt();
+    for (Eigen::Index k = 0; k < stdev.size(); ++k)
+      if (!(stdev(k) > 1e-8)) stdev(k) = 1;
   }
-  e.generated_windows = options.samples > 0 ? options.samples : e.test_windows;
-  const Eigen::MatrixXd generated = generate_features(model, e.generated_windows, data.window, options.seed);
+  auto features_of = [&](const std::vector<std::vector<Vec3>>& windows, int length) {
+    std::vector<Eigen::MatrixXd> out;
+    for (const auto& p : windows) out.push_back(paper_features(p, length, mean, stdev));
+    return out;
+  };
+  const std::vector<Eigen::MatrixXd> train_features = features_of(train_positions, frames), real_features = features_of(real_positions, frames);
+
+  const DecodeOptions decode{options.smooth_hz, options.ground};
+  e.generated_windows = options.samples > 0 ? options.samples : std::max(64, e.test_windows);
+  const Eigen::MatrixXd generated = generate_features(model, e.generated_windows, frames, options.seed, {}, 0, options.temperature);
+  std::set<int> starts;
   for (int i = 0; i < e.generated_windows; ++i) {
+    starts.insert(start_of(model, options.seed, i));
     const Eigen::RowVectorXd row = generated.row(i);
-    std::vector<Vec3> p = positions_from_features(row.data(), data.window, start_frame());
-    smooth_positions(p, data.window, options.smooth_hz);
-    PoseFit fit = fit_pose(model, p, data.window);
-    e.fit_error_mean += fit.mean_error / e.generated_windows;
-    std::vector<Vec3> fitted = world_positions(fit.clip);
-    generated_features.push_back(standardized_features(model, fitted, data.window));
-    generated_positions.push_back(std::move(fitted));
+    const Decoded d = decode_features(model, row.data(), frames, start_frame(), decode);
+    e.fit_error_mean += d.fit_mean / e.generated_windows;
+    e.fit_error_max = std::max(e.fit_error_max, d.fit_max);
+    e.bone_error_mean += d.bone_mean / e.generated_windows;
+    e.bone_error_max = std::max(e.bone_error_max, d.bone_max);
+    generated_positions.push_back(world_positions(d.clip));
   }
-  e.real = motion_statistics(real_positions, real_features, data.window);
-  e.generated = motion_statistics(generated_positions, generated_features, data.window);
+  e.distinct_starts = model.start_count() > 0 ? static_cast<int>(starts.size()) : 0;
+  const std::vector<Eigen::MatrixXd> generated_features = features_of(generated_positions, frames);
+  e.real = motion_statistics(real_positions, real_features, frames);
+  e.generated = motion_statistics(generated_positions, generated_features, frames);
   e.frechet = frechet_distance(generated_features, real_features);
+  e.frechet_baseline = frechet_distance(real_features, train_features);
+
+  if (options.long_frames > frames && options.long_samples > 0) {
+    e.long_frames = options.long_frames;
+    e.long_samples = options.long_samples;
+    const Eigen::MatrixXd long_rows = generate_features(model, options.long_samples, options.long_frames, options.seed + 1, {}, 0, options.temperature);
+    const int dims = model.config.dims.x;
+    for (int i = 0; i < options.long_samples; ++i) {
+      const Eigen::RowVectorXd row = long_rows.row(i);
+      const Decoded d = decode_features(model, row.data(), options.long_frames, start_frame(), decode);
+      std::vector<Vec3> all = world_positions(d.clip);
+      long_positions.emplace_back(all.end() - static_cast<std::ptrdiff_t>(frames) * rig_joints, all.end());
+      (void)dims;
+    }
+    const std::vector<Eigen::MatrixXd> long_features = features_of(long_positions, frames);
+    e.long_horizon = motion_statistics(long_positions, long_features, frames);
+    e.frechet_long = frechet_distance(long_features, real_features);
+  }
   return e;
 }
 
+nlohmann::json MotionStatistics::to_json() const {
+  return {{"jerk", jerk},         {"high_frequency_share", high_frequency_share}, {"foot_skating", foot_skating}, {"diversity", diversity},
+          {"floating", floating}, {"penetration", penetration},                   {"speed", speed}};
+}
+
 nlohmann::json Evaluation::to_json() const {
-  auto stats = [](const MotionStatistics& s) {
-    return nlohmann::json{{"jerk", s.jerk}, {"high_frequency_share", s.high_frequency_share}, {"foot_skating", s.foot_skating}, {"diversity", s.diversity}};
+  auto ratios = [&](const MotionStatistics& g) {
+    return nlohmann::json{{"jerk", g.jerk / real.jerk},
+                          {"high_frequency", g.high_frequency_share / real.high_frequency_share},
+                          {"diversity", g.diversity / real.diversity},
+                          {"speed", g.speed / real.speed}};
   };
-  return {{"test_windows", test_windows},
-          {"generated_windows", generated_windows},
-          {"window", window},
-          {"smooth_hz", smooth_hz},
-          {"reconstruction_per_frame", reconstruction_per_frame},
-          {"kl_per_frame", kl_per_frame},
-          {"negative_elbo", negative_elbo},
-          {"real", stats(real)},
-          {"generated", stats(generated)},
-          {"jerk_ratio", jerk_ratio()},
-          {"high_frequency_ratio", high_frequency_ratio()},
-          {"diversity_ratio", diversity_ratio()},
-          {"frechet", frechet},
-          {"pose_fit_error_m", fit_error_mean}};
+  nlohmann::json j = {{"test_windows", test_windows},
+                      {"test_clips", test_clips},
+                      {"train_windows", train_windows},
+                      {"generated_windows", generated_windows},
+                      {"window", window},
+                      {"smooth_hz", smooth_hz},
+                      {"ground", ground},
+                      {"temperature", temperature},
+                      {"reconstruction_per_frame", reconstruction_per_frame},
+                      {"kl_per_frame", kl_per_frame},
+                      {"negative_elbo", negative_elbo},
+                      {"real", real.to_json()},
+                      {"generated", generated.to_json()},
+                      {"ratios", ratios(generated)},
+                      {"frechet", frechet},
+                      {"frechet_baseline", frechet_baseline},
+                      {"frechet_ratio", frechet_ratio()},
+                      {"bone_length_error", {{"mean", bone_error_mean}, {"max", bone_error_max}}},
+                      {"pose_fit_error_m", {{"mean", fit_error_mean}, {"max", fit_error_max}}},
+                      {"distinct_starts", distinct_starts}};
+  if (long_frames > 0) {
+    j["long_horizon"] = {{"frames", long_frames}, {"samples", long_samples}, {"last_window", long_horizon.to_json()}, {"ratios", ratios(long_horizon)},
+                         {"frechet", frechet_long}, {"frechet_ratio", frechet_baseline > 0 ? frechet_long / frechet_baseline : 0}};
+  }
+  return j;
 }
 
 namespace {
@@ -195,24 +299,42 @@ std::string hz_text(double hz) {
 }  // namespace
 
 std::string Evaluation::to_table() const {
-  char text[1200];
-  std::snprintf(text, sizeof text,
-                "test windows %d, generated windows %d, %d frames each, smoothing %s\n"
-                "reconstruction per frame   %.4f\n"
-                "KL per frame               %.4f\n"
-                "negative ELBO per window   %.2f\n"
-                "                           generated     real    ratio\n"
-                "jerk (m/s^3)               %9.2f %8.2f %8.3f\n"
-                "energy share >= 5 Hz       %9.4f %8.4f %8.3f\n"
-                "foot skating share         %9.4f %8.4f\n"
-                "diversity                  %9.3f %8.3f %8.3f\n"
-                "Frechet distance           %.3f\n"
-                "pose fit error (mean)      %.1f mm",
-                test_windows, generated_windows, window, smooth_hz > 0 ? (hz_text(smooth_hz) + " Hz").c_str() : "off", reconstruction_per_frame,
-                kl_per_frame, negative_elbo, generated.jerk, real.jerk, jerk_ratio(), generated.high_frequency_share, real.high_frequency_share,
-                high_frequency_ratio(), generated.foot_skating, real.foot_skating, generated.diversity, real.diversity, diversity_ratio(), frechet,
-                fit_error_mean * 1000);
-  return text;
+  std::string out;
+  char line[256];
+  auto add = [&](const char* format, auto... values) {
+    std::snprintf(line, sizeof line, format, values...);
+    out += line;
+  };
+  add("held-out clips %d (%d windows), training windows %d, generated windows %d, %d frames each\n", test_clips, test_windows, train_windows,
+      generated_windows, window);
+  add("smoothing %s, grounding %s, temperature %g, distinct starts %d\n", smooth_hz > 0 ? (hz_text(smooth_hz) + " Hz").c_str() : "off",
+      ground ? "on" : "off", temperature, distinct_starts);
+  add("reconstruction per frame   %.4f\nKL per frame               %.4f\nnegative ELBO per window   %.2f\n", reconstruction_per_frame, kl_per_frame,
+      negative_elbo);
+  const bool has_long = long_frames > 0;
+  add("                           generated     real    ratio%s\n", has_long ? "   last 128 of long   ratio" : "");
+  auto row = [&](const char* name, double g, double r, double l, bool ratio) {
+    if (ratio) add("%-26s %9.4f %8.4f %8.3f", name, g, r, r != 0 ? g / r : 0);
+    else add("%-26s %9.4f %8.4f %8s", name, g, r, "");
+    if (has_long) {
+      if (ratio) add(" %18.4f %7.3f", l, r != 0 ? l / r : 0);
+      else add(" %18.4f", l);
+    }
+    out += "\n";
+  };
+  row("jerk (m/s^3)", generated.jerk, real.jerk, long_horizon.jerk, true);
+  row("energy share >= 5 Hz", generated.high_frequency_share, real.high_frequency_share, long_horizon.high_frequency_share, true);
+  row("diversity", generated.diversity, real.diversity, long_horizon.diversity, true);
+  row("mean joint speed (m/s)", generated.speed, real.speed, long_horizon.speed, true);
+  row("foot skating share", generated.foot_skating, real.foot_skating, long_horizon.foot_skating, false);
+  row("floating share (> 5 cm)", generated.floating, real.floating, long_horizon.floating, false);
+  row("penetration share (< -2 cm)", generated.penetration, real.penetration, long_horizon.penetration, false);
+  add("Frechet distance           %.3f (held-out real vs training real: %.3f; ratio %.2f)", frechet, frechet_baseline, frechet_ratio());
+  if (has_long) add("; last 128 of long: %.3f (ratio %.2f)", frechet_long, frechet_baseline > 0 ? frechet_long / frechet_baseline : 0);
+  out += "\n";
+  add("bone-length error          mean %.2f %%, max %.2f %% (the model's own output, before any fit)\n", bone_error_mean * 100, bone_error_max * 100);
+  add("pose fit error             mean %.1f mm, max %.1f mm", fit_error_mean * 1000, fit_error_max * 1000);
+  return out;
 }
 
 }  // namespace mtk::vrnn

@@ -90,16 +90,17 @@ std::vector<double> compute_features(const RigMotion& motion) {
   return out;
 }
 
+void advance(BodyFrame& frame, double dx, double dz, double wy) {
+  frame.origin += frame.rotation * Vec3(dx, 0, dz);
+  frame.rotation = frame.rotation * yaw_matrix(wy);
+}
+
 std::vector<Vec3> positions_from_features(const double* features, int frames, const BodyFrame& first) {
   std::vector<Vec3> out(static_cast<std::size_t>(frames) * rig_joints);
   BodyFrame frame = first;
   for (int f = 0; f < frames; ++f) {
     const double* row = features + static_cast<std::size_t>(f) * feature_dims;
-    if (f > 0) {
-      // M_gl(t) = M_gl(t-1) dM(t)
-      frame.origin += frame.rotation * Vec3(row[feature_vx], 0, row[feature_vz]);
-      frame.rotation = frame.rotation * yaw_matrix(row[feature_wy]);
-    }
+    if (f > 0) advance(frame, row[feature_vx], row[feature_vz], row[feature_wy]);
     Vec3* pose = &out[static_cast<std::size_t>(f) * rig_joints];
     pose[hips] = frame.origin + Vec3(0, row[0], 0);
     for (int j = 1; j < rig_joints; ++j) pose[j] = frame.rotation * Vec3(row[1 + 3 * (j - 1)], row[2 + 3 * (j - 1)], row[3 + 3 * (j - 1)]) + frame.origin;

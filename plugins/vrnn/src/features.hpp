@@ -40,6 +40,10 @@ BodyFrame body_frame(const Vec3* pose, double floor, const Vec3& previous_x);
 // The frame facing +Z at the world origin, floor at y = 0: where generated motion starts.
 BodyFrame start_frame();
 
+// The next frame's body frame from this one and the displacement dx, dz (body axes, metres
+// per frame) and yaw rate wy (radians per frame): M_gl(t) = M_gl(t-1) dM(t).
+void advance(BodyFrame& frame, double dx, double dz, double wy);
+
 // frames x 58, row-major.
 std::vector<double> compute_features(const RigMotion& motion);
 // The body frames compute_features used, one per frame.

@@ -1,6 +1,7 @@
 #pragma once
-// Generation: sample the learned prior, decode, feed back; then world positions, an
-// optional zero-phase low-pass (the jitter remedy), and a full clip on the rig skeleton.
+// Generation: sample the learned prior, decode, feed back; then a clip on the rig skeleton
+// (forward kinematics of generated rotations, or a pose fit to generated positions), an
+// optional zero-phase low-pass (the jitter remedy) and feet put on the floor.
 
 #include "model_file.hpp"
 
@@ -8,27 +9,50 @@
 
 namespace mtk::vrnn {
 
-// De-standardized features of `count` sequences of `frames`: count x (frames*58).
-Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed);
+// De-standardized features of `count` sequences of `frames`: count x (frames*x). With
+// `prime` (prime_frames de-standardized rows) every sequence continues it; else, when the
+// model has starts, sequence i continues the start its own random stream picks.
+// `temperature` scales the latent noise (1: the learned prior as it is; below 1 samples
+// nearer its mean: steadier motion, less variety).
+Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime = {},
+                                  int prime_frames = 0, double temperature = 1.0);
+
+// Which of the model's starts sequence i of `seed` continues (-1: the model has none);
+// the first start_count() sequences of a seed start from different snippets.
+int start_of(const Model& model, std::uint64_t seed, int sequence);
 
 // Zero-phase Butterworth (order 2) on every coordinate of world positions (frames x 19),
 // cutoff in Hz at 30 fps; 0 leaves them as they are.
 void smooth_positions(std::vector<Vec3>& positions, int frames, double cutoff_hz);
+// The same on every column of frames x dims feature rows.
+void smooth_features(double* rows, int frames, int dims, double cutoff_hz);
 
-// The rig skeleton of a model: its rest offsets, BVH-style channels (root XYZ position and
-// ZYX rotation, ZYX rotation elsewhere), short end sites on the leaves.
-Skeleton rig_skeleton(const Model& model);
+inline Skeleton rig_skeleton(const Model& model) { return rig_skeleton(model.rest_offsets); }
+inline PoseFit fit_pose(const Model& model, const std::vector<Vec3>& positions, int frames) { return fit_pose(model.rest_offsets, positions, frames); }
 
-struct PoseFit {
-  Clip clip;
-  double mean_error = 0;  // metres, over all joints and frames
-  double max_error = 0;
+// Feet on the floor (y = floor) without changing the pose: frames whose lowest foot joint
+// (ankles, toes) stands still (or is among the slowest third of the clip's, when its feet
+// never stand still), near the lowest the feet get within half a second, are
+// contacts and get the vertical root shift that puts that joint on the floor; between
+// contacts the shift is interpolated (a jump keeps its arc),
+// low-passed at 3 Hz so it never pops, and raised wherever a foot would still go below
+// the floor.
+void ground_feet(Clip& clip, double floor = 0);
+
+struct DecodeOptions {
+  double smooth_hz = 0;
+  bool ground = true;
 };
-// Rotations that point every bone at its generated child. Joints with several children
-// (hips, chest) take the best rotation of all their child offsets (Kabsch), which fixes
-// their twist by the hip and shoulder lines; single-child joints take the smallest
-// rotation from their parent's orientation (no twist of their own); leaves follow
-// their parent. The root moves with the generated hips.
-PoseFit fit_pose(const Model& model, const std::vector<Vec3>& positions, int frames);
+struct Decoded {
+  Clip clip;
+  std::vector<Vec3> raw_positions;        // what the model gave, before any fit (frames x 19)
+  double fit_mean = 0, fit_max = 0;       // pose fit error, metres (0 for rotation models)
+  double bone_mean = 0, bone_max = 0;     // relative bone-length deviation of raw_positions from the rig
+};
+// Feature rows of one sequence as a clip; the first frame placed at `first`.
+Decoded decode_features(const Model& model, const double* rows, int frames, const BodyFrame& first, const DecodeOptions& options);
+
+// Mean and max relative deviation of bone lengths in `positions` from the rest offsets.
+std::pair<double, double> bone_length_error(const RestOffsets& rest, const std::vector<Vec3>& positions);
 
 }  // namespace mtk::vrnn

@@ -53,7 +53,9 @@ std::string encode_model(const Model& model) {
       {"standard_first_prior", model.config.standard_first_prior},
       {"kl_weight", model.kl_weight},
       {"feature_fps", feature_fps},
-      {"features", feature_names()},
+      {"feature_kind", feature_kind_name(model.kind)},
+      {"features", feature_names(model.kind)},
+      {"start_frames", model.start_frames},
       {"mean", model.mean},
       {"std", model.stdev},
       {"record", model.record},
@@ -63,6 +65,7 @@ std::string encode_model(const Model& model) {
   for (const Vec3& v : model.rest_offsets) rest.push_back(vec(v));
   header["rest_offsets"] = rest;
   std::vector<std::pair<std::string, const Buffer<float>*>> blobs = {{"params", &model.params}};
+  if (!model.starts.empty()) blobs.emplace_back("starts", &model.starts);
   for (const auto& [name, values] : model.extra) blobs.emplace_back(name, &values);
   nlohmann::json list = nlohmann::json::array();
   std::string blob_bytes;
@@ -111,13 +114,21 @@ Model decode_model(std::string_view bytes, const std::string& what) {
     dims.h = d.at("h").get<int>(), dims.psi = d.at("psi").get<int>(), dims.decoder_uses_h = d.at("decoder_uses_h").get<bool>();
     for (int v : {dims.f1, dims.f2, dims.z, dims.h, dims.psi})
       if (v < 1 || v > max_dimension) throw fail("model has an impossible layer size " + std::to_string(v));
-    if (dims.x != feature_dims) throw fail("model expects " + std::to_string(dims.x) + " features per frame, mtk computes " + std::to_string(feature_dims));
+    const std::string kind = header.value("feature_kind", std::string("positions"));
+    if (kind != "positions" && kind != "rotations") throw fail("model has unknown features '" + kind + "' (positions or rotations)");
+    model.kind = kind == "rotations" ? FeatureKind::rotations : FeatureKind::positions;
+    const int expected_x = feature_count(model.kind);
+    if (dims.x != expected_x)
+      throw fail("model expects " + std::to_string(dims.x) + " " + kind + " features per frame, mtk computes " + std::to_string(expected_x));
+    model.start_frames = header.value("start_frames", 0);
+    if (model.start_frames < 0 || model.start_frames > 100000) throw fail("model has an impossible start length " + std::to_string(model.start_frames));
     model.config.standard_first_prior = header.at("standard_first_prior").get<bool>();
     model.kl_weight = header.at("kl_weight").get<double>();
     model.mean = header.at("mean").get<std::vector<double>>();
     model.stdev = header.at("std").get<std::vector<double>>();
-    if (model.mean.size() != feature_dims || model.stdev.size() != feature_dims) throw fail("model standardization has the wrong size");
-    for (std::size_t i = 0; i < feature_dims; ++i)
+    if (model.mean.size() != static_cast<std::size_t>(dims.x) || model.stdev.size() != static_cast<std::size_t>(dims.x))
+      throw fail("model standardization has the wrong size");
+    for (std::size_t i = 0; i < model.mean.size(); ++i)
       if (!std::isfinite(model.mean[i]) || !std::isfinite(model.stdev[i]) || !(model.stdev[i] > 0)) throw fail("model standardization is not finite and positive");
     const auto& rest = header.at("rest_offsets");
     if (!rest.is_array() || rest.size() != rig_joints) throw fail("model rest offsets have the wrong size");
@@ -140,12 +151,16 @@ Model decode_model(std::string_view bytes, const std::string& what) {
       for (float v : values)
         if (!std::isfinite(v)) throw fail("model blob '" + name + "' holds a non-finite value");
       if (name == "params") model.params = std::move(values);
+      else if (name == "starts") model.starts = std::move(values);
       else model.extra[name] = std::move(values);
     }
     if (offset != end) throw fail("model blobs do not fill the file");
   } catch (const nlohmann::json::exception& e) {
     throw fail(std::string("model header is incomplete: ") + e.what());
   }
+  const std::size_t snippet = static_cast<std::size_t>(model.start_frames) * static_cast<std::size_t>(model.config.dims.x);
+  if ((model.start_frames == 0) != model.starts.empty() || (snippet > 0 && model.starts.size() % snippet != 0))
+    throw fail("model start snippets do not fit their length of " + std::to_string(model.start_frames) + " frames");
   const std::size_t expected = model.layout().size();
   if (model.params.size() != expected)
     throw fail("model has " + std::to_string(model.params.size()) + " parameters, its sizes need " + std::to_string(expected));

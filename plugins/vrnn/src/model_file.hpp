@@ -7,13 +7,14 @@
 //   u32      CRC-32 of the H + B bytes that follow
 //   H bytes  JSON header: sizes, options, standardization, rig rest offsets, training record,
 //            and the list of blobs (name, float count) in file order
-//   B bytes  float32 blobs: "params" (the flat parameter buffer), and in a checkpoint the
-//            Adam moments and the best parameters so far
+//   B bytes  float32 blobs: "params" (the flat parameter buffer), "starts" (standardized
+//            snippets of training frames that generation starts from), and in a checkpoint
+//            the Adam moments and the best parameters so far
 // Everything is checked on load: magic, version, sizes against the file, checksum, JSON,
 // dimensions, blob sizes against the layout, finite values.
 
 #include "../model/vrnn.hpp"
-#include "features.hpp"
+#include "rotations.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -29,10 +30,17 @@ constexpr std::uint32_t model_format_version = 1;
 
 struct Model {
   Config config;
+  FeatureKind kind = FeatureKind::positions;  // what a frame vector holds (dims.x of them)
   double kl_weight = 1.0;
   std::vector<double> mean, stdev;         // per feature, for standardization
   std::array<Vec3, rig_joints> rest_offsets{};  // the rig skeleton generated clips use
   Buffer<float> params;
+  // Snippets of start_frames standardized training frames each: a sequence is generated
+  // after one of them (its noise stream picks which), so sequences start from different
+  // real poses. Empty: every sequence starts from the zero state.
+  Buffer<float> starts;
+  int start_frames = 0;
+  int start_count() const { return start_frames > 0 ? static_cast<int>(starts.size() / (static_cast<std::size_t>(start_frames) * static_cast<std::size_t>(config.dims.x))) : 0; }
   nlohmann::json record = nlohmann::json::object();  // how it was trained, losses, ...
   std::map<std::string, Buffer<float>> extra;   // checkpoint state (Adam moments, best)
   nlohmann::json state = nlohmann::json::object();   // checkpoint counters
@@ -47,7 +55,8 @@ Model decode_model(std::string_view bytes, const std::string& what);
 void save_model(const Model& model, const std::filesystem::path& path);  // atomic
 Model load_model(const std::filesystem::path& path);
 
-// The model committed under plugins/vrnn/models/, compiled into the plugin.
-Model bundled_model();
+// A model committed under plugins/vrnn/models/, compiled into the plugin: "cmu" (the
+// default) or "paper".
+Model bundled_model(const std::string& name = "cmu");
 
 }  // namespace mtk::vrnn

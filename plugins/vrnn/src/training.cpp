@@ -5,6 +5,7 @@
 #include <mtk/error.hpp>
 #include <mtk/io.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -26,20 +27,22 @@ std::string duration_text(double seconds) {
   return text;
 }
 
-// Rig rest pose: the mean bone length along a fixed direction for the limbs (legs down,
-// arms out to the side, feet forward), and the mean body-frame offset for the rigid
-// torso pieces (hip and shoulder joints, spine, neck), in world axes facing +Z.
-std::array<Vec3, rig_joints> rest_offsets(const Dataset& data) {
+}  // namespace
+
+RestOffsets rig_rest_offsets(const Dataset& data) {
   std::array<double, rig_joints> length{};
   std::array<Vec3, rig_joints> mean_offset{};
   mean_offset.fill(Vec3::Zero());
   std::size_t frames = 0;
   for (const auto& c : data.clips) {
     for (int j = 1; j < rig_joints; ++j) length[static_cast<std::size_t>(j)] += c.bone_length[static_cast<std::size_t>(j)] * c.frames;
+    RigMotion rig;
+    rig.positions = c.positions;
+    const std::vector<BodyFrame> body = body_frames(rig);
     for (int f = 0; f < c.frames; ++f) {
-      const double* row = &c.features[static_cast<std::size_t>(f) * feature_dims];
-      auto local = [&](int j) { return j == hips ? Vec3(0, row[0], 0) : Vec3(row[1 + 3 * (j - 1)], row[2 + 3 * (j - 1)], row[3 + 3 * (j - 1)]); };
-      for (int j = 1; j < rig_joints; ++j) mean_offset[static_cast<std::size_t>(j)] += local(j) - local(rig_parents[static_cast<std::size_t>(j)]);
+      const Mat3 to_body = body[static_cast<std::size_t>(f)].rotation.transpose();
+      auto at = [&](int j) { return c.positions[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)]; };
+      for (int j = 1; j < rig_joints; ++j) mean_offset[static_cast<std::size_t>(j)] += to_body * (at(j) - at(rig_parents[static_cast<std::size_t>(j)]));
     }
     frames += static_cast<std::size_t>(c.frames);
   }
@@ -61,40 +64,61 @@ std::array<Vec3, rig_joints> rest_offsets(const Dataset& data) {
   return out;
 }
 
-}  // namespace
-
 void fit_standardization(const Dataset& data, Model& model) {
-  std::vector<double> sum(feature_dims, 0.0), sum2(feature_dims, 0.0);
+  model.rest_offsets = rig_rest_offsets(data);
+  if (data.kind != model.kind) throw Error(ErrorCode::internal, "the data hold other features than the model");
+  const int dims = data.dims;
+  std::vector<double> sum(static_cast<std::size_t>(dims), 0.0), sum2(static_cast<std::size_t>(dims), 0.0);
   double n = 0;
   for (const auto& w : data.train) {
     const double* x = data.frames_of(w);
     for (int t = 0; t < data.window; ++t)
-      for (int k = 0; k < feature_dims; ++k) {
-        const double v = x[static_cast<std::size_t>(t) * feature_dims + static_cast<std::size_t>(k)];
+      for (int k = 0; k < dims; ++k) {
+        const double v = x[static_cast<std::size_t>(t) * static_cast<std::size_t>(dims) + static_cast<std::size_t>(k)];
         sum[static_cast<std::size_t>(k)] += v, sum2[static_cast<std::size_t>(k)] += v * v;
       }
     n += data.window;
   }
-  model.mean.assign(feature_dims, 0.0);
-  model.stdev.assign(feature_dims, 1.0);
-  for (int k = 0; k < feature_dims; ++k) {
+  model.mean.assign(static_cast<std::size_t>(dims), 0.0);
+  model.stdev.assign(static_cast<std::size_t>(dims), 1.0);
+  for (int k = 0; k < dims; ++k) {
     const double m = sum[static_cast<std::size_t>(k)] / n;
     const double var = std::max(0.0, sum2[static_cast<std::size_t>(k)] / n - m * m);
     model.mean[static_cast<std::size_t>(k)] = m;
     // A constant feature would divide by zero; it carries nothing, leave it unscaled.
     model.stdev[static_cast<std::size_t>(k)] = std::sqrt(var) > 1e-8 ? std::sqrt(var) : 1.0;
   }
-  model.rest_offsets = rest_offsets(data);
+}
+
+void pick_starts(const Dataset& data, Model& model, int count, int frames, std::uint64_t seed) {
+  model.starts.clear();
+  model.start_frames = 0;
+  if (count <= 0 || frames <= 0 || data.train.empty()) return;
+  const int dims = data.dims;
+  Random rng(seed, stream_starts, 0);
+  model.start_frames = frames;
+  model.starts.reserve(static_cast<std::size_t>(count) * static_cast<std::size_t>(frames) * static_cast<std::size_t>(dims));
+  for (int i = 0; i < count; ++i) {
+    const Dataset::Window& w = data.train[static_cast<std::size_t>(rng.next() % data.train.size())];
+    const int offset = static_cast<int>(rng.next() % static_cast<std::uint64_t>(std::max(1, data.window - frames + 1)));
+    const double* x = data.frames_of(w) + static_cast<std::size_t>(offset) * static_cast<std::size_t>(dims);
+    for (int t = 0; t < frames; ++t)
+      for (int k = 0; k < dims; ++k) {
+        const std::size_t at = static_cast<std::size_t>(t) * static_cast<std::size_t>(dims) + static_cast<std::size_t>(k);
+        model.starts.push_back(static_cast<float>((x[at] - model.mean[static_cast<std::size_t>(k)]) / model.stdev[static_cast<std::size_t>(k)]));
+      }
+  }
 }
 
 Matrix<float> window_matrix(const Dataset& data, const std::vector<Dataset::Window>& windows, const Model& model) {
-  Matrix<float> out(static_cast<Eigen::Index>(windows.size()), static_cast<Eigen::Index>(data.window) * feature_dims);
+  const int dims = data.dims;
+  Matrix<float> out(static_cast<Eigen::Index>(windows.size()), static_cast<Eigen::Index>(data.window) * dims);
   for (std::size_t i = 0; i < windows.size(); ++i) {
     const double* x = data.frames_of(windows[i]);
     float* row = out.row(static_cast<Eigen::Index>(i)).data();
     for (int t = 0; t < data.window; ++t)
-      for (int k = 0; k < feature_dims; ++k) {
-        const std::size_t at = static_cast<std::size_t>(t) * feature_dims + static_cast<std::size_t>(k);
+      for (int k = 0; k < dims; ++k) {
+        const std::size_t at = static_cast<std::size_t>(t) * static_cast<std::size_t>(dims) + static_cast<std::size_t>(k);
         row[at] = static_cast<float>((x[at] - model.mean[static_cast<std::size_t>(k)]) / model.stdev[static_cast<std::size_t>(k)]);
       }
   }
@@ -110,7 +134,9 @@ LossSummary evaluate_loss(const Model& model, const Matrix<float>& windows, int 
 
 Model train(const Dataset& data, const TrainingOptions& options, std::ostream& progress, bool interactive) {
   Model model;
+  model.kind = options.kind;
   model.config.dims = options.dims;
+  model.config.dims.x = feature_count(options.kind);
   model.config.standard_first_prior = options.standard_first_prior;
   model.kl_weight = options.kl_weight;
   fit_standardization(data, model);
@@ -133,8 +159,8 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
     const std::string what = options.resume->string();
     if (checkpoint.layout().size() != layout.size() || checkpoint.config.dims.h != options.dims.h || checkpoint.config.dims.z != options.dims.z)
       throw Error(ErrorCode::usage, "checkpoint has other model sizes than the options", SourceLocation{what, 0, 0});
-    for (int k = 0; k < feature_dims; ++k)
-      if (std::abs(checkpoint.mean[static_cast<std::size_t>(k)] - model.mean[static_cast<std::size_t>(k)]) > 1e-9 * (1 + std::abs(model.mean[static_cast<std::size_t>(k)])))
+    for (int k = 0; k < data.dims; ++k)
+      if (checkpoint.kind != model.kind || std::abs(checkpoint.mean[static_cast<std::size_t>(k)] - model.mean[static_cast<std::size_t>(k)]) > 1e-9 * (1 + std::abs(model.mean[static_cast<std::size_t>(k)])))
         throw Error(ErrorCode::usage, "the training data differ from the checkpoint's (other standardization): pass the same --data", SourceLocation{what, 0, 0});
     if (!checkpoint.extra.count("adam_m") || !checkpoint.extra.count("adam_v") || !checkpoint.extra.count("best"))
       throw Error(ErrorCode::bad_input, "not a training checkpoint (no optimizer state)", SourceLocation{what, 0, 0});
@@ -183,13 +209,16 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
     Random shuffle(options.seed, stream_shuffle, static_cast<std::uint64_t>(epoch));
     for (std::size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[static_cast<std::size_t>(shuffle.next() % (i + 1))]);
     const double beta = options.kl_warmup > 0 ? options.kl_weight * std::min(1.0, static_cast<double>(epoch + 1) / options.kl_warmup) : options.kl_weight;
+    const double sampling = options.sampling *
+                            std::clamp(static_cast<double>(epoch + 1 - options.sampling_start) / std::max(1, options.sampling_ramp), 0.0, 1.0);
     double rec = 0, kl = 0;
     int batches = 0;
     for (int first = 0; first + batch <= n; first += batch) {  // a ragged last batch is dropped (it changes each epoch)
       chosen.clear();
       for (int i = first; i < first + batch; ++i) chosen.push_back(data.train[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])]);
       batch_windows = window_matrix(data, chosen, model);
-      TileLoss l = trainer.gradient(model.params, grads, batch_windows, options.seed, adam.steps, static_cast<float>(beta), options.standard_first_prior);
+      TileLoss l = trainer.gradient(model.params, grads, batch_windows, options.seed, adam.steps, static_cast<float>(beta), options.standard_first_prior,
+                                    sampling);
       adam.step(model.params, grads);
       rec += l.reconstruction, kl += l.kl;
       ++batches;
@@ -224,19 +253,21 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
   const double total_seconds = previous_seconds + std::chrono::duration<double>(Clock::now() - start).count();
   save_checkpoint(options.epochs, total_seconds);
 
-  model.params = best;
+  if (!options.keep_last) model.params = best;
   model.extra.clear();
   model.state = nlohmann::json::object();
   model.record["best_epoch"] = best_epoch;
+  model.record["kept"] = options.keep_last ? "last epoch" : "best epoch on validation";
   model.record["epochs"] = options.epochs;
   model.record["batch"] = batch;
   model.record["learning_rate"] = options.learning_rate;
   model.record["kl_warmup"] = options.kl_warmup;
+  model.record["scheduled_sampling"] = {{"probability", options.sampling}, {"start_epoch", options.sampling_start}, {"ramp_epochs", options.sampling_ramp}};
   model.record["seed"] = options.seed;
   model.record["threads"] = options.threads;
   model.record["wall_seconds"] = total_seconds;
   model.record["train_seconds_this_run"] = train_seconds;
-  model.record["final_train_loss"] = last.loss;
+  if (options.epochs > first_epoch) model.record["final_train_loss"] = last.loss;  // a resume that ran no epoch has none
   return model;
 }
 

@@ -12,13 +12,22 @@
 namespace mtk::vrnn {
 
 struct TrainingOptions {
-  Dims dims;
+  FeatureKind kind = FeatureKind::positions;
+  Dims dims;  // dims.x follows from kind
   bool standard_first_prior = true;
   int epochs = 2000;
   int batch = 1600;
   double learning_rate = 1e-3;
   double kl_weight = 1.0;
   int kl_warmup = 0;  // epochs over which the KL weight ramps from 0 to kl_weight
+  // Scheduled sampling: the share of steps whose recurrence reads the model's own
+  // prediction rises from 0 at epoch sampling_start to `sampling` over sampling_ramp epochs.
+  double sampling = 0;
+  int sampling_start = 0, sampling_ramp = 1;
+  // Keep the parameters of the best epoch on validation (teacher-forced loss), or of the
+  // last: with scheduled sampling the teacher-forced loss rises as the model learns to
+  // run on its own, so the best of it is an early model.
+  bool keep_last = false;
   std::uint64_t seed = 1;
   int threads = 1;
   int tile = 16;                 // sequences per tile of work (small tiles stay in cache)
@@ -32,8 +41,18 @@ struct TrainingOptions {
 // Standardized windows as rows (count x window*58), float.
 Matrix<float> window_matrix(const Dataset& data, const std::vector<Dataset::Window>& windows, const Model& model);
 
-// Mean and deviation of every feature over the training windows; rest offsets of the rig.
+// The rig's rest pose from the data: the mean bone length of each limb along a fixed
+// direction (legs down, arms out to the side, feet forward), and the mean body-frame
+// offset of the rigid torso pieces, in world axes facing +Z.
+RestOffsets rig_rest_offsets(const Dataset& data);
+
+// The rest offsets of the rig, then the mean and deviation of every feature over the
+// training windows (the data must hold the model's kind of features).
 void fit_standardization(const Dataset& data, Model& model);
+
+// `count` snippets of `frames` standardized training frames, drawn with `seed`, as the
+// model's starts.
+void pick_starts(const Dataset& data, Model& model, int count, int frames, std::uint64_t seed);
 
 struct LossSummary {
   double loss = 0, reconstruction = 0, kl = 0;  // per sequence (sums over its frames), as trained

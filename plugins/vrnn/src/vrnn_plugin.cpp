@@ -23,19 +23,42 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-const OptionSpec model_option{"model", OptionType::path, "", "model file (default: the bundled model)"};
+const OptionSpec model_option{"model", OptionType::path, "",
+                              "model file, or a bundled model: cmu (the default: rotations, grounded) or paper (the paper's sizes and position features)"};
 const OptionSpec map_option{"map", OptionType::string, "auto", "joint map: a retarget preset (cmu-asf, hdm05, cmu-mb, cmu-daz, cmu-max, cmu-asf-hip, mixamo) or a map file"};
 const OptionSpec threads_option{"threads", OptionType::integer, "1", "threads"};
 const OptionSpec rates_option{"rates", OptionType::string, "",
                               "frame rate overrides for sets whose headers state a wrong one: FPS for every file, or PATH=FPS[;PATH=FPS...] "
                               "for the files under PATH (a file or folder; the longest match wins), e.g. "
                               "../shared/data/cmu-bvh/beemsoft-salsa=60; eval uses the model's own unless given"};
-// 8 Hz brings the bundled model's jerk to that of real motion (see its model card).
-const OptionSpec smooth_option{"smooth", OptionType::number, "8",
-                               "zero-phase low-pass of generated positions, cutoff in Hz (0: off): the jitter remedy, see the model card"};
+// Each model card chooses the cutoff that brings its jerk to that of real motion.
+const OptionSpec smooth_option{"smooth", OptionType::number, "",
+                               "zero-phase low-pass of generated motion, cutoff in Hz (0: off; default: the model's own, see its card)", {}, 0, 14.9};
+const OptionSpec temperature_option{"temperature", OptionType::number, "",
+                                    "scale of the latent noise (default: the model's own; 1 samples the learned prior as it is, lower is steadier)", {}, 0, 10};
+const OptionSpec ground_option{"ground", OptionType::boolean, "true", "put the feet on the floor (y = 0) where they stand still; never below it"};
 
 Model model_from(const Options& options) {
-  return options.has("model") && !options.get("model").empty() ? load_model(options.get("model")) : bundled_model();
+  const std::string name = options.has("model") ? options.get("model") : std::string();
+  if (name.empty() || name == "cmu" || name == "default") return bundled_model("cmu");
+  if (name == "paper") return bundled_model("paper");
+  return load_model(name);
+}
+
+// The model's recommended cutoff unless one is given.
+double smoothing(const Options& options, const Model& model) {
+  if (options.has("smooth")) return options.get_number("smooth");
+  return model.record.value("smooth_hz", model.kind == FeatureKind::positions ? 8.0 : 0.0);
+}
+
+double temperature_of(const Options& options, const Model& model) {
+  if (options.has("temperature")) return options.get_number("temperature");
+  return model.record.value("temperature", 1.0);
+}
+
+// A clip's features of the model's kind, on the rig.
+std::vector<double> features_of(const Model& model, const RigMotion& rig) {
+  return model.kind == FeatureKind::rotations ? rotation_features(rig, model.rest_offsets) : compute_features(rig);
 }
 
 double median(std::vector<double> v) {
@@ -86,70 +109,121 @@ class VrnnSynthesizer : public Synthesizer {
   VrnnSynthesizer()
       : Synthesizer(PluginInfo{"vrnn", "human motion VRNN (Murakami and Ikuzawa), trained on CMU mocap; tasks: train, eval, features, plot, bench-train, bench-generate",
                                {},
-                               {model_option, smooth_option}}) {}
+                               {model_option, smooth_option, temperature_option, ground_option, map_option,
+                                {"prime_frames", OptionType::integer, "16", "with --prime: how many of its last frames the model reads", {}, 1, 100000},
+                                {"keep_prime", OptionType::boolean, "true", "with --prime: the primed clip's frames start the output"}}}) {}
 
   std::vector<Clip> synthesize(const SynthesisRequest& request) const override {
     const Model model = model_from(request.options);
-    const double smooth = request.options.get_number("smooth");
-    if (smooth < 0 || smooth >= feature_fps / 2) throw Error(ErrorCode::usage, "smooth must be a cutoff between 0 and 15 Hz (30 fps)");
-    const Eigen::MatrixXd features = generate_features(model, request.count, request.frames, request.seed);
+    const DecodeOptions decode{smoothing(request.options, model), request.options.get_bool("ground")};
+    const int dims = model.config.dims.x;
+    // Priming: the clip on the rig, its last frames read by the model, the output placed
+    // where the clip is (its own world), continuing from its last frame.
+    std::vector<double> prime_rows, read;  // decoded before the generated frames; read by the model
+    int prime_frames = 0, kept = 0;
+    BodyFrame first = start_frame();
+    if (request.prime) {
+      if (!request.registry) throw Error(ErrorCode::internal, "priming needs the registry");
+      const RigMotion rig = to_rig(*request.registry, *request.prime, request.options.get("map"), request.diagnostics);
+      const int n = rig.frames();
+      if (n < 2) throw Error(ErrorCode::bad_input, "a clip to continue needs at least 2 frames", SourceLocation{rig.source, 0, 0});
+      const std::vector<double> all = features_of(model, rig);
+      prime_frames = std::min<int>(n, static_cast<int>(request.options.get_int("prime_frames")));
+      read.assign(all.end() - static_cast<std::ptrdiff_t>(prime_frames) * dims, all.end());
+      // Without the clip in the output, decode from its last frame (the continuation's
+      // velocities are relative to it) and drop that frame afterwards.
+      kept = request.options.get_bool("keep_prime") ? n : 1;
+      prime_rows.assign(all.end() - static_cast<std::ptrdiff_t>(kept) * dims, all.end());
+      first = body_frames(rig)[static_cast<std::size_t>(n - kept)];
+    }
+    const Eigen::MatrixXd features = generate_features(model, request.count, request.frames, request.seed, read, request.prime ? prime_frames : 0,
+                                                       temperature_of(request.options, model));
     std::vector<Clip> clips;
     double worst = 0, mean = 0;
     for (int i = 0; i < request.count; ++i) {
+      std::vector<double> rows(prime_rows);
       const Eigen::RowVectorXd row = features.row(i);
-      std::vector<Vec3> positions = positions_from_features(row.data(), request.frames, start_frame());
-      smooth_positions(positions, request.frames, smooth);
-      PoseFit fit = fit_pose(model, positions, request.frames);
-      fit.clip.metadata.properties.push_back({"vrnn seed", std::to_string(request.seed)});
-      fit.clip.metadata.properties.push_back({"vrnn sequence", std::to_string(i)});
-      fit.clip.metadata.properties.push_back({"pose fit mean error (m)", std::to_string(fit.mean_error)});
-      fit.clip.metadata.properties.push_back({"pose fit max error (m)", std::to_string(fit.max_error)});
-      worst = std::max(worst, fit.max_error);
-      mean += fit.mean_error / request.count;
-      clips.push_back(std::move(fit.clip));
+      rows.insert(rows.end(), row.data(), row.data() + row.size());
+      const int total = static_cast<int>(rows.size() / static_cast<std::size_t>(dims));
+      Decoded d = decode_features(model, rows.data(), total, first, decode);
+      if (request.prime && kept == 1) d.clip.motion = d.clip.motion.slice(1, total);
+      Clip& clip = d.clip;
+      clip.metadata.properties.push_back({"vrnn seed", std::to_string(request.seed)});
+      clip.metadata.properties.push_back({"vrnn sequence", std::to_string(i)});
+      if (!request.prime && model.start_count() > 0) clip.metadata.properties.push_back({"vrnn start", std::to_string(start_of(model, request.seed, i))});
+      if (model.kind == FeatureKind::positions) {
+        clip.metadata.properties.push_back({"pose fit mean error (m)", std::to_string(d.fit_mean)});
+        clip.metadata.properties.push_back({"pose fit max error (m)", std::to_string(d.fit_max)});
+      }
+      worst = std::max(worst, d.fit_max);
+      mean += d.fit_mean / request.count;
+      clips.push_back(std::move(clip));
     }
-    char text[160];
-    std::snprintf(text, sizeof text, "pose fit to the rig skeleton: mean joint error %.1f mm, max %.1f mm", mean * 1000, worst * 1000);
-    request.diagnostics.note(text);
+    if (model.kind == FeatureKind::positions) {
+      char text[160];
+      std::snprintf(text, sizeof text, "pose fit to the rig skeleton: mean joint error %.1f mm, max %.1f mm", mean * 1000, worst * 1000);
+      request.diagnostics.note(text);
+    }
     return clips;
   }
 
   std::vector<TaskInfo> tasks() const override {
     return {
-        {"train", "train a model: mtk train vrnn --data DIR [--data DIR...] -o MODEL",
+        {"train", "train a model: mtk train vrnn --data DIR [--data DIR...] -o MODEL [--opt preset=paper]",
          {map_option, rates_option,
-          {"epochs", OptionType::integer, "2000", "epochs (the paper: 2000)"},
-          {"batch", OptionType::integer, "1600", "windows per batch (the paper: 1600; capped at the training set)"},
-          {"lr", OptionType::number, "0.001", "Adam learning rate"},
+          {"preset", OptionType::choice, "cmu", "what the options left out default to: cmu (the bundled default model) or paper (the paper's model and training)",
+           {"cmu", "paper"}},
+          {"features", OptionType::choice, "", "frame features: rotations (6-D joint rotations, rigid bones; preset cmu) or positions (the paper's 58)",
+           {"rotations", "positions"}},
+          {"epochs", OptionType::integer, "", "epochs (preset cmu: 400, paper: 2000)", {}, 1, 10000000},
+          {"batch", OptionType::integer, "", "windows per batch (preset cmu: 32, paper: 1600; capped at the training set)", {}, 1, 10000000},
+          {"lr", OptionType::number, "0.001", "Adam learning rate", {}, 1e-9, 10},
           {"seed", OptionType::integer, "1", "seed of initialization, shuffling and noise, 0 or more (same seed and data: identical model)", {}, 0},
           threads_option,
           {"resume", OptionType::path, "", "continue from this checkpoint"},
           {"checkpoint", OptionType::path, "", "checkpoint file (default: MODEL.ckpt)"},
           {"checkpoint_every", OptionType::integer, "50", "epochs between checkpoints"},
           {"log", OptionType::path, "", "CSV training log (default: MODEL.csv)"},
-          {"hidden", OptionType::integer, "32", "LSTM hidden size"},
-          {"latent", OptionType::integer, "8", "latent size"},
-          {"feature1", OptionType::integer, "48", "width of f1 and f'1"},
-          {"feature2", OptionType::integer, "32", "width of f2 (x'')"},
-          {"decoder", OptionType::integer, "32", "width of psi"},
+          {"hidden", OptionType::integer, "", "LSTM hidden size (preset cmu: 128, paper: 32)", {}, 1, 4096},
+          {"latent", OptionType::integer, "", "latent size (preset cmu: 16, paper: 8)", {}, 1, 4096},
+          {"feature1", OptionType::integer, "", "width of f1 and f'1 (preset cmu: 128, paper: 48)", {}, 1, 4096},
+          {"feature2", OptionType::integer, "", "width of f2, x'' (preset cmu: 64, paper: 32)", {}, 1, 4096},
+          {"decoder", OptionType::integer, "", "width of psi (preset cmu: 64, paper: 32)", {}, 1, 4096},
           {"decoder_uses_h", OptionType::boolean, "true", "psi sees [z_t, h_{t-1}] (false: z_t only)"},
           {"first_prior", OptionType::choice, "standard", "prior at t = 0: standard N(0, I) (the paper) or network (the PyTorch reference)", {"standard", "network"}},
-          {"kl_weight", OptionType::number, "1", "weight of the KL term"},
-          {"kl_warmup", OptionType::integer, "0", "epochs over which the KL weight ramps up from 0"},
-          {"window", OptionType::integer, "128", "window length, frames"},
-          {"hop", OptionType::integer, "64", "hop between windows, frames"}}},
+          {"kl_weight", OptionType::number, "", "weight of the KL term (preset cmu: 0.5, paper: 1)", {}, 0, 1e6},
+          {"kl_warmup", OptionType::integer, "", "epochs over which the KL weight ramps up from 0 (preset cmu: 50, paper: 0)", {}, 0, 10000000},
+          {"mirror", OptionType::boolean, "", "add every clip mirrored left to right (preset cmu: true, paper: false)"},
+          {"sampling", OptionType::number, "",
+           "scheduled sampling: the share of steps whose LSTM reads the model's own prediction, reached after the ramp (preset cmu: 0.5, paper: 0)", {}, 0, 1},
+          {"sampling_start", OptionType::integer, "", "epoch where scheduled sampling starts (preset cmu: 50)", {}, 0, 10000000},
+          {"keep", OptionType::choice, "", "parameters kept: best (epoch on validation; preset paper) or last (preset cmu: scheduled sampling raises the teacher-forced loss)",
+           {"best", "last"}},
+          {"sampling_ramp", OptionType::integer, "", "epochs over which it rises to its share (preset cmu: 100)", {}, 1, 10000000},
+          {"smooth", OptionType::number, "", "the low-pass cutoff (Hz) generation uses unless told, recorded in the model (presets: 8)", {}, 0, 14.9},
+          {"temperature", OptionType::number, "1", "the latent noise scale generation uses unless told, recorded in the model", {}, 0, 10},
+          {"starts", OptionType::integer, "128", "snippets of training frames stored for generation to start from (0: none)", {}, 0, 100000},
+          {"start_frames", OptionType::integer, "8", "frames per start snippet", {}, 1, 100000},
+          {"window", OptionType::integer, "", "window length, frames (preset cmu: 64, paper: 128)", {}, 2, 100000},
+          {"hop", OptionType::integer, "", "hop between windows, frames (preset cmu: 16, paper: 64)", {}, 1, 100000}}},
         {"eval", "evaluate a model on data: test-split losses and generated-vs-real motion statistics",
-         {model_option, map_option, rates_option, threads_option, smooth_option,
-          {"samples", OptionType::integer, "0", "generated windows (0: as many as test windows)"},
+         {model_option, map_option, rates_option, threads_option, smooth_option, temperature_option, ground_option,
+          {"samples", OptionType::integer, "0", "generated windows (0: as many as test windows, at least 64)", {}, 0, 1000000},
+          {"window", OptionType::integer, "128", "frames per compared window", {}, 8, 100000},
+          {"long_frames", OptionType::integer, "1000", "length of the long-horizon generations (0: none)", {}, 0, 1000000},
+          {"long_samples", OptionType::integer, "16", "long-horizon generations", {}, 0, 100000},
           {"seed", OptionType::integer, "1", "seed of the generated windows, 0 or more", {}, 0},
           {"json", OptionType::boolean, "false", "one JSON line instead of a table"}}},
         {"features", "the paper's 58 features per frame of a clip, as CSV or .npy", {map_option}},
         {"plot", "training curves of a training log (CSV) as PNG, SVG or PDF", {{"size", OptionType::string, "900x600", "picture size WxH"}}},
         {"bench-train", "training speed: frame-steps per second (one JSON line)",
          {{"batch", OptionType::integer, "1600", "windows per batch"}, threads_option, {"seconds", OptionType::number, "5", "timed seconds"},
+          {"sizes", OptionType::string, "48,32,8,32,32", "layer sizes f1,f2,z,h,psi (the paper's; the bundled cmu model: 128,64,16,128,64)"},
+          {"features", OptionType::choice, "positions", "frame features: positions (58) or rotations (88)", {"positions", "rotations"}},
+          {"steps", OptionType::integer, "128", "frames per window"},
           {"tile", OptionType::integer, "16", "sequences per tile of work"}}},
         {"bench-generate", "generation latency: milliseconds for COUNT sequences of FRAMES (one JSON line)",
-         {model_option, {"count", OptionType::integer, "1", "sequences"}, {"frames", OptionType::integer, "128", "frames"},
+         {model_option, smooth_option, {"count", OptionType::integer, "1", "sequences"}, {"frames", OptionType::integer, "128", "frames"},
           {"repeat", OptionType::integer, "200", "timed runs (median reported)"}}},
     };
   }
@@ -167,37 +241,51 @@ class VrnnSynthesizer : public Synthesizer {
   static void train_task(const TaskRequest& r) {
     const Options& o = r.options;
     if (r.output.empty()) throw Error(ErrorCode::usage, "name the model file to write: -o MODEL");
+    const bool paper = o.get("preset") == "paper";
+    // An option left out takes the preset's value.
+    auto integer = [&](const char* key, long long cmu, long long paper_value) { return static_cast<int>(o.has(key) ? o.get_int(key) : paper ? paper_value : cmu); };
+    auto number = [&](const char* key, double cmu, double paper_value) { return o.has(key) ? o.get_number(key) : paper ? paper_value : cmu; };
     DataOptions data_options;
     data_options.map = o.get("map");
     data_options.rates = parse_rate_overrides(o.has("rates") ? o.get("rates") : std::string());
-    data_options.window = positive(o, "window", 100000);
-    data_options.hop = positive(o, "hop", 100000);
+    data_options.window = integer("window", 64, 128);
+    data_options.hop = integer("hop", 16, 64);
+    data_options.mirror = o.has("mirror") ? o.get_bool("mirror") : !paper;
     TrainingOptions t;
-    t.dims.h = positive(o, "hidden", 4096), t.dims.z = positive(o, "latent", 4096), t.dims.f1 = positive(o, "feature1", 4096);
-    t.dims.f2 = positive(o, "feature2", 4096), t.dims.psi = positive(o, "decoder", 4096), t.dims.decoder_uses_h = o.get_bool("decoder_uses_h");
+    t.kind = (o.has("features") ? o.get("features") == "positions" : paper) ? FeatureKind::positions : FeatureKind::rotations;
+    t.dims.h = integer("hidden", 128, 32), t.dims.z = integer("latent", 16, 8), t.dims.f1 = integer("feature1", 128, 48);
+    t.dims.f2 = integer("feature2", 64, 32), t.dims.psi = integer("decoder", 64, 32), t.dims.decoder_uses_h = o.get_bool("decoder_uses_h");
     t.standard_first_prior = o.get("first_prior") == "standard";
-    t.epochs = positive(o, "epochs", 10000000), t.batch = positive(o, "batch", 10000000), t.threads = positive(o, "threads", 1024);
+    t.epochs = integer("epochs", 400, 2000), t.batch = integer("batch", 32, 1600), t.threads = positive(o, "threads", 1024);
     t.learning_rate = o.get_number("lr");
-    if (!(t.learning_rate > 0)) throw Error(ErrorCode::usage, "--lr must be positive");
-    t.kl_weight = o.get_number("kl_weight");
-    if (!(t.kl_weight >= 0)) throw Error(ErrorCode::usage, "--kl-weight must not be negative");
-    t.kl_warmup = static_cast<int>(o.get_int("kl_warmup"));
+    t.kl_weight = number("kl_weight", 0.5, 1.0);
+    t.kl_warmup = integer("kl_warmup", 50, 0);
+    t.sampling = number("sampling", 0.5, 0.0);
+    t.sampling_start = integer("sampling_start", 50, 0);
+    t.sampling_ramp = integer("sampling_ramp", 100, 1);
+    t.keep_last = o.has("keep") ? o.get("keep") == "last" : !paper;
     t.seed = static_cast<std::uint64_t>(o.get_int("seed"));
     t.checkpoint_every = static_cast<int>(o.get_int("checkpoint_every"));
     t.output = r.output;
     t.checkpoint = o.has("checkpoint") && !o.get("checkpoint").empty() ? std::filesystem::path(o.get("checkpoint")) : std::filesystem::path(r.output.string() + ".ckpt");
     t.log = o.has("log") && !o.get("log").empty() ? std::filesystem::path(o.get("log")) : std::filesystem::path(r.output).replace_extension(".csv");
     if (o.has("resume") && !o.get("resume").empty()) t.resume = o.get("resume");
+    const int start_count = static_cast<int>(o.get_int("starts")), start_length = static_cast<int>(o.get_int("start_frames"));
+    if (start_length > data_options.window) throw Error(ErrorCode::usage, "start_frames must not exceed the window");
 
     const auto start = Clock::now();
     Dataset data = load_dataset(r.registry, r.inputs, data_options, r.diagnostics, isatty(STDERR_FILENO) ? &r.progress : nullptr);
     const double load_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    std::size_t frames = 0;
-    for (const auto& c : data.clips) frames += static_cast<std::size_t>(c.frames);
-    r.progress << "data: " << data.clips.size() << " clips, " << frames << " frames at 30 fps, windows " << data.train.size() << " train / "
+    std::size_t frames = 0, clips = 0;  // of the real clips, not their mirror images
+    for (const auto& c : data.clips)
+      if (!c.mirrored) frames += static_cast<std::size_t>(c.frames), ++clips;
+    r.progress << "data: " << clips << " clips" << (data_options.mirror ? " (and their mirror images)" : "") << ", " << frames
+               << " frames at 30 fps, split by clip: windows " << data.train.size() << " train / "
                << data.validation.size() << " validation / " << data.test.size() << " test"
                << (data.skipped.empty() ? "" : ", " + std::to_string(data.skipped.size()) + " files skipped") << "\n";
+    if (t.kind == FeatureKind::rotations) use_rotation_features(data, rig_rest_offsets(data));
     Model model = train(data, t, r.progress, isatty(STDERR_FILENO) != 0);
+    pick_starts(data, model, start_count, start_length, t.seed);
     const Matrix<float> validation = window_matrix(data, data.validation, model), test = window_matrix(data, data.test, model);
     const LossSummary val = evaluate_loss(model, validation, data.window, t.threads), tst = evaluate_loss(model, test, data.window, t.threads);
     const Matrix<float> train_windows = window_matrix(data, data.train, model);
@@ -208,6 +296,13 @@ class VrnnSynthesizer : public Synthesizer {
     model.record["skipped"] = data.skipped;
     model.record["frames"] = frames;
     model.record["windows"] = {{"train", data.train.size()}, {"validation", data.validation.size()}, {"test", data.test.size()}};
+    model.record["split"] = {{"by", "clip"}, {"validation", data.sources(data.validation)}, {"test", data.sources(data.test)}};
+    model.record["preset"] = o.get("preset");
+    model.record["features"] = feature_kind_name(model.kind);
+    model.record["mirror"] = data_options.mirror;
+    model.record["kl_weight"] = t.kl_weight;
+    model.record["smooth_hz"] = number("smooth", 8.0, 8.0);
+    model.record["temperature"] = o.get_number("temperature");
     model.record["window"] = data.window;
     model.record["hop"] = data_options.hop;
     if (o.has("rates") && !o.get("rates").empty()) model.record["rates"] = o.get("rates");  // eval reads the data as training did
@@ -219,8 +314,8 @@ class VrnnSynthesizer : public Synthesizer {
         {"test", {{"loss", tst.loss}, {"reconstruction", tst.reconstruction}, {"kl", tst.kl}}}};
     save_model(model, r.output);
     char line[200];
-    std::snprintf(line, sizeof line, "best epoch %d: loss per window train %.2f, validation %.2f, test %.2f\n", model.record["best_epoch"].get<int>(),
-                  trn.loss, val.loss, tst.loss);
+    std::snprintf(line, sizeof line, "kept the %s (best on validation: %d): loss per window train %.2f, validation %.2f, test %.2f\n",
+                  t.keep_last ? "last epoch" : "best epoch", model.record["best_epoch"].get<int>(), trn.loss, val.loss, tst.loss);
     r.progress << line << "wrote " << r.output.string() << "\n";
   }
 
@@ -231,14 +326,23 @@ class VrnnSynthesizer : public Synthesizer {
     std::string rates = r.options.has("rates") ? r.options.get("rates") : std::string();
     if (rates.empty() && model.record.contains("rates") && model.record["rates"].is_string()) rates = model.record["rates"].get<std::string>();
     data_options.rates = parse_rate_overrides(rates);
-    if (model.record.contains("window")) data_options.window = model.record["window"].get<int>();
-    if (model.record.contains("hop")) data_options.hop = model.record["hop"].get<int>();
+    // Every model is measured on the same windows, whatever it trained on.
+    data_options.window = positive(r.options, "window", 100000);
+    data_options.hop = data_options.window / 2;
+    if (model.record.contains("split") && model.record["split"].is_object()) {
+      data_options.test_sources = model.record["split"].value("test", std::vector<std::string>{});
+      data_options.validation_sources = model.record["split"].value("validation", std::vector<std::string>{});
+    }
     Dataset data = load_dataset(r.registry, r.inputs, data_options, r.diagnostics, isatty(STDERR_FILENO) ? &r.progress : nullptr);
     EvaluationOptions e;
     e.threads = positive(r.options, "threads", 1024);
     e.samples = static_cast<int>(r.options.get_int("samples"));
     e.seed = static_cast<std::uint64_t>(r.options.get_int("seed"));
-    e.smooth_hz = r.options.get_number("smooth");
+    e.smooth_hz = smoothing(r.options, model);
+    e.ground = r.options.get_bool("ground");
+    e.temperature = temperature_of(r.options, model);
+    e.long_frames = static_cast<int>(r.options.get_int("long_frames"));
+    e.long_samples = static_cast<int>(r.options.get_int("long_samples"));
     const Evaluation result = evaluate(model, data, e);
     r.out << (r.options.get_bool("json") ? result.to_json().dump() : result.to_table()) << "\n";
   }
@@ -264,12 +368,18 @@ class VrnnSynthesizer : public Synthesizer {
   static void bench_train(const TaskRequest& r) {
     const int batch = positive(r.options, "batch", 1000000), threads = positive(r.options, "threads", 1024), tile = positive(r.options, "tile", 100000);
     const double seconds = r.options.get_number("seconds");
-    const Layout layout{Dims{}};
+    // The sizes f1,f2,z,h,psi as the PyTorch reference's --sizes spells them; x follows the features.
+    Dims dims;
+    dims.x = feature_count(r.options.get("features") == "positions" ? FeatureKind::positions : FeatureKind::rotations);
+    if (std::sscanf(r.options.get("sizes").c_str(), "%d,%d,%d,%d,%d", &dims.f1, &dims.f2, &dims.z, &dims.h, &dims.psi) != 5 ||
+        std::min({dims.f1, dims.f2, dims.z, dims.h, dims.psi}) < 1 || std::max({dims.f1, dims.f2, dims.z, dims.h, dims.psi}) > 4096)
+      throw Error(ErrorCode::usage, "sizes must be f1,f2,z,h,psi, each 1 to 4096 (got '" + r.options.get("sizes") + "')");
+    const Layout layout{dims};
     Buffer<float> params(layout.size());
     Random init(1, stream_init, 0);
     initialize(layout, params.data(), init);
-    const int steps = 128;
-    Matrix<float> windows(batch, steps * feature_dims);
+    const int steps = positive(r.options, "steps", 100000);
+    Matrix<float> windows(batch, steps * dims.x);
     Random data_rng(2, stream_training_noise, 0);
     fill_normal(windows, data_rng);
     BatchTrainer<float> trainer(layout, steps, tile, threads);
@@ -286,8 +396,10 @@ class VrnnSynthesizer : public Synthesizer {
       if (k > 1 && std::chrono::duration<double>(Clock::now() - start).count() > seconds) break;
     }
     char line[256];
-    std::snprintf(line, sizeof line, "{\"benchmark\":\"vrnn-train\",\"batch\":%d,\"threads\":%d,\"tile\":%d,\"seq_len\":%d,\"steps\":%zu,\"frame_steps_per_s\":%.0f}",
-                  batch, threads, tile, steps, rates.size(), median(rates));
+    std::snprintf(line, sizeof line,
+                  "{\"benchmark\":\"vrnn-train\",\"x\":%d,\"sizes\":\"%d,%d,%d,%d,%d\",\"batch\":%d,\"threads\":%d,\"tile\":%d,\"seq_len\":%d,\"steps\":%zu,"
+                  "\"frame_steps_per_s\":%.0f}",
+                  dims.x, dims.f1, dims.f2, dims.z, dims.h, dims.psi, batch, threads, tile, steps, rates.size(), median(rates));
     r.out << line << "\n";
   }
 
@@ -302,14 +414,19 @@ class VrnnSynthesizer : public Synthesizer {
       if (k > 0) ms.push_back(dt);
       if (!features.allFinite()) throw Error(ErrorCode::internal, "generation produced non-finite values");
     }
-    // The whole path to clips, timed once for the record.
-    const auto t0 = Clock::now();
-    const Eigen::MatrixXd features = generate_features(model, count, frames, 0);
-    for (int i = 0; i < count; ++i) {
-      const Eigen::RowVectorXd row = features.row(i);
-      fit_pose(model, positions_from_features(row.data(), frames, start_frame()), frames);
+    // The whole path to clips (decoding, smoothing, grounding), median of its own runs.
+    const DecodeOptions decode{smoothing(r.options, model), true};
+    std::vector<double> whole;
+    for (int k = 0; k <= std::min(repeat, 50); ++k) {
+      const auto t0 = Clock::now();
+      const Eigen::MatrixXd features = generate_features(model, count, frames, static_cast<std::uint64_t>(k));
+      for (int i = 0; i < count; ++i) {
+        const Eigen::RowVectorXd row = features.row(i);
+        decode_features(model, row.data(), frames, start_frame(), decode);
+      }
+      if (k > 0) whole.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     }
-    const double to_clips = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    const double to_clips = median(whole);
     char line[256];
     std::snprintf(line, sizeof line, "{\"benchmark\":\"vrnn-generate\",\"count\":%d,\"frames\":%d,\"repeat\":%d,\"ms\":%.4f,\"ms_to_clips\":%.3f}", count, frames,
                   repeat, median(ms), to_clips);

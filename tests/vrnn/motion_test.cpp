@@ -1,0 +1,264 @@
+// What makes generated motion look human, piece by piece: 6-D rotations and forward
+// kinematics on the rig (rigid bones by construction), grounding, starts and priming,
+// the split by clip, and the bundled default model against the bounds the issue sets.
+#include "dataset.hpp"
+#include "evaluation.hpp"
+#include "generate.hpp"
+#include "model_file.hpp"
+#include "rotations.hpp"
+#include "training.hpp"
+
+#include <mtk/fk.hpp>
+
+#include "test_support.hpp"
+
+#include <Eigen/Geometry>
+
+#include <set>
+#include <sstream>
+
+namespace mtk::vrnn {
+namespace {
+
+namespace fs = std::filesystem;
+
+RigMotion rig_of(const std::string& sample) {
+  CollectedDiagnostics d;
+  return to_rig(test::registry(), test::import_path(test::sample(sample)), "auto", d);
+}
+
+Dataset sample_data() {
+  CollectedDiagnostics d;
+  return load_dataset(test::registry(), {test::sample("01_01.amc"), test::sample("07_01.amc"), test::sample("09_06.bvh")}, DataOptions{}, d, nullptr);
+}
+
+RestOffsets sample_rest() {
+  static const RestOffsets rest = rig_rest_offsets(sample_data());
+  return rest;
+}
+
+TEST(VrnnRotations, SixDRoundTripIsExactAndAnyPairGivesARotation) {
+  Random rng(3, 0, 0);
+  for (int k = 0; k < 200; ++k) {
+    const Vec3 axis = Vec3(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5).normalized();
+    const Mat3 r = Eigen::AngleAxisd(6 * rng.uniform() - 3, axis).toRotationMatrix();
+    double six[6];
+    to_six_d(r, six);
+    EXPECT_LT((from_six_d(six) - r).norm(), 1e-12);
+    // A network's output is no exact pair of columns: Gram-Schmidt still gives a rotation.
+    for (double& v : six) v += 0.3 * (rng.uniform() - 0.5);
+    const Mat3 m = from_six_d(six);
+    EXPECT_LT((m.transpose() * m - Mat3::Identity()).norm(), 1e-12);
+    EXPECT_NEAR(m.determinant(), 1.0, 1e-12);
+  }
+  const double zero[6] = {0, 0, 0, 0, 0, 0};
+  EXPECT_TRUE(from_six_d(zero).isApprox(Mat3::Identity()));
+}
+
+TEST(VrnnRotations, FeaturesOfTheRigsOwnMotionDecodeToTheSamePositions) {
+  // Real motion fitted to the rig is motion the rig can do exactly: its rotation features
+  // must give back its joint positions through forward kinematics.
+  const RestOffsets rest = sample_rest();
+  const RigMotion real = rig_of("01_01.amc");
+  const PoseFit fit = fit_pose(rest, real.positions, real.frames());
+  RigMotion rig;
+  rig.positions = world_positions(fit.clip);
+  const std::vector<double> features = rotation_features(rig, rest);
+  ASSERT_EQ(features.size(), static_cast<std::size_t>(rig.frames()) * rotation_dims);
+  const std::vector<BodyFrame> frames = body_frames(rig);
+  const Clip decoded = clip_from_rotation_features(features.data(), rig.frames(), rest, frames[0]);
+  const std::vector<Vec3> back = world_positions(decoded);
+  double worst = 0;
+  for (std::size_t i = 0; i < back.size(); ++i) worst = std::max(worst, (back[i] - rig.positions[i]).norm());
+  EXPECT_LT(worst, 1e-6);  // micrometres over 1,000+ frames of integrated trajectory
+  // And the bones of any decoded pose are the rig's, whatever the features say.
+  std::vector<double> noisy = features;
+  Random rng(5, 0, 0);
+  for (double& v : noisy) v += 0.2 * (rng.uniform() - 0.5);
+  const auto [mean, max] = bone_length_error(rest, world_positions(clip_from_rotation_features(noisy.data(), 100, rest, start_frame())));
+  EXPECT_LT(max, 1e-9);
+  EXPECT_EQ(feature_names(FeatureKind::rotations).size(), static_cast<std::size_t>(rotation_dims));
+}
+
+// The rig standing still (legs straight down), its hips at `height`.
+Clip standing(const RestOffsets& rest, int frames, double height) {
+  Clip clip;
+  clip.skeleton = rig_skeleton(rest);
+  clip.motion = Motion(frames, rig_joints, feature_fps, {hips});
+  for (int f = 0; f < frames; ++f) clip.motion.translation(f, 0) = Vec3(0, height, 0);
+  return clip;
+}
+
+double lowest_foot(const Clip& clip, int frame) {
+  const std::vector<Vec3> p = world_positions(clip.skeleton, clip.motion, frame, frame + 1);
+  double low = 1e9;
+  for (int j : {left_foot, left_toe, right_foot, right_toe}) low = std::min(low, p[static_cast<std::size_t>(j)].y());
+  return low;
+}
+
+TEST(VrnnGrounding, FloatingAndSunkenFeetAreBroughtToTheFloorAndAJumpKeepsItsArc) {
+  const RestOffsets rest = sample_rest();
+  Clip up = standing(rest, 60, 1.4), down = standing(rest, 60, 0.5);
+  ground_feet(up);
+  ground_feet(down);
+  for (int f = 0; f < 60; ++f) {
+    EXPECT_NEAR(lowest_foot(up, f), 0.0, 1e-6) << f;
+    EXPECT_NEAR(lowest_foot(down, f), 0.0, 1e-6) << f;
+  }
+  // A jump: standing, 0.4 s in the air up to 30 cm, standing again. The contacts are put on
+  // the floor; the flight keeps its height above them.
+  Clip jump = standing(rest, 90, 1.2);
+  for (int f = 40; f < 52; ++f) jump.motion.translation(f, 0).y() += 0.3 * std::sin(3.14159265 * (f - 39) / 13.0);
+  const double stand = lowest_foot(jump, 0);
+  ground_feet(jump);
+  EXPECT_NEAR(lowest_foot(jump, 10), 0.0, 1e-6);
+  EXPECT_NEAR(lowest_foot(jump, 80), 0.0, 1e-6);
+  EXPECT_GT(lowest_foot(jump, 46), 0.2);
+  EXPECT_GT(stand, 0.1);  // the clip did float before
+  for (int f = 0; f < 90; ++f) EXPECT_GE(lowest_foot(jump, f), -1e-9);
+}
+
+TEST(VrnnData, TheSplitKeepsWholeTrialsApartWithTheirMirrorImagesAndConversions) {
+  // Twelve CMU trials (copies of two sample clips under other trial names), and a second
+  // "conversion" of three of them in another folder: each trial's windows, its mirror
+  // image's and its other conversion's, are in one split only.
+  const fs::path dir = test::temp_dir() / "split";
+  for (int i = 0; i < 12; ++i) {
+    const bool walk = i % 2;
+    const fs::path sub = dir / (walk ? "07" : "01");
+    fs::create_directories(sub);
+    const std::string name = (walk ? "07_" : "01_") + std::string(i < 10 ? "0" : "") + std::to_string(i) + ".amc";
+    fs::copy_file(test::sample(walk ? "07_01.amc" : "01_01.amc"), sub / name);
+    if (!fs::exists(sub / (walk ? "07.asf" : "01.asf"))) fs::copy_file(test::sample(walk ? "07.asf" : "01.asf"), sub / (walk ? "07.asf" : "01.asf"));
+    if (i < 3) {
+      fs::create_directories(dir / "conversion" / (walk ? "07" : "01"));
+      fs::copy_file(sub / name, dir / "conversion" / (walk ? "07" : "01") / name);
+      if (!fs::exists(dir / "conversion" / (walk ? "07" : "01") / (walk ? "07.asf" : "01.asf")))
+        fs::copy_file(sub / (walk ? "07.asf" : "01.asf"), dir / "conversion" / (walk ? "07" : "01") / (walk ? "07.asf" : "01.asf"));
+    }
+  }
+  DataOptions options;
+  options.mirror = true;
+  options.window = 64;
+  options.hop = 16;
+  CollectedDiagnostics d;
+  const Dataset data = load_dataset(test::registry(), {dir}, options, d, nullptr);
+  ASSERT_EQ(data.clips.size(), 30u);
+  std::map<std::string, std::set<int>> splits;  // trial -> which splits hold its windows
+  const std::vector<Dataset::Window>* sets[] = {&data.train, &data.validation, &data.test};
+  for (int s = 0; s < 3; ++s)
+    for (const auto& w : *sets[s]) splits[fs::path(data.clips[static_cast<std::size_t>(w.clip)].source).filename().string()].insert(s);
+  ASSERT_EQ(splits.size(), 12u);
+  for (const auto& [trial, in] : splits) EXPECT_EQ(in.size(), 1u) << trial;
+  EXPECT_FALSE(data.test.empty());
+  EXPECT_FALSE(data.validation.empty());
+  // A model's stored test list is honoured wherever the data folder now is.
+  DataOptions again = options;
+  again.test_sources = data.sources(data.test);
+  for (auto& s : again.test_sources) s = "/elsewhere/data/" + fs::path(s).parent_path().filename().string() + "/" + fs::path(s).filename().string();
+  const Dataset reloaded = load_dataset(test::registry(), {dir}, again, d, nullptr);
+  EXPECT_EQ(reloaded.sources(reloaded.test), data.sources(data.test));
+  again.test_sources = {"/nowhere/x/y.amc"};
+  EXPECT_THROW(load_dataset(test::registry(), {dir}, again, d, nullptr), Error);
+}
+
+// A small rotation model trained on the samples, for the generation tests.
+const Model& small_rotation_model() {
+  static const Model model = [] {
+    Dataset data = sample_data();
+    use_rotation_features(data, rig_rest_offsets(data));
+    TrainingOptions t;
+    t.kind = FeatureKind::rotations;
+    t.epochs = 3;
+    t.batch = 4;
+    t.tile = 2;
+    t.checkpoint_every = 0;
+    std::ostringstream progress;
+    Model m = train(data, t, progress, false);
+    pick_starts(data, m, 40, 8, 1);
+    return m;
+  }();
+  return model;
+}
+
+TEST(VrnnGeneration, SequencesStartFromDifferentRealPoses) {
+  const Model& model = small_rotation_model();
+  ASSERT_EQ(model.start_count(), 40);
+  std::set<int> starts;
+  for (int i = 0; i < 36; ++i) starts.insert(start_of(model, 7, i));
+  EXPECT_EQ(starts.size(), 36u);  // 36 sequences, 36 of the 40 snippets
+  const Eigen::MatrixXd f = generate_features(model, 36, 16, 7);
+  std::set<std::vector<double>> first_rows;
+  for (int i = 0; i < 36; ++i) first_rows.insert(std::vector<double>(f.row(i).data(), f.row(i).data() + rotation_dims));
+  EXPECT_EQ(first_rows.size(), 36u);
+  // Round trip of the model file keeps the starts.
+  const Model back = decode_model(encode_model(model), "memory");
+  EXPECT_EQ(back.starts, model.starts);
+  EXPECT_EQ(back.start_frames, 8);
+  EXPECT_EQ(back.kind, FeatureKind::rotations);
+}
+
+TEST(VrnnCli, PrimingKeepsTheClipAndContinuesIt) {
+  const fs::path dir = test::temp_dir();
+  const fs::path model = dir / "small.vrnn";
+  save_model(small_rotation_model(), model);
+  const auto r = test::run_mtk({"synth", "vrnn", "--model", model.string(), "--prime", test::sample("01_01.amc").string(), "--frames", "30", "-o",
+                                (dir / "go.bvh").string(), "--opt", "ground=false"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const Clip out = test::import_path(dir / "go.bvh");
+  const RigMotion prime = rig_of("01_01.amc");
+  ASSERT_EQ(out.motion.frame_count(), prime.frames() + 30);
+  // The kept frames are the clip on the rig: the rig's pose fit of it, in its own place.
+  const PoseFit fit = fit_pose(small_rotation_model().rest_offsets, prime.positions, prime.frames());
+  const std::vector<Vec3> expected = world_positions(fit.clip);
+  const std::vector<Vec3> got = world_positions(out.skeleton, out.motion, 0, prime.frames());
+  double worst = 0;
+  for (std::size_t i = 0; i < got.size(); ++i) worst = std::max(worst, (got[i] - expected[i]).norm());
+  EXPECT_LT(worst, 1e-3);  // BVH text keeps six decimals
+  // The continuation starts where the clip ends (no jump of the root).
+  const Vec3 last = out.motion.translation(prime.frames() - 1, 0), next = out.motion.translation(prime.frames(), 0);
+  EXPECT_LT((next - last).norm(), 0.2);
+  // Dropping the primed frames leaves the 30 generated ones.
+  const auto dropped = test::run_mtk({"synth", "vrnn", "--model", model.string(), "--prime", test::sample("01_01.amc").string(), "--frames", "30",
+                                      "-o", (dir / "only.bvh").string(), "--opt", "keep_prime=false"});
+  ASSERT_EQ(dropped.status, 0) << dropped.err;
+  EXPECT_EQ(test::import_path(dir / "only.bvh").motion.frame_count(), 30);
+}
+
+TEST(VrnnBundled, TheDefaultModelKeepsBonesAndFeetOnTheFloor) {
+  // 8 sequences of the default model, as `mtk synth vrnn` writes them: rigid bones, no foot
+  // below the floor, floating in at most half the frames (the model card gives the held-out
+  // figures; the paper-style model this replaced floated in 0.83 more frames than real
+  // motion), and all starting from different poses.
+  const Model model = bundled_model("cmu");
+  ASSERT_EQ(model.kind, FeatureKind::rotations);
+  const Eigen::MatrixXd f = generate_features(model, 8, 128, 3, {}, 0, model.record.value("temperature", 1.0));
+  DecodeOptions decode;
+  decode.smooth_hz = model.record.value("smooth_hz", 0.0);
+  std::vector<std::vector<Vec3>> windows;
+  std::vector<Eigen::MatrixXd> none;
+  std::set<int> starts;
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::RowVectorXd row = f.row(i);
+    const Decoded d = decode_features(model, row.data(), 128, start_frame(), decode);
+    EXPECT_LT(d.bone_max, 1e-9);
+    EXPECT_EQ(d.fit_max, 0.0);
+    windows.push_back(world_positions(d.clip));
+    none.push_back(Eigen::MatrixXd::Zero(128, 1));
+    starts.insert(start_of(model, 3, i));
+  }
+  EXPECT_EQ(starts.size(), 8u);
+  const MotionStatistics s = motion_statistics(windows, none, 128);
+  EXPECT_LE(s.floating, 0.5);
+  EXPECT_LE(s.penetration, 0.01);
+  EXPECT_GT(s.speed, 0.2);  // it moves
+  EXPECT_LT(s.speed, 3.0);  // and does not explode
+  // The paper's model, decoded the same way, does not keep its bones.
+  const Model paper = bundled_model("paper");
+  const Eigen::MatrixXd g = generate_features(paper, 1, 128, 3);
+  const Eigen::RowVectorXd row = g.row(0);
+  EXPECT_GT(decode_features(paper, row.data(), 128, start_frame(), DecodeOptions{}).bone_mean, 0.01);
+}
+
+}  // namespace
+}  // namespace mtk::vrnn
