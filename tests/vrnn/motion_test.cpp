@@ -118,6 +118,35 @@ TEST(VrnnGrounding, FloatingAndSunkenFeetAreBroughtToTheFloorAndAJumpKeepsItsArc
   for (int f = 0; f < 90; ++f) EXPECT_GE(lowest_foot(jump, f), -1e-9);
 }
 
+TEST(VrnnGrounding, ASlidingPlantedFootIsHeldStillWithRigidBones) {
+  // Knees bent, the body gliding forward 0.18 m/s over the floor with its feet on
+  // it: after lock_feet the feet stay put in the middle of the contact, the bones keep
+  // their lengths, and the knees still bend forward.
+  const RestOffsets rest = sample_rest();
+  Clip clip = standing(rest, 40, 1.0);
+  for (int f = 0; f < 40; ++f) {
+    clip.motion.translation(f, 0).z() += 0.006 * f;
+    for (int j : {left_up_leg, right_up_leg}) clip.motion.rotation(f, j) = Quat(Eigen::AngleAxisd(-0.5, Vec3::UnitX()));
+    for (int j : {left_leg, right_leg}) clip.motion.rotation(f, j) = Quat(Eigen::AngleAxisd(1.0, Vec3::UnitX()));
+  }
+  ground_feet(clip);
+  const std::vector<Vec3> before = world_positions(clip);
+  lock_feet(clip);
+  const std::vector<Vec3> after = world_positions(clip);
+  auto at = [](const std::vector<Vec3>& p, int f, int j) { return p[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)]; };
+  for (int j : {left_foot, left_toe, right_foot, right_toe}) {
+    EXPECT_GT((at(before, 30, j) - at(before, 10, j)).norm(), 0.1) << j;   // it slid
+    EXPECT_LT((at(after, 30, j) - at(after, 10, j)).norm(), 0.005) << j;   // now it stands
+  }
+  EXPECT_LT(bone_length_error(rest, after).second, 1e-9);
+  for (int f = 0; f < 40; ++f)
+    for (int leg : {left_leg, right_leg}) {
+      const Vec3 knee = at(after, f, leg), hip = at(after, f, rig_parents[static_cast<std::size_t>(leg)]);
+      const Vec3 ankle = at(after, f, leg + 1);
+      EXPECT_GT(knee.z() - (hip.z() + ankle.z()) / 2, 0.0) << f;  // the knee in front of the hip-ankle line
+    }
+}
+
 TEST(VrnnData, TheSplitKeepsWholeTrialsApartWithTheirMirrorImagesAndConversions) {
   // Twelve CMU trials (copies of two sample clips under other trial names), and a second
   // "conversion" of three of them in another folder: each trial's windows, its mirror

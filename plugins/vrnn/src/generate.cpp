@@ -6,6 +6,7 @@
 #include <mtk/signal.hpp>
 
 #include <algorithm>
+#include <limits>
 
 namespace mtk::vrnn {
 
@@ -134,6 +135,125 @@ void ground_feet(Clip& clip, double floor) {
   }
 }
 
+namespace {
+
+// The joints of one leg.
+struct Leg {
+  int hip, knee, ankle, toe;
+};
+
+// Rotates the chain hip-knee-ankle so the ankle reaches `target` (as near as the bone
+// lengths allow), the knee bending in the plane it bends in now: hip_world and knee_world
+// (the world rotations of the hip and knee joints) are updated.
+void two_bone_ik(const Vec3& hip, const Vec3& knee, const Vec3& ankle, const Vec3& target, Quat& hip_world, Quat& knee_world) {
+  const double a = (knee - hip).norm(), b = (ankle - knee).norm();
+  if (a < 1e-9 || b < 1e-9) return;
+  const double reach = std::clamp((target - hip).norm(), std::abs(a - b) + 1e-6, a + b - 1e-6);
+  // The knee angle the reach needs, against the current one (law of cosines).
+  auto interior = [&](double c) { return std::acos(std::clamp((a * a + b * b - c * c) / (2 * a * b), -1.0, 1.0)); };
+  const double now = interior((ankle - hip).norm()), wanted = interior(reach);
+  Vec3 axis = (knee - hip).cross(ankle - knee);
+  // A straight leg bends as a knee does: about the thigh's lateral axis, the shin backwards
+  // (the rig's rest pose faces +Z with X to the side).
+  if (axis.norm() < 1e-9) axis = hip_world * Vec3::UnitX();
+  axis.normalize();
+  // Opening the interior angle by (wanted - now) turns the shin about the axis the other way.
+  const Quat bend(Eigen::AngleAxisd(now - wanted, axis));
+  knee_world = (bend * knee_world).normalized();
+  const Vec3 new_ankle = knee + bend * (ankle - knee);
+  const Quat swing = Quat::FromTwoVectors(new_ankle - hip, target - hip);
+  hip_world = (swing * hip_world).normalized();
+  knee_world = (swing * knee_world).normalized();
+}
+
+}  // namespace
+
+void lock_feet(Clip& clip, double floor) {
+  const int frames = clip.motion.frame_count();
+  if (frames < 3) return;
+  const Skeleton& skeleton = clip.skeleton;
+  const int joints = skeleton.size();
+  const std::vector<Vec3> p = world_positions(clip);
+  auto at = [&](int f, int j) -> const Vec3& { return p[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)]; };
+  constexpr int blend = 2;  // frames of ramp at each end of a lock
+  for (const Leg leg : {Leg{left_up_leg, left_leg, left_foot, left_toe}, Leg{right_up_leg, right_leg, right_foot, right_toe}}) {
+    std::vector<char> contact(static_cast<std::size_t>(frames), 0);
+    for (int f = 0; f < frames; ++f) {
+      const int g = f > 0 ? f - 1 : 1;
+      const Vec3 d = at(f, leg.toe) - at(g, leg.toe);
+      const double speed = std::hypot(d.x(), d.z()) * feature_fps;
+      contact[static_cast<std::size_t>(f)] = (at(f, leg.toe).y() - floor < 0.05 || at(f, leg.ankle).y() - floor < 0.10) && speed < 2.0;
+    }
+    // Each contact interval: the ankle and toe where they were at its first frame; the
+    // weight of the lock ramps over `blend` frames at both ends.
+    std::vector<double> weight(static_cast<std::size_t>(frames), 0.0);
+    std::vector<Vec3> ankle_target(static_cast<std::size_t>(frames)), toe_target(static_cast<std::size_t>(frames));
+    for (int f = 0; f < frames;) {
+      if (!contact[static_cast<std::size_t>(f)]) {
+        ++f;
+        continue;
+      }
+      // The lock ends where the contact does, or where the leg could no longer reach the
+      // planted ankle without straightening fully (the foot then lifts and re-plants).
+      const double leg_length = (at(f, leg.knee) - at(f, leg.hip)).norm() + (at(f, leg.ankle) - at(f, leg.knee)).norm();
+      int end = f;
+      while (end < frames && contact[static_cast<std::size_t>(end)] && (at(end, leg.hip) - at(f, leg.ankle)).norm() < 0.995 * leg_length) ++end;
+      if (end == f) {
+        ++f;
+        continue;
+      }
+      // Held at the contact's mean place: half the slide is taken back at each end, not
+      // all of it at one.
+      Vec3 ankle_mean = Vec3::Zero(), toe_mean = Vec3::Zero();
+      for (int g = f; g < end; ++g) ankle_mean += at(g, leg.ankle) / (end - f), toe_mean += at(g, leg.toe) / (end - f);
+      for (int g = f; g < end; ++g) {
+        // Ramps inside the interval: the foot is taken over and given back gradually.
+        const double w = std::min({1.0, static_cast<double>(g - f + 1) / (blend + 1), static_cast<double>(end - g) / (blend + 1)});
+        if (w > weight[static_cast<std::size_t>(g)]) {
+          weight[static_cast<std::size_t>(g)] = w;
+          ankle_target[static_cast<std::size_t>(g)] = ankle_mean;
+          toe_target[static_cast<std::size_t>(g)] = toe_mean;
+        }
+      }
+      f = end;
+    }
+    std::vector<Quat> rotations(static_cast<std::size_t>(joints));
+    std::vector<Vec3> positions(static_cast<std::size_t>(joints));
+    for (int f = 0; f < frames; ++f) {
+      const double w = weight[static_cast<std::size_t>(f)];
+      if (w <= 0) continue;
+      world_pose(skeleton, clip.motion, f, rotations, positions);
+      const Vec3& hip = positions[static_cast<std::size_t>(leg.hip)];
+      const Vec3& knee = positions[static_cast<std::size_t>(leg.knee)];
+      const Vec3& ankle = positions[static_cast<std::size_t>(leg.ankle)];
+      const Vec3& toe = positions[static_cast<std::size_t>(leg.toe)];
+      const Vec3 target = ankle + w * (ankle_target[static_cast<std::size_t>(f)] - ankle);
+      const Vec3 toe_goal = toe + w * (toe_target[static_cast<std::size_t>(f)] - toe);
+      Quat hip_world = rotations[static_cast<std::size_t>(leg.hip)], knee_world = rotations[static_cast<std::size_t>(leg.knee)];
+      const Quat ankle_world = rotations[static_cast<std::size_t>(leg.ankle)];
+      two_bone_ik(hip, knee, ankle, target, hip_world, knee_world);
+      // The foot points at its toe goal from where the ankle now is.
+      const Quat knee_to_ankle = hip_world * rotations[static_cast<std::size_t>(leg.hip)].conjugate();  // how the chain turned
+      const Vec3 new_knee = hip + knee_to_ankle * (knee - hip);
+      const Vec3 new_ankle = new_knee + knee_world * local_translation(skeleton, clip.motion, f, leg.ankle);
+      const Vec3 foot_now = ankle_world * local_translation(skeleton, clip.motion, f, leg.toe);
+      const Quat foot_world = (Quat::FromTwoVectors(foot_now, toe_goal - new_ankle) * ankle_world).normalized();
+      const int parent = skeleton[leg.hip].parent;
+      const Quat parent_world = parent < 0 ? Quat::Identity() : rotations[static_cast<std::size_t>(parent)];
+      clip.motion.rotation(f, leg.hip) = (parent_world.conjugate() * hip_world).normalized();
+      clip.motion.rotation(f, leg.knee) = (hip_world.conjugate() * knee_world).normalized();
+      clip.motion.rotation(f, leg.ankle) = (knee_world.conjugate() * foot_world).normalized();
+    }
+  }
+  // A leg that could not reach its planted foot may have pointed the toe below the floor.
+  const std::vector<Vec3> q = world_positions(clip);
+  for (int f = 0; f < frames; ++f) {
+    double low = std::numeric_limits<double>::infinity();
+    for (int j : {left_foot, left_toe, right_foot, right_toe}) low = std::min(low, q[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)].y() - floor);
+    if (low < 0) clip.motion.translation(f, 0).y() -= low;
+  }
+}
+
 std::pair<double, double> bone_length_error(const RestOffsets& rest, const std::vector<Vec3>& positions) {
   const std::size_t frames = positions.size() / rig_joints;
   double sum = 0, worst = 0;
@@ -167,7 +287,10 @@ Decoded decode_features(const Model& model, const double* rows, int frames, cons
     out.clip = std::move(fit.clip);
   }
   std::tie(out.bone_mean, out.bone_max) = bone_length_error(model.rest_offsets, out.raw_positions);
-  if (options.ground) ground_feet(out.clip, first.origin.y());
+  if (options.ground) {
+    ground_feet(out.clip, first.origin.y());
+    lock_feet(out.clip, first.origin.y());
+  }
   return out;
 }
 
