@@ -36,7 +36,7 @@ const OptionSpec smooth_option{"smooth", OptionType::number, "",
                                "zero-phase low-pass of generated motion, cutoff in Hz (0: off; default: the model's own, see its card)", {}, 0, 14.9};
 const OptionSpec temperature_option{"temperature", OptionType::number, "",
                                     "scale of the latent noise (default: the model's own; 1 samples the learned prior as it is, lower is steadier)", {}, 0, 10};
-const OptionSpec ground_option{"ground", OptionType::boolean, "true", "put the feet on the floor (y = 0) where they stand still; never below it"};
+const OptionSpec ground_option{"ground", OptionType::boolean, "true", "put the feet on the floor (y = 0) where they stand still, never below it, and hold planted feet that slide (two-bone IK)"};
 
 Model model_from(const Options& options) {
   const std::string name = options.has("model") ? options.get("model") : std::string();
@@ -169,13 +169,13 @@ class VrnnSynthesizer : public Synthesizer {
 
   std::vector<TaskInfo> tasks() const override {
     return {
-        {"train", "train a model: mtk train vrnn --data DIR [--data DIR...] -o MODEL [--opt preset=paper]",
+        {"train", "train a model: mtk train vrnn --data DIR [--data DIR...] -o MODEL [--preset paper]",
          {map_option, rates_option,
           {"preset", OptionType::choice, "cmu", "what the options left out default to: cmu (the bundled default model) or paper (the paper's model and training)",
            {"cmu", "paper"}},
           {"features", OptionType::choice, "", "frame features: rotations (6-D joint rotations, rigid bones; preset cmu) or positions (the paper's 58)",
            {"rotations", "positions"}},
-          {"epochs", OptionType::integer, "", "epochs (preset cmu: 400, paper: 2000)", {}, 1, 10000000},
+          {"epochs", OptionType::integer, "", "epochs (preset cmu: 200, paper: 2000)", {}, 1, 10000000},
           {"batch", OptionType::integer, "", "windows per batch (preset cmu: 32, paper: 1600; capped at the training set)", {}, 1, 10000000},
           {"lr", OptionType::number, "0.001", "Adam learning rate", {}, 1e-9, 10},
           {"seed", OptionType::integer, "1", "seed of initialization, shuffling and noise, 0 or more (same seed and data: identical model)", {}, 0},
@@ -195,12 +195,12 @@ class VrnnSynthesizer : public Synthesizer {
           {"kl_warmup", OptionType::integer, "", "epochs over which the KL weight ramps up from 0 (preset cmu: 50, paper: 0)", {}, 0, 10000000},
           {"mirror", OptionType::boolean, "", "add every clip mirrored left to right (preset cmu: true, paper: false)"},
           {"sampling", OptionType::number, "",
-           "scheduled sampling: the share of steps whose LSTM reads the model's own prediction, reached after the ramp (preset cmu: 0.5, paper: 0)", {}, 0, 1},
-          {"sampling_start", OptionType::integer, "", "epoch where scheduled sampling starts (preset cmu: 50)", {}, 0, 10000000},
+           "scheduled sampling: the share of steps whose LSTM reads the model's own prediction, reached after the ramp (preset cmu: 1, paper: 0)", {}, 0, 1},
+          {"sampling_start", OptionType::integer, "", "epoch where scheduled sampling starts (preset cmu: 40)", {}, 0, 10000000},
           {"keep", OptionType::choice, "", "parameters kept: best (epoch on validation; preset paper) or last (preset cmu: scheduled sampling raises the teacher-forced loss)",
            {"best", "last"}},
-          {"sampling_ramp", OptionType::integer, "", "epochs over which it rises to its share (preset cmu: 100)", {}, 1, 10000000},
-          {"smooth", OptionType::number, "", "the low-pass cutoff (Hz) generation uses unless told, recorded in the model (presets: 8)", {}, 0, 14.9},
+          {"sampling_ramp", OptionType::integer, "", "epochs over which it rises to its share (preset cmu: 80)", {}, 1, 10000000},
+          {"smooth", OptionType::number, "", "the low-pass cutoff (Hz) generation uses unless told, recorded in the model (preset cmu: 7, paper: 8)", {}, 0, 14.9},
           {"temperature", OptionType::number, "1", "the latent noise scale generation uses unless told, recorded in the model", {}, 0, 10},
           {"starts", OptionType::integer, "128", "snippets of training frames stored for generation to start from (0: none)", {}, 0, 100000},
           {"start_frames", OptionType::integer, "8", "frames per start snippet", {}, 1, 100000},
@@ -256,13 +256,13 @@ class VrnnSynthesizer : public Synthesizer {
     t.dims.h = integer("hidden", 128, 32), t.dims.z = integer("latent", 16, 8), t.dims.f1 = integer("feature1", 128, 48);
     t.dims.f2 = integer("feature2", 64, 32), t.dims.psi = integer("decoder", 64, 32), t.dims.decoder_uses_h = o.get_bool("decoder_uses_h");
     t.standard_first_prior = o.get("first_prior") == "standard";
-    t.epochs = integer("epochs", 400, 2000), t.batch = integer("batch", 32, 1600), t.threads = positive(o, "threads", 1024);
+    t.epochs = integer("epochs", 200, 2000), t.batch = integer("batch", 32, 1600), t.threads = positive(o, "threads", 1024);
     t.learning_rate = o.get_number("lr");
     t.kl_weight = number("kl_weight", 0.5, 1.0);
     t.kl_warmup = integer("kl_warmup", 50, 0);
-    t.sampling = number("sampling", 0.5, 0.0);
-    t.sampling_start = integer("sampling_start", 50, 0);
-    t.sampling_ramp = integer("sampling_ramp", 100, 1);
+    t.sampling = number("sampling", 1.0, 0.0);
+    t.sampling_start = integer("sampling_start", 40, 0);
+    t.sampling_ramp = integer("sampling_ramp", 80, 1);
     t.keep_last = o.has("keep") ? o.get("keep") == "last" : !paper;
     t.seed = static_cast<std::uint64_t>(o.get_int("seed"));
     t.checkpoint_every = static_cast<int>(o.get_int("checkpoint_every"));
@@ -301,7 +301,7 @@ class VrnnSynthesizer : public Synthesizer {
     model.record["features"] = feature_kind_name(model.kind);
     model.record["mirror"] = data_options.mirror;
     model.record["kl_weight"] = t.kl_weight;
-    model.record["smooth_hz"] = number("smooth", 8.0, 8.0);
+    model.record["smooth_hz"] = number("smooth", 7.0, 8.0);
     model.record["temperature"] = o.get_number("temperature");
     model.record["window"] = data.window;
     model.record["hop"] = data_options.hop;
