@@ -30,9 +30,21 @@ std::string_view gltf_json(std::string_view bytes) {
 void check_gltf(std::string_view bytes, const std::string& file) {
   const std::string_view text = gltf_json(bytes);
   check_bracket_nesting(text, file);
-  const nlohmann::json json = nlohmann::json::parse(text, nullptr, false);
-  if (json.is_discarded() || !json.is_object()) return;  // Assimp says what is wrong with it
   auto fail = [&](const std::string& why) { throw Error(ErrorCode::bad_input, why, SourceLocation{file}); };
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // glTF is UTF-8 JSON; Assimp's parser takes what is neither and crashes further on.
+    fail(std::string("the glTF JSON is not valid UTF-8 JSON (") + e.what() + ")");
+  }
+  if (!json.is_object()) fail("the glTF JSON is not an object");
+  // Assimp 5.2 dereferences a skin's inverse bind matrices without checking they exist
+  // (the spec lets them default to identity): such a file would crash it.
+  if (const auto skins = json.find("skins"); skins != json.end() && skins->is_array())
+    for (std::size_t k = 0; k < skins->size(); ++k)
+      if (!(*skins)[k].is_object() || !(*skins)[k].contains("inverseBindMatrices"))
+        fail("skin " + std::to_string(k) + " has no inverseBindMatrices, which Assimp cannot read (add identity matrices)");
   const auto accessors = json.find("accessors");
   auto count_of = [&](const nlohmann::json& index) -> long long {
     if (!index.is_number_unsigned() || accessors == json.end() || !accessors->is_array() || index.get<std::size_t>() >= accessors->size()) return -1;
