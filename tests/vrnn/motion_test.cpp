@@ -92,7 +92,7 @@ Clip standing(const RestOffsets& rest, int frames, double height) {
 double lowest_foot(const Clip& clip, int frame) {
   const std::vector<Vec3> p = world_positions(clip.skeleton, clip.motion, frame, frame + 1);
   double low = 1e9;
-  for (int j : {left_foot, left_toe, right_foot, right_toe}) low = std::min(low, p[static_cast<std::size_t>(j)].y());
+  for (int j : foot_joints) low = std::min(low, p[static_cast<std::size_t>(j)].y());
   return low;
 }
 
@@ -134,7 +134,7 @@ TEST(VrnnGrounding, ASlidingPlantedFootIsHeldStillWithRigidBones) {
   lock_feet(clip);
   const std::vector<Vec3> after = world_positions(clip);
   auto at = [](const std::vector<Vec3>& p, int f, int j) { return p[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)]; };
-  for (int j : {left_foot, left_toe, right_foot, right_toe}) {
+  for (int j : foot_joints) {
     EXPECT_GT((at(before, 30, j) - at(before, 10, j)).norm(), 0.1) << j;   // it slid
     EXPECT_LT((at(after, 30, j) - at(after, 10, j)).norm(), 0.005) << j;   // now it stands
   }

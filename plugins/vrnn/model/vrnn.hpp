@@ -48,6 +48,28 @@ Linear<S> linear(const Views<S>& params, const Views<S>& grads, Param weight, Pa
   return {params(weight), params(bias), grads(weight), grads(bias)};
 }
 
+// x'' = relu(f2(relu(f1(x)))), rows at once, the hidden layer kept in a1 for backward.
+template <class S, class X>
+void extract(const Linear<S>& f1, const Linear<S>& f2, const X& x, Matrix<S>& a1, Matrix<S>& xf) {
+  f1.forward(x, a1);
+  relu(a1);
+  f2.forward(a1, xf);
+  relu(xf);
+}
+
+// x~ = f'2(relu(f'1(relu(psi([z, h]))))) (psi reads z alone unless the decoder uses h),
+// rows at once, the hidden layers kept in d1, d2 for backward.
+template <class S, class Z, class H, class Out>
+void decode(const Linear<S>& psi, const Linear<S>& g1, const Linear<S>& g2, bool uses_h, const Z& z, const H& h, Matrix<S>& d1, Matrix<S>& d2,
+            Out&& out) {
+  if (uses_h) psi.forward(z, h, d1);
+  else psi.forward(z, d1);
+  relu(d1);
+  g1.forward(d1, d2);
+  relu(d2);
+  g2.forward(d2, out);
+}
+
 struct TileLoss {
   double reconstruction = 0;  // sum of squared errors, times `scale`
   double kl = 0;              // sum of KL terms, times `scale` (not beta)
@@ -100,15 +122,9 @@ class TileTrainer {
     wh_ << enc.w.bottomRows(hd), p(Param::lstm_wh);      // [h x (2z + 4h)]
 
     // ---- forward, bulk before the loop
-    f1.forward(x, a1_);
-    relu(a1_);
-    f2.forward(a1_, xf_);
-    relu(xf_);
+    extract(f1, f2, x, a1_, xf_);
     if (x_in) {
-      f1.forward(*x_in, a1_in_);
-      relu(a1_in_);
-      f2.forward(a1_in_, xf_in_);
-      relu(xf_in_);
+      extract(f1, f2, *x_in, a1_in_, xf_in_);
       enc_pre.noalias() = xf_ * wx_.leftCols(e);
       gates_pre.noalias() = xf_in_ * wx_.rightCols(d.gates());
     } else {
@@ -141,12 +157,7 @@ class TileTrainer {
       prior_.topRows(b).leftCols(zd).setZero();
       prior_.topRows(b).rightCols(zd).setOnes();
     }
-    if (d.decoder_uses_h) psi.forward(z_, hp_all, d1_);
-    else psi.forward(z_, d1_);
-    relu(d1_);
-    g1.forward(d1_, d2_);
-    relu(d2_);
-    g2.forward(d2_, xhat_);
+    decode(psi, g1, g2, d.decoder_uses_h, z_, hp_all, d1_, d2_, xhat_);
 
     auto mq = enc_pre.leftCols(zd).array(), sq = enc_pre.rightCols(zd).array();
     auto mp = prior_.leftCols(zd).array(), sp = prior_.rightCols(zd).array();
@@ -252,13 +263,8 @@ class TileTrainer {
     Linear<S> g2 = linear(p, p, Param::g2_w, Param::g2_b);
     auto hp_all = h_.topRows(n);
     z_ = prior_.leftCols(d.z).array() + prior_.rightCols(d.z).array() * eps.array();
-    if (d.decoder_uses_h) psi.forward(z_, hp_all, d1_);
-    else psi.forward(z_, d1_);
-    relu(d1_);
-    g1.forward(d1_, d2_);
-    relu(d2_);
     out.resize(n, d.x);
-    g2.forward(d2_, out);
+    decode(psi, g1, g2, d.decoder_uses_h, z_, hp_all, d1_, d2_, out);
   }
 
  private:
@@ -305,10 +311,7 @@ class Generator {
     if (!prime) prime_steps = 0;
     for (int t = 0; t < prime_steps; ++t) {
       xhat_ = prime->middleCols(static_cast<Eigen::Index>(t) * d.x, d.x);
-      f1.forward(xhat_, a1_);
-      relu(a1_);
-      f2.forward(a1_, xf_);
-      relu(xf_);
+      extract(f1, f2, xhat_, a1_, xf_);
       enc.forward(xf_, h_, enc_);
       z_ = enc_.leftCols(d.z);  // the posterior mean (sigma is not needed)
       recur(lstm_x, wh);
@@ -322,17 +325,9 @@ class Generator {
         gaussian_head(prior_, d.z);
       }
       z_ = prior_.leftCols(d.z).array() + prior_.rightCols(d.z).array() * eps.middleCols(static_cast<Eigen::Index>(t) * d.z, d.z).array();
-      if (d.decoder_uses_h) psi.forward(z_, h_, d1_);
-      else psi.forward(z_, d1_);
-      relu(d1_);
-      g1.forward(d1_, d2_);
-      relu(d2_);
-      g2.forward(d2_, xhat_);
+      decode(psi, g1, g2, d.decoder_uses_h, z_, h_, d1_, d2_, xhat_);
       out.middleCols(static_cast<Eigen::Index>(t) * d.x, d.x) = xhat_;
-      f1.forward(xhat_, a1_);
-      relu(a1_);
-      f2.forward(a1_, xf_);
-      relu(xf_);
+      extract(f1, f2, xhat_, a1_, xf_);
       recur(lstm_x, wh);
     }
   }

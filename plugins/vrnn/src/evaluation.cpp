@@ -63,7 +63,7 @@ Ground grounding(const std::vector<Vec3>& p, int frames) {
   Ground g;
   for (int t = 0; t < frames; ++t) {
     double low = std::numeric_limits<double>::infinity();
-    for (int j : {left_foot, left_toe, right_foot, right_toe}) {
+    for (int j : foot_joints) {
       const Vec3& a = p[static_cast<std::size_t>(t) * rig_joints + static_cast<std::size_t>(j)];
       low = std::min(low, a.y());
       if (t == 0) continue;
@@ -159,8 +159,7 @@ namespace {
 // A real window's positions with the clip's floor (its lowest joint at its first frame) at y = 0.
 std::vector<Vec3> real_window(const Dataset& data, const Dataset::Window& w) {
   const auto& c = data.clips[static_cast<std::size_t>(w.clip)];
-  double floor = c.positions[0].y();
-  for (int j = 1; j < rig_joints; ++j) floor = std::min(floor, c.positions[static_cast<std::size_t>(j)].y());
+  const double floor = floor_height(c.positions.data());
   std::vector<Vec3> out(c.positions.begin() + static_cast<std::ptrdiff_t>(w.first) * rig_joints,
                         c.positions.begin() + static_cast<std::ptrdiff_t>(w.first + data.window) * rig_joints);
   for (Vec3& p : out) p.y() -= floor;
@@ -190,26 +189,28 @@ Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& 
   std::vector<std::vector<Vec3>> train_positions, real_positions, generated_positions, long_positions;
   for (const auto& w : data.train) train_positions.push_back(real_window(data, w));
   for (const auto& w : data.test) real_positions.push_back(real_window(data, w));
-  Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(feature_dims), stdev = Eigen::RowVectorXd::Ones(feature_dims);
-  {
-    const Eigen::RowVectorXd zero = Eigen::RowVectorXd::Zero(feature_dims), one = Eigen::RowVectorXd::Ones(feature_dims);
-    Eigen::RowVectorXd sum = zero, sum2 = zero;
-    double n = 0;
-    for (const auto& p : train_positions) {
-      const Eigen::MatrixXd f = paper_features(p, frames, zero, one);
-      sum += f.colwise().sum(), sum2 += f.array().square().matrix().colwise().sum(), n += frames;
-    }
-    mean = sum / n;
-    stdev = (sum2 / n - mean.array().square().matrix()).cwiseMax(0.0).cwiseSqrt();
-    for (Eigen::Index k = 0; k < stdev.size(); ++k)
-      if (!(stdev(k) > 1e-8)) stdev(k) = 1;
+  const Eigen::RowVectorXd zero = Eigen::RowVectorXd::Zero(feature_dims), one = Eigen::RowVectorXd::Ones(feature_dims);
+  std::vector<Eigen::MatrixXd> train_features;
+  Eigen::RowVectorXd sum = zero, sum2 = zero;
+  for (const auto& p : train_positions) {
+    train_features.push_back(paper_features(p, frames, zero, one));
+    sum += train_features.back().colwise().sum(), sum2 += train_features.back().array().square().matrix().colwise().sum();
+  }
+  const double n = static_cast<double>(frames) * static_cast<double>(train_positions.size());
+  const Eigen::RowVectorXd mean = sum / n;
+  Eigen::RowVectorXd stdev = (sum2 / n - mean.array().square().matrix()).cwiseMax(0.0).cwiseSqrt();
+  for (Eigen::Index k = 0; k < stdev.size(); ++k)
+    if (!(stdev(k) > 1e-8)) stdev(k) = 1;
+  for (Eigen::MatrixXd& f : train_features) {  // standardized in place: computed once
+    f.rowwise() -= mean;
+    f.array().rowwise() /= stdev.array();
   }
   auto features_of = [&](const std::vector<std::vector<Vec3>>& windows, int length) {
     std::vector<Eigen::MatrixXd> out;
     for (const auto& p : windows) out.push_back(paper_features(p, length, mean, stdev));
     return out;
   };
-  const std::vector<Eigen::MatrixXd> train_features = features_of(train_positions, frames), real_features = features_of(real_positions, frames);
+  const std::vector<Eigen::MatrixXd> real_features = features_of(real_positions, frames);
 
   const DecodeOptions decode{options.smooth_hz, options.ground};
   e.generated_windows = options.samples > 0 ? options.samples : std::max(64, e.test_windows);
@@ -236,13 +237,11 @@ Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& 
     e.long_frames = options.long_frames;
     e.long_samples = options.long_samples;
     const Eigen::MatrixXd long_rows = generate_features(model, options.long_samples, options.long_frames, options.seed + 1, {}, 0, options.temperature);
-    const int dims = model.config.dims.x;
     for (int i = 0; i < options.long_samples; ++i) {
       const Eigen::RowVectorXd row = long_rows.row(i);
       const Decoded d = decode_features(model, row.data(), options.long_frames, start_frame(), decode);
       std::vector<Vec3> all = world_positions(d.clip);
       long_positions.emplace_back(all.end() - static_cast<std::ptrdiff_t>(frames) * rig_joints, all.end());
-      (void)dims;
     }
     const std::vector<Eigen::MatrixXd> long_features = features_of(long_positions, frames);
     e.long_horizon = motion_statistics(long_positions, long_features, frames);

@@ -16,13 +16,13 @@ Mat3 yaw_matrix(double a) {
   return m;
 }
 
-double floor_height(const RigMotion& motion) {
-  double floor = motion.at(0, 0).y();
-  for (int j = 1; j < rig_joints; ++j) floor = std::min(floor, motion.at(0, j).y());
+}  // namespace
+
+double floor_height(const Vec3* first_pose) {
+  double floor = first_pose[0].y();
+  for (int j = 1; j < rig_joints; ++j) floor = std::min(floor, first_pose[j].y());
   return floor;
 }
-
-}  // namespace
 
 std::vector<std::string> feature_names() {
   std::vector<std::string> names = {"root_y"};
@@ -56,7 +56,7 @@ std::vector<BodyFrame> body_frames(const RigMotion& motion) {
   std::vector<BodyFrame> out;
   out.reserve(static_cast<std::size_t>(frames));
   if (frames == 0) return out;
-  const double floor = floor_height(motion);
+  const double floor = floor_height(motion.positions.data());
   Vec3 previous_x(-1, 0, 0);
   for (int f = 0; f < frames; ++f) {
     out.push_back(body_frame(&motion.positions[static_cast<std::size_t>(f) * rig_joints], floor, previous_x));

@@ -33,6 +33,10 @@ struct BodyFrame {
 // Column names: root_y, LeftUpLeg.x, ..., RightHand.z, root_vx, root_vz, root_wy.
 std::vector<std::string> feature_names();
 
+// The floor of a clip as the features define it: its lowest joint at its first frame
+// (`first_pose`: 19 positions).
+double floor_height(const Vec3* first_pose);
+
 // The body frame of one pose (19 positions); `previous_x` is used when the shoulders
 // give no horizontal forward direction.
 BodyFrame body_frame(const Vec3* pose, double floor, const Vec3& previous_x);

@@ -60,16 +60,6 @@ Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std
   return features;
 }
 
-void smooth_positions(std::vector<Vec3>& positions, int frames, double cutoff_hz) {
-  if (cutoff_hz <= 0 || frames < 2) return;
-  Eigen::MatrixXd columns(frames, 3 * rig_joints);
-  for (int f = 0; f < frames; ++f)
-    for (int j = 0; j < rig_joints; ++j) columns.block<1, 3>(f, 3 * j) = positions[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)].transpose();
-  filtfilt(butterworth_lowpass(2, cutoff_hz, feature_fps), columns, feature_fps, cutoff_hz);
-  for (int f = 0; f < frames; ++f)
-    for (int j = 0; j < rig_joints; ++j) positions[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)] = columns.block<1, 3>(f, 3 * j).transpose();
-}
-
 void smooth_features(double* rows, int frames, int dims, double cutoff_hz) {
   if (cutoff_hz <= 0 || frames < 2) return;
   Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> map(rows, frames, dims);
@@ -78,11 +68,16 @@ void smooth_features(double* rows, int frames, int dims, double cutoff_hz) {
   map = columns;
 }
 
+void smooth_positions(std::vector<Vec3>& positions, int frames, double cutoff_hz) {
+  // Frame-major Vec3s are frames x 57 doubles, row-major.
+  static_assert(sizeof(Vec3) == 3 * sizeof(double));
+  smooth_features(positions.data()->data(), frames, 3 * rig_joints, cutoff_hz);
+}
+
 void ground_feet(Clip& clip, double floor) {
   const int frames = clip.motion.frame_count(), joints = clip.skeleton.size();
   if (frames == 0) return;
   const std::vector<Vec3> p = world_positions(clip);
-  constexpr int feet[] = {left_foot, left_toe, right_foot, right_toe};
   constexpr double still = 0.45;  // m/s: a planted foot joint moves slower than this
   auto at = [&](int f, int j) -> const Vec3& { return p[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)]; };
   std::vector<double> low(static_cast<std::size_t>(frames)), shift(static_cast<std::size_t>(frames), 0.0);
@@ -90,8 +85,8 @@ void ground_feet(Clip& clip, double floor) {
   std::vector<double> speed(static_cast<std::size_t>(frames), 0.0);
   std::vector<int> contacts;
   for (int f = 0; f < frames; ++f) {
-    int lowest = feet[0];
-    for (int j : feet)
+    int lowest = foot_joints[0];
+    for (int j : foot_joints)
       if (at(f, j).y() < at(f, lowest).y()) lowest = j;
     low[static_cast<std::size_t>(f)] = at(f, lowest).y() - floor;
     const int g = f > 0 ? f - 1 : std::min(1, frames - 1);
@@ -184,8 +179,8 @@ void lock_feet(Clip& clip, double floor) {
       const double speed = std::hypot(d.x(), d.z()) * feature_fps;
       contact[static_cast<std::size_t>(f)] = (at(f, leg.toe).y() - floor < 0.05 || at(f, leg.ankle).y() - floor < 0.10) && speed < 2.0;
     }
-    // Each contact interval: the ankle and toe where they were at its first frame; the
-    // weight of the lock ramps over `blend` frames at both ends.
+    // Each contact interval: the ankle and toe at their mean place over it, the weight of
+    // the lock ramping over `blend` frames at both ends inside it.
     std::vector<double> weight(static_cast<std::size_t>(frames), 0.0);
     std::vector<Vec3> ankle_target(static_cast<std::size_t>(frames)), toe_target(static_cast<std::size_t>(frames));
     for (int f = 0; f < frames;) {
@@ -208,12 +203,9 @@ void lock_feet(Clip& clip, double floor) {
       for (int g = f; g < end; ++g) ankle_mean += at(g, leg.ankle) / (end - f), toe_mean += at(g, leg.toe) / (end - f);
       for (int g = f; g < end; ++g) {
         // Ramps inside the interval: the foot is taken over and given back gradually.
-        const double w = std::min({1.0, static_cast<double>(g - f + 1) / (blend + 1), static_cast<double>(end - g) / (blend + 1)});
-        if (w > weight[static_cast<std::size_t>(g)]) {
-          weight[static_cast<std::size_t>(g)] = w;
-          ankle_target[static_cast<std::size_t>(g)] = ankle_mean;
-          toe_target[static_cast<std::size_t>(g)] = toe_mean;
-        }
+        weight[static_cast<std::size_t>(g)] = std::min({1.0, static_cast<double>(g - f + 1) / (blend + 1), static_cast<double>(end - g) / (blend + 1)});
+        ankle_target[static_cast<std::size_t>(g)] = ankle_mean;
+        toe_target[static_cast<std::size_t>(g)] = toe_mean;
       }
       f = end;
     }
@@ -233,8 +225,8 @@ void lock_feet(Clip& clip, double floor) {
       const Quat ankle_world = rotations[static_cast<std::size_t>(leg.ankle)];
       two_bone_ik(hip, knee, ankle, target, hip_world, knee_world);
       // The foot points at its toe goal from where the ankle now is.
-      const Quat knee_to_ankle = hip_world * rotations[static_cast<std::size_t>(leg.hip)].conjugate();  // how the chain turned
-      const Vec3 new_knee = hip + knee_to_ankle * (knee - hip);
+      const Quat hip_turn = hip_world * rotations[static_cast<std::size_t>(leg.hip)].conjugate();  // how the thigh turned
+      const Vec3 new_knee = hip + hip_turn * (knee - hip);
       const Vec3 new_ankle = new_knee + knee_world * local_translation(skeleton, clip.motion, f, leg.ankle);
       const Vec3 foot_now = ankle_world * local_translation(skeleton, clip.motion, f, leg.toe);
       const Quat foot_world = (Quat::FromTwoVectors(foot_now, toe_goal - new_ankle) * ankle_world).normalized();
@@ -249,7 +241,7 @@ void lock_feet(Clip& clip, double floor) {
   const std::vector<Vec3> q = world_positions(clip);
   for (int f = 0; f < frames; ++f) {
     double low = std::numeric_limits<double>::infinity();
-    for (int j : {left_foot, left_toe, right_foot, right_toe}) low = std::min(low, q[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)].y() - floor);
+    for (int j : foot_joints) low = std::min(low, q[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)].y() - floor);
     if (low < 0) clip.motion.translation(f, 0).y() -= low;
   }
 }

@@ -23,6 +23,8 @@ enum RigJoint : int {
 };
 extern const std::array<const char*, rig_joints> rig_names;
 extern const std::array<int, rig_joints> rig_parents;  // -1 for the hips
+// The joints a foot stands on: grounding, contacts and skating all look at these.
+constexpr std::array<int, 4> foot_joints = {left_foot, left_toe, right_foot, right_toe};
 
 constexpr double feature_fps = 30.0;
 
