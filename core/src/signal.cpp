@@ -79,21 +79,26 @@ double zero_phase_butterworth_gain(int order, double cutoff_hz, double sample_hz
 
 namespace {
 
-// One pass through the cascade, starting in the steady state of the first sample.
-void pass(const std::vector<Biquad>& sections, std::vector<double>& x) {
-  if (x.empty()) return;
-  double level = x.front();
+// One pass through the cascade along the columns of x (x.col(t) holds sample t of every
+// signal), forwards or backwards, each section starting in the steady state of its first
+// sample. The signals run side by side so the recurrences vectorize across them.
+void pass(const std::vector<Biquad>& sections, Eigen::ArrayXXd& x, bool backward) {
+  const Eigen::Index n = x.cols();
+  if (n == 0) return;
+  Eigen::ArrayXd level = x.col(backward ? n - 1 : 0);
+  Eigen::ArrayXd y0, z1, z2, in, out;
   for (const Biquad& s : sections) {
     const double gain = (s.b0 + s.b1 + s.b2) / (1 + s.a1 + s.a2);
-    const double y0 = gain * level;
-    double z2 = s.b2 * level - s.a2 * y0;
-    double z1 = s.b1 * level - s.a1 * y0 + z2;
-    for (double& v : x) {
-      const double in = v;
-      const double out = s.b0 * in + z1;
+    y0 = gain * level;
+    z2 = s.b2 * level - s.a2 * y0;
+    z1 = s.b1 * level - s.a1 * y0 + z2;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      auto sample = x.col(backward ? n - 1 - k : k);
+      in = sample;
+      out = s.b0 * in + z1;
       z1 = s.b1 * in - s.a1 * out + z2;
       z2 = s.b2 * in - s.a2 * out;
-      v = out;
+      sample = out;
     }
     level = y0;
   }
@@ -108,18 +113,17 @@ void filtfilt(const std::vector<Biquad>& sections, Eigen::MatrixXd& columns, dou
   const Eigen::Index wanted = std::max<Eigen::Index>(3 * (2 * static_cast<Eigen::Index>(sections.size()) + 1),
                                                      static_cast<Eigen::Index>(std::ceil(2 * sample_hz / cutoff_hz)));
   const Eigen::Index pad = std::min(n - 1, wanted);
-  std::vector<double> x(static_cast<std::size_t>(n + 2 * pad));
-  for (Eigen::Index c = 0; c < columns.cols(); ++c) {
-    const double first = columns(0, c), last = columns(n - 1, c);
-    for (Eigen::Index i = 0; i < pad; ++i) x[static_cast<std::size_t>(i)] = 2 * first - columns(pad - i, c);
-    for (Eigen::Index i = 0; i < n; ++i) x[static_cast<std::size_t>(pad + i)] = columns(i, c);
-    for (Eigen::Index i = 0; i < pad; ++i) x[static_cast<std::size_t>(pad + n + i)] = 2 * last - columns(n - 2 - i, c);
-    pass(sections, x);
-    std::reverse(x.begin(), x.end());
-    pass(sections, x);
-    std::reverse(x.begin(), x.end());
-    for (Eigen::Index i = 0; i < n; ++i) columns(i, c) = x[static_cast<std::size_t>(pad + i)];
+  // Transposed and padded by odd reflection at both ends: one column per sample.
+  Eigen::ArrayXXd x(columns.cols(), n + 2 * pad);
+  x.middleCols(pad, n) = columns.transpose().array();
+  const Eigen::ArrayXd first = columns.row(0).transpose().array(), last = columns.row(n - 1).transpose().array();
+  for (Eigen::Index i = 0; i < pad; ++i) {
+    x.col(i) = 2 * first - columns.row(pad - i).transpose().array();
+    x.col(pad + n + i) = 2 * last - columns.row(n - 2 - i).transpose().array();
   }
+  pass(sections, x, false);
+  pass(sections, x, true);
+  columns = x.middleCols(pad, n).transpose().matrix();
 }
 
 void savitzky_golay(Eigen::MatrixXd& columns, int window, int order) {
