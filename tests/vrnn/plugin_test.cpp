@@ -217,6 +217,26 @@ TEST(VrnnTraining, OverfitsOneBatch) {
   EXPECT_LT(last, 0.25 * first) << first << " -> " << last;
 }
 
+TEST(VrnnGeneration, TheOutputDoesNotDependOnTheThreadCount) {
+  // 40 sequences are three blocks; one, two or three threads share them out.
+  const Model& model = bundled_model("cmu");
+  const Eigen::MatrixXd one = generate_features(model, 40, 48, 9, {}, 0, 1.0, 1);
+  for (int threads : {2, 3}) EXPECT_EQ(one, generate_features(model, 40, 48, 9, {}, 0, 1.0, threads)) << threads << " threads";
+  const DecodeOptions decode{7, true};
+  const std::vector<Decoded> serial = decode_sequences(model, one, 48, start_frame(), decode, 1);
+  const std::vector<Decoded> parallel = decode_sequences(model, one, 48, start_frame(), decode, 2);
+  ASSERT_EQ(serial.size(), 40u);
+  ASSERT_EQ(parallel.size(), 40u);
+  for (std::size_t i = 0; i < serial.size(); ++i) {
+    ASSERT_EQ(serial[i].clip.motion.frame_count(), 48);
+    for (int f = 0; f < 48; ++f) {
+      EXPECT_EQ(serial[i].clip.motion.translation(f, 0), parallel[i].clip.motion.translation(f, 0));
+      for (int j = 0; j < serial[i].clip.skeleton.size(); ++j)
+        EXPECT_EQ(serial[i].clip.motion.rotation(f, j).coeffs(), parallel[i].clip.motion.rotation(f, j).coeffs());
+    }
+  }
+}
+
 TEST(VrnnGeneration, SameSeedSameClipsAndAFaithfulPoseFit) {
   const Model& model = small_model();
   const Eigen::MatrixXd a = generate_features(model, 3, 64, 5), b = generate_features(model, 3, 64, 5), c = generate_features(model, 3, 64, 6);

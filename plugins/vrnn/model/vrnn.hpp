@@ -284,7 +284,7 @@ class Generator {
  public:
   Generator(const Layout& layout, int count) : layout_(layout), n_(count) {
     const Dims& d = layout.dims();
-    h_.setZero(n_, d.h), c_.setZero(n_, d.h), tanh_c_.resize(n_, d.h), prior_.resize(n_, 2 * d.z), z_.resize(n_, d.z), enc_.resize(n_, 2 * d.z);
+    h_.setZero(n_, d.h), c_.setZero(n_, d.h), tanh_c_.resize(n_, d.h), z_.resize(n_, d.z), enc_.resize(n_, 2 * d.z);
     d1_.resize(n_, d.psi), d2_.resize(n_, d.f1), xhat_.resize(n_, d.x), a1_.resize(n_, d.f1), xf_.resize(n_, d.f2);
     gates_.resize(n_, d.gates()), c_next_.resize(n_, d.h);
   }
@@ -298,53 +298,100 @@ class Generator {
     // No gradients in generation: the gradient views just alias the parameters.
     Linear<S> f1 = linear(p, p, Param::f1_w, Param::f1_b);
     Linear<S> f2 = linear(p, p, Param::f2_w, Param::f2_b);
-    Linear<S> pri = linear(p, p, Param::pri_w, Param::pri_b);
-    Linear<S> psi = linear(p, p, Param::psi_w, Param::psi_b);
     Linear<S> g1 = linear(p, p, Param::g1_w, Param::g1_b);
     Linear<S> g2 = linear(p, p, Param::g2_w, Param::g2_b);
-    Linear<S> lstm_x = linear(p, p, Param::lstm_wx, Param::lstm_b);
     Linear<S> enc = linear(p, p, Param::enc_w, Param::enc_b);
-    auto wh = p(Param::lstm_wh);
+    fuse(p);
+    auto wx = p(Param::lstm_wx).topRows(d.f2);  // [f2 x 4h]
+    const int ph = d.decoder_uses_h ? d.psi : 0;
+    auto prior = from_h_.leftCols(2 * d.z);
+    auto psi_from_h = from_h_.middleCols(2 * d.z, ph);
+    auto gates_from_h = from_h_.rightCols(d.gates());
+    auto psi_from_z = from_z_.leftCols(d.psi);
+    auto gates_from_z = from_z_.rightCols(d.gates());
     out.resize(n_, static_cast<Eigen::Index>(steps) * d.x);
     h_.setZero();
     c_.setZero();
     if (!prime) prime_steps = 0;
     for (int t = 0; t < prime_steps; ++t) {
+      multiply_h();
       xhat_ = prime->middleCols(static_cast<Eigen::Index>(t) * d.x, d.x);
       extract(f1, f2, xhat_, a1_, xf_);
       enc.forward(xf_, h_, enc_);
       z_ = enc_.leftCols(d.z);  // the posterior mean (sigma is not needed)
-      recur(lstm_x, wh);
+      multiply_z();
+      recur(wx, gates_from_h, gates_from_z);
     }
     for (int t = 0; t < steps; ++t) {
+      multiply_h();
       if (t == 0 && prime_steps == 0 && standard_first_prior) {
-        prior_.leftCols(d.z).setZero();
-        prior_.rightCols(d.z).setOnes();
+        prior.leftCols(d.z).setZero();
+        prior.rightCols(d.z).setOnes();
       } else {
-        pri.forward(h_, prior_);
-        gaussian_head(prior_, d.z);
+        gaussian_head(prior, d.z);
       }
-      z_ = prior_.leftCols(d.z).array() + prior_.rightCols(d.z).array() * eps.middleCols(static_cast<Eigen::Index>(t) * d.z, d.z).array();
-      decode(psi, g1, g2, d.decoder_uses_h, z_, h_, d1_, d2_, xhat_);
+      z_ = prior.leftCols(d.z).array() + prior.rightCols(d.z).array() * eps.middleCols(static_cast<Eigen::Index>(t) * d.z, d.z).array();
+      multiply_z();
+      // x~ = f'2(relu(f'1(relu(psi([z, h]))))), psi's bias in from_h_ or from_z_.
+      d1_ = psi_from_z;
+      if (ph) d1_ += psi_from_h;
+      relu(d1_);
+      g1.forward(d1_, d2_);
+      relu(d2_);
+      g2.forward(d2_, xhat_);
       out.middleCols(static_cast<Eigen::Index>(t) * d.x, d.x) = xhat_;
       extract(f1, f2, xhat_, a1_, xf_);
-      recur(lstm_x, wh);
+      recur(wx, gates_from_h, gates_from_z);
     }
   }
 
  private:
-  // h, c <- LSTM([x'', z], h, c) with x'' in xf_ and z in z_.
-  template <class Wh>
-  void recur(const Linear<S>& lstm_x, const Wh& wh) {
-    lstm_x.forward(xf_, z_, gates_);
-    gates_.noalias() += h_ * wh;
+  // Every product of h_{t-1} in one: [prior | psi's h rows | LSTM recurrence], and of z_t:
+  // [psi's z rows | LSTM's z rows], with the biases (fewer, larger products per step).
+  void fuse(const Views<S>& p) {
+    const Dims& d = layout_.dims();
+    const int ph = d.decoder_uses_h ? d.psi : 0;
+    auto psi_w = p(Param::psi_w);
+    wh_.resize(d.h, 2 * d.z + ph + d.gates());
+    bh_.resize(1, wh_.cols());
+    wh_.leftCols(2 * d.z) = p(Param::pri_w);
+    bh_.leftCols(2 * d.z) = p(Param::pri_b);
+    if (ph) {
+      wh_.middleCols(2 * d.z, ph) = psi_w.bottomRows(d.h);
+      bh_.middleCols(2 * d.z, ph) = p(Param::psi_b);
+    }
+    wh_.rightCols(d.gates()) = p(Param::lstm_wh);
+    bh_.rightCols(d.gates()) = p(Param::lstm_b);
+    wz_.resize(d.z, d.psi + d.gates());
+    wz_.leftCols(d.psi) = psi_w.topRows(d.z);
+    wz_.rightCols(d.gates()) = p(Param::lstm_wx).bottomRows(d.z);
+    // With psi reading z alone, its bias goes with the z product.
+    bz_.setZero(1, wz_.cols());
+    if (!ph) bz_.leftCols(d.psi) = p(Param::psi_b);
+    from_h_.resize(n_, wh_.cols());
+    from_z_.resize(n_, wz_.cols());
+  }
+  void multiply_h() {
+    from_h_.noalias() = h_ * wh_;
+    from_h_.rowwise() += bh_.row(0);
+  }
+  void multiply_z() {
+    from_z_.noalias() = z_ * wz_;
+    from_z_.rowwise() += bz_.row(0);
+  }
+  // h, c <- LSTM([x'', z], h, c) with x'' in xf_; the z and h parts already multiplied.
+  template <class Wx, class GH, class GZ>
+  void recur(const Wx& wx, const GH& gates_from_h, const GZ& gates_from_z) {
+    gates_.noalias() = xf_ * wx;
+    gates_ += gates_from_h + gates_from_z;
     lstm_forward(gates_, c_, c_next_, tanh_c_, h_, layout_.dims().h);
     c_.swap(c_next_);
   }
 
   const Layout& layout_;
   int n_;
-  Matrix<S> h_, c_, tanh_c_, prior_, z_, enc_, d1_, d2_, xhat_, a1_, xf_, gates_, c_next_;
+  Matrix<S> wh_, bh_, wz_, bz_, from_h_, from_z_;
+  Matrix<S> h_, c_, tanh_c_, z_, enc_, d1_, d2_, xhat_, a1_, xf_, gates_, c_next_;
 };
 
 // Glorot-uniform weights, zero biases, LSTM forget-gate bias 1: a standard start.

@@ -3,6 +3,7 @@
 #include "../model/batch.hpp"
 
 #include <mtk/fk.hpp>
+#include <mtk/parallel.hpp>
 #include <mtk/signal.hpp>
 
 #include <algorithm>
@@ -23,7 +24,7 @@ int start_of(const Model& model, std::uint64_t seed, int sequence) {
 }
 
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime, int prime_frames,
-                                  double temperature) {
+                                  double temperature, int threads) {
   const Layout layout = model.layout();
   const Dims& d = layout.dims();
   Matrix<float> eps(count, static_cast<Eigen::Index>(frames) * d.z), row(1, static_cast<Eigen::Index>(frames) * d.z), out;
@@ -49,13 +50,30 @@ Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std
     for (int i = 0; i < count; ++i)
       starts.row(i) = Eigen::Map<const RowVector<float>>(model.starts.data() + static_cast<std::size_t>(start_of(model, seed, i)) * static_cast<std::size_t>(width), width);
   }
-  Generator<float> generator(layout, count);
-  generator.run(model.params.data(), eps, frames, model.config.standard_first_prior, out, steps > 0 ? &starts : nullptr, steps);
-  Eigen::MatrixXd features = out.cast<double>();
-  for (int t = 0; t < frames; ++t)
-    for (int k = 0; k < d.x; ++k) {
-      auto column = features.col(static_cast<Eigen::Index>(t) * d.x + k);
-      column = column * model.stdev[static_cast<std::size_t>(k)] + Eigen::VectorXd::Constant(count, model.mean[static_cast<std::size_t>(k)]);
+  // Blocks of sequences on the threads; the blocks do not depend on the thread count, so
+  // neither does the output.
+  out.resize(count, static_cast<Eigen::Index>(frames) * d.x);
+  const int blocks = (count + generation_block - 1) / generation_block;
+  run_parts(static_cast<std::size_t>(std::clamp(threads, 1, std::max(1, blocks))), [&](std::size_t part) {
+    const int parts = std::clamp(threads, 1, std::max(1, blocks));
+    for (int k = static_cast<int>(part); k < blocks; k += parts) {
+      const int first = k * generation_block, n = std::min(generation_block, count - first);
+      Generator<float> generator(layout, n);
+      Matrix<float> block_eps = eps.middleRows(first, n), block_out, block_starts;
+      if (steps > 0) block_starts = starts.middleRows(first, n);
+      generator.run(model.params.data(), block_eps, frames, model.config.standard_first_prior, block_out, steps > 0 ? &block_starts : nullptr, steps);
+      out.middleRows(first, n) = block_out;
+    }
+  });
+  // De-standardized, frame by frame of each sequence.
+  Eigen::MatrixXd features(count, static_cast<Eigen::Index>(frames) * d.x);
+  const Eigen::Map<const Eigen::ArrayXd> mean(model.mean.data(), d.x), stdev(model.stdev.data(), d.x);
+  Eigen::ArrayXd frame(d.x);
+  for (int i = 0; i < count; ++i)
+    for (int t = 0; t < frames; ++t) {
+      const Eigen::Index at = static_cast<Eigen::Index>(t) * d.x;
+      frame = out.row(i).segment(at, d.x).transpose().cast<double>().array() * stdev + mean;
+      features.row(i).segment(at, d.x) = frame.transpose();
     }
   return features;
 }
@@ -74,12 +92,32 @@ void smooth_positions(std::vector<Vec3>& positions, int frames, double cutoff_hz
   smooth_features(positions.data()->data(), frames, 3 * rig_joints, cutoff_hz);
 }
 
+WorldPoses world_poses(const Clip& clip) {
+  WorldPoses poses;
+  poses.joints = clip.skeleton.size();
+  const std::size_t frames = static_cast<std::size_t>(clip.motion.frame_count()), joints = static_cast<std::size_t>(poses.joints);
+  poses.rotations.resize(frames * joints);
+  poses.positions.resize(frames * joints);
+  for (std::size_t f = 0; f < frames; ++f)
+    world_pose(clip.skeleton, clip.motion, static_cast<int>(f), std::span<Quat>(poses.rotations.data() + f * joints, joints),
+               std::span<Vec3>(poses.positions.data() + f * joints, joints));
+  return poses;
+}
+
+void WorldPoses::raise(int frame, double dy) {
+  for (int j = 0; j < joints; ++j) position(frame, j).y() += dy;
+}
+
 void ground_feet(Clip& clip, double floor) {
-  const int frames = clip.motion.frame_count(), joints = clip.skeleton.size();
+  WorldPoses poses = world_poses(clip);
+  ground_feet(clip, floor, poses);
+}
+
+void ground_feet(Clip& clip, double floor, WorldPoses& poses) {
+  const int frames = clip.motion.frame_count();
   if (frames == 0) return;
-  const std::vector<Vec3> p = world_positions(clip);
   constexpr double still = 0.45;  // m/s: a planted foot joint moves slower than this
-  auto at = [&](int f, int j) -> const Vec3& { return p[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)]; };
+  auto at = [&](int f, int j) -> const Vec3& { return poses.position(f, j); };
   std::vector<double> low(static_cast<std::size_t>(frames)), shift(static_cast<std::size_t>(frames), 0.0);
   std::vector<char> slow(static_cast<std::size_t>(frames), 0);
   std::vector<double> speed(static_cast<std::size_t>(frames), 0.0);
@@ -127,6 +165,7 @@ void ground_feet(Clip& clip, double floor) {
   for (int f = 0; f < frames; ++f) {
     double s = std::max(shift[static_cast<std::size_t>(f)], -low[static_cast<std::size_t>(f)]);  // never below the floor
     clip.motion.translation(f, 0).y() += s;
+    poses.raise(f, s);
   }
 }
 
@@ -164,11 +203,17 @@ void two_bone_ik(const Vec3& hip, const Vec3& knee, const Vec3& ankle, const Vec
 }  // namespace
 
 void lock_feet(Clip& clip, double floor) {
+  WorldPoses poses = world_poses(clip);
+  lock_feet(clip, floor, poses);
+}
+
+void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
   const int frames = clip.motion.frame_count();
   if (frames < 3) return;
   const Skeleton& skeleton = clip.skeleton;
-  const int joints = skeleton.size();
-  const std::vector<Vec3> p = world_positions(clip);
+  // Contacts and targets come from the poses as they were before any lock.
+  const std::vector<Vec3> p = poses.positions;
+  const int joints = poses.joints;
   auto at = [&](int f, int j) -> const Vec3& { return p[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)]; };
   constexpr int blend = 2;  // frames of ramp at each end of a lock
   for (const Leg leg : {Leg{left_up_leg, left_leg, left_foot, left_toe}, Leg{right_up_leg, right_leg, right_foot, right_toe}}) {
@@ -209,12 +254,12 @@ void lock_feet(Clip& clip, double floor) {
       }
       f = end;
     }
-    std::vector<Quat> rotations(static_cast<std::size_t>(joints));
-    std::vector<Vec3> positions(static_cast<std::size_t>(joints));
     for (int f = 0; f < frames; ++f) {
       const double w = weight[static_cast<std::size_t>(f)];
       if (w <= 0) continue;
-      world_pose(skeleton, clip.motion, f, rotations, positions);
+      // The other leg's lock does not move this leg's joints or their parents.
+      const std::span<Quat> rotations = poses.frame_rotations(f);
+      const std::span<Vec3> positions = poses.frame_positions(f);
       const Vec3& hip = positions[static_cast<std::size_t>(leg.hip)];
       const Vec3& knee = positions[static_cast<std::size_t>(leg.knee)];
       const Vec3& ankle = positions[static_cast<std::size_t>(leg.ankle)];
@@ -235,14 +280,25 @@ void lock_feet(Clip& clip, double floor) {
       clip.motion.rotation(f, leg.hip) = (parent_world.conjugate() * hip_world).normalized();
       clip.motion.rotation(f, leg.knee) = (hip_world.conjugate() * knee_world).normalized();
       clip.motion.rotation(f, leg.ankle) = (knee_world.conjugate() * foot_world).normalized();
+      // The leg's world pose as FK of the new local rotations gives it (the toe is a leaf).
+      rotations[static_cast<std::size_t>(leg.hip)] = parent_world * clip.motion.rotation(f, leg.hip);
+      rotations[static_cast<std::size_t>(leg.knee)] = rotations[static_cast<std::size_t>(leg.hip)] * clip.motion.rotation(f, leg.knee);
+      rotations[static_cast<std::size_t>(leg.ankle)] = rotations[static_cast<std::size_t>(leg.knee)] * clip.motion.rotation(f, leg.ankle);
+      rotations[static_cast<std::size_t>(leg.toe)] = rotations[static_cast<std::size_t>(leg.ankle)] * clip.motion.rotation(f, leg.toe);
+      for (int j : {leg.knee, leg.ankle, leg.toe}) {
+        const int up = skeleton[j].parent;
+        positions[static_cast<std::size_t>(j)] = positions[static_cast<std::size_t>(up)] + rotations[static_cast<std::size_t>(up)] * local_translation(skeleton, clip.motion, f, j);
+      }
     }
   }
   // A leg that could not reach its planted foot may have pointed the toe below the floor.
-  const std::vector<Vec3> q = world_positions(clip);
   for (int f = 0; f < frames; ++f) {
     double low = std::numeric_limits<double>::infinity();
-    for (int j : foot_joints) low = std::min(low, q[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)].y() - floor);
-    if (low < 0) clip.motion.translation(f, 0).y() -= low;
+    for (int j : foot_joints) low = std::min(low, poses.position(f, j).y() - floor);
+    if (low < 0) {
+      clip.motion.translation(f, 0).y() -= low;
+      poses.raise(f, -low);
+    }
   }
 }
 
@@ -269,7 +325,6 @@ Decoded decode_features(const Model& model, const double* rows, int frames, cons
     std::vector<double> smoothed(rows, rows + static_cast<std::size_t>(frames) * static_cast<std::size_t>(dims));
     smooth_features(smoothed.data(), frames, dims, options.smooth_hz);
     out.clip = clip_from_rotation_features(smoothed.data(), frames, model.rest_offsets, first);
-    out.raw_positions = world_positions(out.clip);
   } else {
     out.raw_positions = positions_from_features(rows, frames, first);
     std::vector<Vec3> positions = out.raw_positions;
@@ -278,11 +333,29 @@ Decoded decode_features(const Model& model, const double* rows, int frames, cons
     out.fit_mean = fit.mean_error, out.fit_max = fit.max_error;
     out.clip = std::move(fit.clip);
   }
+  WorldPoses poses = world_poses(out.clip);
+  if (model.kind == FeatureKind::rotations) out.raw_positions = poses.positions;
   std::tie(out.bone_mean, out.bone_max) = bone_length_error(model.rest_offsets, out.raw_positions);
   if (options.ground) {
-    ground_feet(out.clip, first.origin.y());
-    lock_feet(out.clip, first.origin.y());
+    ground_feet(out.clip, first.origin.y(), poses);
+    lock_feet(out.clip, first.origin.y(), poses);
   }
+  return out;
+}
+
+std::vector<Decoded> decode_sequences(const Model& model, const Eigen::MatrixXd& features, int frames, const BodyFrame& first, const DecodeOptions& options,
+                                      int threads, const std::vector<double>& before) {
+  const int count = static_cast<int>(features.rows()), dims = model.config.dims.x;
+  std::vector<Decoded> out(static_cast<std::size_t>(count));
+  const int parts = std::clamp(threads, 1, std::max(1, count));
+  run_parts(static_cast<std::size_t>(parts), [&](std::size_t part) {
+    for (int i = static_cast<int>(part); i < count; i += parts) {
+      std::vector<double> rows(before);
+      const Eigen::RowVectorXd row = features.row(i);
+      rows.insert(rows.end(), row.data(), row.data() + static_cast<std::ptrdiff_t>(frames) * dims);
+      out[static_cast<std::size_t>(i)] = decode_features(model, rows.data(), static_cast<int>(rows.size() / static_cast<std::size_t>(dims)), first, options);
+    }
+  });
   return out;
 }
 

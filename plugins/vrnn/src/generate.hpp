@@ -7,6 +7,9 @@
 
 #include <mtk/clip.hpp>
 
+#include <span>
+#include <vector>
+
 namespace mtk::vrnn {
 
 // De-standardized features of `count` sequences of `frames`: count x (frames*x). With
@@ -14,8 +17,11 @@ namespace mtk::vrnn {
 // model has starts, sequence i continues the start its own random stream picks.
 // `temperature` scales the latent noise (1: the learned prior as it is; below 1 samples
 // nearer its mean: steadier motion, less variety).
+// Blocks of `generation_block` sequences run on up to `threads` threads; the output does
+// not depend on the thread count.
+constexpr int generation_block = 16;
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime = {},
-                                  int prime_frames = 0, double temperature = 1.0);
+                                  int prime_frames = 0, double temperature = 1.0, int threads = 1);
 
 // Which of the model's starts sequence i of `seed` continues (-1: the model has none);
 // the first start_count() sequences of a seed start from different snippets.
@@ -39,6 +45,26 @@ inline PoseFit fit_pose(const Model& model, const std::vector<Vec3>& positions, 
 // the floor.
 void ground_feet(Clip& clip, double floor = 0);
 
+// World rotations and positions of every joint of every frame, frame-major: one FK pass
+// shared by decoding, grounding and foot locking, each keeping it true to the clip.
+struct WorldPoses {
+  int joints = 0;
+  std::vector<Quat> rotations;
+  std::vector<Vec3> positions;
+  Vec3& position(int frame, int joint) { return positions[index(frame, joint)]; }
+  std::span<Quat> frame_rotations(int frame) { return {rotations.data() + index(frame, 0), static_cast<std::size_t>(joints)}; }
+  std::span<Vec3> frame_positions(int frame) { return {positions.data() + index(frame, 0), static_cast<std::size_t>(joints)}; }
+  void raise(int frame, double dy);  // every joint of the frame by dy (a root shift)
+
+ private:
+  std::size_t index(int frame, int joint) const {
+    return static_cast<std::size_t>(frame) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(joint);
+  }
+};
+WorldPoses world_poses(const Clip& clip);
+// The same with the clip's poses given; they are updated with it.
+void ground_feet(Clip& clip, double floor, WorldPoses& poses);
+
 // Planted feet that slide are held still: a foot whose toe is within 5 cm of the floor
 // (or ankle within 10 cm) and moves slower than 2 m/s is in contact; through each contact
 // its ankle and toe keep their mean place over it, reached by a two-bone IK of hip and
@@ -47,6 +73,7 @@ void ground_feet(Clip& clip, double floor = 0);
 // reach the planted ankle without straightening fully; a frame left with a foot below
 // the floor is raised. Bone lengths stay the rig's.
 void lock_feet(Clip& clip, double floor = 0);
+void lock_feet(Clip& clip, double floor, WorldPoses& poses);
 
 struct DecodeOptions {
   double smooth_hz = 0;
@@ -60,6 +87,11 @@ struct Decoded {
 };
 // Feature rows of one sequence as a clip; the first frame placed at `first`.
 Decoded decode_features(const Model& model, const double* rows, int frames, const BodyFrame& first, const DecodeOptions& options);
+
+// decode_features of every row of `features` (count x frames*x, de-standardized), each
+// after the rows `before` (decoded too: a primed clip's frames), on up to `threads` threads.
+std::vector<Decoded> decode_sequences(const Model& model, const Eigen::MatrixXd& features, int frames, const BodyFrame& first, const DecodeOptions& options,
+                                      int threads = 1, const std::vector<double>& before = {});
 
 // Mean and max relative deviation of bone lengths in `positions` from the rest offsets.
 std::pair<double, double> bone_length_error(const RestOffsets& rest, const std::vector<Vec3>& positions);

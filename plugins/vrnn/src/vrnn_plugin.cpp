@@ -36,7 +36,13 @@ const OptionSpec smooth_option{"smooth", OptionType::number, "",
                                "zero-phase low-pass of generated motion, cutoff in Hz (0: off; default: the model's own, see its card)", {}, 0, 14.9};
 const OptionSpec temperature_option{"temperature", OptionType::number, "",
                                     "scale of the latent noise (default: the model's own; 1 samples the learned prior as it is, lower is steadier)", {}, 0, 10};
+const OptionSpec generation_threads_option{"threads", OptionType::integer, "0", "threads generating and decoding (0: one per core); the output does not depend on it", {}, 0, 1024};
 const OptionSpec ground_option{"ground", OptionType::boolean, "true", "put the feet on the floor (y = 0) where they stand still, never below it, and hold planted feet that slide (two-bone IK)"};
+
+int threads_of(const Options& options) {
+  const int n = static_cast<int>(options.get_int("threads"));
+  return n > 0 ? n : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
 
 Model model_from(const Options& options) {
   const std::string name = options.has("model") ? options.get("model") : std::string();
@@ -109,7 +115,7 @@ class VrnnSynthesizer : public Synthesizer {
   VrnnSynthesizer()
       : Synthesizer(PluginInfo{"vrnn", "human motion VRNN (Murakami and Ikuzawa), trained on CMU mocap; tasks: train, eval, features, plot, bench-train, bench-generate",
                                {},
-                               {model_option, smooth_option, temperature_option, ground_option, map_option,
+                               {model_option, smooth_option, temperature_option, ground_option, map_option, generation_threads_option,
                                 {"prime_frames", OptionType::integer, "16", "with --prime: how many of its last frames the model reads", {}, 1, 100000},
                                 {"keep_prime", OptionType::boolean, "true", "with --prime: the primed clip's frames start the output"}}}) {}
 
@@ -136,16 +142,15 @@ class VrnnSynthesizer : public Synthesizer {
       prime_rows.assign(all.end() - static_cast<std::ptrdiff_t>(kept) * dims, all.end());
       first = body_frames(rig)[static_cast<std::size_t>(n - kept)];
     }
+    const int threads = threads_of(request.options);
     const Eigen::MatrixXd features = generate_features(model, request.count, request.frames, request.seed, read, request.prime ? prime_frames : 0,
-                                                       temperature_of(request.options, model));
+                                                       temperature_of(request.options, model), threads);
+    std::vector<Decoded> decoded = decode_sequences(model, features, request.frames, first, decode, threads, prime_rows);
     std::vector<Clip> clips;
     double worst = 0, mean = 0;
     for (int i = 0; i < request.count; ++i) {
-      std::vector<double> rows(prime_rows);
-      const Eigen::RowVectorXd row = features.row(i);
-      rows.insert(rows.end(), row.data(), row.data() + row.size());
-      const int total = static_cast<int>(rows.size() / static_cast<std::size_t>(dims));
-      Decoded d = decode_features(model, rows.data(), total, first, decode);
+      Decoded& d = decoded[static_cast<std::size_t>(i)];
+      const int total = d.clip.motion.frame_count();
       if (request.prime && kept == 1) d.clip.motion = d.clip.motion.slice(1, total);
       Clip& clip = d.clip;
       clip.metadata.properties.push_back({"vrnn seed", std::to_string(request.seed)});
@@ -224,7 +229,7 @@ class VrnnSynthesizer : public Synthesizer {
           {"tile", OptionType::integer, "16", "sequences per tile of work"}}},
         {"bench-generate", "generation latency: milliseconds for COUNT sequences of FRAMES (one JSON line)",
          {model_option, smooth_option, {"count", OptionType::integer, "1", "sequences"}, {"frames", OptionType::integer, "128", "frames"},
-          {"repeat", OptionType::integer, "200", "timed runs (median reported)"}}},
+          {"repeat", OptionType::integer, "200", "timed runs (median reported)"}, generation_threads_option}},
     };
   }
 
@@ -406,30 +411,27 @@ class VrnnSynthesizer : public Synthesizer {
   static void bench_generate(const TaskRequest& r) {
     const Model model = model_from(r.options);
     const int count = positive(r.options, "count", 100000), frames = positive(r.options, "frames", 1000000), repeat = positive(r.options, "repeat", 1000000);
-    std::vector<double> ms;
+    const int threads = threads_of(r.options);
+    // The model alone, and the whole path to clips (decoding, smoothing, grounding and foot
+    // locking) run by run: medians of each, the first run untimed.
+    const DecodeOptions decode{smoothing(r.options, model), true};
+    std::vector<double> model_ms, decode_ms, whole_ms;
     for (int k = 0; k <= repeat; ++k) {
       const auto t0 = Clock::now();
-      const Eigen::MatrixXd features = generate_features(model, count, frames, static_cast<std::uint64_t>(k));
-      const double dt = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-      if (k > 0) ms.push_back(dt);
-      if (!features.allFinite()) throw Error(ErrorCode::internal, "generation produced non-finite values");
+      const Eigen::MatrixXd features = generate_features(model, count, frames, static_cast<std::uint64_t>(k), {}, 0, 1.0, threads);
+      const auto t1 = Clock::now();
+      const std::vector<Decoded> clips = decode_sequences(model, features, frames, start_frame(), decode, threads);
+      const auto t2 = Clock::now();
+      if (!features.allFinite() || clips.size() != static_cast<std::size_t>(count)) throw Error(ErrorCode::internal, "generation produced non-finite values");
+      if (k == 0) continue;
+      model_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      decode_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
+      whole_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t0).count());
     }
-    // The whole path to clips (decoding, smoothing, grounding), median of its own runs.
-    const DecodeOptions decode{smoothing(r.options, model), true};
-    std::vector<double> whole;
-    for (int k = 0; k <= std::min(repeat, 50); ++k) {
-      const auto t0 = Clock::now();
-      const Eigen::MatrixXd features = generate_features(model, count, frames, static_cast<std::uint64_t>(k));
-      for (int i = 0; i < count; ++i) {
-        const Eigen::RowVectorXd row = features.row(i);
-        decode_features(model, row.data(), frames, start_frame(), decode);
-      }
-      if (k > 0) whole.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-    }
-    const double to_clips = median(whole);
-    char line[256];
-    std::snprintf(line, sizeof line, "{\"benchmark\":\"vrnn-generate\",\"count\":%d,\"frames\":%d,\"repeat\":%d,\"ms\":%.4f,\"ms_to_clips\":%.3f}", count, frames,
-                  repeat, median(ms), to_clips);
+    char line[320];
+    std::snprintf(line, sizeof line,
+                  "{\"benchmark\":\"vrnn-generate\",\"count\":%d,\"frames\":%d,\"threads\":%d,\"repeat\":%d,\"ms\":%.4f,\"ms_decode\":%.4f,\"ms_to_clips\":%.4f}", count,
+                  frames, threads, repeat, median(model_ms), median(decode_ms), median(whole_ms));
     r.out << line << "\n";
   }
 };
