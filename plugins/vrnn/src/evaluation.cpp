@@ -213,13 +213,15 @@ Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& 
   const std::vector<Eigen::MatrixXd> real_features = features_of(real_positions, frames);
 
   const DecodeOptions decode{options.smooth_hz, options.ground};
-  e.generated_windows = options.samples > 0 ? options.samples : std::max(64, e.test_windows);
-  const Eigen::MatrixXd generated = generate_features(model, e.generated_windows, frames, options.seed, {}, 0, options.temperature);
+  // 256 windows at least: with 64 the Frechet ratio of one model moved between 1.4 and 2.3
+  // from seed to seed.
+  e.generated_windows = options.samples > 0 ? options.samples : std::max(256, e.test_windows);
+  const Eigen::MatrixXd generated = generate_features(model, e.generated_windows, frames, options.seed, {}, 0, options.temperature, options.threads);
+  const std::vector<Decoded> decoded = decode_sequences(model, generated, frames, start_frame(), decode, options.threads);
   std::set<int> starts;
   for (int i = 0; i < e.generated_windows; ++i) {
     starts.insert(start_of(model, options.seed, i));
-    const Eigen::RowVectorXd row = generated.row(i);
-    const Decoded d = decode_features(model, row.data(), frames, start_frame(), decode);
+    const Decoded& d = decoded[static_cast<std::size_t>(i)];
     e.fit_error_mean += d.fit_mean / e.generated_windows;
     e.fit_error_max = std::max(e.fit_error_max, d.fit_max);
     e.bone_error_mean += d.bone_mean / e.generated_windows;
@@ -236,10 +238,10 @@ Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& 
   if (options.long_frames > frames && options.long_samples > 0) {
     e.long_frames = options.long_frames;
     e.long_samples = options.long_samples;
-    const Eigen::MatrixXd long_rows = generate_features(model, options.long_samples, options.long_frames, options.seed + 1, {}, 0, options.temperature);
-    for (int i = 0; i < options.long_samples; ++i) {
-      const Eigen::RowVectorXd row = long_rows.row(i);
-      const Decoded d = decode_features(model, row.data(), options.long_frames, start_frame(), decode);
+    const Eigen::MatrixXd long_rows =
+        generate_features(model, options.long_samples, options.long_frames, options.seed + 1, {}, 0, options.temperature, options.threads);
+    const std::vector<Decoded> long_decoded = decode_sequences(model, long_rows, options.long_frames, start_frame(), decode, options.threads);
+    for (const Decoded& d : long_decoded) {
       std::vector<Vec3> all = world_positions(d.clip);
       long_positions.emplace_back(all.end() - static_cast<std::ptrdiff_t>(frames) * rig_joints, all.end());
     }

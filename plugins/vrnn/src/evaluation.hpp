@@ -39,13 +39,13 @@ namespace mtk::vrnn {
 
 struct EvaluationOptions {
   int threads = 1;
-  int samples = 0;  // generated windows; 0: as many as test windows, at least 64
+  int samples = 0;  // generated windows; 0: as many as test windows, at least 256
   std::uint64_t seed = 1;
   double smooth_hz = 0;
   bool ground = true;
   double temperature = 1.0;
   int long_frames = 1000;  // 0: no long-horizon check
-  int long_samples = 16;
+  int long_samples = 64;
 };
 
 struct MotionStatistics {

@@ -215,7 +215,7 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
   const std::vector<Vec3> p = poses.positions;
   const int joints = poses.joints;
   auto at = [&](int f, int j) -> const Vec3& { return p[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)]; };
-  constexpr int blend = 2;  // frames of ramp at each end of a lock
+  constexpr int blend = 3;  // frames of ramp before and after a lock
   for (const Leg leg : {Leg{left_up_leg, left_leg, left_foot, left_toe}, Leg{right_up_leg, right_leg, right_foot, right_toe}}) {
     std::vector<char> contact(static_cast<std::size_t>(frames), 0);
     for (int f = 0; f < frames; ++f) {
@@ -224,10 +224,10 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
       const double speed = std::hypot(d.x(), d.z()) * feature_fps;
       contact[static_cast<std::size_t>(f)] = (at(f, leg.toe).y() - floor < 0.05 || at(f, leg.ankle).y() - floor < 0.10) && speed < 2.0;
     }
-    // Each contact interval: the ankle and toe at their mean place over it, the weight of
-    // the lock ramping over `blend` frames at both ends inside it.
+    // Each contact interval: the ankle and toe at their mean place over it.
     std::vector<double> weight(static_cast<std::size_t>(frames), 0.0);
-    std::vector<Vec3> ankle_target(static_cast<std::size_t>(frames)), toe_target(static_cast<std::size_t>(frames));
+    std::vector<Vec3> ankle_target(static_cast<std::size_t>(frames), Vec3::Zero()), toe_target(static_cast<std::size_t>(frames), Vec3::Zero());
+    std::vector<double> share(static_cast<std::size_t>(frames), 0.0);
     for (int f = 0; f < frames;) {
       if (!contact[static_cast<std::size_t>(f)]) {
         ++f;
@@ -246,14 +246,27 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
       // all of it at one.
       Vec3 ankle_mean = Vec3::Zero(), toe_mean = Vec3::Zero();
       for (int g = f; g < end; ++g) ankle_mean += at(g, leg.ankle) / (end - f), toe_mean += at(g, leg.toe) / (end - f);
-      for (int g = f; g < end; ++g) {
-        // Ramps inside the interval: the foot is taken over and given back gradually.
-        weight[static_cast<std::size_t>(g)] = std::min({1.0, static_cast<double>(g - f + 1) / (blend + 1), static_cast<double>(end - g) / (blend + 1)});
-        ankle_target[static_cast<std::size_t>(g)] = ankle_mean;
-        toe_target[static_cast<std::size_t>(g)] = toe_mean;
+      // Held fully through the contact; the lock eases in and out over `blend` frames
+      // outside it (smoothstep), while the foot is still or again in the air: ramps inside
+      // slid the planted foot. Where two locks' ramps overlap, their places are blended by
+      // weight, so the foot never jumps from one to the other.
+      auto smoothstep = [](double u) { return u * u * (3 - 2 * u); };
+      for (int g = std::max(0, f - blend); g < std::min(frames, end + blend); ++g) {
+        const double w = g < f     ? smoothstep(1.0 - static_cast<double>(f - g) / (blend + 1))
+                         : g >= end ? smoothstep(1.0 - static_cast<double>(g - end + 1) / (blend + 1))
+                                    : 1.0;
+        weight[static_cast<std::size_t>(g)] = std::max(weight[static_cast<std::size_t>(g)], w);
+        share[static_cast<std::size_t>(g)] += w;
+        ankle_target[static_cast<std::size_t>(g)] += w * ankle_mean;
+        toe_target[static_cast<std::size_t>(g)] += w * toe_mean;
       }
       f = end;
     }
+    for (int f = 0; f < frames; ++f)
+      if (share[static_cast<std::size_t>(f)] > 0) {
+        ankle_target[static_cast<std::size_t>(f)] /= share[static_cast<std::size_t>(f)];
+        toe_target[static_cast<std::size_t>(f)] /= share[static_cast<std::size_t>(f)];
+      }
     for (int f = 0; f < frames; ++f) {
       const double w = weight[static_cast<std::size_t>(f)];
       if (w <= 0) continue;

@@ -68,8 +68,8 @@ void ground_feet(Clip& clip, double floor, WorldPoses& poses);
 // Planted feet that slide are held still: a foot whose toe is within 5 cm of the floor
 // (or ankle within 10 cm) and moves slower than 2 m/s is in contact; through each contact
 // its ankle and toe keep their mean place over it, reached by a two-bone IK of hip and
-// knee (the knee bends in its own plane) and a foot rotation pointing at the toe, ramped
-// in and out over its first and last 2 frames. A lock ends early where the leg could not
+// knee (the knee bends in its own plane) and a foot rotation pointing at the toe, eased in
+// and out over 3 frames before and after it (places blended where two locks' ramps meet). A lock ends early where the leg could not
 // reach the planted ankle without straightening fully; a frame left with a foot below
 // the floor is raised. Bone lengths stay the rig's.
 void lock_feet(Clip& clip, double floor = 0);
