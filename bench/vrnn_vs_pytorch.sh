@@ -5,9 +5,19 @@
 # same machine, medians over the runs. Prints a Markdown table; raw JSON lines go to
 # build/bench/vrnn_vs_pytorch.jsonl.
 #   bench/vrnn_vs_pytorch.sh [RUNS]      (default 3; about 4 minutes per run)
+# Other layer sizes, batches, threads and window length through the environment, e.g. the
+# bundled cmu model's: SIZES=128,64,16,128,64 BATCHES=1600,32 THREADS=1 STEPS=64 (both sides
+# then read the paper's 58 features: the PyTorch reference has no other input).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs="${1:-3}"
+sizes="${SIZES:-48,32,8,32,32}"
+batches="${BATCHES:-1600,64}"
+thread_counts="${THREADS:-1,2}"
+steps="${STEPS:-128}"
+# The bundled model of the same sizes generates on mtk's side.
+generator=paper
+[ "$sizes" = 128,64,16,128,64 ] && generator=cmu
 reference="${MTK_PYTORCH_VRNN:-../shared/bench/pytorch_vrnn}"
 [ -f "$reference/bench.py" ] || { echo "no PyTorch reference at $reference (set MTK_PYTORCH_VRNN)" >&2; exit 1; }
 
@@ -19,16 +29,16 @@ out=build/bench/vrnn_vs_pytorch.jsonl
 : >"$out"
 for run in $(seq 1 "$runs"); do
   echo "run $run/$runs: PyTorch" >&2
-  /usr/bin/python3 "$reference/bench.py" --blas openblas --threads 1,2 --batches 1600,64 --repeats 3 --block-time 1.5 \
-    --gen-batches 1,36 --gen-repeats 15 2>/dev/null | sed 's/^/{"run":'"$run"',"who":"pytorch","result":/; s/$/}/' >>"$out"
+  env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE /usr/bin/python3 "$reference/bench.py" --blas openblas --threads "$thread_counts" --batches "$batches" \
+    --sizes "$sizes" --seq-len "$steps" --repeats 3 --block-time 1.5 --gen-batches 1,36 --gen-repeats 15 2>/dev/null | sed 's/^/{"run":'"$run"',"who":"pytorch","result":/; s/$/}/' >>"$out"
   echo "run $run/$runs: mtk" >&2
-  for threads in 1 2; do
-    for batch in 1600 64; do
-      "$mtk" bench vrnn-train --batch "$batch" --threads "$threads" --seconds 6 | sed 's/^/{"run":'"$run"',"who":"mtk","result":/; s/$/}/' >>"$out"
+  for threads in ${thread_counts//,/ }; do
+    for batch in ${batches//,/ }; do
+      "$mtk" bench vrnn-train --batch "$batch" --threads "$threads" --sizes "$sizes" --steps "$steps" --seconds 6 | sed 's/^/{"run":'"$run"',"who":"mtk","result":/; s/$/}/' >>"$out"
     done
   done
   for count in 1 36; do
-    "$mtk" bench vrnn-generate --count "$count" --frames 128 | sed 's/^/{"run":'"$run"',"who":"mtk","result":/; s/$/}/' >>"$out"
+    "$mtk" bench vrnn-generate --model "$generator" --count "$count" --frames 128 --threads 1 | sed 's/^/{"run":'"$run"',"who":"mtk","result":/; s/$/}/' >>"$out"
   done
 done
 

@@ -23,6 +23,8 @@ int start_of(const Model& model, std::uint64_t seed, int sequence) {
   return order[static_cast<std::size_t>(sequence % n)];
 }
 
+int generation_blocks(int count) { return std::max(1, (count + 15) / 16); }
+
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime, int prime_frames,
                                   double temperature, int threads) {
   const Layout layout = model.layout();
@@ -53,11 +55,12 @@ Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std
   // Blocks of sequences on the threads; the blocks do not depend on the thread count, so
   // neither does the output.
   out.resize(count, static_cast<Eigen::Index>(frames) * d.x);
-  const int blocks = (count + generation_block - 1) / generation_block;
+  const int blocks = generation_blocks(count), block_size = (count + blocks - 1) / blocks;
   run_parts(static_cast<std::size_t>(std::clamp(threads, 1, std::max(1, blocks))), [&](std::size_t part) {
     const int parts = std::clamp(threads, 1, std::max(1, blocks));
     for (int k = static_cast<int>(part); k < blocks; k += parts) {
-      const int first = k * generation_block, n = std::min(generation_block, count - first);
+      const int first = k * block_size, n = std::min(block_size, count - first);
+      if (n <= 0) continue;
       Generator<float> generator(layout, n);
       Matrix<float> block_eps = eps.middleRows(first, n), block_out, block_starts;
       if (steps > 0) block_starts = starts.middleRows(first, n);

@@ -17,9 +17,10 @@ namespace mtk::vrnn {
 // model has starts, sequence i continues the start its own random stream picks.
 // `temperature` scales the latent noise (1: the learned prior as it is; below 1 samples
 // nearer its mean: steadier motion, less variety).
-// Blocks of `generation_block` sequences run on up to `threads` threads; the output does
-// not depend on the thread count.
-constexpr int generation_block = 16;
+// The sequences are cut into blocks of 16 (the last shorter), by their count alone, that
+// run on up to `threads` threads: the output does not depend on the thread count. (Blocks
+// of 18 for 36 sequences ran slower: the products' kernels work in rows of 8.)
+int generation_blocks(int count);
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime = {},
                                   int prime_frames = 0, double temperature = 1.0, int threads = 1);
 
