@@ -147,6 +147,31 @@ TEST(VrnnGrounding, ASlidingPlantedFootIsHeldStillWithRigidBones) {
     }
 }
 
+TEST(VrnnGrounding, ABodyGlidingOverPlantedFeetIsBroughtBackOverThem) {
+  // Standing with the feet on the floor while the whole body glides 0.24 m/s sideways:
+  // anchor_root takes the glide out of the root (the feet stop sliding) once the 3 Hz
+  // correction has settled, and leaves the height and the pose alone.
+  const RestOffsets rest = sample_rest();
+  Clip clip = standing(rest, 60, 1.0);
+  for (int f = 0; f < 60; ++f) clip.motion.translation(f, 0).x() += 0.008 * f;
+  ground_feet(clip);
+  const Clip before = clip;
+  anchor_root(clip);
+  auto toe = [](const Clip& c, int f) { return world_positions(c.skeleton, c.motion, f, f + 1)[static_cast<std::size_t>(left_toe)]; };
+  EXPECT_GT((toe(before, 45) - toe(before, 15)).norm(), 0.2);  // it slid 24 cm
+  EXPECT_LT((toe(clip, 45) - toe(clip, 15)).norm(), 0.01);     // now it stands
+  for (int f = 0; f < 60; ++f) {
+    EXPECT_DOUBLE_EQ(clip.motion.translation(f, 0).y(), before.motion.translation(f, 0).y()) << f;
+    for (int j = 0; j < rig_joints; ++j) EXPECT_EQ(clip.motion.rotation(f, j).coeffs(), before.motion.rotation(f, j).coeffs());
+  }
+  // A body walking in the air (no contact) is left where it is.
+  Clip flying = standing(rest, 30, 1.6);
+  for (int f = 0; f < 30; ++f) flying.motion.translation(f, 0).x() += 0.05 * f;
+  const Clip flown = flying;
+  anchor_root(flying);
+  for (int f = 0; f < 30; ++f) EXPECT_EQ(flying.motion.translation(f, 0), flown.motion.translation(f, 0)) << f;
+}
+
 TEST(VrnnData, TheSplitKeepsWholeTrialsApartWithTheirMirrorImagesAndConversions) {
   // Twelve CMU trials (copies of two sample clips under other trial names), and a second
   // "conversion" of three of them in another folder: each trial's windows, its mirror

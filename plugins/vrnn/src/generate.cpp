@@ -210,6 +210,66 @@ void lock_feet(Clip& clip, double floor) {
   lock_feet(clip, floor, poses);
 }
 
+namespace {
+
+constexpr Leg legs[2] = {{left_up_leg, left_leg, left_foot, left_toe}, {right_up_leg, right_leg, right_foot, right_toe}};
+
+// Frames where the leg's foot is planted: toe within 5 cm of the floor (or ankle within
+// 10 cm), the toe moving slower than 2 m/s.
+std::vector<char> foot_contacts(WorldPoses& poses, const Leg& leg, int frames, double floor) {
+  std::vector<char> contact(static_cast<std::size_t>(frames), 0);
+  for (int f = 0; f < frames; ++f) {
+    const int g = f > 0 ? f - 1 : std::min(1, frames - 1);
+    const Vec3 d = poses.position(f, leg.toe) - poses.position(g, leg.toe);
+    const double speed = std::hypot(d.x(), d.z()) * feature_fps;
+    contact[static_cast<std::size_t>(f)] = (poses.position(f, leg.toe).y() - floor < 0.05 || poses.position(f, leg.ankle).y() - floor < 0.10) && speed < 2.0;
+  }
+  return contact;
+}
+
+}  // namespace
+
+void anchor_root(Clip& clip, double floor) {
+  WorldPoses poses = world_poses(clip);
+  anchor_root(clip, floor, poses);
+}
+
+void anchor_root(Clip& clip, double floor, WorldPoses& poses) {
+  const int frames = clip.motion.frame_count();
+  if (frames < 2) return;
+  const std::vector<char> left = foot_contacts(poses, legs[0], frames, floor), right = foot_contacts(poses, legs[1], frames, floor);
+  // The body moves against the slide of its planted feet (their mean, ankle and toe), so a
+  // foot that slid stays nearer where it was put down.
+  auto foot = [&](int f, const Leg& leg) { return Vec3(0.5 * (poses.position(f, leg.ankle) + poses.position(f, leg.toe))); };
+  std::vector<Vec3> offset(static_cast<std::size_t>(frames), Vec3::Zero());
+  for (int f = 1; f < frames; ++f) {
+    Vec3 slide = Vec3::Zero();
+    int planted = 0;
+    for (int k = 0; k < 2; ++k) {
+      const std::vector<char>& c = k == 0 ? left : right;
+      if (!c[static_cast<std::size_t>(f)] || !c[static_cast<std::size_t>(f - 1)]) continue;
+      slide += foot(f, legs[k]) - foot(f - 1, legs[k]);
+      ++planted;
+    }
+    offset[static_cast<std::size_t>(f)] = offset[static_cast<std::size_t>(f - 1)];
+    if (planted) offset[static_cast<std::size_t>(f)] -= Vec3(slide.x(), 0, slide.z()) / planted;
+  }
+  // Low-passed as the vertical shift is: the body's speed changes smoothly where a
+  // contact begins or ends (unfiltered, the jerk ratio rose from 1.1 to 1.6).
+  constexpr double hz = 3.0;
+  if (frames >= 8) {
+    Eigen::MatrixXd columns(frames, 2);
+    for (int f = 0; f < frames; ++f) columns(f, 0) = offset[static_cast<std::size_t>(f)].x(), columns(f, 1) = offset[static_cast<std::size_t>(f)].z();
+    filtfilt(butterworth_lowpass(2, hz, feature_fps), columns, feature_fps, hz);
+    for (int f = 0; f < frames; ++f) offset[static_cast<std::size_t>(f)] = Vec3(columns(f, 0), 0, columns(f, 1));
+  }
+  for (int f = 0; f < frames; ++f) {
+    const Vec3& o = offset[static_cast<std::size_t>(f)];
+    clip.motion.translation(f, 0) += o;
+    for (Vec3& p : poses.frame_positions(f)) p += o;
+  }
+}
+
 void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
   const int frames = clip.motion.frame_count();
   if (frames < 3) return;
@@ -219,14 +279,8 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
   const int joints = poses.joints;
   auto at = [&](int f, int j) -> const Vec3& { return p[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)]; };
   constexpr int blend = 3;  // frames of ramp before and after a lock
-  for (const Leg leg : {Leg{left_up_leg, left_leg, left_foot, left_toe}, Leg{right_up_leg, right_leg, right_foot, right_toe}}) {
-    std::vector<char> contact(static_cast<std::size_t>(frames), 0);
-    for (int f = 0; f < frames; ++f) {
-      const int g = f > 0 ? f - 1 : 1;
-      const Vec3 d = at(f, leg.toe) - at(g, leg.toe);
-      const double speed = std::hypot(d.x(), d.z()) * feature_fps;
-      contact[static_cast<std::size_t>(f)] = (at(f, leg.toe).y() - floor < 0.05 || at(f, leg.ankle).y() - floor < 0.10) && speed < 2.0;
-    }
+  for (const Leg& leg : legs) {
+    const std::vector<char> contact = foot_contacts(poses, leg, frames, floor);
     // Each contact interval: the ankle and toe at their mean place over it.
     std::vector<double> weight(static_cast<std::size_t>(frames), 0.0);
     std::vector<Vec3> ankle_target(static_cast<std::size_t>(frames), Vec3::Zero()), toe_target(static_cast<std::size_t>(frames), Vec3::Zero());
@@ -354,6 +408,7 @@ Decoded decode_features(const Model& model, const double* rows, int frames, cons
   std::tie(out.bone_mean, out.bone_max) = bone_length_error(model.rest_offsets, out.raw_positions);
   if (options.ground) {
     ground_feet(out.clip, first.origin.y(), poses);
+    anchor_root(out.clip, first.origin.y(), poses);
     lock_feet(out.clip, first.origin.y(), poses);
   }
   return out;

@@ -66,19 +66,26 @@ WorldPoses world_poses(const Clip& clip);
 // The same with the clip's poses given; they are updated with it.
 void ground_feet(Clip& clip, double floor, WorldPoses& poses);
 
+// The body moves against the horizontal slide of its planted feet (contacts as lock_feet
+// finds them; with both planted, their mean slide), the correction low-passed at 3 Hz: a
+// generated body drifting over feet that should stand is brought back over them, so the
+// lock that follows has little left to hold. Only the root translation changes.
+void anchor_root(Clip& clip, double floor = 0);
+void anchor_root(Clip& clip, double floor, WorldPoses& poses);
+
 // Planted feet that slide are held still: a foot whose toe is within 5 cm of the floor
 // (or ankle within 10 cm) and moves slower than 2 m/s is in contact; through each contact
 // its ankle and toe keep their mean place over it, reached by a two-bone IK of hip and
 // knee (the knee bends in its own plane) and a foot rotation pointing at the toe, eased in
-// and out over 3 frames before and after it (places blended where two locks' ramps meet). A lock ends early where the leg could not
-// reach the planted ankle without straightening fully; a frame left with a foot below
-// the floor is raised. Bone lengths stay the rig's.
+// and out over 3 frames before and after it (places blended where two locks' ramps meet).
+// A lock ends early where the leg could not reach the planted ankle without straightening
+// fully; a frame left with a foot below the floor is raised. Bone lengths stay the rig's.
 void lock_feet(Clip& clip, double floor = 0);
 void lock_feet(Clip& clip, double floor, WorldPoses& poses);
 
 struct DecodeOptions {
   double smooth_hz = 0;
-  bool ground = true;      // ground_feet, then lock_feet
+  bool ground = true;      // ground_feet, anchor_root, then lock_feet
 };
 struct Decoded {
   Clip clip;
