@@ -56,11 +56,10 @@ Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std
   // neither does the output.
   out.resize(count, static_cast<Eigen::Index>(frames) * d.x);
   const int blocks = generation_blocks(count), block_size = (count + blocks - 1) / blocks;
-  run_parts(static_cast<std::size_t>(std::clamp(threads, 1, std::max(1, blocks))), [&](std::size_t part) {
-    const int parts = std::clamp(threads, 1, std::max(1, blocks));
+  const int parts = std::clamp(threads, 1, blocks);
+  run_parts(static_cast<std::size_t>(parts), [&](std::size_t part) {
     for (int k = static_cast<int>(part); k < blocks; k += parts) {
       const int first = k * block_size, n = std::min(block_size, count - first);
-      if (n <= 0) continue;
       Generator<float> generator(layout, n);
       Matrix<float> block_eps = eps.middleRows(first, n), block_out, block_starts;
       if (steps > 0) block_starts = starts.middleRows(first, n);
@@ -216,7 +215,7 @@ constexpr Leg legs[2] = {{left_up_leg, left_leg, left_foot, left_toe}, {right_up
 
 // Frames where the leg's foot is planted: toe within 5 cm of the floor (or ankle within
 // 10 cm), the toe moving slower than 2 m/s.
-std::vector<char> foot_contacts(WorldPoses& poses, const Leg& leg, int frames, double floor) {
+std::vector<char> foot_contacts(const WorldPoses& poses, const Leg& leg, int frames, double floor) {
   std::vector<char> contact(static_cast<std::size_t>(frames), 0);
   for (int f = 0; f < frames; ++f) {
     const int g = f > 0 ? f - 1 : std::min(1, frames - 1);
@@ -237,7 +236,7 @@ void anchor_root(Clip& clip, double floor) {
 void anchor_root(Clip& clip, double floor, WorldPoses& poses) {
   const int frames = clip.motion.frame_count();
   if (frames < 2) return;
-  const std::vector<char> left = foot_contacts(poses, legs[0], frames, floor), right = foot_contacts(poses, legs[1], frames, floor);
+  const std::vector<char> contacts[2] = {foot_contacts(poses, legs[0], frames, floor), foot_contacts(poses, legs[1], frames, floor)};
   // The body moves against the slide of its planted feet (their mean, ankle and toe), so a
   // foot that slid stays nearer where it was put down.
   auto foot = [&](int f, const Leg& leg) { return Vec3(0.5 * (poses.position(f, leg.ankle) + poses.position(f, leg.toe))); };
@@ -246,7 +245,7 @@ void anchor_root(Clip& clip, double floor, WorldPoses& poses) {
     Vec3 slide = Vec3::Zero();
     int planted = 0;
     for (int k = 0; k < 2; ++k) {
-      const std::vector<char>& c = k == 0 ? left : right;
+      const std::vector<char>& c = contacts[k];
       if (!c[static_cast<std::size_t>(f)] || !c[static_cast<std::size_t>(f - 1)]) continue;
       slide += foot(f, legs[k]) - foot(f - 1, legs[k]);
       ++planted;

@@ -17,9 +17,9 @@ namespace mtk::vrnn {
 // model has starts, sequence i continues the start its own random stream picks.
 // `temperature` scales the latent noise (1: the learned prior as it is; below 1 samples
 // nearer its mean: steadier motion, less variety).
-// The sequences are cut into blocks of 16 (the last shorter), by their count alone, that
-// run on up to `threads` threads: the output does not depend on the thread count. (Blocks
-// of 18 for 36 sequences ran slower: the products' kernels work in rows of 8.)
+// The sequences are cut by their count alone into ceil(count / 16) blocks of equal size
+// (36: three of 12) that run on up to `threads` threads: the output does not depend on the
+// thread count. (Two blocks of 18 for 36 sequences ran slower, on 1 and on 2 threads.)
 int generation_blocks(int count);
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime = {},
                                   int prime_frames = 0, double temperature = 1.0, int threads = 1);
@@ -53,6 +53,7 @@ struct WorldPoses {
   std::vector<Quat> rotations;
   std::vector<Vec3> positions;
   Vec3& position(int frame, int joint) { return positions[index(frame, joint)]; }
+  const Vec3& position(int frame, int joint) const { return positions[index(frame, joint)]; }
   std::span<Quat> frame_rotations(int frame) { return {rotations.data() + index(frame, 0), static_cast<std::size_t>(joints)}; }
   std::span<Vec3> frame_positions(int frame) { return {positions.data() + index(frame, 0), static_cast<std::size_t>(joints)}; }
   void raise(int frame, double dy);  // every joint of the frame by dy (a root shift)

@@ -420,9 +420,9 @@ class VrnnSynthesizer : public Synthesizer {
       const auto t0 = Clock::now();
       const Eigen::MatrixXd features = generate_features(model, count, frames, static_cast<std::uint64_t>(k), {}, 0, 1.0, threads);
       const auto t1 = Clock::now();
-      const std::vector<Decoded> clips = decode_sequences(model, features, frames, start_frame(), decode, threads);
+      [[maybe_unused]] const std::vector<Decoded> clips = decode_sequences(model, features, frames, start_frame(), decode, threads);
       const auto t2 = Clock::now();
-      if (!features.allFinite() || clips.size() != static_cast<std::size_t>(count)) throw Error(ErrorCode::internal, "generation produced non-finite values");
+      if (!features.allFinite()) throw Error(ErrorCode::internal, "generation produced non-finite values");
       if (k == 0) continue;
       model_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
       decode_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
