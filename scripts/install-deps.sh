@@ -14,7 +14,6 @@ packages=(
   zlib1g-dev              # CRC-32 of VRNN model files
   libtinygltf-dev         # glTF 2.0 export
   libopenexr-dev openexr  # EXR animation textures (openexr: exrheader, used by the tests)
-  libopenblas-serial-dev  # the VRNN's matrix products (single-threaded OpenBLAS under Eigen)
 )
 if [ "${MTK_DEPS_EXTRA:-}" != "" ]; then
   read -r -a extra <<<"$MTK_DEPS_EXTRA"

@@ -64,17 +64,3 @@ if(MTK_VRNN_NATIVE)
   # does not change the layout of the Vec3 and Quat storage shared with core.
 endif()
 target_link_libraries(mtk_plugin_vrnn PRIVATE mtk_vrnn_flags)
-# Eigen's matrix products through OpenBLAS (Debian's single-threaded build: the VRNN runs
-# its own threads): at the default model's sizes training ran 14-27 % faster and
-# generating 36 sequences 15 %; without it Eigen's own kernels are used.
-option(MTK_VRNN_BLAS "Route the VRNN's matrix products through OpenBLAS (serial) when it is found" ON)
-if(MTK_VRNN_BLAS)
-  find_library(MTK_OPENBLAS_SERIAL NAMES openblas PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-serial NO_DEFAULT_PATH)
-  if(MTK_OPENBLAS_SERIAL)
-    target_compile_definitions(mtk_vrnn_flags INTERFACE EIGEN_USE_BLAS)
-    target_link_libraries(mtk_vrnn_flags INTERFACE "${MTK_OPENBLAS_SERIAL}")
-    message(STATUS "VRNN products through ${MTK_OPENBLAS_SERIAL}")
-  else()
-    message(STATUS "VRNN products with Eigen's kernels (no serial OpenBLAS: apt-get install libopenblas-serial-dev)")
-  endif()
-endif()

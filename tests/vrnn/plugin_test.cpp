@@ -220,16 +220,16 @@ TEST(VrnnTraining, OverfitsOneBatch) {
 TEST(VrnnGeneration, TheOutputDoesNotDependOnTheThreadCount) {
   // 40 sequences are three blocks; one, two or three threads share them out.
   const Model& model = bundled_model("cmu");
-  const Eigen::MatrixXd one = generate_features(model, 40, 48, 9, {}, 0, 1.0, 1);
-  for (int threads : {2, 3}) EXPECT_EQ(one, generate_features(model, 40, 48, 9, {}, 0, 1.0, threads)) << threads << " threads";
+  const Eigen::MatrixXd one = generate_features(model, 40, 128, 9, {}, 0, 1.0, 1);
+  for (int threads : {2, 3}) EXPECT_EQ(one, generate_features(model, 40, 128, 9, {}, 0, 1.0, threads)) << threads << " threads";
   const DecodeOptions decode{7, true};
-  const std::vector<Decoded> serial = decode_sequences(model, one, 48, start_frame(), decode, 1);
-  const std::vector<Decoded> parallel = decode_sequences(model, one, 48, start_frame(), decode, 2);
+  const std::vector<Decoded> serial = decode_sequences(model, one, 128, start_frame(), decode, 1);
+  const std::vector<Decoded> parallel = decode_sequences(model, one, 128, start_frame(), decode, 2);
   ASSERT_EQ(serial.size(), 40u);
   ASSERT_EQ(parallel.size(), 40u);
   for (std::size_t i = 0; i < serial.size(); ++i) {
-    ASSERT_EQ(serial[i].clip.motion.frame_count(), 48);
-    for (int f = 0; f < 48; ++f) {
+    ASSERT_EQ(serial[i].clip.motion.frame_count(), 128);
+    for (int f = 0; f < 128; ++f) {
       EXPECT_EQ(serial[i].clip.motion.translation(f, 0), parallel[i].clip.motion.translation(f, 0));
       for (int j = 0; j < serial[i].clip.skeleton.size(); ++j)
         EXPECT_EQ(serial[i].clip.motion.rotation(f, j).coeffs(), parallel[i].clip.motion.rotation(f, j).coeffs());
