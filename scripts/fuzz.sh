@@ -4,7 +4,7 @@
 # tests/fuzz/seeds and the kept regressions, then for SECONDS/2 from an empty corpus (a
 # seeded-only run once missed an Assimp over-read an empty start finds in 20 s), with the
 # format's dictionary. A crash, a sanitizer report, a timeout (10 s on one input) or
-# more than 2 GB of memory fails the run; the input that did it is copied to
+# more than 2 GB of memory (or one allocation over 512 MB) fails the run; the input that did it is copied to
 # tests/fuzz/regressions/<target>/ so it becomes a test. Prints one line per target.
 #   scripts/fuzz.sh [SECONDS] [TARGET...]
 set -euo pipefail
@@ -48,7 +48,7 @@ fuzz() {
   local t="$1" corpus="$2" secs="$3" label="$4" work="build-san/fuzz/$1"
   local log="$work/log-$label.txt"
   if build-san/bin/fuzz_"$t" "$corpus" -dict=tests/fuzz/dict/"$t".dict -max_total_time="$secs" \
-      -timeout=10 -rss_limit_mb=2048 -max_len="$max_len" -print_final_stats=1 -artifact_prefix="$work/findings/" >"$log" 2>&1; then
+      -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=512 -max_len="$max_len" -print_final_stats=1 -artifact_prefix="$work/findings/" >"$log" 2>&1; then
     runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')
     echo "fuzz $t ($label): ${secs}s, $runs executions, no findings"
   else

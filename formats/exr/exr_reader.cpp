@@ -18,6 +18,7 @@
 #include <charconv>
 #include <cstring>
 #include <cmath>
+#include <utility>
 
 namespace mtk::exr {
 namespace {
@@ -64,29 +65,79 @@ std::vector<int> parse_parents(const std::string& text, const HeaderReader& head
   return out;
 }
 
+// Bytes a value of a fixed-size OpenEXR type takes; 0 for types whose size varies.
+std::size_t fixed_value_size(std::string_view type) {
+  static const std::pair<std::string_view, std::size_t> sizes[] = {
+      {"box2i", 16},   {"box2f", 16},  {"chromaticities", 32}, {"compression", 1}, {"double", 8}, {"envmap", 1}, {"float", 4},
+      {"int", 4},      {"keycode", 28}, {"lineOrder", 1},       {"m33f", 36},       {"m33d", 72},  {"m44f", 64},  {"m44d", 128},
+      {"rational", 8}, {"timecode", 8}, {"v2i", 8},             {"v2f", 8},         {"v2d", 16},   {"v3i", 12},   {"v3f", 12},
+      {"v3d", 24},     {"tiledesc", 9}, {"deepImageState", 1}};
+  for (const auto& [name, size] : sizes)
+    if (name == type) return size;
+  return 0;
+}
+
 // Walks the header's attribute list (name, type, size, value) and checks every size fits
-// in the file: OpenEXR allocates what an attribute claims before it reads it.
+// in the file and agrees with what the value's type reads: OpenEXR allocates what an
+// attribute claims before it reads it, and reads a channel list, a preview image or a
+// fixed-size value by its type rather than by its size, so a size that disagrees would
+// put OpenEXR at other bytes than this walk, reading sizes this walk never checked.
 void check_attribute_sizes(std::string_view bytes, const std::string& file) {
   std::size_t at = 8;
   auto fail = [&](const std::string& why) { throw Error(ErrorCode::bad_input, "corrupt or truncated EXR header: " + why, SourceLocation{file}); };
-  auto text = [&](const char* what) {
-    const std::size_t end = bytes.find('\0', at);
-    if (end == std::string_view::npos || end - at > 255) fail(std::string("no end to an attribute ") + what + " at byte " + std::to_string(at));
-    std::string_view out = bytes.substr(at, end - at);
-    at = end + 1;
-    return out;
+  auto text = [&](std::size_t from, std::size_t end_limit, const char* what) {
+    const std::size_t end = bytes.substr(0, end_limit).find('\0', from);
+    if (end == std::string_view::npos || end - from > 255) fail(std::string("no end to ") + what + " at byte " + std::to_string(from));
+    return bytes.substr(from, end - from);
+  };
+  auto read_u32 = [&](std::size_t from) {
+    std::uint32_t v = 0;
+    std::memcpy(&v, bytes.data() + from, 4);
+    return v;
   };
   for (;;) {
-    const std::string_view name = text("name");
+    const std::string_view name = text(at, bytes.size(), "an attribute name");
+    at += name.size() + 1;
     if (name.empty()) return;
-    text("type");
-    if (bytes.size() - at < 4) fail("attribute '" + std::string(name) + "' has no size");
-    std::int32_t size = 0;
-    std::memcpy(&size, bytes.data() + at, 4);
+    const std::string_view type = text(at, bytes.size(), "an attribute type");
+    at += type.size() + 1;
+    const std::string quoted = "attribute '" + std::string(name) + "'";
+    if (bytes.size() - at < 4) fail(quoted + " has no size");
+    const auto size = static_cast<std::int32_t>(read_u32(at));
     at += 4;
     if (size < 0 || static_cast<std::size_t>(size) > bytes.size() - at)
-      fail("attribute '" + std::string(name) + "' claims " + std::to_string(size) + " bytes, " + std::to_string(bytes.size() - at) + " are left");
-    at += static_cast<std::size_t>(size);
+      fail(quoted + " claims " + std::to_string(size) + " bytes, " + std::to_string(bytes.size() - at) + " are left");
+    const std::size_t end = at + static_cast<std::size_t>(size);
+    const std::size_t fixed = fixed_value_size(type);
+    if (fixed != 0 && static_cast<std::size_t>(size) != fixed)
+      fail(quoted + " of type " + std::string(type) + " has " + std::to_string(size) + " bytes, not " + std::to_string(fixed));
+    if (type == "chlist") {
+      // Entries of a name and 16 bytes, up to an empty name that must be the last byte.
+      std::size_t c = at;
+      for (;;) {
+        if (c >= end) fail(quoted + " has no end to its channel list within its " + std::to_string(size) + " bytes");
+        const std::string_view channel = text(c, end, "a channel name");
+        c += channel.size() + 1;
+        if (channel.empty()) break;
+        c += 16;
+      }
+      if (c != end) fail(quoted + " lists channels over " + std::to_string(c - at) + " bytes, but its size is " + std::to_string(size));
+    } else if (type == "stringvector") {
+      // Strings of a 4-byte length and that many bytes, filling the size exactly.
+      std::size_t c = at;
+      while (c < end) {
+        const auto length = static_cast<std::int32_t>(end - c >= 4 ? read_u32(c) : 0xffffffffu);
+        if (length < 0 || static_cast<std::size_t>(length) > end - c - 4)
+          fail(quoted + " holds a string that runs past its " + std::to_string(size) + " bytes");
+        c += 4 + static_cast<std::size_t>(length);
+      }
+    } else if (type == "floatvector" && size % 4 != 0) {
+      fail(quoted + " is a float vector of " + std::to_string(size) + " bytes, not a multiple of 4");
+    } else if (type == "preview") {
+      if (size < 8 || 8 + 4 * static_cast<std::uint64_t>(read_u32(at)) * read_u32(at + 4) != static_cast<std::uint64_t>(size))
+        fail(quoted + " is a preview image whose width and height do not match its " + std::to_string(size) + " bytes");
+    }
+    at = end;
   }
 }
 

@@ -236,7 +236,7 @@ TEST(HostileInput, AssimpIsHandedTerminatedCopies) {
   // Found by fuzz_glb from an empty corpus: Assimp's format detection ran strlen one byte
   // past the buffer. Under the sanitizers this test (and the regression corpus) catches it.
   const fs::path dir = temp_dir();
-  for (const std::string bytes : {std::string("metricm.etRicmx "), std::string("vmetric ")}) {
+  for (const std::string& bytes : {std::string("metricm.etRicmx "), std::string("vmetric ")}) {
     write_file(dir / "detect.glb", bytes);
     Measured m = run_measured({"info", (dir / "detect.glb").string()});
     EXPECT_EQ(m.status, 2) << m.err;

@@ -149,6 +149,36 @@ TEST(ExrTexture, AttributeClaimingMoreBytesThanTheFileIsRefusedBeforeAllocating)
   EXPECT_NE(std::string(e.what()).find("attribute 'channels' claims 2147483392 bytes"), std::string::npos) << e.what();
 }
 
+// OpenEXR reads a channel list or a fixed-size value by its type, not by its declared
+// size: a size that disagrees would desynchronize the size check from OpenEXR's parse,
+// which then allocated a later attribute's unchecked claim (285 MB from 600 bytes).
+TEST(ExrTexture, AttributeWhoseSizeDisagreesWithItsTypeIsRefused) {
+  const Clip source = test::import_path(test::sample("09_06.bvh"));
+  const std::string exported = test::export_text(source, "exr");
+  auto with_size = [&](const std::string& type, std::int32_t change) {
+    std::string bytes = exported;
+    const std::size_t size_at = bytes.find(type + std::string(1, '\0')) + type.size() + 1;
+    std::int32_t size = 0;
+    std::memcpy(&size, bytes.data() + size_at, 4);
+    size += change;
+    std::memcpy(bytes.data() + size_at, &size, 4);
+    return bytes;
+  };
+  struct Edit {
+    const char* type;
+    std::int32_t change;
+    const char* message;
+  };
+  for (const Edit edit : {Edit{"chlist", -20, "channel"}, Edit{"chlist", 20, "lists channels over"}, Edit{"box2i", -8, "of type box2i has 8 bytes, not 16"}}) {
+    const char* message = edit.message;
+    SCOPED_TRACE(edit.type + std::string(" ") + std::to_string(edit.change));
+    Error e = test::error_of([&] { from_exr(with_size(edit.type, edit.change), "bad.exr"); });
+    EXPECT_EQ(e.code(), ErrorCode::bad_input);
+    EXPECT_NE(std::string(e.what()).find("corrupt or truncated EXR header"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+  }
+}
+
 TEST(ExrTexture, PlainImageWithoutAnimationIsRefusedClearly) {
   // An ordinary RGBA picture: a valid EXR, but no mtk layout in it.
   const fs::path path = test::temp_dir() / "picture.exr";
