@@ -1,4 +1,6 @@
 find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # mtk view --serve
 add_executable(mtk
   main.cpp
   convert.cpp
@@ -13,7 +15,8 @@ add_executable(mtk
   tasks.cpp
   render.cpp
   plot.cpp
+  view.cpp
 )
 target_compile_definitions(mtk PRIVATE MTK_VERSION="${PROJECT_VERSION}")
-target_link_libraries(mtk PRIVATE mtk::core mtk::builtins mtk_bench_baselines CLI11::CLI11 Threads::Threads)
+target_link_libraries(mtk PRIVATE mtk::core mtk::builtins mtk_bench_baselines CLI11::CLI11 PkgConfig::HTTPLIB Threads::Threads)
 install(TARGETS mtk RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -47,6 +47,7 @@ Command add_eval(CLI::App& parent, Context& context);
 Command add_features(CLI::App& parent, Context& context);
 Command add_render(CLI::App& parent, Context& context);
 Command add_plot(CLI::App& parent, Context& context);
+Command add_view(CLI::App& parent, Context& context);
 
 // True if the plugin (may be null) declares option `key`.
 bool declares(const Plugin* plugin, const std::string& key);

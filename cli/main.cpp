@@ -132,6 +132,7 @@ int main(int argc, char** argv) {
       cli::add_features(app, context),
       cli::add_render(app, context),
       cli::add_plot(app, context),
+      cli::add_view(app, context),
   };
 
   try {

@@ -11,6 +11,7 @@ namespace {
 struct SynthSettings {
   std::string name, output, to, model, prime;
   int frames = 128, count = 1;
+  bool view = false;
   std::uint64_t seed = 0;
   std::vector<std::string> options;
 };
@@ -37,6 +38,7 @@ Command add_synth(CLI::App& parent, Context& context) {
   app->add_option("--prime", s->prime, "continue this clip (motion completion): its frames start the output, --opt keep_prime=false drops them")
       ->type_name("FILE");
   app->add_option("--opt", s->options, "synthesizer option KEY=VALUE; repeatable")->type_name("KEY=VALUE");
+  app->add_flag("--view", s->view, "also write OUT.html beside the clips: a 3D page that plays them all (as mtk view)");
   return {app, [&context, s] {
             const Synthesizer& synthesizer = context.registry.synthesizer(s->name);
             OptionValues options;
@@ -58,12 +60,26 @@ Command add_synth(CLI::App& parent, Context& context) {
               context.registry.write(exporter, clips[static_cast<std::size_t>(i)], *sinks.back(), {}, context.diagnostics);
               sinks.back()->finish();
             }
+            // The page is written with the clips and renamed with them: all or nothing.
+            const std::filesystem::path page = std::filesystem::path(out).replace_extension(".html");
+            if (s->view) {
+              if (page == out) throw Error(ErrorCode::usage, "--view writes " + page.string() + ", which is the output itself; name the clips otherwise");
+              sinks.push_back(std::make_unique<FileOutputSink>(page));
+              std::vector<const Clip*> all;
+              for (int i = 0; i < s->count; ++i) {
+                Clip& clip = clips[static_cast<std::size_t>(i)];
+                clip.metadata.name = numbered(out, i, s->count).filename().string();  // the page's label
+                all.push_back(&clip);
+              }
+              context.registry.write_many(context.registry.exporter_for(page, "html"), all, *sinks.back(), {}, context.diagnostics);
+              sinks.back()->finish();
+            }
             for (auto& sink : sinks) sink->commit();
             if (!context.quiet)
               std::cerr << "mtk: wrote " << s->count << (s->count == 1 ? " clip" : " clips") << " of " << clips[0].motion.frame_count() << " frames"
                         << (prime && clips[0].motion.frame_count() != s->frames ? " (" + std::to_string(s->frames) + " generated after the primed clip)" : "")
                         << " to "
-                        << (s->count == 1 ? out.string() : numbered(out, 0, s->count).string() + " ...") << "\n";
+                        << (s->count == 1 ? out.string() : numbered(out, 0, s->count).string() + " ...") << (s->view ? " and " + page.string() : "") << "\n";
             return 0;
           }};
 }

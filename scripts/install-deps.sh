@@ -14,6 +14,7 @@ packages=(
   zlib1g-dev              # CRC-32 of VRNN model files
   libtinygltf-dev         # glTF 2.0 export
   libopenexr-dev openexr  # EXR animation textures (openexr: exrheader, used by the tests)
+  libcpp-httplib-dev      # mtk view --serve
 )
 if [ "${MTK_DEPS_EXTRA:-}" != "" ]; then
   read -r -a extra <<<"$MTK_DEPS_EXTRA"
@@ -25,8 +26,8 @@ for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 
-# The Khronos glTF-Validator (npm) checks the glTF exports in the tests; it needs Node.js,
-# which the machine has or Debian provides.
+# Node.js (the machine's, or Debian's) bundles the viewer page of mtk view with three.js
+# at build time, and runs the Khronos glTF-Validator (npm) that checks glTF exports in the tests.
 command -v npm >/dev/null 2>&1 || missing+=(nodejs npm)
 
 SUDO=""
@@ -41,4 +42,9 @@ tools="$(dirname "$0")/../tests/tools"
 if [ ! -d "$tools/node_modules/gltf-validator" ]; then
   echo "installing: gltf-validator (npm, tests/tools)" >&2
   npm ci --prefix "$tools" --no-audit --no-fund --loglevel=error >/dev/null
+fi
+viewer="$(dirname "$0")/../formats/html/viewer"
+if [ ! -d "$viewer/node_modules/three" ] || [ ! -d "$viewer/node_modules/esbuild" ]; then
+  echo "installing: three.js and esbuild (npm, formats/html/viewer)" >&2
+  npm ci --prefix "$viewer" --no-audit --no-fund --loglevel=error >/dev/null
 fi

@@ -3,5 +3,6 @@
 # ../shared/data when it exists and say they skipped when it does not.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/build.sh -DMTK_BUILD_TESTS=ON
+# Chromium: the mtk view tests open its pages in a real (headless) browser.
+MTK_DEPS_EXTRA="chromium" scripts/build.sh -DMTK_BUILD_TESTS=ON
 ctest --test-dir build --output-on-failure -j "$(nproc)"

@@ -76,3 +76,8 @@ add_library(mtk_header_checks OBJECT ${header_units})
 target_link_libraries(mtk_header_checks PRIVATE mtk::core)
 add_test(NAME public_headers_compile_alone
   COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target mtk_header_checks)
+
+# mtk view in headless chromium (skipped with a message when chromium is missing).
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+mtk_add_test(view_tests SOURCES cli/view_test.cpp LIBRARIES PkgConfig::CAIRO PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
+target_compile_definitions(view_tests PRIVATE MTK_TEST_OUTPUT="${CMAKE_BINARY_DIR}/test-output")

@@ -1,0 +1,134 @@
+// mtk view IN... [-o OUT.html] [--serve]: an animated 3D preview of clips in the browser,
+// through the html exporter (one self-contained page, the clips side by side and in step).
+// --serve serves that page on 127.0.0.1 at a free port until Ctrl-C.
+#include "cli.hpp"
+#include "conversion.hpp"
+
+#include <httplib.h>
+
+#include <charconv>
+#include <iostream>
+#include <optional>
+
+namespace mtk::cli {
+
+namespace {
+struct ViewSettings {
+  std::vector<std::string> inputs;
+  std::string output, from, skeleton, frames, title;
+  int every = 0;
+  bool serve = false;
+  std::vector<std::string> filters, options;
+};
+
+// "START:END" (either may be left out; END not included, as in trim).
+struct FrameRange {
+  long long start = 0;
+  std::optional<long long> end;
+};
+
+FrameRange frame_range(const std::string& text) {
+  const std::size_t colon = text.find(':');
+  if (colon == std::string::npos) throw Error(ErrorCode::usage, "--frames takes START:END (END not included; either may be left out), got '" + text + "'");
+  auto number = [&](std::string_view part, const char* what) {
+    long long value = 0;
+    const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), value);
+    if (ec != std::errc() || end != part.data() + part.size() || value < 0)
+      throw Error(ErrorCode::usage, std::string("--frames: the ") + what + " frame must be a number >= 0, got '" + std::string(part) + "'");
+    return value;
+  };
+  FrameRange range;
+  const std::string_view all(text);
+  if (colon > 0) range.start = number(all.substr(0, colon), "first");
+  if (colon + 1 < text.size()) range.end = number(all.substr(colon + 1), "end");
+  if (range.end && *range.end <= range.start) throw Error(ErrorCode::usage, "--frames " + text + " keeps no frame");
+  return range;
+}
+
+// Clips of different lengths play side by side: a range past a clip's end stops at its end.
+OptionValues trim_options(const FrameRange& range, const Clip& clip, const std::string& input) {
+  const long long frames = clip.motion.frame_count();
+  if (range.start >= frames)
+    throw Error(ErrorCode::usage, "--frames starts at frame " + std::to_string(range.start) + ", past the " + std::to_string(frames) + " frames of " + input);
+  return {{"start", std::to_string(range.start)}, {"end", std::to_string(std::min(frames, range.end.value_or(frames)))}};
+}
+
+// The page for the clips, written through the html exporter into `sink`.
+void write_page(Context& context, const ViewSettings& s, OutputSink& sink) {
+  const Exporter& exporter = context.registry.exporter_for(sink.path(), "html");
+  OptionValues exporter_options;
+  std::optional<FrameRange> range;
+  if (!s.frames.empty()) range = frame_range(s.frames);
+  std::vector<std::pair<std::string, OptionValues>> filters;
+  for (const auto& spec : s.filters) filters.push_back(parse_filter_spec(spec));
+  for (const auto& [name, options] : filters) Options::resolve(context.registry.filter(name).info().options, options, "filter " + name);
+  std::vector<Clip> clips;
+  for (const auto& input : s.inputs) {
+    InputSource source = InputSource::from_file(input);
+    const Importer& importer = context.registry.importer_for(source, s.from);
+    OptionValues importer_options;
+    exporter_options.clear();
+    route_options(s.options, &importer, &exporter, importer_options, exporter_options, &context.registry);
+    add_skeleton_option(s.skeleton, importer, importer_options);
+    Clip clip = context.registry.read(importer, source, importer_options, context.diagnostics);
+    if (range) clip = context.registry.apply(context.registry.filter("trim"), std::move(clip), trim_options(*range, clip, input), context.diagnostics);
+    for (const auto& [name, options] : filters) clip = context.registry.apply(context.registry.filter(name), std::move(clip), options, context.diagnostics);
+    if (s.every > 1)
+      clip = context.registry.apply(context.registry.filter("resample"), std::move(clip), {{"fps", std::to_string(clip.motion.frame_rate / s.every)}},
+                                    context.diagnostics);
+    clips.push_back(std::move(clip));
+  }
+  if (!s.title.empty()) exporter_options["title"] = s.title;
+  std::vector<const Clip*> all;
+  for (const Clip& c : clips) all.push_back(&c);
+  context.registry.write_many(exporter, all, sink, exporter_options, context.diagnostics);
+}
+
+int serve(const std::string& page, const std::string& what) {
+  httplib::Server server;
+  server.Get("/", [&](const httplib::Request&, httplib::Response& response) { response.set_content(page, "text/html; charset=utf-8"); });
+  const int port = server.bind_to_any_port("127.0.0.1");
+  if (port <= 0) throw Error(ErrorCode::io, "cannot listen on 127.0.0.1 (no free port?)");
+  // The address on standard output, flushed: scripts (and the tests) read it from there.
+  std::cout << "http://127.0.0.1:" << port << "/" << std::endl;
+  std::cerr << "mtk: serving " << what << " at http://127.0.0.1:" << port << "/ (Ctrl-C stops)\n";
+  if (!server.listen_after_bind()) throw Error(ErrorCode::io, "the viewer's server on 127.0.0.1:" + std::to_string(port) + " stopped");
+  return 0;
+}
+}  // namespace
+
+Command add_view(CLI::App& parent, Context& context) {
+  CLI::App* app = parent.add_subcommand("view", "an animated 3D preview of clips in the browser: one self-contained HTML page (or --serve it)");
+  auto s = std::make_shared<ViewSettings>();
+  app->add_option("inputs", s->inputs, "motion files (several play side by side, in step)")->required();
+  app->add_option("-o,--output", s->output, "the page to write, OUT.html")->type_name("OUT.html");
+  app->add_flag("--serve", s->serve, "serve the page on 127.0.0.1 at a free port (printed) until Ctrl-C");
+  app->add_option("--from", s->from, "input format (importer name) instead of the extension")->type_name("FMT");
+  app->add_option("--skeleton", s->skeleton, "ASF skeleton for AMC inputs")->type_name("ASF");
+  app->add_option("--frames", s->frames, "only frames START:END of each clip (END not included)")->type_name("START:END");
+  app->add_option("--every", s->every, "keep every N-th frame (smaller pages for long clips)")->type_name("N")->check(CLI::Range(1, 1 << 20));
+  app->add_option("--filter", s->filters, "filter NAME[:KEY=VALUE,...] applied to every clip; repeatable")->type_name("SPEC");
+  app->add_option("--title", s->title, "page title (default: the clips' names)");
+  app->add_option("--opt", s->options, "importer or page option KEY=VALUE (the html exporter takes mesh=box|none); repeatable")->type_name("KEY=VALUE");
+  return {app, [&context, s] {
+            if (s->output.empty() && !s->serve) throw Error(ErrorCode::usage, "mtk view needs -o OUT.html, --serve, or both");
+            if (!s->output.empty()) {
+              const std::string ext = lower_extension(s->output);
+              if (ext != "html" && ext != "htm") throw Error(ErrorCode::usage, "mtk view writes an HTML page: name it OUT.html, not '" + s->output + "'");
+            }
+            // Made once in memory: the file (written through a temporary and renamed) and
+            // the server get the same bytes, and a bad input leaves neither.
+            MemoryOutputSink page(s->output.empty() ? "view.html" : s->output);
+            write_page(context, *s, page);
+            if (!s->output.empty()) {
+              FileOutputSink sink(s->output);
+              sink.stream() << page.text();
+              sink.commit();
+              if (!context.quiet) std::cerr << "mtk: wrote " << s->output << "\n";
+            }
+            if (!s->serve) return 0;
+            return serve(page.text(), s->inputs.size() == 1 ? s->inputs[0] : std::to_string(s->inputs.size()) + " clips");
+          }};
+}
+
+}  // namespace mtk::cli

@@ -1,0 +1,279 @@
+// mtk view in a real browser: Debian's chromium, headless, without a network (its own
+// namespace), opens the pages mtk writes; the tests read the page's ready flag, take
+// screenshots at frames chosen through the page's URL, and read chromium's network log.
+#include "test_support.hpp"
+
+#include <cairo.h>
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include <csignal>
+#include <cstdio>
+#include <regex>
+
+namespace mtk {
+namespace {
+
+namespace fs = std::filesystem;
+
+#define REQUIRE_CHROMIUM()                                                                            \
+  do {                                                                                                \
+    if (!test::have_tool("chromium")) GTEST_SKIP() << "chromium is not installed (scripts/test.sh installs it)"; \
+  } while (0)
+
+// Runs chromium headless on a page, with a fresh profile, WebGL on SwiftShader (no GPU
+// here) and no network: in a network namespace of its own when the machine allows one.
+// `what` is --dump-dom or --screenshot=PATH. The network log goes to `net_log` if given.
+test::RunResult browse(const fs::path& page, const std::string& query, const std::string& what, const fs::path& net_log = {}) {
+  static const bool isolated = std::system("unshare -n true >/dev/null 2>&1") == 0;
+  const fs::path profile = test::temp_dir();
+  std::string command = std::string(isolated ? "unshare -n " : "") + "timeout 120 chromium --headless --no-sandbox --use-angle=swiftshader " +
+                        "--enable-unsafe-swiftshader --user-data-dir=" + test::quote(profile.string()) +
+                        " --window-size=960,600 --hide-scrollbars --no-first-run --disable-background-networking --disable-component-update " +
+                        "--virtual-time-budget=30000 ";
+  if (!net_log.empty()) command += "--log-net-log=" + test::quote(net_log.string()) + " --net-log-capture-mode=Everything ";
+  command += what + " " + test::quote("file://" + fs::absolute(page).string() + query);
+  return test::run_command(command);
+}
+
+struct Picture {
+  int width = 0, height = 0;
+  std::vector<std::uint32_t> pixels;  // ARGB
+  std::uint32_t at(int x, int y) const { return pixels[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)]; }
+};
+
+Picture read_png(const fs::path& path) {
+  cairo_surface_t* surface = cairo_image_surface_create_from_png(path.c_str());
+  Picture p;
+  if (cairo_surface_status(surface) == CAIRO_STATUS_SUCCESS) {
+    cairo_surface_flush(surface);
+    p.width = cairo_image_surface_get_width(surface);
+    p.height = cairo_image_surface_get_height(surface);
+    const int stride = cairo_image_surface_get_stride(surface);
+    const unsigned char* data = cairo_image_surface_get_data(surface);
+    for (int y = 0; y < p.height; ++y)
+      for (int x = 0; x < p.width; ++x) {
+        std::uint32_t v;
+        std::memcpy(&v, data + y * stride + 4 * x, 4);
+        p.pixels.push_back(v);
+      }
+  }
+  cairo_surface_destroy(surface);
+  return p;
+}
+
+// Pixels of the figure's colours (left blue, right red, as mtk render) in [x0, x1) x [y0, y1).
+int figure_pixels(const Picture& p, int x0, int x1, int y0, int y1) {
+  int n = 0;
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) {
+      const std::uint32_t v = p.at(x, y);
+      const int r = (v >> 16) & 255, g = (v >> 8) & 255, b = v & 255;
+      if ((r - g > 70 && r - b > 70) || (b - r > 70 && b - g > 40)) ++n;
+    }
+  return n;
+}
+
+Picture screenshot(const fs::path& page, int frame, const std::string& name) {
+  const fs::path png = page.parent_path() / name;
+  const auto r = browse(page, "?frame=" + std::to_string(frame), "--screenshot=" + test::quote(png.string()));
+  EXPECT_TRUE(fs::exists(png)) << r.err;
+  Picture p = read_png(png);
+  EXPECT_EQ(p.width, 960);
+  EXPECT_EQ(p.height, 600);
+  return p;
+}
+
+fs::path write_view(const std::vector<std::string>& inputs, const fs::path& page, std::vector<std::string> extra = {}) {
+  std::vector<std::string> args{"view"};
+  args.insert(args.end(), inputs.begin(), inputs.end());
+  args.insert(args.end(), {"-o", page.string()});
+  args.insert(args.end(), extra.begin(), extra.end());
+  const auto r = test::run_mtk(args);
+  EXPECT_EQ(r.status, 0) << r.err;
+  return page;
+}
+
+// The page's own network requests in chromium's log: requests made on behalf of a file://
+// document (chromium's own update and time checks are on behalf of no document).
+int page_requests(const fs::path& net_log) {
+  const auto log = nlohmann::json::parse(test::read_file(net_log));
+  const int start_job = log.at("constants").at("logEventTypes").at("URL_REQUEST_START_JOB").get<int>();
+  int n = 0;
+  for (const auto& event : log.at("events")) {
+    if (event.at("type").get<int>() != start_job || !event.contains("params")) continue;
+    const auto& params = event.at("params");
+    const std::string key = params.value("network_isolation_key", "");
+    const std::string url = params.value("url", "");
+    if (key.find("file://") != std::string::npos && url.rfind("file:", 0) != 0) ++n;
+  }
+  return n;
+}
+
+TEST(View, ACmuClipIsDrawnAndMovesBetweenFramesWithoutTheNetwork) {
+  REQUIRE_CHROMIUM();
+  const fs::path dir = test::temp_dir();
+  const fs::path page = write_view({test::sample("01_01.amc").string()}, dir / "walk.html");
+
+  // The page says it is ready, at the frame asked for, with no error.
+  const fs::path net_log = dir / "net.json";
+  const auto dom = browse(page, "?frame=120", "--dump-dom", net_log);
+  EXPECT_NE(dom.out.find("data-ready=\"true\""), std::string::npos) << dom.out.substr(0, 600) << dom.err;
+  EXPECT_NE(dom.out.find("data-frame=\"120\""), std::string::npos) << dom.out.substr(0, 600);
+  EXPECT_EQ(dom.out.find("data-error"), std::string::npos) << dom.out.substr(0, 600);
+  EXPECT_NE(dom.out.find("frame 120 / 2750"), std::string::npos) << "the clock shows the frame and the clip's last frame";
+  EXPECT_EQ(page_requests(net_log), 0);
+
+  const Picture first = screenshot(page, 0, "frame0.png");
+  const Picture later = screenshot(page, 1200, "frame1200.png");
+  ASSERT_FALSE(first.pixels.empty());
+  ASSERT_FALSE(later.pixels.empty());
+  // The figure is drawn where the camera frames it: in the middle of the stage (above
+  // the control bar), not cut off at its edges.
+  const int all = figure_pixels(first, 0, 960, 0, 550);
+  const int middle = figure_pixels(first, 240, 720, 60, 500);
+  EXPECT_GT(middle, 400) << "too few figure pixels at frame 0";
+  EXPECT_GT(middle, 0.95 * all);
+  EXPECT_GT(figure_pixels(later, 0, 960, 0, 550), 400) << "too few figure pixels at frame 1200";
+  int changed = 0;
+  for (std::size_t i = 0; i < first.pixels.size(); ++i) changed += first.pixels[i] != later.pixels[i];
+  EXPECT_GT(changed, 500) << "frames 0 and 1200 look the same";
+  // For the README: the viewer as the test saw it.
+  fs::create_directories(fs::path(MTK_TEST_OUTPUT));
+  fs::copy_file(dir / "frame1200.png", fs::path(MTK_TEST_OUTPUT) / "viewer.png", fs::copy_options::overwrite_existing);
+}
+
+TEST(View, TwoClipsSideBySideBothDraw) {
+  REQUIRE_CHROMIUM();
+  const fs::path dir = test::temp_dir();
+  const fs::path page = write_view({test::sample("01_01.amc").string(), test::sample("09_06.bvh").string()}, dir / "two.html", {"--frames", "0:240"});
+  const auto dom = browse(page, "?frame=60", "--dump-dom");
+  EXPECT_NE(dom.out.find("data-ready=\"true\""), std::string::npos) << dom.err;
+  EXPECT_NE(dom.out.find("01_01.amc, 09_06.bvh - mtk view"), std::string::npos) << "the title names both clips";
+  const Picture p = screenshot(page, 60, "two.png");
+  ASSERT_FALSE(p.pixels.empty());
+  EXPECT_GT(figure_pixels(p, 0, 480, 0, 550), 250) << "the left clip is missing";
+  EXPECT_GT(figure_pixels(p, 480, 960, 0, 550), 250) << "the right clip is missing";
+}
+
+// The detector of page requests can fail: a page that does fetch is caught.
+TEST(View, ANetworkRequestOfAPageIsSeenInTheLog) {
+  REQUIRE_CHROMIUM();
+  const fs::path dir = test::temp_dir();
+  test::write_file(dir / "probe.html", "<!doctype html><img src=\"http://127.0.0.1:9/probe.png\"><script>fetch('https://example.invalid/x').catch(() => {})</script>");
+  browse(dir / "probe.html", "", "--dump-dom", dir / "net.json");
+  EXPECT_GE(page_requests(dir / "net.json"), 1);
+}
+
+TEST(View, AMalformedClipFailsBeforeAnyPageIsWritten) {
+  const fs::path dir = test::temp_dir();
+  test::write_file(dir / "bad.bvh", "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n");
+  for (const auto& inputs : {std::vector<std::string>{(dir / "bad.bvh").string()},
+                             std::vector<std::string>{test::sample("09_06.bvh").string(), (dir / "bad.bvh").string()}}) {
+    std::vector<std::string> args{"view"};
+    args.insert(args.end(), inputs.begin(), inputs.end());
+    args.insert(args.end(), {"-o", (dir / "out.html").string()});
+    const auto r = test::run_mtk(args);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("bad.bvh:"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "out.html"));
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1) << "no temporary file left";
+  }
+  const auto wrong = test::run_mtk({"view", test::sample("09_06.bvh").string(), "-o", (dir / "out.png").string()});
+  EXPECT_EQ(wrong.status, 1);
+  EXPECT_NE(wrong.err.find("name it OUT.html"), std::string::npos) << wrong.err;
+  const auto nowhere = test::run_mtk({"view", test::sample("09_06.bvh").string()});
+  EXPECT_EQ(nowhere.status, 1);
+  EXPECT_NE(nowhere.err.find("-o OUT.html, --serve"), std::string::npos) << nowhere.err;
+}
+
+// The clips' share of the page (their base64 text) is within 1.2x the glb of each clip.
+TEST(View, ThePageIsNoBiggerThanTheGlbItHoldsPlusTheViewer) {
+  const fs::path dir = test::temp_dir();
+  for (const char* sample : {"01_01.amc", "09_06.bvh"}) {
+    const fs::path page = write_view({test::sample(sample).string()}, dir / (std::string(sample) + ".html"));
+    const Clip clip = test::import_path(test::sample(sample));
+    const std::string glb = test::export_text(clip, "glb");
+    const std::string html = test::read_file(page);
+    const std::size_t open = html.find("class=\"mtk-clip\">");
+    ASSERT_NE(open, std::string::npos);
+    const std::size_t close = html.find("</script>", open);
+    const std::size_t payload = close - open;
+    EXPECT_LT(payload, 1.2 * glb.size()) << sample;
+    std::printf("%s: glb %zu bytes, page %zu bytes (clip %zu, viewer %zu)\n", sample, glb.size(), html.size(), payload, html.size() - payload);
+  }
+}
+
+// The clips' descriptions in a page, in order.
+std::vector<nlohmann::json> page_clips(const fs::path& page) {
+  const std::string html = test::read_file(page);
+  std::vector<nlohmann::json> out;
+  const std::string open = "<script type=\"application/json\" class=\"mtk-meta\">";
+  for (std::size_t at = html.find(open); at != std::string::npos; at = html.find(open, at + 1)) {
+    const std::size_t begin = at + open.size();
+    out.push_back(nlohmann::json::parse(html.substr(begin, html.find("</script>", begin) - begin)));
+  }
+  return out;
+}
+
+TEST(View, FramesAndEveryPickWhatThePageHolds) {
+  const fs::path dir = test::temp_dir();
+  const fs::path page = write_view({test::sample("01_01.amc").string(), test::sample("09_06.bvh").string()}, dir / "part.html",
+                                   {"--frames", "100:400", "--every", "2"});
+  const auto clips = page_clips(page);
+  ASSERT_EQ(clips.size(), 2u);
+  EXPECT_EQ(clips[0]["label"], "01_01.amc");
+  EXPECT_EQ(clips[0]["frames"], 150) << "frames 100-399 of a 120 fps clip, every 2nd";
+  EXPECT_DOUBLE_EQ(clips[0]["fps"].get<double>(), 60.0);
+  const Clip short_clip = test::import_path(test::sample("09_06.bvh"));
+  const int kept = std::min(400, short_clip.motion.frame_count()) - 100;
+  EXPECT_NEAR(clips[1]["frames"].get<int>(), kept / 2.0, 1.0) << "a range past a clip's end stops at its end";
+  const auto past = test::run_mtk({"view", test::sample("09_06.bvh").string(), "--frames", "100000:", "-o", (dir / "none.html").string()});
+  EXPECT_EQ(past.status, 1);
+  EXPECT_NE(past.err.find("past the"), std::string::npos) << past.err;
+  EXPECT_FALSE(fs::exists(dir / "none.html"));
+}
+
+TEST(View, SynthViewWritesOnePageOfTheGeneratedClips) {
+  const fs::path dir = test::temp_dir();
+  const auto r = test::run_mtk({"synth", "vrnn", "--frames", "48", "--count", "4", "--seed", "3", "-o", (dir / "gen.bvh").string(), "--view"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "gen_003.bvh"));
+  const auto clips = page_clips(dir / "gen.html");
+  ASSERT_EQ(clips.size(), 4u);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(clips[static_cast<std::size_t>(i)]["label"], "gen_00" + std::to_string(i) + ".bvh");
+    EXPECT_EQ(clips[static_cast<std::size_t>(i)]["frames"], 48);
+  }
+  const auto same = test::run_mtk({"synth", "vrnn", "--frames", "8", "-o", (dir / "x.html").string(), "--view"});
+  EXPECT_EQ(same.status, 1) << same.err;
+}
+
+TEST(View, ServeServesThePageOnLocalhostUntilInterrupted) {
+  const fs::path dir = test::temp_dir();
+  const std::string command = "echo $$; exec " + test::quote(MTK_BINARY) + " view " + test::quote(test::sample("09_06.bvh").string()) + " --serve 2>" +
+                              test::quote((dir / "err.txt").string());
+  FILE* process = ::popen(command.c_str(), "r");
+  ASSERT_NE(process, nullptr);
+  char line[256] = {};
+  ASSERT_NE(std::fgets(line, sizeof line, process), nullptr);
+  const int pid = std::stoi(line);
+  ASSERT_NE(std::fgets(line, sizeof line, process), nullptr) << test::read_file(dir / "err.txt");
+  std::smatch match;
+  const std::string url(line);
+  ASSERT_TRUE(std::regex_search(url, match, std::regex(R"(^http://127\.0\.0\.1:(\d+)/)"))) << url;
+  httplib::Client client("127.0.0.1", std::stoi(match[1]));
+  const auto response = client.Get("/");
+  ASSERT_TRUE(response) << "no answer from " << url;
+  EXPECT_EQ(response->status, 200);
+  EXPECT_NE(response->get_header_value("Content-Type").find("text/html"), std::string::npos);
+  EXPECT_NE(response->body.find("class=\"mtk-clip\""), std::string::npos);
+  EXPECT_NE(response->body.find("<title>09_06.bvh - mtk view</title>"), std::string::npos);
+  ::kill(pid, SIGINT);
+  const int status = ::pclose(process);
+  EXPECT_TRUE(WIFSIGNALED(status) || WIFEXITED(status)) << "the server stops on Ctrl-C";
+  EXPECT_NE(test::read_file(dir / "err.txt").find("Ctrl-C stops"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace mtk
