@@ -74,6 +74,30 @@ int figure_pixels(const Picture& p, int x0, int x1, int y0, int y1) {
   return n;
 }
 
+// Figures in a picture: runs of columns holding figure pixels, split at gaps of more than
+// 12 columns; each with its pixel count and the box they fill.
+struct Blob {
+  int pixels = 0, left = 0, right = 0, top = 1 << 20, bottom = 0;
+};
+std::vector<Blob> figures_in(const Picture& p) {
+  std::vector<Blob> blobs;
+  int gap = 1 << 20;
+  for (int x = 0; x < p.width; ++x) {
+    int n = 0, top = 1 << 20, bottom = 0;
+    for (int y = 0; y < 550; ++y)
+      if (figure_pixels(p, x, x + 1, y, y + 1)) ++n, top = std::min(top, y), bottom = std::max(bottom, y);
+    if (n == 0) {
+      ++gap;
+      continue;
+    }
+    if (gap > 12) blobs.push_back(Blob{0, x, x, top, bottom});
+    gap = 0;
+    Blob& b = blobs.back();
+    b.pixels += n, b.right = x, b.top = std::min(b.top, top), b.bottom = std::max(b.bottom, bottom);
+  }
+  return blobs;
+}
+
 Picture screenshot(const fs::path& page, int frame, const std::string& name) {
   const fs::path png = page.parent_path() / name;
   const auto r = browse(page, "?frame=" + std::to_string(frame), "--screenshot=" + test::quote(png.string()));
@@ -152,8 +176,31 @@ TEST(View, TwoClipsSideBySideBothDraw) {
   EXPECT_NE(dom.out.find("01_01.amc, 09_06.bvh - mtk view"), std::string::npos) << "the title names both clips";
   const Picture p = screenshot(page, 60, "two.png");
   ASSERT_FALSE(p.pixels.empty());
-  EXPECT_GT(figure_pixels(p, 0, 480, 0, 550), 250) << "the left clip is missing";
-  EXPECT_GT(figure_pixels(p, 480, 960, 0, 550), 250) << "the right clip is missing";
+  const auto blobs = figures_in(p);
+  ASSERT_EQ(blobs.size(), 2u) << "two figures side by side";
+  for (const Blob& b : blobs) EXPECT_GT(b.pixels, 250) << "the figure at x " << b.left << "-" << b.right;
+}
+
+// Whatever mtk reads plays: the same clip through BVH, an EXR animation texture and a glb
+// read back through Assimp, side by side, each drawn upright.
+TEST(View, ClipsFromEveryReaderDrawSideBySide) {
+  REQUIRE_CHROMIUM();
+  const fs::path dir = test::temp_dir();
+  const Clip clip = test::import_path(test::sample("09_06.bvh"));
+  const fs::path exr = test::export_path(clip, dir / "dance.exr");
+  const fs::path glb = test::export_path(clip, dir / "dance.glb");
+  const fs::path page = write_view({test::sample("09_06.bvh").string(), exr.string(), glb.string()}, dir / "three.html");
+  const auto dom = browse(page, "?frame=30", "--dump-dom");
+  EXPECT_NE(dom.out.find("data-ready=\"true\""), std::string::npos) << dom.out.substr(0, 600) << dom.err;
+  const Picture p = screenshot(page, 30, "three.png");
+  ASSERT_FALSE(p.pixels.empty());
+  const auto blobs = figures_in(p);
+  ASSERT_EQ(blobs.size(), 3u) << "three figures side by side";
+  for (const Blob& b : blobs) {
+    EXPECT_GT(b.pixels, 300);
+    EXPECT_GT(b.bottom - b.top, 80) << "a figure at x " << b.left << "-" << b.right << " does not stand";
+    EXPECT_GT(b.bottom - b.top, 0.5 * (b.right - b.left)) << "a figure at x " << b.left << "-" << b.right << " lies on its side";
+  }
 }
 
 // The detector of page requests can fail: a page that does fetch is caught.
