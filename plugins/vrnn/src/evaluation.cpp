@@ -213,9 +213,9 @@ Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& 
   const std::vector<Eigen::MatrixXd> real_features = features_of(real_positions, frames);
 
   const DecodeOptions decode{options.smooth_hz, options.ground};
-  // 256 windows at least: with 64 the Frechet ratio of one model moved between 1.4 and 2.3
-  // from seed to seed.
-  e.generated_windows = options.samples > 0 ? options.samples : std::max(256, e.test_windows);
+  // 1024 windows at least: the Frechet ratio of one model moved between 1.4 and 2.3 from
+  // seed to seed with 64 windows, 1.41-1.66 with 256, 1.52-1.58 with 1024.
+  e.generated_windows = options.samples > 0 ? options.samples : std::max(1024, e.test_windows);
   const Eigen::MatrixXd generated = generate_features(model, e.generated_windows, frames, options.seed, {}, 0, options.temperature, options.threads);
   const std::vector<Decoded> decoded = decode_sequences(model, generated, frames, start_frame(), decode, options.threads);
   std::set<int> starts;

@@ -39,7 +39,7 @@ namespace mtk::vrnn {
 
 struct EvaluationOptions {
   int threads = 1;
-  int samples = 0;  // generated windows; 0: as many as test windows, at least 256
+  int samples = 0;  // generated windows; 0: as many as test windows, at least 1024
   std::uint64_t seed = 1;
   double smooth_hz = 0;
   bool ground = true;

@@ -49,6 +49,12 @@ RestOffsets rig_rest_offsets(const Dataset& data) {
   std::array<Vec3, rig_joints> out{};
   out.fill(Vec3::Zero());
   const Vec3 body_to_world(-1, 1, 1);  // body x is the right side, world +X the left when facing +Z
+  // Limbs: the mean bone length along a straight rest direction. The hips, spine, neck,
+  // head and shoulder bones: the mean offset itself (in the body frame), not the mean
+  // length along its direction. Their directions differ between subjects and conversions,
+  // and the mean length along the mean direction made the hips about 10 % wider than
+  // the data's: 1.3 standard deviations of the hip joints' features, a tenth of the
+  // Frechet distance to real motion.
   for (int j = 1; j < rig_joints; ++j) {
     const double l = length[static_cast<std::size_t>(j)] / static_cast<double>(frames);
     Vec3 direction;
@@ -57,7 +63,9 @@ RestOffsets rig_rest_offsets(const Dataset& data) {
       case left_fore_arm: case left_hand: direction = Vec3(1, 0, 0); break;
       case right_fore_arm: case right_hand: direction = Vec3(-1, 0, 0); break;
       case left_toe: case right_toe: direction = Vec3(0, -0.3, 1).normalized(); break;
-      default: direction = (mean_offset[static_cast<std::size_t>(j)].cwiseProduct(body_to_world)).normalized(); break;
+      default:
+        out[static_cast<std::size_t>(j)] = mean_offset[static_cast<std::size_t>(j)].cwiseProduct(body_to_world) / static_cast<double>(frames);
+        continue;
     }
     out[static_cast<std::size_t>(j)] = l * direction;
   }

@@ -213,7 +213,7 @@ class VrnnSynthesizer : public Synthesizer {
           {"hop", OptionType::integer, "", "hop between windows, frames (preset cmu: 16, paper: 64)", {}, 1, 100000}}},
         {"eval", "evaluate a model on data: test-split losses and generated-vs-real motion statistics",
          {model_option, map_option, rates_option, threads_option, smooth_option, temperature_option, ground_option,
-          {"samples", OptionType::integer, "0", "generated windows (0: as many as test windows, at least 256)", {}, 0, 1000000},
+          {"samples", OptionType::integer, "0", "generated windows (0: as many as test windows, at least 1024)", {}, 0, 1000000},
           {"window", OptionType::integer, "128", "frames per compared window", {}, 8, 100000},
           {"long_frames", OptionType::integer, "1000", "length of the long-horizon generations (0: none)", {}, 0, 1000000},
           {"long_samples", OptionType::integer, "64", "long-horizon generations", {}, 0, 100000},
