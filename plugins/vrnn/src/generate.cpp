@@ -23,7 +23,7 @@ int start_of(const Model& model, std::uint64_t seed, int sequence) {
   return order[static_cast<std::size_t>(sequence % n)];
 }
 
-int generation_blocks(int count) { return std::max(1, (count + 15) / 16); }
+int generation_blocks(int count) { return count <= 16 ? 1 : 2 * ((count + 47) / 48); }
 
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime, int prime_frames,
                                   double temperature, int threads) {
@@ -55,11 +55,14 @@ Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std
   // Blocks of sequences on the threads; the blocks do not depend on the thread count, so
   // neither does the output.
   out.resize(count, static_cast<Eigen::Index>(frames) * d.x);
-  const int blocks = generation_blocks(count), block_size = (count + blocks - 1) / blocks;
+  // Block k holds sequences [k count / blocks, (k + 1) count / blocks): sizes differ by one
+  // at most and none is empty.
+  const int blocks = generation_blocks(count);
   const int parts = std::clamp(threads, 1, blocks);
   run_parts(static_cast<std::size_t>(parts), [&](std::size_t part) {
     for (int k = static_cast<int>(part); k < blocks; k += parts) {
-      const int first = k * block_size, n = std::min(block_size, count - first);
+      const int first = static_cast<int>(static_cast<long long>(k) * count / blocks);
+      const int n = static_cast<int>(static_cast<long long>(k + 1) * count / blocks) - first;
       Generator<float> generator(layout, n);
       Matrix<float> block_eps = eps.middleRows(first, n), block_out, block_starts;
       if (steps > 0) block_starts = starts.middleRows(first, n);
