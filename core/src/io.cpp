@@ -366,6 +366,8 @@ FileOutputSink::~FileOutputSink() {
     ::unlink(p->temporary.c_str());  // ~Pending closes its descriptor
     forget_temporary(p->remembered);
   }
+  // Innermost first; a folder something else has written into since stays.
+  for (auto it = created_folders_.rbegin(); it != created_folders_.rend(); ++it) ::rmdir(it->c_str());
 }
 
 FileOutputSink::Pending& FileOutputSink::open(const fs::path& target) {
@@ -384,6 +386,16 @@ FileOutputSink::Pending& FileOutputSink::open(const fs::path& target) {
       p.kind = Pending::Kind::held;  // a FIFO, device or socket cannot be replaced: write into it
     }
     if (p.kind == Pending::Kind::replace) {
+      // Missing folders on the way are made, outermost first (as mkdir -p), and remembered.
+      std::vector<fs::path> missing;
+      for (fs::path folder = target.parent_path(); !folder.empty() && ::access(folder.c_str(), F_OK) != 0 && errno == ENOENT; folder = folder.parent_path()) {
+        missing.push_back(folder);
+        if (folder == folder.root_path()) break;
+      }
+      for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
+        if (::mkdir(it->c_str(), 0777) != 0 && errno != EEXIST) throw_io("cannot create the folder " + it->string(), name, errno);
+        created_folders_.push_back(*it);
+      }
       p.resolved = follow_links(target);
       mode_t mode = 0666 & ~current_umask();
       if (exists) mode = st.st_mode & 07777;

@@ -281,8 +281,9 @@ TEST(View, FramesAndEveryPickWhatThePageHolds) {
   EXPECT_FALSE(fs::exists(dir / "none.html"));
 }
 
+// (into a folder that does not exist yet: mtk makes it)
 TEST(View, SynthViewWritesOnePageOfTheGeneratedClips) {
-  const fs::path dir = test::temp_dir();
+  const fs::path dir = test::temp_dir() / "new" / "folder";
   const auto r = test::run_mtk({"synth", "vrnn", "--frames", "48", "--count", "4", "--seed", "3", "-o", (dir / "gen.bvh").string(), "--view"});
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir / "gen_003.bvh"));

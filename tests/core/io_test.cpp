@@ -42,14 +42,30 @@ TEST(FileOutputSink, CommitWritesMainAndSiblingTogether) {
   EXPECT_EQ(read_file(dir / "a_hierarchy.csv"), "side");
 }
 
-TEST(FileOutputSink, MissingFolderNamesTheFile) {
-  auto path = temp_dir() / "no" / "such" / "dir" / "x.bvh";
+// Missing folders on the way to an output are made; a write that is never committed
+// takes them away again, and a file where a folder should be is an error naming it.
+TEST(FileOutputSink, MissingFoldersAreMadeAndGoneAgainIfTheWriteFails) {
+  const auto dir = temp_dir();
+  {
+    FileOutputSink sink(dir / "no" / "such" / "x.bvh");
+    sink.stream() << "x";
+    EXPECT_TRUE(std::filesystem::is_directory(dir / "no" / "such"));
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "no")) << "an uncommitted write leaves no folder behind";
+  {
+    FileOutputSink sink(dir / "new" / "deeper" / "x.bvh");
+    sink.stream() << "x";
+    sink.commit();
+  }
+  EXPECT_EQ(read_file(dir / "new" / "deeper" / "x.bvh"), "x");
+  write_file(dir / "plain", "a file");
+  auto path = dir / "plain" / "x.bvh";
   Error e = test::error_of([&] {
     FileOutputSink sink(path);
     sink.stream() << "x";
   });
   EXPECT_EQ(e.code(), ErrorCode::io);
-  EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos);
+  EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
 }
 
 TEST(InputSource, MissingFileIsAnIoErrorNamingIt) {

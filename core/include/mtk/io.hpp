@@ -59,7 +59,8 @@ class OutputSink {
 // permissions; commit() renames every temporary into place. Until then nothing at the
 // targets changes; if commit() fails half way, what was replaced is put back; if it never
 // happens, the temporaries are removed. FIFOs, devices and "-" (standard output) cannot be
-// replaced: their bytes are held and written to them at commit().
+// replaced: their bytes are held and written to them at commit(). Missing folders on the
+// way to an output are created (and removed again if the write is never committed).
 class FileOutputSink : public OutputSink {
  public:
   explicit FileOutputSink(std::filesystem::path path);
@@ -80,6 +81,7 @@ class FileOutputSink : public OutputSink {
   Pending& open(const std::filesystem::path& target);
   std::filesystem::path path_;
   std::vector<std::unique_ptr<Pending>> pending_;
+  std::vector<std::filesystem::path> created_folders_;  // made for the outputs; removed again if never committed
   bool committed_ = false;
 };
 
