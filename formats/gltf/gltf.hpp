@@ -7,6 +7,8 @@
 #include <mtk/io.hpp>
 
 #include <ostream>
+#include <string>
+#include <string_view>
 
 namespace mtk::gltf {
 
@@ -18,5 +20,8 @@ struct WriteSettings {
 };
 
 void write(const Clip& clip, OutputSink& sink, const WriteSettings& settings);
+
+// Standard base64 (RFC 4648, padded): embedded buffers, and the viewer page's clips.
+std::string base64(std::string_view bytes);
 
 }  // namespace mtk::gltf

@@ -80,25 +80,6 @@ std::string uri_of(const std::string& file_name) {
   return out;
 }
 
-std::string base64(const std::vector<unsigned char>& bytes) {
-  static constexpr char digits[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out((bytes.size() + 2) / 3 * 4, '=');
-  std::size_t o = 0, i = 0;
-  for (; i + 2 < bytes.size(); i += 3) {
-    const std::uint32_t v = (bytes[i] << 16) | (bytes[i + 1] << 8) | bytes[i + 2];
-    out[o++] = digits[v >> 18];
-    out[o++] = digits[(v >> 12) & 63];
-    out[o++] = digits[(v >> 6) & 63];
-    out[o++] = digits[v & 63];
-  }
-  if (i < bytes.size()) {
-    const std::uint32_t v = (bytes[i] << 16) | (i + 1 < bytes.size() ? bytes[i + 1] << 8 : 0);
-    out[o++] = digits[v >> 18];
-    out[o++] = digits[(v >> 12) & 63];
-    if (i + 1 < bytes.size()) out[o++] = digits[(v >> 6) & 63];
-  }
-  return out;
-}
 
 // Skin and body: joints 0..J-1 are nodes 0..J-1; the mesh gets the next free node.
 void add_body(tinygltf::Model& model, BufferBuilder& buffer, const Skeleton& skeleton, const std::vector<Vec3>& rest) {
@@ -215,6 +196,28 @@ void add_animation(tinygltf::Model& model, BufferBuilder& buffer, const Clip& cl
 
 }  // namespace
 
+std::string base64(std::string_view text) {
+  const auto* bytes = reinterpret_cast<const unsigned char*>(text.data());
+  const std::size_t size = text.size();
+  static constexpr char digits[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out((size + 2) / 3 * 4, '=');
+  std::size_t o = 0, i = 0;
+  for (; i + 2 < size; i += 3) {
+    const std::uint32_t v = (bytes[i] << 16) | (bytes[i + 1] << 8) | bytes[i + 2];
+    out[o++] = digits[v >> 18];
+    out[o++] = digits[(v >> 12) & 63];
+    out[o++] = digits[(v >> 6) & 63];
+    out[o++] = digits[v & 63];
+  }
+  if (i < size) {
+    const std::uint32_t v = (bytes[i] << 16) | (i + 1 < size ? bytes[i + 1] << 8 : 0);
+    out[o++] = digits[v >> 18];
+    out[o++] = digits[(v >> 12) & 63];
+    if (i + 1 < size) out[o++] = digits[(v >> 6) & 63];
+  }
+  return out;
+}
+
 void write(const Clip& source, OutputSink& sink, const WriteSettings& settings) {
   if (source.motion.frame_count() == 0) throw Error(ErrorCode::bad_input, "the clip has no frames to animate");
   // glTF is Y-up and in metres; conversions are exact changes of basis and scale.
@@ -304,7 +307,7 @@ void write(const Clip& source, OutputSink& sink, const WriteSettings& settings) 
       const std::string text = document.dump(2);
       const std::size_t at = text.rfind(placeholder);
       out.write(text.data(), static_cast<std::streamsize>(at));
-      out << "data:application/octet-stream;base64," << base64(bin);
+      out << "data:application/octet-stream;base64," << base64(std::string_view(reinterpret_cast<const char*>(bin.data()), bin.size()));
       out.write(text.data() + at + placeholder.size(), static_cast<std::streamsize>(text.size() - at - placeholder.size()));
       out << '\n';
       break;

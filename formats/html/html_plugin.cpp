@@ -1,8 +1,8 @@
 // The "html" exporter: one self-contained page that plays its clips in 3D, side by side and
 // in step (what `mtk view` writes). Each clip goes in as the glb the glTF exporter makes
-// (Y-up metres, any source's units and axes), its bytes shuffled into four planes and
-// deflated, then base64: mocap floats compress to well under the glb's size, so the page
-// stays smaller than the glb it holds. Opening it needs a browser and nothing else.
+// (Y-up metres, any source's units and axes), its bytes shuffled into four planes,
+// deflated, then base64 (the glTF writer's): mocap floats compress to well under the glb's
+// size, so the page stays smaller than the glb it holds. Opening it needs a browser only.
 #include "gltf.hpp"
 #include "viewer_page.hpp"
 
@@ -37,32 +37,6 @@ std::string deflated(const std::string& bytes) {
   if (status != Z_OK) throw Error(ErrorCode::io, "cannot compress a clip for the page (zlib error " + std::to_string(status) + ")");
   out.resize(size);
   return out;
-}
-
-// Base64 in lines of 4096 characters, so a page with a long clip stays a text file.
-void write_base64(std::ostream& out, const std::string& bytes) {
-  static constexpr char digits[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string line;
-  line.reserve(4097);
-  auto put = [&](char c) {
-    line += c;
-    if (line.size() == 4096) out << line << '\n', line.clear();
-  };
-  const auto* b = reinterpret_cast<const unsigned char*>(bytes.data());
-  const std::size_t n = bytes.size();
-  std::size_t i = 0;
-  for (; i + 3 <= n; i += 3) {
-    const unsigned v = (b[i] << 16) | (b[i + 1] << 8) | b[i + 2];
-    put(digits[v >> 18]), put(digits[(v >> 12) & 63]), put(digits[(v >> 6) & 63]), put(digits[v & 63]);
-  }
-  if (n - i == 1) {
-    const unsigned v = b[i] << 16;
-    put(digits[v >> 18]), put(digits[(v >> 12) & 63]), put('='), put('=');
-  } else if (n - i == 2) {
-    const unsigned v = (b[i] << 16) | (b[i + 1] << 8);
-    put(digits[v >> 18]), put(digits[(v >> 12) & 63]), put(digits[(v >> 6) & 63]), put('=');
-  }
-  out << line << '\n';
 }
 
 std::string escaped_html(const std::string& text) {
@@ -134,9 +108,7 @@ class HtmlExporter final : public Exporter {
                                    {"glbBytes", glb.size()},
                                    {"sides", sides}};
       out << "<script type=\"application/json\" class=\"mtk-meta\">" << script_safe(meta) << "</script>\n";
-      out << "<script type=\"application/octet-stream\" class=\"mtk-clip\">\n";
-      write_base64(out, deflated(shuffled(glb)));
-      out << "</script>\n";
+      out << "<script type=\"application/octet-stream\" class=\"mtk-clip\">" << gltf::base64(deflated(shuffled(glb))) << "</script>\n";
     }
     out << page_tail();
   }
