@@ -331,14 +331,19 @@ std::pair<std::string, OptionValues> parse_filter_spec(const std::string& spec) 
   return {name, options};
 }
 
-int run_conversion(Context& context, ConvertSettings& settings) {
-  settings.filters.clear();
-  for (const auto& spec : settings.filter_specs) {
+std::vector<std::pair<std::string, OptionValues>> resolve_filter_specs(const Registry& registry, const std::vector<std::string>& specs) {
+  std::vector<std::pair<std::string, OptionValues>> filters;
+  for (const auto& spec : specs) {
     auto parsed = parse_filter_spec(spec);
-    const Filter& filter = context.registry.filter(parsed.first);  // unknown names fail before any work
+    const Filter& filter = registry.filter(parsed.first);
     Options::resolve(filter.info().options, parsed.second, "filter " + filter.info().name);
-    settings.filters.push_back(std::move(parsed));
+    filters.push_back(std::move(parsed));
   }
+  return filters;
+}
+
+int run_conversion(Context& context, ConvertSettings& settings) {
+  settings.filters = resolve_filter_specs(context.registry, settings.filter_specs);
   std::error_code ec;
   if (fs::is_directory(settings.input, ec)) return convert_tree(context, settings);
   convert_one(context, settings, settings.input, settings.output, context.diagnostics);

@@ -59,9 +59,7 @@ void write_page(Context& context, const ViewSettings& s, OutputSink& sink) {
   OptionValues exporter_options;
   std::optional<FrameRange> range;
   if (!s.frames.empty()) range = frame_range(s.frames);
-  std::vector<std::pair<std::string, OptionValues>> filters;
-  for (const auto& spec : s.filters) filters.push_back(parse_filter_spec(spec));
-  for (const auto& [name, options] : filters) Options::resolve(context.registry.filter(name).info().options, options, "filter " + name);
+  const auto filters = resolve_filter_specs(context.registry, s.filters);
   std::vector<Clip> clips;
   for (const auto& input : s.inputs) {
     InputSource source = InputSource::from_file(input);
