@@ -80,6 +80,12 @@ function labelSprite(text) {
   return sprite;
 }
 
+// Working objects of Figure.pose, made once: it runs for every figure at every frame.
+const scratch = {
+  inverse: new THREE.Matrix4(), matrix: new THREE.Matrix4(), rotation: new THREE.Quaternion(), scale: new THREE.Vector3(),
+  up: new THREE.Vector3(0, 1, 0), direction: new THREE.Vector3(), middle: new THREE.Vector3(),
+};
+
 // One clip: its glTF scene (joints, animation, the box body when it has one) and the
 // figure drawn over it, a sphere per joint and a cylinder per bone.
 class Figure {
@@ -133,10 +139,9 @@ class Figure {
   pose(t) {
     this.mixer.setTime(Math.min(t, this.duration));
     this.holder.updateMatrixWorld(true);
-    const inverse = this.holder.matrixWorld.clone().invert();
+    const { inverse, matrix, rotation, scale, up, direction, middle } = scratch;
+    inverse.copy(this.holder.matrixWorld).invert();
     this.nodes.forEach((n, i) => this.positions[i].setFromMatrixPosition(n.matrixWorld).applyMatrix4(inverse));
-    const matrix = new THREE.Matrix4(), rotation = new THREE.Quaternion(), scale = new THREE.Vector3();
-    const up = new THREE.Vector3(0, 1, 0), direction = new THREE.Vector3(), middle = new THREE.Vector3();
     let b = 0;
     this.positions.forEach((p, i) => {
       this.joints.setMatrixAt(i, matrix.makeTranslation(p.x, p.y, p.z));
