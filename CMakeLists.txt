@@ -50,10 +50,11 @@ add_subdirectory(core)
 mtk_add_plugin_folders(formats)
 mtk_add_plugin_folders(plugins)
 mtk_generate_builtin_registry()
+add_subdirectory(core/library)
 add_subdirectory(bench)
 add_subdirectory(cli)
 
-# The SDK: find_package(mtk) with mtk::core and mtk_add_plugin().
+# The SDK: find_package(mtk) with mtk::core, mtk::mtk (every built-in plugin) and mtk_add_plugin().
 include(CMakePackageConfigHelpers)
 file(STRINGS core/include/mtk/plugin/abi.hpp abi_line REGEX "define MTK_PLUGIN_ABI_VERSION")
 string(REGEX MATCH "[0-9]+" MTK_PLUGIN_ABI_VERSION "${abi_line}")
@@ -65,6 +66,11 @@ write_basic_package_version_file("${CMAKE_BINARY_DIR}/mtkConfigVersion.cmake" CO
 install(FILES "${CMAKE_BINARY_DIR}/mtkConfig.cmake" "${CMAKE_BINARY_DIR}/mtkConfigVersion.cmake" cmake/mtkPluginModule.cmake
   DESTINATION ${MTK_CMAKE_INSTALL_DIR})
 install(DIRECTORY DESTINATION ${MTK_PLUGIN_INSTALL_DIR})
+# pkg-config: the same library for builds without CMake (the prefix is the install's).
+file(RELATIVE_PATH MTK_PC_TO_PREFIX "/prefix/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/prefix")
+string(REGEX REPLACE "/$" "" MTK_PC_TO_PREFIX "${MTK_PC_TO_PREFIX}")
+configure_file(cmake/mtk.pc.in "${CMAKE_BINARY_DIR}/mtk.pc" @ONLY)
+install(FILES "${CMAKE_BINARY_DIR}/mtk.pc" DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 if(MTK_BUILD_TESTS)
   enable_testing()

@@ -18,5 +18,5 @@ add_executable(mtk
   view.cpp
 )
 target_compile_definitions(mtk PRIVATE MTK_VERSION="${PROJECT_VERSION}")
-target_link_libraries(mtk PRIVATE mtk::core mtk::builtins mtk_bench_baselines CLI11::CLI11 PkgConfig::HTTPLIB Threads::Threads)
+target_link_libraries(mtk PRIVATE mtk::mtk mtk_bench_baselines CLI11::CLI11 PkgConfig::HTTPLIB Threads::Threads)
 install(TARGETS mtk RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

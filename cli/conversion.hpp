@@ -19,11 +19,6 @@ struct ConvertSettings {
 };
 
 void add_conversion_options(CLI::App& app, ConvertSettings& settings);
-// "lowpass:cutoff=6,order=2" -> ("lowpass", {cutoff: 6, order: 2})
-std::pair<std::string, OptionValues> parse_filter_spec(const std::string& spec);
-// Every spec parsed and its options checked against its filter: an unknown filter or option
-// fails before any work.
-std::vector<std::pair<std::string, OptionValues>> resolve_filter_specs(const Registry& registry, const std::vector<std::string>& specs);
 int run_conversion(Context& context, ConvertSettings& settings);
 
 }  // namespace mtk::cli

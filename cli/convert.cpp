@@ -312,36 +312,6 @@ void add_conversion_options(CLI::App& app, ConvertSettings& settings) {
   app.add_option("-j,--jobs", settings.jobs, "parallel conversions for a folder (default: all cores)")->type_name("N");
 }
 
-std::pair<std::string, OptionValues> parse_filter_spec(const std::string& spec) {
-  std::size_t colon = spec.find(':');
-  std::string name = spec.substr(0, colon);
-  if (name.empty()) throw Error(ErrorCode::usage, "--filter needs a name: NAME[:KEY=VALUE,...], got '" + spec + "'");
-  OptionValues options;
-  if (colon != std::string::npos) {
-    std::string rest = spec.substr(colon + 1);
-    std::size_t start = 0;
-    while (start <= rest.size()) {
-      std::size_t comma = rest.find(',', start);
-      if (comma == std::string::npos) comma = rest.size();
-      std::string item = rest.substr(start, comma - start);
-      if (!item.empty()) parse_option_assignment(item, options);
-      start = comma + 1;
-    }
-  }
-  return {name, options};
-}
-
-std::vector<std::pair<std::string, OptionValues>> resolve_filter_specs(const Registry& registry, const std::vector<std::string>& specs) {
-  std::vector<std::pair<std::string, OptionValues>> filters;
-  for (const auto& spec : specs) {
-    auto parsed = parse_filter_spec(spec);
-    const Filter& filter = registry.filter(parsed.first);
-    Options::resolve(filter.info().options, parsed.second, "filter " + filter.info().name);
-    filters.push_back(std::move(parsed));
-  }
-  return filters;
-}
-
 int run_conversion(Context& context, ConvertSettings& settings) {
   settings.filters = resolve_filter_specs(context.registry, settings.filter_specs);
   std::error_code ec;

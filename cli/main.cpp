@@ -1,8 +1,8 @@
 // mtk: the motion toolkit command line.
 #include "cli.hpp"
 
-#include <mtk/plugin/builtins.hpp>
-#include <mtk/suggest.hpp>
+#include <mtk/mtk.hpp>
+#include <mtk/detail/suggest.hpp>
 
 #include <unistd.h>
 
@@ -146,9 +146,7 @@ int main(int argc, char** argv) {
 
   try {
     remove_temporaries_on_signals();
-    register_builtin_plugins(context.registry);
-    std::vector<std::filesystem::path> paths(context.plugin_paths.begin(), context.plugin_paths.end());
-    for (const auto& dir : plugin_search_path(paths)) context.registry.load(dir);
+    load_plugins(context.registry, std::vector<std::filesystem::path>(context.plugin_paths.begin(), context.plugin_paths.end()));
     for (const auto& failure : context.registry.failures())
       context.diagnostics.warning("plugin refused: " + failure.to_string());
     for (const auto& command : commands)

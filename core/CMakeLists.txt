@@ -29,4 +29,7 @@ target_compile_features(mtk_core PUBLIC cxx_std_20)
 target_compile_definitions(mtk_core PUBLIC EIGEN_MAX_ALIGN_BYTES=64 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
 set_target_properties(mtk_core PROPERTIES OUTPUT_NAME mtk_core EXPORT_NAME core VERSION ${PROJECT_VERSION} SOVERSION 0)
 install(TARGETS mtk_core EXPORT mtkTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY include/mtk DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# The public surface: the model, FK, the registry, the plugin interfaces and options.
+# detail/ holds helpers the built-in parsers share (text scanning, chunking, threads,
+# nesting limits, suggestions); they are no part of the SDK and are not installed.
+install(DIRECTORY include/mtk DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN detail EXCLUDE)

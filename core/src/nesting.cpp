@@ -1,5 +1,5 @@
 #include <mtk/error.hpp>
-#include <mtk/nesting.hpp>
+#include <mtk/detail/nesting.hpp>
 
 namespace mtk {
 

@@ -1,5 +1,5 @@
 #include <mtk/plugin/registry.hpp>
-#include <mtk/suggest.hpp>
+#include <mtk/detail/suggest.hpp>
 
 #include <dlfcn.h>
 
@@ -287,6 +287,36 @@ void Registry::export_file(const Clip& clip, const fs::path& path, const std::st
   FileOutputSink sink(path);
   write(exporter, clip, sink, options, diagnostics);
   sink.commit();
+}
+
+std::pair<std::string, OptionValues> parse_filter_spec(const std::string& spec) {
+  std::size_t colon = spec.find(':');
+  std::string name = spec.substr(0, colon);
+  if (name.empty()) throw Error(ErrorCode::usage, "--filter needs a name: NAME[:KEY=VALUE,...], got '" + spec + "'");
+  OptionValues options;
+  if (colon != std::string::npos) {
+    std::string rest = spec.substr(colon + 1);
+    std::size_t start = 0;
+    while (start <= rest.size()) {
+      std::size_t comma = rest.find(',', start);
+      if (comma == std::string::npos) comma = rest.size();
+      std::string item = rest.substr(start, comma - start);
+      if (!item.empty()) parse_option_assignment(item, options);
+      start = comma + 1;
+    }
+  }
+  return {name, options};
+}
+
+std::vector<std::pair<std::string, OptionValues>> resolve_filter_specs(const Registry& registry, const std::vector<std::string>& specs) {
+  std::vector<std::pair<std::string, OptionValues>> filters;
+  for (const auto& spec : specs) {
+    auto parsed = parse_filter_spec(spec);
+    const Filter& filter = registry.filter(parsed.first);
+    Options::resolve(filter.info().options, parsed.second, "filter " + filter.info().name);
+    filters.push_back(std::move(parsed));
+  }
+  return filters;
 }
 
 std::vector<fs::path> plugin_search_path(const std::vector<fs::path>& explicit_paths) {

@@ -1,4 +1,4 @@
-#include <mtk/suggest.hpp>
+#include <mtk/detail/suggest.hpp>
 
 #include <algorithm>
 

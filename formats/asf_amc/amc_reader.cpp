@@ -1,8 +1,8 @@
 #include "asf_amc.hpp"
 
-#include <mtk/parallel.hpp>
-#include <mtk/text_chunks.hpp>
-#include <mtk/text_scanner.hpp>
+#include <mtk/detail/parallel.hpp>
+#include <mtk/detail/text_chunks.hpp>
+#include <mtk/detail/text_scanner.hpp>
 
 #include <algorithm>
 #include <filesystem>

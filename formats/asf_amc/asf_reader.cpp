@@ -1,6 +1,6 @@
 #include "asf_amc.hpp"
 
-#include <mtk/text_scanner.hpp>
+#include <mtk/detail/text_scanner.hpp>
 #include <mtk/units.hpp>
 
 #include <algorithm>

@@ -3,7 +3,7 @@
 
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
-#include <mtk/nesting.hpp>
+#include <mtk/detail/nesting.hpp>
 #include <mtk/units.hpp>
 
 #include <assimp/DefaultIOSystem.h>

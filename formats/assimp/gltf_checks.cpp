@@ -4,7 +4,7 @@
 #include "gltf_checks.hpp"
 
 #include <mtk/error.hpp>
-#include <mtk/nesting.hpp>
+#include <mtk/detail/nesting.hpp>
 
 #include <nlohmann/json.hpp>
 

@@ -1,9 +1,9 @@
 #include "bvh.hpp"
 
 #include <mtk/fk.hpp>
-#include <mtk/parallel.hpp>
-#include <mtk/text_chunks.hpp>
-#include <mtk/text_scanner.hpp>
+#include <mtk/detail/parallel.hpp>
+#include <mtk/detail/text_chunks.hpp>
+#include <mtk/detail/text_scanner.hpp>
 #include <mtk/units.hpp>
 
 #include <algorithm>

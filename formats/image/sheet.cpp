@@ -3,7 +3,7 @@
 #include <mtk/clip_ops.hpp>
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
-#include <mtk/text_scanner.hpp>
+#include <mtk/detail/text_scanner.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -2,7 +2,7 @@
 // messages, ranges of options, and frame rates as the files state them.
 #include <mtk/error.hpp>
 #include <mtk/motion.hpp>
-#include <mtk/nesting.hpp>
+#include <mtk/detail/nesting.hpp>
 #include <mtk/options.hpp>
 
 #include "test_support.hpp"
@@ -72,7 +72,7 @@ TEST(FrameRate, TheRateAFrameTimeStatesAtItsWrittenPrecision) {
 }  // namespace
 }  // namespace mtk
 
-#include <mtk/suggest.hpp>
+#include <mtk/detail/suggest.hpp>
 
 namespace mtk {
 namespace {

@@ -1,4 +1,4 @@
-#include <mtk/text_scanner.hpp>
+#include <mtk/detail/text_scanner.hpp>
 
 #include <gtest/gtest.h>
 

@@ -60,5 +60,52 @@ TEST(Sdk, OutsidePluginBuildsAgainstTheInstallAndLoads) {
   EXPECT_NE(log.find("wrong_abi_plugin.so: plugin ABI version " + std::to_string(MTK_PLUGIN_ABI_VERSION + 41) + ", this mtk needs " + std::to_string(MTK_PLUGIN_ABI_VERSION)), std::string::npos) << log;
 }
 
+// libmtk as a C++ program meets it: examples/library built against the install alone (with
+// CMake, and with pkg-config), reading a BVH, filtering it and writing a glb that the
+// installed mtk reads back with the frames the filter chain made.
+TEST(Sdk, LibraryProgramBuildsAgainstTheInstallAndRunsEveryBuiltInPlugin) {
+  const fs::path work = test::temp_dir();
+  const fs::path prefix = work / "prefix", build = work / "library-build";
+  std::string log;
+  ASSERT_EQ(shell("'" MTK_CMAKE "' --install '" MTK_BUILD_DIR "' --prefix '" + prefix.string() + "'", &log), 0) << log;
+  for (const char* installed : {"include/mtk/mtk.hpp", "lib/pkgconfig/mtk.pc", "lib/libmtk.so"}) EXPECT_TRUE(fs::exists(prefix / installed)) << installed;
+  // Parser internals are not part of the SDK.
+  EXPECT_FALSE(fs::exists(prefix / "include/mtk/detail"));
+  ASSERT_EQ(shell("'" MTK_CMAKE "' -S '" MTK_SOURCE_DIR "/examples/library' -B '" + build.string() +
+                      "' -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH='" + prefix.string() + "'",
+                  &log),
+            0)
+      << log;
+  ASSERT_EQ(shell("'" MTK_CMAKE "' --build '" + build.string() + "'", &log), 0) << log;
+
+  const fs::path glb = work / "walk.glb";
+  ASSERT_EQ(shell("'" + (build / "filter_to_glb").string() + "' '" + test::sample("09_06.bvh").string() + "' '" + glb.string() +
+                      "' lowpass:cutoff=6 resample:fps=30",
+                  &log),
+            0)
+      << log;
+  EXPECT_NE(log.find("at 30 fps"), std::string::npos) << log;
+  ASSERT_EQ(shell("'" + (prefix / "bin/mtk").string() + "' info '" + glb.string() + "'", &log), 0) << log;
+  EXPECT_NE(log.find("30 fps"), std::string::npos) << log;
+
+  // A bad input gets the library's message, naming the file, and a failing status.
+  const fs::path broken = work / "broken.bvh";
+  test::write_file(broken, "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 zero 0\n");
+  EXPECT_NE(shell("'" + (build / "filter_to_glb").string() + "' '" + broken.string() + "' '" + (work / "x.glb").string() + "'", &log), 0);
+  EXPECT_NE(log.find("broken.bvh:4:"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(work / "x.glb"));
+
+  // pkg-config gives the same program to builds without CMake.
+  const std::string pc = "PKG_CONFIG_PATH='" + (prefix / "lib/pkgconfig").string() + "' ";
+  const fs::path by_pkg_config = work / "filter_to_glb_pc";
+  ASSERT_EQ(shell(pc + "c++ '" MTK_SOURCE_DIR "/examples/library/filter_to_glb.cpp' -o '" + by_pkg_config.string() + "' $(" + pc +
+                      "pkg-config --cflags --libs mtk) -Wl,-rpath,'" + (prefix / "lib").string() + "'",
+                  &log),
+            0)
+      << log;
+  ASSERT_EQ(shell("'" + by_pkg_config.string() + "' '" + test::sample("09_06.bvh").string() + "' '" + (work / "pc.glb").string() + "'", &log), 0) << log;
+  EXPECT_TRUE(fs::exists(work / "pc.glb"));
+}
+
 }  // namespace
 }  // namespace mtk

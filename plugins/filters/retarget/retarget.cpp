@@ -9,7 +9,7 @@
 // (exact=false keeps rest offsets instead).
 #include <mtk/fk.hpp>
 #include <mtk/plugin/registry.hpp>
-#include <mtk/text_scanner.hpp>
+#include <mtk/detail/text_scanner.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -3,7 +3,7 @@
 #include "../model/batch.hpp"
 
 #include <mtk/fk.hpp>
-#include <mtk/parallel.hpp>
+#include <mtk/detail/parallel.hpp>
 #include <mtk/signal.hpp>
 
 #include <algorithm>

@@ -2,7 +2,7 @@
 
 #include <mtk/error.hpp>
 #include <mtk/io.hpp>
-#include <mtk/nesting.hpp>
+#include <mtk/detail/nesting.hpp>
 
 #include <zlib.h>
 

@@ -14,6 +14,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace mtk {
@@ -92,6 +93,13 @@ class Registry {
   // While an entry registers: where its plugins go before they are accepted.
   std::vector<std::shared_ptr<const Plugin>>* staging_ = nullptr;
 };
+
+// A filter as the command line writes it: "lowpass:cutoff=6,order=2" -> ("lowpass",
+// {cutoff: 6, order: 2}).
+std::pair<std::string, OptionValues> parse_filter_spec(const std::string& spec);
+// Every spec parsed and its options checked against its filter: an unknown filter or option
+// fails (Error(usage)) before any work.
+std::vector<std::pair<std::string, OptionValues>> resolve_filter_specs(const Registry& registry, const std::vector<std::string>& specs);
 
 // The directories searched for plugin libraries: each --plugin-path given, then every entry
 // of MTK_PLUGIN_PATH (colon-separated), then <prefix>/lib/mtk/plugins of this mtk.
