@@ -13,6 +13,7 @@ endif()
 option(MTK_BUILD_TESTS "Build the test suite (scripts/test.sh turns it on)" OFF)
 option(MTK_BUILD_EXAMPLES "Build the examples" ON)
 option(MTK_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/test-sanitized.sh)" OFF)
+option(MTK_BUILD_PYTHON "Build the Python module (import mtk) when pybind11 is found" ON)
 option(MTK_BUILD_FUZZERS "Build the libFuzzer harnesses of tests/fuzz (needs clang; scripts/fuzz.sh)" OFF)
 
 include(GNUInstallDirs)
@@ -53,6 +54,13 @@ mtk_generate_builtin_registry()
 add_subdirectory(core/library)
 add_subdirectory(bench)
 add_subdirectory(cli)
+if(MTK_BUILD_PYTHON)
+  # Debian's interpreter, which has NumPy: a python3 earlier on PATH (pyenv) may not.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  add_subdirectory(python)
+endif()
 
 # The SDK: find_package(mtk) with mtk::core, mtk::mtk (every built-in plugin) and mtk_add_plugin().
 include(CMakePackageConfigHelpers)

@@ -15,6 +15,9 @@ packages=(
   libtinygltf-dev         # glTF 2.0 export
   libopenexr-dev openexr  # EXR animation textures (openexr: exrheader, used by the tests)
   libcpp-httplib-dev      # mtk view --serve
+  pybind11-dev python3-dev python3-numpy  # the Python module (import mtk)
+  python3-pytest python3-tqdm             # its tests; progress bars of mtk.train
+  python3-dask python3-distributed        # examples/python/corpus_job.py on a Dask cluster
 )
 if [ "${MTK_DEPS_EXTRA:-}" != "" ]; then
   read -r -a extra <<<"$MTK_DEPS_EXTRA"

@@ -28,6 +28,8 @@ mtk_add_test(core_tests SOURCES
 mtk_add_test(bvh_tests SOURCES formats/bvh_test.cpp)
 mtk_add_test(asf_amc_tests SOURCES formats/asf_amc_test.cpp)
 mtk_add_test(csv_tests SOURCES formats/csv_test.cpp)
+find_package(ZLIB REQUIRED)
+mtk_add_test(npz_tests SOURCES formats/npz_test.cpp LIBRARIES ZLIB::ZLIB)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 mtk_add_test(image_tests SOURCES formats/image_test.cpp LIBRARIES PkgConfig::CAIRO)
@@ -40,7 +42,14 @@ mtk_add_test(assimp_tests SOURCES formats/assimp_test.cpp LIBRARIES assimp::assi
 mtk_add_test(filter_tests SOURCES filters/filters_test.cpp)
 find_package(nlohmann_json 3 REQUIRED)
 mtk_add_test(sdk_tests SOURCES sdk/sdk_test.cpp LIBRARIES nlohmann_json::nlohmann_json)
-target_compile_definitions(sdk_tests PRIVATE MTK_CMAKE="${CMAKE_COMMAND}" MTK_BUILD_DIR="${CMAKE_BINARY_DIR}")
+# Programs linking libmtk are built with this build's compiler and sanitizer flags (an
+# instrumented libmtk needs the sanitizer runtime in the program).
+set(example_flags "")
+if(MTK_SANITIZE OR MTK_BUILD_FUZZERS)
+  set(example_flags "-fsanitize=address,undefined")
+endif()
+target_compile_definitions(sdk_tests PRIVATE MTK_CMAKE="${CMAKE_COMMAND}" MTK_BUILD_DIR="${CMAKE_BINARY_DIR}"
+  MTK_EXAMPLE_CXX="${CMAKE_CXX_COMPILER}" MTK_EXAMPLE_CXX_FLAGS="${example_flags}")
 add_dependencies(sdk_tests mtk_test_plugins)
 mtk_add_test(corpus_tests SOURCES corpus/corpus_test.cpp)
 
@@ -58,6 +67,13 @@ target_include_directories(fuzz_regression_tests PRIVATE ${CMAKE_SOURCE_DIR}/plu
 target_compile_definitions(fuzz_regression_tests PRIVATE MTK_FUZZ_SKELETON="${CMAKE_SOURCE_DIR}/examples/data/01.asf")
 mtk_add_test(hostile_tests SOURCES cli/hostile_test.cpp LIBRARIES ZLIB::ZLIB)
 add_dependencies(hostile_tests mtk_test_plugins)
+
+# The Python module's tests (pytest), against the module in build/python and the CLI.
+if(TARGET mtk_python)
+  add_test(NAME Python.Module COMMAND ${MTK_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(Python.Module PROPERTIES TIMEOUT 900 ENVIRONMENT
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MTK_BINARY=$<TARGET_FILE:mtk>;MTK_SOURCE_DIR=${CMAKE_SOURCE_DIR};MTK_SHARED_DATA=${MTK_SHARED_DATA}")
+endif()
 
 add_subdirectory(plugins)
 add_dependencies(core_tests mtk_test_plugins)

@@ -45,7 +45,7 @@ mtk_add_plugin(vrnn SOURCES
   src/plot.cpp
   src/vrnn_plugin.cpp
   "${bundled_cpp}"
-  LIBRARIES OpenMP::OpenMP_CXX ZLIB::ZLIB PkgConfig::CAIRO
+  LIBRARIES OpenMP::OpenMP_CXX ZLIB::ZLIB PkgConfig::CAIRO mtk_plugin_npz
 )
 target_link_libraries(mtk_plugin_vrnn PUBLIC nlohmann_json::nlohmann_json)
 target_include_directories(mtk_plugin_vrnn PRIVATE src PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")

@@ -72,7 +72,8 @@ TEST(Sdk, LibraryProgramBuildsAgainstTheInstallAndRunsEveryBuiltInPlugin) {
   // Parser internals are not part of the SDK.
   EXPECT_FALSE(fs::exists(prefix / "include/mtk/detail"));
   ASSERT_EQ(shell("'" MTK_CMAKE "' -S '" MTK_SOURCE_DIR "/examples/library' -B '" + build.string() +
-                      "' -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH='" + prefix.string() + "'",
+                      "' -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH='" + prefix.string() + "' -DCMAKE_CXX_COMPILER='" MTK_EXAMPLE_CXX
+                      "' -DCMAKE_CXX_FLAGS='" MTK_EXAMPLE_CXX_FLAGS "'",
                   &log),
             0)
       << log;
@@ -98,7 +99,7 @@ TEST(Sdk, LibraryProgramBuildsAgainstTheInstallAndRunsEveryBuiltInPlugin) {
   // pkg-config gives the same program to builds without CMake.
   const std::string pc = "PKG_CONFIG_PATH='" + (prefix / "lib/pkgconfig").string() + "' ";
   const fs::path by_pkg_config = work / "filter_to_glb_pc";
-  ASSERT_EQ(shell(pc + "c++ '" MTK_SOURCE_DIR "/examples/library/filter_to_glb.cpp' -o '" + by_pkg_config.string() + "' $(" + pc +
+  ASSERT_EQ(shell(pc + "'" MTK_EXAMPLE_CXX "' " MTK_EXAMPLE_CXX_FLAGS " '" MTK_SOURCE_DIR "/examples/library/filter_to_glb.cpp' -o '" + by_pkg_config.string() + "' $(" + pc +
                       "pkg-config --cflags --libs mtk) -Wl,-rpath,'" + (prefix / "lib").string() + "'",
                   &log),
             0)

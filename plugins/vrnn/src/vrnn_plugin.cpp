@@ -5,6 +5,7 @@
 #include "generate.hpp"
 #include "plot.hpp"
 #include "training.hpp"
+#include "npy.hpp"
 
 #include "../model/batch.hpp"
 
@@ -96,15 +97,7 @@ void write_features(const std::vector<double>& features, int frames, const std::
       out << "\n";
     }
   } else {
-    // NumPy format 1.0: magic, header length, a dict padded so the data start 64-aligned.
-    std::string header = "{'descr': '<f8', 'fortran_order': False, 'shape': (" + std::to_string(frames) + ", " + std::to_string(feature_dims) + "), }";
-    const std::size_t total = 10 + header.size() + 1;
-    header.append((64 - total % 64) % 64, ' ');
-    header += '\n';
-    out.write("\x93NUMPY\x01\x00", 8);
-    const std::uint16_t length = static_cast<std::uint16_t>(header.size());
-    out.put(static_cast<char>(length & 0xff)).put(static_cast<char>(length >> 8));
-    out << header;
+    out << npy::header("<f8", {static_cast<std::size_t>(frames), static_cast<std::size_t>(feature_dims)});
     out.write(reinterpret_cast<const char*>(features.data()), static_cast<std::streamsize>(features.size() * sizeof(double)));
   }
   sink.commit();

@@ -1,0 +1,38 @@
+# The Python module (import mtk): pybind11 over libmtk. Built when pybind11 and Python's
+# headers are found (Debian: pybind11-dev, python3-dev); -DMTK_BUILD_PYTHON=OFF turns it
+# off. From the build tree: PYTHONPATH=build/python /usr/bin/python3 -c 'import mtk'.
+find_package(Python3 3.9 COMPONENTS Interpreter Development.Module)
+find_package(pybind11 2.6 CONFIG QUIET)
+if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+  message(WARNING "the Python module is not built: it needs pybind11 and Python's headers (pybind11-dev python3-dev; scripts/install-deps.sh installs them)")
+  return()
+endif()
+
+# Where `cmake --install` puts the package: Debian's site folder under the prefix
+# (/usr/lib/python3/dist-packages, /usr/local/lib/python3.X/dist-packages), both on the
+# system interpreter's path.
+set(MTK_PYTHON_INSTALL_DIR "" CACHE PATH "install folder of the mtk package, relative to the prefix (empty: Debian's site folder)")
+set(python_dir "${MTK_PYTHON_INSTALL_DIR}")
+if(python_dir STREQUAL "")
+  if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+    set(python_dir "lib/python3/dist-packages")
+  else()
+    set(python_dir "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages")
+  endif()
+endif()
+file(RELATIVE_PATH MTK_PYTHON_TO_LIBDIR "/prefix/${python_dir}/mtk" "/prefix/${CMAKE_INSTALL_LIBDIR}")
+
+pybind11_add_module(mtk_python MODULE src/module.cpp)
+set(package_dir "${CMAKE_BINARY_DIR}/python/mtk")
+set_target_properties(mtk_python PROPERTIES OUTPUT_NAME _mtk LIBRARY_OUTPUT_DIRECTORY "${package_dir}"
+  INSTALL_RPATH "$ORIGIN/${MTK_PYTHON_TO_LIBDIR}")
+# mtk.features() calls the VRNN's feature code that libmtk carries, compiled as that plugin is.
+target_include_directories(mtk_python PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn/src)
+target_link_libraries(mtk_python PRIVATE mtk::mtk mtk_vrnn_flags)
+# The pure-Python part of the package sits beside the extension, so one PYTHONPATH works.
+add_custom_command(TARGET mtk_python POST_BUILD
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different "${CMAKE_CURRENT_SOURCE_DIR}/mtk/__init__.py" "${package_dir}/__init__.py")
+set(MTK_PYTHON_EXECUTABLE "${Python3_EXECUTABLE}" CACHE INTERNAL "the interpreter the module is built for")
+
+install(TARGETS mtk_python LIBRARY DESTINATION "${python_dir}/mtk")
+install(FILES mtk/__init__.py DESTINATION "${python_dir}/mtk")

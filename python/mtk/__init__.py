@@ -1,0 +1,107 @@
+"""mtk from Python: read, convert, filter and generate motion capture, as NumPy arrays.
+
+    import mtk
+    clip = mtk.read("walk.amc")                 # the ASF beside it is found as the CLI finds it
+    clip.positions()                            # (frames, joints, 3) world positions
+    mtk.write(clip.apply("lowpass", cutoff=6), "walk.glb")
+    mtk.convert("walk.amc", "walk.bvh", filters=["resample:fps=30"])
+
+Every format, filter and synthesizer of the mtk command is here (outside plugins on
+MTK_PLUGIN_PATH too); keyword options are the plugins' own, listed by mtk.plugins().
+Errors raise mtk.Error (mtk.BadInputError, mtk.UsageError, mtk.IOError,
+mtk.UnsupportedError) with the CLI's message, "walk.bvh:57:12: ...".
+"""
+
+import json as _json
+import warnings as _warnings
+
+
+class Warning(UserWarning):  # noqa: A001 - mtk.Warning, as mtk.Error
+    """A problem mtk worked around (a guessed unit, an approximation); the CLI prints these."""
+
+
+from ._mtk import (  # noqa: E402
+    BadInputError,
+    Clip,
+    Error,
+    IOError,
+    UnsupportedError,
+    UsageError,
+    convert,
+    feature_names,
+    features,
+    load_plugins,
+    plugins,
+    read,
+    write,
+)
+from . import _mtk  # noqa: E402
+
+__all__ = [
+    "BadInputError", "Clip", "Error", "IOError", "UnsupportedError", "UsageError", "Warning",
+    "convert", "evaluate", "feature_names", "features", "load_plugins", "plugins", "read",
+    "synth", "train", "write",
+]
+
+
+def synth(synthesizer="vrnn", frames=128, count=1, seed=0, model=None, prime=None, **options):
+    """New clips from a synthesizer: mtk.synth("vrnn", frames=128, count=36, seed=7).
+
+    model: a model file (None: the bundled one); prime: a clip to continue. Other keyword
+    options are the synthesizer's (smooth, temperature, ground, ...)."""
+    if model is not None:
+        options["model"] = model
+    return _mtk.synth(synthesizer, frames, count, seed, prime, **options)
+
+
+def _progress_printer(progress):
+    """A line callback: the caller's own, a tqdm bar over epochs when tqdm is there, or none."""
+    if callable(progress):
+        return progress, None
+    if not progress:
+        return None, None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        import sys
+        return (lambda line: print(line, file=sys.stderr)), None
+    bar = tqdm(unit="epoch")
+
+    def update(line):
+        # Training reports "epoch N/M ..."; other lines become the bar's description.
+        words = line.split()
+        if len(words) >= 2 and words[0] == "epoch" and "/" in words[1]:
+            done, total = words[1].split("/", 1)
+            if done.isdigit() and total.isdigit():
+                bar.total = int(total)
+                bar.update(int(done) - bar.n)
+                bar.set_postfix_str(" ".join(words[2:])[:60])
+                return
+        bar.set_description_str(line[:60])
+
+    return update, bar
+
+
+def _run(synthesizer, task, data, output, progress, options):
+    callback, bar = _progress_printer(progress)
+    try:
+        return _mtk.run_task(synthesizer, task, data, output, callback, **options)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def train(data, output, synthesizer="vrnn", progress=True, **options):
+    """Train a model as `mtk train` does: data is a file or folder or a list of them.
+
+    progress: True (a tqdm bar when tqdm is installed, else lines on stderr), False, or a
+    callable given each progress line. Other keyword options are the task's (epochs,
+    preset, threads, ...); returns what the task reported."""
+    return _run(synthesizer, "train", data, output, progress, options)
+
+
+def evaluate(data, synthesizer="vrnn", progress=False, **options):
+    """Evaluate a model as `mtk eval` does; returns its figures as a dict."""
+    options["json"] = True
+    text = _run(synthesizer, "eval", data, None, progress, options)
+    return _json.loads(text)
