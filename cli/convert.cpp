@@ -36,27 +36,6 @@ void convert_one(Context& context, const ConvertSettings& s, const fs::path& in,
   sink.commit();
 }
 
-// Files under `root` that some motion importer claims by extension (or --from's).
-std::vector<fs::path> motion_files(const Registry& registry, const fs::path& root, const std::string& from) {
-  std::vector<std::string> extensions;
-  for (const auto& r : registry.plugins()) {
-    if (r.plugin->kind() != PluginKind::importer || !r.plugin->info().has_motion) continue;
-    if (!from.empty() && r.plugin->info().name != from) continue;
-    for (const auto& e : r.plugin->info().extensions) extensions.push_back(e);
-  }
-  std::vector<fs::path> out;
-  std::error_code ec;
-  for (auto it = fs::recursive_directory_iterator(root, fs::directory_options::skip_permission_denied, ec);
-       it != fs::recursive_directory_iterator(); it.increment(ec)) {
-    if (ec) break;
-    if (!it->is_regular_file(ec)) continue;
-    const std::string ext = lower_extension(it->path());
-    if (std::find(extensions.begin(), extensions.end(), ext) != extensions.end()) out.push_back(it->path());
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
 // Collects warnings of one file so parallel workers do not interleave them.
 class BufferedDiagnostics : public Diagnostics {
  public:

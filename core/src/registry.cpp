@@ -319,6 +319,26 @@ std::vector<std::pair<std::string, OptionValues>> resolve_filter_specs(const Reg
   return filters;
 }
 
+std::vector<fs::path> motion_files(const Registry& registry, const fs::path& root, const std::string& from) {
+  std::vector<std::string> extensions;
+  for (const auto& r : registry.plugins()) {
+    if (r.plugin->kind() != PluginKind::importer || !r.plugin->info().has_motion) continue;
+    if (!from.empty() && r.plugin->info().name != from) continue;
+    for (const auto& e : r.plugin->info().extensions) extensions.push_back(e);
+  }
+  std::vector<fs::path> out;
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(root, fs::directory_options::skip_permission_denied, ec);
+       it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (ec) break;
+    if (!it->is_regular_file(ec)) continue;
+    const std::string ext = lower_extension(it->path());
+    if (std::find(extensions.begin(), extensions.end(), ext) != extensions.end()) out.push_back(it->path());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 std::vector<fs::path> plugin_search_path(const std::vector<fs::path>& explicit_paths) {
   std::vector<fs::path> out(explicit_paths);
   if (const char* env = std::getenv("MTK_PLUGIN_PATH")) {

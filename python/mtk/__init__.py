@@ -31,6 +31,7 @@ from ._mtk import (  # noqa: E402
     feature_names,
     features,
     load_plugins,
+    motion_files,
     plugins,
     read,
     write,
@@ -39,7 +40,7 @@ from . import _mtk  # noqa: E402
 
 __all__ = [
     "BadInputError", "Clip", "Error", "IOError", "UnsupportedError", "UsageError", "Warning",
-    "convert", "evaluate", "feature_names", "features", "load_plugins", "plugins", "read",
+    "convert", "evaluate", "feature_names", "features", "load_plugins", "motion_files", "plugins", "read",
     "synth", "train", "write",
 ]
 

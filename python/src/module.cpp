@@ -197,7 +197,7 @@ py::list plugin_list() {
       options.append(o);
     }
     out.append(py::dict("name"_a = info.name, "kind"_a = to_string(record.plugin->kind()), "description"_a = info.description,
-                        "extensions"_a = info.extensions, "options"_a = options, "origin"_a = record.origin,
+                        "extensions"_a = info.extensions, "options"_a = options, "has_motion"_a = info.has_motion, "origin"_a = record.origin,
                         "version"_a = record.version));
   }
   return out;
@@ -596,6 +596,13 @@ PYBIND11_MODULE(_mtk, m) {
   m.def("write", &write_clip, "clip"_a, "path"_a, "format"_a = "", "Write a clip with the exporter the extension (or `format`) picks, atomically.");
   m.def("convert", &convert, "source"_a, "output"_a, "filters"_a = std::vector<std::string>{}, "skeleton"_a = py::none(), "from_format"_a = "",
         "to_format"_a = "", "Read, filter and write in one call, as `mtk convert` does; keyword options go to the importer or exporter that declares them.");
+  m.def("motion_files", [](const py::object& root, const std::string& from) {
+    const std::string folder = path_text(root);
+    py::gil_scoped_release release;
+    std::vector<std::string> out;
+    for (const auto& p : motion_files(registry(), folder, from)) out.push_back(p.string());
+    return out;
+  }, "root"_a, "from_format"_a = "", "the motion files under a folder, sorted: what `mtk convert DIR OUT` converts");
   m.def("plugins", &plugin_list, "every plugin: name, kind, description, extensions, options (name, type, default, help, choices)");
   m.def("load_plugins", [](const std::string& path) {
     std::vector<std::string> refused;

@@ -101,6 +101,11 @@ std::pair<std::string, OptionValues> parse_filter_spec(const std::string& spec);
 // fails (Error(usage)) before any work.
 std::vector<std::pair<std::string, OptionValues>> resolve_filter_specs(const Registry& registry, const std::vector<std::string>& specs);
 
+// The files under `root` (recursively, sorted) that a motion importer claims by extension,
+// or only those `from` claims when it names one: what a folder conversion converts.
+// Folders it may not read are skipped.
+std::vector<std::filesystem::path> motion_files(const Registry& registry, const std::filesystem::path& root, const std::string& from = {});
+
 // The directories searched for plugin libraries: each --plugin-path given, then every entry
 // of MTK_PLUGIN_PATH (colon-separated), then <prefix>/lib/mtk/plugins of this mtk.
 std::vector<std::filesystem::path> plugin_search_path(const std::vector<std::filesystem::path>& explicit_paths);
