@@ -80,6 +80,30 @@ string(REGEX REPLACE "/$" "" MTK_PC_TO_PREFIX "${MTK_PC_TO_PREFIX}")
 configure_file(cmake/mtk.pc.in "${CMAKE_BINARY_DIR}/mtk.pc" @ONLY)
 install(FILES "${CMAKE_BINARY_DIR}/mtk.pc" DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
+# A Debian package of everything installed (cpack -G DEB in the build folder): the mtk
+# command, libmtk, the SDK's headers and CMake/pkg-config files, the Python module. Library
+# dependencies are read off the binaries by dpkg-shlibdeps; the Python module adds its own.
+set(CPACK_PACKAGE_NAME mtk)
+set(CPACK_PACKAGE_VENDOR "mtk")
+set(CPACK_PACKAGE_CONTACT "mtk developers <mtk@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "motion toolkit: read, convert, clean and generate motion capture")
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+# Eigen's headers: the SDK's headers include them.
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libeigen3-dev")
+if(TARGET mtk_python)
+  # The module is built for one Python version (its file name says which).
+  string(REPLACE "." ";" python_version "${MTK_PYTHON_VERSION}")
+  list(GET python_version 1 python_minor)
+  math(EXPR python_next "${python_minor} + 1")
+  string(APPEND CPACK_DEBIAN_PACKAGE_DEPENDS ", python3 (>= ${MTK_PYTHON_VERSION}), python3 (<< 3.${python_next}), python3-numpy")
+endif()
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "python3-tqdm, python3-dask, python3-distributed")
+include(CPack)
+
 if(MTK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -8,19 +8,27 @@ if(NOT Python3_FOUND OR NOT pybind11_FOUND)
   return()
 endif()
 
-# Where `cmake --install` puts the package: Debian's site folder under the prefix
-# (/usr/lib/python3/dist-packages, /usr/local/lib/python3.X/dist-packages), both on the
-# system interpreter's path.
+# Where `cmake --install` puts the package: Debian's site folder under the prefix given at
+# install time (/usr/lib/python3/dist-packages for /usr, the .deb's prefix;
+# <prefix>/lib/python3.X/dist-packages otherwise, as /usr/local is on Debian's path), or
+# MTK_PYTHON_INSTALL_DIR. Both are four levels below the prefix, as the module's RPATH expects.
 set(MTK_PYTHON_INSTALL_DIR "" CACHE PATH "install folder of the mtk package, relative to the prefix (empty: Debian's site folder)")
-set(python_dir "${MTK_PYTHON_INSTALL_DIR}")
-if(python_dir STREQUAL "")
-  if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
-    set(python_dir "lib/python3/dist-packages")
+set(versioned_dir "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages")
+if(MTK_PYTHON_INSTALL_DIR STREQUAL "")
+  install(CODE "if(CMAKE_INSTALL_PREFIX STREQUAL \"/usr\")
+    set(MTK_PYTHON_DIR lib/python3/dist-packages)
   else()
-    set(python_dir "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages")
-  endif()
+    set(MTK_PYTHON_DIR ${versioned_dir})
+  endif()")
+  set(python_dir "\${MTK_PYTHON_DIR}")
+else()
+  set(python_dir "${MTK_PYTHON_INSTALL_DIR}")
 endif()
-file(RELATIVE_PATH MTK_PYTHON_TO_LIBDIR "/prefix/${python_dir}/mtk" "/prefix/${CMAKE_INSTALL_LIBDIR}")
+set(rpath_from "${versioned_dir}")
+if(NOT MTK_PYTHON_INSTALL_DIR STREQUAL "")
+  set(rpath_from "${MTK_PYTHON_INSTALL_DIR}")
+endif()
+file(RELATIVE_PATH MTK_PYTHON_TO_LIBDIR "/prefix/${rpath_from}/mtk" "/prefix/${CMAKE_INSTALL_LIBDIR}")
 
 pybind11_add_module(mtk_python MODULE src/module.cpp)
 set(package_dir "${CMAKE_BINARY_DIR}/python/mtk")
@@ -33,6 +41,7 @@ target_link_libraries(mtk_python PRIVATE mtk::mtk mtk_vrnn_flags)
 add_custom_command(TARGET mtk_python POST_BUILD
   COMMAND ${CMAKE_COMMAND} -E copy_if_different "${CMAKE_CURRENT_SOURCE_DIR}/mtk/__init__.py" "${package_dir}/__init__.py")
 set(MTK_PYTHON_EXECUTABLE "${Python3_EXECUTABLE}" CACHE INTERNAL "the interpreter the module is built for")
+set(MTK_PYTHON_VERSION "${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}" CACHE INTERNAL "its version (the .deb depends on it)")
 
 install(TARGETS mtk_python LIBRARY DESTINATION "${python_dir}/mtk")
 install(FILES mtk/__init__.py DESTINATION "${python_dir}/mtk")

@@ -68,6 +68,10 @@ target_compile_definitions(fuzz_regression_tests PRIVATE MTK_FUZZ_SKELETON="${CM
 mtk_add_test(hostile_tests SOURCES cli/hostile_test.cpp LIBRARIES ZLIB::ZLIB)
 add_dependencies(hostile_tests mtk_test_plugins)
 
+add_test(NAME Package.DebianPackageDeclaresItsDependenciesAndRuns
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sdk/package_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} "${MTK_PYTHON_EXECUTABLE}")
+set_tests_properties(Package.DebianPackageDeclaresItsDependenciesAndRuns PROPERTIES TIMEOUT 600)
+
 # The Python module's tests (pytest), against the module in build/python and the CLI.
 if(TARGET mtk_python)
   add_test(NAME Python.Module COMMAND ${MTK_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)

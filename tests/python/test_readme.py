@@ -27,3 +27,11 @@ def test_readme_example_runs(index, tmp_path, monkeypatch):
     written = re.findall(r'"(\w+\.(?:bvh|glb|gltf|npz|csv|exr))"', code)  # outputs: plain names, inputs are under examples/
     for name in written:
         assert os.path.getsize(name) > 0, name
+
+
+def test_the_readme_cpp_example_is_the_one_the_sdk_test_builds():
+    text = (SOURCE / "README.md").read_text()
+    section = text.split("\n## C++ library\n", 1)[1].split("\n## ", 1)[0]
+    code = re.findall(r"```cpp\n(.*?)```", section, flags=re.S)
+    assert len(code) == 1
+    assert code[0] in (SOURCE / "examples" / "library" / "filter_to_glb.cpp").read_text()
