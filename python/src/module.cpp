@@ -15,7 +15,9 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <streambuf>
 
@@ -468,6 +470,69 @@ py::array features(const Clip& clip, const std::string& map) {
   return out;
 }
 
+// Pickling (multiprocessing, Dask): the whole clip as plain values and bytes, exactly.
+py::tuple clip_state(const Clip& c) {
+  py::list joints;
+  for (const Joint& j : c.skeleton.joints) {
+    std::vector<int> channels;
+    for (Channel ch : j.channels) channels.push_back(static_cast<int>(ch));
+    const Quat& f = j.channel_frame;
+    py::object end = j.end_site ? py::object(py::make_tuple(j.end_site->x(), j.end_site->y(), j.end_site->z())) : py::object(py::none());
+    joints.append(py::make_tuple(j.name, j.parent, py::make_tuple(j.offset.x(), j.offset.y(), j.offset.z()), channels, static_cast<int>(j.composition),
+                                 py::make_tuple(f.x(), f.y(), f.z(), f.w()), end));
+  }
+  const Motion& m = c.motion;
+  const py::bytes rotations(reinterpret_cast<const char*>(m.rotations().data()), m.rotations().size() * sizeof(Quat));
+  const py::bytes translations(reinterpret_cast<const char*>(m.translations().data()), m.translations().size() * sizeof(Vec3));
+  const Metadata& d = c.metadata;
+  py::tuple metadata = py::make_tuple(d.source_path, d.source_format, d.name, d.metres_per_unit, d.unit_name, d.unit_guessed, static_cast<int>(d.up), d.properties);
+  return py::make_tuple(1, joints, m.frame_rate, m.frame_count(), m.translated_joints(), rotations, translations, metadata);
+}
+
+Clip clip_from_state(const py::tuple& state) {
+  if (state.size() != 8 || state[0].cast<int>() != 1) throw Error(ErrorCode::usage, "not a pickled mtk.Clip of this version");
+  Clip c;
+  for (auto item : state[1].cast<py::list>()) {
+    const auto t = item.cast<py::tuple>();
+    Joint j;
+    j.name = t[0].cast<std::string>();
+    j.parent = t[1].cast<int>();
+    const auto o = t[2].cast<std::array<double, 3>>();
+    j.offset = Vec3(o[0], o[1], o[2]);
+    for (int ch : t[3].cast<std::vector<int>>()) {
+      if (ch < 0 || ch > static_cast<int>(Channel::length)) throw Error(ErrorCode::usage, "a pickled mtk.Clip with an unknown channel");
+      j.channels.push_back(static_cast<Channel>(ch));
+    }
+    const int composition = t[4].cast<int>();
+    if (composition != 0 && composition != 1) throw Error(ErrorCode::usage, "a pickled mtk.Clip with an unknown rotation composition");
+    j.composition = static_cast<RotationComposition>(composition);
+    const auto f = t[5].cast<std::array<double, 4>>();
+    j.channel_frame = Quat(f[3], f[0], f[1], f[2]);
+    if (!t[6].is_none()) {
+      const auto e = t[6].cast<std::array<double, 3>>();
+      j.end_site = Vec3(e[0], e[1], e[2]);
+    }
+    c.skeleton.joints.push_back(std::move(j));
+  }
+  c.motion = Motion(state[3].cast<int>(), c.skeleton.size(), state[2].cast<double>(), state[4].cast<std::vector<int>>());
+  const std::string rotations = state[5].cast<std::string>(), translations = state[6].cast<std::string>();
+  if (rotations.size() != c.motion.rotations().size() * sizeof(Quat) || translations.size() != c.motion.translations().size() * sizeof(Vec3))
+    throw Error(ErrorCode::usage, "a pickled mtk.Clip whose arrays do not match its shape");
+  std::memcpy(static_cast<void*>(c.motion.rotations().data()), rotations.data(), rotations.size());
+  std::memcpy(static_cast<void*>(c.motion.translations().data()), translations.data(), translations.size());
+  const auto d = state[7].cast<py::tuple>();
+  c.metadata.source_path = d[0].cast<std::string>();
+  c.metadata.source_format = d[1].cast<std::string>();
+  c.metadata.name = d[2].cast<std::string>();
+  c.metadata.metres_per_unit = d[3].cast<double>();
+  c.metadata.unit_name = d[4].cast<std::string>();
+  c.metadata.unit_guessed = d[5].cast<bool>();
+  c.metadata.up = d[6].cast<int>() == static_cast<int>(UpAxis::z) ? UpAxis::z : UpAxis::y;
+  c.metadata.properties = d[7].cast<std::vector<std::pair<std::string, std::string>>>();
+  validate(c, "a pickled mtk.Clip");
+  return c;
+}
+
 }  // namespace
 
 void translate_errors(py::module_& m) {
@@ -580,6 +645,7 @@ PYBIND11_MODULE(_mtk, m) {
         return out;
       }, "chain"_a, "a new clip through a chain of filters: apply([\"resample:fps=30\", \"lowpass:cutoff=6\"])")
       .def("copy", [](const Clip& c) { return Clip(c); })
+      .def(py::pickle(&clip_state, &clip_from_state))
       .def("__len__", [](const Clip& c) { return c.motion.frame_count(); })
       .def("__getitem__", &slice, "frames [start:stop] as a new clip")
       .def("__repr__", [](const Clip& c) {

@@ -60,3 +60,15 @@ def test_the_dask_job_extracts_features(tmp_path, sample):
     assert done.returncode == 2 and "corrupt.bvh" in done.stderr
     walk = np.load(tmp_path / "features" / "cmu" / "07_01.npy")
     np.testing.assert_array_equal(walk, mtk.features(mtk.read(sample("07_01.amc"))))
+
+
+def test_clips_cross_dask_workers(sample):
+    import numpy as np
+    import mtk
+    from dask.distributed import Client, LocalCluster
+    clip = mtk.read(sample("07_01.amc"))
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as client:
+        slowed = client.submit(lambda c: c.apply("resample", fps=30), clip).result()
+        lowest = client.gather(client.map(lambda c: float(c.positions()[..., 1].min()), [clip, slowed]))
+    assert slowed.frames == 79 and slowed.fps == 30
+    np.testing.assert_allclose(lowest[0], clip.positions()[..., 1].min())

@@ -224,6 +224,21 @@ def test_views_keep_their_clip_alive(sample):
     assert root.shape == (316, 3)
 
 
+def test_clips_pickle_exactly(sample, tmp_path):
+    import pickle
+    for name in ("07_01.amc", "09_06.bvh"):
+        clip = mtk.read(sample(name))
+        back = pickle.loads(pickle.dumps(clip))
+        np.testing.assert_array_equal(back.positions(), clip.positions())
+        np.testing.assert_array_equal(back.rotations(), clip.rotations())
+        assert (back.joint_names, back.channels, back.fps, back.unit, back.up) == (clip.joint_names, clip.channels, clip.fps, clip.unit, clip.up)
+        mtk.write(clip, tmp_path / "a.bvh")
+        mtk.write(back, tmp_path / "b.bvh")
+        assert (tmp_path / "a.bvh").read_bytes() == (tmp_path / "b.bvh").read_bytes()
+    with pytest.raises(mtk.UsageError):
+        mtk.Clip.__new__(mtk.Clip).__setstate__((2,))
+
+
 def test_warnings_become_python_warnings(sample, tmp_path):
     clip = mtk.read(sample("07_01.amc"))
     with warnings.catch_warnings(record=True) as caught:
