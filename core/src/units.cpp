@@ -1,4 +1,5 @@
 #include <mtk/units.hpp>
+#include <mtk/error.hpp>
 
 #include <charconv>
 #include <cmath>
@@ -19,6 +20,13 @@ std::optional<LengthUnit> parse_length_unit(const std::string& text) {
   if (ec == std::errc() && p == text.data() + text.size() && std::isfinite(metres) && metres > 0)
     return LengthUnit{metres, text + " m"};
   return std::nullopt;
+}
+
+double output_length_scale(double metres_per_unit, const std::string& unit) {
+  if (unit == "source") return 1.0;
+  const auto u = parse_length_unit(unit);
+  if (!u) throw Error(ErrorCode::usage, "unknown unit '" + unit + "' (source, m, cm, mm, in, or metres per unit)");
+  return metres_per_unit / u->metres;
 }
 
 LengthUnit guess_length_unit(double rest_height) {

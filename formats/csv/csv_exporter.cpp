@@ -75,13 +75,7 @@ class CsvExporter final : public Exporter {
     const std::string rotations = context.options.get("rotations");
     long long precision = context.options.get_int("precision");
     if (precision < 0 || precision > 17) throw Error(ErrorCode::usage, "precision must be 0 to 17");
-    double scale = 1.0;
-    const std::string unit = context.options.get("unit");
-    if (unit != "source") {
-      auto u = parse_length_unit(unit);
-      if (!u) throw Error(ErrorCode::usage, "unknown unit '" + unit + "' (source, m, cm, mm, in, or metres per unit)");
-      scale = clip.metadata.metres_per_unit / u->metres;
-    }
+    const double scale = output_length_scale(clip.metadata.metres_per_unit, context.options.get("unit"));
 
     std::ostream& out = context.sink.stream();
     Row row(out, static_cast<int>(precision));

@@ -74,32 +74,26 @@ void ArchiveWriter::write(std::ostream& out) const {
   std::string central;
   std::uint64_t offset = 0;
   for (const Member& m : members_) {
+    // The fields both headers share, from "version needed" to "extra field length".
+    std::string shared;
+    put16(shared, 20);  // version needed: 2.0 (deflate)
+    put16(shared, 0);   // flags
+    put16(shared, method);
+    put16(shared, dos_time);
+    put16(shared, dos_date);
+    put32(shared, m.crc);
+    put32(shared, static_cast<std::uint32_t>(m.stored.size()));
+    put32(shared, static_cast<std::uint32_t>(m.size));
+    put16(shared, static_cast<std::uint32_t>(m.name.size()));
+    put16(shared, 0);  // extra field length
+
     std::string local;
     put32(local, 0x04034b50);
-    put16(local, 20);  // version needed: 2.0 (deflate)
-    put16(local, 0);   // flags
-    put16(local, method);
-    put16(local, dos_time);
-    put16(local, dos_date);
-    put32(local, m.crc);
-    put32(local, static_cast<std::uint32_t>(m.stored.size()));
-    put32(local, static_cast<std::uint32_t>(m.size));
-    put16(local, static_cast<std::uint32_t>(m.name.size()));
-    put16(local, 0);  // extra field length
-    local += m.name;
+    local += shared + m.name;
 
     put32(central, 0x02014b50);
     put16(central, 20);  // made by: 2.0, MS-DOS attributes
-    put16(central, 20);
-    put16(central, 0);
-    put16(central, method);
-    put16(central, dos_time);
-    put16(central, dos_date);
-    put32(central, m.crc);
-    put32(central, static_cast<std::uint32_t>(m.stored.size()));
-    put32(central, static_cast<std::uint32_t>(m.size));
-    put16(central, static_cast<std::uint32_t>(m.name.size()));
-    put16(central, 0);  // extra
+    central += shared;
     put16(central, 0);  // comment
     put16(central, 0);  // disk
     put16(central, 0);  // internal attributes

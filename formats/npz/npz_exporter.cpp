@@ -64,13 +64,7 @@ class NpzExporter final : public Exporter {
   void write(const Clip& clip, const ExportContext& context) const override {
     const Skeleton& skeleton = clip.skeleton;
     const Motion& motion = clip.motion;
-    double scale = 1.0;
-    const std::string unit = context.options.get("unit");
-    if (unit != "source") {
-      auto u = parse_length_unit(unit);
-      if (!u) throw Error(ErrorCode::usage, "unknown unit '" + unit + "' (source, m, cm, mm, in, or metres per unit)");
-      scale = clip.metadata.metres_per_unit / u->metres;
-    }
+    const double scale = output_length_scale(clip.metadata.metres_per_unit, context.options.get("unit"));
     const auto frames = static_cast<std::size_t>(motion.frame_count()), joints = static_cast<std::size_t>(skeleton.size());
 
     npy::ArchiveWriter archive(context.options.get_bool("compress"));

@@ -149,6 +149,18 @@ std::vector<std::pair<std::string, OptionValues>> filter_chain(const std::vector
   return resolve_filter_specs(registry(), specs);
 }
 
+// A new clip through a resolved chain, without the GIL.
+Clip filtered(const Clip& clip, const std::vector<std::pair<std::string, OptionValues>>& chain) {
+  Collected diagnostics;
+  Clip out;
+  {
+    py::gil_scoped_release release;
+    out = apply_filters(clip, chain, diagnostics);
+  }
+  diagnostics.report();
+  return out;
+}
+
 // convert(src, dst, filters, ...): keyword options go to the importer, the exporter or both,
 // whichever declares them (as mtk convert --opt does).
 void convert(const py::object& source_path, const py::object& output_path, const std::vector<std::string>& filters, const py::object& skeleton,
@@ -622,28 +634,8 @@ PYBIND11_MODULE(_mtk, m) {
       .def("root_translation", &root_translation,
            "the root's local translation per frame, (frames, 3): a read-only view when the root's translation is animated, "
            "else its rest offset repeated (a new array)")
-      .def("apply", [](const Clip& c, const std::string& filter, const py::kwargs& kwargs) {
-        const auto chain = filter_chain({filter}, kwargs);
-        Collected diagnostics;
-        Clip out;
-        {
-          py::gil_scoped_release release;
-          out = apply_filters(c, chain, diagnostics);
-        }
-        diagnostics.report();
-        return out;
-      }, "filter"_a, "a new clip through one filter: apply(\"resample\", fps=30) or apply(\"lowpass:cutoff=6\")")
-      .def("apply", [](const Clip& c, const std::vector<std::string>& chain) {
-        const auto resolved = filter_chain(chain, py::dict());
-        Collected diagnostics;
-        Clip out;
-        {
-          py::gil_scoped_release release;
-          out = apply_filters(c, resolved, diagnostics);
-        }
-        diagnostics.report();
-        return out;
-      }, "chain"_a, "a new clip through a chain of filters: apply([\"resample:fps=30\", \"lowpass:cutoff=6\"])")
+      .def("apply", [](const Clip& c, const std::string& filter, const py::kwargs& kwargs) { return filtered(c, filter_chain({filter}, kwargs)); }, "filter"_a, "a new clip through one filter: apply(\"resample\", fps=30) or apply(\"lowpass:cutoff=6\")")
+      .def("apply", [](const Clip& c, const std::vector<std::string>& chain) { return filtered(c, filter_chain(chain, py::dict())); }, "chain"_a, "a new clip through a chain of filters: apply([\"resample:fps=30\", \"lowpass:cutoff=6\"])")
       .def("copy", [](const Clip& c) { return Clip(c); })
       .def(py::pickle(&clip_state, &clip_from_state))
       .def("__len__", [](const Clip& c) { return c.motion.frame_count(); })
