@@ -76,7 +76,8 @@ set_tests_properties(Package.DebianPackageDeclaresItsDependenciesAndRuns PROPERT
 if(TARGET mtk_python)
   add_test(NAME Python.Module COMMAND ${MTK_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(Python.Module PROPERTIES TIMEOUT 900 ENVIRONMENT
-    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MTK_BINARY=$<TARGET_FILE:mtk>;MTK_SOURCE_DIR=${CMAKE_SOURCE_DIR};MTK_SHARED_DATA=${MTK_SHARED_DATA}")
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MTK_BINARY=$<TARGET_FILE:mtk>;MTK_SOURCE_DIR=${CMAKE_SOURCE_DIR};MTK_SHARED_DATA=${MTK_SHARED_DATA};MTK_TEST_PLUGIN_DIR=${CMAKE_CURRENT_BINARY_DIR}/plugins")
+  add_dependencies(mtk_python mtk_test_plugins)
 endif()
 
 add_subdirectory(plugins)

@@ -314,3 +314,25 @@ def test_corpus_files_read_as_the_cli_reads_them(shared):
             with pytest.raises(mtk.Error) as caught:
                 mtk.read(f)
             assert str(caught.value) in err, (f, err)
+
+
+def test_outside_plugins_load_into_the_module(sample, tmp_path):
+    import os
+    import subprocess
+    plugins = os.environ.get("MTK_TEST_PLUGIN_DIR")
+    if not plugins:
+        pytest.skip("MTK_TEST_PLUGIN_DIR is not set (ctest sets it)")
+    # A fresh interpreter, the plugins on MTK_PLUGIN_PATH as the CLI reads it.
+    code = ("import mtk, sys\n"
+            "names = [p['name'] for p in mtk.plugins()]\n"
+            "assert 'joint-list' in names, names\n"
+            "mtk.write(mtk.read(sys.argv[1]), sys.argv[2])\n")
+    env = dict(os.environ, MTK_PLUGIN_PATH=os.path.join(plugins, "good_plugin.so"))
+    done = subprocess.run([sys.executable, "-c", code, str(sample("09_06.bvh")), str(tmp_path / "run.joints")], env=env,
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "run.joints").read_text().splitlines() == mtk.read(sample("09_06.bvh")).joint_names
+    # And at run time: a plugin of another ABI is refused with its reason, and mtk goes on.
+    refused = mtk.load_plugins(os.path.join(plugins, "wrong_abi_plugin.so"))
+    assert len(refused) == 1 and "plugin ABI version" in refused[0]
+    assert mtk.read(sample("09_06.bvh")).frames == 142
