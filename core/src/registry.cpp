@@ -328,13 +328,15 @@ std::vector<fs::path> motion_files(const Registry& registry, const fs::path& roo
   }
   std::vector<fs::path> out;
   std::error_code ec;
-  for (auto it = fs::recursive_directory_iterator(root, fs::directory_options::skip_permission_denied, ec);
-       it != fs::recursive_directory_iterator(); it.increment(ec)) {
-    if (ec) break;
-    if (!it->is_regular_file(ec)) continue;
+  auto it = fs::recursive_directory_iterator(root, fs::directory_options::skip_permission_denied, ec);
+  for (; !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    std::error_code type_ec;  // a dangling link is no motion file, and no reason to stop
+    if (!it->is_regular_file(type_ec)) continue;
     const std::string ext = lower_extension(it->path());
     if (std::find(extensions.begin(), extensions.end(), ext) != extensions.end()) out.push_back(it->path());
   }
+  // A listing cut short would convert or train on part of a corpus without saying so.
+  if (ec) throw Error(ErrorCode::io, "cannot list the folder: " + ec.message(), SourceLocation{root.string(), 0, 0});
   std::sort(out.begin(), out.end());
   return out;
 }

@@ -103,7 +103,11 @@ def main(argv=None):
             print(f"corpus_job: no exporter named {args.to} (mtk.plugins() lists them)", file=sys.stderr)
             return 1
         extension = "." + exporter["extensions"][0]
-    files, jobs, failures = plan(args.input, args.output, extension, args.from_format)
+    try:
+        files, jobs, failures = plan(args.input, args.output, extension, args.from_format)
+    except mtk.Error as error:
+        print(f"corpus_job: {error}", file=sys.stderr)
+        return 1
     if not files:
         print(f"corpus_job: no motion files found under {args.input}", file=sys.stderr)
         return 1

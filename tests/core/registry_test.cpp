@@ -36,6 +36,24 @@ const MtkPluginEntry& local_entry() {
   return entry;
 }
 
+namespace fs = std::filesystem;
+
+// One listing of a corpus, for mtk convert DIR, the Python module and the VRNN's data.
+TEST(Registry, MotionFilesAreTheMotionImportersFilesSortedAndAFailedListingIsAnError) {
+  const fs::path root = test::temp_dir() / "corpus";
+  fs::create_directories(root / "b" / "deeper");
+  for (const char* name : {"b/deeper/02_01.amc", "a.BVH", "notes.txt", "01.asf", "b/walk.bvh"}) test::write_file(root / name, "x");
+  fs::create_symlink(root / "gone.bvh", root / "dangling.bvh");
+  const auto files = motion_files(test::registry(), root);
+  const std::vector<fs::path> expected = {root / "a.BVH", root / "b/deeper/02_01.amc", root / "b/walk.bvh"};
+  EXPECT_EQ(files, expected);  // no skeleton-only ASF, no text, no dangling link
+  const std::vector<fs::path> amc_only = {root / "b/deeper/02_01.amc"};
+  EXPECT_EQ(motion_files(test::registry(), root, "amc"), amc_only);
+  const Error e = test::error_of([&] { motion_files(test::registry(), root / "missing"); });
+  EXPECT_EQ(e.code(), ErrorCode::io);
+  EXPECT_NE(std::string(e.what()).find("missing: cannot list the folder"), std::string::npos) << e.what();
+}
+
 TEST(Registry, PluginExceptionsBecomeErrorsNamingPluginAndFile) {
   Registry r;
   r.add_entry(local_entry(), "test");

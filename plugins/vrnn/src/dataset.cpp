@@ -18,15 +18,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-bool has_motion_importer(const Registry& registry, const std::string& ext) {
-  for (const auto& r : registry.plugins()) {
-    if (r.plugin->kind() != PluginKind::importer || !r.plugin->info().has_motion) continue;
-    const auto& exts = r.plugin->info().extensions;
-    if (std::find(exts.begin(), exts.end(), ext) != exts.end()) return true;
-  }
-  return false;
-}
-
 // A source as the split knows it. CMU trials named SS_TT (01_01.amc, 01_01.bvh,
 // 60_05_scaled.bvh) are one trial in every conversion: the trial is the key, so no
 // conversion of a held-out trial is trained on. Other files: their folder and name, so a
@@ -176,13 +167,9 @@ std::vector<fs::path> motion_files(const Registry& registry, const std::vector<f
       continue;
     }
     if (!fs::is_directory(input, ec)) throw Error(ErrorCode::io, "no such file or folder", SourceLocation{input.string(), 0, 0});
-    std::vector<fs::path> found;
-    for (auto it = fs::recursive_directory_iterator(input, fs::directory_options::skip_permission_denied, ec);
-         !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
-      if (it->is_regular_file() && has_motion_importer(registry, lower_extension(it->path()))) found.push_back(it->path());
-    if (ec) throw Error(ErrorCode::io, "cannot list the folder: " + ec.message(), SourceLocation{input.string(), 0, 0});
+    // The folder listed as mtk convert lists it: the same files, the same error on a folder it cannot read.
+    const std::vector<fs::path> found = mtk::motion_files(registry, input);
     if (found.empty()) throw Error(ErrorCode::bad_input, "no motion files in this folder", SourceLocation{input.string(), 0, 0});
-    std::sort(found.begin(), found.end());
     files.insert(files.end(), found.begin(), found.end());
   }
   return files;

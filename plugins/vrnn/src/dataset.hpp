@@ -84,7 +84,8 @@ Dataset load_dataset(const Registry& registry, const std::vector<std::filesystem
 // Windows of one clip's features.
 std::vector<Dataset::Window> clip_windows(int clip, int frames, int window, int hop);
 
-// The motion files below `inputs`, sorted, and the importer-less ones left out.
+// The files given, and the motion files below each folder given (mtk::motion_files, sorted);
+// a folder without any is an error.
 std::vector<std::filesystem::path> motion_files(const Registry& registry, const std::vector<std::filesystem::path>& inputs);
 
 }  // namespace mtk::vrnn

@@ -102,8 +102,9 @@ std::pair<std::string, OptionValues> parse_filter_spec(const std::string& spec);
 std::vector<std::pair<std::string, OptionValues>> resolve_filter_specs(const Registry& registry, const std::vector<std::string>& specs);
 
 // The files under `root` (recursively, sorted) that a motion importer claims by extension,
-// or only those `from` claims when it names one: what a folder conversion converts.
-// Folders it may not read are skipped.
+// or only those `from` claims when it names one: what a folder conversion converts and the
+// VRNN trains on. Subfolders it may not enter are skipped; a listing that fails otherwise
+// (or a root that is no folder) throws Error(io) naming the folder.
 std::vector<std::filesystem::path> motion_files(const Registry& registry, const std::filesystem::path& root, const std::string& from = {});
 
 // The directories searched for plugin libraries: each --plugin-path given, then every entry
