@@ -95,8 +95,21 @@ foreach(header IN LISTS public_headers)
 endforeach()
 add_library(mtk_header_checks OBJECT ${header_units})
 target_link_libraries(mtk_header_checks PRIVATE mtk::core)
+# The VRNN's header-only model too, compiled as the plugin compiles it.
+file(GLOB model_headers RELATIVE "${CMAKE_SOURCE_DIR}/plugins/vrnn" "${CMAKE_SOURCE_DIR}/plugins/vrnn/model/*.hpp")
+set(model_units "")
+foreach(header IN LISTS model_headers)
+  string(MAKE_C_IDENTIFIER "${header}" id)
+  set(unit "${CMAKE_CURRENT_BINARY_DIR}/include_checks/vrnn_${id}.cpp")
+  file(CONFIGURE OUTPUT "${unit}" CONTENT "#include \"${header}\"\n#include \"${header}\"  // include guard works\n")
+  list(APPEND model_units "${unit}")
+endforeach()
+find_package(OpenMP REQUIRED)
+add_library(mtk_vrnn_header_checks OBJECT ${model_units})
+target_include_directories(mtk_vrnn_header_checks PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn)
+target_link_libraries(mtk_vrnn_header_checks PRIVATE mtk::core mtk_vrnn_flags OpenMP::OpenMP_CXX)
 add_test(NAME public_headers_compile_alone
-  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target mtk_header_checks)
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target mtk_header_checks mtk_vrnn_header_checks)
 
 # mtk view in headless chromium (skipped with a message when chromium is missing).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)

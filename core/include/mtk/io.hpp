@@ -2,6 +2,8 @@
 // Where importers read from and exporters write to. Both wrap either files or memory, so
 // tests and fuzzers drive exactly the code path the command line uses.
 
+#include <mtk/diagnostics.hpp>  // the I/O calls report through it
+
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -103,22 +105,6 @@ class MemoryOutputSink : public OutputSink {
   std::filesystem::path path_;
   std::ostringstream main_;
   std::map<std::string, std::ostringstream> siblings_;
-};
-
-// Warnings that do not stop an operation (e.g. "file has more motion lines than declared").
-class Diagnostics {
- public:
-  virtual ~Diagnostics() = default;
-  virtual void warning(const std::string& message) = 0;
-  // Something the user should know that is not a problem (a fit error, a skipped file).
-  virtual void note(const std::string& message) { (void)message; }
-};
-
-class CollectedDiagnostics : public Diagnostics {
- public:
-  void warning(const std::string& message) override { warnings.push_back(message); }
-  void note(const std::string& message) override { notes.push_back(message); }
-  std::vector<std::string> warnings, notes;
 };
 
 // A path's extension, lower-case, without the dot ("Walk.BVH" -> "bvh"); empty if none.

@@ -9,6 +9,10 @@
 
 namespace mtk {
 
+// Options as given, by name: what --opt KEY=VALUE, a filter spec or Python keywords give,
+// before Options::resolve checks them against a plugin's specs.
+using OptionValues = std::map<std::string, std::string>;
+
 enum class OptionType { boolean, integer, number, string, choice, path };
 const char* to_string(OptionType type);
 

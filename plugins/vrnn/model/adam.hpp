@@ -1,6 +1,8 @@
 #pragma once
 // Adam (Kingma and Ba) over the flat parameter buffer; its moments have the same layout.
 
+#include "params.hpp"
+
 #include <Eigen/Core>
 
 #include <cmath>

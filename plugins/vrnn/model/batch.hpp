@@ -17,27 +17,6 @@
 
 namespace mtk::vrnn {
 
-// Standard normal noise for `rows` x `cols`, from the counter-based generator: uniform
-// pairs, then Box-Muller vectorised.
-template <class S>
-void fill_normal(Matrix<S>& out, Random& rng) {
-  const Eigen::Index n = out.size(), half = (n + 1) / 2;
-  Eigen::Array<S, Eigen::Dynamic, 1> u1(half), u2(half);
-  for (Eigen::Index i = 0; i < half; ++i) {
-    u1(i) = static_cast<S>(rng.uniform());
-    u2(i) = static_cast<S>(rng.uniform());
-  }
-  Eigen::Array<S, Eigen::Dynamic, 1> r = (S(-2) * u1.log()).sqrt(), a = S(2 * std::numbers::pi) * u2;
-  Eigen::Array<S, Eigen::Dynamic, 1> c = r * a.cos(), s = r * a.sin();
-  S* data = out.data();
-  for (Eigen::Index i = 0; i < half; ++i) {
-    data[2 * i] = c(i);
-    if (2 * i + 1 < n) data[2 * i + 1] = s(i);
-  }
-}
-
-
-
 template <class S>
 class BatchTrainer {
  public:

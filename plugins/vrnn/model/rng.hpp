@@ -2,6 +2,8 @@
 // Counter-based random numbers: every stream is derived from (seed, purpose, index), so the
 // noise of a sequence does not depend on which thread draws it or in which order.
 
+#include "params.hpp"
+
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -50,5 +52,24 @@ class Random {
   double spare_ = 0;
   bool have_spare_ = false;
 };
+
+// Standard normal noise filling `out`, from the counter-based generator: uniform
+// pairs, then Box-Muller vectorised.
+template <class S>
+void fill_normal(Matrix<S>& out, Random& rng) {
+  const Eigen::Index n = out.size(), half = (n + 1) / 2;
+  Eigen::Array<S, Eigen::Dynamic, 1> u1(half), u2(half);
+  for (Eigen::Index i = 0; i < half; ++i) {
+    u1(i) = static_cast<S>(rng.uniform());
+    u2(i) = static_cast<S>(rng.uniform());
+  }
+  Eigen::Array<S, Eigen::Dynamic, 1> r = (S(-2) * u1.log()).sqrt(), a = S(2 * std::numbers::pi) * u2;
+  Eigen::Array<S, Eigen::Dynamic, 1> c = r * a.cos(), s = r * a.sin();
+  S* data = out.data();
+  for (Eigen::Index i = 0; i < half; ++i) {
+    data[2 * i] = c(i);
+    if (2 * i + 1 < n) data[2 * i + 1] = s(i);
+  }
+}
 
 }  // namespace mtk::vrnn

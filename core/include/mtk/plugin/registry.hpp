@@ -32,8 +32,6 @@ struct PluginLoadFailure {
   std::string to_string() const { return path + ": " + reason; }
 };
 
-using OptionValues = std::map<std::string, std::string>;
-
 class Registry {
  public:
   Registry();
