@@ -54,7 +54,21 @@ void check_gltf(std::string_view bytes, const std::string& file) {
   };
   const auto animations = json.find("animations");
   if (animations == json.end() || !animations->is_array()) return;
+  const auto nodes = json.find("nodes");
+  const std::size_t node_count = nodes != json.end() && nodes->is_array() ? nodes->size() : 0;
   for (std::size_t a = 0; a < animations->size(); ++a) {
+    if (!(*animations)[a].is_object()) continue;
+    // Assimp 5.2 dereferences a channel's target node without checking it is there (the
+    // spec lets an extension name the target instead): such a file would crash it.
+    if (const auto channels = (*animations)[a].find("channels"); channels != (*animations)[a].end() && channels->is_array())
+      for (std::size_t c = 0; c < channels->size(); ++c) {
+        const auto& channel = (*channels)[c];
+        const nlohmann::json* target = channel.is_object() && channel.contains("target") ? &channel["target"] : nullptr;
+        const bool has_node = target && target->is_object() && target->contains("node") && (*target)["node"].is_number_unsigned() &&
+                              (*target)["node"].get<std::size_t>() < node_count;
+        if (!has_node)
+          fail("animation " + std::to_string(a) + ", channel " + std::to_string(c) + " has no target node of the file, which Assimp cannot read");
+      }
     const auto samplers = (*animations)[a].find("samplers");
     if (samplers == (*animations)[a].end() || !samplers->is_array()) continue;
     for (std::size_t s = 0; s < samplers->size(); ++s) {
