@@ -3,6 +3,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # mtk view --serve
 add_executable(mtk
   main.cpp
+  input.cpp
   convert.cpp
   filter.cpp
   info.cpp

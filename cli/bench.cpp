@@ -17,10 +17,7 @@ namespace mtk::cli {
 namespace {
 
 struct BenchImportSettings {
-  std::string input;
-  std::string from;
-  std::string skeleton;
-  std::vector<std::string> options;
+  InputSpec input;
   int repeat = 7;
   bool baseline = true;
 };
@@ -38,17 +35,16 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 
 int bench_import(Context& context, const BenchImportSettings& s) {
   if (s.repeat < 1) throw Error(ErrorCode::usage, "--repeat must be at least 1");
+  const std::string file = input_files(context, s.input, true)[0].path.string();
   OptionValues options;
   std::size_t bytes = 0;
   const Importer* importer = nullptr;
   {
-    InputSource probe = InputSource::from_file(s.input);
-    bytes = probe.bytes().size();
-    importer = &context.registry.importer_for(probe, s.from);
+    OpenedInput probe = open_input(context.registry, s.input, file);
+    bytes = probe.source.bytes().size();
+    importer = probe.importer;
+    options = std::move(probe.importer_options);
   }
-  OptionValues unused;
-  route_options(s.options, importer, nullptr, options, unused);
-  add_skeleton_option(s.skeleton, *importer, options);
   CollectedDiagnostics quiet;
 
   // Peak memory of one import: resident growth over the import, the mapped file included.
@@ -56,29 +52,29 @@ int bench_import(Context& context, const BenchImportSettings& s) {
   long before = bench::current_rss_bytes();
   int frames = 0, joints = 0;
   {
-    InputSource source = InputSource::from_file(s.input);
+    InputSource source = InputSource::from_file(file);
     Clip clip = context.registry.read(*importer, source, options, quiet);
     frames = clip.motion.frame_count();
     joints = clip.skeleton.size();
   }
   long peak = bench::peak_rss_bytes() - before;
 
-  const bool with_assimp = s.baseline && bench::assimp_reads_extension(s.input);
+  const bool with_assimp = s.baseline && bench::assimp_reads_extension(file);
   std::string assimp_error;
   std::string text;
-  if (s.baseline) text = std::string(InputSource::from_file(s.input).bytes());
+  if (s.baseline) text = std::string(InputSource::from_file(file).bytes());
   std::vector<double> ours, assimp, scan;
   std::size_t numbers = 0;
   // Interleaved, so a noisy neighbour slows all three alike.
   for (int r = 0; r < s.repeat; ++r) {
     auto start = std::chrono::steady_clock::now();
     {
-      InputSource source = InputSource::from_file(s.input);
+      InputSource source = InputSource::from_file(file);
       Clip clip = context.registry.read(*importer, source, options, quiet);
     }
     ours.push_back(seconds_since(start));
     if (with_assimp && assimp_error.empty()) {
-      double t = bench::assimp_read_seconds(s.input, assimp_error);
+      double t = bench::assimp_read_seconds(file, assimp_error);
       if (t >= 0) assimp.push_back(t);
     }
     if (s.baseline) scan.push_back(bench::from_chars_scan_seconds(text, numbers));
@@ -87,7 +83,7 @@ int bench_import(Context& context, const BenchImportSettings& s) {
   const double t = median(ours);
   std::ostringstream out;
   out.precision(6);
-  out << "{\"bench\":\"import\",\"file\":\"" << s.input << "\",\"importer\":\"" << importer->info().name << "\",\"bytes\":" << bytes
+  out << "{\"bench\":\"import\",\"file\":\"" << file << "\",\"importer\":\"" << importer->info().name << "\",\"bytes\":" << bytes
       << ",\"frames\":" << frames << ",\"joints\":" << joints << ",\"repeats\":" << s.repeat << ",\"seconds\":" << t
       << ",\"mb_per_s\":" << mb / t << ",\"frames_per_s\":" << frames / t << ",\"peak_memory_bytes\":" << peak
       << ",\"peak_memory_per_file_byte\":" << static_cast<double>(peak) / static_cast<double>(std::max<std::size_t>(bytes, 1));
@@ -135,9 +131,7 @@ class CountingSink final : public OutputSink {
 };
 
 struct BenchExportSettings {
-  std::string input;
-  std::string from;
-  std::string skeleton;
+  InputSpec input;  // --opt in.KEY=VALUE lands here, for the importer
   std::vector<std::string> to;
   std::vector<std::string> options;
   int repeat = 7;
@@ -145,12 +139,14 @@ struct BenchExportSettings {
 
 int bench_export(Context& context, const BenchExportSettings& s) {
   if (s.repeat < 1) throw Error(ErrorCode::usage, "--repeat must be at least 1");
-  InputSource source = InputSource::from_file(s.input);
-  const Importer& importer = context.registry.importer_for(source, s.from);
-  OptionValues in_options;
-  add_skeleton_option(s.skeleton, importer, in_options);
+  // --opt in.KEY reads the clip; every other --opt is for the exporters measured.
+  InputSpec reading = s.input;
+  std::vector<std::string> exporter_assignments;
+  reading.options.clear();
+  for (const std::string& text : s.input.options) (text.rfind("in.", 0) == 0 ? reading.options : exporter_assignments).push_back(text);
+  const std::string file = input_files(context, reading, true)[0].path.string();
   CollectedDiagnostics quiet;
-  const Clip clip = context.registry.read(importer, source, in_options, quiet);
+  const Clip clip = read_input(context.registry, reading, file, quiet);
   const int frames = clip.motion.frame_count();
 
   std::vector<const Exporter*> exporters;
@@ -163,13 +159,13 @@ int bench_export(Context& context, const BenchExportSettings& s) {
 
   // Each --opt goes to the exporters that declare it (pixel=half to exr only, say).
   std::vector<OptionValues> options_of(exporters.size());
-  for (const std::string& text : s.options) {
+  for (const std::string& text : exporter_assignments) {
     OptionValues one;
     parse_option_assignment(text, one);
     const auto& [key, value] = *one.begin();
     bool taken = false;
     for (std::size_t e = 0; e < exporters.size(); ++e) {
-      if (!declares(exporters[e], key)) continue;
+      if (!declares(exporters[e], canonical_option_key(key))) continue;
       options_of[e][key] = value;
       taken = true;
     }
@@ -208,7 +204,7 @@ int bench_export(Context& context, const BenchExportSettings& s) {
     const double t = median(times[e]);
     std::ostringstream out;
     out.precision(6);
-    out << "{\"bench\":\"export\",\"file\":\"" << s.input << "\",\"exporter\":\"" << exporters[e]->info().name << "\",\"frames\":" << frames
+    out << "{\"bench\":\"export\",\"file\":\"" << file << "\",\"exporter\":\"" << exporters[e]->info().name << "\",\"frames\":" << frames
         << ",\"joints\":" << clip.skeleton.size() << ",\"repeats\":" << s.repeat << ",\"bytes\":" << sizes[e] << ",\"seconds\":" << t
         << ",\"mb_per_s\":" << static_cast<double>(sizes[e]) / 1e6 / t << ",\"frames_per_s\":" << frames / t
         << ",\"bvh_import\":{\"bytes\":" << bvh_sink.text().size() << ",\"seconds\":" << base << ",\"frames_per_s\":" << base_fps
@@ -224,32 +220,25 @@ Command add_bench(CLI::App& parent, Context& context) {
   CLI::App* app = parent.add_subcommand("bench", "benchmarks (one JSON line each)");
   // `mtk bench NAME-TASK ...` runs synthesizer NAME's "bench-TASK" (mtk bench vrnn-train).
   app->require_subcommand(0, 1);
-  auto synth_bench = std::make_shared<std::string>();
-  app->add_option("benchmark", *synth_bench, "a synthesizer's benchmark, NAME-TASK (e.g. vrnn-train, vrnn-generate)");
-  app->prefix_command();
   auto s = std::make_shared<BenchImportSettings>();
   CLI::App* import = app->add_subcommand("import", "import speed (MB/s, frames/s) and peak memory, against Assimp and a from_chars scan");
-  import->add_option("input", s->input, "motion file")->required();
-  import->add_option("--from", s->from, "input format (importer name)")->type_name("FMT");
-  import->add_option("--skeleton", s->skeleton, "ASF skeleton for an AMC input")->type_name("ASF");
-  import->add_option("--opt", s->options, "importer option KEY=VALUE; repeatable")->type_name("KEY=VALUE");
+  import->add_option("input", s->input.paths, "motion file")->required()->expected(1);
+  add_input_options(*import, s->input);
   import->add_option("--repeat", s->repeat, "timed runs (median reported)")->capture_default_str();
   import->add_flag("!--no-baseline", s->baseline, "skip the Assimp and from_chars baselines");
   auto x = std::make_shared<BenchExportSettings>();
   CLI::App* exp = app->add_subcommand("export", "each exporter's speed (MB/s, frames/s) on one clip, against the BVH importer on the same clip");
-  exp->add_option("input", x->input, "motion file to export")->required();
-  exp->add_option("--from", x->from, "input format (importer name)")->type_name("FMT");
-  exp->add_option("--skeleton", x->skeleton, "ASF skeleton for an AMC input")->type_name("ASF");
+  exp->add_option("input", x->input.paths, "motion file to export")->required()->expected(1);
+  add_input_options(*exp, x->input, "exporter option KEY=VALUE (in.KEY for the importer); repeatable");
   exp->add_option("--to", x->to, "exporter to measure; repeatable (default: every exporter)")->type_name("FMT");
-  exp->add_option("--opt", x->options, "exporter option KEY=VALUE; repeatable")->type_name("KEY=VALUE");
   exp->add_option("--repeat", x->repeat, "timed runs (median reported)")->capture_default_str();
-  return {app, [&context, s, import, x, exp, synth_bench, app] {
+  // A synthesizer's benchmarks (its bench-* tasks) as NAME-TASK: vrnn-train, vrnn-generate.
+  auto synthesizers = std::make_shared<std::vector<TaskCommand>>(add_task_commands(*app, context, "", true));
+  return {app, [&context, s, import, x, exp, synthesizers] {
             if (import->parsed()) return bench_import(context, *s);
             if (exp->parsed()) return bench_export(context, *x);
-            auto dash = synth_bench->find('-');
-            if (synth_bench->empty() || dash == std::string::npos)
-              throw Error(ErrorCode::usage, "mtk bench: name a benchmark: import, export, or a synthesizer's NAME-TASK such as vrnn-train");
-            return run_synthesizer_task(context, synth_bench->substr(0, dash), "bench-" + synth_bench->substr(dash + 1), app->remaining());
+            if (const int status = run_parsed_task(context, *synthesizers); status >= 0) return status;
+            throw Error(ErrorCode::usage, "mtk bench: name a benchmark: import, export, or a synthesizer's NAME-TASK such as vrnn-train");
           }};
 }
 

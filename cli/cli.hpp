@@ -2,7 +2,7 @@
 // Shared state of the mtk command line: the registry and how to report to the user.
 // Each subcommand lives in its own file and talks to plugins only through the registry.
 
-#include <mtk/plugin/registry.hpp>
+#include <mtk/plugin/input.hpp>
 
 #include <CLI/CLI.hpp>
 
@@ -49,17 +49,12 @@ Command add_render(CLI::App& parent, Context& context);
 Command add_plot(CLI::App& parent, Context& context);
 Command add_view(CLI::App& parent, Context& context);
 
-// True if the plugin (may be null) declares option `key`.
-bool declares(const Plugin* plugin, const std::string& key);
+// The input flags every command that reads motion takes, the same everywhere: --from,
+// --skeleton and --opt (importer options; with an exporter, in.KEY / out.KEY pick a side).
+// The command adds its positional paths to spec.paths itself.
+void add_input_options(CLI::App& app, InputSpec& spec, const std::string& opt_help = "importer option KEY=VALUE; repeatable");
 
-// Splits --opt values between an importer and an exporter: a bare KEY goes to whichever
-// declares it (both if both do); "in.KEY" and "out.KEY" pick one. Unknown keys are a usage
-// error listing what each side accepts.
-// With `registry`, a key that only a filter takes says how to give it to the filter.
-void route_options(const std::vector<std::string>& assignments, const Plugin* importer, const Plugin* exporter,
-                   OptionValues& importer_options, OptionValues& exporter_options, const Registry* registry = nullptr);
-
-// Adds --skeleton to an importer's options if it takes one.
-void add_skeleton_option(const std::string& skeleton, const Importer& importer, OptionValues& importer_options);
+// Every file the spec names; Error(usage) when `one` and it names more than one.
+std::vector<InputFile> input_files(const Context& context, const InputSpec& spec, bool one = false);
 
 }  // namespace mtk::cli

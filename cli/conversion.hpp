@@ -1,5 +1,6 @@
 #pragma once
-// Import -> filters -> export, for one file or a folder tree; shared by convert and filter.
+// Import -> filters -> export, for one file, or many (folders, patterns, several paths)
+// into a folder; shared by convert and filter.
 #include "cli.hpp"
 
 #include <utility>
@@ -7,12 +8,9 @@
 namespace mtk::cli {
 
 struct ConvertSettings {
-  std::string input;
+  InputSpec input;  // --opt goes to the importer or the exporter, whichever declares the key
   std::string output;
-  std::string skeleton;
-  std::string from;
   std::string to;
-  std::vector<std::string> options;
   std::vector<std::string> filter_specs;                      // as given: NAME[:K=V,...]
   std::vector<std::pair<std::string, OptionValues>> filters;  // parsed
   unsigned jobs = 0;

@@ -23,16 +23,12 @@ void convert_one(Context& context, const ConvertSettings& s, const fs::path& in,
                  Diagnostics& diagnostics) {
   std::error_code ec;
   if (fs::is_directory(out, ec)) throw Error(ErrorCode::usage, "output is a directory, not a file (a folder converts only a folder)", SourceLocation{out.string()});
-  InputSource source = InputSource::from_file(in);
-  const Importer& importer = context.registry.importer_for(source, s.from);
   const Exporter& exporter = context.registry.exporter_for(out, s.to);
-  OptionValues in_options, out_options;
-  route_options(s.options, &importer, &exporter, in_options, out_options, &context.registry);
-  add_skeleton_option(s.skeleton, importer, in_options);
-  Clip clip = context.registry.read(importer, source, in_options, diagnostics);
+  const OpenedInput input = open_input(context.registry, s.input, in, &exporter);
+  Clip clip = context.registry.read(*input.importer, input.source, input.importer_options, diagnostics);
   for (const auto& [name, options] : s.filters) clip = context.registry.apply(context.registry.filter(name), std::move(clip), options, diagnostics);
   FileOutputSink sink(out);
-  context.registry.write(exporter, clip, sink, out_options, diagnostics);
+  context.registry.write(exporter, clip, sink, input.exporter_options, diagnostics);
   sink.commit();
 }
 
@@ -191,18 +187,20 @@ class CreatedFolders {
   std::vector<fs::path> created_;
 };
 
+// Many inputs into the folder s.output, each at its place below what named it.
 int convert_tree(Context& context, const ConvertSettings& s) {
-  if (s.to.empty()) throw Error(ErrorCode::usage, "converting a folder needs --to FORMAT (exporters decide the extension)");
-  if (is_standard_stream(s.output)) throw Error(ErrorCode::usage, "a folder converts into a folder, not standard output");
+  if (s.to.empty()) throw Error(ErrorCode::usage, "converting a folder or several files needs --to FORMAT (exporters decide the extension)");
+  if (is_standard_stream(s.output)) throw Error(ErrorCode::usage, "a folder or several files convert into a folder, not standard output");
   const Exporter& exporter = context.registry.exporter_for(fs::path(), s.to);
   if (exporter.info().extensions.empty()) throw Error(ErrorCode::usage, "exporter " + s.to + " declares no file extension");
   const std::string extension = "." + exporter.info().extensions.front();
-  const fs::path in_root(s.input), out_root(s.output);
+  const fs::path out_root(s.output);
   std::error_code ec;
   if (fs::exists(out_root, ec) && !fs::is_directory(out_root, ec))
-    throw Error(ErrorCode::usage, "output must be a folder for a folder input", SourceLocation{s.output});
-  std::vector<fs::path> files = motion_files(context.registry, in_root, s.from);
-  if (files.empty()) throw Error(ErrorCode::usage, "no motion files found under " + s.input);
+    throw Error(ErrorCode::usage, "output must be a folder for a folder or several inputs", SourceLocation{s.output});
+  const std::vector<InputFile> inputs = input_files(context, s.input);
+  std::vector<fs::path> files;
+  for (const InputFile& f : inputs) files.push_back(f.path);
 
   // Outputs, and inputs that would write the same output (07_01.amc and 07_01.bvh): those
   // are reported, not silently overwritten.
@@ -211,7 +209,7 @@ int convert_tree(Context& context, const ConvertSettings& s) {
   std::vector<std::string> failures;
   std::vector<bool> runs(files.size(), true);
   for (std::size_t i = 0; i < files.size(); ++i) {
-    fs::path out = out_root / fs::relative(files[i], in_root);
+    fs::path out = out_root / inputs[i].relative;
     out.replace_extension(extension);
     auto [it, fresh] = first_with_output.emplace(out, i);
     if (!fresh) {
@@ -279,23 +277,27 @@ int convert_tree(Context& context, const ConvertSettings& s) {
 }  // namespace
 
 void add_conversion_options(CLI::App& app, ConvertSettings& settings) {
-  app.add_option("input", settings.input, "input file, or a folder to convert recursively")->required();
-  app.add_option("output", settings.output, "output file, or output folder for a folder input")->required();
-  app.add_option("--skeleton", settings.skeleton, "ASF skeleton for an AMC input (default: found beside it)")->type_name("ASF");
-  app.add_option("--from", settings.from, "input format (importer name), instead of the extension")->type_name("FMT");
+  // One positional list, split at run time: CLI11 gives a list before a required single
+  // positional nothing (the output would be missing).
+  app.add_option("paths", settings.input.paths,
+                 "INPUT... OUTPUT: input files, folders (converted recursively) or quoted patterns ('mocap/**/*.amc'), then the output "
+                 "file, or the output folder for a folder or several inputs")
+      ->required()
+      ->expected(2, -1)
+      ->type_name("INPUT... OUTPUT");
+  add_input_options(app, settings.input, "plugin option KEY=VALUE (in.KEY / out.KEY to pick a side); repeatable");
   app.add_option("--to", settings.to, "output format (exporter name), instead of the extension")->type_name("FMT");
-  app.add_option("--opt", settings.options, "plugin option KEY=VALUE (in.KEY / out.KEY to pick a side); repeatable")
-      ->type_name("KEY=VALUE");
   app.add_option("--filter", settings.filter_specs, "filter NAME[:KEY=VALUE[,KEY=VALUE...]], applied in order; repeatable")
       ->type_name("FILTER");
-  app.add_option("-j,--jobs", settings.jobs, "parallel conversions for a folder (default: all cores)")->type_name("N");
+  app.add_option("-j,--jobs", settings.jobs, "parallel conversions of many inputs (default: all cores)")->type_name("N");
 }
 
 int run_conversion(Context& context, ConvertSettings& settings) {
+  settings.output = settings.input.paths.back();
+  settings.input.paths.pop_back();
   settings.filters = resolve_filter_specs(context.registry, settings.filter_specs);
-  std::error_code ec;
-  if (fs::is_directory(settings.input, ec)) return convert_tree(context, settings);
-  convert_one(context, settings, settings.input, settings.output, context.diagnostics);
+  if (names_many(settings.input)) return convert_tree(context, settings);
+  convert_one(context, settings, settings.input.paths[0], settings.output, context.diagnostics);
   return 0;
 }
 

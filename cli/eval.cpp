@@ -4,12 +4,7 @@
 namespace mtk::cli {
 
 Command add_eval(CLI::App& parent, Context& context) {
-  CLI::App* app = parent.add_subcommand("eval", "evaluate a model: mtk eval vrnn --model FILE --data DIR [--json] (mtk eval vrnn --help)");
-  auto name = std::make_shared<std::string>();
-  app->add_option("synthesizer", *name, "synthesizer whose model to evaluate (e.g. vrnn)")->required();
-  app->prefix_command();
-  app->set_help_flag();
-  return {app, [&context, name, app] { return run_synthesizer_task(context, *name, "eval", app->remaining()); }};
+  return add_task_verb(parent, context, "eval", "evaluate a model: mtk eval vrnn --model FILE --data DIR [--json] (mtk eval vrnn --help)");
 }
 
 }  // namespace mtk::cli

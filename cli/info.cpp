@@ -12,10 +12,7 @@ namespace mtk::cli {
 namespace {
 
 struct InfoSettings {
-  std::string input;
-  std::string skeleton;
-  std::string from;
-  std::vector<std::string> options;
+  InputSpec input;
   bool json = false;
   bool joints = false;
 };
@@ -69,103 +66,118 @@ std::string stated_rate(const Metadata& md) {
   return t ? " (the file states Frame Time " + *t + "; override with --opt fps=N)" : "";
 }
 
+// One file's description: text, or one line of JSON.
+std::string describe(Context& context, const InfoSettings& s, const std::filesystem::path& file) {
+  const OpenedInput input = open_input(context.registry, s.input, file);
+  const Importer& importer = *input.importer;
+  Clip clip = context.registry.read(importer, input.source, input.importer_options, context.diagnostics);
+  const std::string name = file.string();
+  const Skeleton& sk = clip.skeleton;
+  const Motion& m = clip.motion;
+  const Metadata& md = clip.metadata;
+  int end_sites = 0, animated = 0;
+  for (const Joint& j : sk.joints) {
+    end_sites += j.end_site ? 1 : 0;
+    animated += j.channels.empty() ? 0 : 1;
+  }
+  Bounds bounds = world_bounds(clip);
+  auto groups = layout_groups(sk);
+  const char* composition = "BVH (first channel outermost)";
+  for (const Joint& j : sk.joints)
+    if (j.composition == RotationComposition::first_innermost)
+      composition = "Acclaim (first dof applied first, about each bone's axis frame)";
+  std::ostringstream out;
+  if (s.json) {
+    out << std::setprecision(10) << "{\"file\":\"" << json_escape(name) << "\",\"format\":\"" << json_escape(importer.info().name)
+        << "\",\"name\":\"" << json_escape(md.name) << "\",\"joints\":" << sk.size() << ",\"animated_joints\":" << animated
+        << ",\"end_sites\":" << end_sites << ",\"frames\":" << m.frame_count() << ",\"frame_rate\":" << m.frame_rate
+        << ",\"duration\":" << m.duration() << ",\"channels_per_frame\":" << sk.channel_count() << ",\"unit\":\""
+        << json_escape(md.unit_name) << "\",\"metres_per_unit\":" << md.metres_per_unit
+        << ",\"unit_guessed\":" << (md.unit_guessed ? "true" : "false") << ",\"up\":\"" << to_string(md.up)
+        << "\",\"rest_height\":" << rest_height(sk, md.up);
+    if (const std::string* t = property(md, "frame time")) out << ",\"stated_frame_time\":\"" << json_escape(*t) << "\"";
+    out << ",\"layout\":[";
+    for (std::size_t g = 0; g < groups.size(); ++g)
+      out << (g ? "," : "") << "{\"channels\":\"" << groups[g].first << "\",\"joints\":" << groups[g].second.size() << "}";
+    out << "]";
+    if (!bounds.empty())
+      out << ",\"bounds\":{\"min\":[" << bounds.min.x() << "," << bounds.min.y() << "," << bounds.min.z() << "],\"max\":["
+          << bounds.max.x() << "," << bounds.max.y() << "," << bounds.max.z() << "]}";
+    if (s.joints) {
+      out << ",\"joint_list\":[";
+      for (int j = 0; j < sk.size(); ++j) {
+        const Joint& joint = sk[j];
+        const Vec3& o = joint.offset;
+        out << (j ? "," : "") << "{\"name\":\"" << json_escape(joint.name) << "\",\"parent\":"
+            << (joint.parent < 0 ? std::string("null") : "\"" + json_escape(sk[joint.parent].name) + "\"") << ",\"offset\":[" << o.x() << ","
+            << o.y() << "," << o.z() << "],\"channels\":\"" << (joint.channels.empty() ? "" : layout_of(joint)) << "\"";
+        if (joint.end_site) out << ",\"end_site\":[" << joint.end_site->x() << "," << joint.end_site->y() << "," << joint.end_site->z() << "]";
+        out << "}";
+      }
+      out << "]";
+    }
+    out << "}\n";
+  } else {
+    out << "file:        " << name << "\n"
+        << "format:      " << importer.info().name << (md.name.empty() ? "" : " (" + md.name + ")") << "\n"
+        << "joints:      " << sk.size() << " (" << animated << " animated, " << end_sites << " end sites)\n"
+        << "frames:      " << m.frame_count() << "\n"
+        << "frame rate:  " << m.frame_rate << " fps" << stated_rate(md) << "\n"
+        << std::fixed << std::setprecision(3) << "duration:    " << m.duration() << " s\n"
+        << std::defaultfloat << std::setprecision(6) << "units:       " << md.unit_name << " (" << md.metres_per_unit
+        << " m per unit" << (md.unit_guessed ? ", guessed from the standing height; set with --opt unit=..." : "")
+        << ")\n"
+        << "up axis:     " << to_string(md.up) << "\n"
+        << "rest height: " << rest_height(sk, md.up) << " units\n"
+        << "channels:    " << sk.channel_count() << " per frame, " << composition << "\n";
+    for (const auto& [layout, names] : groups) {
+      out << "  " << std::setw(22) << std::left << layout << std::right << " x" << names.size();
+      if (names.size() <= 3) {
+        out << " (";
+        for (std::size_t n = 0; n < names.size(); ++n) out << (n ? ", " : "") << names[n];
+        out << ")";
+      }
+      out << "\n";
+    }
+    if (!bounds.empty())
+      out << "bounds:      min " << vec(bounds.min, 3) << " max " << vec(bounds.max, 3) << " size " << vec(bounds.size(), 3)
+          << " units\n";
+    if (s.joints) {
+      out << "joints (name, parent, offset, channels, end site):\n";
+      for (const Joint& joint : sk.joints)
+        out << "  " << printable(joint.name) << "  " << (joint.parent < 0 ? std::string("-") : printable(sk[joint.parent].name)) << "  "
+            << vec(joint.offset, 4) << "  " << layout_of(joint) << (joint.end_site ? "  end " + vec(*joint.end_site, 4) : std::string()) << "\n";
+    }
+  }
+  return out.str();
+}
+
 }  // namespace
 
 Command add_info(CLI::App& parent, Context& context) {
   auto s = std::make_shared<InfoSettings>();
   CLI::App* app = parent.add_subcommand("info", "show joints, frames, frame rate, units, channels and bounds of a motion file");
-  app->add_option("input", s->input, "motion file")->required();
-  app->add_option("--skeleton", s->skeleton, "ASF skeleton for an AMC input")->type_name("ASF");
-  app->add_option("--from", s->from, "input format (importer name)")->type_name("FMT");
-  app->add_option("--opt", s->options, "importer option KEY=VALUE; repeatable")->type_name("KEY=VALUE");
-  app->add_flag("--json", s->json, "one JSON object instead of text");
+  app->add_option("inputs", s->input.paths, "motion files, folders or quoted patterns ('mocap/**/*.bvh')")->required();
+  add_input_options(*app, s->input);
+  app->add_flag("--json", s->json, "one JSON object per file instead of text");
   app->add_flag("--joints", s->joints, "list every joint: name, parent, offset, channels, end site (what a retarget map needs)");
   return {app, [&context, s] {
-            InputSource source = InputSource::from_file(s->input);
-            const Importer& importer = context.registry.importer_for(source, s->from);
-            OptionValues in_options, unused;
-            route_options(s->options, &importer, nullptr, in_options, unused);
-            add_skeleton_option(s->skeleton, importer, in_options);
-            Clip clip = context.registry.read(importer, source, in_options, context.diagnostics);
-            const Skeleton& sk = clip.skeleton;
-            const Motion& m = clip.motion;
-            const Metadata& md = clip.metadata;
-            int end_sites = 0, animated = 0;
-            for (const Joint& j : sk.joints) {
-              end_sites += j.end_site ? 1 : 0;
-              animated += j.channels.empty() ? 0 : 1;
+            const std::vector<InputFile> files = input_files(context, s->input);
+            if (!names_many(s->input)) {
+              std::cout << describe(context, *s, files[0].path);
+              return 0;
             }
-            Bounds bounds = world_bounds(clip);
-            auto groups = layout_groups(sk);
-            const char* composition = "BVH (first channel outermost)";
-            for (const Joint& j : sk.joints)
-              if (j.composition == RotationComposition::first_innermost)
-                composition = "Acclaim (first dof applied first, about each bone's axis frame)";
-            std::ostringstream out;
-            if (s->json) {
-              out << std::setprecision(10) << "{\"file\":\"" << json_escape(s->input) << "\",\"format\":\"" << json_escape(importer.info().name)
-                  << "\",\"name\":\"" << json_escape(md.name) << "\",\"joints\":" << sk.size() << ",\"animated_joints\":" << animated
-                  << ",\"end_sites\":" << end_sites << ",\"frames\":" << m.frame_count() << ",\"frame_rate\":" << m.frame_rate
-                  << ",\"duration\":" << m.duration() << ",\"channels_per_frame\":" << sk.channel_count() << ",\"unit\":\""
-                  << json_escape(md.unit_name) << "\",\"metres_per_unit\":" << md.metres_per_unit
-                  << ",\"unit_guessed\":" << (md.unit_guessed ? "true" : "false") << ",\"up\":\"" << to_string(md.up)
-                  << "\",\"rest_height\":" << rest_height(sk, md.up);
-              if (const std::string* t = property(md, "frame time")) out << ",\"stated_frame_time\":\"" << json_escape(*t) << "\"";
-              out << ",\"layout\":[";
-              for (std::size_t g = 0; g < groups.size(); ++g)
-                out << (g ? "," : "") << "{\"channels\":\"" << groups[g].first << "\",\"joints\":" << groups[g].second.size() << "}";
-              out << "]";
-              if (!bounds.empty())
-                out << ",\"bounds\":{\"min\":[" << bounds.min.x() << "," << bounds.min.y() << "," << bounds.min.z() << "],\"max\":["
-                    << bounds.max.x() << "," << bounds.max.y() << "," << bounds.max.z() << "]}";
-              if (s->joints) {
-                out << ",\"joint_list\":[";
-                for (int j = 0; j < sk.size(); ++j) {
-                  const Joint& joint = sk[j];
-                  const Vec3& o = joint.offset;
-                  out << (j ? "," : "") << "{\"name\":\"" << json_escape(joint.name) << "\",\"parent\":"
-                      << (joint.parent < 0 ? std::string("null") : "\"" + json_escape(sk[joint.parent].name) + "\"") << ",\"offset\":[" << o.x() << ","
-                      << o.y() << "," << o.z() << "],\"channels\":\"" << (joint.channels.empty() ? "" : layout_of(joint)) << "\"";
-                  if (joint.end_site) out << ",\"end_site\":[" << joint.end_site->x() << "," << joint.end_site->y() << "," << joint.end_site->z() << "]";
-                  out << "}";
-                }
-                out << "]";
-              }
-              out << "}\n";
-            } else {
-              out << "file:        " << s->input << "\n"
-                  << "format:      " << importer.info().name << (md.name.empty() ? "" : " (" + md.name + ")") << "\n"
-                  << "joints:      " << sk.size() << " (" << animated << " animated, " << end_sites << " end sites)\n"
-                  << "frames:      " << m.frame_count() << "\n"
-                  << "frame rate:  " << m.frame_rate << " fps" << stated_rate(md) << "\n"
-                  << std::fixed << std::setprecision(3) << "duration:    " << m.duration() << " s\n"
-                  << std::defaultfloat << std::setprecision(6) << "units:       " << md.unit_name << " (" << md.metres_per_unit
-                  << " m per unit" << (md.unit_guessed ? ", guessed from the standing height; set with --opt unit=..." : "")
-                  << ")\n"
-                  << "up axis:     " << to_string(md.up) << "\n"
-                  << "rest height: " << rest_height(sk, md.up) << " units\n"
-                  << "channels:    " << sk.channel_count() << " per frame, " << composition << "\n";
-              for (const auto& [layout, names] : groups) {
-                out << "  " << std::setw(22) << std::left << layout << std::right << " x" << names.size();
-                if (names.size() <= 3) {
-                  out << " (";
-                  for (std::size_t n = 0; n < names.size(); ++n) out << (n ? ", " : "") << names[n];
-                  out << ")";
-                }
-                out << "\n";
-              }
-              if (!bounds.empty())
-                out << "bounds:      min " << vec(bounds.min, 3) << " max " << vec(bounds.max, 3) << " size " << vec(bounds.size(), 3)
-                    << " units\n";
-              if (s->joints) {
-                out << "joints (name, parent, offset, channels, end site):\n";
-                for (const Joint& joint : sk.joints)
-                  out << "  " << printable(joint.name) << "  " << (joint.parent < 0 ? std::string("-") : printable(sk[joint.parent].name)) << "  "
-                      << vec(joint.offset, 4) << "  " << layout_of(joint) << (joint.end_site ? "  end " + vec(*joint.end_site, 4) : std::string()) << "\n";
+            // Many files: each described or its error told, the rest go on; the worst status.
+            int status = 0;
+            for (std::size_t i = 0; i < files.size(); ++i) {
+              try {
+                std::cout << (i && !s->json ? "\n" : "") << describe(context, *s, files[i].path) << std::flush;
+              } catch (const Error& e) {
+                std::cerr << "mtk: " << e.what() << "\n";
+                status = std::max(status, exit_status(e.code()));
               }
             }
-            std::cout << out.str();
-            return 0;
+            return status;
           }};
 }
 

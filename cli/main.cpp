@@ -16,43 +16,31 @@ void StderrDiagnostics::note(const std::string& message) {
   if (!quiet_) std::cerr << "mtk: note: " << printable(message) << "\n";
 }
 
-bool declares(const Plugin* plugin, const std::string& key) {
-  if (!plugin) return false;
-  for (const auto& o : plugin->info().options)
-    if (o.name == key) return true;
-  return false;
-}
-
 namespace {
-
-std::string option_names(const Plugin* plugin) {
-  if (!plugin) return "";
-  std::string out;
-  for (const auto& o : plugin->info().options) out += (out.empty() ? "" : ", ") + o.name;
-  return std::string(to_string(plugin->kind())) + " " + plugin->info().name + ": " + (out.empty() ? "none" : out);
-}
 
 // After CLI11 refused the command line: a mistyped subcommand or option, named with the
 // closest real one ("did you mean convert?"); empty when nothing is close.
 std::string command_line_hint(CLI::App& app, int argc, char** argv) {
-  std::vector<std::string> commands;
-  std::vector<CLI::App*> subs = app.get_subcommands([](const CLI::App*) { return true; });
-  for (const CLI::App* sub : subs) commands.push_back(sub->get_name());
-  CLI::App* chosen = nullptr;
+  CLI::App* chosen = &app;
   for (int i = 1; i < argc; ++i) {
     const std::string word = argv[i];
-    if (!chosen && !word.empty() && word[0] != '-') {
+    std::vector<CLI::App*> subs = chosen->get_subcommands([](const CLI::App*) { return true; });
+    if (!word.empty() && word[0] != '-' && !subs.empty()) {
       CLI::App* sub = nullptr;
-      for (CLI::App* candidate : subs)
+      std::vector<std::string> names;
+      for (CLI::App* candidate : subs) {
+        names.push_back(candidate->get_name());
         if (candidate->get_name() == word) sub = candidate;
-      if (!sub) {
-        const std::string near = closest_name(word, commands);
-        return near.empty() ? "" : "'" + word + "' is no command; did you mean '" + near + "'?";
       }
-      chosen = sub;
-      continue;
+      if (sub) {
+        chosen = sub;
+        continue;
+      }
+      const std::string near = closest_name(word, names);
+      const std::string what = chosen == &app ? "command" : "subcommand of '" + chosen->get_name() + "'";
+      return near.empty() ? "" : "'" + word + "' is no " + what + "; did you mean '" + near + "'?";
     }
-    if (chosen && word.rfind("--", 0) == 0 && word.size() > 2) {
+    if (chosen != &app && word.rfind("--", 0) == 0 && word.size() > 2) {
       const std::string name = word.substr(2, word.find('=') == std::string::npos ? std::string::npos : word.find('=') - 2);
       if (chosen->get_option_no_throw("--" + name) || app.get_option_no_throw("--" + name)) continue;
       std::vector<std::string> options;
@@ -65,49 +53,19 @@ std::string command_line_hint(CLI::App& app, int argc, char** argv) {
   return "";
 }
 
-}  // namespace
-
-void route_options(const std::vector<std::string>& assignments, const Plugin* importer, const Plugin* exporter,
-                   OptionValues& importer_options, OptionValues& exporter_options, const Registry* registry) {
-  for (const std::string& text : assignments) {
-    OptionValues one;
-    parse_option_assignment(text, one);
-    auto [key, value] = *one.begin();
-    if (key.rfind("in.", 0) == 0) {
-      importer_options[key.substr(3)] = value;
-      continue;
-    }
-    if (key.rfind("out.", 0) == 0) {
-      exporter_options[key.substr(4)] = value;
-      continue;
-    }
-    bool to_importer = declares(importer, key);
-    bool to_exporter = declares(exporter, key);
-    if (!to_importer && !to_exporter) {
-      std::string known = option_names(importer);
-      std::string other = option_names(exporter);
-      if (!other.empty()) known += (known.empty() ? "" : "; ") + other;
-      std::string filters;
-      if (registry)
-        for (const auto& r : registry->plugins())
-          if (r.plugin->kind() == PluginKind::filter && declares(r.plugin.get(), key)) filters += (filters.empty() ? "" : ", ") + r.plugin->info().name;
-      if (!filters.empty())
-        throw Error(ErrorCode::usage, "'" + key + "' is an option of the " + filters + " filter, given with the filter: --filter " +
-                                          filters.substr(0, filters.find(',')) + ":" + text);
-      throw Error(ErrorCode::usage, "no plugin here takes option '" + key + "' (" + known + ")");
-    }
-    if (to_importer) importer_options[key] = value;
-    if (to_exporter) exporter_options[key] = value;
+// --plugin-path values, read before CLI11 parses the command line (see main).
+std::vector<std::filesystem::path> plugin_paths_of(int argc, char** argv) {
+  std::vector<std::filesystem::path> out;
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word == "--") break;
+    if (word == "--plugin-path" && i + 1 < argc) out.emplace_back(argv[++i]);
+    else if (word.rfind("--plugin-path=", 0) == 0) out.emplace_back(word.substr(14));
   }
+  return out;
 }
 
-void add_skeleton_option(const std::string& skeleton, const Importer& importer, OptionValues& importer_options) {
-  if (skeleton.empty()) return;
-  if (!declares(&importer, "skeleton"))
-    throw Error(ErrorCode::usage, "--skeleton applies to formats with a separate skeleton file (ASF/AMC); the " +
-                                      importer.info().name + " importer takes none");
-  importer_options["skeleton"] = skeleton;
-}
+}  // namespace
 
 }  // namespace mtk::cli
 
@@ -119,6 +77,15 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("mtk ") + MTK_VERSION);
   app.add_option("--plugin-path", context.plugin_paths, "extra plugin library or folder (repeatable)")->type_name("PATH");
   app.add_flag("-q,--quiet", context.quiet, "no warnings");
+
+  // The plugins come first: synthesizers' options and tasks become flags and subcommands,
+  // so `mtk train vrnn --help` is built from the plugin's specs like any other help.
+  try {
+    load_plugins(context.registry, cli::plugin_paths_of(argc, argv));
+  } catch (const Error& e) {
+    std::cerr << "mtk: " << e.what() << "\n";
+    return exit_status(e.code());
+  }
 
   std::vector<cli::Command> commands = {
       cli::add_convert(app, context),
@@ -146,7 +113,6 @@ int main(int argc, char** argv) {
 
   try {
     remove_temporaries_on_signals();
-    load_plugins(context.registry, std::vector<std::filesystem::path>(context.plugin_paths.begin(), context.plugin_paths.end()));
     for (const auto& failure : context.registry.failures())
       context.diagnostics.warning("plugin refused: " + failure.to_string());
     for (const auto& command : commands)

@@ -14,11 +14,11 @@ namespace mtk::cli {
 
 namespace {
 struct ViewSettings {
-  std::vector<std::string> inputs;
-  std::string output, from, skeleton, frames, title;
+  InputSpec input;
+  std::string output, frames, title;
   int every = 0;
   bool serve = false;
-  std::vector<std::string> filters, options;
+  std::vector<std::string> filters;
 };
 
 // "START:END" (either may be left out; END not included, as in trim).
@@ -61,15 +61,12 @@ void write_page(Context& context, const ViewSettings& s, OutputSink& sink) {
   if (!s.frames.empty()) range = frame_range(s.frames);
   const auto filters = resolve_filter_specs(context.registry, s.filters);
   std::vector<Clip> clips;
-  for (const auto& input : s.inputs) {
-    InputSource source = InputSource::from_file(input);
-    const Importer& importer = context.registry.importer_for(source, s.from);
-    OptionValues importer_options;
-    exporter_options.clear();
-    route_options(s.options, &importer, &exporter, importer_options, exporter_options, &context.registry);
-    add_skeleton_option(s.skeleton, importer, importer_options);
-    Clip clip = context.registry.read(importer, source, importer_options, context.diagnostics);
-    if (range) clip = context.registry.apply(context.registry.filter("trim"), std::move(clip), trim_options(*range, clip, input), context.diagnostics);
+  for (const InputFile& file : input_files(context, s.input)) {
+    OpenedInput input = open_input(context.registry, s.input, file.path, &exporter);
+    Clip clip = context.registry.read(*input.importer, input.source, input.importer_options, context.diagnostics);
+    exporter_options = std::move(input.exporter_options);
+    if (range)
+      clip = context.registry.apply(context.registry.filter("trim"), std::move(clip), trim_options(*range, clip, file.path.string()), context.diagnostics);
     for (const auto& [name, options] : filters) clip = context.registry.apply(context.registry.filter(name), std::move(clip), options, context.diagnostics);
     if (s.every > 1)
       clip = context.registry.apply(context.registry.filter("resample"), std::move(clip), {{"fps", std::to_string(clip.motion.frame_rate / s.every)}},
@@ -98,16 +95,14 @@ int serve(const std::string& page, const std::string& what) {
 Command add_view(CLI::App& parent, Context& context) {
   CLI::App* app = parent.add_subcommand("view", "an animated 3D preview of clips in the browser: one self-contained HTML page (or --serve it)");
   auto s = std::make_shared<ViewSettings>();
-  app->add_option("inputs", s->inputs, "motion files (several play side by side, in step)")->required();
+  app->add_option("inputs", s->input.paths, "motion files, folders or quoted patterns (several play side by side, in step)")->required();
   app->add_option("-o,--output", s->output, "the page to write, OUT.html")->type_name("OUT.html");
   app->add_flag("--serve", s->serve, "serve the page on 127.0.0.1 at a free port (printed) until Ctrl-C");
-  app->add_option("--from", s->from, "input format (importer name) instead of the extension")->type_name("FMT");
-  app->add_option("--skeleton", s->skeleton, "ASF skeleton for AMC inputs")->type_name("ASF");
+  add_input_options(*app, s->input, "importer or page option KEY=VALUE (the html exporter takes mesh=box|none); repeatable");
   app->add_option("--frames", s->frames, "only frames START:END of each clip (END not included)")->type_name("START:END");
   app->add_option("--every", s->every, "keep every N-th frame (smaller pages for long clips)")->type_name("N")->check(CLI::Range(1, 1 << 20));
   app->add_option("--filter", s->filters, "filter NAME[:KEY=VALUE,...] applied to every clip; repeatable")->type_name("SPEC");
   app->add_option("--title", s->title, "page title (default: the clips' names)");
-  app->add_option("--opt", s->options, "importer or page option KEY=VALUE (the html exporter takes mesh=box|none); repeatable")->type_name("KEY=VALUE");
   return {app, [&context, s] {
             if (s->output.empty() && !s->serve) throw Error(ErrorCode::usage, "mtk view needs -o OUT.html, --serve, or both");
             if (!s->output.empty()) {
@@ -125,7 +120,7 @@ Command add_view(CLI::App& parent, Context& context) {
               if (!context.quiet) std::cerr << "mtk: wrote " << s->output << "\n";
             }
             if (!s->serve) return 0;
-            return serve(page.text(), s->inputs.size() == 1 ? s->inputs[0] : std::to_string(s->inputs.size()) + " clips");
+            return serve(page.text(), s->input.paths.size() == 1 ? s->input.paths[0] : std::to_string(s->input.paths.size()) + " inputs");
           }};
 }
 

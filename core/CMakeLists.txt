@@ -10,6 +10,7 @@ add_library(mtk_core SHARED
   src/options.cpp
   src/io.cpp
   src/registry.cpp
+  src/input.cpp
   src/units.cpp
   src/clip_ops.cpp
   src/signal.cpp

@@ -1,6 +1,7 @@
 #include <mtk/error.hpp>
 #include <mtk/options.hpp>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -86,17 +87,24 @@ void check_value(const OptionSpec& spec, const std::string& value, const std::st
 
 }  // namespace
 
+std::string canonical_option_key(std::string key) {
+  std::replace(key.begin(), key.end(), '-', '_');
+  return key;
+}
+
 Options Options::resolve(const std::vector<OptionSpec>& specs, const std::map<std::string, std::string>& given,
-                         const std::string& plugin) {
+                         const std::string& plugin, std::vector<std::string>* old_spellings) {
   Options out;
-  for (const auto& [key, value] : given) {
+  for (const auto& [given_key, value] : given) {
+    const std::string key = canonical_option_key(given_key);
+    if (key != given_key && old_spellings) old_spellings->push_back(given_key);
     const OptionSpec* spec = nullptr;
     for (const auto& s : specs)
       if (s.name == key) spec = &s;
     if (!spec) {
       std::vector<std::string> names;
       for (const auto& s : specs) names.push_back(s.name);
-      throw Error(ErrorCode::usage, "unknown option '" + key + "' for " + plugin +
+      throw Error(ErrorCode::usage, "unknown option '" + given_key + "' for " + plugin +
                                         (names.empty() ? " (it takes no options)" : " (known: " + join(names) + ")"));
     }
     check_value(*spec, value, plugin);
@@ -132,7 +140,7 @@ double Options::get_number(const std::string& key) const {
 }
 
 OptionSpec max_memory_option() {
-  OptionSpec spec{"max-memory", OptionType::number, "0", "megabytes the motion may take (0: 32 MB plus 16 times the input's size)"};
+  OptionSpec spec{"max_memory", OptionType::number, "0", "megabytes the motion may take (0: 32 MB plus 16 times the input's size)"};
   spec.minimum = 0;
   return spec;
 }

@@ -130,6 +130,16 @@ const PluginRecord* Registry::find(PluginKind kind, const std::string& name) con
 
 namespace {
 
+// Options::resolve, warning about keys in their mtk 0.1 spelling.
+Options resolve_options(const std::vector<OptionSpec>& specs, const OptionValues& given, const std::string& plugin, Diagnostics& diagnostics) {
+  std::vector<std::string> old;
+  Options resolved = Options::resolve(specs, given, plugin, &old);
+  for (const std::string& key : old)
+    diagnostics.warning("option '" + key + "' of " + plugin + " is spelled '" + canonical_option_key(key) +
+                        "' now; the old spelling is accepted until mtk 0.2");
+  return resolved;
+}
+
 std::string names_of(const std::vector<PluginRecord>& records, PluginKind kind) {
   std::string out;
   for (const auto& r : records)
@@ -216,7 +226,7 @@ const Synthesizer& Registry::synthesizer(const std::string& name) const {
 
 Clip Registry::read(const Importer& importer, const InputSource& source, const OptionValues& options,
                     Diagnostics& diagnostics) const {
-  Options resolved = Options::resolve(importer.info().options, options, "importer " + importer.info().name);
+  Options resolved = resolve_options(importer.info().options, options, "importer " + importer.info().name, diagnostics);
   Clip clip = guarded(importer, source.name(), [&] { return importer.read(ImportContext{source, resolved, diagnostics}); });
   if (clip.metadata.source_path.empty()) clip.metadata.source_path = source.name();
   if (clip.metadata.source_format.empty()) clip.metadata.source_format = importer.info().name;
@@ -226,7 +236,7 @@ Clip Registry::read(const Importer& importer, const InputSource& source, const O
 
 void Registry::write(const Exporter& exporter, const Clip& clip, OutputSink& sink, const OptionValues& options,
                      Diagnostics& diagnostics) const {
-  Options resolved = Options::resolve(exporter.info().options, options, "exporter " + exporter.info().name);
+  Options resolved = resolve_options(exporter.info().options, options, "exporter " + exporter.info().name, diagnostics);
   validate(clip, clip.metadata.source_path.empty() ? sink.path().string() : clip.metadata.source_path);
   guarded(exporter, sink.path().string(), [&] { exporter.write(clip, ExportContext{sink, resolved, diagnostics}); });
 }
@@ -236,13 +246,13 @@ void Registry::write_many(const Exporter& exporter, const std::vector<const Clip
   if (!exporter.writes_many())
     throw Error(ErrorCode::usage, "the " + exporter.info().name + " exporter writes one clip per file", SourceLocation{sink.path().string(), 0, 0});
   if (clips.empty()) throw Error(ErrorCode::usage, "no clips to write", SourceLocation{sink.path().string(), 0, 0});
-  Options resolved = Options::resolve(exporter.info().options, options, "exporter " + exporter.info().name);
+  Options resolved = resolve_options(exporter.info().options, options, "exporter " + exporter.info().name, diagnostics);
   for (const Clip* c : clips) validate(*c, c->metadata.source_path.empty() ? sink.path().string() : c->metadata.source_path);
   guarded(exporter, sink.path().string(), [&] { exporter.write_many(clips, ExportContext{sink, resolved, diagnostics}); });
 }
 
 Clip Registry::apply(const Filter& filter, Clip clip, const OptionValues& options, Diagnostics& diagnostics) const {
-  Options resolved = Options::resolve(filter.info().options, options, "filter " + filter.info().name);
+  Options resolved = resolve_options(filter.info().options, options, "filter " + filter.info().name, diagnostics);
   std::string what = clip.metadata.source_path;
   Clip out = guarded(filter, what, [&] { return filter.apply(std::move(clip), FilterContext{resolved, diagnostics}); });
   validate(out, what.empty() ? "filter " + filter.info().name : what);
@@ -251,7 +261,7 @@ Clip Registry::apply(const Filter& filter, Clip clip, const OptionValues& option
 
 std::vector<Clip> Registry::synthesize(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed,
                                        const OptionValues& options, Diagnostics& diagnostics, const Clip* prime) const {
-  Options resolved = Options::resolve(synthesizer.info().options, options, "synthesizer " + synthesizer.info().name);
+  Options resolved = resolve_options(synthesizer.info().options, options, "synthesizer " + synthesizer.info().name, diagnostics);
   std::vector<Clip> clips = guarded(synthesizer, std::string(), [&] {
     return synthesizer.synthesize(SynthesisRequest{frames, count, seed, resolved, diagnostics, this, prime});
   });
@@ -259,19 +269,24 @@ std::vector<Clip> Registry::synthesize(const Synthesizer& synthesizer, int frame
   return clips;
 }
 
-void Registry::run_task(const Synthesizer& synthesizer, const std::string& task, std::vector<fs::path> inputs, fs::path output,
-                        const OptionValues& options, Diagnostics& diagnostics, std::ostream& out, std::ostream& progress) const {
-  const std::string& name = synthesizer.info().name;
+TaskInfo Registry::task(const Synthesizer& synthesizer, const std::string& name) const {
   std::vector<TaskInfo> tasks = guarded(synthesizer, std::string(), [&] { return synthesizer.tasks(); });
-  auto found = std::find_if(tasks.begin(), tasks.end(), [&](const TaskInfo& t) { return t.name == task; });
-  if (found == tasks.end()) {
+  auto found = std::find_if(tasks.begin(), tasks.end(), [&](const TaskInfo& t) { return t.name == name; });
+  if (found == tasks.end() || !found->run) {
     std::string known;
     for (const auto& t : tasks) known += (known.empty() ? "" : ", ") + t.name;
-    throw Error(ErrorCode::usage, "synthesizer " + name + " has no task '" + task + "' (tasks: " + (known.empty() ? "none" : known) + ")");
+    throw Error(ErrorCode::usage,
+                "synthesizer " + synthesizer.info().name + " has no task '" + name + "' (tasks: " + (known.empty() ? "none" : known) + ")");
   }
-  Options resolved = Options::resolve(found->options, options, name + " " + task);
+  return *found;
+}
+
+void Registry::run_task(const Synthesizer& synthesizer, const std::string& task_name, InputSpec input, fs::path output,
+                        const OptionValues& options, Diagnostics& diagnostics, std::ostream& out, std::ostream& progress) const {
+  const TaskInfo task = this->task(synthesizer, task_name);
+  Options resolved = resolve_options(task.options, options, synthesizer.info().name + " " + task_name, diagnostics);
   guarded(synthesizer, std::string(), [&] {
-    synthesizer.run_task(task, TaskRequest{*this, std::move(inputs), std::move(output), resolved, diagnostics, out, progress});
+    task.run(TaskRequest{*this, std::move(input), std::move(output), resolved, diagnostics, out, progress});
   });
 }
 

@@ -56,7 +56,7 @@ class AmcParser {
     plan_translations();
     // A frame number alone on a line is a few bytes, a frame of every joint is not.
     check_motion_budget(split.records, joints_.size(), static_cast<double>(translated_.size()),
-                        motion_budget_bytes(max_memory_mb_, all.size()), source_.name(), "--opt max-memory=MB");
+                        motion_budget_bytes(max_memory_mb_, all.size()), source_.name(), "--opt max_memory=MB");
     Clip clip;
     clip.skeleton = joints_;
     clip.motion = Motion(split.records, joints_.size(), frame_rate_, translated_);

@@ -85,7 +85,7 @@ class AmcImporter final : public Importer {
       fps = probe.get_number("fps");
       if (!(fps > 0)) throw Error(ErrorCode::usage, "fps must be positive, got " + fps_text);
     }
-    return read_amc(source, skeleton, fps, context.options.get_number("max-memory"), context.diagnostics);
+    return read_amc(source, skeleton, fps, context.options.get_number("max_memory"), context.diagnostics);
   }
 };
 

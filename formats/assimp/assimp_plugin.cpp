@@ -39,7 +39,7 @@ class AssimpImporter final : public Importer {
     }
     settings.unit = context.options.get("unit");
     settings.up = context.options.get("up");
-    settings.max_memory_mb = context.options.get_number("max-memory");
+    settings.max_memory_mb = context.options.get_number("max_memory");
     return assimp::read(context.source, settings, context.diagnostics);
   }
 };

@@ -442,7 +442,7 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   if (!(frame_estimate >= 1) || frame_estimate > 1e7)
     throw Error(ErrorCode::bad_input, "animation spans " + std::to_string((last - first) / tps) + " s, which is no usable length", SourceLocation{file});
   check_motion_budget(frame_estimate, joint_count, joint_count, motion_budget_bytes(settings.max_memory_mb, bytes.size()), file,
-                      "--opt max-memory=MB (or --opt fps=N for fewer frames)");
+                      "--opt max_memory=MB (or --opt fps=N for fewer frames)");
   const int frames = static_cast<int>(frame_estimate);
 
   // Joints whose translation moves get a track; the root always does when it has keys.

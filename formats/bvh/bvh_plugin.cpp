@@ -36,7 +36,7 @@ class BvhImporter final : public Importer {
     ReadSettings settings;
     settings.unit = context.options.get("unit");
     settings.up = context.options.get("up");
-    settings.max_memory_mb = context.options.get_number("max-memory");
+    settings.max_memory_mb = context.options.get_number("max_memory");
     if (const std::string& fps = context.options.get("fps"); fps != "auto") {
       Options probe;
       probe.set("fps", fps);
@@ -58,7 +58,7 @@ class BvhExporter final : public Exporter {
             "Biovision BVH motion capture",
             {"bvh"},
             {
-                {"rotation-order", OptionType::choice, "source",
+                {"rotation_order", OptionType::choice, "source",
                  "rotation channel order, outermost first as BVH lists it; 'source' keeps each joint's own",
                  {"source", "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"}},
                 {"precision", OptionType::integer, "6", "decimal places of every value (0-17)"},
@@ -66,7 +66,7 @@ class BvhExporter final : public Exporter {
 
   void write(const Clip& clip, const ExportContext& context) const override {
     WriteSettings settings;
-    settings.rotation_order = context.options.get("rotation-order");
+    settings.rotation_order = context.options.get("rotation_order");
     long long precision = context.options.get_int("precision");
     if (precision < 0 || precision > 17) throw Error(ErrorCode::usage, "precision must be 0 to 17, got " + std::to_string(precision));
     settings.precision = static_cast<int>(precision);

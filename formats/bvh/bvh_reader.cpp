@@ -349,7 +349,7 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
                 SourceLocation{source.name(), frames_line, 0});
   // Joints without channels cost memory in every frame and no bytes in the file.
   check_motion_budget(static_cast<double>(declared), skeleton.size(), static_cast<double>(translated.size()),
-                      motion_budget_bytes(settings.max_memory_mb, source.bytes().size()), source.name(), "--opt max-memory=MB");
+                      motion_budget_bytes(settings.max_memory_mb, source.bytes().size()), source.name(), "--opt max_memory=MB");
   const int frame_count = static_cast<int>(declared);
 
   const double stated_rate = frame_rate_from_frame_time(frame_time, frame_time_decimals);

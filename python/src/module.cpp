@@ -62,57 +62,34 @@ std::string option_text(py::handle value) {
   return py::str(value).cast<std::string>();
 }
 
-bool declares(const std::vector<OptionSpec>& specs, const std::string& name) {
-  return std::any_of(specs.begin(), specs.end(), [&](const OptionSpec& spec) { return spec.name == name; });
-}
-bool declares(const Plugin& plugin, const std::string& name) { return declares(plugin.info().options, name); }
-
-// Python names cannot hold '-': rotation_order is the option rotation-order where the
-// plugin spells it so.
-std::string option_name(const std::vector<OptionSpec>& specs, std::string name) {
-  if (declares(specs, name)) return name;
-  std::string dashed = name;
-  std::replace(dashed.begin(), dashed.end(), '_', '-');
-  return declares(specs, dashed) ? dashed : name;
-}
-std::string option_name(const Plugin& plugin, std::string name) { return option_name(plugin.info().options, std::move(name)); }
-
-OptionValues options_for(const Plugin& plugin, const py::dict& given) {
+// Keyword options by name (rotation_order=...: keys are spelled with '_', as Python's are).
+OptionValues options_of(const py::dict& given) {
   OptionValues out;
   for (auto [key, value] : given)
-    if (!value.is_none()) out[option_name(plugin, key.cast<std::string>())] = option_text(value);
+    if (!value.is_none()) out[key.cast<std::string>()] = option_text(value);
   return out;
+}
+
+// The same input road as the command line: keywords become KEY=VALUE assignments that
+// mtk::open_input routes to the importer (and, for convert, the exporter).
+InputSpec input_spec(const std::string& file, const py::object& skeleton, const std::string& format, const py::dict& kwargs) {
+  InputSpec spec;
+  spec.paths = {file};
+  spec.from = format;
+  spec.skeleton = skeleton.is_none() ? std::string() : option_text(skeleton);
+  for (const auto& [key, value] : options_of(kwargs)) spec.options.push_back(key + "=" + value);
+  return spec;
 }
 
 std::string path_text(const py::handle& path) { return option_text(path); }
 
-const Importer& importer_for(const InputSource& source, const std::string& format) {
-  return registry().importer_for(source, format);
-}
-
-void add_skeleton(const Importer& importer, const std::string& skeleton, OptionValues& options) {
-  if (skeleton.empty()) return;
-  if (!declares(importer, "skeleton"))
-    throw Error(ErrorCode::usage, "skeleton= applies to formats with a separate skeleton file (ASF/AMC); the " + importer.info().name + " importer takes none");
-  options["skeleton"] = skeleton;
-}
-
 Clip read_clip(const py::object& path, const py::object& skeleton, const std::string& format, const py::kwargs& kwargs) {
-  const std::string file = path_text(path);
-  const std::string skeleton_file = skeleton.is_none() ? std::string() : path_text(skeleton);
+  const InputSpec spec = input_spec(path_text(path), skeleton, format, kwargs);
   Collected diagnostics;
   Clip clip;
   {
     py::gil_scoped_release release;
-    const InputSource source = InputSource::from_file(file);
-    const Importer& importer = importer_for(source, format);
-    OptionValues options;
-    {
-      py::gil_scoped_acquire acquire;
-      options = options_for(importer, kwargs);
-    }
-    add_skeleton(importer, skeleton_file, options);
-    clip = registry().read(importer, source, options, diagnostics);
+    clip = read_input(registry(), spec, spec.paths[0], diagnostics);
   }
   diagnostics.report();
   return clip;
@@ -121,7 +98,7 @@ Clip read_clip(const py::object& path, const py::object& skeleton, const std::st
 void write_clip(const Clip& clip, const py::object& path, const std::string& format, const py::kwargs& kwargs) {
   const std::string file = path_text(path);
   const Exporter& exporter = registry().exporter_for(file, format);
-  const OptionValues options = options_for(exporter, kwargs);
+  const OptionValues options = options_of(kwargs);
   Collected diagnostics;
   {
     py::gil_scoped_release release;
@@ -141,7 +118,7 @@ Clip apply_filters(Clip clip, const std::vector<std::pair<std::string, OptionVal
 std::vector<std::pair<std::string, OptionValues>> filter_chain(const std::vector<std::string>& specs, const py::dict& kwargs) {
   if (specs.size() == 1 && specs[0].find(':') == std::string::npos && kwargs.size() > 0) {
     const Filter& filter = registry().filter(specs[0]);
-    OptionValues options = options_for(filter, kwargs);
+    OptionValues options = options_of(kwargs);
     Options::resolve(filter.info().options, options, "filter " + filter.info().name);
     return {{specs[0], options}};
   }
@@ -165,33 +142,17 @@ Clip filtered(const Clip& clip, const std::vector<std::pair<std::string, OptionV
 // whichever declares them (as mtk convert --opt does).
 void convert(const py::object& source_path, const py::object& output_path, const std::vector<std::string>& filters, const py::object& skeleton,
              const std::string& from, const std::string& to, const py::kwargs& kwargs) {
-  const std::string in = path_text(source_path), out = path_text(output_path);
-  const std::string skeleton_file = skeleton.is_none() ? std::string() : path_text(skeleton);
+  const InputSpec spec = input_spec(path_text(source_path), skeleton, from, kwargs);
+  const std::string out = path_text(output_path);
   const auto chain = resolve_filter_specs(registry(), filters);
   const Exporter& exporter = registry().exporter_for(out, to);
   Collected diagnostics;
   {
     py::gil_scoped_release release;
-    const InputSource source = InputSource::from_file(in);
-    const Importer& importer = importer_for(source, from);
-    OptionValues in_options, out_options;
-    {
-      py::gil_scoped_acquire acquire;
-      for (auto [key, value] : kwargs) {
-        const std::string k = key.cast<std::string>();
-        const std::string for_in = option_name(importer, k), for_out = option_name(exporter, k);
-        const bool to_in = declares(importer, for_in), to_out = declares(exporter, for_out);
-        if (!to_in && !to_out)
-          throw Error(ErrorCode::usage, "option " + k + " is known to neither the " + importer.info().name + " importer nor the " + exporter.info().name +
-                                            " exporter (mtk.plugins() lists their options)");
-        if (to_in) in_options[for_in] = option_text(value);
-        if (to_out) out_options[for_out] = option_text(value);
-      }
-    }
-    add_skeleton(importer, skeleton_file, in_options);
-    Clip clip = apply_filters(registry().read(importer, source, in_options, diagnostics), chain, diagnostics);
+    const OpenedInput input = open_input(registry(), spec, spec.paths[0], &exporter);
+    Clip clip = apply_filters(registry().read(*input.importer, input.source, input.importer_options, diagnostics), chain, diagnostics);
     FileOutputSink sink(out);
-    registry().write(exporter, clip, sink, out_options, diagnostics);
+    registry().write(exporter, clip, sink, input.exporter_options, diagnostics);
     sink.commit();
   }
   diagnostics.report();
@@ -433,13 +394,9 @@ std::vector<std::filesystem::path> paths_of(const py::object& data) {
 std::string run_task(const std::string& synthesizer, const std::string& task, const py::object& data, const py::object& output,
                      const py::object& progress, const py::kwargs& kwargs) {
   const Synthesizer& s = registry().synthesizer(synthesizer);
-  std::vector<OptionSpec> specs;
-  for (const auto& info : s.tasks())
-    if (info.name == task) specs = info.options;
-  OptionValues options;  // an unknown task or option is refused by the registry, with suggestions
-  for (auto [key, value] : kwargs)
-    if (!value.is_none()) options[option_name(specs, key.cast<std::string>())] = option_text(value);
-  const std::vector<std::filesystem::path> inputs = paths_of(data);
+  const OptionValues options = options_of(kwargs);  // an unknown task or option is refused by the registry
+  InputSpec inputs;
+  for (const auto& p : paths_of(data)) inputs.paths.push_back(p.string());
   const std::filesystem::path out_path = output.is_none() ? std::filesystem::path() : std::filesystem::path(path_text(output));
   std::ostringstream out;
   Collected diagnostics;
@@ -455,7 +412,7 @@ std::string run_task(const std::string& synthesizer, const std::string& task, co
 
 std::vector<Clip> synth(const std::string& name, int frames, int count, std::uint64_t seed, const Clip* prime, const py::kwargs& kwargs) {
   const Synthesizer& s = registry().synthesizer(name);
-  const OptionValues options = options_for(s, kwargs);
+  const OptionValues options = options_of(kwargs);
   Collected diagnostics;
   std::vector<Clip> clips;
   {

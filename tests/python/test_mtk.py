@@ -206,7 +206,7 @@ def test_usage_errors_suggest_the_right_name(sample):
         clip.apply("lowpas", cutoff=6)
     with pytest.raises(mtk.UsageError, match="cutoff"):
         clip.apply("lowpass", cutof=6)
-    with pytest.raises(mtk.UsageError, match="skeleton= applies to formats with a separate skeleton"):
+    with pytest.raises(mtk.UsageError, match="skeleton applies to formats with a separate skeleton"):
         mtk.read(sample("09_06.bvh"), skeleton=sample("07.asf"))
 
 

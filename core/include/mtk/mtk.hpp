@@ -9,6 +9,7 @@
 //
 // The core library (mtk::core) alone has an empty registry: it knows no format.
 
+#include <mtk/plugin/input.hpp>
 #include <mtk/plugin/registry.hpp>
 
 #include <filesystem>

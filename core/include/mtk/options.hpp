@@ -27,7 +27,12 @@ struct OptionSpec {
   double maximum = std::numeric_limits<double>::infinity();
 };
 
-// The "max-memory" option of importers and filters whose output can outgrow their input
+// Option keys are spelled with '_' (kl_weight, max_memory, rotation_order), as Python
+// keywords are. The '-' spellings of mtk 0.1 (max_memory, rotation-order, start-time,
+// end-time) are accepted, with a warning, until mtk 0.2: this maps a key to its spelling.
+std::string canonical_option_key(std::string key);
+
+// The "max_memory" option of importers and filters whose output can outgrow their input
 // (frames resampled from sparse keys, rows that become many joints): megabytes the motion
 // may take, 0 for motion_budget_bytes' default.
 OptionSpec max_memory_option();
@@ -39,8 +44,10 @@ class Options {
 
   // Checks `given` against `specs` and fills in defaults. Throws Error(usage) naming the
   // plugin and the key for an unknown key or a value of the wrong type.
+  // A key in an old spelling is taken as canonical_option_key(key) and, with
+  // `old_spellings`, listed there so the caller can warn.
   static Options resolve(const std::vector<OptionSpec>& specs, const std::map<std::string, std::string>& given,
-                         const std::string& plugin);
+                         const std::string& plugin, std::vector<std::string>* old_spellings = nullptr);
 
   bool has(const std::string& key) const { return values_.count(key) != 0; }
   const std::string& get(const std::string& key) const;  // throws Error(internal) if absent

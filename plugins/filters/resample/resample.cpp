@@ -43,8 +43,8 @@ class Resample final : public Filter {
     const double frame_estimate = std::floor(last * out_rate / in_rate + 1e-9) + 1;
     const double in_bytes = motion_bytes(in.frame_count(), in.joint_count(), static_cast<double>(in.translated_joints().size()));
     check_motion_budget(frame_estimate, in.joint_count(), static_cast<double>(in.translated_joints().size()),
-                        motion_budget_bytes(context.options.get_number("max-memory"), static_cast<std::size_t>(in_bytes)),
-                        "resample to " + format_rate(out_rate) + " fps", "resample:max-memory=MB");
+                        motion_budget_bytes(context.options.get_number("max_memory"), static_cast<std::size_t>(in_bytes)),
+                        "resample to " + format_rate(out_rate) + " fps", "resample:max_memory=MB");
     if (frame_estimate > std::numeric_limits<int>::max())
       throw Error(ErrorCode::usage, "resampling to " + format_rate(out_rate) + " fps would make " + format_rate(frame_estimate) + " frames");
     const int frames = static_cast<int>(frame_estimate);

@@ -2,7 +2,7 @@
 
 #include "../model/rng.hpp"
 
-#include <mtk/plugin/registry.hpp>
+#include <mtk/plugin/input.hpp>
 
 #include <algorithm>
 #include <cctype>
@@ -158,23 +158,6 @@ std::vector<Vec3> mirrored_positions(const std::vector<Vec3>& positions) {
   return out;
 }
 
-std::vector<fs::path> motion_files(const Registry& registry, const std::vector<fs::path>& inputs) {
-  std::vector<fs::path> files;
-  for (const fs::path& input : inputs) {
-    std::error_code ec;
-    if (fs::is_regular_file(input, ec)) {
-      files.push_back(input);
-      continue;
-    }
-    if (!fs::is_directory(input, ec)) throw Error(ErrorCode::io, "no such file or folder", SourceLocation{input.string(), 0, 0});
-    // The folder listed as mtk convert lists it: the same files, the same error on a folder it cannot read.
-    const std::vector<fs::path> found = mtk::motion_files(registry, input);
-    if (found.empty()) throw Error(ErrorCode::bad_input, "no motion files in this folder", SourceLocation{input.string(), 0, 0});
-    files.insert(files.end(), found.begin(), found.end());
-  }
-  return files;
-}
-
 std::vector<Dataset::Window> clip_windows(int clip, int frames, int window, int hop) {
   std::vector<Dataset::Window> out;
   for (int first = 0; first + window <= frames; first += hop) out.push_back({clip, first});
@@ -220,12 +203,13 @@ double rate_override(const std::vector<RateOverride>& overrides, const fs::path&
   return fps;
 }
 
-Dataset load_dataset(const Registry& registry, const std::vector<fs::path>& inputs, const DataOptions& options, Diagnostics& diagnostics,
+Dataset load_dataset(const Registry& registry, const InputSpec& input, const DataOptions& options, Diagnostics& diagnostics,
                      std::ostream* progress) {
-  if (inputs.empty()) throw Error(ErrorCode::usage, "no training data: pass --data DIR (repeatable)");
+  if (input.paths.empty()) throw Error(ErrorCode::usage, "no training data: pass --data DIR (repeatable)");
   Dataset data;
   data.window = options.window;
-  const std::vector<fs::path> files = motion_files(registry, inputs);
+  std::vector<fs::path> files;
+  for (const InputFile& f : expand_inputs(registry, input)) files.push_back(f.path);
   std::size_t total_windows = 0;
   int done = 0;
   for (const fs::path& file : files) {
@@ -240,7 +224,7 @@ Dataset load_dataset(const Registry& registry, const std::vector<fs::path>& inpu
     };
     Clip clip;
     try {
-      clip = registry.import_file(file, {}, {}, diagnostics);
+      clip = read_input(registry, input, file, diagnostics);
     } catch (const Error& e) {
       skip(e.what());
       continue;
@@ -281,13 +265,20 @@ Dataset load_dataset(const Registry& registry, const std::vector<fs::path>& inpu
   if (progress) *progress << "\r" << std::string(40, ' ') << "\r" << std::flush;
   if (total_windows < 3) {
     std::string where;
-    for (const auto& i : inputs) where += (where.empty() ? "" : ", ") + i.string();
+    for (const auto& i : input.paths) where += (where.empty() ? "" : ", ") + i;
     throw Error(ErrorCode::bad_input, "not enough training data in " + where + ": " + std::to_string(total_windows) + " windows of " +
                                           std::to_string(options.window) + " frames from " + std::to_string(data.clips.size()) + " usable of " +
                                           std::to_string(files.size()) + " files (at least 3 needed)");
   }
   split_by_clip(data, options);
   return data;
+}
+
+Dataset load_dataset(const Registry& registry, const std::vector<fs::path>& paths, const DataOptions& options, Diagnostics& diagnostics,
+                     std::ostream* progress) {
+  InputSpec input;
+  for (const fs::path& p : paths) input.paths.push_back(p.string());
+  return load_dataset(registry, input, options, diagnostics, progress);
 }
 
 }  // namespace mtk::vrnn

@@ -7,6 +7,7 @@
 #include "rotations.hpp"
 
 #include <mtk/io.hpp>
+#include <mtk/plugin/input_spec.hpp>
 
 #include <filesystem>
 #include <string>
@@ -74,18 +75,17 @@ void use_rotation_features(Dataset& data, const RestOffsets& rest);
 // The clip mirrored left to right (x negated, left and right joints swapped).
 std::vector<Vec3> mirrored_positions(const std::vector<Vec3>& positions);
 
-// Every file below `inputs` an importer with motion reads (ASF skeletons are found by the
-// AMC importer). Unreadable files and, with map=auto, skeletons no preset fits are skipped
+// Every file `input` names (mtk::expand_inputs: files, folders, patterns), each read with
+// mtk::read_input (its --from, --skeleton and importer options). Unreadable files and, with map=auto, skeletons no preset fits are skipped
 // with a warning; with an explicit map, unmapped joints are an error. An input with no
 // usable clip is an error.
-Dataset load_dataset(const Registry& registry, const std::vector<std::filesystem::path>& inputs, const DataOptions& options,
+Dataset load_dataset(const Registry& registry, const InputSpec& input, const DataOptions& options,
+                     Diagnostics& diagnostics, std::ostream* progress);
+// The same for plain paths (files, folders, patterns), read with their default options.
+Dataset load_dataset(const Registry& registry, const std::vector<std::filesystem::path>& paths, const DataOptions& options,
                      Diagnostics& diagnostics, std::ostream* progress);
 
 // Windows of one clip's features.
 std::vector<Dataset::Window> clip_windows(int clip, int frames, int window, int hop);
-
-// The files given, and the motion files below each folder given (mtk::motion_files, sorted);
-// a folder without any is an error.
-std::vector<std::filesystem::path> motion_files(const Registry& registry, const std::vector<std::filesystem::path>& inputs);
 
 }  // namespace mtk::vrnn

@@ -9,7 +9,7 @@
 
 #include "../model/batch.hpp"
 
-#include <mtk/plugin/registry.hpp>
+#include <mtk/plugin/input.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -203,7 +203,8 @@ class VrnnSynthesizer : public Synthesizer {
           {"starts", OptionType::integer, "128", "snippets of training frames stored for generation to start from (0: none)", {}, 0, 100000},
           {"start_frames", OptionType::integer, "8", "frames per start snippet", {}, 1, 100000},
           {"window", OptionType::integer, "", "window length, frames (preset cmu: 64, paper: 128)", {}, 2, 100000},
-          {"hop", OptionType::integer, "", "hop between windows, frames (preset cmu: 16, paper: 64)", {}, 1, 100000}}},
+          {"hop", OptionType::integer, "", "hop between windows, frames (preset cmu: 16, paper: 64)", {}, 1, 100000}},
+         &train_task},
         {"eval", "evaluate a model on data: test-split losses and generated-vs-real motion statistics",
          {model_option, map_option, rates_option, threads_option, smooth_option, temperature_option, ground_option,
           {"samples", OptionType::integer, "0", "generated windows (0: as many as test windows, at least 1024)", {}, 0, 1000000},
@@ -211,28 +212,22 @@ class VrnnSynthesizer : public Synthesizer {
           {"long_frames", OptionType::integer, "1000", "length of the long-horizon generations (0: none)", {}, 0, 1000000},
           {"long_samples", OptionType::integer, "64", "long-horizon generations", {}, 0, 100000},
           {"seed", OptionType::integer, "1", "seed of the generated windows, 0 or more", {}, 0},
-          {"json", OptionType::boolean, "false", "one JSON line instead of a table"}}},
-        {"features", "the paper's 58 features per frame of a clip, as CSV or .npy", {map_option}},
-        {"plot", "training curves of a training log (CSV) as PNG, SVG or PDF", {{"size", OptionType::string, "900x600", "picture size WxH"}}},
+          {"json", OptionType::boolean, "false", "one JSON line instead of a table"}},
+         &eval_task},
+        {"features", "the paper's 58 features per frame of a clip, as CSV or .npy", {map_option}, &features_task},
+        {"plot", "training curves of a training log (CSV) as PNG, SVG or PDF", {{"size", OptionType::string, "900x600", "picture size WxH"}}, &plot_task},
         {"bench-train", "training speed: frame-steps per second (one JSON line)",
          {{"batch", OptionType::integer, "1600", "windows per batch"}, threads_option, {"seconds", OptionType::number, "5", "timed seconds"},
           {"sizes", OptionType::string, "48,32,8,32,32", "layer sizes f1,f2,z,h,psi (the paper's; the bundled cmu model: 128,64,16,128,64)"},
           {"features", OptionType::choice, "positions", "frame features: positions (58) or rotations (88)", {"positions", "rotations"}},
           {"steps", OptionType::integer, "128", "frames per window"},
-          {"tile", OptionType::integer, "16", "sequences per tile of work"}}},
+          {"tile", OptionType::integer, "16", "sequences per tile of work"}},
+         &bench_train},
         {"bench-generate", "generation latency: milliseconds for COUNT sequences of FRAMES (one JSON line)",
          {model_option, smooth_option, {"count", OptionType::integer, "1", "sequences"}, {"frames", OptionType::integer, "128", "frames"},
-          {"repeat", OptionType::integer, "200", "timed runs (median reported)"}, generation_threads_option}},
+          {"repeat", OptionType::integer, "200", "timed runs (median reported)"}, generation_threads_option},
+         &bench_generate},
     };
-  }
-
-  void run_task(const std::string& task, const TaskRequest& request) const override {
-    if (task == "train") train_task(request);
-    else if (task == "eval") eval_task(request);
-    else if (task == "features") features_task(request);
-    else if (task == "plot") plot_task(request);
-    else if (task == "bench-train") bench_train(request);
-    else if (task == "bench-generate") bench_generate(request);
   }
 
  private:
@@ -272,7 +267,7 @@ class VrnnSynthesizer : public Synthesizer {
     if (start_length > data_options.window) throw Error(ErrorCode::usage, "start_frames must not exceed the window");
 
     const auto start = Clock::now();
-    Dataset data = load_dataset(r.registry, r.inputs, data_options, r.diagnostics, isatty(STDERR_FILENO) ? &r.progress : nullptr);
+    Dataset data = load_dataset(r.registry, r.input, data_options, r.diagnostics, isatty(STDERR_FILENO) ? &r.progress : nullptr);
     const double load_seconds = std::chrono::duration<double>(Clock::now() - start).count();
     std::size_t frames = 0, clips = 0;  // of the real clips, not their mirror images
     for (const auto& c : data.clips)
@@ -331,7 +326,7 @@ class VrnnSynthesizer : public Synthesizer {
       data_options.test_sources = model.record["split"].value("test", std::vector<std::string>{});
       data_options.validation_sources = model.record["split"].value("validation", std::vector<std::string>{});
     }
-    Dataset data = load_dataset(r.registry, r.inputs, data_options, r.diagnostics, isatty(STDERR_FILENO) ? &r.progress : nullptr);
+    Dataset data = load_dataset(r.registry, r.input, data_options, r.diagnostics, isatty(STDERR_FILENO) ? &r.progress : nullptr);
     EvaluationOptions e;
     e.threads = positive(r.options, "threads", 1024);
     e.samples = static_cast<int>(r.options.get_int("samples"));
@@ -346,21 +341,22 @@ class VrnnSynthesizer : public Synthesizer {
   }
 
   static void features_task(const TaskRequest& r) {
-    if (r.inputs.size() != 1 || r.output.empty()) throw Error(ErrorCode::usage, "features: one input clip and -o OUT.csv|OUT.npy");
-    Clip clip = r.registry.import_file(r.inputs[0], {}, {}, r.diagnostics);
+    const std::vector<InputFile> files = expand_inputs(r.registry, r.input);
+    if (files.size() != 1 || r.output.empty()) throw Error(ErrorCode::usage, "features: one input clip and -o OUT.csv|OUT.npy");
+    Clip clip = read_input(r.registry, r.input, files[0].path, r.diagnostics);
     const RigMotion rig = to_rig(r.registry, std::move(clip), r.options.get("map"), r.diagnostics);
-    if (rig.frames() == 0) throw Error(ErrorCode::bad_input, "the clip has no frames", SourceLocation{r.inputs[0].string(), 0, 0});
+    if (rig.frames() == 0) throw Error(ErrorCode::bad_input, "the clip has no frames", SourceLocation{files[0].path.string(), 0, 0});
     write_features(compute_features(rig), rig.frames(), r.output);
   }
 
   static void plot_task(const TaskRequest& r) {
-    if (r.inputs.size() != 1 || r.output.empty()) throw Error(ErrorCode::usage, "plot: one training log and -o OUT.png|svg|pdf");
+    if (r.input.paths.size() != 1 || r.output.empty()) throw Error(ErrorCode::usage, "plot: one training log and -o OUT.png|svg|pdf");
     const std::string size = r.options.get("size");
     int width = 0, height = 0;
     char tail = 0;
     if (std::sscanf(size.c_str(), "%dx%d%c", &width, &height, &tail) != 2 || width < 200 || height < 150 || width > 10000 || height > 10000)
       throw Error(ErrorCode::usage, "size must be WxH between 200x150 and 10000x10000 (got '" + size + "')");
-    plot_training_log(r.inputs[0], r.output, width, height);
+    plot_training_log(r.input.paths[0], r.output, width, height);
   }
 
   static void bench_train(const TaskRequest& r) {

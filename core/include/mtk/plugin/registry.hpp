@@ -72,10 +72,11 @@ class Registry {
   // `prime`: motion the synthesizer continues, or none.
   std::vector<Clip> synthesize(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed,
                                const OptionValues& options, Diagnostics& diagnostics, const Clip* prime = nullptr) const;
+  // A synthesizer's task by name; Error(usage) listing the tasks when it has none so named.
+  TaskInfo task(const Synthesizer& synthesizer, const std::string& name) const;
   // Runs a synthesizer's task (train, eval, ...): the task must exist, options are checked.
-  void run_task(const Synthesizer& synthesizer, const std::string& task, std::vector<std::filesystem::path> inputs,
-                std::filesystem::path output, const OptionValues& options, Diagnostics& diagnostics, std::ostream& out,
-                std::ostream& progress) const;
+  void run_task(const Synthesizer& synthesizer, const std::string& task, InputSpec input, std::filesystem::path output,
+                const OptionValues& options, Diagnostics& diagnostics, std::ostream& out, std::ostream& progress) const;
 
   // Convenience: select, read (validated) / validate, write atomically to a file.
   Clip import_file(const std::filesystem::path& path, const std::string& from, const OptionValues& options,

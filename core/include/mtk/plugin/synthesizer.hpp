@@ -1,10 +1,12 @@
 #pragma once
 #include <mtk/clip.hpp>
 #include <mtk/io.hpp>
+#include <mtk/plugin/input_spec.hpp>
 #include <mtk/plugin/plugin.hpp>
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <iosfwd>
 #include <string>
 #include <vector>
@@ -23,22 +25,25 @@ struct SynthesisRequest {
   const Clip* prime = nullptr;         // motion to continue (mtk synth --prime), or none
 };
 
+struct TaskRequest {
+  const Registry& registry;     // to read data through the importers and filters
+  InputSpec input;              // the data (--data, repeatable), read with read_input()
+  std::filesystem::path output; // -o, empty if not given
+  const Options& options;       // checked against the task's options
+  Diagnostics& diagnostics;
+  std::ostream& out;       // results (JSON lines, reports)
+  std::ostream& progress;  // progress lines (a terminal, usually)
+};
+
 // A job a synthesizer offers besides synthesis: a trainable model trains, evaluates and
 // benchmarks itself through these, so the command line needs no knowledge of the model.
+// The command line builds each task's flags and help from `options`; Registry::run_task
+// checks the name and the options, then calls `run`.
 struct TaskInfo {
   std::string name;         // "train", "eval", "bench-train", ...
   std::string description;  // one line
   std::vector<OptionSpec> options;
-};
-
-struct TaskRequest {
-  const Registry& registry;                   // to read data through the importers and filters
-  std::vector<std::filesystem::path> inputs;  // data files or folders (--data)
-  std::filesystem::path output;               // -o, empty if not given
-  const Options& options;                     // checked against the task's options
-  Diagnostics& diagnostics;
-  std::ostream& out;       // results (JSON lines, reports)
-  std::ostream& progress;  // progress lines (a terminal, usually)
+  std::function<void(const TaskRequest&)> run;
 };
 
 // Makes new clips (a generative model, a procedural generator...).
@@ -48,8 +53,6 @@ class Synthesizer : public Plugin {
   PluginKind kind() const final { return PluginKind::synthesizer; }
   virtual std::vector<Clip> synthesize(const SynthesisRequest& request) const = 0;
   virtual std::vector<TaskInfo> tasks() const { return {}; }
-  // Runs one of tasks(); Registry::run_task checks the name and the options first.
-  virtual void run_task(const std::string& /*task*/, const TaskRequest& /*request*/) const {}
 };
 
 }  // namespace mtk
