@@ -162,19 +162,34 @@ Command add_info(CLI::App& parent, Context& context) {
   app->add_flag("--json", s->json, "one JSON object per file instead of text");
   app->add_flag("--joints", s->joints, "list every joint: name, parent, offset, channels, end site (what a retarget map needs)");
   return {app, [&context, s] {
-            const std::vector<InputFile> files = input_files(context, s->input);
             if (!names_many(s->input)) {
-              std::cout << describe(context, *s, files[0].path);
+              std::cout << describe(context, *s, input_files(context, s->input)[0].path);
               return 0;
             }
             // Many files: each described or its error told, the rest go on; the worst status.
             int status = 0;
-            for (std::size_t i = 0; i < files.size(); ++i) {
+            bool first = true;
+            auto told = [&](const Error& e) {
+              std::cerr << "mtk: " << e.what() << "\n";
+              status = std::max(status, exit_status(e.code()));
+            };
+            for (const std::string& path : s->input.paths) {
+              InputSpec one = s->input;
+              one.paths = {path};
+              std::vector<InputFile> named;
               try {
-                std::cout << (i && !s->json ? "\n" : "") << describe(context, *s, files[i].path) << std::flush;
+                named = input_files(context, one);
               } catch (const Error& e) {
-                std::cerr << "mtk: " << e.what() << "\n";
-                status = std::max(status, exit_status(e.code()));
+                told(e);
+              }
+              for (const InputFile& file : named) {
+                try {
+                  const std::string text = describe(context, *s, file.path);
+                  std::cout << (first || s->json ? "" : "\n") << text << std::flush;
+                  first = false;
+                } catch (const Error& e) {
+                  told(e);
+                }
               }
             }
             return status;

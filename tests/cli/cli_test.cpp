@@ -183,5 +183,76 @@ TEST(Cli, InfoListsJointsForWritingAMap) {
   EXPECT_NE(r.out.find(R"({"name":"abdomen","parent":"hip","offset":[0,20.6881,-0.73152],"channels":"rz rx ry"})"), std::string::npos) << r.out;
 }
 
+// Every command that reads takes several inputs, folders and patterns mtk expands itself.
+TEST(Cli, SeveralInputsFoldersAndQuotedPatternsWorkForEveryCommandThatReads) {
+  const fs::path dir = temp_dir();
+  fs::create_directories(dir / "mocap" / "07");
+  fs::copy_file(sample("07_01.amc"), dir / "mocap" / "07" / "07_01.amc");
+  fs::copy_file(sample("07.asf"), dir / "mocap" / "07" / "07.asf");
+  fs::copy_file(sample("09_06.bvh"), dir / "mocap" / "09_06.bvh");
+  auto r = run_mtk({"convert", sample("07_01.amc").string(), sample("09_06.bvh").string(), (dir / "two").string(), "--to", "bvh"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "two" / "07_01.bvh"));
+  EXPECT_TRUE(fs::exists(dir / "two" / "09_06.bvh"));
+  // Quoted, so the shell leaves it: mtk expands it and keeps the tree below its fixed part.
+  r = run_mtk({"convert", (dir / "mocap" / "**" / "*.amc").string(), (dir / "tree").string(), "--to", "bvh"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "tree" / "07" / "07_01.bvh"));
+  EXPECT_FALSE(fs::exists(dir / "tree" / "09_06.bvh")) << "the pattern names .amc files only";
+  r = run_mtk({"info", (dir / "two" / "*.bvh").string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, "frames:      316")) << r.out;
+  EXPECT_TRUE(contains(r.out, "frames:      142")) << r.out;
+  r = run_mtk({"info", "--json", (dir / "mocap").string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 2) << "one JSON object per line: " << r.out;
+  // One bad file among many: the others are described, the error names it, the status says so.
+  r = run_mtk({"info", sample("09_06.bvh").string(), (dir / "nope.bvh").string()});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.out, "frames:      142")) << r.out;
+  EXPECT_TRUE(contains(r.err, "nope.bvh: cannot open: No such file or directory")) << r.err;
+  r = run_mtk({"render", (dir / "mocap").string(), "-o", (dir / "grid.svg").string(), "--frames", "0,60"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "grid.svg"));
+  r = run_mtk({"convert", (dir / "mocap" / "*.fbx").string(), (dir / "none").string(), "--to", "bvh"});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_TRUE(contains(r.err, "no motion files match")) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "none"));
+}
+
+// Synthesizers' and tasks' options are flags with help in the style of every command.
+TEST(Cli, SynthesizerAndTaskOptionsAreFlagsWithHelpBuiltFromTheirSpecs) {
+  auto r = run_mtk({"synth", "vrnn", "--help"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* flag : {"--frames", "--smooth NUMBER", "--model PATH", "--temperature", "--keep-prime", "Options:"})
+    EXPECT_TRUE(contains(r.out, flag)) << flag << " missing from\n" << r.out;
+  r = run_mtk({"train", "vrnn", "--help"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* flag : {"--data PATH", "--kl-weight,--kl_weight NUMBER", "--preset cmu|paper=cmu", "Options:"})
+    EXPECT_TRUE(contains(r.out, flag)) << flag << " missing from\n" << r.out;
+  const fs::path out = temp_dir() / "gen" / "deeper" / "walk.bvh";  // its folders are made
+  r = run_mtk({"synth", "vrnn", "--frames", "12", "--smooth", "0", "-o", out.string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  auto info = run_mtk({"info", out.string()});
+  EXPECT_TRUE(contains(info.out, "frames:      12")) << info.out;
+  r = run_mtk({"train", "vrnnn"});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_TRUE(contains(r.err, "did you mean 'vrnn'?")) << r.err;
+  r = run_mtk({"synth", "vrnn", "--smoth", "3"});
+  EXPECT_TRUE(contains(r.err, "did you mean '--smooth'?")) << r.err;
+}
+
+// Option keys are spelled with '_' (as Python keywords are); the 0.1 spellings still work.
+TEST(Cli, OldOptionSpellingsWorkWithAWarning) {
+  const fs::path out = temp_dir() / "x.bvh";
+  auto r = run_mtk({"convert", sample("09_06.bvh").string(), out.string(), "--opt", "rotation-order=ZXY"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "option 'rotation-order' of exporter bvh is spelled 'rotation_order' now")) << r.err;
+  EXPECT_TRUE(contains(test::read_file(out), "Zrotation Xrotation Yrotation"));
+  r = run_mtk({"convert", sample("09_06.bvh").string(), out.string(), "--opt", "rotation_order=XYZ"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_FALSE(contains(r.err, "warning")) << r.err;
+}
+
 }  // namespace
 }  // namespace mtk

@@ -1,4 +1,5 @@
 #include <mtk/plugin/builtins.hpp>
+#include <mtk/plugin/input.hpp>
 #include <mtk/plugin/registry.hpp>
 
 #include "test_support.hpp"
@@ -52,6 +53,38 @@ TEST(Registry, MotionFilesAreTheMotionImportersFilesSortedAndAFailedListingIsAnE
   const Error e = test::error_of([&] { motion_files(test::registry(), root / "missing"); });
   EXPECT_EQ(e.code(), ErrorCode::io);
   EXPECT_NE(std::string(e.what()).find("missing: cannot list the folder"), std::string::npos) << e.what();
+}
+
+// What every command, the Python module and the VRNN's data loader are given as input.
+TEST(Registry, InputsExpandFoldersAndPatternsKeepingWhereEachFileSits) {
+  const fs::path root = test::temp_dir() / "mocap";
+  fs::create_directories(root / "07" / "deep");
+  for (const char* name : {"top.amc", "07/07_01.amc", "07/deep/07_02.amc", "07/07.asf", "07/.hidden.amc", "07/walk.bvh", "notes.txt"})
+    test::write_file(root / name, "x");
+  auto relatives = [](const std::vector<InputFile>& files) {
+    std::vector<std::string> out;
+    for (const auto& f : files) out.push_back(f.relative.generic_string());
+    return out;
+  };
+  InputSpec spec;
+  spec.paths = {(root / "**" / "*.amc").string()};  // '**' may stand for no folder, or any depth
+  EXPECT_EQ(relatives(expand_inputs(test::registry(), spec)), (std::vector<std::string>{"07/07_01.amc", "07/deep/07_02.amc", "top.amc"}));
+  spec.paths = {(root / "0?" / "*").string()};  // '*' takes motion files only, and no hidden ones
+  EXPECT_EQ(relatives(expand_inputs(test::registry(), spec)), (std::vector<std::string>{"07/07_01.amc", "07/walk.bvh"}));
+  spec.paths = {(root / "07").string(), (root / "top.amc").string(), (root / "notes.txt").string()};
+  EXPECT_EQ(relatives(expand_inputs(test::registry(), spec)),
+            (std::vector<std::string>{".hidden.amc", "07_01.amc", "deep/07_02.amc", "walk.bvh", "top.amc", "notes.txt"}))
+      << "a folder's files sit below it (as mtk::motion_files lists them); a file named itself is taken whatever it is";
+  EXPECT_TRUE(names_many(spec));
+  spec.paths = {(root / "top.amc").string()};
+  EXPECT_FALSE(names_many(spec));
+  spec.paths = {(root / "*.fbx").string()};
+  Error e = test::error_of([&] { expand_inputs(test::registry(), spec); });
+  EXPECT_EQ(e.code(), ErrorCode::usage);
+  EXPECT_NE(std::string(e.what()).find("no motion files match '" + (root / "*.fbx").string() + "'"), std::string::npos) << e.what();
+  spec.paths = {(root / "missing.bvh").string()};
+  e = test::error_of([&] { expand_inputs(test::registry(), spec); });
+  EXPECT_EQ(std::string(e.what()), (root / "missing.bvh").string() + ": cannot open: No such file or directory");
 }
 
 TEST(Registry, PluginExceptionsBecomeErrorsNamingPluginAndFile) {
