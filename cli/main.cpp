@@ -101,6 +101,14 @@ int main(int argc, char** argv) {
       cli::add_plot(app, context),
       cli::add_view(app, context),
   };
+  // -q and --plugin-path may come anywhere, after `synth vrnn` too.
+  std::function<void(CLI::App&)> fall_through = [&](CLI::App& parent) {
+    for (CLI::App* sub : parent.get_subcommands([](const CLI::App*) { return true; })) {
+      sub->fallthrough();
+      fall_through(*sub);
+    }
+  };
+  fall_through(app);
 
   try {
     app.parse(argc, argv);

@@ -429,7 +429,7 @@ py::array features(const Clip& clip, const std::string& map) {
   int frames = 0;
   {
     py::gil_scoped_release release;
-    const vrnn::RigMotion rig = vrnn::to_rig(registry(), clip, map, diagnostics);
+    const vrnn::RigMotion rig = vrnn::to_rig(clip, map);
     frames = rig.frames();
     values = vrnn::compute_features(rig);
   }

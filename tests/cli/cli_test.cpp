@@ -235,6 +235,9 @@ TEST(Cli, SynthesizerAndTaskOptionsAreFlagsWithHelpBuiltFromTheirSpecs) {
   ASSERT_EQ(r.status, 0) << r.err;
   auto info = run_mtk({"info", out.string()});
   EXPECT_TRUE(contains(info.out, "frames:      12")) << info.out;
+  r = run_mtk({"synth", "vrnn", "--frames", "12", "-o", out.string(), "-q"});  // a global flag after the synthesizer
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err, "");
   r = run_mtk({"train", "vrnnn"});
   EXPECT_EQ(r.status, 1);
   EXPECT_TRUE(contains(r.err, "did you mean 'vrnn'?")) << r.err;

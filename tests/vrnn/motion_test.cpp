@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 
 RigMotion rig_of(const std::string& sample) {
   CollectedDiagnostics d;
-  return to_rig(test::registry(), test::import_path(test::sample(sample)), "auto", d);
+  return to_rig(test::import_path(test::sample(sample)), "auto");
 }
 
 Dataset sample_data() {

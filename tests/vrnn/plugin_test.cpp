@@ -25,7 +25,7 @@ namespace fs = std::filesystem;
 
 RigMotion rig_of(const std::string& sample, const std::string& map = "auto") {
   CollectedDiagnostics d;
-  return to_rig(test::registry(), test::import_path(test::sample(sample)), map, d);
+  return to_rig(test::import_path(test::sample(sample)), map);
 }
 
 // Worst distance between the input positions and those rebuilt from the features, over
@@ -84,7 +84,7 @@ TEST(VrnnFeatures, RoundTripOnTheSharedCorpus) {
   int checked = 0;
   for (const auto& file : test::files_with_extension(*data / "cmu-bvh" / "cgspeed-daz", {"bvh"})) {
     CollectedDiagnostics d;
-    const RigMotion rig = to_rig(test::registry(), test::import_path(file), "auto", d);
+    const RigMotion rig = to_rig(test::import_path(file), "auto");
     if (rig.frames() < 128) continue;
     EXPECT_LT(worst_round_trip(rig), 1e-3) << file;
     if (++checked == 12) break;
@@ -99,7 +99,7 @@ TEST(VrnnFeatures, EveryCmuBvhConversionFitsAPreset) {
   ASSERT_FALSE(files.empty());
   for (const auto& file : files) {
     CollectedDiagnostics d;
-    EXPECT_NO_THROW(to_rig(test::registry(), test::import_path(file), "auto", d)) << file;
+    EXPECT_NO_THROW(to_rig(test::import_path(file), "auto")) << file;
   }
 }
 
@@ -107,7 +107,7 @@ TEST(VrnnFeatures, UnmappedJointsAreNamed) {
   const fs::path dir = test::temp_dir();
   test::write_file(dir / "partial.map", "Hips root\nLeftUpLeg lfemur\n");
   CollectedDiagnostics d;
-  Error e = error_of([&] { to_rig(test::registry(), test::import_path(test::sample("01_01.amc")), (dir / "partial.map").string(), d); });
+  Error e = error_of([&] { to_rig(test::import_path(test::sample("01_01.amc")), (dir / "partial.map").string()); });
   EXPECT_NE(std::string(e.what()).find("LeftLeg"), std::string::npos) << e.what();
   EXPECT_NE(std::string(e.what()).find("RightHand"), std::string::npos) << e.what();
 }

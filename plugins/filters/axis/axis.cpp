@@ -1,5 +1,5 @@
 // axis:up=y|z - convert between Z-up and Y-up (a change of basis: channel values keep).
-#include <mtk/clip_ops.hpp>
+#include <mtk/ops/frame_of_reference.hpp>
 #include <mtk/plugin/registry.hpp>
 
 namespace {
@@ -13,10 +13,7 @@ class AxisFilter final : public Filter {
                           {{"up", OptionType::choice, "y", "up axis wanted", {"y", "z"}}}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
-    const UpAxis target = context.options.get("up") == "z" ? UpAxis::z : UpAxis::y;
-    change_basis(clip, up_axis_conversion(clip.metadata.up, target));
-    clip.metadata.up = target;
-    return clip;
+    return to_up_axis(std::move(clip), context.options.get("up") == "z" ? UpAxis::z : UpAxis::y);
   }
 };
 

@@ -1,1 +1,1 @@
-mtk_add_plugin(resample SOURCES resample.cpp)
+mtk_add_plugin(resample SOURCES resample.cpp LIBRARIES mtk::motion_ops)

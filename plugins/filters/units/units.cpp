@@ -1,7 +1,6 @@
 // units:to=m|cm|mm|in|cmu - express lengths in another unit (same physical size).
-#include <mtk/clip_ops.hpp>
+#include <mtk/ops/frame_of_reference.hpp>
 #include <mtk/plugin/registry.hpp>
-#include <mtk/units.hpp>
 
 namespace {
 
@@ -16,11 +15,7 @@ class Units final : public Filter {
   Clip apply(Clip clip, const FilterContext& context) const override {
     auto unit = parse_length_unit(context.options.get("to"));
     if (!unit) throw Error(ErrorCode::usage, "unknown unit '" + context.options.get("to") + "' (m, cm, mm, in, ft, cmu, or metres per unit)");
-    scale_lengths(clip, clip.metadata.metres_per_unit / unit->metres);
-    clip.metadata.metres_per_unit = unit->metres;
-    clip.metadata.unit_name = unit->name;
-    clip.metadata.unit_guessed = false;
-    return clip;
+    return to_unit(std::move(clip), *unit);
   }
 };
 

@@ -232,7 +232,7 @@ Dataset load_dataset(const Registry& registry, const InputSpec& input, const Dat
     if (const double fps = rate_override(options.rates, file); fps > 0) clip.motion.frame_rate = fps;  // the frames stay, their timing changes
     RigMotion rig;
     try {
-      rig = to_rig(registry, std::move(clip), options.map, diagnostics);
+      rig = to_rig(std::move(clip), options.map);
     } catch (const Error& e) {
       if (options.map != "auto") throw;  // the user's map must fit every file
       skip(e.what());

@@ -1,25 +1,23 @@
 #include "rig.hpp"
 
 #include <mtk/fk.hpp>
-#include <mtk/plugin/registry.hpp>
+#include <mtk/ops/frame_of_reference.hpp>
+#include <mtk/ops/resample.hpp>
+#include <mtk/ops/retarget.hpp>
 
 #include <cmath>
 
 namespace mtk::vrnn {
 
-const std::array<const char*, rig_joints> rig_names = {
-    "Hips",     "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase", "RightUpLeg",  "RightLeg",  "RightFoot", "RightToeBase", "Spine",
-    "Spine1",   "Neck1",     "Head",    "LeftArm",  "LeftForeArm", "LeftHand",    "RightArm",  "RightForeArm", "RightHand"};
-const std::array<int, rig_joints> rig_parents = {-1, hips, left_up_leg, left_leg, left_foot, hips, right_up_leg, right_leg, right_foot,
-                                                 hips, spine, spine1, neck1, spine1, left_arm, left_fore_arm, spine1, right_arm, right_fore_arm};
-
-RigMotion to_rig(const Registry& registry, Clip clip, const std::string& map, Diagnostics& diagnostics) {
+RigMotion to_rig(Clip clip, const std::string& map) {
   const std::string what = clip.metadata.source_path;
-  clip = registry.apply(registry.filter("retarget"), std::move(clip), {{"map", map}}, diagnostics);
-  if (std::abs(clip.motion.frame_rate - feature_fps) > 1e-9)
-    clip = registry.apply(registry.filter("resample"), std::move(clip), {{"fps", "30"}}, diagnostics);
-  clip = registry.apply(registry.filter("units"), std::move(clip), {{"to", "m"}}, diagnostics);
-  clip = registry.apply(registry.filter("axis"), std::move(clip), {{"up", "y"}}, diagnostics);
+  try {
+    clip = retarget(clip, joint_map(clip.skeleton, map));
+    if (std::abs(clip.motion.frame_rate - feature_fps) > 1e-9) clip = resample(std::move(clip), feature_fps);
+    clip = to_up_axis(to_metres(std::move(clip)), UpAxis::y);
+  } catch (const Error& e) {
+    throw e.with_file(what);
+  }
 
   std::array<int, rig_joints> index{};
   std::string missing;

@@ -1,28 +1,25 @@
 #pragma once
 // The 19-joint feature rig of the paper, and bringing any clip onto it: retarget (a
-// preset or map file), 30 fps, metres, Y up, then world positions.
+// preset or map file), 30 fps, metres, Y up (the shared motion operations), then world
+// positions.
 
 #include <mtk/clip.hpp>
 #include <mtk/error.hpp>
 #include <mtk/io.hpp>
+#include <mtk/ops/feature_rig.hpp>
 
 #include <array>
 #include <string>
 #include <vector>
 
-namespace mtk {
-class Registry;
-}
-
 namespace mtk::vrnn {
 
-constexpr int rig_joints = 19;
-enum RigJoint : int {
-  hips, left_up_leg, left_leg, left_foot, left_toe, right_up_leg, right_leg, right_foot, right_toe,
-  spine, spine1, neck1, head, left_arm, left_fore_arm, left_hand, right_arm, right_fore_arm, right_hand
-};
-extern const std::array<const char*, rig_joints> rig_names;
-extern const std::array<int, rig_joints> rig_parents;  // -1 for the hips
+// The rig is mtk's feature rig, defined once beside the retarget presets that map onto it.
+constexpr int rig_joints = feature_rig::joint_count;
+using RigJoint = feature_rig::Joint;
+using enum feature_rig::Joint;
+inline const auto& rig_names = feature_rig::names;
+inline const auto& rig_parents = feature_rig::parents;  // -1 for the hips
 // The joints a foot stands on: grounding, contacts and skating all look at these.
 constexpr std::array<int, 4> foot_joints = {left_foot, left_toe, right_foot, right_toe};
 
@@ -38,6 +35,6 @@ struct RigMotion {
 
 // `map`: "auto", a retarget preset name or a map file. Throws Error naming the file and the
 // unmapped joints when the map does not fit; non-finite positions are an error too.
-RigMotion to_rig(const Registry& registry, Clip clip, const std::string& map, Diagnostics& diagnostics);
+RigMotion to_rig(Clip clip, const std::string& map);
 
 }  // namespace mtk::vrnn

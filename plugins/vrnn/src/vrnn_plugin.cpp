@@ -123,7 +123,7 @@ class VrnnSynthesizer : public Synthesizer {
     BodyFrame first = start_frame();
     if (request.prime) {
       if (!request.registry) throw Error(ErrorCode::internal, "priming needs the registry");
-      const RigMotion rig = to_rig(*request.registry, *request.prime, request.options.get("map"), request.diagnostics);
+      const RigMotion rig = to_rig(*request.prime, request.options.get("map"));
       const int n = rig.frames();
       if (n < 2) throw Error(ErrorCode::bad_input, "a clip to continue needs at least 2 frames", SourceLocation{rig.source, 0, 0});
       const std::vector<double> all = features_of(model, rig);
@@ -344,7 +344,7 @@ class VrnnSynthesizer : public Synthesizer {
     const std::vector<InputFile> files = expand_inputs(r.registry, r.input);
     if (files.size() != 1 || r.output.empty()) throw Error(ErrorCode::usage, "features: one input clip and -o OUT.csv|OUT.npy");
     Clip clip = read_input(r.registry, r.input, files[0].path, r.diagnostics);
-    const RigMotion rig = to_rig(r.registry, std::move(clip), r.options.get("map"), r.diagnostics);
+    const RigMotion rig = to_rig(std::move(clip), r.options.get("map"));
     if (rig.frames() == 0) throw Error(ErrorCode::bad_input, "the clip has no frames", SourceLocation{files[0].path.string(), 0, 0});
     write_features(compute_features(rig), rig.frames(), r.output);
   }

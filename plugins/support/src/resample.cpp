@@ -1,0 +1,56 @@
+#include <mtk/ops/resample.hpp>
+
+#include <mtk/error.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace mtk {
+
+namespace {
+std::string format_rate(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+}  // namespace
+
+Clip resample(Clip clip, double out_rate, double max_memory_mb, const std::string& budget_hint) {
+  if (!(out_rate > 0)) throw Error(ErrorCode::usage, "resample fps must be positive");
+  const Motion& in = clip.motion;
+  const double in_rate = in.frame_rate;
+  if (in.frame_count() == 0 || out_rate == in_rate) {
+    clip.motion.frame_rate = out_rate;
+    return clip;
+  }
+  // Output frame k is at time k / out_rate, i.e. input frame position k * in_rate / out_rate.
+  const double last = in.frame_count() - 1;
+  const double frame_estimate = std::floor(last * out_rate / in_rate + 1e-9) + 1;
+  const double in_bytes = motion_bytes(in.frame_count(), in.joint_count(), static_cast<double>(in.translated_joints().size()));
+  check_motion_budget(frame_estimate, in.joint_count(), static_cast<double>(in.translated_joints().size()),
+                      motion_budget_bytes(max_memory_mb, static_cast<std::size_t>(in_bytes)),
+                      "resample to " + format_rate(out_rate) + " fps", budget_hint);
+  if (frame_estimate > std::numeric_limits<int>::max())
+    throw Error(ErrorCode::usage, "resampling to " + format_rate(out_rate) + " fps would make " + format_rate(frame_estimate) + " frames");
+  const int frames = static_cast<int>(frame_estimate);
+  Motion out(static_cast<int>(frames), in.joint_count(), out_rate, in.translated_joints());
+  const int tracks = static_cast<int>(in.translated_joints().size());
+  for (int k = 0; k < out.frame_count(); ++k) {
+    const double u = k * in_rate / out_rate;
+    int i = static_cast<int>(std::floor(u));
+    double a = u - i;
+    if (i >= in.frame_count() - 1) {
+      i = in.frame_count() - 1;
+      a = 0;
+    }
+    for (int j = 0; j < in.joint_count(); ++j)
+      out.rotation(k, j) = a == 0 ? in.rotation(i, j) : in.rotation(i, j).slerp(a, in.rotation(i + 1, j)).normalized();
+    for (int t = 0; t < tracks; ++t)
+      out.translation(k, t) = a == 0 ? in.translation(i, t) : Vec3((1 - a) * in.translation(i, t) + a * in.translation(i + 1, t));
+  }
+  clip.motion = std::move(out);
+  return clip;
+}
+
+}  // namespace mtk
