@@ -5,6 +5,8 @@
 #include "cli.hpp"
 #include "tasks.hpp"
 
+#include <mtk/signal.hpp>
+
 #include <baselines.hpp>
 
 #include <algorithm>
@@ -21,13 +23,6 @@ struct BenchImportSettings {
   int repeat = 7;
   bool baseline = true;
 };
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

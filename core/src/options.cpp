@@ -44,11 +44,6 @@ std::string join(const std::vector<std::string>& items) {
   return out;
 }
 
-std::string number_text(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", v);
-  return text;
-}
 
 std::string range_text(const OptionSpec& spec) {
   const bool low = std::isfinite(spec.minimum), high = std::isfinite(spec.maximum);
@@ -86,6 +81,12 @@ void check_value(const OptionSpec& spec, const std::string& value, const std::st
 }
 
 }  // namespace
+
+std::string number_text(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
 
 std::string canonical_option_key(std::string key) {
   std::replace(key.begin(), key.end(), '-', '_');

@@ -3,6 +3,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -151,6 +152,15 @@ void savitzky_golay(Eigen::MatrixXd& columns, int window, int order) {
     out.row(i) = projection.row(row) * columns.middleRows(start, window);
   }
   columns = std::move(out);
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const std::size_t n = v.size(), middle = n / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(middle), v.end());
+  const double upper = v[middle];
+  if (n % 2) return upper;
+  return 0.5 * (*std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(middle)) + upper);
 }
 
 }  // namespace mtk

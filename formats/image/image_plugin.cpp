@@ -4,6 +4,7 @@
 #include "gif_writer.hpp"
 #include "sheet.hpp"
 
+#include <mtk/support/cairo_stream.hpp>
 #include <mtk/plugin/registry.hpp>
 
 #include <cairo-pdf.h>
@@ -29,11 +30,6 @@ std::vector<OptionSpec> sheet_option_specs() {
           {"grid", OptionType::string, "", "COLSxROWS for several clips (default: as square as fits)"}};
 }
 
-cairo_status_t to_stream(void* closure, const unsigned char* data, unsigned int length) {
-  auto* out = static_cast<std::ostream*>(closure);
-  out->write(reinterpret_cast<const char*>(data), length);
-  return *out ? CAIRO_STATUS_SUCCESS : CAIRO_STATUS_WRITE_ERROR;
-}
 
 enum class Vector { png, svg, pdf };
 
@@ -77,9 +73,9 @@ class SheetExporter : public Exporter {
     std::ostream& out = context.sink.stream();
     Surface surface(nullptr, cairo_surface_destroy);
     if (kind_ == Vector::png) surface.reset(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, width, height));
-    else if (kind_ == Vector::svg) surface.reset(cairo_svg_surface_create_for_stream(to_stream, &out, width, height));
+    else if (kind_ == Vector::svg) surface.reset(cairo_svg_surface_create_for_stream(write_to_ostream, &out, width, height));
     else {
-      surface.reset(cairo_pdf_surface_create_for_stream(to_stream, &out, width, height));
+      surface.reset(cairo_pdf_surface_create_for_stream(write_to_ostream, &out, width, height));
       // A fixed date: the same input gives the same file.
       cairo_pdf_surface_set_metadata(surface.get(), CAIRO_PDF_METADATA_CREATE_DATE, "2000-01-01T00:00:00Z");
       cairo_pdf_surface_set_metadata(surface.get(), CAIRO_PDF_METADATA_CREATOR, "mtk");
@@ -100,7 +96,7 @@ class SheetExporter : public Exporter {
     cairo_show_page(cr.get());
     cr.reset();
     cairo_surface_flush(surface.get());
-    if (kind_ == Vector::png) check(cairo_surface_write_to_png_stream(surface.get(), to_stream, &out), "cannot write the PNG");
+    if (kind_ == Vector::png) check(cairo_surface_write_to_png_stream(surface.get(), write_to_ostream, &out), "cannot write the PNG");
     cairo_surface_finish(surface.get());
     check(cairo_surface_status(surface.get()), "cannot write the picture");
   }

@@ -1,3 +1,4 @@
+#include <mtk/signal.hpp>
 #include <mtk/math.hpp>
 
 #include <gtest/gtest.h>
@@ -98,6 +99,14 @@ TEST(Math, MultiplyAxisRotationMatchesQuaternionProduct) {
     multiply_axis_rotation(got, a, 0.77);
     EXPECT_LT((got.coeffs() - expected.coeffs()).norm(), 1e-15);
   }
+}
+
+// What every benchmark reports of its repeated timings.
+TEST(Statistics, MedianOfOddEvenAndNoValues) {
+  EXPECT_EQ(median({3, 1, 2}), 2);
+  EXPECT_EQ(median({4, 1, 3, 2}), 2.5);
+  EXPECT_EQ(median({7}), 7);
+  EXPECT_EQ(median({}), 0);
 }
 
 }  // namespace

@@ -62,6 +62,9 @@ class Options {
   std::map<std::string, std::string> values_;
 };
 
+// A number as messages and option values show it: %g ("30", "0.0083", "1e+300").
+std::string number_text(double value);
+
 // Parses "KEY=VALUE" into the map; throws Error(usage) without '='.
 void parse_option_assignment(const std::string& text, std::map<std::string, std::string>& into);
 

@@ -41,4 +41,8 @@ void filtfilt(const std::vector<Biquad>& sections, Eigen::MatrixXd& columns, dou
 // Needs order < window <= rows.
 void savitzky_golay(Eigen::MatrixXd& columns, int window, int order);
 
+// The median of the values (the mean of the middle two for an even count; 0 for none):
+// what benchmarks report of repeated timings.
+double median(std::vector<double> values);
+
 }  // namespace mtk

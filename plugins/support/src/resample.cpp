@@ -1,20 +1,12 @@
 #include <mtk/ops/resample.hpp>
 
 #include <mtk/error.hpp>
+#include <mtk/options.hpp>
 
 #include <cmath>
-#include <cstdio>
 #include <limits>
 
 namespace mtk {
-
-namespace {
-std::string format_rate(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", v);
-  return text;
-}
-}  // namespace
 
 Clip resample(Clip clip, double out_rate, double max_memory_mb, const std::string& budget_hint) {
   if (!(out_rate > 0)) throw Error(ErrorCode::usage, "resample fps must be positive");
@@ -30,9 +22,9 @@ Clip resample(Clip clip, double out_rate, double max_memory_mb, const std::strin
   const double in_bytes = motion_bytes(in.frame_count(), in.joint_count(), static_cast<double>(in.translated_joints().size()));
   check_motion_budget(frame_estimate, in.joint_count(), static_cast<double>(in.translated_joints().size()),
                       motion_budget_bytes(max_memory_mb, static_cast<std::size_t>(in_bytes)),
-                      "resample to " + format_rate(out_rate) + " fps", budget_hint);
+                      "resample to " + number_text(out_rate) + " fps", budget_hint);
   if (frame_estimate > std::numeric_limits<int>::max())
-    throw Error(ErrorCode::usage, "resampling to " + format_rate(out_rate) + " fps would make " + format_rate(frame_estimate) + " frames");
+    throw Error(ErrorCode::usage, "resampling to " + number_text(out_rate) + " fps would make " + number_text(frame_estimate) + " frames");
   const int frames = static_cast<int>(frame_estimate);
   Motion out(static_cast<int>(frames), in.joint_count(), out_rate, in.translated_joints());
   const int tracks = static_cast<int>(in.translated_joints().size());

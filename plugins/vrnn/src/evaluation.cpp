@@ -4,6 +4,7 @@
 #include "training.hpp"
 
 #include <mtk/fk.hpp>
+#include <mtk/options.hpp>
 
 #include <Eigen/Eigenvalues>
 
@@ -291,13 +292,6 @@ nlohmann::json Evaluation::to_json() const {
   return j;
 }
 
-namespace {
-std::string hz_text(double hz) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", hz);
-  return text;
-}
-}  // namespace
 
 std::string Evaluation::to_table() const {
   std::string out;
@@ -308,7 +302,7 @@ std::string Evaluation::to_table() const {
   };
   add("held-out clips %d (%d windows), training windows %d, generated windows %d, %d frames each\n", test_clips, test_windows, train_windows,
       generated_windows, window);
-  add("smoothing %s, grounding %s, temperature %g, distinct starts %d\n", smooth_hz > 0 ? (hz_text(smooth_hz) + " Hz").c_str() : "off",
+  add("smoothing %s, grounding %s, temperature %g, distinct starts %d\n", smooth_hz > 0 ? (number_text(smooth_hz) + " Hz").c_str() : "off",
       ground ? "on" : "off", temperature, distinct_starts);
   add("reconstruction per frame   %.4f\nKL per frame               %.4f\nnegative ELBO per window   %.2f\n", reconstruction_per_frame, kl_per_frame,
       negative_elbo);

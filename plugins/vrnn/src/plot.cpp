@@ -1,7 +1,9 @@
 #include "plot.hpp"
 
+#include <mtk/support/cairo_stream.hpp>
 #include <mtk/error.hpp>
 #include <mtk/io.hpp>
+#include <mtk/options.hpp>
 
 #include <cairo-pdf.h>
 #include <cairo-svg.h>
@@ -26,11 +28,6 @@ struct Series {
   double r, g, b;
 };
 
-cairo_status_t to_stream(void* closure, const unsigned char* data, unsigned int length) {
-  auto* out = static_cast<std::ostream*>(closure);
-  out->write(reinterpret_cast<const char*>(data), length);
-  return *out ? CAIRO_STATUS_SUCCESS : CAIRO_STATUS_WRITE_ERROR;
-}
 
 std::map<std::string, std::vector<double>> read_log(const std::filesystem::path& path) {
   const std::string text = read_text_file(path);
@@ -68,12 +65,6 @@ std::map<std::string, std::vector<double>> read_log(const std::filesystem::path&
                   SourceLocation{path.string(), 1, 0});
   if (columns["epoch"].empty()) throw Error(ErrorCode::bad_input, "the training log has no epochs yet", SourceLocation{path.string(), 0, 0});
   return columns;
-}
-
-std::string number_text(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", v);
-  return text;
 }
 
 // One panel: the series against epoch in (x, y, w, h), log scale if asked.
@@ -167,8 +158,8 @@ void plot_training_log(const std::filesystem::path& log, const std::filesystem::
   std::ostream& out = sink.stream();
   using Surface = std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)>;
   Surface surface(ext == "png"   ? cairo_image_surface_create(CAIRO_FORMAT_ARGB32, width, height)
-                  : ext == "svg" ? cairo_svg_surface_create_for_stream(to_stream, &out, width, height)
-                                  : cairo_pdf_surface_create_for_stream(to_stream, &out, width, height),
+                  : ext == "svg" ? cairo_svg_surface_create_for_stream(write_to_ostream, &out, width, height)
+                                  : cairo_pdf_surface_create_for_stream(write_to_ostream, &out, width, height),
                   cairo_surface_destroy);
   if (ext == "pdf") cairo_pdf_surface_set_metadata(surface.get(), CAIRO_PDF_METADATA_CREATE_DATE, "2000-01-01T00:00:00Z");
   cairo_t* cr = cairo_create(surface.get());
@@ -188,7 +179,7 @@ void plot_training_log(const std::filesystem::path& log, const std::filesystem::
   cairo_show_page(cr);
   cairo_destroy(cr);
   cairo_surface_flush(surface.get());
-  if (ext == "png") cairo_surface_write_to_png_stream(surface.get(), to_stream, &out);
+  if (ext == "png") cairo_surface_write_to_png_stream(surface.get(), write_to_ostream, &out);
   cairo_surface_finish(surface.get());
   if (cairo_surface_status(surface.get()) != CAIRO_STATUS_SUCCESS)
     throw Error(ErrorCode::io, std::string("cannot draw the plot: ") + cairo_status_to_string(cairo_surface_status(surface.get())),
