@@ -2,6 +2,8 @@
 // whole folder tree in parallel.
 #include "conversion.hpp"
 
+#include <mtk/threads.hpp>
+
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/wait.h>
@@ -223,7 +225,8 @@ int convert_tree(Context& context, const ConvertSettings& s) {
     outputs.push_back(out);
   }
 
-  unsigned jobs = s.jobs ? s.jobs : std::max(1u, std::thread::hardware_concurrency());
+  const unsigned budget = thread_budget();
+  unsigned jobs = s.jobs ? s.jobs : budget;
   jobs = std::min<unsigned>(jobs, static_cast<unsigned>(files.size()));
   ProgressBar bar(files.size(), !context.quiet);
   CreatedFolders folders;
@@ -246,7 +249,9 @@ int convert_tree(Context& context, const ConvertSettings& s) {
       continue;
     }
     const fs::path in = files[next], out = outputs[next];
-    pool.start(next, in.string(), [&context, &s, in, out] {
+    pool.start(next, in.string(), [&context, &s, in, out, budget, jobs] {
+      // The machine shared among the workers: each parses on its part of the budget.
+      set_thread_budget(std::max(1u, budget / jobs));
       JobResult result;
       BufferedDiagnostics diagnostics;
       try {

@@ -11,6 +11,7 @@ add_library(mtk_core SHARED
   src/io.cpp
   src/registry.cpp
   src/input.cpp
+  src/threads.cpp
   src/units.cpp
   src/clip_ops.cpp
   src/signal.cpp

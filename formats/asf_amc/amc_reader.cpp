@@ -3,6 +3,7 @@
 #include <mtk/detail/parallel.hpp>
 #include <mtk/detail/text_chunks.hpp>
 #include <mtk/detail/text_scanner.hpp>
+#include <mtk/threads.hpp>
 
 #include <algorithm>
 #include <filesystem>
@@ -242,7 +243,7 @@ class AmcParser {
 }  // namespace
 
 Clip read_amc(const InputSource& source, const Skeleton& skeleton, double frame_rate, double max_memory_mb, Diagnostics& diagnostics) {
-  return AmcParser(source, skeleton, frame_rate, max_memory_mb, diagnostics).parse(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  return AmcParser(source, skeleton, frame_rate, max_memory_mb, diagnostics).parse(static_cast<int>(std::min(thread_budget(), 64u)));
 }
 
 }  // namespace mtk::asf_amc

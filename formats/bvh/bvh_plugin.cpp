@@ -2,6 +2,7 @@
 #include "bvh.hpp"
 
 #include <mtk/plugin/registry.hpp>
+#include <mtk/threads.hpp>
 
 #include <algorithm>
 #include <thread>
@@ -21,7 +22,7 @@ class BvhImporter final : public Importer {
                  "length unit of the file: m, cm, mm, in, ft, cmu ((1/0.45) in, CMU conversions), a number of metres per "
                  "unit, or auto (guessed from the skeleton's height)"},
                 {"up", OptionType::choice, "y", "up axis of the file", {"y", "z"}},
-                {"threads", OptionType::integer, "0", "threads for the motion rows of large files (0: all cores)"},
+                {"threads", OptionType::integer, "0", "threads for the motion rows of large files (0: the thread budget: every core unless MTK_THREADS or convert -j says less)"},
                 {"fps", OptionType::string, "auto", "frame rate; auto: what the file's Frame Time states (a number overrides a wrong header)"},
                 max_memory_option(),
             }}) {}
@@ -45,7 +46,7 @@ class BvhImporter final : public Importer {
     }
     long long threads = context.options.get_int("threads");
     if (threads < 0) throw Error(ErrorCode::usage, "threads must not be negative");
-    settings.threads = threads > 0 ? static_cast<int>(std::min(threads, 64LL)) : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    settings.threads = threads > 0 ? static_cast<int>(std::min(threads, 64LL)) : static_cast<int>(std::min(thread_budget(), 64u));
     return bvh::read(context.source, settings, context.diagnostics);
   }
 };

@@ -1,5 +1,8 @@
 // The small rules hostile input meets in core: nesting depth, memory budgets, escaped
 // messages, ranges of options, and frame rates as the files state them.
+#include <mtk/threads.hpp>
+
+#include <cstdlib>
 #include <mtk/error.hpp>
 #include <mtk/motion.hpp>
 #include <mtk/detail/nesting.hpp>
@@ -85,6 +88,22 @@ TEST(Suggest, ClosestNameWithinATypo) {
   EXPECT_EQ(closest_name("inf", names), "info");
   EXPECT_EQ(closest_name("xyz", names), "");
   EXPECT_EQ(closest_name("convert", names), "") << "an exact name needs no suggestion";
+}
+
+// One thread policy: what a front end sets, else MTK_THREADS, else the cores.
+TEST(Threads, BudgetIsWhatWasSetElseTheEnvironmentElseTheCores) {
+  ::unsetenv("MTK_THREADS");
+  const unsigned cores = thread_budget();
+  EXPECT_GE(cores, 1u);
+  ::setenv("MTK_THREADS", "3", 1);
+  EXPECT_EQ(thread_budget(), 3u);
+  set_thread_budget(2);
+  EXPECT_EQ(thread_budget(), 2u) << "what the front end set wins";
+  set_thread_budget(0);
+  ::setenv("MTK_THREADS", "many", 1);
+  EXPECT_EQ(thread_budget(), cores) << "a value that is no count is ignored";
+  ::unsetenv("MTK_THREADS");
+  EXPECT_EQ(thread_budget(), cores);
 }
 
 }  // namespace

@@ -10,6 +10,8 @@
 #include "../model/batch.hpp"
 
 #include <mtk/plugin/input.hpp>
+#include <mtk/signal.hpp>
+#include <mtk/threads.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -37,12 +39,12 @@ const OptionSpec smooth_option{"smooth", OptionType::number, "",
                                "zero-phase low-pass of generated motion, cutoff in Hz (0: off; default: the model's own, see its card)", {}, 0, 14.9};
 const OptionSpec temperature_option{"temperature", OptionType::number, "",
                                     "scale of the latent noise (default: the model's own; 1 samples the learned prior as it is, lower is steadier)", {}, 0, 10};
-const OptionSpec generation_threads_option{"threads", OptionType::integer, "0", "threads generating and decoding (0: one per core); the output does not depend on it", {}, 0, 1024};
+const OptionSpec generation_threads_option{"threads", OptionType::integer, "0", "threads generating and decoding (0: the thread budget, one per core unless MTK_THREADS says); the output does not depend on it", {}, 0, 1024};
 const OptionSpec ground_option{"ground", OptionType::boolean, "true", "put the feet on the floor (y = 0) where they stand still, never below it, and hold planted feet that slide (two-bone IK)"};
 
 int threads_of(const Options& options) {
   const int n = static_cast<int>(options.get_int("threads"));
-  return n > 0 ? n : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return n > 0 ? n : static_cast<int>(std::min(thread_budget(), 1024u));
 }
 
 Model model_from(const Options& options) {
@@ -66,11 +68,6 @@ double temperature_of(const Options& options, const Model& model) {
 // A clip's features of the model's kind, on the rig.
 std::vector<double> features_of(const Model& model, const RigMotion& rig) {
   return model.kind == FeatureKind::rotations ? rotation_features(rig, model.rest_offsets) : compute_features(rig);
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v.size() % 2 ? v[v.size() / 2] : (v[v.size() / 2 - 1] + v[v.size() / 2]) / 2;
 }
 
 int positive(const Options& o, const std::string& key, long long max = 1 << 24) {
