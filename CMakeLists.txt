@@ -71,7 +71,7 @@ install(EXPORT mtkTargets NAMESPACE mtk:: DESTINATION ${MTK_CMAKE_INSTALL_DIR})
 configure_package_config_file(cmake/mtkConfig.cmake.in "${CMAKE_BINARY_DIR}/mtkConfig.cmake"
   INSTALL_DESTINATION ${MTK_CMAKE_INSTALL_DIR})
 write_basic_package_version_file("${CMAKE_BINARY_DIR}/mtkConfigVersion.cmake" COMPATIBILITY SameMinorVersion)
-install(FILES "${CMAKE_BINARY_DIR}/mtkConfig.cmake" "${CMAKE_BINARY_DIR}/mtkConfigVersion.cmake" cmake/mtkPluginModule.cmake
+install(FILES "${CMAKE_BINARY_DIR}/mtkConfig.cmake" "${CMAKE_BINARY_DIR}/mtkConfigVersion.cmake" cmake/mtkPlugin.cmake
   DESTINATION ${MTK_CMAKE_INSTALL_DIR})
 install(DIRECTORY DESTINATION ${MTK_PLUGIN_INSTALL_DIR})
 # pkg-config: the same library for builds without CMake (the prefix is the install's).

@@ -1,32 +1,11 @@
-# One helper builds a plugin either into the mtk binary (embedded, the default for the
-# plugins in this tree) or as a loadable module (MODULE), from the same sources: the
-# MTK_PLUGIN() macro in <mtk/plugin/abi.hpp> picks the entry symbol to match.
+# The in-tree side of the plugin build: every plugin folder found, and the generated list of
+# embedded plugins. mtk_add_plugin() itself lives in mtkPlugin.cmake, shared with the SDK.
 include_guard(GLOBAL)
-include(${CMAKE_CURRENT_LIST_DIR}/mtkPluginModule.cmake)
+set(MTK_EMBED_PLUGINS ON)
+include(${CMAKE_CURRENT_LIST_DIR}/mtkPlugin.cmake)
 
 define_property(GLOBAL PROPERTY MTK_BUILTIN_PLUGINS
   BRIEF_DOCS "embedded plugin entry names" FULL_DOCS "filled by mtk_add_plugin")
-
-function(mtk_add_plugin name)
-  cmake_parse_arguments(ARG "MODULE" "" "SOURCES;LIBRARIES;INCLUDES" ${ARGN})
-  set(target mtk_plugin_${name})
-  if(ARG_MODULE)
-    add_library(${target} MODULE ${ARG_SOURCES})
-    mtk_configure_plugin_module(${target} ${name})
-    set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib/mtk/plugins")
-    install(TARGETS ${target} LIBRARY DESTINATION ${MTK_PLUGIN_INSTALL_DIR})
-  else()
-    add_library(${target} STATIC ${ARG_SOURCES})
-    set_property(GLOBAL APPEND PROPERTY MTK_BUILTIN_PLUGINS ${name})
-  endif()
-  target_link_libraries(${target} PUBLIC mtk::core)
-  if(ARG_LIBRARIES)
-    target_link_libraries(${target} PRIVATE ${ARG_LIBRARIES})
-  endif()
-  if(ARG_INCLUDES)
-    target_include_directories(${target} PUBLIC ${ARG_INCLUDES})
-  endif()
-endfunction()
 
 # Adds every plugin folder below `dir`: a folder with a CMakeLists.txt is a plugin,
 # a folder without one is a group (plugins/filters/...) and is searched in turn.

@@ -1,11 +1,10 @@
 # Outside plugins the loader must accept or refuse. Built as modules like a third party would.
 set(dir "${CMAKE_CURRENT_BINARY_DIR}")
+# The SDK's own module settings (cmake/mtkPlugin.cmake), under the test's file name.
 function(mtk_test_plugin name)
   add_library(${name} MODULE ${ARGN})
-  target_link_libraries(${name} PRIVATE mtk::core)
-  target_compile_definitions(${name} PRIVATE MTK_PLUGIN_AS_MODULE)
-  set_target_properties(${name} PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY "${dir}"
-    CXX_VISIBILITY_PRESET hidden)
+  mtk_configure_plugin_module(${name} ${name})
+  set_target_properties(${name} PROPERTIES OUTPUT_NAME ${name} LIBRARY_OUTPUT_DIRECTORY "${dir}")
 endfunction()
 mtk_test_plugin(good_plugin good_plugin.cpp)
 mtk_test_plugin(wrong_abi_plugin wrong_abi_plugin.cpp)
