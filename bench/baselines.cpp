@@ -1,7 +1,7 @@
 #include "baselines.hpp"
 
-#include <assimp/Importer.hpp>
 #include <assimp/scene.h>
+#include <assimp/Importer.hpp>
 
 #include <charconv>
 #include <chrono>
@@ -11,9 +11,7 @@
 namespace mtk::bench {
 
 namespace {
-double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 long status_field(const char* key) {
   std::ifstream in("/proc/self/status");

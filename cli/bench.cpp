@@ -222,7 +222,8 @@ Command add_bench(CLI::App& parent, Context& context) {
   import->add_option("--repeat", s->repeat, "timed runs (median reported)")->capture_default_str();
   import->add_flag("!--no-baseline", s->baseline, "skip the Assimp and from_chars baselines");
   auto x = std::make_shared<BenchExportSettings>();
-  CLI::App* exp = app->add_subcommand("export", "each exporter's speed (MB/s, frames/s) on one clip, against the BVH importer on the same clip");
+  CLI::App* exp =
+      app->add_subcommand("export", "each exporter's speed (MB/s, frames/s) on one clip, against the BVH importer on the same clip");
   exp->add_option("input", x->input.paths, "motion file to export")->required()->expected(1);
   add_input_options(*exp, x->input, "exporter option KEY=VALUE (in.KEY for the importer); repeatable");
   exp->add_option("--to", x->to, "exporter to measure; repeatable (default: every exporter)")->type_name("FMT");

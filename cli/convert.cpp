@@ -21,14 +21,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
-void convert_one(Context& context, const ConvertSettings& s, const fs::path& in, const fs::path& out,
-                 Diagnostics& diagnostics) {
+void convert_one(Context& context, const ConvertSettings& s, const fs::path& in, const fs::path& out, Diagnostics& diagnostics) {
   std::error_code ec;
-  if (fs::is_directory(out, ec)) throw Error(ErrorCode::usage, "output is a directory, not a file (a folder converts only a folder)", SourceLocation{out.string()});
+  if (fs::is_directory(out, ec))
+    throw Error(ErrorCode::usage, "output is a directory, not a file (a folder converts only a folder)", SourceLocation{out.string()});
   const Exporter& exporter = context.registry.exporter_for(out, s.to);
   const OpenedInput input = open_input(context.registry, s.input, in, &exporter);
   Clip clip = context.registry.read(*input.importer, input.source, input.importer_options, diagnostics);
-  for (const auto& [name, options] : s.filters) clip = context.registry.apply(context.registry.filter(name), std::move(clip), options, diagnostics);
+  for (const auto& [name, options] : s.filters)
+    clip = context.registry.apply(context.registry.filter(name), std::move(clip), options, diagnostics);
   FileOutputSink sink(out);
   context.registry.write(exporter, clip, sink, input.exporter_options, diagnostics);
   sink.commit();
@@ -106,7 +107,8 @@ class WorkerPool {
     for (;;) {
       std::vector<pollfd> polls;
       for (const auto& r : running_) polls.push_back({r.pipe, POLLIN, 0});
-      if (::poll(polls.data(), polls.size(), -1) < 0 && errno != EINTR) throw Error(ErrorCode::io, std::string("poll: ") + std::strerror(errno));
+      if (::poll(polls.data(), polls.size(), -1) < 0 && errno != EINTR)
+        throw Error(ErrorCode::io, std::string("poll: ") + std::strerror(errno));
       for (std::size_t i = 0; i < running_.size(); ++i) {
         if (!(polls[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
         Running& r = running_[i];
@@ -120,13 +122,13 @@ class WorkerPool {
         // End of the report: the child has exited or is about to.
         ::close(r.pipe);
         int status = 0;
-        while (::waitpid(r.pid, &status, 0) < 0 && errno == EINTR) {
-        }
+        while (::waitpid(r.pid, &status, 0) < 0 && errno == EINTR) {}
         JobResult result = parse(r.report);
         const std::string& name = r.name;
         if (WIFSIGNALED(status)) {
           const int sig = WTERMSIG(status);
-          result.failure = name + ": crashed (signal " + std::to_string(sig) + ", " + strsignal(sig) + ") while converting; nothing was written";
+          result.failure =
+              name + ": crashed (signal " + std::to_string(sig) + ", " + strsignal(sig) + ") while converting; nothing was written";
         } else if (r.report.empty()) {
           result.failure = name + ": the conversion ended without a report (exit status " + std::to_string(WEXITSTATUS(status)) + ")";
         }
@@ -191,7 +193,8 @@ class CreatedFolders {
 
 // Many inputs into the folder s.output, each at its place below what named it.
 int convert_tree(Context& context, const ConvertSettings& s) {
-  if (s.to.empty()) throw Error(ErrorCode::usage, "converting a folder or several files needs --to FORMAT (exporters decide the extension)");
+  if (s.to.empty())
+    throw Error(ErrorCode::usage, "converting a folder or several files needs --to FORMAT (exporters decide the extension)");
   if (is_standard_stream(s.output)) throw Error(ErrorCode::usage, "a folder or several files convert into a folder, not standard output");
   const Exporter& exporter = context.registry.exporter_for(fs::path(), s.to);
   if (exporter.info().extensions.empty()) throw Error(ErrorCode::usage, "exporter " + s.to + " declares no file extension");

@@ -29,8 +29,10 @@ std::vector<std::pair<std::string, std::vector<std::string>>> layout_groups(cons
   for (const Joint& j : skeleton.joints) {
     std::string key = layout_of(j);
     auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == key; });
-    if (it == groups.end()) groups.push_back({key, {j.name}});
-    else it->second.push_back(j.name);
+    if (it == groups.end())
+      groups.push_back({key, {j.name}});
+    else
+      it->second.push_back(j.name);
   }
   return groups;
 }
@@ -38,12 +40,14 @@ std::vector<std::pair<std::string, std::vector<std::string>>> layout_groups(cons
 std::string json_escape(const std::string& s) {
   std::string out;
   for (unsigned char c : s) {
-    if (c == '"' || c == '\\') out += '\\', out += static_cast<char>(c);
+    if (c == '"' || c == '\\')
+      out += '\\', out += static_cast<char>(c);
     else if (c < 0x20) {
       char tmp[8];
       std::snprintf(tmp, sizeof tmp, "\\u%04x", c);
       out += tmp;
-    } else out += static_cast<char>(c);
+    } else
+      out += static_cast<char>(c);
   }
   return out;
 }
@@ -101,17 +105,19 @@ std::string describe(Context& context, const InfoSettings& s, const std::filesys
       out << (g ? "," : "") << "{\"channels\":\"" << groups[g].first << "\",\"joints\":" << groups[g].second.size() << "}";
     out << "]";
     if (!bounds.empty())
-      out << ",\"bounds\":{\"min\":[" << bounds.min.x() << "," << bounds.min.y() << "," << bounds.min.z() << "],\"max\":["
-          << bounds.max.x() << "," << bounds.max.y() << "," << bounds.max.z() << "]}";
+      out << ",\"bounds\":{\"min\":[" << bounds.min.x() << "," << bounds.min.y() << "," << bounds.min.z() << "],\"max\":[" << bounds.max.x()
+          << "," << bounds.max.y() << "," << bounds.max.z() << "]}";
     if (s.joints) {
       out << ",\"joint_list\":[";
       for (int j = 0; j < sk.size(); ++j) {
         const Joint& joint = sk[j];
         const Vec3& o = joint.offset;
-        out << (j ? "," : "") << "{\"name\":\"" << json_escape(joint.name) << "\",\"parent\":"
-            << (joint.parent < 0 ? std::string("null") : "\"" + json_escape(sk[joint.parent].name) + "\"") << ",\"offset\":[" << o.x() << ","
-            << o.y() << "," << o.z() << "],\"channels\":\"" << (joint.channels.empty() ? "" : layout_of(joint)) << "\"";
-        if (joint.end_site) out << ",\"end_site\":[" << joint.end_site->x() << "," << joint.end_site->y() << "," << joint.end_site->z() << "]";
+        out << (j ? "," : "") << "{\"name\":\"" << json_escape(joint.name)
+            << "\",\"parent\":" << (joint.parent < 0 ? std::string("null") : "\"" + json_escape(sk[joint.parent].name) + "\"")
+            << ",\"offset\":[" << o.x() << "," << o.y() << "," << o.z() << "],\"channels\":\""
+            << (joint.channels.empty() ? "" : layout_of(joint)) << "\"";
+        if (joint.end_site)
+          out << ",\"end_site\":[" << joint.end_site->x() << "," << joint.end_site->y() << "," << joint.end_site->z() << "]";
         out << "}";
       }
       out << "]";
@@ -124,9 +130,8 @@ std::string describe(Context& context, const InfoSettings& s, const std::filesys
         << "frames:      " << m.frame_count() << "\n"
         << "frame rate:  " << m.frame_rate << " fps" << stated_rate(md) << "\n"
         << std::fixed << std::setprecision(3) << "duration:    " << m.duration() << " s\n"
-        << std::defaultfloat << std::setprecision(6) << "units:       " << md.unit_name << " (" << md.metres_per_unit
-        << " m per unit" << (md.unit_guessed ? ", guessed from the standing height; set with --opt unit=..." : "")
-        << ")\n"
+        << std::defaultfloat << std::setprecision(6) << "units:       " << md.unit_name << " (" << md.metres_per_unit << " m per unit"
+        << (md.unit_guessed ? ", guessed from the standing height; set with --opt unit=..." : "") << ")\n"
         << "up axis:     " << to_string(md.up) << "\n"
         << "rest height: " << rest_height(sk, md.up) << " units\n"
         << "channels:    " << sk.channel_count() << " per frame, " << composition << "\n";
@@ -140,13 +145,13 @@ std::string describe(Context& context, const InfoSettings& s, const std::filesys
       out << "\n";
     }
     if (!bounds.empty())
-      out << "bounds:      min " << vec(bounds.min, 3) << " max " << vec(bounds.max, 3) << " size " << vec(bounds.size(), 3)
-          << " units\n";
+      out << "bounds:      min " << vec(bounds.min, 3) << " max " << vec(bounds.max, 3) << " size " << vec(bounds.size(), 3) << " units\n";
     if (s.joints) {
       out << "joints (name, parent, offset, channels, end site):\n";
       for (const Joint& joint : sk.joints)
         out << "  " << printable(joint.name) << "  " << (joint.parent < 0 ? std::string("-") : printable(sk[joint.parent].name)) << "  "
-            << vec(joint.offset, 4) << "  " << layout_of(joint) << (joint.end_site ? "  end " + vec(*joint.end_site, 4) : std::string()) << "\n";
+            << vec(joint.offset, 4) << "  " << layout_of(joint) << (joint.end_site ? "  end " + vec(*joint.end_site, 4) : std::string())
+            << "\n";
     }
   }
   return out.str();

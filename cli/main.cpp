@@ -1,8 +1,8 @@
 // mtk: the motion toolkit command line.
 #include "cli.hpp"
 
-#include <mtk/mtk.hpp>
 #include <mtk/detail/suggest.hpp>
+#include <mtk/mtk.hpp>
 
 #include <unistd.h>
 
@@ -59,8 +59,10 @@ std::vector<std::filesystem::path> plugin_paths_of(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string word = argv[i];
     if (word == "--") break;
-    if (word == "--plugin-path" && i + 1 < argc) out.emplace_back(argv[++i]);
-    else if (word.rfind("--plugin-path=", 0) == 0) out.emplace_back(word.substr(14));
+    if (word == "--plugin-path" && i + 1 < argc)
+      out.emplace_back(argv[++i]);
+    else if (word.rfind("--plugin-path=", 0) == 0)
+      out.emplace_back(word.substr(14));
   }
   return out;
 }
@@ -88,18 +90,9 @@ int main(int argc, char** argv) {
   }
 
   std::vector<cli::Command> commands = {
-      cli::add_convert(app, context),
-      cli::add_filter(app, context),
-      cli::add_info(app, context),
-      cli::add_plugins(app, context),
-      cli::add_bench(app, context),
-      cli::add_synth(app, context),
-      cli::add_train(app, context),
-      cli::add_eval(app, context),
-      cli::add_features(app, context),
-      cli::add_render(app, context),
-      cli::add_plot(app, context),
-      cli::add_view(app, context),
+      cli::add_convert(app, context),  cli::add_filter(app, context), cli::add_info(app, context),  cli::add_plugins(app, context),
+      cli::add_bench(app, context),    cli::add_synth(app, context),  cli::add_train(app, context), cli::add_eval(app, context),
+      cli::add_features(app, context), cli::add_render(app, context), cli::add_plot(app, context),  cli::add_view(app, context),
   };
   // -q and --plugin-path may come anywhere, after `synth vrnn` too.
   std::function<void(CLI::App&)> fall_through = [&](CLI::App& parent) {
@@ -121,8 +114,7 @@ int main(int argc, char** argv) {
 
   try {
     remove_temporaries_on_signals();
-    for (const auto& failure : context.registry.failures())
-      context.diagnostics.warning("plugin refused: " + failure.to_string());
+    for (const auto& failure : context.registry.failures()) context.diagnostics.warning("plugin refused: " + failure.to_string());
     for (const auto& command : commands)
       if (command.app->parsed()) return command.run();
   } catch (const Error& e) {

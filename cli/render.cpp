@@ -13,7 +13,8 @@ struct RenderSettings {
 }  // namespace
 
 Command add_render(CLI::App& parent, Context& context) {
-  CLI::App* app = parent.add_subcommand("render", "draw clips as stick figures: a row of frames, a grid of clips (PNG, SVG, PDF), or an animated GIF");
+  CLI::App* app =
+      parent.add_subcommand("render", "draw clips as stick figures: a row of frames, a grid of clips (PNG, SVG, PDF), or an animated GIF");
   auto s = std::make_shared<RenderSettings>();
   app->add_option("inputs", s->input.paths, "motion files, folders or quoted patterns (several clips: a grid)")->required();
   app->add_option("-o,--output", s->output, "OUT.png, OUT.svg, OUT.pdf or OUT.gif")->required();

@@ -31,19 +31,24 @@ int run_synth(Context& context, SynthSettings* s) {
   InputSpec prime_input = s->prime;
   prime_input.options.clear();
   for (const std::string& text : s->prime.options) {
-    if (text.rfind("in.", 0) == 0) prime_input.options.push_back(text);
-    else if (text.rfind("out.", 0) == 0) parse_option_assignment(text.substr(4), exporter_options);
-    else parse_option_assignment(text, options);
+    if (text.rfind("in.", 0) == 0)
+      prime_input.options.push_back(text);
+    else if (text.rfind("out.", 0) == 0)
+      parse_option_assignment(text.substr(4), exporter_options);
+    else
+      parse_option_assignment(text, options);
   }
   s->flags.collect(options);
   std::filesystem::path out = s->output.empty() ? std::filesystem::path(s->name + ".bvh") : std::filesystem::path(s->output);
   const Exporter& exporter = context.registry.exporter_for(out, s->to);
   std::optional<Clip> prime;
-  if (!prime_input.paths.empty()) prime = read_input(context.registry, prime_input, input_files(context, prime_input, true)[0].path, context.diagnostics);
+  if (!prime_input.paths.empty())
+    prime = read_input(context.registry, prime_input, input_files(context, prime_input, true)[0].path, context.diagnostics);
   std::vector<Clip> clips =
       context.registry.synthesize(synthesizer, s->frames, s->count, s->seed, options, context.diagnostics, prime ? &*prime : nullptr);
   if (static_cast<int>(clips.size()) != s->count)
-    throw Error(ErrorCode::plugin, "synthesizer " + s->name + " made " + std::to_string(clips.size()) + " clips, not " + std::to_string(s->count));
+    throw Error(ErrorCode::plugin,
+                "synthesizer " + s->name + " made " + std::to_string(clips.size()) + " clips, not " + std::to_string(s->count));
   // Write every file to its temporary first, closing each (a thousand clips must
   // not hold a thousand descriptors), then rename them all: a failure leaves none.
   std::vector<std::unique_ptr<FileOutputSink>> sinks;
@@ -55,7 +60,8 @@ int run_synth(Context& context, SynthSettings* s) {
   // The page is written with the clips and renamed with them: all or nothing.
   const std::filesystem::path page = std::filesystem::path(out).replace_extension(".html");
   if (s->view) {
-    if (page == out) throw Error(ErrorCode::usage, "--view writes " + page.string() + ", which is the output itself; name the clips otherwise");
+    if (page == out)
+      throw Error(ErrorCode::usage, "--view writes " + page.string() + ", which is the output itself; name the clips otherwise");
     sinks.push_back(std::make_unique<FileOutputSink>(page));
     std::vector<const Clip*> all;
     for (int i = 0; i < s->count; ++i) {
@@ -69,16 +75,19 @@ int run_synth(Context& context, SynthSettings* s) {
   for (auto& sink : sinks) sink->commit();
   if (!context.quiet)
     std::cerr << "mtk: wrote " << s->count << (s->count == 1 ? " clip" : " clips") << " of " << clips[0].motion.frame_count() << " frames"
-              << (prime && clips[0].motion.frame_count() != s->frames ? " (" + std::to_string(s->frames) + " generated after the primed clip)" : "")
-              << " to "
-              << (s->count == 1 ? out.string() : numbered(out, 0, s->count).string() + " ...") << (s->view ? " and " + page.string() : "") << "\n";
+              << (prime && clips[0].motion.frame_count() != s->frames
+                      ? " (" + std::to_string(s->frames) + " generated after the primed clip)"
+                      : "")
+              << " to " << (s->count == 1 ? out.string() : numbered(out, 0, s->count).string() + " ...")
+              << (s->view ? " and " + page.string() : "") << "\n";
   return 0;
 }
 
 }  // namespace
 
 Command add_synth(CLI::App& parent, Context& context) {
-  CLI::App* app = parent.add_subcommand("synth", "generate new motion: mtk synth vrnn --frames 128 [--count N] [-o OUT.bvh] (mtk synth vrnn --help)");
+  CLI::App* app =
+      parent.add_subcommand("synth", "generate new motion: mtk synth vrnn --frames 128 [--count N] [-o OUT.bvh] (mtk synth vrnn --help)");
   app->require_subcommand(1);
   // One subcommand per synthesizer, with its own options as flags beside the common ones.
   auto all = std::make_shared<std::vector<std::pair<CLI::App*, std::shared_ptr<SynthSettings>>>>();
@@ -89,13 +98,17 @@ Command add_synth(CLI::App& parent, Context& context) {
     CLI::App* sub = app->add_subcommand(s->name, record.plugin->info().description);
     sub->add_option("--frames", s->frames, "frames per clip")->capture_default_str()->check(CLI::Range(1, 1 << 24));
     sub->add_option("--count", s->count, "number of clips (files NAME_000.EXT ...)")->capture_default_str()->check(CLI::Range(1, 100000));
-    sub->add_option("--seed", s->seed, "random seed, 0 to 2^64-1 (same seed, same files)")->capture_default_str()->check(CLI::NonNegativeNumber);
+    sub->add_option("--seed", s->seed, "random seed, 0 to 2^64-1 (same seed, same files)")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
     sub->add_option("-o,--output", s->output, "output file (default: NAME.bvh here; its folder is made if missing)")->type_name("OUT");
     sub->add_option("--to", s->to, "output format (exporter name)")->type_name("FMT");
-    sub->add_option("--prime", s->prime.paths, "continue this clip (motion completion): its frames start the output, --keep-prime=false drops them")
+    sub->add_option("--prime", s->prime.paths,
+                    "continue this clip (motion completion): its frames start the output, --keep-prime=false drops them")
         ->type_name("FILE")
         ->expected(1);
-    add_input_options(*sub, s->prime, "synthesizer option KEY=VALUE (in.KEY for the primed clip's importer, out.KEY for the exporter); repeatable");
+    add_input_options(*sub, s->prime,
+                      "synthesizer option KEY=VALUE (in.KEY for the primed clip's importer, out.KEY for the exporter); repeatable");
     sub->add_flag("--view", s->view, "also write OUT.html beside the clips: a 3D page that plays them all (as mtk view)");
     s->flags.add(*sub, record.plugin->info().options);
     all->push_back({sub, s});

@@ -30,7 +30,8 @@ void SpecFlags::add(CLI::App& app, const std::vector<OptionSpec>& specs) {
     if (app.get_option_no_throw(names)) continue;
     if (dashed(spec.name) != spec.name) names += ",--" + spec.name;
     std::string& value = values_[spec.name];
-    CLI::Option* option = spec.type == OptionType::boolean ? app.add_flag(names, value, spec.help) : app.add_option(names, value, spec.help);
+    CLI::Option* option =
+        spec.type == OptionType::boolean ? app.add_flag(names, value, spec.help) : app.add_option(names, value, spec.help);
     if (spec.type != OptionType::boolean) option->type_name(type_name(spec));
     if (!spec.default_value.empty()) option->default_str(spec.default_value);
     flags_.push_back({spec.name, option});
@@ -72,8 +73,8 @@ std::vector<TaskCommand> add_task_commands(CLI::App& parent, Context& context, c
 
 int run_task(Context& context, const std::string& synthesizer, const std::string& task, InputSpec input, const std::string& output,
              const OptionValues& options) {
-  context.registry.run_task(context.registry.synthesizer(synthesizer), task, std::move(input), output, options, context.diagnostics, std::cout,
-                            std::cerr);
+  context.registry.run_task(context.registry.synthesizer(synthesizer), task, std::move(input), output, options, context.diagnostics,
+                            std::cout, std::cerr);
   return 0;
 }
 

@@ -29,7 +29,8 @@ struct FrameRange {
 
 FrameRange frame_range(const std::string& text) {
   const std::size_t colon = text.find(':');
-  if (colon == std::string::npos) throw Error(ErrorCode::usage, "--frames takes START:END (END not included; either may be left out), got '" + text + "'");
+  if (colon == std::string::npos)
+    throw Error(ErrorCode::usage, "--frames takes START:END (END not included; either may be left out), got '" + text + "'");
   auto number = [&](std::string_view part, const char* what) {
     long long value = 0;
     const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), value);
@@ -49,7 +50,8 @@ FrameRange frame_range(const std::string& text) {
 OptionValues trim_options(const FrameRange& range, const Clip& clip, const std::string& input) {
   const long long frames = clip.motion.frame_count();
   if (range.start >= frames)
-    throw Error(ErrorCode::usage, "--frames starts at frame " + std::to_string(range.start) + ", past the " + std::to_string(frames) + " frames of " + input);
+    throw Error(ErrorCode::usage,
+                "--frames starts at frame " + std::to_string(range.start) + ", past the " + std::to_string(frames) + " frames of " + input);
   return {{"start", std::to_string(range.start)}, {"end", std::to_string(std::min(frames, range.end.value_or(frames)))}};
 }
 
@@ -66,11 +68,13 @@ void write_page(Context& context, const ViewSettings& s, OutputSink& sink) {
     Clip clip = context.registry.read(*input.importer, input.source, input.importer_options, context.diagnostics);
     exporter_options = std::move(input.exporter_options);
     if (range)
-      clip = context.registry.apply(context.registry.filter("trim"), std::move(clip), trim_options(*range, clip, file.path.string()), context.diagnostics);
-    for (const auto& [name, options] : filters) clip = context.registry.apply(context.registry.filter(name), std::move(clip), options, context.diagnostics);
-    if (s.every > 1)
-      clip = context.registry.apply(context.registry.filter("resample"), std::move(clip), {{"fps", std::to_string(clip.motion.frame_rate / s.every)}},
+      clip = context.registry.apply(context.registry.filter("trim"), std::move(clip), trim_options(*range, clip, file.path.string()),
                                     context.diagnostics);
+    for (const auto& [name, options] : filters)
+      clip = context.registry.apply(context.registry.filter(name), std::move(clip), options, context.diagnostics);
+    if (s.every > 1)
+      clip = context.registry.apply(context.registry.filter("resample"), std::move(clip),
+                                    {{"fps", std::to_string(clip.motion.frame_rate / s.every)}}, context.diagnostics);
     clips.push_back(std::move(clip));
   }
   if (!s.title.empty()) exporter_options["title"] = s.title;
@@ -93,21 +97,25 @@ int serve(const std::string& page, const std::string& what) {
 }  // namespace
 
 Command add_view(CLI::App& parent, Context& context) {
-  CLI::App* app = parent.add_subcommand("view", "an animated 3D preview of clips in the browser: one self-contained HTML page (or --serve it)");
+  CLI::App* app =
+      parent.add_subcommand("view", "an animated 3D preview of clips in the browser: one self-contained HTML page (or --serve it)");
   auto s = std::make_shared<ViewSettings>();
   app->add_option("inputs", s->input.paths, "motion files, folders or quoted patterns (several play side by side, in step)")->required();
   app->add_option("-o,--output", s->output, "the page to write, OUT.html")->type_name("OUT.html");
   app->add_flag("--serve", s->serve, "serve the page on 127.0.0.1 at a free port (printed) until Ctrl-C");
   add_input_options(*app, s->input, "importer or page option KEY=VALUE (the html exporter takes mesh=box|none); repeatable");
   app->add_option("--frames", s->frames, "only frames START:END of each clip (END not included)")->type_name("START:END");
-  app->add_option("--every", s->every, "keep every N-th frame (smaller pages for long clips)")->type_name("N")->check(CLI::Range(1, 1 << 20));
+  app->add_option("--every", s->every, "keep every N-th frame (smaller pages for long clips)")
+      ->type_name("N")
+      ->check(CLI::Range(1, 1 << 20));
   app->add_option("--filter", s->filters, "filter NAME[:KEY=VALUE,...] applied to every clip; repeatable")->type_name("SPEC");
   app->add_option("--title", s->title, "page title (default: the clips' names)");
   return {app, [&context, s] {
             if (s->output.empty() && !s->serve) throw Error(ErrorCode::usage, "mtk view needs -o OUT.html, --serve, or both");
             if (!s->output.empty()) {
               const std::string ext = lower_extension(s->output);
-              if (ext != "html" && ext != "htm") throw Error(ErrorCode::usage, "mtk view writes an HTML page: name it OUT.html, not '" + s->output + "'");
+              if (ext != "html" && ext != "htm")
+                throw Error(ErrorCode::usage, "mtk view writes an HTML page: name it OUT.html, not '" + s->output + "'");
             }
             // Made once in memory: the file (written through a temporary and renamed) and
             // the server get the same bytes, and a bad input leaves neither.

@@ -18,6 +18,7 @@ packages=(
   pybind11-dev python3-dev python3-numpy  # the Python module (import mtk)
   python3-pytest python3-tqdm             # its tests; progress bars of mtk.train
   python3-dask python3-distributed        # examples/python/corpus_job.py on a Dask cluster
+  clang-format            # the pinned style (.clang-format), checked by .ci/run
 )
 if [ "${MTK_DEPS_EXTRA:-}" != "" ]; then
   read -r -a extra <<<"$MTK_DEPS_EXTRA"

@@ -39,8 +39,8 @@ std::vector<std::string> problems(const Clip& clip) {
     for (std::size_t t = 0; t < tracks; ++t) {
       const Vec3& v = motion.translation(f, static_cast<int>(t));
       if (!v.allFinite() || v.cwiseAbs().maxCoeff() > max_length_value) {
-        out.push_back("frame " + std::to_string(f) + ", joint '" + skeleton[motion.translated_joints()[t]].name +
-                      "': translation is " + (v.allFinite() ? "beyond " + max_length_text() : std::string("not finite")));
+        out.push_back("frame " + std::to_string(f) + ", joint '" + skeleton[motion.translated_joints()[t]].name + "': translation is " +
+                      (v.allFinite() ? "beyond " + max_length_text() : std::string("not finite")));
         bad = true;
         break;
       }

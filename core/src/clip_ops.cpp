@@ -26,8 +26,10 @@ void change_basis(Clip& clip, const Mat3& m) {
     // be improper): the frame is conjugated and the values change sign as mirroring must.
     // BVH joints keep the identity frame; exporters decompose the new rotations.
     const bool identity = j.channel_frame.coeffs() == Quat::Identity().coeffs();
-    if (!proper) j.channel_frame = conjugated(m, j.channel_frame);
-    else if (!identity) j.channel_frame = Quat(Mat3(m * j.channel_frame.toRotationMatrix())).normalized();
+    if (!proper)
+      j.channel_frame = conjugated(m, j.channel_frame);
+    else if (!identity)
+      j.channel_frame = Quat(Mat3(m * j.channel_frame.toRotationMatrix())).normalized();
   }
   if (m == Mat3::Identity()) return;
   if (proper) {

@@ -4,12 +4,18 @@ namespace mtk {
 
 const char* to_string(ErrorCode code) {
   switch (code) {
-    case ErrorCode::usage: return "usage";
-    case ErrorCode::bad_input: return "bad input";
-    case ErrorCode::io: return "i/o";
-    case ErrorCode::unsupported: return "unsupported";
-    case ErrorCode::plugin: return "plugin";
-    case ErrorCode::internal: return "internal";
+    case ErrorCode::usage:
+      return "usage";
+    case ErrorCode::bad_input:
+      return "bad input";
+    case ErrorCode::io:
+      return "i/o";
+    case ErrorCode::unsupported:
+      return "unsupported";
+    case ErrorCode::plugin:
+      return "plugin";
+    case ErrorCode::internal:
+      return "internal";
   }
   return "unknown";
 }
@@ -78,8 +84,6 @@ Error Error::with_file(const std::string& file) const {
 
 void throw_usage(const std::string& message) { throw Error(ErrorCode::usage, message); }
 
-void throw_bad_input(const std::string& message, SourceLocation where) {
-  throw Error(ErrorCode::bad_input, message, std::move(where));
-}
+void throw_bad_input(const std::string& message, SourceLocation where) { throw Error(ErrorCode::bad_input, message, std::move(where)); }
 
 }  // namespace mtk

@@ -17,14 +17,12 @@ namespace {
 void frame_translations(const Skeleton& skeleton, const Motion& motion, int frame, std::span<Vec3> out) {
   for (int j = 0; j < skeleton.size(); ++j) out[static_cast<std::size_t>(j)] = skeleton[j].offset;
   const auto& tracks = motion.translated_joints();
-  for (std::size_t t = 0; t < tracks.size(); ++t)
-    out[static_cast<std::size_t>(tracks[t])] = motion.translation(frame, static_cast<int>(t));
+  for (std::size_t t = 0; t < tracks.size(); ++t) out[static_cast<std::size_t>(tracks[t])] = motion.translation(frame, static_cast<int>(t));
 }
 
 }  // namespace
 
-void world_pose(const Skeleton& skeleton, const Motion& motion, int frame, std::span<Quat> rotations,
-                std::span<Vec3> positions) {
+void world_pose(const Skeleton& skeleton, const Motion& motion, int frame, std::span<Quat> rotations, std::span<Vec3> positions) {
   frame_translations(skeleton, motion, frame, positions);
   std::span<const Quat> local = motion.frame_rotations(frame);
   for (int j = 0; j < skeleton.size(); ++j) {
@@ -119,7 +117,8 @@ double standing_height(const Clip& clip) {
     Bounds b;
     for (int j = 0; j < skeleton.size(); ++j) {
       b.add(positions[static_cast<std::size_t>(j)]);
-      if (skeleton[j].end_site) b.add(positions[static_cast<std::size_t>(j)] + rotations[static_cast<std::size_t>(j)] * *skeleton[j].end_site);
+      if (skeleton[j].end_site)
+        b.add(positions[static_cast<std::size_t>(j)] + rotations[static_cast<std::size_t>(j)] * *skeleton[j].end_site);
     }
     heights.push_back(b.size()[axis]);
   }

@@ -53,8 +53,7 @@ class PatternWalk {
         continue;
       }
       std::error_code ec;
-      if (fs::is_regular_file(entry, ec) &&
-          std::find(extensions_.begin(), extensions_.end(), lower_extension(entry)) != extensions_.end())
+      if (fs::is_regular_file(entry, ec) && std::find(extensions_.begin(), extensions_.end(), lower_extension(entry)) != extensions_.end())
         found_.push_back(entry);
     }
   }
@@ -111,8 +110,10 @@ std::vector<InputFile> expand_inputs(const Registry& registry, const InputSpec& 
       fs::path base;
       std::vector<std::string> parts;
       for (const fs::path& part : fs::path(named)) {
-        if (parts.empty() && !is_pattern(part.string())) base /= part;
-        else if (!part.empty()) parts.push_back(part.string());
+        if (parts.empty() && !is_pattern(part.string()))
+          base /= part;
+        else if (!part.empty())
+          parts.push_back(part.string());
       }
       const std::vector<fs::path> found = PatternWalk(registry, spec.from, parts).run(base);
       if (found.empty()) throw Error(ErrorCode::usage, "no motion files match '" + named + "'");

@@ -8,8 +8,8 @@
 
 #include <algorithm>
 #include <atomic>
-#include <charconv>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <climits>
 #include <csignal>
@@ -70,7 +70,8 @@ InputSource InputSource::from_file(const fs::path& path) {
   if (S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode) || S_ISSOCK(st.st_mode)) {
     // /dev/zero or a terminal never ends: a device is no motion file.
     close_fd();
-    throw Error(ErrorCode::io, std::string("is a ") + (S_ISSOCK(st.st_mode) ? "socket" : "device") + ", not a file (read standard input with '-')",
+    throw Error(ErrorCode::io,
+                std::string("is a ") + (S_ISSOCK(st.st_mode) ? "socket" : "device") + ", not a file (read standard input with '-')",
                 SourceLocation{state->name, 0, 0});
   }
   if (S_ISREG(st.st_mode) && st.st_size > 0) {
@@ -99,7 +100,8 @@ InputSource InputSource::from_file(const fs::path& path) {
     if (n == 0) break;
     if (!S_ISREG(st.st_mode) && state->owned.size() + static_cast<std::size_t>(n) > max_pipe_bytes) {
       close_fd();
-      throw Error(ErrorCode::bad_input, "stopped reading after " + std::to_string(max_pipe_bytes >> 20) + " MB from a stream that does not end",
+      throw Error(ErrorCode::bad_input,
+                  "stopped reading after " + std::to_string(max_pipe_bytes >> 20) + " MB from a stream that does not end",
                   SourceLocation{state->name, 0, 0});
     }
     state->owned.append(buffer, static_cast<std::size_t>(n));
@@ -174,8 +176,7 @@ TemporaryNode* remember_temporary(const fs::path& path) {
   node->state.store(TemporaryNode::live);
   if (fresh) {
     node->next = temporaries.load();
-    while (!temporaries.compare_exchange_weak(node->next, node)) {
-    }
+    while (!temporaries.compare_exchange_weak(node->next, node)) {}
   }
   return node;
 }
@@ -305,8 +306,9 @@ int process_stream_descriptor(const fs::path& path) {
 std::string random_suffix() {
   static std::atomic<unsigned long long> counter{0};
   static const char alphabet[] = "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789";
-  unsigned long long x = (static_cast<unsigned long long>(::getpid()) << 32) ^ counter++ ^
-                         static_cast<unsigned long long>(std::chrono::steady_clock::now().time_since_epoch().count()) * 0x9E3779B97F4A7C15ull;
+  unsigned long long x =
+      (static_cast<unsigned long long>(::getpid()) << 32) ^ counter++ ^
+      static_cast<unsigned long long>(std::chrono::steady_clock::now().time_since_epoch().count()) * 0x9E3779B97F4A7C15ull;
   std::string out;
   for (int i = 0; i < 8; ++i) {
     x ^= x >> 29;
@@ -343,9 +345,9 @@ bool is_standard_stream(const fs::path& path) { return path == "-"; }
 struct FileOutputSink::Pending {
   enum class Kind { replace, held };
   Kind kind = Kind::replace;
-  fs::path target;      // as given, for messages and lookups
-  fs::path resolved;    // where the bytes go (symlinks followed)
-  fs::path temporary;   // replace: the exclusive temporary beside `resolved`
+  fs::path target;     // as given, for messages and lookups
+  fs::path resolved;   // where the bytes go (symlinks followed)
+  fs::path temporary;  // replace: the exclusive temporary beside `resolved`
   TemporaryNode* remembered = nullptr;
   int fd = -1;
   DescriptorBuffer file_buffer;
@@ -376,7 +378,8 @@ FileOutputSink::Pending& FileOutputSink::open(const fs::path& target) {
   p.target = target;
   const std::string name = target.string();
   if (is_standard_stream(target)) {
-    if (&target != &path_ && target != path_) throw Error(ErrorCode::usage, "standard output holds one file, and this export writes a second one", SourceLocation{name});
+    if (&target != &path_ && target != path_)
+      throw Error(ErrorCode::usage, "standard output holds one file, and this export writes a second one", SourceLocation{name});
     p.kind = Pending::Kind::held;
   } else {
     struct stat st {};
@@ -388,7 +391,8 @@ FileOutputSink::Pending& FileOutputSink::open(const fs::path& target) {
     if (p.kind == Pending::Kind::replace) {
       // Missing folders on the way are made, outermost first (as mkdir -p), and remembered.
       std::vector<fs::path> missing;
-      for (fs::path folder = target.parent_path(); !folder.empty() && ::access(folder.c_str(), F_OK) != 0 && errno == ENOENT; folder = folder.parent_path()) {
+      for (fs::path folder = target.parent_path(); !folder.empty() && ::access(folder.c_str(), F_OK) != 0 && errno == ENOENT;
+           folder = folder.parent_path()) {
         missing.push_back(folder);
         if (folder == folder.root_path()) break;
       }
@@ -408,11 +412,9 @@ FileOutputSink::Pending& FileOutputSink::open(const fs::path& target) {
       p.remembered = remember_temporary(p.temporary);
       // The replaced file's permissions (and owner, where we may set it), not the
       // creation mask's.
-      if (::fchmod(p.fd, mode) != 0) {
-      }
+      if (::fchmod(p.fd, mode) != 0) {}
       if (exists && (st.st_uid != ::geteuid() || st.st_gid != ::getegid()))
-        if (::fchown(p.fd, st.st_uid, st.st_gid) != 0) {
-        }
+        if (::fchown(p.fd, st.st_uid, st.st_gid) != 0) {}
       p.file_buffer.attach(p.fd);
     }
   }
@@ -431,7 +433,8 @@ std::ostream& FileOutputSink::sibling(const fs::path& path) {
   for (auto& p : pending_)
     if (p->target == path) return p->stream;
   if (is_standard_stream(path_))
-    throw Error(ErrorCode::usage, "this export writes a second file (" + path.filename().string() + ") beside its output; standard output holds only one",
+    throw Error(ErrorCode::usage,
+                "this export writes a second file (" + path.filename().string() + ") beside its output; standard output holds only one",
                 SourceLocation{"-"});
   return open(path).stream;
 }
@@ -440,7 +443,8 @@ void FileOutputSink::finish() {
   for (auto& p : pending_) {
     if (p->kind != Pending::Kind::replace || p->fd < 0) continue;
     p->stream.flush();
-    if (!p->file_buffer.drain() || !p->stream) throw_io("cannot write", p->target.string(), p->file_buffer.error() ? p->file_buffer.error() : EIO);
+    if (!p->file_buffer.drain() || !p->stream)
+      throw_io("cannot write", p->target.string(), p->file_buffer.error() ? p->file_buffer.error() : EIO);
     const int fd = p->fd;
     p->fd = -1;
     if (::close(fd) != 0 && errno != EINTR) throw_io("cannot write", p->target.string(), errno);
@@ -479,8 +483,9 @@ void FileOutputSink::commit() {
   }
   // Renames, keeping a hard link to each replaced file while there is more than one, so a
   // failure half way puts every replaced file back.
-  const bool several = std::count_if(pending_.begin(), pending_.end(), [](const auto& p) { return p->kind == Pending::Kind::replace; }) > 1 ||
-                       std::any_of(pending_.begin(), pending_.end(), [](const auto& p) { return p->kind == Pending::Kind::held; });
+  const bool several =
+      std::count_if(pending_.begin(), pending_.end(), [](const auto& p) { return p->kind == Pending::Kind::replace; }) > 1 ||
+      std::any_of(pending_.begin(), pending_.end(), [](const auto& p) { return p->kind == Pending::Kind::held; });
   struct Done {
     Pending* pending;
     fs::path backup;  // empty: there was no file before
@@ -502,8 +507,10 @@ void FileOutputSink::commit() {
     if (several && ::access(p.resolved.c_str(), F_OK) == 0) {
       for (int attempt = 0; backup.empty() && attempt < 100; ++attempt) {
         fs::path candidate = sibling_name(p.resolved, "old");
-        if (::link(p.resolved.c_str(), candidate.c_str()) == 0) backup = candidate;
-        else if (errno != EEXIST) break;  // no hard links here: go on without a way back
+        if (::link(p.resolved.c_str(), candidate.c_str()) == 0)
+          backup = candidate;
+        else if (errno != EEXIST)
+          break;  // no hard links here: go on without a way back
       }
     }
     if (::rename(p.temporary.c_str(), p.resolved.c_str()) != 0) {

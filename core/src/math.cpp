@@ -50,9 +50,12 @@ Quat axis_rotation(Axis axis, double radians) {
   double s = std::sin(h);
   double c = std::cos(h);
   switch (axis) {
-    case Axis::x: return Quat(c, s, 0, 0);
-    case Axis::y: return Quat(c, 0, s, 0);
-    case Axis::z: return Quat(c, 0, 0, s);
+    case Axis::x:
+      return Quat(c, s, 0, 0);
+    case Axis::y:
+      return Quat(c, 0, s, 0);
+    case Axis::z:
+      return Quat(c, 0, 0, s);
   }
   return Quat::Identity();
 }
@@ -70,8 +73,7 @@ double rotation_distance(const Quat& a, const Quat& b) {
   return 2.0 * std::atan2(r.vec().norm(), std::abs(r.w()));
 }
 
-double decompose_rotation(const Quat& q, std::span<const Axis> axes, std::span<double> radians,
-                          std::span<const double> near) {
+double decompose_rotation(const Quat& q, std::span<const Axis> axes, std::span<double> radians, std::span<const double> near) {
   const std::size_t n = axes.size();
   assert(n >= 1 && n <= 3 && radians.size() == n);
   // Complete the axis list to three distinct axes; missing axes go innermost, where a

@@ -21,9 +21,7 @@ double Motion::duration() const {
   return (frames_ - 1) / frame_rate;
 }
 
-std::span<Quat> Motion::frame_rotations(int frame) {
-  return {rotations_.data() + index(frame, 0), static_cast<std::size_t>(joints_)};
-}
+std::span<Quat> Motion::frame_rotations(int frame) { return {rotations_.data() + index(frame, 0), static_cast<std::size_t>(joints_)}; }
 
 std::span<const Quat> Motion::frame_rotations(int frame) const {
   return {rotations_.data() + index(frame, 0), static_cast<std::size_t>(joints_)};
@@ -63,7 +61,8 @@ double frame_rate_from_frame_time(double frame_time, int decimals) {
   const double half_digit = 0.5 * std::pow(10.0, -std::clamp(decimals, 0, 17)) * (1 + 1e-9);
   const double candidates[] = {std::round(rate), 24000.0 / 1001, 30000.0 / 1001, 60000.0 / 1001};
   for (double candidate : candidates)
-    if (candidate > 0 && std::abs(1.0 / candidate - frame_time) <= half_digit && std::abs(candidate - rate) <= 1e-3 * rate) return candidate;
+    if (candidate > 0 && std::abs(1.0 / candidate - frame_time) <= half_digit && std::abs(candidate - rate) <= 1e-3 * rate)
+      return candidate;
   return rate;
 }
 

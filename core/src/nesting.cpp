@@ -1,5 +1,5 @@
-#include <mtk/error.hpp>
 #include <mtk/detail/nesting.hpp>
+#include <mtk/error.hpp>
 
 namespace mtk {
 
@@ -18,8 +18,10 @@ void check_bracket_nesting(std::string_view text, const std::string& file, int l
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (in_string) {
-      if (c == '\\') ++i;
-      else if (c == '"') in_string = false;
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
       continue;
     }
     if (c == '"') {

@@ -10,12 +10,18 @@ namespace mtk {
 
 const char* to_string(OptionType type) {
   switch (type) {
-    case OptionType::boolean: return "bool";
-    case OptionType::integer: return "int";
-    case OptionType::number: return "number";
-    case OptionType::string: return "string";
-    case OptionType::choice: return "choice";
-    case OptionType::path: return "path";
+    case OptionType::boolean:
+      return "bool";
+    case OptionType::integer:
+      return "int";
+    case OptionType::number:
+      return "number";
+    case OptionType::string:
+      return "string";
+    case OptionType::choice:
+      return "choice";
+    case OptionType::path:
+      return "path";
   }
   return "?";
 }
@@ -23,8 +29,14 @@ const char* to_string(OptionType type) {
 namespace {
 
 bool parse_bool(const std::string& v, bool& out) {
-  if (v == "1" || v == "true" || v == "yes" || v == "on") { out = true; return true; }
-  if (v == "0" || v == "false" || v == "no" || v == "off") { out = false; return true; }
+  if (v == "1" || v == "true" || v == "yes" || v == "on") {
+    out = true;
+    return true;
+  }
+  if (v == "0" || v == "false" || v == "no" || v == "off") {
+    out = false;
+    return true;
+  }
   return false;
 }
 
@@ -44,7 +56,6 @@ std::string join(const std::vector<std::string>& items) {
   return out;
 }
 
-
 std::string range_text(const OptionSpec& spec) {
   const bool low = std::isfinite(spec.minimum), high = std::isfinite(spec.maximum);
   if (low && high) return "from " + number_text(spec.minimum) + " to " + number_text(spec.maximum);
@@ -58,23 +69,29 @@ void check_value(const OptionSpec& spec, const std::string& value, const std::st
   long long i = 0;
   double d = 0;
   switch (spec.type) {
-    case OptionType::boolean: ok = parse_bool(value, b); break;
-    case OptionType::integer: ok = parse_int(value, i); break;
-    case OptionType::number: ok = parse_number(value, d); break;
+    case OptionType::boolean:
+      ok = parse_bool(value, b);
+      break;
+    case OptionType::integer:
+      ok = parse_int(value, i);
+      break;
+    case OptionType::number:
+      ok = parse_number(value, d);
+      break;
     case OptionType::choice: {
       ok = false;
       for (const auto& c : spec.choices) ok = ok || c == value;
       if (!ok)
-        throw Error(ErrorCode::usage, "option '" + spec.name + "' of " + plugin + " must be one of: " + join(spec.choices) +
-                                          " (got '" + value + "')");
+        throw Error(ErrorCode::usage,
+                    "option '" + spec.name + "' of " + plugin + " must be one of: " + join(spec.choices) + " (got '" + value + "')");
       break;
     }
     case OptionType::string:
-    case OptionType::path: break;
+    case OptionType::path:
+      break;
   }
   if (!ok)
-    throw Error(ErrorCode::usage, "option '" + spec.name + "' of " + plugin + " expects " + to_string(spec.type) +
-                                      ", got '" + value + "'");
+    throw Error(ErrorCode::usage, "option '" + spec.name + "' of " + plugin + " expects " + to_string(spec.type) + ", got '" + value + "'");
   if (spec.type == OptionType::integer) d = static_cast<double>(i);
   if ((spec.type == OptionType::integer || spec.type == OptionType::number) && !(d >= spec.minimum && d <= spec.maximum))
     throw Error(ErrorCode::usage, "option '" + spec.name + "' of " + plugin + " must be " + range_text(spec) + ", got '" + value + "'");
@@ -93,8 +110,8 @@ std::string canonical_option_key(std::string key) {
   return key;
 }
 
-Options Options::resolve(const std::vector<OptionSpec>& specs, const std::map<std::string, std::string>& given,
-                         const std::string& plugin, std::vector<std::string>* old_spellings) {
+Options Options::resolve(const std::vector<OptionSpec>& specs, const std::map<std::string, std::string>& given, const std::string& plugin,
+                         std::vector<std::string>* old_spellings) {
   Options out;
   for (const auto& [given_key, value] : given) {
     const std::string key = canonical_option_key(given_key);

@@ -1,5 +1,5 @@
-#include <mtk/plugin/registry.hpp>
 #include <mtk/detail/suggest.hpp>
+#include <mtk/plugin/registry.hpp>
 
 #include <dlfcn.h>
 
@@ -14,10 +14,14 @@ namespace fs = std::filesystem;
 
 const char* to_string(PluginKind kind) {
   switch (kind) {
-    case PluginKind::importer: return "importer";
-    case PluginKind::exporter: return "exporter";
-    case PluginKind::filter: return "filter";
-    case PluginKind::synthesizer: return "synthesizer";
+    case PluginKind::importer:
+      return "importer";
+    case PluginKind::exporter:
+      return "exporter";
+    case PluginKind::filter:
+      return "filter";
+    case PluginKind::synthesizer:
+      return "synthesizer";
   }
   return "?";
 }
@@ -72,9 +76,7 @@ void Registry::add_entry(const MtkPluginEntry& entry, const std::string& origin)
 
 std::vector<PluginLoadFailure> Registry::load(const fs::path& path) {
   std::vector<PluginLoadFailure> found;
-  auto refuse = [&](const fs::path& file, std::string reason) {
-    found.push_back(PluginLoadFailure{file.string(), std::move(reason)});
-  };
+  auto refuse = [&](const fs::path& file, std::string reason) { found.push_back(PluginLoadFailure{file.string(), std::move(reason)}); };
   std::error_code ec;
   std::vector<fs::path> files;
   if (fs::is_directory(path, ec)) {
@@ -131,7 +133,8 @@ const PluginRecord* Registry::find(PluginKind kind, const std::string& name) con
 namespace {
 
 // Options::resolve, warning about keys in their mtk 0.1 spelling.
-Options resolve_options(const std::vector<OptionSpec>& specs, const OptionValues& given, const std::string& plugin, Diagnostics& diagnostics) {
+Options resolve_options(const std::vector<OptionSpec>& specs, const OptionValues& given, const std::string& plugin,
+                        Diagnostics& diagnostics) {
   std::vector<std::string> old;
   Options resolved = Options::resolve(specs, given, plugin, &old);
   for (const std::string& key : old)
@@ -155,8 +158,8 @@ const T& by_name(const Registry& registry, const std::vector<PluginRecord>& reco
     for (const auto& record : records)
       if (record.plugin->kind() == kind) known.push_back(record.plugin->info().name);
     const std::string near = closest_name(name, known);
-    throw Error(ErrorCode::usage, std::string("no ") + to_string(kind) + " named '" + name + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") +
-                                      " (known: " + names_of(records, kind) + ")");
+    throw Error(ErrorCode::usage, std::string("no ") + to_string(kind) + " named '" + name + "'" +
+                                      (near.empty() ? "" : "; did you mean '" + near + "'?") + " (known: " + names_of(records, kind) + ")");
   }
   return static_cast<const T&>(*r->plugin);
 }
@@ -201,9 +204,9 @@ const Importer& Registry::importer_for(const InputSource& source, const std::str
     if (guarded(importer, source.name(), [&] { return importer.can_read(head); })) return importer;
   }
   std::string ext = source.extension();
-  throw Error(ErrorCode::bad_input, "cannot tell the format of this file (" + (ext.empty() ? std::string("no extension") : "extension ." + ext) +
-                                    ", content not recognised); name it with --from (importers: " +
-                                    names_of(records_, PluginKind::importer) + ")",
+  throw Error(ErrorCode::bad_input,
+              "cannot tell the format of this file (" + (ext.empty() ? std::string("no extension") : "extension ." + ext) +
+                  ", content not recognised); name it with --from (importers: " + names_of(records_, PluginKind::importer) + ")",
               SourceLocation{source.name(), 0, 0});
 }
 
@@ -211,21 +214,19 @@ const Exporter& Registry::exporter_for(const fs::path& path, const std::string& 
   if (!to.empty()) return by_name<Exporter>(*this, records_, PluginKind::exporter, to);
   std::string ext = lower_extension(path);
   if (const Exporter* e = by_extension<Exporter>(records_, PluginKind::exporter, ext)) return *e;
-  throw Error(ErrorCode::usage, "no exporter for " + (ext.empty() ? std::string("a file without extension") : "extension ." + ext) +
-                                    "; name one with --to (exporters: " + names_of(records_, PluginKind::exporter) + ")",
+  throw Error(ErrorCode::usage,
+              "no exporter for " + (ext.empty() ? std::string("a file without extension") : "extension ." + ext) +
+                  "; name one with --to (exporters: " + names_of(records_, PluginKind::exporter) + ")",
               SourceLocation{path.string(), 0, 0});
 }
 
-const Filter& Registry::filter(const std::string& name) const {
-  return by_name<Filter>(*this, records_, PluginKind::filter, name);
-}
+const Filter& Registry::filter(const std::string& name) const { return by_name<Filter>(*this, records_, PluginKind::filter, name); }
 
 const Synthesizer& Registry::synthesizer(const std::string& name) const {
   return by_name<Synthesizer>(*this, records_, PluginKind::synthesizer, name);
 }
 
-Clip Registry::read(const Importer& importer, const InputSource& source, const OptionValues& options,
-                    Diagnostics& diagnostics) const {
+Clip Registry::read(const Importer& importer, const InputSource& source, const OptionValues& options, Diagnostics& diagnostics) const {
   Options resolved = resolve_options(importer.info().options, options, "importer " + importer.info().name, diagnostics);
   Clip clip = guarded(importer, source.name(), [&] { return importer.read(ImportContext{source, resolved, diagnostics}); });
   if (clip.metadata.source_path.empty()) clip.metadata.source_path = source.name();
@@ -244,7 +245,8 @@ void Registry::write(const Exporter& exporter, const Clip& clip, OutputSink& sin
 void Registry::write_many(const Exporter& exporter, const std::vector<const Clip*>& clips, OutputSink& sink, const OptionValues& options,
                           Diagnostics& diagnostics) const {
   if (!exporter.writes_many())
-    throw Error(ErrorCode::usage, "the " + exporter.info().name + " exporter writes one clip per file", SourceLocation{sink.path().string(), 0, 0});
+    throw Error(ErrorCode::usage, "the " + exporter.info().name + " exporter writes one clip per file",
+                SourceLocation{sink.path().string(), 0, 0});
   if (clips.empty()) throw Error(ErrorCode::usage, "no clips to write", SourceLocation{sink.path().string(), 0, 0});
   Options resolved = resolve_options(exporter.info().options, options, "exporter " + exporter.info().name, diagnostics);
   for (const Clip* c : clips) validate(*c, c->metadata.source_path.empty() ? sink.path().string() : c->metadata.source_path);
@@ -290,8 +292,7 @@ void Registry::run_task(const Synthesizer& synthesizer, const std::string& task_
   });
 }
 
-Clip Registry::import_file(const fs::path& path, const std::string& from, const OptionValues& options,
-                           Diagnostics& diagnostics) const {
+Clip Registry::import_file(const fs::path& path, const std::string& from, const OptionValues& options, Diagnostics& diagnostics) const {
   InputSource source = InputSource::from_file(path);
   return read(importer_for(source, from), source, options, diagnostics);
 }

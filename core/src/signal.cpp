@@ -130,7 +130,8 @@ void filtfilt(const std::vector<Biquad>& sections, Eigen::MatrixXd& columns, dou
 void savitzky_golay(Eigen::MatrixXd& columns, int window, int order) {
   if (window < 1 || window % 2 == 0) throw Error(ErrorCode::usage, "Savitzky-Golay window must be odd, got " + std::to_string(window));
   if (order < 0 || order >= window)
-    throw Error(ErrorCode::usage, "Savitzky-Golay order must be below the window (" + std::to_string(window) + "), got " + std::to_string(order));
+    throw Error(ErrorCode::usage,
+                "Savitzky-Golay order must be below the window (" + std::to_string(window) + "), got " + std::to_string(order));
   if (columns.rows() < window)
     throw Error(ErrorCode::usage, "Savitzky-Golay window " + std::to_string(window) + " is longer than the clip (" +
                                       std::to_string(columns.rows()) + " frames)");

@@ -8,13 +8,20 @@ namespace mtk {
 
 const char* to_string(Channel channel) {
   switch (channel) {
-    case Channel::tx: return "tx";
-    case Channel::ty: return "ty";
-    case Channel::tz: return "tz";
-    case Channel::rx: return "rx";
-    case Channel::ry: return "ry";
-    case Channel::rz: return "rz";
-    case Channel::length: return "l";
+    case Channel::tx:
+      return "tx";
+    case Channel::ty:
+      return "ty";
+    case Channel::tz:
+      return "tz";
+    case Channel::rx:
+      return "rx";
+    case Channel::ry:
+      return "ry";
+    case Channel::rz:
+      return "rz";
+    case Channel::length:
+      return "l";
   }
   return "?";
 }
@@ -25,10 +32,13 @@ bool is_translation(Channel c) { return c == Channel::tx || c == Channel::ty || 
 Axis channel_axis(Channel c) {
   switch (c) {
     case Channel::tx:
-    case Channel::rx: return Axis::x;
+    case Channel::rx:
+      return Axis::x;
     case Channel::ty:
-    case Channel::ry: return Axis::y;
-    default: return Axis::z;
+    case Channel::ry:
+      return Axis::y;
+    default:
+      return Axis::z;
   }
 }
 
@@ -76,10 +86,14 @@ std::vector<std::string> Skeleton::problems() const {
     if (jt.name.empty()) out.push_back("joint " + std::to_string(j) + " has no name");
     if (!names.insert(jt.name).second) out.push_back(who + ": duplicate joint name");
     if (jt.parent >= j || jt.parent < -1) out.push_back(who + ": parent index must come before the joint");
-    if (!jt.offset.allFinite()) out.push_back(who + ": offset is not finite");
-    else if (jt.offset.cwiseAbs().maxCoeff() > max_length_value) out.push_back(who + ": offset is beyond " + max_length_text());
-    if (jt.end_site && !jt.end_site->allFinite()) out.push_back(who + ": end site is not finite");
-    else if (jt.end_site && jt.end_site->cwiseAbs().maxCoeff() > max_length_value) out.push_back(who + ": end site is beyond " + max_length_text());
+    if (!jt.offset.allFinite())
+      out.push_back(who + ": offset is not finite");
+    else if (jt.offset.cwiseAbs().maxCoeff() > max_length_value)
+      out.push_back(who + ": offset is beyond " + max_length_text());
+    if (jt.end_site && !jt.end_site->allFinite())
+      out.push_back(who + ": end site is not finite");
+    else if (jt.end_site && jt.end_site->cwiseAbs().maxCoeff() > max_length_value)
+      out.push_back(who + ": end site is beyond " + max_length_text());
     if (std::abs(jt.channel_frame.norm() - 1.0) > 1e-9) out.push_back(who + ": channel frame is not a unit quaternion");
     bool seen[7] = {};
     for (Channel c : jt.channels) {
@@ -109,8 +123,7 @@ Quat channel_rotation(const Joint& joint, std::span<const double> rotation_radia
   return joint.channel_frame * m * joint.channel_frame.conjugate();
 }
 
-double channel_values(const Joint& joint, const Quat& local, std::span<double> rotation_radians,
-                      std::span<const double> near) {
+double channel_values(const Joint& joint, const Quat& local, std::span<double> rotation_radians, std::span<const double> near) {
   Axis axes[3];
   std::size_t n = 0;
   for (Channel c : joint.channels)

@@ -1,5 +1,5 @@
-#include <mtk/units.hpp>
 #include <mtk/error.hpp>
+#include <mtk/units.hpp>
 
 #include <charconv>
 #include <cmath>
@@ -17,8 +17,7 @@ std::optional<LengthUnit> parse_length_unit(const std::string& text) {
     if (u.name == text) return u;
   double metres = 0;
   auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), metres);
-  if (ec == std::errc() && p == text.data() + text.size() && std::isfinite(metres) && metres > 0)
-    return LengthUnit{metres, text + " m"};
+  if (ec == std::errc() && p == text.data() + text.size() && std::isfinite(metres) && metres > 0) return LengthUnit{metres, text + " m"};
   return std::nullopt;
 }
 

@@ -20,9 +20,12 @@ int up_index(const Clip& clip) { return clip.metadata.up == UpAxis::y ? 1 : 2; }
 class Ground final : public Filter {
  public:
   Ground()
-      : Filter(PluginInfo{"ground", "shift the clip vertically so its lowest joint or end site touches the floor", {},
+      : Filter(PluginInfo{"ground",
+                          "shift the clip vertically so its lowest joint or end site touches the floor",
+                          {},
                           {{"height", OptionType::number, "0", "floor height, in the clip's units"},
-                           {"percentile", OptionType::number, "0", "use this percentile of the per-frame lowest points (0-50), robust to a stray frame"}}}) {}
+                           {"percentile", OptionType::number, "0",
+                            "use this percentile of the per-frame lowest points (0-50), robust to a stray frame"}}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
     const double floor_height = context.options.get_number("height");
@@ -33,7 +36,8 @@ class Ground final : public Filter {
     if (m.frame_count() == 0) return clip;
     auto joints = world_positions(clip);
     auto tips = world_end_sites(clip.skeleton, m, 0, m.frame_count());
-    const std::size_t per_frame = static_cast<std::size_t>(clip.skeleton.size()), tips_per_frame = tips.size() / static_cast<std::size_t>(m.frame_count());
+    const std::size_t per_frame = static_cast<std::size_t>(clip.skeleton.size()),
+                      tips_per_frame = tips.size() / static_cast<std::size_t>(m.frame_count());
     std::vector<double> lowest(static_cast<std::size_t>(m.frame_count()), std::numeric_limits<double>::infinity());
     for (std::size_t f = 0; f < lowest.size(); ++f) {
       for (std::size_t j = 0; j < per_frame; ++j) lowest[f] = std::min(lowest[f], joints[f * per_frame + j][up]);
@@ -45,7 +49,8 @@ class Ground final : public Filter {
     for (int j = 0; j < clip.skeleton.size(); ++j) {
       if (clip.skeleton[j].parent >= 0) continue;
       int track = m.track_of(j);
-      if (track < 0) clip.skeleton[j].offset[up] += shift;
+      if (track < 0)
+        clip.skeleton[j].offset[up] += shift;
       else
         for (int f = 0; f < m.frame_count(); ++f) clip.motion.translation(f, track)[up] += shift;
     }
@@ -56,7 +61,9 @@ class Ground final : public Filter {
 class JsonPositions final : public Exporter {
  public:
   JsonPositions()
-      : Exporter(PluginInfo{"json-positions", "world joint positions per frame as JSON (fps, joints with parents, frames)", {"json"},
+      : Exporter(PluginInfo{"json-positions",
+                            "world joint positions per frame as JSON (fps, joints with parents, frames)",
+                            {"json"},
                             {{"metres", OptionType::boolean, "true", "convert positions to metres"}}}) {}
 
   void write(const Clip& clip, const ExportContext& context) const override {
@@ -65,8 +72,7 @@ class JsonPositions final : public Exporter {
     doc["fps"] = clip.motion.frame_rate;
     doc["up"] = to_string(clip.metadata.up);
     doc["unit_metres"] = context.options.get_bool("metres") ? 1.0 : clip.metadata.metres_per_unit;
-    for (const Joint& j : clip.skeleton.joints)
-      doc["joints"].push_back({{"name", j.name}, {"parent", j.parent}});
+    for (const Joint& j : clip.skeleton.joints) doc["joints"].push_back({{"name", j.name}, {"parent", j.parent}});
     auto p = world_positions(clip);
     const auto n = static_cast<std::size_t>(clip.skeleton.size());
     doc["frames"] = nlohmann::json::array();

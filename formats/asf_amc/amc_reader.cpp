@@ -71,7 +71,8 @@ class AmcParser {
     for (std::size_t c = 1; c < split.chunks.size(); ++c) {
       long long expected = first_numbers[c - 1] + (split.chunks[c].first_record - split.chunks[c - 1].first_record);
       if (first_numbers[c] != expected)
-        throw Error(ErrorCode::bad_input, "frame number " + std::to_string(first_numbers[c]) + " where " + std::to_string(expected) + " was expected",
+        throw Error(ErrorCode::bad_input,
+                    "frame number " + std::to_string(first_numbers[c]) + " where " + std::to_string(expected) + " was expected",
                     SourceLocation{source_.name(), split.chunks[c].first_line, 0});
     }
 
@@ -95,8 +96,10 @@ class AmcParser {
       } else if (c == ':') {
         const char* at = in.position();
         std::string_view keyword = in.word_in_line();
-        if (keyword == ":DEGREES") degrees_ = true;
-        else if (keyword == ":RADIANS") degrees_ = false;
+        if (keyword == ":DEGREES")
+          degrees_ = true;
+        else if (keyword == ":RADIANS")
+          degrees_ = false;
         else if (keyword != ":FULLY-SPECIFIED")
           diagnostics_.warning(in.location_at(at).to_string() + ": unknown keyword " + std::string(keyword) + " ignored");
         in.next_line();
@@ -137,7 +140,8 @@ class AmcParser {
       long long number = in.integer_in_line("frame number");
       if (number < -max_frame_number || number > max_frame_number)
         in.fail_at(at, "frame number " + std::to_string(number) + " is out of range (at most " + std::to_string(max_frame_number) + ")");
-      if (f == first_frame) first_number = number;
+      if (f == first_frame)
+        first_number = number;
       else if (number != previous_number + 1)
         in.fail_at(at, "frame number " + std::to_string(number) + " follows " + std::to_string(previous_number));
       previous_number = number;
@@ -154,7 +158,8 @@ class AmcParser {
         const char* name_at = in.position();
         std::string_view name = in.word_in_line();
         int j = -1;
-        if (guess < order.size() && joints_[order[guess]].name == name) j = order[guess];
+        if (guess < order.size() && joints_[order[guess]].name == name)
+          j = order[guess];
         else {
           auto it = index_.find(name);
           if (it == index_.end()) in.fail_at(name_at, "unknown bone '" + std::string(name) + "' (not in " + asf_.file + ")");
@@ -201,7 +206,8 @@ class AmcParser {
       for (std::size_t c = 0; c < joint.channels.size(); ++c) {
         const double v = values[u * 7 + c];
         const Channel ch = joint.channels[c];
-        if (is_rotation(ch)) angles[rotations_seen++] = degrees_ ? degrees_to_radians(v) : v;
+        if (is_rotation(ch))
+          angles[rotations_seen++] = degrees_ ? degrees_to_radians(v) : v;
         else if (is_translation(ch)) {
           shift[static_cast<int>(channel_axis(ch))] = v;
           shifted = true;

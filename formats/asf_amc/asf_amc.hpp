@@ -17,14 +17,14 @@
 namespace mtk::asf_amc {
 
 struct Skeleton {
-  mtk::Skeleton joints;          // root first, then bones depth-first in :hierarchy order
-  std::vector<Vec3> bone_vector; // per joint: direction * length in the rest frame (zero for the root)
-  std::string name;              // :name
-  std::string documentation;     // :documentation text
-  double length_multiplier = 1;  // :units length
+  mtk::Skeleton joints;               // root first, then bones depth-first in :hierarchy order
+  std::vector<Vec3> bone_vector;      // per joint: direction * length in the rest frame (zero for the root)
+  std::string name;                   // :name
+  std::string documentation;          // :documentation text
+  double length_multiplier = 1;       // :units length
   double stated_metres_per_unit = 0;  // set when :units length names a unit (m, cm, mm, in)
   std::string stated_unit_name;
-  bool degrees = true;           // :units angle
+  bool degrees = true;  // :units angle
   std::string file;
 };
 

@@ -77,7 +77,8 @@ class AmcImporter final : public Importer {
     const std::string& fps_text = context.options.get("fps");
     if (fps_text == "auto") {
       fps = cmu_frame_rate(fs::path(source.name()).filename().string());
-      if (fps == 60) context.diagnostics.warning(source.name() + ": CMU lists this trial at 60 fps; using 60 (override with --opt fps=...)");
+      if (fps == 60)
+        context.diagnostics.warning(source.name() + ": CMU lists this trial at 60 fps; using 60 (override with --opt fps=...)");
       if (fps == 0) fps = 120;
     } else {
       Options probe;
@@ -103,9 +104,7 @@ class AsfImporter final : public Importer {
     return head.find(":bonedata") != std::string_view::npos || head.find(":hierarchy") != std::string_view::npos;
   }
 
-  Clip read(const ImportContext& context) const override {
-    return skeleton_clip(read_asf(context.source, context.diagnostics));
-  }
+  Clip read(const ImportContext& context) const override { return skeleton_clip(read_asf(context.source, context.diagnostics)); }
 };
 
 }  // namespace

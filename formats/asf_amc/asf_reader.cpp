@@ -29,7 +29,7 @@ struct Bone {
 
 bool parse_dof(std::string_view w, Channel& out) {
   static const std::pair<const char*, Channel> names[] = {
-      {"rx", Channel::rx}, {"ry", Channel::ry}, {"rz", Channel::rz}, {"tx", Channel::tx},
+      {"rx", Channel::rx}, {"ry", Channel::ry}, {"rz", Channel::rz},    {"tx", Channel::tx},
       {"ty", Channel::ty}, {"tz", Channel::tz}, {"l", Channel::length},
   };
   std::string lower(w);
@@ -71,7 +71,8 @@ class AsfParser {
     while (next_content_line()) {
       const char* at = in_.position();
       std::string_view keyword = in_.word_in_line();
-      if (keyword.empty() || keyword[0] != ':') in_.fail_at(at, "expected a section keyword such as :bonedata, found '" + std::string(keyword) + "'");
+      if (keyword.empty() || keyword[0] != ':')
+        in_.fail_at(at, "expected a section keyword such as :bonedata, found '" + std::string(keyword) + "'");
       any_section = true;
       if (keyword == ":version") {
         in_.rest_of_line();
@@ -104,7 +105,8 @@ class AsfParser {
     }
     if (!any_section) in_.fail(source_.bytes().empty() ? "empty file (expected an ASF skeleton)" : "no ASF sections found");
     if (!seen_root_) throw Error(ErrorCode::bad_input, "no :root section", SourceLocation{source_.name(), 0, 0});
-    if (!seen_hierarchy_) throw Error(ErrorCode::bad_input, "no :hierarchy section: cannot tell how bones connect", SourceLocation{source_.name(), 0, 0});
+    if (!seen_hierarchy_)
+      throw Error(ErrorCode::bad_input, "no :hierarchy section: cannot tell how bones connect", SourceLocation{source_.name(), 0, 0});
     build();
     return std::move(out_);
   }
@@ -155,9 +157,12 @@ class AsfParser {
       } else if (key == "angle") {
         const char* value_at = (in_.skip_blank(), in_.position());
         std::string_view v = in_.word_in_line();
-        if (v == "deg") out_.degrees = true;
-        else if (v == "rad") out_.degrees = false;
-        else in_.fail_at(value_at, "angle unit must be deg or rad, found '" + std::string(v) + "'");
+        if (v == "deg")
+          out_.degrees = true;
+        else if (v == "rad")
+          out_.degrees = false;
+        else
+          in_.fail_at(value_at, "angle unit must be deg or rad, found '" + std::string(v) + "'");
         if (seen_bonedata_ || seen_root_) angle_unit_late_ = true;
       } else if (key == "mass") {
         in_.word_in_line();  // a number or a unit name (kg): mtk keeps no masses
@@ -190,7 +195,8 @@ class AsfParser {
         in_.skip_blank();
         const char* word_at = in_.position();
         std::string_view order = in_.word_in_line();
-        if (!valid_axis_order(order)) in_.fail_at(word_at, "root axis order must be a permutation of XYZ, found '" + std::string(order) + "'");
+        if (!valid_axis_order(order))
+          in_.fail_at(word_at, "root axis order must be a permutation of XYZ, found '" + std::string(order) + "'");
         root_axis_order_ = std::string(order);
       } else if (key == "position") {
         root_position_ = three_numbers("root position");
@@ -215,8 +221,10 @@ class AsfParser {
       if (w.empty()) return out;
       Channel c;
       if (!parse_dof(w, c) || (!bone && c == Channel::length))
-        in_.fail_at(word_at, "unknown " + std::string(what) + " '" + std::string(w) + (bone ? "' (rx ry rz tx ty tz l)" : "' (TX TY TZ RX RY RZ)"));
-      if (std::find(out.begin(), out.end(), c) != out.end()) in_.fail_at(word_at, std::string(what) + " '" + std::string(w) + "' listed twice");
+        in_.fail_at(word_at,
+                    "unknown " + std::string(what) + " '" + std::string(w) + (bone ? "' (rx ry rz tx ty tz l)" : "' (TX TY TZ RX RY RZ)"));
+      if (std::find(out.begin(), out.end(), c) != out.end())
+        in_.fail_at(word_at, std::string(what) + " '" + std::string(w) + "' listed twice");
       out.push_back(c);
     }
   }
@@ -305,7 +313,8 @@ class AsfParser {
           const char* order_at = in_.position();
           std::string_view order = in_.word_in_line();
           if (order.empty()) order = "XYZ";
-          if (!valid_axis_order(order)) in_.fail_at(order_at, "axis order must be a permutation of XYZ, found '" + std::string(order) + "'");
+          if (!valid_axis_order(order))
+            in_.fail_at(order_at, "axis order must be a permutation of XYZ, found '" + std::string(order) + "'");
           bone.axis_order = std::string(order);
         } else if (key == "dof") {
           bone.dofs = channel_list(true);
@@ -322,7 +331,8 @@ class AsfParser {
       }
       if (bone.name.empty()) throw Error(ErrorCode::bad_input, "bone without a name", SourceLocation{source_.name(), bone.line, 0});
       if (!bone.has_direction || !bone.has_length)
-        throw Error(ErrorCode::bad_input, "bone '" + bone.name + "' needs a direction and a length", SourceLocation{source_.name(), bone.line, 0});
+        throw Error(ErrorCode::bad_input, "bone '" + bone.name + "' needs a direction and a length",
+                    SourceLocation{source_.name(), bone.line, 0});
       bone_index_[bone.name] = static_cast<int>(bones_.size());
       bones_.push_back(std::move(bone));
     }
@@ -333,7 +343,7 @@ class AsfParser {
     if (!next_content_line()) in_.fail("file ends in :hierarchy (expected begin)");
     in_.expect_word("begin");
     in_.expect_line_end("begin");
-    parent_.assign(bones_.size(), -2);  // -2: none yet, -1: the root
+    parent_.assign(bones_.size(), -2);        // -2: none yet, -1: the root
     children_.assign(bones_.size() + 1, {});  // index bones_.size() is the root
     const int root = static_cast<int>(bones_.size());
     for (;;) {
@@ -395,7 +405,8 @@ class AsfParser {
       stack.pop_back();
       const Bone& bone = bones_[static_cast<std::size_t>(b)];
       if (depth > max_depth)
-        throw Error(ErrorCode::bad_input, "hierarchy nested deeper than " + std::to_string(max_depth) + " levels (at bone '" + bone.name + "')",
+        throw Error(ErrorCode::bad_input,
+                    "hierarchy nested deeper than " + std::to_string(max_depth) + " levels (at bone '" + bone.name + "')",
                     SourceLocation{source_.name(), bone.line, 0});
       placed[static_cast<std::size_t>(b)] = true;
       Joint j;
@@ -413,8 +424,8 @@ class AsfParser {
       if (norm > 0 && std::abs(norm - 1) > 1e-4) {
         direction /= norm;
         if (!warned_direction_)
-          diagnostics_.warning(SourceLocation{source_.name(), bone.line, 0}.to_string() + ": direction of bone '" + bone.name + "' has length " +
-                               std::to_string(norm) + ", not 1; normalised (and any other such bone)");
+          diagnostics_.warning(SourceLocation{source_.name(), bone.line, 0}.to_string() + ": direction of bone '" + bone.name +
+                               "' has length " + std::to_string(norm) + ", not 1; normalised (and any other such bone)");
         warned_direction_ = true;
       }
       const Vec3 vector = direction * bone.length;

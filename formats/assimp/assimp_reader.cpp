@@ -1,18 +1,18 @@
 #include "assimp_reader.hpp"
 #include "gltf_checks.hpp"
 
+#include <mtk/detail/nesting.hpp>
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
-#include <mtk/detail/nesting.hpp>
 #include <mtk/units.hpp>
 
+#include <assimp/BaseImporter.h>
 #include <assimp/DefaultIOSystem.h>
-#include <assimp/Importer.hpp>
 #include <assimp/MemoryIOWrapper.h>
 #include <assimp/config.h>
-#include <assimp/BaseImporter.h>
 #include <assimp/importerdesc.h>
 #include <assimp/scene.h>
+#include <assimp/Importer.hpp>
 
 #include <Eigen/SVD>
 
@@ -110,8 +110,9 @@ const aiAnimation& choose_animation(const aiScene& scene, const std::string& wan
     if (!wanted.empty() && *end == '\0' && index >= 0 && static_cast<unsigned long>(index) < count) chosen = scene.mAnimations[index];
   }
   if (!chosen) throw Error(ErrorCode::usage, "no animation '" + wanted + "' in this file; it has " + names, SourceLocation{file});
-  if (count > 1) diagnostics.note(file + ": " + std::to_string(count) + " animations (" + names + "); reading '" + chosen->mName.C_Str() +
-                                  "'; pick another with --opt animation=NAME|INDEX");
+  if (count > 1)
+    diagnostics.note(file + ": " + std::to_string(count) + " animations (" + names + "); reading '" + chosen->mName.C_Str() +
+                     "'; pick another with --opt animation=NAME|INDEX");
   return *chosen;
 }
 
@@ -172,7 +173,6 @@ std::string format_name(const Assimp::Importer& importer, const std::string& ext
   return desc ? desc->mName : extension;
 }
 
-
 // True when every key of the channel equals the node's rest transform.
 bool is_static(const aiNodeAnim& channel, const aiMatrix4x4& rest_matrix) {
   const Similarity rest = decompose(to_eigen(rest_matrix));
@@ -198,11 +198,13 @@ void check_glb_container(std::string_view bytes, const std::string& file) {
   auto fail = [&](const std::string& why) { throw Error(ErrorCode::bad_input, "broken .glb container: " + why, SourceLocation{file}); };
   if (bytes.size() < 20) fail("the file ends inside its 12-byte header");
   if (u32(4) != 2) fail("version " + std::to_string(u32(4)) + ", expected 2");
-  if (u32(8) != bytes.size()) fail("the header declares " + std::to_string(u32(8)) + " bytes, the file has " + std::to_string(bytes.size()) + " (truncated?)");
+  if (u32(8) != bytes.size())
+    fail("the header declares " + std::to_string(u32(8)) + " bytes, the file has " + std::to_string(bytes.size()) + " (truncated?)");
   for (std::size_t at = 12; at < bytes.size();) {
     if (bytes.size() - at < 8) fail("a chunk header is cut at byte " + std::to_string(at));
     const std::size_t length = u32(at);
-    if (length > bytes.size() - at - 8) fail("the chunk at byte " + std::to_string(at) + " declares " + std::to_string(length) + " bytes past the end of the file");
+    if (length > bytes.size() - at - 8)
+      fail("the chunk at byte " + std::to_string(at) + " declares " + std::to_string(length) + " bytes past the end of the file");
     at += 8 + length;
   }
 }
@@ -224,7 +226,8 @@ void check_nesting(std::string_view bytes, const std::string& extension, const s
 // NUL), and the file system for the files beside it (a .gltf's .bin, textures).
 class SourceIOSystem : public Assimp::DefaultIOSystem {
  public:
-  SourceIOSystem(std::string main_path, const std::string& padded, std::size_t size) : main_(std::move(main_path)), padded_(padded), size_(size) {}
+  SourceIOSystem(std::string main_path, const std::string& padded, std::size_t size)
+      : main_(std::move(main_path)), padded_(padded), size_(size) {}
   bool Exists(const char* file) const override { return is_main(file) || Assimp::DefaultIOSystem::Exists(file); }
   Assimp::IOStream* Open(const char* file, const char* mode) override {
     if (is_main(file)) return new Assimp::MemoryIOStream(reinterpret_cast<const std::uint8_t*>(padded_.data()), size_, false);
@@ -264,7 +267,8 @@ bool claimed_by_its_importers(Assimp::Importer& importer, const std::string& ext
 }  // namespace
 
 const std::vector<std::string>& animated_extensions() {
-  static const std::vector<std::string> extensions{"fbx", "dae", "gltf", "glb", "x", "md5mesh", "md5anim", "ms3d", "b3d", "smd", "ogex", "3ds"};
+  static const std::vector<std::string> extensions{"fbx",     "dae",  "gltf", "glb", "x",    "md5mesh",
+                                                   "md5anim", "ms3d", "b3d",  "smd", "ogex", "3ds"};
   return extensions;
 }
 
@@ -286,12 +290,14 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   // tries every other importer on it, and some of those read past their own buffers
   // (fuzz_glb found one in 20 s): a file is read as what it claims to be, or refused.
   if (!claimed_by_its_importers(importer, extension, path))
-    throw Error(ErrorCode::bad_input, "not a ." + extension + " file: Assimp's " + format_name(importer, extension) + " does not recognise its content",
+    throw Error(ErrorCode::bad_input,
+                "not a ." + extension + " file: Assimp's " + format_name(importer, extension) + " does not recognise its content",
                 SourceLocation{file});
   const aiScene* scene = importer.ReadFile(path, 0);
   if (!scene || !scene->mRootNode) {
     std::string why = importer.GetErrorString();
-    throw Error(ErrorCode::bad_input, "Assimp cannot read this file: " + (why.empty() ? std::string("unknown format") : why), SourceLocation{file});
+    throw Error(ErrorCode::bad_input, "Assimp cannot read this file: " + (why.empty() ? std::string("unknown format") : why),
+                SourceLocation{file});
   }
   if (scene->mNumAnimations == 0)
     throw Error(ErrorCode::bad_input,
@@ -315,7 +321,8 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
     marked.insert(node);
   }
   if (channel_of.empty())
-    throw Error(ErrorCode::bad_input, std::string("animation '") + animation.mName.C_Str() + "' has no keys on any node of the scene", SourceLocation{file});
+    throw Error(ErrorCode::bad_input, std::string("animation '") + animation.mName.C_Str() + "' has no keys on any node of the scene",
+                SourceLocation{file});
   for (unsigned m = 0; m < scene->mNumMeshes; ++m)
     for (unsigned b = 0; b < scene->mMeshes[m]->mNumBones; ++b)
       if (const aiNode* node = scene->mRootNode->FindNode(scene->mMeshes[m]->mBones[b]->mName)) marked.insert(node);
@@ -335,7 +342,8 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
     }
   }
   if (channel_of.empty())
-    throw Error(ErrorCode::bad_input, std::string("animation '") + animation.mName.C_Str() + "' moves no node of the scene", SourceLocation{file});
+    throw Error(ErrorCode::bad_input, std::string("animation '") + animation.mName.C_Str() + "' moves no node of the scene",
+                SourceLocation{file});
 
   // Their lowest common ancestor is the root joint.
   const aiNode* root = *marked.begin();
@@ -380,7 +388,8 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
       warned_anisotropy = true;
     }
     const int parent = parents[static_cast<std::size_t>(j)];
-    const double scale_above = parent < 0 ? base.scale : inherited_scale[static_cast<std::size_t>(parent)] * rest[static_cast<std::size_t>(parent)].scale;
+    const double scale_above =
+        parent < 0 ? base.scale : inherited_scale[static_cast<std::size_t>(parent)] * rest[static_cast<std::size_t>(parent)].scale;
     inherited_scale[static_cast<std::size_t>(j)] = scale_above;
     rest[static_cast<std::size_t>(j)] = local;
 
@@ -392,7 +401,8 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
     used_names.insert(unique);
     joint.name = unique;
     joint.parent = parent;
-    joint.offset = parent < 0 ? Vec3(base.translation + base.scale * (base.rotation * local.translation)) : Vec3(scale_above * local.translation);
+    joint.offset =
+        parent < 0 ? Vec3(base.translation + base.scale * (base.rotation * local.translation)) : Vec3(scale_above * local.translation);
     joint.channels = {Channel::rz, Channel::rx, Channel::ry};
     joint.composition = RotationComposition::first_outermost;
     // A leaf joint's first child that is not a joint (a Blender "_end" tip) marks where
@@ -440,7 +450,8 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
     frame_estimate = std::floor((last - first) / frame_ticks + 1e-2) + 1;
   }
   if (!(frame_estimate >= 1) || frame_estimate > 1e7)
-    throw Error(ErrorCode::bad_input, "animation spans " + std::to_string((last - first) / tps) + " s, which is no usable length", SourceLocation{file});
+    throw Error(ErrorCode::bad_input, "animation spans " + std::to_string((last - first) / tps) + " s, which is no usable length",
+                SourceLocation{file});
   check_motion_budget(frame_estimate, joint_count, joint_count, motion_budget_bytes(settings.max_memory_mb, bytes.size()), file,
                       "--opt max_memory=MB (or --opt fps=N for fewer frames)");
   const int frames = static_cast<int>(frame_estimate);
@@ -470,7 +481,8 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
       for (unsigned k = 0; k < ch->mNumScalingKeys; ++k) {
         const aiVector3D& s = ch->mScalingKeys[k].mValue;
         if (std::abs(s.x - r.scale) + std::abs(s.y - r.scale) + std::abs(s.z - r.scale) > 1e-4 * 3 * std::abs(r.scale)) {
-          diagnostics.warning(file + ": scale keys on '" + nodes[static_cast<std::size_t>(j)]->mName.C_Str() + "' (and maybe others) ignored: mtk joints do not scale");
+          diagnostics.warning(file + ": scale keys on '" + nodes[static_cast<std::size_t>(j)]->mName.C_Str() +
+                              "' (and maybe others) ignored: mtk joints do not scale");
           warned_scale_keys = true;
           break;
         }
@@ -504,7 +516,8 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   }
   if (settings.unit != "auto") {
     auto unit = parse_length_unit(settings.unit);
-    if (!unit) throw Error(ErrorCode::usage, "unit must be m, cm, mm, in, ft, cmu, auto or a number of metres, got '" + settings.unit + "'");
+    if (!unit)
+      throw Error(ErrorCode::usage, "unit must be m, cm, mm, in, ft, cmu, auto or a number of metres, got '" + settings.unit + "'");
     meta.metres_per_unit = unit->metres;
     meta.unit_name = unit->name;
   } else if (auto factor = scene_metadata_number(*scene, "UnitScaleFactor"); factor && *factor > 0) {

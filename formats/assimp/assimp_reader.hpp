@@ -12,11 +12,11 @@
 namespace mtk::assimp {
 
 struct ReadSettings {
-  std::string animation = "0";     // index or name
-  std::optional<double> fps;       // none: the source's key spacing when regular, else 30
-  std::string unit = "auto";       // auto: the file's unit when it states one, else guessed
-  std::string up = "auto";         // auto: the file's up axis when it states one, else y
-  double max_memory_mb = 0;        // what the frames may take; 0: motion_budget_bytes' default
+  std::string animation = "0";  // index or name
+  std::optional<double> fps;    // none: the source's key spacing when regular, else 30
+  std::string unit = "auto";    // auto: the file's unit when it states one, else guessed
+  std::string up = "auto";      // auto: the file's up axis when it states one, else y
+  double max_memory_mb = 0;     // what the frames may take; 0: motion_budget_bytes' default
 };
 
 Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& diagnostics);

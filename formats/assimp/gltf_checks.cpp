@@ -3,8 +3,8 @@
 // refusing.
 #include "gltf_checks.hpp"
 
-#include <mtk/error.hpp>
 #include <mtk/detail/nesting.hpp>
+#include <mtk/error.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -47,7 +47,8 @@ void check_gltf(std::string_view bytes, const std::string& file) {
         fail("skin " + std::to_string(k) + " has no inverseBindMatrices, which Assimp cannot read (add identity matrices)");
   const auto accessors = json.find("accessors");
   auto count_of = [&](const nlohmann::json& index) -> long long {
-    if (!index.is_number_unsigned() || accessors == json.end() || !accessors->is_array() || index.get<std::size_t>() >= accessors->size()) return -1;
+    if (!index.is_number_unsigned() || accessors == json.end() || !accessors->is_array() || index.get<std::size_t>() >= accessors->size())
+      return -1;
     const auto& accessor = (*accessors)[index.get<std::size_t>()];
     const auto count = accessor.find("count");
     return count != accessor.end() && count->is_number_unsigned() ? count->get<long long>() : -1;
@@ -67,7 +68,8 @@ void check_gltf(std::string_view bytes, const std::string& file) {
         const bool has_node = target && target->is_object() && target->contains("node") && (*target)["node"].is_number_unsigned() &&
                               (*target)["node"].get<std::size_t>() < node_count;
         if (!has_node)
-          fail("animation " + std::to_string(a) + ", channel " + std::to_string(c) + " has no target node of the file, which Assimp cannot read");
+          fail("animation " + std::to_string(a) + ", channel " + std::to_string(c) +
+               " has no target node of the file, which Assimp cannot read");
       }
     const auto samplers = (*animations)[a].find("samplers");
     if (samplers == (*animations)[a].end() || !samplers->is_array()) continue;
@@ -82,7 +84,8 @@ void check_gltf(std::string_view bytes, const std::string& file) {
       const long long per_key = interpolation == "CUBICSPLINE" ? 3 : 1;
       if (keys == 0 || values % (keys * per_key) != 0)
         fail("animation " + std::to_string(a) + ", sampler " + std::to_string(s) + ": " + interpolation + " with " + std::to_string(keys) +
-             " keys needs " + (per_key == 3 ? "three outputs per key (" + std::to_string(3 * keys) + ")" : std::to_string(keys) + " outputs") +
+             " keys needs " +
+             (per_key == 3 ? "three outputs per key (" + std::to_string(3 * keys) + ")" : std::to_string(keys) + " outputs") +
              ", the file has " + std::to_string(values));
     }
   }

@@ -11,7 +11,7 @@ namespace mtk::bvh {
 struct ReadSettings {
   std::string unit = "auto";  // see unit_choices() in bvh_plugin.cpp
   std::string up = "y";
-  int threads = 1;  // motion rows of large files are parsed on this many threads
+  int threads = 1;           // motion rows of large files are parsed on this many threads
   double max_memory_mb = 0;  // what the motion may take; 0: motion_budget_bytes' default
   double fps = 0;            // frame rate instead of the header's (0: the header's)
 };

@@ -13,19 +13,21 @@ namespace {
 class BvhImporter final : public Importer {
  public:
   BvhImporter()
-      : Importer(PluginInfo{
-            "bvh",
-            "Biovision BVH motion capture",
-            {"bvh"},
-            {
-                {"unit", OptionType::string, "auto",
-                 "length unit of the file: m, cm, mm, in, ft, cmu ((1/0.45) in, CMU conversions), a number of metres per "
-                 "unit, or auto (guessed from the skeleton's height)"},
-                {"up", OptionType::choice, "y", "up axis of the file", {"y", "z"}},
-                {"threads", OptionType::integer, "0", "threads for the motion rows of large files (0: the thread budget: every core unless MTK_THREADS or convert -j says less)"},
-                {"fps", OptionType::string, "auto", "frame rate; auto: what the file's Frame Time states (a number overrides a wrong header)"},
-                max_memory_option(),
-            }}) {}
+      : Importer(PluginInfo{"bvh",
+                            "Biovision BVH motion capture",
+                            {"bvh"},
+                            {
+                                {"unit", OptionType::string, "auto",
+                                 "length unit of the file: m, cm, mm, in, ft, cmu ((1/0.45) in, CMU conversions), a number of metres per "
+                                 "unit, or auto (guessed from the skeleton's height)"},
+                                {"up", OptionType::choice, "y", "up axis of the file", {"y", "z"}},
+                                {"threads", OptionType::integer, "0",
+                                 "threads for the motion rows of large files (0: the thread budget: every core unless MTK_THREADS or "
+                                 "convert -j says less)"},
+                                {"fps", OptionType::string, "auto",
+                                 "frame rate; auto: what the file's Frame Time states (a number overrides a wrong header)"},
+                                max_memory_option(),
+                            }}) {}
 
   bool can_read(std::string_view head) const override {
     if (head.substr(0, 3) == "\xEF\xBB\xBF") head.remove_prefix(3);  // UTF-8 byte-order mark
@@ -42,7 +44,8 @@ class BvhImporter final : public Importer {
       Options probe;
       probe.set("fps", fps);
       settings.fps = probe.get_number("fps");
-      if (!(settings.fps > 0) || settings.fps > 10000) throw Error(ErrorCode::usage, "fps must be auto or a rate in (0, 10000], got '" + fps + "'");
+      if (!(settings.fps > 0) || settings.fps > 10000)
+        throw Error(ErrorCode::usage, "fps must be auto or a rate in (0, 10000], got '" + fps + "'");
     }
     long long threads = context.options.get_int("threads");
     if (threads < 0) throw Error(ErrorCode::usage, "threads must not be negative");
@@ -54,16 +57,17 @@ class BvhImporter final : public Importer {
 class BvhExporter final : public Exporter {
  public:
   BvhExporter()
-      : Exporter(PluginInfo{
-            "bvh",
-            "Biovision BVH motion capture",
-            {"bvh"},
-            {
-                {"rotation_order", OptionType::choice, "source",
-                 "rotation channel order, outermost first as BVH lists it; 'source' keeps each joint's own",
-                 {"source", "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"}},
-                {"precision", OptionType::integer, "6", "decimal places of every value (0-17)"},
-            }}) {}
+      : Exporter(PluginInfo{"bvh",
+                            "Biovision BVH motion capture",
+                            {"bvh"},
+                            {
+                                {"rotation_order",
+                                 OptionType::choice,
+                                 "source",
+                                 "rotation channel order, outermost first as BVH lists it; 'source' keeps each joint's own",
+                                 {"source", "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"}},
+                                {"precision", OptionType::integer, "6", "decimal places of every value (0-17)"},
+                            }}) {}
 
   void write(const Clip& clip, const ExportContext& context) const override {
     WriteSettings settings;

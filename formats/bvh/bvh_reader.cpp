@@ -1,9 +1,9 @@
 #include "bvh.hpp"
 
-#include <mtk/fk.hpp>
 #include <mtk/detail/parallel.hpp>
 #include <mtk/detail/text_chunks.hpp>
 #include <mtk/detail/text_scanner.hpp>
+#include <mtk/fk.hpp>
 #include <mtk/units.hpp>
 
 #include <algorithm>
@@ -344,8 +344,8 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   const std::size_t per_frame = std::max<std::size_t>(1, 2 * channel_count);
   if (static_cast<unsigned long long>(declared) > remaining / per_frame + 1)
     throw Error(ErrorCode::bad_input,
-                "Frames: " + std::to_string(declared) + " cannot fit in the " + std::to_string(remaining) +
-                    " bytes left in the file (" + std::to_string(channel_count) + " channels per frame)",
+                "Frames: " + std::to_string(declared) + " cannot fit in the " + std::to_string(remaining) + " bytes left in the file (" +
+                    std::to_string(channel_count) + " channels per frame)",
                 SourceLocation{source.name(), frames_line, 0});
   // Joints without channels cost memory in every frame and no bytes in the file.
   check_motion_budget(static_cast<double>(declared), skeleton.size(), static_cast<double>(translated.size()),

@@ -18,19 +18,24 @@ struct JointLayout {
 
 const char* channel_name(Channel c) {
   switch (c) {
-    case Channel::tx: return "Xposition";
-    case Channel::ty: return "Yposition";
-    case Channel::tz: return "Zposition";
-    case Channel::rx: return "Xrotation";
-    case Channel::ry: return "Yrotation";
-    case Channel::rz: return "Zrotation";
-    default: return "?";
+    case Channel::tx:
+      return "Xposition";
+    case Channel::ty:
+      return "Yposition";
+    case Channel::tz:
+      return "Zposition";
+    case Channel::rx:
+      return "Xrotation";
+    case Channel::ry:
+      return "Yrotation";
+    case Channel::rz:
+      return "Zrotation";
+    default:
+      return "?";
   }
 }
 
-Channel rotation_channel(Axis a) {
-  return a == Axis::x ? Channel::rx : a == Axis::y ? Channel::ry : Channel::rz;
-}
+Channel rotation_channel(Axis a) { return a == Axis::x ? Channel::rx : a == Axis::y ? Channel::ry : Channel::rz; }
 
 std::vector<Axis> parse_order(const std::string& order) {
   std::vector<Axis> axes;
@@ -73,8 +78,8 @@ std::vector<JointLayout> plan_layout(const Clip& clip, const WriteSettings& sett
       if (moves_elsewhere) out.positions = {Channel::tx, Channel::ty, Channel::tz};
     }
     // Rotation.
-    const bool bvh_like = joint.composition == RotationComposition::first_outermost &&
-                          joint.channel_frame.coeffs() == Quat::Identity().coeffs();
+    const bool bvh_like =
+        joint.composition == RotationComposition::first_outermost && joint.channel_frame.coeffs() == Quat::Identity().coeffs();
     if (settings.rotation_order != "source") {
       out.rotations = parse_order(settings.rotation_order);
     } else if (bvh_like) {
@@ -85,7 +90,8 @@ std::vector<JointLayout> plan_layout(const Clip& clip, const WriteSettings& sett
         for (int f = 0; f < motion.frame_count() && !out.rotations.empty(); ++f)
           worst = std::max(worst, decompose_rotation(motion.rotation(f, j), out.rotations, angles));
         if (out.rotations.empty())
-          for (int f = 0; f < motion.frame_count(); ++f) worst = std::max(worst, rotation_distance(motion.rotation(f, j), Quat::Identity()));
+          for (int f = 0; f < motion.frame_count(); ++f)
+            worst = std::max(worst, rotation_distance(motion.rotation(f, j), Quat::Identity()));
         if (worst > 1e-9) {
           out.rotations = complete_axes(out.rotations);
           diagnostics.warning("joint '" + joint.name + "': its channels cannot hold its rotations; writing three rotation channels");
@@ -138,8 +144,8 @@ void write_offset(Writer& w, const Vec3& v, int depth) {
   w.text("\n");
 }
 
-void write_joint(Writer& w, const Skeleton& skeleton, const std::vector<JointLayout>& layout,
-                 const std::vector<std::vector<int>>& children, int j, int depth) {
+void write_joint(Writer& w, const Skeleton& skeleton, const std::vector<JointLayout>& layout, const std::vector<std::vector<int>>& children,
+                 int j, int depth) {
   const Joint& joint = skeleton[j];
   const JointLayout& l = layout[static_cast<std::size_t>(j)];
   w.indent(depth);

@@ -56,18 +56,20 @@ class Row {
 class CsvExporter final : public Exporter {
  public:
   CsvExporter()
-      : Exporter(PluginInfo{
-            "csv",
-            "world joint positions per frame as CSV (+ local rotations, + a hierarchy table)",
-            {"csv"},
-            {
-                {"rotations", OptionType::choice, "none",
-                 "also write local rotations: Euler angles in degrees in each joint's channel order, or quaternions (w x y z)",
-                 {"none", "euler", "quaternion"}},
-                {"hierarchy", OptionType::boolean, "true", "write <stem>_hierarchy.csv beside the output"},
-                {"unit", OptionType::string, "source", "length unit of positions and offsets: source, m, cm, mm, in"},
-                {"precision", OptionType::integer, "6", "decimal places (0-17)"},
-            }}) {}
+      : Exporter(
+            PluginInfo{"csv",
+                       "world joint positions per frame as CSV (+ local rotations, + a hierarchy table)",
+                       {"csv"},
+                       {
+                           {"rotations",
+                            OptionType::choice,
+                            "none",
+                            "also write local rotations: Euler angles in degrees in each joint's channel order, or quaternions (w x y z)",
+                            {"none", "euler", "quaternion"}},
+                           {"hierarchy", OptionType::boolean, "true", "write <stem>_hierarchy.csv beside the output"},
+                           {"unit", OptionType::string, "source", "length unit of positions and offsets: source, m, cm, mm, in"},
+                           {"precision", OptionType::integer, "6", "decimal places (0-17)"},
+                       }}) {}
 
   void write(const Clip& clip, const ExportContext& context) const override {
     const Skeleton& skeleton = clip.skeleton;
@@ -111,8 +113,8 @@ class CsvExporter final : public Exporter {
           std::array<double, 3> angles{};
           std::span<const double> near;
           if (f > 0) near = std::span<const double>(previous[j].data(), n);
-          worst_residual = std::max(worst_residual, channel_values(joint, motion.rotation(f, static_cast<int>(j)),
-                                                                   std::span<double>(angles.data(), n), near));
+          worst_residual = std::max(
+              worst_residual, channel_values(joint, motion.rotation(f, static_cast<int>(j)), std::span<double>(angles.data(), n), near));
           previous[j] = angles;
           for (std::size_t a = 0; a < n; ++a) row.number(radians_to_degrees(angles[a]));
         }

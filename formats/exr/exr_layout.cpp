@@ -34,7 +34,10 @@ bool parse_channel_list(std::string_view text, std::vector<Channel>& channels) {
   static constexpr Channel all[] = {Channel::tx, Channel::ty, Channel::tz, Channel::rx, Channel::ry, Channel::rz, Channel::length};
   std::size_t i = 0;
   while (i < text.size()) {
-    if (text[i] == ' ') { ++i; continue; }
+    if (text[i] == ' ') {
+      ++i;
+      continue;
+    }
     std::size_t end = text.find(' ', i);
     if (end == std::string_view::npos) end = text.size();
     const std::string_view word = text.substr(i, end - i);

@@ -22,21 +22,21 @@ inline constexpr std::array<const char*, 4> position_channels{"P.R", "P.G", "P.B
 inline constexpr std::array<const char*, 4> rotation_channels{"Q.R", "Q.G", "Q.B", "Q.A"};
 
 namespace attribute {
-inline constexpr const char* layout_version = "mtkLayoutVersion";    // int
-inline constexpr const char* frame_rate = "mtkFrameRate";            // double, frames per second
-inline constexpr const char* clip_name = "mtkClipName";              // string
-inline constexpr const char* joint_names = "mtkJointNames";          // stringvector
-inline constexpr const char* parents = "mtkParents";                 // string: a parent index per joint, -1 for roots
-inline constexpr const char* rest_offsets = "mtkRestOffsets";        // floatvector: x y z per joint
-inline constexpr const char* channels = "mtkJointChannels";          // stringvector: "tx ty tz rz rx ry" per joint
-inline constexpr const char* composition = "mtkRotationComposition"; // stringvector: first_outermost|first_innermost
-inline constexpr const char* channel_frames = "mtkChannelFrames";    // floatvector: x y z w per joint
-inline constexpr const char* end_sites = "mtkEndSites";              // floatvector: has x y z per joint
-inline constexpr const char* length_unit = "mtkLengthUnit";          // string, e.g. "cm"
-inline constexpr const char* metres_per_unit = "mtkMetresPerUnit";   // double
-inline constexpr const char* up_axis = "mtkUpAxis";                  // string "y" or "z"
-inline constexpr const char* position_min = "mtkPositionMin";        // v3f, over all frames and joints
-inline constexpr const char* position_max = "mtkPositionMax";        // v3f
+inline constexpr const char* layout_version = "mtkLayoutVersion";     // int
+inline constexpr const char* frame_rate = "mtkFrameRate";             // double, frames per second
+inline constexpr const char* clip_name = "mtkClipName";               // string
+inline constexpr const char* joint_names = "mtkJointNames";           // stringvector
+inline constexpr const char* parents = "mtkParents";                  // string: a parent index per joint, -1 for roots
+inline constexpr const char* rest_offsets = "mtkRestOffsets";         // floatvector: x y z per joint
+inline constexpr const char* channels = "mtkJointChannels";           // stringvector: "tx ty tz rz rx ry" per joint
+inline constexpr const char* composition = "mtkRotationComposition";  // stringvector: first_outermost|first_innermost
+inline constexpr const char* channel_frames = "mtkChannelFrames";     // floatvector: x y z w per joint
+inline constexpr const char* end_sites = "mtkEndSites";               // floatvector: has x y z per joint
+inline constexpr const char* length_unit = "mtkLengthUnit";           // string, e.g. "cm"
+inline constexpr const char* metres_per_unit = "mtkMetresPerUnit";    // double
+inline constexpr const char* up_axis = "mtkUpAxis";                   // string "y" or "z"
+inline constexpr const char* position_min = "mtkPositionMin";         // v3f, over all frames and joints
+inline constexpr const char* position_max = "mtkPositionMax";         // v3f
 }  // namespace attribute
 
 // The eight slices of the P and Q layers over interleaved pixels (x y z w / x y z 1 per

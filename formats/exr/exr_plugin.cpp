@@ -7,8 +7,10 @@ namespace mtk::exr {
 namespace {
 
 PluginInfo exr_info(std::vector<OptionSpec> options) {
-  return PluginInfo{"exr", "EXR animation texture: joints x frames, world positions (P) and local rotations (Q), skeleton in the header",
-                    {"exr"}, std::move(options)};
+  return PluginInfo{"exr",
+                    "EXR animation texture: joints x frames, world positions (P) and local rotations (Q), skeleton in the header",
+                    {"exr"},
+                    std::move(options)};
 }
 
 class ExrImporter final : public Importer {
@@ -30,7 +32,7 @@ class ExrExporter final : public Exporter {
     WriteSettings settings;
     settings.half = context.options.get("pixel") == "half";
     const std::string c = context.options.get("compression");
-    settings.compression = c == "none"  ? Imf::NO_COMPRESSION
+    settings.compression = c == "none"   ? Imf::NO_COMPRESSION
                            : c == "zips" ? Imf::ZIPS_COMPRESSION
                            : c == "piz"  ? Imf::PIZ_COMPRESSION
                            : c == "rle"  ? Imf::RLE_COMPRESSION

@@ -16,8 +16,8 @@
 
 #include <algorithm>
 #include <charconv>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 #include <utility>
 
 namespace mtk::exr {
@@ -41,7 +41,8 @@ class HeaderReader {
     return v;
   }
   [[noreturn]] void fail(const std::string& message) const {
-    throw Error(ErrorCode::bad_input, message + " (an mtk animation texture, layout version " + std::to_string(layout_version) + ", was expected)",
+    throw Error(ErrorCode::bad_input,
+                message + " (an mtk animation texture, layout version " + std::to_string(layout_version) + ", was expected)",
                 SourceLocation{file_});
   }
 
@@ -55,10 +56,15 @@ std::vector<int> parse_parents(const std::string& text, const HeaderReader& head
   const char* p = text.data();
   const char* end = p + text.size();
   while (p < end) {
-    if (*p == ' ') { ++p; continue; }
+    if (*p == ' ') {
+      ++p;
+      continue;
+    }
     int v = 0;
     auto [next, ec] = std::from_chars(p, end, v);
-    if (ec != std::errc()) header.fail(std::string("header attribute ") + attribute::parents + " holds '" + text.substr(static_cast<std::size_t>(p - text.data()), 12) + "', not joint indices");
+    if (ec != std::errc())
+      header.fail(std::string("header attribute ") + attribute::parents + " holds '" +
+                  text.substr(static_cast<std::size_t>(p - text.data()), 12) + "', not joint indices");
     out.push_back(v);
     p = next;
   }
@@ -67,11 +73,14 @@ std::vector<int> parse_parents(const std::string& text, const HeaderReader& head
 
 // Bytes a value of a fixed-size OpenEXR type takes; 0 for types whose size varies.
 std::size_t fixed_value_size(std::string_view type) {
-  static const std::pair<std::string_view, std::size_t> sizes[] = {
-      {"box2i", 16},   {"box2f", 16},  {"chromaticities", 32}, {"compression", 1}, {"double", 8}, {"envmap", 1}, {"float", 4},
-      {"int", 4},      {"keycode", 28}, {"lineOrder", 1},       {"m33f", 36},       {"m33d", 72},  {"m44f", 64},  {"m44d", 128},
-      {"rational", 8}, {"timecode", 8}, {"v2i", 8},             {"v2f", 8},         {"v2d", 16},   {"v3i", 12},   {"v3f", 12},
-      {"v3d", 24},     {"tiledesc", 9}, {"deepImageState", 1}};
+  static const std::pair<std::string_view, std::size_t> sizes[] = {{"box2i", 16},      {"box2f", 16},   {"chromaticities", 32},
+                                                                   {"compression", 1}, {"double", 8},   {"envmap", 1},
+                                                                   {"float", 4},       {"int", 4},      {"keycode", 28},
+                                                                   {"lineOrder", 1},   {"m33f", 36},    {"m33d", 72},
+                                                                   {"m44f", 64},       {"m44d", 128},   {"rational", 8},
+                                                                   {"timecode", 8},    {"v2i", 8},      {"v2f", 8},
+                                                                   {"v2d", 16},        {"v3i", 12},     {"v3f", 12},
+                                                                   {"v3d", 24},        {"tiledesc", 9}, {"deepImageState", 1}};
   for (const auto& [name, size] : sizes)
     if (name == type) return size;
   return 0;
@@ -84,7 +93,9 @@ std::size_t fixed_value_size(std::string_view type) {
 // put OpenEXR at other bytes than this walk, reading sizes this walk never checked.
 void check_attribute_sizes(std::string_view bytes, const std::string& file) {
   std::size_t at = 8;
-  auto fail = [&](const std::string& why) { throw Error(ErrorCode::bad_input, "corrupt or truncated EXR header: " + why, SourceLocation{file}); };
+  auto fail = [&](const std::string& why) {
+    throw Error(ErrorCode::bad_input, "corrupt or truncated EXR header: " + why, SourceLocation{file});
+  };
   auto text = [&](std::size_t from, std::size_t end_limit, const char* what) {
     const std::size_t end = bytes.substr(0, end_limit).find('\0', from);
     if (end == std::string_view::npos || end - from > 255) fail(std::string("no end to ") + what + " at byte " + std::to_string(from));
@@ -143,9 +154,7 @@ void check_attribute_sizes(std::string_view bytes, const std::string& file) {
 
 }  // namespace
 
-bool is_exr(std::string_view head) {
-  return head.size() >= 4 && Imf::isImfMagic(head.data());
-}
+bool is_exr(std::string_view head) { return head.size() >= 4 && Imf::isImfMagic(head.data()); }
 
 Clip read(const InputSource& source, Diagnostics& diagnostics) {
   (void)diagnostics;
@@ -155,11 +164,13 @@ Clip read(const InputSource& source, Diagnostics& diagnostics) {
   try {
     // The header is read and checked on its own first: opening the file allocates for the
     // image the header claims, before mtk could check the claim against the file.
-    if (bytes.size() < 8) throw Error(ErrorCode::bad_input, "corrupt or truncated EXR: the file ends inside its version field", SourceLocation{file});
+    if (bytes.size() < 8)
+      throw Error(ErrorCode::bad_input, "corrupt or truncated EXR: the file ends inside its version field", SourceLocation{file});
     std::uint32_t file_version = 0;
     std::memcpy(&file_version, bytes.data() + 4, sizeof file_version);  // little-endian, as EXR is
     if (file_version & (Imf::TILED_FLAG | Imf::NON_IMAGE_FLAG | Imf::MULTI_PART_FILE_FLAG))
-      throw Error(ErrorCode::bad_input, "a tiled, deep or multi-part EXR; an mtk animation texture is one scanline image", SourceLocation{file});
+      throw Error(ErrorCode::bad_input, "a tiled, deep or multi-part EXR; an mtk animation texture is one scanline image",
+                  SourceLocation{file});
     check_attribute_sizes(bytes, file);
     Imf::Header header;
     MemoryIStream header_stream(bytes, file);
@@ -169,8 +180,10 @@ Clip read(const InputSource& source, Diagnostics& diagnostics) {
     HeaderReader attributes(header, file);
     const int version = attributes.get<Imf::IntAttribute>(attribute::layout_version);
     if (version != layout_version)
-      throw Error(ErrorCode::unsupported, "animation texture layout version " + std::to_string(version) + "; this mtk reads version " + std::to_string(layout_version),
-                  SourceLocation{file});
+      throw Error(
+          ErrorCode::unsupported,
+          "animation texture layout version " + std::to_string(version) + "; this mtk reads version " + std::to_string(layout_version),
+          SourceLocation{file});
 
     const Imath::Box2i window = header.dataWindow();
     const long long width = static_cast<long long>(window.max.x) - window.min.x + 1;
@@ -183,7 +196,8 @@ Clip read(const InputSource& source, Diagnostics& diagnostics) {
     // a header claiming more is corrupt, and must not make mtk allocate for it.
     const double pixel_bytes = 8.0 * 4.0;
     if (static_cast<double>(width) * static_cast<double>(height) * pixel_bytes > 1100.0 * static_cast<double>(bytes.size()) + 1e6)
-      attributes.fail(std::to_string(width) + " x " + std::to_string(height) + " pixels cannot be stored in a file of " + std::to_string(bytes.size()) + " bytes");
+      attributes.fail(std::to_string(width) + " x " + std::to_string(height) + " pixels cannot be stored in a file of " +
+                      std::to_string(bytes.size()) + " bytes");
     for (const auto* layer : {&position_channels, &rotation_channels})
       for (const char* name : *layer)
         if (!header.channels().findChannel(name)) attributes.fail(std::string("missing channel ") + name);
@@ -193,7 +207,9 @@ Clip read(const InputSource& source, Diagnostics& diagnostics) {
     const auto joints = static_cast<std::size_t>(width);
     const int frames = static_cast<int>(height);
     const auto parents = parse_parents(attributes.get<Imf::StringAttribute>(attribute::parents), attributes);
-    if (parents.size() != joints) attributes.fail(std::string("header attribute ") + attribute::parents + " has " + std::to_string(parents.size()) + " values, expected " + std::to_string(joints));
+    if (parents.size() != joints)
+      attributes.fail(std::string("header attribute ") + attribute::parents + " has " + std::to_string(parents.size()) +
+                      " values, expected " + std::to_string(joints));
     const auto& offsets = attributes.sized<Imf::FloatVectorAttribute>(attribute::rest_offsets, 3 * joints);
     const auto& channels = attributes.sized<Imf::StringVectorAttribute>(attribute::channels, joints);
     const auto& composition = attributes.sized<Imf::StringVectorAttribute>(attribute::composition, joints);
@@ -209,16 +225,19 @@ Clip read(const InputSource& source, Diagnostics& diagnostics) {
       joint.name = names[j];
       joint.parent = parents[j];
       if (joint.parent < -1 || joint.parent >= static_cast<int>(j))
-        attributes.fail("joint " + std::to_string(j) + " ('" + joint.name + "') has parent " + std::to_string(joint.parent) + "; parents come before their children");
+        attributes.fail("joint " + std::to_string(j) + " ('" + joint.name + "') has parent " + std::to_string(joint.parent) +
+                        "; parents come before their children");
       joint.offset = Vec3(offsets[3 * j], offsets[3 * j + 1], offsets[3 * j + 2]);
-      if (!parse_channel_list(channels[j], joint.channels)) attributes.fail("joint '" + joint.name + "' has unknown channels '" + channels[j] + "'");
+      if (!parse_channel_list(channels[j], joint.channels))
+        attributes.fail("joint '" + joint.name + "' has unknown channels '" + channels[j] + "'");
       if (composition[j] == "first_innermost") {
         joint.composition = RotationComposition::first_innermost;
       } else if (composition[j] != "first_outermost") {
         attributes.fail("joint '" + joint.name + "' has rotation composition '" + composition[j] + "'");
       }
       joint.channel_frame = Quat(channel_frames[4 * j + 3], channel_frames[4 * j], channel_frames[4 * j + 1], channel_frames[4 * j + 2]);
-      if (!(std::abs(joint.channel_frame.norm() - 1.0) < 1e-3)) attributes.fail("joint '" + joint.name + "' has a channel frame that is no rotation");
+      if (!(std::abs(joint.channel_frame.norm() - 1.0) < 1e-3))
+        attributes.fail("joint '" + joint.name + "' has a channel frame that is no rotation");
       joint.channel_frame.normalize();
       if (end_sites[4 * j] != 0.0f) joint.end_site = Vec3(end_sites[4 * j + 1], end_sites[4 * j + 2], end_sites[4 * j + 3]);
       bool moves = false;
@@ -248,7 +267,9 @@ Clip read(const InputSource& source, Diagnostics& diagnostics) {
           Quat q(rotations[4 * i + 3], rotations[4 * i], rotations[4 * i + 1], rotations[4 * i + 2]);
           const double norm = q.norm();
           if (!(norm > 0.5 && norm < 1.5))
-            throw Error(ErrorCode::bad_input, "pixel (" + std::to_string(j) + ", " + std::to_string(f) + ") of layer Q is no rotation (|q| = " + std::to_string(norm) + ")",
+            throw Error(ErrorCode::bad_input,
+                        "pixel (" + std::to_string(j) + ", " + std::to_string(f) +
+                            ") of layer Q is no rotation (|q| = " + std::to_string(norm) + ")",
                         SourceLocation{file});
           q.normalize();
           all_rotations.push_back(q);

@@ -17,8 +17,8 @@
 #include <ImfVecAttribute.h>
 #include <half.h>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 
 namespace mtk::exr {
 namespace {

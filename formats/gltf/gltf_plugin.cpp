@@ -16,7 +16,11 @@ class GltfExporter final : public Exporter {
     std::vector<OptionSpec> out{
         {"mesh", OptionType::choice, "box", "body to skin: a box per bone, or none (skeleton only)", {"box", "none"}}};
     if (!binary)
-      out.push_back({"buffer", OptionType::choice, "embed", "binary data embedded as a data URI, or in <stem>.bin beside the file", {"embed", "bin"}});
+      out.push_back({"buffer",
+                     OptionType::choice,
+                     "embed",
+                     "binary data embedded as a data URI, or in <stem>.bin beside the file",
+                     {"embed", "bin"}});
     return out;
   }
 

@@ -5,8 +5,8 @@
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
 
-#include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
+#include <nlohmann/json.hpp>
 
 #include <cctype>
 #include <cstdint>
@@ -24,8 +24,7 @@ class BufferBuilder {
   BufferBuilder(tinygltf::Model& model, std::size_t expected_bytes) : model_(model) { data_.reserve(expected_bytes); }
 
   template <class T>
-  int accessor(const std::vector<T>& values, int component_type, int type, int components, int target,
-               bool with_bounds = false) {
+  int accessor(const std::vector<T>& values, int component_type, int type, int components, int target, bool with_bounds = false) {
     tinygltf::BufferView view;
     view.buffer = 0;
     view.byteOffset = data_.size();
@@ -79,7 +78,6 @@ std::string uri_of(const std::string& file_name) {
   }
   return out;
 }
-
 
 // Skin and body: joints 0..J-1 are nodes 0..J-1; the mesh gets the next free node.
 void add_body(tinygltf::Model& model, BufferBuilder& buffer, const Skeleton& skeleton, const std::vector<Vec3>& rest) {
@@ -178,8 +176,10 @@ void add_animation(tinygltf::Model& model, BufferBuilder& buffer, const Clip& cl
       if (f > 0 && q.dot(previous) < 0) q.coeffs() = -q.coeffs();
       previous = q;
       float* out = &values[4 * static_cast<std::size_t>(f)];
-      out[0] = static_cast<float>(q.x()); out[1] = static_cast<float>(q.y());
-      out[2] = static_cast<float>(q.z()); out[3] = static_cast<float>(q.w());
+      out[0] = static_cast<float>(q.x());
+      out[1] = static_cast<float>(q.y());
+      out[2] = static_cast<float>(q.z());
+      out[3] = static_cast<float>(q.w());
     }
     channel(j, "rotation", buffer.accessor(values, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, 4, 0));
   }
@@ -188,7 +188,8 @@ void add_animation(tinygltf::Model& model, BufferBuilder& buffer, const Clip& cl
     values.assign(3 * static_cast<std::size_t>(frames), 0.0f);
     for (int f = 0; f < frames; ++f)
       for (int k = 0; k < 3; ++k)
-        values[3 * static_cast<std::size_t>(f) + static_cast<std::size_t>(k)] = static_cast<float>(motion.translation(f, static_cast<int>(t))[k]);
+        values[3 * static_cast<std::size_t>(f) + static_cast<std::size_t>(k)] =
+            static_cast<float>(motion.translation(f, static_cast<int>(t))[k]);
     channel(translated[t], "translation", buffer.accessor(values, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, 3, 0));
   }
   model.animations.push_back(std::move(animation));
@@ -254,7 +255,7 @@ void write(const Clip& source, OutputSink& sink, const WriteSettings& settings) 
   }
 
   const std::size_t animated_floats = static_cast<std::size_t>(clip.motion.frame_count()) *
-                                     (1 + 4 * static_cast<std::size_t>(skeleton.size()) + 3 * clip.motion.translated_joints().size());
+                                      (1 + 4 * static_cast<std::size_t>(skeleton.size()) + 3 * clip.motion.translated_joints().size());
   BufferBuilder buffer(model, 4 * animated_floats + (settings.body ? 2048 * static_cast<std::size_t>(skeleton.size()) : 0) + 4096);
   if (settings.body) {
     add_body(model, buffer, skeleton, rest_positions(skeleton));
@@ -278,7 +279,8 @@ void write(const Clip& source, OutputSink& sink, const WriteSettings& settings) 
       while (json.size() % 4) json += ' ';  // chunks are 4-byte aligned; JSON pads with spaces
       const auto u32 = [&](std::uint32_t v) { out.write(reinterpret_cast<const char*>(&v), 4); };  // little-endian hosts
       const std::size_t total = 12 + 8 + json.size() + 8 + bin.size();
-      if (total > 0xFFFFFFFFu) throw Error(ErrorCode::unsupported, "the animation needs more than 4 GiB, the limit of a .glb; write .gltf with buffer=bin");
+      if (total > 0xFFFFFFFFu)
+        throw Error(ErrorCode::unsupported, "the animation needs more than 4 GiB, the limit of a .glb; write .gltf with buffer=bin");
       u32(0x46546C67);  // "glTF"
       u32(2);
       u32(static_cast<std::uint32_t>(total));

@@ -9,8 +9,8 @@
 #include <mtk/clip_ops.hpp>
 #include <mtk/plugin/registry.hpp>
 
-#include <nlohmann/json.hpp>
 #include <zlib.h>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <ostream>
@@ -42,10 +42,14 @@ std::string deflated(const std::string& bytes) {
 std::string escaped_html(const std::string& text) {
   std::string out;
   for (char c : text) {
-    if (c == '&') out += "&amp;";
-    else if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else out += c;
+    if (c == '&')
+      out += "&amp;";
+    else if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else
+      out += c;
   }
   return out;
 }
@@ -67,11 +71,12 @@ std::string label_of(const Clip& clip, std::size_t index) {
 class HtmlExporter final : public Exporter {
  public:
   HtmlExporter()
-      : Exporter(PluginInfo{"html",
-                            "3D viewer page (.html): plays the clips side by side in any browser, self-contained (three.js inside, no network)",
-                            {"html", "htm"},
-                            {{"mesh", OptionType::choice, "box", "body the page can show over the skeleton: a box per bone, or none", {"box", "none"}},
-                             {"title", OptionType::string, "", "page title (default: the clips' names)"}}}) {}
+      : Exporter(PluginInfo{
+            "html",
+            "3D viewer page (.html): plays the clips side by side in any browser, self-contained (three.js inside, no network)",
+            {"html", "htm"},
+            {{"mesh", OptionType::choice, "box", "body the page can show over the skeleton: a box per bone, or none", {"box", "none"}},
+             {"title", OptionType::string, "", "page title (default: the clips' names)"}}}) {}
 
   bool writes_many() const override { return true; }
   void write(const Clip& clip, const ExportContext& context) const override { write_many({&clip}, context); }
@@ -117,6 +122,4 @@ class HtmlExporter final : public Exporter {
 }  // namespace
 }  // namespace mtk::html
 
-MTK_PLUGIN(html, "1.0.0") {
-  registry.add(std::make_shared<mtk::html::HtmlExporter>());
-}
+MTK_PLUGIN(html, "1.0.0") { registry.add(std::make_shared<mtk::html::HtmlExporter>()); }

@@ -33,7 +33,8 @@ void check(int status, int error) {
 
 }  // namespace
 
-void write_gif(std::ostream& out, int width, int height, const std::vector<std::vector<std::uint8_t>>& frames, int delay_cs, std::size_t stride) {
+void write_gif(std::ostream& out, int width, int height, const std::vector<std::vector<std::uint8_t>>& frames, int delay_cs,
+               std::size_t stride) {
   int error = 0;
   GifFileType* gif = EGifOpen(&out, to_stream, &error);
   if (!gif) throw Error(ErrorCode::io, std::string("GIF encoder: ") + GifErrorString(error));
@@ -47,7 +48,8 @@ void write_gif(std::ostream& out, int width, int height, const std::vector<std::
   for (int r = 0; r < cube; ++r)
     for (int g = 0; g < cube; ++g)
       for (int b = 0; b < cube; ++b)
-        colours[r * cube * cube + g * cube + b] = {static_cast<GifByteType>(r * 51), static_cast<GifByteType>(g * 51), static_cast<GifByteType>(b * 51)};
+        colours[r * cube * cube + g * cube + b] = {static_cast<GifByteType>(r * 51), static_cast<GifByteType>(g * 51),
+                                                   static_cast<GifByteType>(b * 51)};
   for (int k = 0; k < greys; ++k) {
     const auto v = static_cast<GifByteType>(std::lround(k * 255.0 / (greys - 1)));
     colours[cube * cube * cube + k] = {v, v, v};

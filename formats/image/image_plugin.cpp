@@ -4,15 +4,15 @@
 #include "gif_writer.hpp"
 #include "sheet.hpp"
 
-#include <mtk/support/cairo_stream.hpp>
 #include <mtk/plugin/registry.hpp>
+#include <mtk/support/cairo_stream.hpp>
 
 #include <cairo-pdf.h>
 #include <cairo-svg.h>
 #include <cairo.h>
 
-#include <filesystem>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <ostream>
 
@@ -24,12 +24,14 @@ using namespace mtk::image;
 std::vector<OptionSpec> sheet_option_specs() {
   return {{"frames", OptionType::string, "", "frames to draw, e.g. 0,30,60,90,120 (default: those, or 5 spread over a shorter clip)"},
           {"every", OptionType::integer, "0", "draw every N-th frame instead"},
-          {"view", OptionType::choice, "auto", "camera: side (looking along -X), front (along -Z), top, or auto (across the travel)",
+          {"view",
+           OptionType::choice,
+           "auto",
+           "camera: side (looking along -X), front (along -Z), top, or auto (across the travel)",
            {"side", "front", "top", "auto"}},
           {"size", OptionType::string, "", "picture size WxH in pixels (default: 180 per frame x 320; grids 240x120 per clip)"},
           {"grid", OptionType::string, "", "COLSxROWS for several clips (default: as square as fits)"}};
 }
-
 
 enum class Vector { png, svg, pdf };
 
@@ -64,7 +66,8 @@ class SheetExporter : public Exporter {
     }
     if (n == 1) columns = rows = 1;
     if (columns * rows < n)
-      throw Error(ErrorCode::usage, "a " + std::to_string(columns) + "x" + std::to_string(rows) + " grid has no room for " + std::to_string(n) + " clips");
+      throw Error(ErrorCode::usage,
+                  "a " + std::to_string(columns) + "x" + std::to_string(rows) + " grid has no room for " + std::to_string(n) + " clips");
     int width = options.width, height = options.height;
     if (width == 0) {
       width = n == 1 ? 180 * static_cast<int>(frames[0].size()) : 240 * columns;
@@ -72,8 +75,10 @@ class SheetExporter : public Exporter {
     }
     std::ostream& out = context.sink.stream();
     Surface surface(nullptr, cairo_surface_destroy);
-    if (kind_ == Vector::png) surface.reset(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, width, height));
-    else if (kind_ == Vector::svg) surface.reset(cairo_svg_surface_create_for_stream(write_to_ostream, &out, width, height));
+    if (kind_ == Vector::png)
+      surface.reset(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, width, height));
+    else if (kind_ == Vector::svg)
+      surface.reset(cairo_svg_surface_create_for_stream(write_to_ostream, &out, width, height));
     else {
       surface.reset(cairo_pdf_surface_create_for_stream(write_to_ostream, &out, width, height));
       // A fixed date: the same input gives the same file.
@@ -90,8 +95,10 @@ class SheetExporter : public Exporter {
       const double x = (i % columns) * cell_w, y = static_cast<double>(i / columns) * cell_h;
       const bool labels = cell_h >= 60;
       // Each cell of a grid is named after its clip's file.
-      const std::string title = n > 1 && labels ? std::filesystem::path(clips[static_cast<std::size_t>(i)]->metadata.source_path).stem().string() : std::string();
-      draw_row(cr.get(), posed[static_cast<std::size_t>(i)], frames[static_cast<std::size_t>(i)], view, x, y, cell_w, cell_h, labels, 0, title);
+      const std::string title =
+          n > 1 && labels ? std::filesystem::path(clips[static_cast<std::size_t>(i)]->metadata.source_path).stem().string() : std::string();
+      draw_row(cr.get(), posed[static_cast<std::size_t>(i)], frames[static_cast<std::size_t>(i)], view, x, y, cell_w, cell_h, labels, 0,
+               title);
     }
     cairo_show_page(cr.get());
     cr.reset();
@@ -107,7 +114,8 @@ class SheetExporter : public Exporter {
 
 class GifExporter : public Exporter {
  public:
-  GifExporter() : Exporter(PluginInfo{"gif", "animated GIF preview of a clip (stick figure, camera following the root)", {"gif"}, gif_specs()}) {}
+  GifExporter()
+      : Exporter(PluginInfo{"gif", "animated GIF preview of a clip (stick figure, camera following the root)", {"gif"}, gif_specs()}) {}
 
   void write(const Clip& clip, const ExportContext& context) const override {
     SheetOptions options = sheet_options(context.options);
@@ -154,7 +162,8 @@ class GifExporter : public Exporter {
 }  // namespace
 
 MTK_PLUGIN(image, "1.0.0") {
-  registry.add(std::make_shared<SheetExporter>("png", "PNG contact sheet: stick figures of chosen frames (a row; a grid for several clips)", Vector::png));
+  registry.add(std::make_shared<SheetExporter>("png", "PNG contact sheet: stick figures of chosen frames (a row; a grid for several clips)",
+                                               Vector::png));
   registry.add(std::make_shared<SheetExporter>("svg", "SVG contact sheet (vector, for papers)", Vector::svg));
   registry.add(std::make_shared<SheetExporter>("pdf", "PDF contact sheet (vector, for papers)", Vector::pdf));
   registry.add(std::make_shared<GifExporter>());

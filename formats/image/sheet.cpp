@@ -1,9 +1,9 @@
 #include "sheet.hpp"
 
 #include <mtk/clip_ops.hpp>
+#include <mtk/detail/text_scanner.hpp>
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
-#include <mtk/detail/text_scanner.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -31,16 +31,20 @@ std::pair<int, int> parse_pair(const std::string& text, const std::string& what,
   const auto x = text.find('x');
   if (x == std::string::npos) throw Error(ErrorCode::usage, what + " must look like AxB (got '" + text + "')");
   const int a = parse_int(text.substr(0, x), what), b = parse_int(text.substr(x + 1), what);
-  if (a < 1 || b < 1 || a > max || b > max) throw Error(ErrorCode::usage, what + " must be between 1 and " + std::to_string(max) + " each (got '" + text + "')");
+  if (a < 1 || b < 1 || a > max || b > max)
+    throw Error(ErrorCode::usage, what + " must be between 1 and " + std::to_string(max) + " each (got '" + text + "')");
   return {a, b};
 }
 
 // World position to picture coordinates before scaling: (horizontal, up).
 std::pair<double, double> project(const Vec3& p, View view) {
   switch (view) {
-    case View::side: return {p.z(), p.y()};
-    case View::front: return {-p.x(), p.y()};
-    case View::top: return {p.x(), -p.z()};
+    case View::side:
+      return {p.z(), p.y()};
+    case View::front:
+      return {-p.x(), p.y()};
+    case View::top:
+      return {p.x(), -p.z()};
   }
   return {p.z(), p.y()};
 }
@@ -69,9 +73,12 @@ Extent figure_extent(const Posed& posed, const std::vector<int>& frames, View vi
 }
 
 void colour(cairo_t* cr, int side, double alpha = 1) {
-  if (side > 0) cairo_set_source_rgba(cr, 0.13, 0.35, 0.80, alpha);       // left: blue
-  else if (side < 0) cairo_set_source_rgba(cr, 0.82, 0.18, 0.15, alpha);  // right: red
-  else cairo_set_source_rgba(cr, 0.15, 0.15, 0.15, alpha);
+  if (side > 0)
+    cairo_set_source_rgba(cr, 0.13, 0.35, 0.80, alpha);  // left: blue
+  else if (side < 0)
+    cairo_set_source_rgba(cr, 0.82, 0.18, 0.15, alpha);  // right: red
+  else
+    cairo_set_source_rgba(cr, 0.15, 0.15, 0.15, alpha);
 }
 
 constexpr double label_height = 18;
@@ -129,7 +136,8 @@ std::vector<int> chosen_frames(const Posed& posed, const SheetOptions& options, 
   if (!options.frames.empty()) {
     for (int f : options.frames)
       if (f < 0 || f >= posed.frames)
-        throw Error(ErrorCode::usage, "frame " + std::to_string(f) + " is not in the clip (frames 0-" + std::to_string(posed.frames - 1) + ")",
+        throw Error(ErrorCode::usage,
+                    "frame " + std::to_string(f) + " is not in the clip (frames 0-" + std::to_string(posed.frames - 1) + ")",
                     SourceLocation{what, 0, 0});
     return options.frames;
   }
@@ -165,8 +173,8 @@ double row_scale(const Posed& posed, const std::vector<int>& frames, View view, 
   return s < 1e8 ? s : 1.0;
 }
 
-void draw_row(cairo_t* cr, const Posed& posed, const std::vector<int>& frames, View view, double x, double y, double w, double h, bool labels,
-              double scale, const std::string& title) {
+void draw_row(cairo_t* cr, const Posed& posed, const std::vector<int>& frames, View view, double x, double y, double w, double h,
+              bool labels, double scale, const std::string& title) {
   if (scale <= 0) scale = row_scale(posed, frames, view, w, h, labels, !title.empty());
   if (!title.empty()) {
     cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);

@@ -32,7 +32,9 @@ struct Posed {
   std::vector<int> parent;                 // per point; -1 for roots
   std::vector<int> side;                   // per point: +1 left, -1 right, 0 centre
   double fps = 30;
-  const Vec3& at(int frame, int point) const { return positions[static_cast<std::size_t>(frame) * points + static_cast<std::size_t>(point)]; }
+  const Vec3& at(int frame, int point) const {
+    return positions[static_cast<std::size_t>(frame) * points + static_cast<std::size_t>(point)];
+  }
 };
 Posed pose(const Clip& clip);
 

@@ -36,7 +36,8 @@ void put32(std::string& out, std::uint32_t v) {
 // Raw deflate (no zlib wrapper), as ZIP's method 8 stores it.
 std::string deflate_raw(const std::string& in) {
   z_stream z{};
-  if (deflateInit2(&z, Z_DEFAULT_COMPRESSION, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) != Z_OK) throw Error(ErrorCode::internal, "zlib: deflateInit2 failed");
+  if (deflateInit2(&z, Z_DEFAULT_COMPRESSION, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) != Z_OK)
+    throw Error(ErrorCode::internal, "zlib: deflateInit2 failed");
   std::string out(deflateBound(&z, static_cast<uLong>(in.size())), '\0');
   z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data()));
   z.avail_in = static_cast<uInt>(in.size());
@@ -57,8 +58,9 @@ void ArchiveWriter::add(const std::string& name, const std::string& descr, const
                         std::size_t bytes) {
   std::string member = header(descr, shape);
   if (member.size() + bytes > zip32_limit)
-    throw Error(ErrorCode::usage, "the array " + name + " needs " + std::to_string((member.size() + bytes) >> 20) +
-                                      " MB, over the 4 GB a .npz member can hold here; export fewer frames (--filter trim) or to another format");
+    throw Error(ErrorCode::usage,
+                "the array " + name + " needs " + std::to_string((member.size() + bytes) >> 20) +
+                    " MB, over the 4 GB a .npz member can hold here; export fewer frames (--filter trim) or to another format");
   member.append(static_cast<const char*>(data), bytes);
   Member m;
   m.name = name + ".npy";
@@ -104,7 +106,8 @@ void ArchiveWriter::write(std::ostream& out) const {
     out.write(local.data(), static_cast<std::streamsize>(local.size()));
     out.write(m.stored.data(), static_cast<std::streamsize>(m.stored.size()));
     offset += local.size() + m.stored.size();
-    if (offset > zip32_limit) throw Error(ErrorCode::usage, "the .npz archive would exceed 4 GB; export fewer frames (--filter trim) or to another format");
+    if (offset > zip32_limit)
+      throw Error(ErrorCode::usage, "the .npz archive would exceed 4 GB; export fewer frames (--filter trim) or to another format");
   }
   std::string end;
   put32(end, 0x06054b50);

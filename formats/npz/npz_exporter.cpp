@@ -40,26 +40,30 @@ void add_strings(npy::ArchiveWriter& archive, const std::string& name, const std
   std::size_t width = 1;
   for (const auto& t : texts) width = std::max(width, wide.emplace_back(utf32(t)).size());
   std::vector<char32_t> cells(width * wide.size(), U'\0');
-  for (std::size_t k = 0; k < wide.size(); ++k) std::copy(wide[k].begin(), wide[k].end(), cells.begin() + static_cast<std::ptrdiff_t>(k * width));
+  for (std::size_t k = 0; k < wide.size(); ++k)
+    std::copy(wide[k].begin(), wide[k].end(), cells.begin() + static_cast<std::ptrdiff_t>(k * width));
   std::vector<std::size_t> shape;
   if (!scalar) shape.push_back(texts.size());
   archive.add(name, "<U" + std::to_string(width), shape, cells.data(), cells.size() * sizeof(char32_t));
 }
 
-void add_doubles(npy::ArchiveWriter& archive, const std::string& name, const std::vector<std::size_t>& shape, const std::vector<double>& values) {
+void add_doubles(npy::ArchiveWriter& archive, const std::string& name, const std::vector<std::size_t>& shape,
+                 const std::vector<double>& values) {
   archive.add(name, "<f8", shape, values.data(), values.size() * sizeof(double));
 }
 
 class NpzExporter final : public Exporter {
  public:
   NpzExporter()
-      : Exporter(PluginInfo{"npz",
-                            "NumPy .npz: world positions, local and world quaternions (x, y, z, w), root translation, skeleton, fps",
-                            {"npz"},
-                            {
-                                {"unit", OptionType::string, "source", "length unit of positions, offsets and root translation: source, m, cm, mm, in"},
-                                {"compress", OptionType::boolean, "false", "deflate the arrays (numpy.savez_compressed); stored as numpy.savez does otherwise"},
-                            }}) {}
+      : Exporter(PluginInfo{
+            "npz",
+            "NumPy .npz: world positions, local and world quaternions (x, y, z, w), root translation, skeleton, fps",
+            {"npz"},
+            {
+                {"unit", OptionType::string, "source", "length unit of positions, offsets and root translation: source, m, cm, mm, in"},
+                {"compress", OptionType::boolean, "false",
+                 "deflate the arrays (numpy.savez_compressed); stored as numpy.savez does otherwise"},
+            }}) {}
 
   void write(const Clip& clip, const ExportContext& context) const override {
     const Skeleton& skeleton = clip.skeleton;

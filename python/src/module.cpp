@@ -122,7 +122,9 @@ std::vector<std::pair<std::string, OptionValues>> filter_chain(const std::vector
     Options::resolve(filter.info().options, options, "filter " + filter.info().name);
     return {{specs[0], options}};
   }
-  if (kwargs.size() > 0) throw Error(ErrorCode::usage, "keyword options go with one filter name: apply(\"lowpass\", cutoff=6); a chain takes \"name:key=value\" specs");
+  if (kwargs.size() > 0)
+    throw Error(ErrorCode::usage,
+                "keyword options go with one filter name: apply(\"lowpass\", cutoff=6); a chain takes \"name:key=value\" specs");
   return resolve_filter_specs(registry(), specs);
 }
 
@@ -140,8 +142,8 @@ Clip filtered(const Clip& clip, const std::vector<std::pair<std::string, OptionV
 
 // convert(src, dst, filters, ...): keyword options go to the importer, the exporter or both,
 // whichever declares them (as mtk convert --opt does).
-void convert(const py::object& source_path, const py::object& output_path, const std::vector<std::string>& filters, const py::object& skeleton,
-             const std::string& from, const std::string& to, const py::kwargs& kwargs) {
+void convert(const py::object& source_path, const py::object& output_path, const std::vector<std::string>& filters,
+             const py::object& skeleton, const std::string& from, const std::string& to, const py::kwargs& kwargs) {
   const InputSpec spec = input_spec(path_text(source_path), skeleton, from, kwargs);
   const std::string out = path_text(output_path);
   const auto chain = resolve_filter_specs(registry(), filters);
@@ -172,8 +174,8 @@ py::list plugin_list() {
       options.append(o);
     }
     out.append(py::dict("name"_a = info.name, "kind"_a = to_string(record.plugin->kind()), "description"_a = info.description,
-                        "extensions"_a = info.extensions, "options"_a = options, "has_motion"_a = info.has_motion, "origin"_a = record.origin,
-                        "version"_a = record.version));
+                        "extensions"_a = info.extensions, "options"_a = options, "has_motion"_a = info.has_motion,
+                        "origin"_a = record.origin, "version"_a = record.version));
   }
   return out;
 }
@@ -278,8 +280,9 @@ py::array parents(const Clip& clip) {
 // rest offsets, local rotations (frames, joints, 4) and the root's translation (frames, 3).
 Clip from_arrays(const std::vector<std::string>& names, py::array_t<std::int64_t, py::array::c_style | py::array::forcecast> parent_array,
                  py::array_t<double, py::array::c_style | py::array::forcecast> offset_array,
-                 py::array_t<double, py::array::c_style | py::array::forcecast> rotation_array, py::object root_translation_array, double fps,
-                 const std::string& order, const std::string& rotation_order, double metres_per_unit, const std::string& up, const std::string& name) {
+                 py::array_t<double, py::array::c_style | py::array::forcecast> rotation_array, py::object root_translation_array,
+                 double fps, const std::string& order, const std::string& rotation_order, double metres_per_unit, const std::string& up,
+                 const std::string& name) {
   const bool first = scalar_first(order);
   const auto joints = static_cast<py::ssize_t>(names.size());
   auto shape_error = [](const std::string& what, const py::array& a, const std::string& expected) {
@@ -287,7 +290,8 @@ Clip from_arrays(const std::vector<std::string>& names, py::array_t<std::int64_t
     for (py::ssize_t k = 0; k < a.ndim(); ++k) got += (k ? ", " : "") + std::to_string(a.shape(k));
     return Error(ErrorCode::usage, what + " must have shape " + expected + ", got (" + got + ")");
   };
-  if (parent_array.ndim() != 1 || parent_array.shape(0) != joints) throw shape_error("parents", parent_array, "(joints,) = (" + std::to_string(joints) + ",)");
+  if (parent_array.ndim() != 1 || parent_array.shape(0) != joints)
+    throw shape_error("parents", parent_array, "(joints,) = (" + std::to_string(joints) + ",)");
   if (offset_array.ndim() != 2 || offset_array.shape(0) != joints || offset_array.shape(1) != 3)
     throw shape_error("offsets", offset_array, "(joints, 3) = (" + std::to_string(joints) + ", 3)");
   if (rotation_array.ndim() != 3 || rotation_array.shape(1) != joints || rotation_array.shape(2) != 4)
@@ -295,8 +299,11 @@ Clip from_arrays(const std::vector<std::string>& names, py::array_t<std::int64_t
   const auto frames = rotation_array.shape(0);
   std::string axes = rotation_order;
   std::transform(axes.begin(), axes.end(), axes.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (axes.size() != 3 || std::count(axes.begin(), axes.end(), 'x') != 1 || std::count(axes.begin(), axes.end(), 'y') != 1 || std::count(axes.begin(), axes.end(), 'z') != 1)
-    throw Error(ErrorCode::usage, "rotation_order must be a permutation of xyz (the Euler channels written to BVH, outermost first), got \"" + rotation_order + "\"");
+  if (axes.size() != 3 || std::count(axes.begin(), axes.end(), 'x') != 1 || std::count(axes.begin(), axes.end(), 'y') != 1 ||
+      std::count(axes.begin(), axes.end(), 'z') != 1)
+    throw Error(
+        ErrorCode::usage,
+        "rotation_order must be a permutation of xyz (the Euler channels written to BVH, outermost first), got \"" + rotation_order + "\"");
   if (up != "y" && up != "z" && up != "Y" && up != "Z") throw Error(ErrorCode::usage, "up must be \"y\" or \"z\", got \"" + up + "\"");
 
   Clip clip;
@@ -343,7 +350,8 @@ Clip from_arrays(const std::vector<std::string>& names, py::array_t<std::int64_t
 Clip slice(const Clip& clip, const py::slice& range) {
   py::ssize_t start = 0, stop = 0, step = 0, length = 0;
   if (!range.compute(clip.motion.frame_count(), &start, &stop, &step, &length)) throw py::error_already_set();
-  if (step != 1) throw Error(ErrorCode::usage, "a clip slices by frame with step 1; for another rate use clip.apply(\"resample\", fps=...)");
+  if (step != 1)
+    throw Error(ErrorCode::usage, "a clip slices by frame with step 1; for another rate use clip.apply(\"resample\", fps=...)");
   Clip out;
   out.skeleton = clip.skeleton;
   out.metadata = clip.metadata;
@@ -360,8 +368,10 @@ class LineCallback : public std::streambuf {
  protected:
   int overflow(int c) override {
     if (c == traits_type::eof()) return 0;
-    if (c == '\n' || c == '\r') flush_line();
-    else line_ += static_cast<char>(c);
+    if (c == '\n' || c == '\r')
+      flush_line();
+    else
+      line_ += static_cast<char>(c);
     return c;
   }
 
@@ -447,14 +457,15 @@ py::tuple clip_state(const Clip& c) {
     for (Channel ch : j.channels) channels.push_back(static_cast<int>(ch));
     const Quat& f = j.channel_frame;
     py::object end = j.end_site ? py::object(py::make_tuple(j.end_site->x(), j.end_site->y(), j.end_site->z())) : py::object(py::none());
-    joints.append(py::make_tuple(j.name, j.parent, py::make_tuple(j.offset.x(), j.offset.y(), j.offset.z()), channels, static_cast<int>(j.composition),
-                                 py::make_tuple(f.x(), f.y(), f.z(), f.w()), end));
+    joints.append(py::make_tuple(j.name, j.parent, py::make_tuple(j.offset.x(), j.offset.y(), j.offset.z()), channels,
+                                 static_cast<int>(j.composition), py::make_tuple(f.x(), f.y(), f.z(), f.w()), end));
   }
   const Motion& m = c.motion;
   const py::bytes rotations(reinterpret_cast<const char*>(m.rotations().data()), m.rotations().size() * sizeof(Quat));
   const py::bytes translations(reinterpret_cast<const char*>(m.translations().data()), m.translations().size() * sizeof(Vec3));
   const Metadata& d = c.metadata;
-  py::tuple metadata = py::make_tuple(d.source_path, d.source_format, d.name, d.metres_per_unit, d.unit_name, d.unit_guessed, static_cast<int>(d.up), d.properties);
+  py::tuple metadata = py::make_tuple(d.source_path, d.source_format, d.name, d.metres_per_unit, d.unit_name, d.unit_guessed,
+                                      static_cast<int>(d.up), d.properties);
   return py::make_tuple(1, joints, m.frame_rate, m.frame_count(), m.translated_joints(), rotations, translations, metadata);
 }
 
@@ -485,7 +496,8 @@ Clip clip_from_state(const py::tuple& state) {
   }
   c.motion = Motion(state[3].cast<int>(), c.skeleton.size(), state[2].cast<double>(), state[4].cast<std::vector<int>>());
   const std::string rotations = state[5].cast<std::string>(), translations = state[6].cast<std::string>();
-  if (rotations.size() != c.motion.rotations().size() * sizeof(Quat) || translations.size() != c.motion.translations().size() * sizeof(Vec3))
+  if (rotations.size() != c.motion.rotations().size() * sizeof(Quat) ||
+      translations.size() != c.motion.translations().size() * sizeof(Vec3))
     throw Error(ErrorCode::usage, "a pickled mtk.Clip whose arrays do not match its shape");
   std::memcpy(static_cast<void*>(c.motion.rotations().data()), rotations.data(), rotations.size());
   std::memcpy(static_cast<void*>(c.motion.translations().data()), translations.data(), translations.size());
@@ -520,11 +532,20 @@ void translate_errors(py::module_& m) {
     } catch (const Error& e) {
       PyObject* type = base.ptr();
       switch (e.code()) {
-        case ErrorCode::usage: type = usage.ptr(); break;
-        case ErrorCode::bad_input: type = bad_input.ptr(); break;
-        case ErrorCode::io: type = io.ptr(); break;
-        case ErrorCode::unsupported: type = unsupported.ptr(); break;
-        default: break;
+        case ErrorCode::usage:
+          type = usage.ptr();
+          break;
+        case ErrorCode::bad_input:
+          type = bad_input.ptr();
+          break;
+        case ErrorCode::io:
+          type = io.ptr();
+          break;
+        case ErrorCode::unsupported:
+          type = unsupported.ptr();
+          break;
+        default:
+          break;
       }
       py::object error = py::reinterpret_borrow<py::object>(type)(e.what());
       error.attr("code") = to_string(e.code());
@@ -551,39 +572,48 @@ PYBIND11_MODULE(_mtk, m) {
                   "A clip from arrays: joint names, parents (-1 for the root, parents first), rest offsets (J, 3), local rotations "
                   "(F, J, 4) as quaternions in `order`, the root's translation (F, 3) or None. rotation_order is the Euler channel "
                   "order formats like BVH write, outermost first. Quaternions are scaled to unit length.")
-      .def_property("fps", [](const Clip& c) { return c.motion.frame_rate; }, [](Clip& c, double fps) {
-        if (!(fps > 0) || !std::isfinite(fps)) throw Error(ErrorCode::usage, "fps must be positive and finite");
-        c.motion.frame_rate = fps;
-      })
+      .def_property(
+          "fps", [](const Clip& c) { return c.motion.frame_rate; },
+          [](Clip& c, double fps) {
+            if (!(fps > 0) || !std::isfinite(fps)) throw Error(ErrorCode::usage, "fps must be positive and finite");
+            c.motion.frame_rate = fps;
+          })
       .def_property_readonly("frames", [](const Clip& c) { return c.motion.frame_count(); })
-      .def_property_readonly("duration", [](const Clip& c) { return c.motion.duration(); }, "seconds from the first frame to the last")
-      .def_property_readonly("joint_names", [](const Clip& c) {
-        std::vector<std::string> names;
-        for (const Joint& j : c.skeleton.joints) names.push_back(j.name);
-        return names;
-      })
+      .def_property_readonly(
+          "duration", [](const Clip& c) { return c.motion.duration(); }, "seconds from the first frame to the last")
+      .def_property_readonly("joint_names",
+                             [](const Clip& c) {
+                               std::vector<std::string> names;
+                               for (const Joint& j : c.skeleton.joints) names.push_back(j.name);
+                               return names;
+                             })
       .def_property_readonly("parents", &parents, "parent index per joint, -1 for a root (a new int32 array)")
       .def_property_readonly("offsets", &offsets, "rest offset of each joint from its parent, (J, 3) (a new array)")
-      .def_property_readonly("channels", [](const Clip& c) {
-        std::vector<std::vector<std::string>> out;
-        for (const Joint& j : c.skeleton.joints) {
-          auto& names = out.emplace_back();
-          for (Channel ch : j.channels) names.push_back(to_string(ch));
-        }
-        return out;
-      }, "each joint's channels as the file listed them (tx, ty, tz, rx, ry, rz)")
+      .def_property_readonly(
+          "channels",
+          [](const Clip& c) {
+            std::vector<std::vector<std::string>> out;
+            for (const Joint& j : c.skeleton.joints) {
+              auto& names = out.emplace_back();
+              for (Channel ch : j.channels) names.push_back(to_string(ch));
+            }
+            return out;
+          },
+          "each joint's channels as the file listed them (tx, ty, tz, rx, ry, rz)")
       .def_property_readonly("name", [](const Clip& c) { return c.metadata.name; })
       .def_property_readonly("source_path", [](const Clip& c) { return c.metadata.source_path; })
       .def_property_readonly("source_format", [](const Clip& c) { return c.metadata.source_format; })
-      .def_property_readonly("metres_per_unit", [](const Clip& c) { return c.metadata.metres_per_unit; }, "length unit of offsets, translations and positions")
+      .def_property_readonly(
+          "metres_per_unit", [](const Clip& c) { return c.metadata.metres_per_unit; }, "length unit of offsets, translations and positions")
       .def_property_readonly("unit", [](const Clip& c) { return c.metadata.unit_name; })
       .def_property_readonly("up", [](const Clip& c) { return std::string(c.metadata.up == UpAxis::z ? "z" : "y"); })
       .def_property_readonly("properties", [](const Clip& c) { return c.metadata.properties; })
-      .def("joint_index", [](const Clip& c, const std::string& name) {
-        const int j = c.skeleton.find(name);
-        if (j < 0) throw py::key_error("no joint named " + name);
-        return j;
-      })
+      .def("joint_index",
+           [](const Clip& c, const std::string& name) {
+             const int j = c.skeleton.find(name);
+             if (j < 0) throw py::key_error("no joint named " + name);
+             return j;
+           })
       .def("positions", &positions, "world joint positions, (frames, joints, 3) float64, in the clip's unit (a new array)")
       .def("rotations", &rotations, "space"_a = "local", "order"_a = "xyzw",
            "joint rotations as quaternions, (frames, joints, 4): local (to the parent) or world; order \"xyzw\" (scalar last) "
@@ -591,8 +621,13 @@ PYBIND11_MODULE(_mtk, m) {
       .def("root_translation", &root_translation,
            "the root's local translation per frame, (frames, 3): a read-only view when the root's translation is animated, "
            "else its rest offset repeated (a new array)")
-      .def("apply", [](const Clip& c, const std::string& filter, const py::kwargs& kwargs) { return filtered(c, filter_chain({filter}, kwargs)); }, "filter"_a, "a new clip through one filter: apply(\"resample\", fps=30) or apply(\"lowpass:cutoff=6\")")
-      .def("apply", [](const Clip& c, const std::vector<std::string>& chain) { return filtered(c, filter_chain(chain, py::dict())); }, "chain"_a, "a new clip through a chain of filters: apply([\"resample:fps=30\", \"lowpass:cutoff=6\"])")
+      .def(
+          "apply",
+          [](const Clip& c, const std::string& filter, const py::kwargs& kwargs) { return filtered(c, filter_chain({filter}, kwargs)); },
+          "filter"_a, "a new clip through one filter: apply(\"resample\", fps=30) or apply(\"lowpass:cutoff=6\")")
+      .def(
+          "apply", [](const Clip& c, const std::vector<std::string>& chain) { return filtered(c, filter_chain(chain, py::dict())); },
+          "chain"_a, "a new clip through a chain of filters: apply([\"resample:fps=30\", \"lowpass:cutoff=6\"])")
       .def("copy", [](const Clip& c) { return Clip(c); })
       .def(py::pickle(&clip_state, &clip_from_state))
       .def("__len__", [](const Clip& c) { return c.motion.frame_count(); })
@@ -608,26 +643,35 @@ PYBIND11_MODULE(_mtk, m) {
   m.def("read", &read_clip, "path"_a, "skeleton"_a = py::none(), "format"_a = "",
         "Read a motion file with the importer its extension (or its content, or `format`) picks; keyword options are the "
         "importer's own (mtk.plugins()). skeleton: the ASF of an AMC file.");
-  m.def("write", &write_clip, "clip"_a, "path"_a, "format"_a = "", "Write a clip with the exporter the extension (or `format`) picks, atomically.");
-  m.def("convert", &convert, "source"_a, "output"_a, "filters"_a = std::vector<std::string>{}, "skeleton"_a = py::none(), "from_format"_a = "",
-        "to_format"_a = "", "Read, filter and write in one call, as `mtk convert` does; keyword options go to the importer or exporter that declares them.");
-  m.def("motion_files", [](const py::object& root, const std::string& from) {
-    const std::string folder = path_text(root);
-    py::gil_scoped_release release;
-    std::vector<std::string> out;
-    for (const auto& p : motion_files(registry(), folder, from)) out.push_back(p.string());
-    return out;
-  }, "root"_a, "from_format"_a = "", "the motion files under a folder, sorted: what `mtk convert DIR OUT` converts");
+  m.def("write", &write_clip, "clip"_a, "path"_a, "format"_a = "",
+        "Write a clip with the exporter the extension (or `format`) picks, atomically.");
+  m.def("convert", &convert, "source"_a, "output"_a, "filters"_a = std::vector<std::string>{}, "skeleton"_a = py::none(),
+        "from_format"_a = "", "to_format"_a = "",
+        "Read, filter and write in one call, as `mtk convert` does; keyword options go to the importer or exporter that declares them.");
+  m.def(
+      "motion_files",
+      [](const py::object& root, const std::string& from) {
+        const std::string folder = path_text(root);
+        py::gil_scoped_release release;
+        std::vector<std::string> out;
+        for (const auto& p : motion_files(registry(), folder, from)) out.push_back(p.string());
+        return out;
+      },
+      "root"_a, "from_format"_a = "", "the motion files under a folder, sorted: what `mtk convert DIR OUT` converts");
   m.def("plugins", &plugin_list, "every plugin: name, kind, description, extensions, options (name, type, default, help, choices)");
-  m.def("load_plugins", [](const std::string& path) {
-    std::vector<std::string> refused;
-    for (const auto& failure : registry().load(path)) refused.push_back(failure.to_string());
-    return refused;
-  }, "path"_a, "load an outside plugin library (or a folder of them); returns the refusals");
+  m.def(
+      "load_plugins",
+      [](const std::string& path) {
+        std::vector<std::string> refused;
+        for (const auto& failure : registry().load(path)) refused.push_back(failure.to_string());
+        return refused;
+      },
+      "path"_a, "load an outside plugin library (or a folder of them); returns the refusals");
   m.def("synth", &synth, "synthesizer"_a, "frames"_a = 128, "count"_a = 1, "seed"_a = 0, "prime"_a = nullptr,
         "New clips from a synthesizer; keyword options are its own (model, smooth, temperature...).");
   m.def("features", &features, "clip"_a, "map"_a = "auto", "the VRNN's 58 features per frame (30 fps), (frames, 58) float64");
-  m.def("feature_names", [] { return vrnn::feature_names(); }, "the 58 feature columns' names");
+  m.def(
+      "feature_names", [] { return vrnn::feature_names(); }, "the 58 feature columns' names");
   m.def("run_task", &run_task, "synthesizer"_a, "task"_a, "data"_a = py::none(), "output"_a = py::none(), "progress"_a = py::none(),
         "Run a synthesizer's task (train, eval, ...) as the CLI does; returns what it printed.");
 }

@@ -72,7 +72,8 @@ TEST(Cli, OptionsReachTheRightPlugin) {
   ASSERT_EQ(r.status, 0) << r.err;
   std::string text = test::read_file(dir / "a.bvh");
   EXPECT_TRUE(contains(text, "OFFSET 0.00 20.69 -0.73")) << text.substr(0, 300);
-  auto explicit_skeleton = run_mtk({"convert", sample("07_01.amc").string(), (dir / "b.csv").string(), "--skeleton", sample("07.asf").string()});
+  auto explicit_skeleton =
+      run_mtk({"convert", sample("07_01.amc").string(), (dir / "b.csv").string(), "--skeleton", sample("07.asf").string()});
   EXPECT_EQ(explicit_skeleton.status, 0) << explicit_skeleton.err;
   EXPECT_TRUE(fs::exists(dir / "b_hierarchy.csv"));
 }
@@ -99,15 +100,17 @@ TEST(Cli, FolderConversionGoesOnPastFailuresAndSummarises) {
 TEST(Cli, PluginsListsBuiltinsAndOutsidePluginsAndRefusals) {
   auto r = run_mtk({"plugins"});
   ASSERT_EQ(r.status, 0) << r.err;
-  for (const char* name : {"  bvh  [.bvh]", "  amc  [.amc]", "  asf  [.asf]", "  csv  [.csv]", "from built-in", "--opt precision=<int> (default 6)",
-                           "filters:", "  lowpass  ", "--opt cutoff=<number>", "  retarget  ", "  mirror  ", "  resample  "})
+  for (const char* name :
+       {"  bvh  [.bvh]", "  amc  [.amc]", "  asf  [.asf]", "  csv  [.csv]", "from built-in", "--opt precision=<int> (default 6)",
+        "filters:", "  lowpass  ", "--opt cutoff=<number>", "  retarget  ", "  mirror  ", "  resample  "})
     EXPECT_TRUE(contains(r.out, name)) << name;
   auto with = run_mtk({"plugins"}, std::string("MTK_PLUGIN_PATH=") + MTK_TEST_PLUGIN_DIR);
   ASSERT_EQ(with.status, 0) << with.err;
   EXPECT_TRUE(contains(with.out, "joint-list  [.joints]"));
   EXPECT_TRUE(contains(with.out, "good_plugin.so (good 2.3.4)"));
   EXPECT_TRUE(contains(with.out, "refused:"));
-  EXPECT_TRUE(contains(with.out, "wrong_abi_plugin.so: plugin ABI version " + std::to_string(MTK_PLUGIN_ABI_VERSION + 41) + ", this mtk needs " + std::to_string(MTK_PLUGIN_ABI_VERSION)));
+  EXPECT_TRUE(contains(with.out, "wrong_abi_plugin.so: plugin ABI version " + std::to_string(MTK_PLUGIN_ABI_VERSION + 41) +
+                                     ", this mtk needs " + std::to_string(MTK_PLUGIN_ABI_VERSION)));
   EXPECT_TRUE(contains(with.err, "plugin refused:"));
   // The outside exporter works end to end, and the built-ins are untouched.
   fs::path out = temp_dir() / "names.joints";
@@ -118,8 +121,8 @@ TEST(Cli, PluginsListsBuiltinsAndOutsidePluginsAndRefusals) {
 
 TEST(Cli, FiltersRunInOrderInConvertAndFilter) {
   fs::path dir = temp_dir();
-  auto r = run_mtk({"filter", sample("01_01.amc").string(), (dir / "rig.bvh").string(), "--filter", "resample:fps=30",
-                    "--filter", "retarget:map=cmu-asf", "--filter", "lowpass:cutoff=6,order=2"});
+  auto r = run_mtk({"filter", sample("01_01.amc").string(), (dir / "rig.bvh").string(), "--filter", "resample:fps=30", "--filter",
+                    "retarget:map=cmu-asf", "--filter", "lowpass:cutoff=6,order=2"});
   ASSERT_EQ(r.status, 0) << r.err;
   auto info = run_mtk({"info", "--json", (dir / "rig.bvh").string()});
   EXPECT_TRUE(contains(info.out, "\"joints\":19")) << info.out;
@@ -180,7 +183,8 @@ TEST(Cli, InfoListsJointsForWritingAMap) {
   EXPECT_NE(r.out.find("  hip  -  (0.0000, 0.0000, 0.0000)  tx ty tz rz ry rx\n"), std::string::npos) << r.out;
   r = test::run_mtk({"info", test::sample("09_06.bvh").string(), "--joints", "--json"});
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find(R"({"name":"abdomen","parent":"hip","offset":[0,20.6881,-0.73152],"channels":"rz rx ry"})"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(R"({"name":"abdomen","parent":"hip","offset":[0,20.6881,-0.73152],"channels":"rz rx ry"})"), std::string::npos)
+      << r.out;
 }
 
 // Every command that reads takes several inputs, folders and patterns mtk expands itself.

@@ -34,7 +34,7 @@ using test::write_file;
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
 struct Measured {
-  int status = -1;   // exit status, or 128 + signal
+  int status = -1;  // exit status, or 128 + signal
   std::string out, err;
   double peak_mb = 0;
   double seconds = 0;
@@ -149,12 +149,17 @@ std::string animated_gltf(const std::vector<float>& times, std::size_t outputs, 
   const float lo = *std::min_element(times.begin(), times.end()), hi = *std::max_element(times.begin(), times.end());
   return R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],)"
          R"("nodes":[{"name":"hips","children":[1]},{"name":"spine","translation":[0,1,0],"children":[2]},{"name":"head","translation":[0,0.5,0]}],)"
-         R"("buffers":[{"byteLength":)" + std::to_string(bin.size()) + R"(,"uri":"data:application/octet-stream;base64,)" + b64 + R"("}],)"
-         R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":)" + std::to_string(t * 4) + R"(},{"buffer":0,"byteOffset":)" +
-         std::to_string(t * 4) + R"(,"byteLength":)" + std::to_string(outputs * 16) + R"(}],)"
-         R"("accessors":[{"bufferView":0,"componentType":5126,"count":)" + std::to_string(t) + R"(,"type":"SCALAR","min":[)" +
-         std::to_string(lo) + "],\"max\":[" + std::to_string(hi) + R"(]},{"bufferView":1,"componentType":5126,"count":)" +
-         std::to_string(outputs) + R"(,"type":"VEC4"}],)"
+         R"("buffers":[{"byteLength":)" +
+         std::to_string(bin.size()) + R"(,"uri":"data:application/octet-stream;base64,)" + b64 +
+         R"("}],)"
+         R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":)" +
+         std::to_string(t * 4) + R"(},{"buffer":0,"byteOffset":)" + std::to_string(t * 4) + R"(,"byteLength":)" +
+         std::to_string(outputs * 16) +
+         R"(}],)"
+         R"("accessors":[{"bufferView":0,"componentType":5126,"count":)" +
+         std::to_string(t) + R"(,"type":"SCALAR","min":[)" + std::to_string(lo) + "],\"max\":[" + std::to_string(hi) +
+         R"(]},{"bufferView":1,"componentType":5126,"count":)" + std::to_string(outputs) +
+         R"(,"type":"VEC4"}],)"
          R"("animations":[{"channels":[{"sampler":0,"target":{"node":1,"path":"rotation"}}],"samplers":[{"input":0,"output":1,"interpolation":")" +
          interpolation + R"("}]}])" + (extras.empty() ? "" : R"(,"extras":)" + extras) + "}";
 }
@@ -204,7 +209,8 @@ TEST(HostileInput, ModelWhoseHeaderNestsDeeplyIsRefused) {
   header = "{\"state\":" + repeat("[", 200000) + repeat("]", 200000) + "," + header.substr(1);
   header_size = static_cast<std::uint32_t>(header.size());
   std::string body = header + blobs;
-  const auto crc = static_cast<std::uint32_t>(crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size())));
+  const auto crc =
+      static_cast<std::uint32_t>(crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size())));
   std::string file = model.substr(0, 12);
   put_u32(file, header_size);
   file += model.substr(16, 8);
@@ -223,7 +229,8 @@ TEST(HostileInput, ABatchOutlivesAFileThatCrashesItsConverter) {
   fs::copy_file(sample("09_06.bvh"), in / "a.bvh");
   fs::copy_file(sample("09_06.bvh"), in / "z.bvh");
   write_file(in / "boom.crash", "anything");
-  Measured m = run_measured({"--plugin-path", std::string(MTK_TEST_PLUGIN_DIR) + "/hostile", "convert", in.string(), out.string(), "--to", "bvh", "-j", "2"});
+  Measured m = run_measured(
+      {"--plugin-path", std::string(MTK_TEST_PLUGIN_DIR) + "/hostile", "convert", in.string(), out.string(), "--to", "bvh", "-j", "2"});
   EXPECT_EQ(m.status, 2) << m.err;
   EXPECT_TRUE(contains(m.err, "converted 2 of 3 files")) << m.err;
   EXPECT_TRUE(contains(m.err, "boom.crash: crashed (signal ")) << m.err;  // 11; ASan turns it into 6
@@ -276,8 +283,9 @@ TEST(HostileInput, AmcOfBareFrameNumbersCannotAskForGigabytes) {
   expect_clean_refusal(m, "01_99.amc", "over the memory budget");
   expect_proportionate(m, frames.size(), "AMC of 300,000 bare frame numbers");
   // 5,000 bones and 10,000 bare frames.
-  std::string asf = ":version 1.10\n:name wide\n:units\n  mass 1.0\n  length 0.45\n  angle deg\n:root\n  order TX TY TZ RX RY RZ\n  axis XYZ\n"
-                    "  position 0 0 0\n  orientation 0 0 0\n:bonedata\n";
+  std::string asf =
+      ":version 1.10\n:name wide\n:units\n  mass 1.0\n  length 0.45\n  angle deg\n:root\n  order TX TY TZ RX RY RZ\n  axis XYZ\n"
+      "  position 0 0 0\n  orientation 0 0 0\n:bonedata\n";
   std::string hierarchy = ":hierarchy\n  begin\n    root";
   for (int b = 0; b < 5000; ++b) {
     asf += "  begin\n    id " + std::to_string(b + 1) + "\n    name b" + std::to_string(b) +
@@ -410,7 +418,8 @@ TEST(CarefulWrites, APlantedLinkAtEveryPossibleTemporaryNameIsNeverFollowed) {
   ASSERT_EQ(m.status, 0) << m.err;
   EXPECT_EQ(read_file(dir / "victim.txt"), "precious");
   int temporaries = 0;
-  for (const auto& item : fs::directory_iterator(dir)) temporaries += contains(item.path().filename().string(), ".mtk-") && !fs::is_symlink(item.path());
+  for (const auto& item : fs::directory_iterator(dir))
+    temporaries += contains(item.path().filename().string(), ".mtk-") && !fs::is_symlink(item.path());
   EXPECT_EQ(temporaries, 0);
 }
 
@@ -422,7 +431,8 @@ TEST(CarefulWrites, AnInterruptedWriteLeavesNoTemporary) {
     if (pid == 0) {
       int null = ::open("/dev/null", O_RDWR);
       dup2(null, 1), dup2(null, 2);
-      execl(MTK_BINARY, MTK_BINARY, "--plugin-path", plugins.c_str(), "convert", sample("09_06.bvh").c_str(), (dir / "out.stall").c_str(), nullptr);
+      execl(MTK_BINARY, MTK_BINARY, "--plugin-path", plugins.c_str(), "convert", sample("09_06.bvh").c_str(), (dir / "out.stall").c_str(),
+            nullptr);
       _exit(127);
     }
     // Wait for the temporary to appear, then interrupt.
@@ -505,7 +515,8 @@ TEST(CarefulWrites, ExportersRefuseWhatTheirFormatCannotHold) {
 
 TEST(CarefulWrites, ThousandsOfGeneratedClipsDoNotExhaustFileDescriptors) {
   const fs::path dir = temp_dir();
-  auto r = test::run_command("ulimit -n 48 && " + test::quote(MTK_BINARY) + " synth vrnn --count 200 --frames 4 -o " + test::quote((dir / "g.bvh").string()));
+  auto r = test::run_command("ulimit -n 48 && " + test::quote(MTK_BINARY) + " synth vrnn --count 200 --frames 4 -o " +
+                             test::quote((dir / "g.bvh").string()));
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir / "g_199.bvh"));
 }

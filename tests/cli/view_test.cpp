@@ -16,8 +16,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-#define REQUIRE_CHROMIUM()                                                                            \
-  do {                                                                                                \
+#define REQUIRE_CHROMIUM()                                                                                       \
+  do {                                                                                                           \
     if (!test::have_tool("chromium")) GTEST_SKIP() << "chromium is not installed (scripts/test.sh installs it)"; \
   } while (0)
 
@@ -27,10 +27,11 @@ namespace fs = std::filesystem;
 test::RunResult browse(const fs::path& page, const std::string& query, const std::string& what, const fs::path& net_log = {}) {
   static const bool isolated = std::system("unshare -n true >/dev/null 2>&1") == 0;
   const fs::path profile = test::temp_dir();
-  std::string command = std::string(isolated ? "unshare -n " : "") + "timeout 120 chromium --headless --no-sandbox --use-angle=swiftshader " +
-                        "--enable-unsafe-swiftshader --user-data-dir=" + test::quote(profile.string()) +
-                        " --window-size=960,600 --hide-scrollbars --no-first-run --disable-background-networking --disable-component-update " +
-                        "--virtual-time-budget=30000 ";
+  std::string command =
+      std::string(isolated ? "unshare -n " : "") + "timeout 120 chromium --headless --no-sandbox --use-angle=swiftshader " +
+      "--enable-unsafe-swiftshader --user-data-dir=" + test::quote(profile.string()) +
+      " --window-size=960,600 --hide-scrollbars --no-first-run --disable-background-networking --disable-component-update " +
+      "--virtual-time-budget=30000 ";
   if (!net_log.empty()) command += "--log-net-log=" + test::quote(net_log.string()) + " --net-log-capture-mode=Everything ";
   command += what + " " + test::quote("file://" + fs::absolute(page).string() + query);
   return test::run_command(command);
@@ -39,7 +40,9 @@ test::RunResult browse(const fs::path& page, const std::string& query, const std
 struct Picture {
   int width = 0, height = 0;
   std::vector<std::uint32_t> pixels;  // ARGB
-  std::uint32_t at(int x, int y) const { return pixels[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)]; }
+  std::uint32_t at(int x, int y) const {
+    return pixels[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)];
+  }
 };
 
 Picture read_png(const fs::path& path) {
@@ -170,7 +173,8 @@ TEST(View, ACmuClipIsDrawnAndMovesBetweenFramesWithoutTheNetwork) {
 TEST(View, TwoClipsSideBySideBothDraw) {
   REQUIRE_CHROMIUM();
   const fs::path dir = test::temp_dir();
-  const fs::path page = write_view({test::sample("01_01.amc").string(), test::sample("09_06.bvh").string()}, dir / "two.html", {"--frames", "0:240"});
+  const fs::path page =
+      write_view({test::sample("01_01.amc").string(), test::sample("09_06.bvh").string()}, dir / "two.html", {"--frames", "0:240"});
   const auto dom = browse(page, "?frame=60", "--dump-dom");
   EXPECT_NE(dom.out.find("data-ready=\"true\""), std::string::npos) << dom.err;
   EXPECT_NE(dom.out.find("01_01.amc, 09_06.bvh - mtk view"), std::string::npos) << "the title names both clips";
@@ -207,7 +211,9 @@ TEST(View, ClipsFromEveryReaderDrawSideBySide) {
 TEST(View, ANetworkRequestOfAPageIsSeenInTheLog) {
   REQUIRE_CHROMIUM();
   const fs::path dir = test::temp_dir();
-  test::write_file(dir / "probe.html", "<!doctype html><img src=\"http://127.0.0.1:9/probe.png\"><script>fetch('https://example.invalid/x').catch(() => {})</script>");
+  test::write_file(
+      dir / "probe.html",
+      "<!doctype html><img src=\"http://127.0.0.1:9/probe.png\"><script>fetch('https://example.invalid/x').catch(() => {})</script>");
   browse(dir / "probe.html", "", "--dump-dom", dir / "net.json");
   EXPECT_GE(page_requests(dir / "net.json"), 1);
 }
@@ -247,7 +253,8 @@ TEST(View, ThePageIsNoBiggerThanTheGlbItHoldsPlusTheViewer) {
     const std::size_t close = html.find("</script>", open);
     const std::size_t payload = close - open;
     EXPECT_LT(payload, 1.2 * glb.size()) << sample;
-    std::printf("%s: glb %zu bytes, page %zu bytes (clip %zu, viewer %zu)\n", sample, glb.size(), html.size(), payload, html.size() - payload);
+    std::printf("%s: glb %zu bytes, page %zu bytes (clip %zu, viewer %zu)\n", sample, glb.size(), html.size(), payload,
+                html.size() - payload);
   }
 }
 
@@ -284,7 +291,8 @@ TEST(View, FramesAndEveryPickWhatThePageHolds) {
 // (into a folder that does not exist yet: mtk makes it)
 TEST(View, SynthViewWritesOnePageOfTheGeneratedClips) {
   const fs::path dir = test::temp_dir() / "new" / "folder";
-  const auto r = test::run_mtk({"synth", "vrnn", "--frames", "48", "--count", "4", "--seed", "3", "-o", (dir / "gen.bvh").string(), "--view"});
+  const auto r =
+      test::run_mtk({"synth", "vrnn", "--frames", "48", "--count", "4", "--seed", "3", "-o", (dir / "gen.bvh").string(), "--view"});
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir / "gen_003.bvh"));
   const auto clips = page_clips(dir / "gen.html");
@@ -299,8 +307,8 @@ TEST(View, SynthViewWritesOnePageOfTheGeneratedClips) {
 
 TEST(View, ServeServesThePageOnLocalhostUntilInterrupted) {
   const fs::path dir = test::temp_dir();
-  const std::string command = "echo $$; exec " + test::quote(MTK_BINARY) + " view " + test::quote(test::sample("09_06.bvh").string()) + " --serve 2>" +
-                              test::quote((dir / "err.txt").string());
+  const std::string command = "echo $$; exec " + test::quote(MTK_BINARY) + " view " + test::quote(test::sample("09_06.bvh").string()) +
+                              " --serve 2>" + test::quote((dir / "err.txt").string());
   FILE* process = ::popen(command.c_str(), "r");
   ASSERT_NE(process, nullptr);
   char line[256] = {};

@@ -3,9 +3,9 @@
 #include <mtk/threads.hpp>
 
 #include <cstdlib>
+#include <mtk/detail/nesting.hpp>
 #include <mtk/error.hpp>
 #include <mtk/motion.hpp>
-#include <mtk/detail/nesting.hpp>
 #include <mtk/options.hpp>
 
 #include "test_support.hpp"
@@ -17,7 +17,8 @@ TEST(Nesting, DepthIsMeasuredOutsideStringsAndRefusedPastTheLimit) {
   EXPECT_NO_THROW(check_bracket_nesting(std::string(1000, '[') + std::string(1000, ']'), "a.json"));
   Error e = test::error_of([] { check_bracket_nesting(std::string(1001, '['), "a.json"); });
   EXPECT_EQ(e.code(), ErrorCode::bad_input);
-  EXPECT_EQ(std::string(e.what()), "a.json: brackets nest deeper than 1000 levels (at byte 1000): no real file does, and parsers would run out of stack");
+  EXPECT_EQ(std::string(e.what()),
+            "a.json: brackets nest deeper than 1000 levels (at byte 1000): no real file does, and parsers would run out of stack");
   // Brackets inside strings, escaped quotes included, are text.
   EXPECT_NO_THROW(check_bracket_nesting("{\"a\":\"" + std::string(5000, '[') + "\\\"" + std::string(5000, '{') + "\"}", "a.json", 10));
   EXPECT_NO_THROW(check_element_nesting("<a><b/><c><d></d></c></a><!-- <x><x><x> -->", "a.dae", 3));
@@ -31,7 +32,8 @@ TEST(MotionBudget, RefusesWhatAFileCannotJustifyAndSaysWhatItAsks) {
   EXPECT_EQ(motion_budget_bytes(100, 1000), 100e6);
   EXPECT_NO_THROW(check_motion_budget(1000, 31, 1, 32e6, "walk.bvh", "--opt max-memory=MB"));
   Error e = test::error_of([] { check_motion_budget(30000, 2000, 0, 34e6, "wide.bvh", "--opt max-memory=MB"); });
-  EXPECT_EQ(std::string(e.what()), "wide.bvh: needs 30000 frames x 2000 joints (1920 MB), over the memory budget of 34 MB; raise it with --opt max-memory=MB");
+  EXPECT_EQ(std::string(e.what()),
+            "wide.bvh: needs 30000 frames x 2000 joints (1920 MB), over the memory budget of 34 MB; raise it with --opt max-memory=MB");
 }
 
 TEST(Messages, ControlCharactersAreEscaped) {
@@ -59,13 +61,13 @@ TEST(FrameRate, TheRateAFrameTimeStatesAtItsWrittenPrecision) {
   EXPECT_EQ(decimals_written(".0083333"), 7);
   EXPECT_EQ(decimals_written("8.3e-3"), 4);
   EXPECT_EQ(decimals_written("1"), 0);
-  EXPECT_EQ(frame_rate_from_frame_time(0.03333, 5), 30.0);      // AnimatedDrawings' ".03333"
+  EXPECT_EQ(frame_rate_from_frame_time(0.03333, 5), 30.0);  // AnimatedDrawings' ".03333"
   EXPECT_EQ(frame_rate_from_frame_time(0.0333333, 7), 30.0);
   EXPECT_EQ(frame_rate_from_frame_time(0.0083333, 7), 120.0);
   EXPECT_EQ(frame_rate_from_frame_time(0.008333, 6), 120.0);
   EXPECT_EQ(frame_rate_from_frame_time(0.008342, 6), 1 / 0.008342);  // a real 119.875 fps capture
   EXPECT_EQ(frame_rate_from_frame_time(0.0334, 4), 30000.0 / 1001);  // what 29.97 fps rounds to
-  EXPECT_EQ(frame_rate_from_frame_time(0.0345, 4), 29.0);  // 1/29 = 0.034483 is what 0.0345 says
+  EXPECT_EQ(frame_rate_from_frame_time(0.0345, 4), 29.0);            // 1/29 = 0.034483 is what 0.0345 says
   EXPECT_EQ(frame_rate_from_frame_time(0.034567, 6), 1 / 0.034567);
   EXPECT_EQ(frame_rate_from_frame_time(0.033367, 6), 30000.0 / 1001);  // NTSC
   EXPECT_EQ(frame_rate_from_frame_time(0.04, 2), 25.0);

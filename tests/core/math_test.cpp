@@ -1,5 +1,5 @@
-#include <mtk/signal.hpp>
 #include <mtk/math.hpp>
+#include <mtk/signal.hpp>
 
 #include <gtest/gtest.h>
 
@@ -28,8 +28,8 @@ TEST(Math, ComposeIsFirstAxisOutermost) {
   double z = 0.3, x = -1.1, y = 2.0;
   Axis axes[] = {Axis::z, Axis::x, Axis::y};
   double angles[] = {z, x, y};
-  Mat3 expected = (Eigen::AngleAxisd(z, Vec3::UnitZ()) * Eigen::AngleAxisd(x, Vec3::UnitX()) * Eigen::AngleAxisd(y, Vec3::UnitY()))
-                      .toRotationMatrix();
+  Mat3 expected =
+      (Eigen::AngleAxisd(z, Vec3::UnitZ()) * Eigen::AngleAxisd(x, Vec3::UnitX()) * Eigen::AngleAxisd(y, Vec3::UnitY())).toRotationMatrix();
   EXPECT_TRUE(compose_rotation(axes, angles).toRotationMatrix().isApprox(expected, 1e-14));
 }
 

@@ -146,7 +146,10 @@ TEST(Registry, LoadsAGoodModuleAndRefusesBadOnesByName) {
       if (f.path.find(file) != std::string::npos) return f.reason;
     return std::string("(not refused)");
   };
-  EXPECT_NE(reason_for("wrong_abi_plugin.so").find("plugin ABI version " + std::to_string(MTK_PLUGIN_ABI_VERSION + 41) + ", this mtk needs " + std::to_string(MTK_PLUGIN_ABI_VERSION)), std::string::npos);
+  EXPECT_NE(reason_for("wrong_abi_plugin.so")
+                .find("plugin ABI version " + std::to_string(MTK_PLUGIN_ABI_VERSION + 41) + ", this mtk needs " +
+                      std::to_string(MTK_PLUGIN_ABI_VERSION)),
+            std::string::npos);
   EXPECT_NE(reason_for("not_a_plugin.so").find("no mtk_plugin_entry() symbol"), std::string::npos);
   EXPECT_NE(reason_for("garbage.so").find("cannot load"), std::string::npos);
   EXPECT_NE(reason_for("throwing_plugin.so").find("cannot find my licence file"), std::string::npos);

@@ -61,7 +61,11 @@ TEST(Fk, WorldErrorFindsTheWorstJoint) {
 
 TEST(Skeleton, ChannelValuesInvertChannelRotationWithAFrame) {
   // An Acclaim bone: dofs rx rz about an axis frame C rotated 20 degrees about z.
-  Joint j{"bone", 0, Vec3::Zero(), {Channel::rx, Channel::rz}, RotationComposition::first_innermost,
+  Joint j{"bone",
+          0,
+          Vec3::Zero(),
+          {Channel::rx, Channel::rz},
+          RotationComposition::first_innermost,
           axis_rotation(Axis::z, degrees_to_radians(20))};
   double in[] = {0.3, -0.7};
   Quat local = channel_rotation(j, in);

@@ -48,10 +48,18 @@ TEST(TextScanner, FastDecimalPathEqualsFromChars) {
     char text[64];
     int n;
     switch (style(rng)) {
-      case 0: n = std::snprintf(text, sizeof text, "%.*f", decimals(rng), value(rng)); break;
-      case 1: n = std::snprintf(text, sizeof text, "%.*e", decimals(rng), value(rng) * std::pow(10.0, exponent(rng))); break;
-      case 2: n = std::snprintf(text, sizeof text, "%.17g", value(rng)); break;
-      default: n = std::snprintf(text, sizeof text, "%.6g", value(rng) * std::pow(10.0, exponent(rng))); break;
+      case 0:
+        n = std::snprintf(text, sizeof text, "%.*f", decimals(rng), value(rng));
+        break;
+      case 1:
+        n = std::snprintf(text, sizeof text, "%.*e", decimals(rng), value(rng) * std::pow(10.0, exponent(rng)));
+        break;
+      case 2:
+        n = std::snprintf(text, sizeof text, "%.17g", value(rng));
+        break;
+      default:
+        n = std::snprintf(text, sizeof text, "%.6g", value(rng) * std::pow(10.0, exponent(rng)));
+        break;
     }
     std::string s(text, static_cast<std::size_t>(n));
     double expected;

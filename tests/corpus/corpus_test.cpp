@@ -15,7 +15,7 @@ std::vector<fs::path> corpus(const std::vector<std::string>& extensions) {
   return test::files_with_extension(*data, extensions);
 }
 
-#define SKIP_WITHOUT_CORPUS()                                              \
+#define SKIP_WITHOUT_CORPUS() \
   if (!test::shared_data()) GTEST_SKIP() << "../shared/data not present; corpus tests skipped"
 
 // Import, write BVH, read back: same frames, same world positions (1e-4 of the height);
@@ -103,7 +103,8 @@ TEST(Corpus, EveryClipRoundTripsThroughExr) {
     SCOPED_TRACE(file.string());
     const double height = rest_height(clip.skeleton, clip.metadata.up);
     const double e_float = world_position_error(clip, test::import_text(test::export_text(clip, "exr"), "back.exr")).max / height;
-    const double e_half = world_position_error(clip, test::import_text(test::export_text(clip, "exr", {{"pixel", "half"}}), "back.exr")).max / height;
+    const double e_half =
+        world_position_error(clip, test::import_text(test::export_text(clip, "exr", {{"pixel", "half"}}), "back.exr")).max / height;
     const Bounds b = world_bounds(clip);
     const double largest = std::max(b.max.cwiseAbs().maxCoeff(), b.min.cwiseAbs().maxCoeff());
     EXPECT_LT(e_float, 1e-5);

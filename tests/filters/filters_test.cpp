@@ -145,7 +145,8 @@ TEST(Mirror, TwiceIsTheIdentity) {
     Clip twice = apply(apply(*clip, "mirror"), "mirror");
     EXPECT_LT(world_position_error(*clip, twice).max, 1e-9);
     for (int f = 0; f < clip->motion.frame_count(); f += 37)
-      for (int j = 0; j < clip->skeleton.size(); ++j) EXPECT_LT(rotation_distance(clip->motion.rotation(f, j), twice.motion.rotation(f, j)), 1e-9);
+      for (int j = 0; j < clip->skeleton.size(); ++j)
+        EXPECT_LT(rotation_distance(clip->motion.rotation(f, j), twice.motion.rotation(f, j)), 1e-9);
   }
 }
 
@@ -154,7 +155,8 @@ TEST(Mirror, LeftTakesTheReflectedPathOfRight) {
   Clip out = apply(in, "mirror", {{"axis", "x"}});
   auto p = world_positions(in), q = world_positions(out);
   const auto n = static_cast<std::size_t>(in.skeleton.size());
-  const std::size_t lfoot = static_cast<std::size_t>(in.skeleton.find("lfoot")), rfoot = static_cast<std::size_t>(in.skeleton.find("rfoot"));
+  const std::size_t lfoot = static_cast<std::size_t>(in.skeleton.find("lfoot")),
+                    rfoot = static_cast<std::size_t>(in.skeleton.find("rfoot"));
   for (std::size_t f = 0; f < p.size() / n; f += 20) {
     Vec3 reflected = p[f * n + rfoot];
     reflected.x() = -reflected.x();
@@ -213,8 +215,14 @@ TEST(Retarget, PresetsKeepTheWorldPositionsOfTheMappedJoints) {
   auto a = world_positions(asf), b = world_positions(rig);
   const std::size_t na = static_cast<std::size_t>(asf.skeleton.size()), nb = 19;
   for (std::size_t f = 0; f < a.size() / na; f += 10) {
-    EXPECT_LT((b[f * nb + static_cast<std::size_t>(rig.skeleton.find("LeftHand"))] - a[f * na + static_cast<std::size_t>(asf.skeleton.find("lwrist"))]).norm(), 1e-9);
-    EXPECT_LT((b[f * nb + static_cast<std::size_t>(rig.skeleton.find("Neck1"))] - a[f * na + static_cast<std::size_t>(asf.skeleton.find("upperneck"))]).norm(), 1e-9);
+    EXPECT_LT((b[f * nb + static_cast<std::size_t>(rig.skeleton.find("LeftHand"))] -
+               a[f * na + static_cast<std::size_t>(asf.skeleton.find("lwrist"))])
+                  .norm(),
+              1e-9);
+    EXPECT_LT((b[f * nb + static_cast<std::size_t>(rig.skeleton.find("Neck1"))] -
+               a[f * na + static_cast<std::size_t>(asf.skeleton.find("upperneck"))])
+                  .norm(),
+              1e-9);
   }
   // Daz: the toes come from the foot's End Site; auto finds the preset.
   Clip daz = apply(daz_run(), "retarget");

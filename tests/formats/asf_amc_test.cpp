@@ -12,7 +12,9 @@ using test::temp_dir;
 using test::write_file;
 namespace fs = std::filesystem;
 
-const std::string asf_text = R"(# comment with a Latin-1 byte: f)" "\xfc" R"(r Bonn
+const std::string asf_text = R"(# comment with a Latin-1 byte: f)"
+                             "\xfc"
+                             R"(r Bonn
 :version 1.10
 :name test
 :units
@@ -130,12 +132,12 @@ TEST(AsfAmc, AgreesWithCmusBvhConversion) {
   Clip bvh = test::import_path(*data / "cmu-bvh/cgspeed-motionbuilder/01/01_01.bvh");
   ASSERT_EQ(bvh.motion.frame_count(), amc.motion.frame_count() + 1);
   const std::vector<std::pair<std::string, std::string>> same_place = {
-      {"root", "Hips"}, {"lhipjoint", "LHipJoint"}, {"rhipjoint", "RHipJoint"}, {"lfemur", "LeftUpLeg"}, {"rfemur", "RightUpLeg"},
-      {"ltibia", "LeftLeg"}, {"rtibia", "RightLeg"}, {"lfoot", "LeftFoot"}, {"rfoot", "RightFoot"}, {"ltoes", "LeftToeBase"},
-      {"rtoes", "RightToeBase"}, {"lowerback", "LowerBack"}, {"upperback", "Spine"}, {"thorax", "Spine1"}};
+      {"root", "Hips"},          {"lhipjoint", "LHipJoint"}, {"rhipjoint", "RHipJoint"}, {"lfemur", "LeftUpLeg"}, {"rfemur", "RightUpLeg"},
+      {"ltibia", "LeftLeg"},     {"rtibia", "RightLeg"},     {"lfoot", "LeftFoot"},      {"rfoot", "RightFoot"},  {"ltoes", "LeftToeBase"},
+      {"rtoes", "RightToeBase"}, {"lowerback", "LowerBack"}, {"upperback", "Spine"},     {"thorax", "Spine1"}};
   // Bone = (joint, its child in each skeleton); compared by direction.
   const std::vector<std::pair<std::string, std::string>> bones = {
-      {"lowerneck", "Neck"}, {"upperneck", "Neck1"}, {"lhumerus", "LeftArm"}, {"rhumerus", "RightArm"},
+      {"lowerneck", "Neck"},      {"upperneck", "Neck1"},      {"lhumerus", "LeftArm"}, {"rhumerus", "RightArm"},
       {"lradius", "LeftForeArm"}, {"rradius", "RightForeArm"}, {"lfemur", "LeftUpLeg"}, {"ltibia", "LeftLeg"}};
   auto pa = world_positions(amc);
   auto pb = world_positions(bvh);
@@ -206,16 +208,18 @@ TEST(AsfAmcBadInput, EachFailsWithAClearLocatedMessage) {
       {"nan value", asf_text, replace(amc_text, "upper 90", "upper nan"), "12_01.amc:5:7: dof value is not a finite number: 'nan' [amc]"},
       {"word for value", asf_text, replace(amc_text, "upper 90", "upper ninety"),
        "12_01.amc:5:7: expected dof value (a number), found 'ninety' [amc]"},
-      {"bone twice", asf_text, replace(amc_text, "upper 0\n", "upper 0\nupper 1\n"), "12_01.amc:10:1: bone 'upper' given twice in frame 2 [amc]"},
+      {"bone twice", asf_text, replace(amc_text, "upper 0\n", "upper 0\nupper 1\n"),
+       "12_01.amc:10:1: bone 'upper' given twice in frame 2 [amc]"},
       {"frame numbers jump", asf_text, replace(amc_text, "\n2\n", "\n5\n"), "12_01.amc:7:1: frame number 5 follows 1 [amc]"},
       {"no frames", asf_text, ":FULLY-SPECIFIED\n:DEGREES\n", "12_01.amc:3:1: no frames (expected a frame number) [amc]"},
       {"empty amc", asf_text, "", "12_01.amc:1:1: empty file (expected AMC motion) [amc]"},
       {"values before a frame", asf_text, ":DEGREES\nroot 0 0 0 0 0 0\n", "12_01.amc:2:1: expected a frame number, found 'root' [amc]"},
       {"no hierarchy", asf_text.substr(0, asf_text.find(":hierarchy")), amc_text,
        "12.asf: no :hierarchy section: cannot tell how bones connect (the skeleton of 12_01.amc) [amc]"},
-      {"cycle between bones", replace(asf_text, "    root upper\n    upper lower\n", "    upper lower\n    lower upper\n"),
-       amc_text, "12.asf:16: cycle in :hierarchy: bone 'upper' does not lead back to the root (the skeleton of 12_01.amc) [amc]"},
-      {"unknown dof", replace(asf_text, "dof rx\n", "dof rw\n"), amc_text, "12.asf:22:9: unknown dof 'rw' (rx ry rz tx ty tz l) (the skeleton of 12_01.amc) [amc]"},
+      {"cycle between bones", replace(asf_text, "    root upper\n    upper lower\n", "    upper lower\n    lower upper\n"), amc_text,
+       "12.asf:16: cycle in :hierarchy: bone 'upper' does not lead back to the root (the skeleton of 12_01.amc) [amc]"},
+      {"unknown dof", replace(asf_text, "dof rx\n", "dof rw\n"), amc_text,
+       "12.asf:22:9: unknown dof 'rw' (rx ry rz tx ty tz l) (the skeleton of 12_01.amc) [amc]"},
       {"unknown bone in hierarchy", replace(asf_text, "upper lower\n", "upper lowr\n"), amc_text,
        "12.asf:39:11: unknown bone 'lowr' in :hierarchy (the skeleton of 12_01.amc) [amc]"},
       {"two parents", replace(asf_text, "upper lower\n", "upper lower\n    root lower\n"), amc_text,
@@ -239,8 +243,9 @@ TEST(AsfAmcBadInput, EachFailsWithAClearLocatedMessage) {
 
 TEST(AsfAmcBadInput, HierarchyDepthIsBounded) {
   // A chain of 300 bones: hostile files must not drive depth-dependent work without limit.
-  std::string asf = ":version 1.10\n:name chain\n:units\n  mass 1.0\n  length 1.0\n  angle deg\n:root\n  order TX TY TZ RX RY RZ\n"
-                    "  axis XYZ\n  position 0 0 0\n  orientation 0 0 0\n:bonedata\n";
+  std::string asf =
+      ":version 1.10\n:name chain\n:units\n  mass 1.0\n  length 1.0\n  angle deg\n:root\n  order TX TY TZ RX RY RZ\n"
+      "  axis XYZ\n  position 0 0 0\n  orientation 0 0 0\n:bonedata\n";
   for (int b = 0; b < 300; ++b)
     asf += "  begin\n    id " + std::to_string(b + 1) + "\n    name b" + std::to_string(b) +
            "\n    direction 0 1 0\n    length 1\n    axis 0 0 0 XYZ\n  end\n";

@@ -74,7 +74,8 @@ TEST(AssimpImport, EverySharedBvhMatchesTheNativeImporter) {
     // coordinate (1.7e-6 at worst over the corpus, measured); a frame sampled between
     // keys or a misplaced joint is orders of magnitude off.
     const Bounds b = world_bounds(native);
-    const double scale = std::max({b.max.cwiseAbs().maxCoeff(), b.min.cwiseAbs().maxCoeff(), rest_height(native.skeleton, native.metadata.up)});
+    const double scale =
+        std::max({b.max.cwiseAbs().maxCoeff(), b.min.cwiseAbs().maxCoeff(), rest_height(native.skeleton, native.metadata.up)});
     EXPECT_LT(e.max, 1e-5 * scale) << e.joint << " @ " << e.frame;
     worst_relative = std::max(worst_relative, e.max / scale);
     int end_sites = 0, native_end_sites = 0;

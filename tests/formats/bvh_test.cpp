@@ -58,7 +58,8 @@ TEST(BvhImport, TolerantOfLayoutVariants) {
   // names, a frame time without leading zero, a channel subset, blank lines in the motion.
   std::string text =
       "HIERARCHY\r\nROOT\tmixamorig:Hips {\r\n\tOFFSET\t0  0\t0\n\tCHANNELS 4 Yposition xrotation Zrotation Yrotation\r\n"
-      "\tJOINT mixamorig:Spine\n\t{\r\n\t\tOFFSET 0 5 0\n\t\tCHANNELS 2 Xrotation Zrotation\n\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0 1 0\n\t\t}\n"
+      "\tJOINT mixamorig:Spine\n\t{\r\n\t\tOFFSET 0 5 0\n\t\tCHANNELS 2 Xrotation Zrotation\n\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0 1 "
+      "0\n\t\t}\n"
       "\t}\r\n}\r\nMOTION\r\nFrames:\t2\r\nFrame Time: .0083333\r\n10 0 0 0 5 5\r\n\r\n11\t1 2 3   4 5\n";
   Clip clip = import_text(text, "mixamo.bvh");
   EXPECT_EQ(clip.skeleton[0].name, "mixamorig:Hips");
@@ -108,32 +109,55 @@ TEST(BvhBadInput, EachFailsWithAClearLocatedMessage) {
   const std::vector<BadInput> cases = {
       {"empty", "", "walk.bvh:1:1: empty file (expected HIERARCHY) [bvh]"},
       {"blank", " \n\n  \n", "walk.bvh:4:1: empty file (expected HIERARCHY) [bvh]"},
-      {"random bytes", std::string("\x7f" "ELF\x02\x01\x01\0\0\0", 10), "walk.bvh:1:1: expected HIERARCHY, found '\\x7fELF\\x02\\x01\\x01\\x00"},  // control bytes escaped
-      {"cut in hierarchy", two_frames.substr(0, two_frames.find("End Site")), "walk.bvh:10:5: file ends inside joint 'Leg' (missing '}') [bvh]"},
-      {"cut in motion", two_frames.substr(0, two_frames.rfind("1 20")), "walk.bvh:20:1: file ends after 1 of the 2 frames declared on line 17 [bvh]"},
-      {"cut mid row", two_frames.substr(0, two_frames.rfind(" 45 0")), "walk.bvh:20:16: motion row of frame 1 has 7 values, expected 9 [bvh]"},
-      {"bad number", replace(two_frames, "OFFSET 0 -10 0", "OFFSET 0 -1.0.0 0"), "walk.bvh:8:14: expected OFFSET value (a number), found '-1.0.0' [bvh]"},
-      {"word for number", replace(two_frames, "OFFSET 0 -10 0", "OFFSET 0 down 0"), "walk.bvh:8:14: expected OFFSET value (a number), found 'down' [bvh]"},
+      {"random bytes",
+       std::string("\x7f"
+                   "ELF\x02\x01\x01\0\0\0",
+                   10),
+       "walk.bvh:1:1: expected HIERARCHY, found '\\x7fELF\\x02\\x01\\x01\\x00"},  // control bytes escaped
+      {"cut in hierarchy", two_frames.substr(0, two_frames.find("End Site")),
+       "walk.bvh:10:5: file ends inside joint 'Leg' (missing '}') [bvh]"},
+      {"cut in motion", two_frames.substr(0, two_frames.rfind("1 20")),
+       "walk.bvh:20:1: file ends after 1 of the 2 frames declared on line 17 [bvh]"},
+      {"cut mid row", two_frames.substr(0, two_frames.rfind(" 45 0")),
+       "walk.bvh:20:16: motion row of frame 1 has 7 values, expected 9 [bvh]"},
+      {"bad number", replace(two_frames, "OFFSET 0 -10 0", "OFFSET 0 -1.0.0 0"),
+       "walk.bvh:8:14: expected OFFSET value (a number), found '-1.0.0' [bvh]"},
+      {"word for number", replace(two_frames, "OFFSET 0 -10 0", "OFFSET 0 down 0"),
+       "walk.bvh:8:14: expected OFFSET value (a number), found 'down' [bvh]"},
       {"missing brace", replace(two_frames, "JOINT Leg\n  {\n", "JOINT Leg\n"), "walk.bvh:7:5: expected '{', found 'OFFSET' [bvh]"},
-      {"missing closing brace", replace(two_frames, "  }\n}\nMOTION", "  }\nMOTION"), "walk.bvh:15:1: expected JOINT, End Site or '}', found 'MOTION' [bvh]"},
-      {"unknown channel", replace(two_frames, "CHANNELS 3 Zrotation", "CHANNELS 3 Wrotation"), "walk.bvh:9:16: unknown channel 'Wrotation' [bvh]"},
-      {"duplicate channel", replace(two_frames, "CHANNELS 3 Zrotation Xrotation", "CHANNELS 3 Zrotation Zrotation"), "walk.bvh:9:26: channel 'Zrotation' listed twice [bvh]"},
-      {"huge channel count", replace(two_frames, "CHANNELS 3", "CHANNELS 100000000"), "walk.bvh:9:14: channel count must be 0 to 6, found 100000000 [bvh]"},
-      {"channels short", replace(two_frames, "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Zrotation"), "walk.bvh:9:25: CHANNELS declares 3 channels but lists 1 [bvh]"},
-      {"negative frames", replace(two_frames, "Frames: 2", "Frames: -2"), "walk.bvh:17:9: frame count must not be negative, found -2 [bvh]"},
-      {"huge frames", replace(two_frames, "Frames: 2", "Frames: 100000000000"), "walk.bvh:17: Frames: 100000000000 cannot fit in the 41 bytes left in the file (9 channels per frame) [bvh]"},
-      {"overflowing frames", replace(two_frames, "Frames: 2", "Frames: 99999999999999999999999"), "walk.bvh:17:9: frame count is out of range: '99999999999999999999999' [bvh]"},
-      {"non-numeric frames", replace(two_frames, "Frames: 2", "Frames: many"), "walk.bvh:17:9: expected frame count (an integer), found 'many' [bvh]"},
-      {"zero frame time", replace(two_frames, "Frame Time: 0.033333", "Frame Time: 0"), "walk.bvh:18:13: frame time must be positive, found 0.000000 [bvh]"},
-      {"short row", replace(two_frames, "1 20 0 0 0 90 0 45 0", "1 20 0 0 0 90 0 45"), "walk.bvh:20:19: motion row of frame 1 has 8 values, expected 9 [bvh]"},
-      {"long row", replace(two_frames, "1 20 0 0 0 90 0 45 0", "1 20 0 0 0 90 0 45 0 7"), "walk.bvh:20:22: motion row of frame 1 has more than the expected 9 values [bvh]"},
+      {"missing closing brace", replace(two_frames, "  }\n}\nMOTION", "  }\nMOTION"),
+       "walk.bvh:15:1: expected JOINT, End Site or '}', found 'MOTION' [bvh]"},
+      {"unknown channel", replace(two_frames, "CHANNELS 3 Zrotation", "CHANNELS 3 Wrotation"),
+       "walk.bvh:9:16: unknown channel 'Wrotation' [bvh]"},
+      {"duplicate channel", replace(two_frames, "CHANNELS 3 Zrotation Xrotation", "CHANNELS 3 Zrotation Zrotation"),
+       "walk.bvh:9:26: channel 'Zrotation' listed twice [bvh]"},
+      {"huge channel count", replace(two_frames, "CHANNELS 3", "CHANNELS 100000000"),
+       "walk.bvh:9:14: channel count must be 0 to 6, found 100000000 [bvh]"},
+      {"channels short", replace(two_frames, "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Zrotation"),
+       "walk.bvh:9:25: CHANNELS declares 3 channels but lists 1 [bvh]"},
+      {"negative frames", replace(two_frames, "Frames: 2", "Frames: -2"),
+       "walk.bvh:17:9: frame count must not be negative, found -2 [bvh]"},
+      {"huge frames", replace(two_frames, "Frames: 2", "Frames: 100000000000"),
+       "walk.bvh:17: Frames: 100000000000 cannot fit in the 41 bytes left in the file (9 channels per frame) [bvh]"},
+      {"overflowing frames", replace(two_frames, "Frames: 2", "Frames: 99999999999999999999999"),
+       "walk.bvh:17:9: frame count is out of range: '99999999999999999999999' [bvh]"},
+      {"non-numeric frames", replace(two_frames, "Frames: 2", "Frames: many"),
+       "walk.bvh:17:9: expected frame count (an integer), found 'many' [bvh]"},
+      {"zero frame time", replace(two_frames, "Frame Time: 0.033333", "Frame Time: 0"),
+       "walk.bvh:18:13: frame time must be positive, found 0.000000 [bvh]"},
+      {"short row", replace(two_frames, "1 20 0 0 0 90 0 45 0", "1 20 0 0 0 90 0 45"),
+       "walk.bvh:20:19: motion row of frame 1 has 8 values, expected 9 [bvh]"},
+      {"long row", replace(two_frames, "1 20 0 0 0 90 0 45 0", "1 20 0 0 0 90 0 45 0 7"),
+       "walk.bvh:20:22: motion row of frame 1 has more than the expected 9 values [bvh]"},
       {"nan value", replace(two_frames, "0 45 0", "0 nan 0"), "walk.bvh:20:17: channel value is not a finite number: 'nan' [bvh]"},
       {"infinite value", replace(two_frames, "0 45 0", "0 1e400 0"), "walk.bvh:20:17: channel value is out of range: '1e400' [bvh]"},
       {"deep nesting", nested(300), "walk.bvh:1026:1: hierarchy nested deeper than 256 levels [bvh]"},
       {"no root", "HIERARCHY\nMOTION\nFrames: 0\nFrame Time: 1\n", "walk.bvh:2:1: HIERARCHY has no ROOT joint [bvh]"},
       {"duplicate joint", replace(two_frames, "JOINT Leg", "JOINT Hips"), "walk.bvh:6:9: joint name 'Hips' used twice [bvh]"},
-      {"offset after joint", replace(two_frames, "    End Site", "    OFFSET 1 2 3\n    End Site"), "walk.bvh:10:5: OFFSET must come right after the joint's '{' [bvh]"},
-      {"no motion section", two_frames.substr(0, two_frames.find("MOTION")), "walk.bvh:16:1: file ends inside the HIERARCHY section (expected ROOT or MOTION) [bvh]"},
+      {"offset after joint", replace(two_frames, "    End Site", "    OFFSET 1 2 3\n    End Site"),
+       "walk.bvh:10:5: OFFSET must come right after the joint's '{' [bvh]"},
+      {"no motion section", two_frames.substr(0, two_frames.find("MOTION")),
+       "walk.bvh:16:1: file ends inside the HIERARCHY section (expected ROOT or MOTION) [bvh]"},
   };
   for (const auto& c : cases) {
     std::string message = what(c.text);

@@ -18,12 +18,18 @@ std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
     for (std::size_t i = 0; i < line.size(); ++i) {
       char c = line[i];
       if (quoted) {
-        if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') cell += '"', ++i;
-        else if (c == '"') quoted = false;
-        else cell += c;
-      } else if (c == '"') quoted = true;
-      else if (c == ',') row.push_back(cell), cell.clear();
-      else cell += c;
+        if (c == '"' && i + 1 < line.size() && line[i + 1] == '"')
+          cell += '"', ++i;
+        else if (c == '"')
+          quoted = false;
+        else
+          cell += c;
+      } else if (c == '"')
+        quoted = true;
+      else if (c == ',')
+        row.push_back(cell), cell.clear();
+      else
+        cell += c;
     }
     row.push_back(cell);
     rows.push_back(row);

@@ -10,9 +10,9 @@
 #include <ImfInputFile.h>
 #include <ImfIntAttribute.h>
 #include <ImfOutputFile.h>
+#include <ImfRgbaFile.h>
 #include <ImfStringAttribute.h>
 #include <ImfStringVectorAttribute.h>
-#include <ImfRgbaFile.h>
 
 #include <cstdio>
 #include <cstring>
@@ -28,9 +28,7 @@ struct Case {
 };
 const std::vector<Case> cases = {{"01_01.amc", {}}, {"07_01.amc", {}}, {"09_06.bvh", {}}};
 
-Clip from_exr(const std::string& bytes, const std::string& name = "clip.exr") {
-  return test::import_text(bytes, name);
-}
+Clip from_exr(const std::string& bytes, const std::string& name = "clip.exr") { return test::import_text(bytes, name); }
 
 void expect_same_motion(const Clip& source, const Clip& back, double tolerance) {
   ASSERT_EQ(back.skeleton.size(), source.skeleton.size());
@@ -91,8 +89,7 @@ TEST(ExrTexture, PositionsAreWorldFkPixelByPixel) {
 }
 
 TEST(ExrTexture, ExrheaderListsBothLayersAndEveryAttribute) {
-  if (!test::have_tool("exrheader"))
-    GTEST_SKIP() << "exrheader missing (Debian package openexr, installed by scripts/install-deps.sh)";
+  if (!test::have_tool("exrheader")) GTEST_SKIP() << "exrheader missing (Debian package openexr, installed by scripts/install-deps.sh)";
   const Clip source = test::import_path(test::sample("07_01.amc"));
   const fs::path path = test::export_path(source, test::temp_dir() / "07_01.exr");
   const test::RunResult run = test::run_command("exrheader " + test::quote(path.string()));
@@ -100,11 +97,12 @@ TEST(ExrTexture, ExrheaderListsBothLayersAndEveryAttribute) {
   ASSERT_EQ(run.status, 0) << out << run.err;
   for (const char* channel : {"P.R", "P.G", "P.B", "P.A", "Q.R", "Q.G", "Q.B", "Q.A"})
     EXPECT_NE(out.find(std::string(channel) + ", 32-bit floating-point"), std::string::npos) << channel << "\n" << out;
-  for (const char* attribute : {"mtkLayoutVersion (type int): 1", "mtkFrameRate (type double): 120", "framesPerSecond (type rational): 120/1",
-                                "mtkJointNames (type stringvector)", "\"lfemur\"", "mtkParents (type string)", "mtkRestOffsets (type floatvector)",
-                                "mtkJointChannels (type stringvector)", "mtkLengthUnit (type string): \"cmu\"", "mtkMetresPerUnit (type double)",
-                                "mtkUpAxis (type string): \"Y\"", "mtkPositionMin (type v3f)", "mtkPositionMax (type v3f)",
-                                "compression (type compression): zip", "dataWindow (type box2i): (0 0) - (30 315)"})
+  for (const char* attribute :
+       {"mtkLayoutVersion (type int): 1", "mtkFrameRate (type double): 120", "framesPerSecond (type rational): 120/1",
+        "mtkJointNames (type stringvector)", "\"lfemur\"", "mtkParents (type string)", "mtkRestOffsets (type floatvector)",
+        "mtkJointChannels (type stringvector)", "mtkLengthUnit (type string): \"cmu\"", "mtkMetresPerUnit (type double)",
+        "mtkUpAxis (type string): \"Y\"", "mtkPositionMin (type v3f)", "mtkPositionMax (type v3f)", "compression (type compression): zip",
+        "dataWindow (type box2i): (0 0) - (30 315)"})
     EXPECT_NE(out.find(attribute), std::string::npos) << attribute << "\n" << out;
 }
 
@@ -169,7 +167,8 @@ TEST(ExrTexture, AttributeWhoseSizeDisagreesWithItsTypeIsRefused) {
     std::int32_t change;
     const char* message;
   };
-  for (const Edit edit : {Edit{"chlist", -20, "channel"}, Edit{"chlist", 20, "lists channels over"}, Edit{"box2i", -8, "of type box2i has 8 bytes, not 16"}}) {
+  for (const Edit edit : {Edit{"chlist", -20, "channel"}, Edit{"chlist", 20, "lists channels over"},
+                          Edit{"box2i", -8, "of type box2i has 8 bytes, not 16"}}) {
     const char* message = edit.message;
     SCOPED_TRACE(edit.type + std::string(" ") + std::to_string(edit.change));
     Error e = test::error_of([&] { from_exr(with_size(edit.type, edit.change), "bad.exr"); });
@@ -206,7 +205,8 @@ std::string with_attribute(const fs::path& original, const char* name, const Att
   Imf::FrameBuffer buffer;
   int k = 0;
   for (auto c = header.channels().begin(); c != header.channels().end(); ++c, ++k)
-    buffer.insert(c.name(), Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(pixels.data() + k), 8 * sizeof(float), 8 * sizeof(float) * width));
+    buffer.insert(c.name(),
+                  Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(pixels.data() + k), 8 * sizeof(float), 8 * sizeof(float) * width));
   in.setFrameBuffer(buffer);
   in.readPixels(w.min.y, w.max.y);
   const fs::path out_path = original.parent_path() / "edited.exr";

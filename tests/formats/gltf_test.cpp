@@ -8,7 +8,6 @@
 
 #include <nlohmann/json.hpp>
 
-
 namespace mtk {
 namespace {
 
@@ -21,8 +20,7 @@ struct Sample {
   OptionValues options;
 };
 const std::vector<Sample>& samples() {
-  static const std::vector<Sample> all = {
-      {"01_01.amc", {}}, {"07_01.amc", {}}, {"09_06.bvh", {}}, {"09_06.bvh", {{"up", "z"}}}};
+  static const std::vector<Sample> all = {{"01_01.amc", {}}, {"07_01.amc", {}}, {"09_06.bvh", {}}, {"09_06.bvh", {{"up", "z"}}}};
   return all;
 }
 
@@ -130,7 +128,8 @@ TEST(GltfExport, StructureIsSkinAnimationAndBody) {
   const auto& view = doc["bufferViews"][rotation_accessor["bufferView"].get<int>()];
   const auto* q = reinterpret_cast<const float*>(bin.data() + view["byteOffset"].get<std::size_t>());
   for (int f = 0; f < clip.motion.frame_count(); ++f) {
-    const double norm = std::sqrt(q[4 * f] * q[4 * f] + q[4 * f + 1] * q[4 * f + 1] + q[4 * f + 2] * q[4 * f + 2] + q[4 * f + 3] * q[4 * f + 3]);
+    const double norm =
+        std::sqrt(q[4 * f] * q[4 * f] + q[4 * f + 1] * q[4 * f + 1] + q[4 * f + 2] * q[4 * f + 2] + q[4 * f + 3] * q[4 * f + 3]);
     ASSERT_NEAR(norm, 1.0, 1e-6) << "frame " << f;
   }
 
@@ -146,8 +145,9 @@ TEST(GltfExport, BlenderImportsOneArmatureWithEveryBoneAndTheFrameRange) {
   const fs::path path = test::export_path(clip, dir / "07_01.glb");
   // From an empty folder: Blender's image library loads every .so under ./plugins, and
   // the tests' own folder has mtk's test plugins there.
-  const test::RunResult run = test::run_command("cd " + test::quote(dir.string()) + " && blender -b --factory-startup --python " +
-                                                test::quote((validator_dir / "blender_check.py").string()) + " -- " + test::quote(path.string()));
+  const test::RunResult run =
+      test::run_command("cd " + test::quote(dir.string()) + " && blender -b --factory-startup --python " +
+                        test::quote((validator_dir / "blender_check.py").string()) + " -- " + test::quote(path.string()));
   const std::string& out = run.out;
   const std::size_t at = out.find("MTK_BLENDER ");
   ASSERT_NE(at, std::string::npos) << out << run.err;

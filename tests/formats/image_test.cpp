@@ -32,7 +32,8 @@ struct Picture {
 };
 
 Picture read_png(const fs::path& path) {
-  std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> s(cairo_image_surface_create_from_png(path.c_str()), cairo_surface_destroy);
+  std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> s(cairo_image_surface_create_from_png(path.c_str()),
+                                                                       cairo_surface_destroy);
   EXPECT_EQ(cairo_surface_status(s.get()), CAIRO_STATUS_SUCCESS) << path;
   Picture p;
   p.width = cairo_image_surface_get_width(s.get());
@@ -40,7 +41,8 @@ Picture read_png(const fs::path& path) {
   const int stride = cairo_image_surface_get_stride(s.get());
   const unsigned char* data = cairo_image_surface_get_data(s.get());
   for (int y = 0; y < p.height; ++y)
-    for (int x = 0; x < p.width; ++x) p.pixels.push_back(reinterpret_cast<const std::uint32_t*>(data + static_cast<std::ptrdiff_t>(y) * stride)[x]);
+    for (int x = 0; x < p.width; ++x)
+      p.pixels.push_back(reinterpret_cast<const std::uint32_t*>(data + static_cast<std::ptrdiff_t>(y) * stride)[x]);
   return p;
 }
 

@@ -84,7 +84,8 @@ TEST(NpzExport, ArraysHoldTheClipsPositionsRotationsAndSkeleton) {
     const auto members = read_npz(sink.text());
     ASSERT_EQ(members.size(), 11u) << compress;
     const Member& positions = members.at("positions.npy");
-    EXPECT_NE(positions.header.find("'descr': '<f8', 'fortran_order': False, 'shape': (316, 31, 3), }"), std::string::npos) << positions.header;
+    EXPECT_NE(positions.header.find("'descr': '<f8', 'fortran_order': False, 'shape': (316, 31, 3), }"), std::string::npos)
+        << positions.header;
     const std::vector<Vec3> world = world_positions(clip);
     const std::vector<double> values = doubles(positions.data);
     ASSERT_EQ(values.size(), world.size() * 3);
@@ -108,8 +109,10 @@ TEST(NpzExport, TheSameClipGivesTheSameBytes) {
     MemoryOutputSink sink("run.npz");
     CollectedDiagnostics diagnostics;
     test::registry().write(test::registry().exporter_for("run.npz"), clip, sink, {}, diagnostics);
-    if (k == 0) first = sink.text();
-    else EXPECT_EQ(sink.text(), first);
+    if (k == 0)
+      first = sink.text();
+    else
+      EXPECT_EQ(sink.text(), first);
   }
 }
 

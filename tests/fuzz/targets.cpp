@@ -36,10 +36,14 @@ void import(const char* importer, const char* name, const std::uint8_t* data, st
   }
 }
 
-void bvh(const std::uint8_t* data, std::size_t size) { import("bvh", "fuzz.bvh", data, size, {{"threads", "1"}}); }
+void bvh(const std::uint8_t* data, std::size_t size) {
+  import("bvh", "fuzz.bvh", data, size, {{ "threads", "1" }});
+}
 void asf(const std::uint8_t* data, std::size_t size) { import("asf", "fuzz.asf", data, size); }
 // AMC needs a skeleton: the CMU subject 01 skeleton shipped in the repo.
-void amc(const std::uint8_t* data, std::size_t size) { import("amc", "fuzz.amc", data, size, {{"skeleton", MTK_FUZZ_SKELETON}}); }
+void amc(const std::uint8_t* data, std::size_t size) {
+  import("amc", "fuzz.amc", data, size, {{ "skeleton", MTK_FUZZ_SKELETON }});
+}
 // EXR animation textures: OpenEXR's header and block parsing, then mtk's layout checks.
 void exr(const std::uint8_t* data, std::size_t size) { import("exr", "fuzz.exr", data, size); }
 // Binary glTF through the Assimp importer, from memory: mtk's container check, Assimp's
@@ -60,14 +64,14 @@ void vrnn_model(const std::uint8_t* data, std::size_t size) {
   }
   try {
     vrnn::decode_model(input, "fuzz.vrnn");
-  } catch (const Error&) {
-  }
+  } catch (const Error&) {}
 }
 
 }  // namespace
 
 const std::vector<Target>& targets() {
-  static const std::vector<Target> all = {{"bvh", bvh}, {"asf", asf}, {"amc", amc}, {"vrnn_model", vrnn_model}, {"exr", exr}, {"glb", glb}, {"gltf", gltf}};
+  static const std::vector<Target> all = {{"bvh", bvh}, {"asf", asf}, {"amc", amc},  {"vrnn_model", vrnn_model},
+                                          {"exr", exr}, {"glb", glb}, {"gltf", gltf}};
   return all;
 }
 

@@ -40,7 +40,11 @@ TEST(Sdk, OutsidePluginBuildsAgainstTheInstallAndLoads) {
   EXPECT_NE(log.find("mtk_studio.so (studio 1.0.0)"), std::string::npos);
 
   const fs::path out = work / "walk.json";
-  ASSERT_EQ(shell(env + "'" + mtk + "' convert '" + test::sample("07_01.amc").string() + "' '" + out.string() + "' --filter ground:height=0", &log), 0) << log;
+  ASSERT_EQ(
+      shell(env + "'" + mtk + "' convert '" + test::sample("07_01.amc").string() + "' '" + out.string() + "' --filter ground:height=0",
+            &log),
+      0)
+      << log;
   nlohmann::json doc = nlohmann::json::parse(test::read_file(out));
   EXPECT_EQ(doc["fps"], 120.0);
   EXPECT_EQ(doc["joints"].size(), 31u);
@@ -57,7 +61,10 @@ TEST(Sdk, OutsidePluginBuildsAgainstTheInstallAndLoads) {
   fs::copy_file(fs::path(MTK_TEST_PLUGIN_DIR) / "wrong_abi_plugin.so", prefix / "lib" / "mtk" / "plugins" / "wrong_abi_plugin.so");
   ASSERT_EQ(shell("'" + mtk + "' plugins", &log), 0) << log;
   EXPECT_NE(log.find("ground  shift the clip vertically"), std::string::npos) << log;
-  EXPECT_NE(log.find("wrong_abi_plugin.so: plugin ABI version " + std::to_string(MTK_PLUGIN_ABI_VERSION + 41) + ", this mtk needs " + std::to_string(MTK_PLUGIN_ABI_VERSION)), std::string::npos) << log;
+  EXPECT_NE(log.find("wrong_abi_plugin.so: plugin ABI version " + std::to_string(MTK_PLUGIN_ABI_VERSION + 41) + ", this mtk needs " +
+                     std::to_string(MTK_PLUGIN_ABI_VERSION)),
+            std::string::npos)
+      << log;
 }
 
 // libmtk as a C++ program meets it: examples/library built against the install alone (with
@@ -68,12 +75,13 @@ TEST(Sdk, LibraryProgramBuildsAgainstTheInstallAndRunsEveryBuiltInPlugin) {
   const fs::path prefix = work / "prefix", build = work / "library-build";
   std::string log;
   ASSERT_EQ(shell("'" MTK_CMAKE "' --install '" MTK_BUILD_DIR "' --prefix '" + prefix.string() + "'", &log), 0) << log;
-  for (const char* installed : {"include/mtk/mtk.hpp", "lib/pkgconfig/mtk.pc", "lib/libmtk.so"}) EXPECT_TRUE(fs::exists(prefix / installed)) << installed;
+  for (const char* installed : {"include/mtk/mtk.hpp", "lib/pkgconfig/mtk.pc", "lib/libmtk.so"})
+    EXPECT_TRUE(fs::exists(prefix / installed)) << installed;
   // Parser internals are not part of the SDK.
   EXPECT_FALSE(fs::exists(prefix / "include/mtk/detail"));
   ASSERT_EQ(shell("'" MTK_CMAKE "' -S '" MTK_SOURCE_DIR "/examples/library' -B '" + build.string() +
-                      "' -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH='" + prefix.string() + "' -DCMAKE_CXX_COMPILER='" MTK_EXAMPLE_CXX
-                      "' -DCMAKE_CXX_FLAGS='" MTK_EXAMPLE_CXX_FLAGS "'",
+                      "' -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH='" + prefix.string() +
+                      "' -DCMAKE_CXX_COMPILER='" MTK_EXAMPLE_CXX "' -DCMAKE_CXX_FLAGS='" MTK_EXAMPLE_CXX_FLAGS "'",
                   &log),
             0)
       << log;
@@ -99,12 +107,15 @@ TEST(Sdk, LibraryProgramBuildsAgainstTheInstallAndRunsEveryBuiltInPlugin) {
   // pkg-config gives the same program to builds without CMake.
   const std::string pc = "PKG_CONFIG_PATH='" + (prefix / "lib/pkgconfig").string() + "' ";
   const fs::path by_pkg_config = work / "filter_to_glb_pc";
-  ASSERT_EQ(shell(pc + "'" MTK_EXAMPLE_CXX "' " MTK_EXAMPLE_CXX_FLAGS " '" MTK_SOURCE_DIR "/examples/library/filter_to_glb.cpp' -o '" + by_pkg_config.string() + "' $(" + pc +
-                      "pkg-config --cflags --libs mtk) -Wl,-rpath,'" + (prefix / "lib").string() + "'",
-                  &log),
-            0)
+  ASSERT_EQ(
+      shell(pc + "'" MTK_EXAMPLE_CXX "' " MTK_EXAMPLE_CXX_FLAGS " '" MTK_SOURCE_DIR "/examples/library/filter_to_glb.cpp' -o '" +
+                by_pkg_config.string() + "' $(" + pc + "pkg-config --cflags --libs mtk) -Wl,-rpath,'" + (prefix / "lib").string() + "'",
+            &log),
+      0)
       << log;
-  ASSERT_EQ(shell("'" + by_pkg_config.string() + "' '" + test::sample("09_06.bvh").string() + "' '" + (work / "pc.glb").string() + "'", &log), 0) << log;
+  ASSERT_EQ(
+      shell("'" + by_pkg_config.string() + "' '" + test::sample("09_06.bvh").string() + "' '" + (work / "pc.glb").string() + "'", &log), 0)
+      << log;
   EXPECT_TRUE(fs::exists(work / "pc.glb"));
 }
 

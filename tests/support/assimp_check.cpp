@@ -2,8 +2,8 @@
 
 #include <mtk/fk.hpp>
 
-#include <assimp/Importer.hpp>
 #include <assimp/scene.h>
+#include <assimp/Importer.hpp>
 
 #include <limits>
 #include <map>
@@ -83,7 +83,6 @@ void compare_pose(const std::map<std::string, Eigen::Vector3d>& world, const Cli
   }
   out.joints_compared = compared;
 }
-
 
 template <class Key>
 auto sample_keys(const Key* keys, unsigned count, double time) {

@@ -10,11 +10,11 @@ namespace mtk::test {
 
 struct AssimpComparison {
   bool read = false;
-  std::string error;      // Assimp's message when it cannot read the file
-  int frames = 0;         // keys in Assimp's animation
+  std::string error;  // Assimp's message when it cannot read the file
+  int frames = 0;     // keys in Assimp's animation
   int joints_compared = 0;
-  double max_error = 0;   // worst world-position distance, in the clip's units
-  std::string worst;      // "joint @ frame"
+  double max_error = 0;  // worst world-position distance, in the clip's units
+  std::string worst;     // "joint @ frame"
 };
 
 // World joint positions Assimp computes from its node tree and animation keys, against

@@ -16,9 +16,9 @@ namespace mtk::test {
 
 namespace fs = std::filesystem;
 
-fs::path sample(const std::string& name);         // examples/data/<name>
-std::optional<fs::path> shared_data();            // ../shared/data if it exists
-const Registry& registry();                       // all built-in plugins
+fs::path sample(const std::string& name);  // examples/data/<name>
+std::optional<fs::path> shared_data();     // ../shared/data if it exists
+const Registry& registry();                // all built-in plugins
 
 Clip import_text(const std::string& text, const std::string& name, const OptionValues& options = {},
                  std::vector<std::string>* warnings = nullptr);
@@ -41,7 +41,7 @@ RunResult run_mtk(const std::vector<std::string>& args, const std::string& envir
 // Runs a shell command line (stdin from /dev/null), capturing its output.
 RunResult run_command(const std::string& command);
 std::string quote(const std::string& text);  // for the shell
-bool have_tool(const std::string& name);      // on the PATH
+bool have_tool(const std::string& name);     // on the PATH
 
 // A fresh empty folder for this test, removed at exit.
 fs::path temp_dir();

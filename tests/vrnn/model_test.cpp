@@ -67,12 +67,13 @@ TEST(VrnnLayers, LinearGradientsMatchFiniteDifferences) {
   std::vector<double> xs(x.data(), x.data() + x.size()), dxs(dx.data(), dx.data() + dx.size());
   std::vector<std::size_t> every_x(xs.size());
   std::iota(every_x.begin(), every_x.end(), 0);
-  EXPECT_LT(worst_relative_error(xs, dxs, every_x, [&] {
-              Matrix<double> xx = Eigen::Map<Matrix<double>>(xs.data(), 4, 5), y(4, 3);
-              std::vector<double> unused(buffer.size());
-              layer(buffer, unused).forward(xx, y);
-              return (y.array() * weights.array()).sum();
-            }),
+  EXPECT_LT(worst_relative_error(xs, dxs, every_x,
+                                 [&] {
+                                   Matrix<double> xx = Eigen::Map<Matrix<double>>(xs.data(), 4, 5), y(4, 3);
+                                   std::vector<double> unused(buffer.size());
+                                   layer(buffer, unused).forward(xx, y);
+                                   return (y.array() * weights.array()).sum();
+                                 }),
             1e-7);
 }
 
@@ -162,7 +163,7 @@ TEST(VrnnModel, WholeLossGradientMatchesFiniteDifferences) {
   check_whole_loss(small, false, 0.3);
   small.decoder_uses_h = false;
   check_whole_loss(small, true, 1.0);
-  check_whole_loss(Dims{}, false, 1.0);  // the paper's sizes
+  check_whole_loss(Dims{}, false, 1.0);      // the paper's sizes
   check_whole_loss(small, true, 0.5, true);  // scheduled sampling: the LSTM reads other frames
 }
 
@@ -200,7 +201,7 @@ struct Fixture {
 };
 
 const Fixture* fixture() {
-  static std::optional<Fixture> f = [] () -> std::optional<Fixture> {
+  static std::optional<Fixture> f = []() -> std::optional<Fixture> {
     std::filesystem::path path = std::filesystem::path(MTK_SHARED_DATA).parent_path() / "fixtures" / "vrnn_parity_pytorch.json";
     std::ifstream in(path);
     if (!in) return std::nullopt;
@@ -294,12 +295,14 @@ void check_parity(double tolerance) {
   const int n = 2, steps = static_cast<int>(fx->json["gen_eps"].size()) / (n * dims.z);
   Matrix<S> gen_eps(n, steps * dims.z), out;
   for (int i = 0; i < n; ++i)
-    for (int k = 0; k < steps * dims.z; ++k) gen_eps(i, k) = static_cast<S>(fx->json["gen_eps"][static_cast<std::size_t>(i * steps * dims.z + k)].get<double>());
+    for (int k = 0; k < steps * dims.z; ++k)
+      gen_eps(i, k) = static_cast<S>(fx->json["gen_eps"][static_cast<std::size_t>(i * steps * dims.z + k)].get<double>());
   Generator<S> generator(layout, n);
   generator.run(params.data(), gen_eps, steps, false, out);
   Matrix<double> expected(n, steps * dims.x);
   for (int i = 0; i < n; ++i)
-    for (int k = 0; k < steps * dims.x; ++k) expected(i, k) = fx->json["gen_out"][static_cast<std::size_t>(i * steps * dims.x + k)].get<double>();
+    for (int k = 0; k < steps * dims.x; ++k)
+      expected(i, k) = fx->json["gen_out"][static_cast<std::size_t>(i * steps * dims.x + k)].get<double>();
   EXPECT_LT(relative_difference(out.template cast<double>(), expected), tolerance);
 }
 

@@ -29,7 +29,8 @@ RigMotion rig_of(const std::string& sample) {
 
 Dataset sample_data() {
   CollectedDiagnostics d;
-  return load_dataset(test::registry(), {test::sample("01_01.amc"), test::sample("07_01.amc"), test::sample("09_06.bvh")}, DataOptions{}, d, nullptr);
+  return load_dataset(test::registry(), {test::sample("01_01.amc"), test::sample("07_01.amc"), test::sample("09_06.bvh")}, DataOptions{}, d,
+                      nullptr);
 }
 
 RestOffsets sample_rest() {
@@ -133,10 +134,12 @@ TEST(VrnnGrounding, ASlidingPlantedFootIsHeldStillWithRigidBones) {
   const std::vector<Vec3> before = world_positions(clip);
   lock_feet(clip);
   const std::vector<Vec3> after = world_positions(clip);
-  auto at = [](const std::vector<Vec3>& p, int f, int j) { return p[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)]; };
+  auto at = [](const std::vector<Vec3>& p, int f, int j) {
+    return p[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)];
+  };
   for (int j : foot_joints) {
-    EXPECT_GT((at(before, 30, j) - at(before, 10, j)).norm(), 0.1) << j;   // it slid
-    EXPECT_LT((at(after, 30, j) - at(after, 10, j)).norm(), 0.005) << j;   // now it stands
+    EXPECT_GT((at(before, 30, j) - at(before, 10, j)).norm(), 0.1) << j;  // it slid
+    EXPECT_LT((at(after, 30, j) - at(after, 10, j)).norm(), 0.005) << j;  // now it stands
   }
   EXPECT_LT(bone_length_error(rest, after).second, 1e-9);
   for (int f = 0; f < 40; ++f)
@@ -183,7 +186,8 @@ TEST(VrnnData, TheSplitKeepsWholeTrialsApartWithTheirMirrorImagesAndConversions)
     fs::create_directories(sub);
     const std::string name = (walk ? "07_" : "01_") + std::string(i < 10 ? "0" : "") + std::to_string(i) + ".amc";
     fs::copy_file(test::sample(walk ? "07_01.amc" : "01_01.amc"), sub / name);
-    if (!fs::exists(sub / (walk ? "07.asf" : "01.asf"))) fs::copy_file(test::sample(walk ? "07.asf" : "01.asf"), sub / (walk ? "07.asf" : "01.asf"));
+    if (!fs::exists(sub / (walk ? "07.asf" : "01.asf")))
+      fs::copy_file(test::sample(walk ? "07.asf" : "01.asf"), sub / (walk ? "07.asf" : "01.asf"));
     if (i < 3) {
       fs::create_directories(dir / "conversion" / (walk ? "07" : "01"));
       fs::copy_file(sub / name, dir / "conversion" / (walk ? "07" : "01") / name);
@@ -209,7 +213,8 @@ TEST(VrnnData, TheSplitKeepsWholeTrialsApartWithTheirMirrorImagesAndConversions)
   // A model's stored test list is honoured wherever the data folder now is.
   DataOptions again = options;
   again.test_sources = data.sources(data.test);
-  for (auto& s : again.test_sources) s = "/elsewhere/data/" + fs::path(s).parent_path().filename().string() + "/" + fs::path(s).filename().string();
+  for (auto& s : again.test_sources)
+    s = "/elsewhere/data/" + fs::path(s).parent_path().filename().string() + "/" + fs::path(s).filename().string();
   const Dataset reloaded = load_dataset(test::registry(), {dir}, again, d, nullptr);
   EXPECT_EQ(reloaded.sources(reloaded.test), data.sources(data.test));
   again.test_sources = {"/nowhere/x/y.amc"};
@@ -256,8 +261,8 @@ TEST(VrnnCli, PrimingKeepsTheClipAndContinuesIt) {
   const fs::path dir = test::temp_dir();
   const fs::path model = dir / "small.vrnn";
   save_model(small_rotation_model(), model);
-  const auto r = test::run_mtk({"synth", "vrnn", "--model", model.string(), "--prime", test::sample("01_01.amc").string(), "--frames", "30", "-o",
-                                (dir / "go.bvh").string(), "--opt", "ground=false"});
+  const auto r = test::run_mtk({"synth", "vrnn", "--model", model.string(), "--prime", test::sample("01_01.amc").string(), "--frames", "30",
+                                "-o", (dir / "go.bvh").string(), "--opt", "ground=false"});
   ASSERT_EQ(r.status, 0) << r.err;
   const Clip out = test::import_path(dir / "go.bvh");
   const RigMotion prime = rig_of("01_01.amc");
@@ -273,8 +278,8 @@ TEST(VrnnCli, PrimingKeepsTheClipAndContinuesIt) {
   const Vec3 last = out.motion.translation(prime.frames() - 1, 0), next = out.motion.translation(prime.frames(), 0);
   EXPECT_LT((next - last).norm(), 0.2);
   // Dropping the primed frames leaves the 30 generated ones.
-  const auto dropped = test::run_mtk({"synth", "vrnn", "--model", model.string(), "--prime", test::sample("01_01.amc").string(), "--frames", "30",
-                                      "-o", (dir / "only.bvh").string(), "--opt", "keep_prime=false"});
+  const auto dropped = test::run_mtk({"synth", "vrnn", "--model", model.string(), "--prime", test::sample("01_01.amc").string(), "--frames",
+                                      "30", "-o", (dir / "only.bvh").string(), "--opt", "keep_prime=false"});
   ASSERT_EQ(dropped.status, 0) << dropped.err;
   EXPECT_EQ(test::import_path(dir / "only.bvh").motion.frame_count(), 30);
 }

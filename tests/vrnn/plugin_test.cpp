@@ -35,10 +35,12 @@ double worst_round_trip(const RigMotion& rig, int window = 128) {
   const std::vector<BodyFrame> frames = body_frames(rig);
   double worst = 0;
   for (int first = 0; first + window <= rig.frames(); first += 64) {
-    const std::vector<Vec3> rebuilt = positions_from_features(&features[static_cast<std::size_t>(first) * feature_dims], window, frames[static_cast<std::size_t>(first)]);
+    const std::vector<Vec3> rebuilt =
+        positions_from_features(&features[static_cast<std::size_t>(first) * feature_dims], window, frames[static_cast<std::size_t>(first)]);
     for (int f = 0; f < window; ++f)
       for (int j = 0; j < rig_joints; ++j)
-        worst = std::max(worst, (rebuilt[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)] - rig.at(first + f, j)).norm());
+        worst = std::max(worst,
+                         (rebuilt[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)] - rig.at(first + f, j)).norm());
   }
   return worst;
 }
@@ -115,7 +117,8 @@ TEST(VrnnFeatures, UnmappedJointsAreNamed) {
 // A small model trained on the repo's CMU samples, shared by the tests below.
 Dataset sample_data() {
   CollectedDiagnostics d;
-  return load_dataset(test::registry(), {test::sample("01_01.amc"), test::sample("07_01.amc"), test::sample("09_06.bvh")}, DataOptions{}, d, nullptr);
+  return load_dataset(test::registry(), {test::sample("01_01.amc"), test::sample("07_01.amc"), test::sample("09_06.bvh")}, DataOptions{}, d,
+                      nullptr);
 }
 
 TrainingOptions quick_options(int epochs, int threads) {
@@ -239,7 +242,8 @@ TEST(VrnnGeneration, TheOutputDoesNotDependOnTheThreadCount) {
 
 TEST(VrnnGeneration, SameSeedSameClipsAndAFaithfulPoseFit) {
   const Model& model = small_model();
-  const Eigen::MatrixXd a = generate_features(model, 3, 64, 5), b = generate_features(model, 3, 64, 5), c = generate_features(model, 3, 64, 6);
+  const Eigen::MatrixXd a = generate_features(model, 3, 64, 5), b = generate_features(model, 3, 64, 5),
+                        c = generate_features(model, 3, 64, 6);
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c);
   // Sequence i does not depend on how many are drawn with it (up to rounding: one row
@@ -265,7 +269,8 @@ TEST(VrnnGeneration, FitIsExactForPositionsOfTheRigItself) {
   clip.motion = Motion(30, rig_joints, 30, {0});
   for (int f = 0; f < 30; ++f) {
     clip.motion.translation(f, 0) = Vec3(0.01 * f, 0.9, 0);
-    for (int j = 0; j < rig_joints; ++j) clip.motion.rotation(f, j) = Quat(Eigen::AngleAxisd(0.02 * f * (j % 3), Vec3(0, 1, 0.3 * j).normalized()));
+    for (int j = 0; j < rig_joints; ++j)
+      clip.motion.rotation(f, j) = Quat(Eigen::AngleAxisd(0.02 * f * (j % 3), Vec3(0, 1, 0.3 * j).normalized()));
   }
   const PoseFit fit = fit_pose(model, world_positions(clip), 30);
   EXPECT_LT(fit.max_error, 1e-9);
@@ -302,10 +307,12 @@ TEST(VrnnCli, SynthWritesNumberedFilesIdenticalForTheSameSeed) {
   const fs::path dir = test::temp_dir();
   const fs::path model = dir / "small.vrnn";
   save_model(small_model(), model);
-  auto r = test::run_mtk({"synth", "vrnn", "--frames", "40", "--count", "3", "--seed", "9", "--model", model.string(), "-o", (dir / "a.bvh").string()});
+  auto r = test::run_mtk(
+      {"synth", "vrnn", "--frames", "40", "--count", "3", "--seed", "9", "--model", model.string(), "-o", (dir / "a.bvh").string()});
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.err.find("pose fit"), std::string::npos);
-  r = test::run_mtk({"synth", "vrnn", "--frames", "40", "--count", "3", "--seed", "9", "--model", model.string(), "-o", (dir / "b.bvh").string()});
+  r = test::run_mtk(
+      {"synth", "vrnn", "--frames", "40", "--count", "3", "--seed", "9", "--model", model.string(), "-o", (dir / "b.bvh").string()});
   ASSERT_EQ(r.status, 0) << r.err;
   for (const char* n : {"_000", "_001", "_002"})
     EXPECT_EQ(test::read_file(dir / ("a" + std::string(n) + ".bvh")), test::read_file(dir / ("b" + std::string(n) + ".bvh")));
@@ -391,7 +398,6 @@ TEST(VrnnCli, FeaturesCsvAndNpyHoldTheSameNumbers) {
   EXPECT_EQ(value, expected[60]);
 }
 
-
 // The batch gradient is summed tile by tile in a fixed order, whichever thread ran a tile.
 TEST(VrnnTraining, GradientIsBitIdenticalOnOneOrTwoThreads) {
   const Dataset data = sample_data();
@@ -437,8 +443,8 @@ TEST(VrnnCli, RateOverridesReachTheDataAndStayWithTheModel) {
   fs::copy_file(test::sample("01_01.amc"), dir / "data" / "01_01.amc");
   fs::copy_file(test::sample("01.asf"), dir / "data" / "01.asf");
   auto train_at = [&](const std::string& rates) {
-    return test::run_mtk({"train", "vrnn", "--data", (dir / "data").string(), "-o", (dir / "m.vrnn").string(), "--epochs", "1", "--batch", "4",
-                          "--window", "32", "--hop", "32", "--rates", rates});
+    return test::run_mtk({"train", "vrnn", "--data", (dir / "data").string(), "-o", (dir / "m.vrnn").string(), "--epochs", "1", "--batch",
+                          "4", "--window", "32", "--hop", "32", "--rates", rates});
   };
   auto r = train_at("60");
   ASSERT_EQ(r.status, 0) << r.err;

@@ -15,9 +15,9 @@ enum class UpAxis : unsigned char { y, z };
 const char* to_string(UpAxis up);
 
 struct Metadata {
-  std::string source_path;    // file the clip was read from, empty if synthesized
-  std::string source_format;  // importer name
-  std::string name;           // e.g. the ASF :name or the file stem
+  std::string source_path;       // file the clip was read from, empty if synthesized
+  std::string source_format;     // importer name
+  std::string name;              // e.g. the ASF :name or the file stem
   double metres_per_unit = 1.0;  // length unit of offsets and translations
   std::string unit_name = "m";   // how that unit was described ("m", "cm", "CMU (in/0.45)", ...)
   bool unit_guessed = false;     // true when the file did not say and the importer guessed

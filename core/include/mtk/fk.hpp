@@ -16,8 +16,7 @@ namespace mtk {
 Vec3 local_translation(const Skeleton& skeleton, const Motion& motion, int frame, int joint);
 
 // World rotations and positions of every joint at one frame (spans sized to the skeleton).
-void world_pose(const Skeleton& skeleton, const Motion& motion, int frame, std::span<Quat> rotations,
-                std::span<Vec3> positions);
+void world_pose(const Skeleton& skeleton, const Motion& motion, int frame, std::span<Quat> rotations, std::span<Vec3> positions);
 
 // World positions for frames [begin, end): row-major, (end - begin) x joints.
 std::vector<Vec3> world_positions(const Skeleton& skeleton, const Motion& motion, int begin, int end);
@@ -34,7 +33,10 @@ std::vector<Vec3> rest_positions(const Skeleton& skeleton);
 struct Bounds {
   Vec3 min = Vec3::Constant(std::numeric_limits<double>::infinity());
   Vec3 max = Vec3::Constant(-std::numeric_limits<double>::infinity());
-  void add(const Vec3& p) { min = min.cwiseMin(p); max = max.cwiseMax(p); }
+  void add(const Vec3& p) {
+    min = min.cwiseMin(p);
+    max = max.cwiseMax(p);
+  }
   bool empty() const { return !(min.x() <= max.x()); }
   Vec3 size() const { return empty() ? Vec3::Zero() : Vec3(max - min); }
 };
@@ -58,7 +60,7 @@ double standing_height(const Clip& clip);
 struct WorldError {
   double max = 0.0;
   double mean = 0.0;
-  int frame = -1;   // where the maximum occurs
+  int frame = -1;  // where the maximum occurs
   std::string joint;
   int compared_joints = 0;
 };

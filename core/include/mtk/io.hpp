@@ -32,7 +32,7 @@ class InputSource {
   std::string_view head(std::size_t max_bytes = 4096) const;
   const std::string& name() const;
   const std::optional<std::filesystem::path>& path() const;  // set for files
-  std::string extension() const;  // lower-case, without the dot; empty if none
+  std::string extension() const;                             // lower-case, without the dot; empty if none
 
   // Hint that bytes [begin, end) will not be read again: a mapped file gives those pages
   // back, so a large file does not stay resident while its parsed form is built.

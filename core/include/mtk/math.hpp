@@ -36,9 +36,15 @@ inline void multiply_axis_rotation(Quat& q, Axis axis, double radians) {
   ::sincos(0.5 * radians, &s, &c);
   const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
   switch (axis) {
-    case Axis::x: q = Quat(w * c - x * s, x * c + w * s, y * c + z * s, z * c - y * s); break;
-    case Axis::y: q = Quat(w * c - y * s, x * c - z * s, y * c + w * s, z * c + x * s); break;
-    case Axis::z: q = Quat(w * c - z * s, x * c + y * s, y * c - x * s, z * c + w * s); break;
+    case Axis::x:
+      q = Quat(w * c - x * s, x * c + w * s, y * c + z * s, z * c - y * s);
+      break;
+    case Axis::y:
+      q = Quat(w * c - y * s, x * c - z * s, y * c + w * s, z * c + x * s);
+      break;
+    case Axis::z:
+      q = Quat(w * c - z * s, x * c + y * s, y * c - x * s, z * c + w * s);
+      break;
   }
 }
 
@@ -47,8 +53,7 @@ inline void multiply_axis_rotation(Quat& q, Axis axis, double radians) {
 // the angle (radians) between q and the rotation the angles describe, 0 when exact.
 // When `near` is given, the solution equivalent to q closest to it is chosen (and angles
 // are unwrapped towards it), so curves exported frame by frame stay continuous.
-double decompose_rotation(const Quat& q, std::span<const Axis> axes, std::span<double> radians,
-                          std::span<const double> near = {});
+double decompose_rotation(const Quat& q, std::span<const Axis> axes, std::span<double> radians, std::span<const double> near = {});
 
 // Angle in radians between two rotations (0..pi), insensitive to quaternion sign.
 double rotation_distance(const Quat& a, const Quat& b);

@@ -33,8 +33,12 @@ class Motion {
   // Joints with animated translation, ascending; track t belongs to translated_joints()[t].
   const std::vector<int>& translated_joints() const { return translated_; }
   int track_of(int joint) const;  // -1 when the joint's translation is the rest offset
-  Vec3& translation(int frame, int track) { return translations_[static_cast<std::size_t>(frame) * translated_.size() + static_cast<std::size_t>(track)]; }
-  const Vec3& translation(int frame, int track) const { return translations_[static_cast<std::size_t>(frame) * translated_.size() + static_cast<std::size_t>(track)]; }
+  Vec3& translation(int frame, int track) {
+    return translations_[static_cast<std::size_t>(frame) * translated_.size() + static_cast<std::size_t>(track)];
+  }
+  const Vec3& translation(int frame, int track) const {
+    return translations_[static_cast<std::size_t>(frame) * translated_.size() + static_cast<std::size_t>(track)];
+  }
 
   // Frames [begin, end) as a new motion.
   Motion slice(int begin, int end) const;

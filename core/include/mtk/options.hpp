@@ -19,7 +19,7 @@ const char* to_string(OptionType type);
 struct OptionSpec {
   std::string name;
   OptionType type = OptionType::string;
-  std::string default_value;         // empty: no default (the option is optional and absent)
+  std::string default_value;  // empty: no default (the option is optional and absent)
   std::string help;
   std::vector<std::string> choices;  // for OptionType::choice
   // Allowed range of an integer or number, both ends included.
@@ -46,8 +46,8 @@ class Options {
   // plugin and the key for an unknown key or a value of the wrong type.
   // A key in an old spelling is taken as canonical_option_key(key) and, with
   // `old_spellings`, listed there so the caller can warn.
-  static Options resolve(const std::vector<OptionSpec>& specs, const std::map<std::string, std::string>& given,
-                         const std::string& plugin, std::vector<std::string>* old_spellings = nullptr);
+  static Options resolve(const std::vector<OptionSpec>& specs, const std::map<std::string, std::string>& given, const std::string& plugin,
+                         std::vector<std::string>* old_spellings = nullptr);
 
   bool has(const std::string& key) const { return values_.count(key) != 0; }
   const std::string& get(const std::string& key) const;  // throws Error(internal) if absent

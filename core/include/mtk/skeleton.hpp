@@ -19,9 +19,13 @@ inline std::string max_length_text() { return "1e30 units (no real motion is tha
 
 // One animated value of a joint, as a file lists it.
 enum class Channel : unsigned char {
-  tx, ty, tz,  // translation along the parent's axes (replaces that offset component)
-  rx, ry, rz,  // rotation about an axis of the joint's channel frame
-  length,      // Acclaim "l": change of bone length (kept for the layout; see formats/asf_amc)
+  tx,
+  ty,
+  tz,  // translation along the parent's axes (replaces that offset component)
+  rx,
+  ry,
+  rz,      // rotation about an axis of the joint's channel frame
+  length,  // Acclaim "l": change of bone length (kept for the layout; see formats/asf_amc)
 };
 
 const char* to_string(Channel channel);  // "tx", "ry", ...
@@ -37,9 +41,9 @@ enum class RotationComposition : unsigned char {
 
 struct Joint {
   std::string name;
-  int parent = -1;               // index of the parent joint, -1 for a root; always < own index
-  Vec3 offset = Vec3::Zero();    // rest translation from the parent joint, in the parent's frame
-  std::vector<Channel> channels; // in file order
+  int parent = -1;                // index of the parent joint, -1 for a root; always < own index
+  Vec3 offset = Vec3::Zero();     // rest translation from the parent joint, in the parent's frame
+  std::vector<Channel> channels;  // in file order
   RotationComposition composition = RotationComposition::first_outermost;
   // Rotation channels act about the axes of this frame: local = C * M * C^-1 (Acclaim
   // `axis`); identity for BVH.
@@ -75,7 +79,6 @@ Quat channel_rotation(const Joint& joint, std::span<const double> rotation_radia
 // The inverse: rotation channel values (radians, channel order) for a local rotation.
 // Returns the angle between `local` and what the values describe (0 when the joint's
 // channels can express it). `near` (same size) picks the solution closest to it.
-double channel_values(const Joint& joint, const Quat& local, std::span<double> rotation_radians,
-                      std::span<const double> near = {});
+double channel_values(const Joint& joint, const Quat& local, std::span<double> rotation_radians, std::span<const double> near = {});
 
 }  // namespace mtk

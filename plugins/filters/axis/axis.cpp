@@ -9,7 +9,9 @@ using namespace mtk;
 class AxisFilter final : public Filter {
  public:
   AxisFilter()
-      : Filter(PluginInfo{"axis", "convert between Z-up and Y-up (right-handed; Z-up to Y-up turns -90 degrees about X)", {},
+      : Filter(PluginInfo{"axis",
+                          "convert between Z-up and Y-up (right-handed; Z-up to Y-up turns -90 degrees about X)",
+                          {},
                           {{"up", OptionType::choice, "y", "up axis wanted", {"y", "z"}}}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {

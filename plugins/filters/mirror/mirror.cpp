@@ -9,7 +9,9 @@ using namespace mtk;
 class Mirror final : public Filter {
  public:
   Mirror()
-      : Filter(PluginInfo{"mirror", "mirror left/right: joints swapped by name, motion reflected across the plane normal to axis", {},
+      : Filter(PluginInfo{"mirror",
+                          "mirror left/right: joints swapped by name, motion reflected across the plane normal to axis",
+                          {},
                           {{"axis", OptionType::choice, "x", "axis normal to the mirror plane", {"x", "y", "z"}}}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
@@ -20,11 +22,11 @@ class Mirror final : public Filter {
       const int k = partner[static_cast<std::size_t>(j)];
       const int p = skeleton[j].parent, q = skeleton[k].parent;
       if ((p < 0) != (q < 0) || (p >= 0 && partner[static_cast<std::size_t>(p)] != q))
-        throw Error(ErrorCode::unsupported, "cannot mirror: '" + skeleton[j].name + "' and '" + skeleton[k].name +
-                                                "' pair up by name but their parents do not");
+        throw Error(ErrorCode::unsupported,
+                    "cannot mirror: '" + skeleton[j].name + "' and '" + skeleton[k].name + "' pair up by name but their parents do not");
       if ((clip.motion.track_of(j) < 0) != (clip.motion.track_of(k) < 0))
-        throw Error(ErrorCode::unsupported, "cannot mirror: '" + skeleton[j].name + "' has animated translation and '" +
-                                                skeleton[k].name + "' has not");
+        throw Error(ErrorCode::unsupported,
+                    "cannot mirror: '" + skeleton[j].name + "' has animated translation and '" + skeleton[k].name + "' has not");
     }
     // Joint j takes what its counterpart had (everything but its name and place), then the
     // whole clip is reflected.

@@ -16,7 +16,9 @@ OptionSpec fps_option() {
 class Resample final : public Filter {
  public:
   Resample()
-      : Filter(PluginInfo{"resample", "change the frame rate (rotations slerped, translations linear; coincident frames copied exactly)", {},
+      : Filter(PluginInfo{"resample",
+                          "change the frame rate (rotations slerped, translations linear; coincident frames copied exactly)",
+                          {},
                           {fps_option(), max_memory_option()}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {

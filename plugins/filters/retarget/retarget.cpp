@@ -17,10 +17,13 @@ using namespace mtk;
 class Retarget final : public Filter {
  public:
   Retarget()
-      : Filter(PluginInfo{"retarget", "select and rename joints to a target set (presets: the 19-joint feature rig)", {},
-                          {{"map", OptionType::string, "auto",
-                            "a map file (Target Source per line) or a preset: " + retarget_preset_names() + "; auto picks the preset that fits"},
-                           {"exact", OptionType::boolean, "true", "keep world positions exactly (translation tracks where dropped joints move)"}}}) {}
+      : Filter(PluginInfo{
+            "retarget",
+            "select and rename joints to a target set (presets: the 19-joint feature rig)",
+            {},
+            {{"map", OptionType::string, "auto",
+              "a map file (Target Source per line) or a preset: " + retarget_preset_names() + "; auto picks the preset that fits"},
+             {"exact", OptionType::boolean, "true", "keep world positions exactly (translation tracks where dropped joints move)"}}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
     return retarget(clip, joint_map(clip.skeleton, context.options.get("map")), context.options.get_bool("exact"));

@@ -17,7 +17,10 @@ class RootFilter final : public Filter {
                           "(from its left/right joints at frame 0)",
                           {},
                           {{"origin", OptionType::choice, "first", "first: root's first frame above the origin; keep", {"first", "keep"}},
-                           {"facing", OptionType::choice, "+z", "direction the body faces at frame 0, or keep",
+                           {"facing",
+                            OptionType::choice,
+                            "+z",
+                            "direction the body faces at frame 0, or keep",
                             {"+z", "-z", "+x", "-x", "+y", "-y", "keep"}}}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
@@ -63,7 +66,8 @@ class RootFilter final : public Filter {
       for (int j = 0; j < clip.skeleton.size(); ++j) {
         if (clip.skeleton[j].parent >= 0) continue;
         int track = m.track_of(j);
-        if (track < 0) clip.skeleton[j].offset += shift;
+        if (track < 0)
+          clip.skeleton[j].offset += shift;
         else
           for (int f = 0; f < m.frame_count(); ++f) m.translation(f, track) += shift;
       }

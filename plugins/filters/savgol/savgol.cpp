@@ -9,7 +9,9 @@ using namespace mtk;
 class Savgol final : public Filter {
  public:
   Savgol()
-      : Filter(PluginInfo{"savgol", "Savitzky-Golay smoothing on translations and hemisphere-aligned quaternions", {},
+      : Filter(PluginInfo{"savgol",
+                          "Savitzky-Golay smoothing on translations and hemisphere-aligned quaternions",
+                          {},
                           {{"window", OptionType::integer, "9", "window length in frames (odd)"},
                            {"order", OptionType::integer, "3", "polynomial order, below the window"}}}) {}
 

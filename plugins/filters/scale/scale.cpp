@@ -9,7 +9,9 @@ using namespace mtk;
 class Scale final : public Filter {
  public:
   Scale()
-      : Filter(PluginInfo{"scale", "multiply every length by a factor (the unit stays; see units to convert)", {},
+      : Filter(PluginInfo{"scale",
+                          "multiply every length by a factor (the unit stays; see units to convert)",
+                          {},
                           {{"factor", OptionType::number, "", "scale factor, positive (required)"}}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {

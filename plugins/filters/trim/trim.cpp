@@ -10,7 +10,9 @@ using namespace mtk;
 class Trim final : public Filter {
  public:
   Trim()
-      : Filter(PluginInfo{"trim", "keep frames [start, end) or times [start_time, end_time)", {},
+      : Filter(PluginInfo{"trim",
+                          "keep frames [start, end) or times [start_time, end_time)",
+                          {},
                           {{"start", OptionType::integer, "", "first frame kept (0-based)"},
                            {"end", OptionType::integer, "", "first frame dropped after the kept range (default: the end)"},
                            {"start_time", OptionType::number, "", "first time kept, seconds"},

@@ -9,12 +9,15 @@ using namespace mtk;
 class Units final : public Filter {
  public:
   Units()
-      : Filter(PluginInfo{"units", "convert lengths to another unit (the clip knows its own: CMU ASF units are 0.056444 m)", {},
+      : Filter(PluginInfo{"units",
+                          "convert lengths to another unit (the clip knows its own: CMU ASF units are 0.056444 m)",
+                          {},
                           {{"to", OptionType::string, "m", "target unit: m, cm, mm, in, ft, cmu, or metres per unit"}}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
     auto unit = parse_length_unit(context.options.get("to"));
-    if (!unit) throw Error(ErrorCode::usage, "unknown unit '" + context.options.get("to") + "' (m, cm, mm, in, ft, cmu, or metres per unit)");
+    if (!unit)
+      throw Error(ErrorCode::usage, "unknown unit '" + context.options.get("to") + "' (m, cm, mm, in, ft, cmu, or metres per unit)");
     return to_unit(std::move(clip), *unit);
   }
 };

@@ -139,10 +139,10 @@ JointMap joint_map(const Skeleton& skeleton, const std::string& which) {
         closest = std::string(p.name) + " lacks " + join(gone);
       }
     }
-    if (map.empty())
-      throw Error(ErrorCode::bad_input, "no retarget preset fits this skeleton (closest: " + closest + "); pass map=FILE");
+    if (map.empty()) throw Error(ErrorCode::bad_input, "no retarget preset fits this skeleton (closest: " + closest + "); pass map=FILE");
   } else {
-    auto preset = std::find_if(retarget_presets().begin(), retarget_presets().end(), [&](const RetargetPreset& p) { return which == p.name; });
+    auto preset =
+        std::find_if(retarget_presets().begin(), retarget_presets().end(), [&](const RetargetPreset& p) { return which == p.name; });
     map = preset != retarget_presets().end() ? preset->map : read_map_file(which);
     auto gone = missing(skeleton, map);
     if (!gone.empty()) throw Error(ErrorCode::bad_input, "retarget map " + which + ": joints not in the skeleton: " + join(gone));
@@ -168,7 +168,8 @@ Clip retarget(const Clip& clip, const JointMap& map, bool exact) {
   // Target index of each mapped source joint (end-site targets are leaves).
   std::vector<int> target_of(static_cast<std::size_t>(src.size()), -1);
   for (int t = 0; t < n; ++t)
-    if (!targets[static_cast<std::size_t>(t)].source.end_site) target_of[static_cast<std::size_t>(targets[static_cast<std::size_t>(t)].source.joint)] = t;
+    if (!targets[static_cast<std::size_t>(t)].source.end_site)
+      target_of[static_cast<std::size_t>(targets[static_cast<std::size_t>(t)].source.joint)] = t;
   auto parent_of = [&](const Target& t) {
     int j = t.source.end_site ? t.source.joint : src[t.source.joint].parent;
     for (; j >= 0; j = src[j].parent)
@@ -203,7 +204,9 @@ Clip retarget(const Clip& clip, const JointMap& map, bool exact) {
   for (int f = 0; f < frames; ++f)
     world_pose(src, motion, f, std::span<Quat>(&world_rotation[static_cast<std::size_t>(f) * sj], sj),
                std::span<Vec3>(&world_position[static_cast<std::size_t>(f) * sj], sj));
-  auto rotation_at = [&](int f, const Source& s) { return world_rotation[static_cast<std::size_t>(f) * sj + static_cast<std::size_t>(s.joint)]; };
+  auto rotation_at = [&](int f, const Source& s) {
+    return world_rotation[static_cast<std::size_t>(f) * sj + static_cast<std::size_t>(s.joint)];
+  };
   auto position_at = [&](int f, const Source& s) {
     Vec3 p = world_position[static_cast<std::size_t>(f) * sj + static_cast<std::size_t>(s.joint)];
     return s.end_site ? Vec3(p + rotation_at(f, s) * *src[s.joint].end_site) : p;
@@ -215,7 +218,8 @@ Clip retarget(const Clip& clip, const JointMap& map, bool exact) {
     bool moves = j.parent < 0;
     for (int f = 0; f < frames && !moves && exact; ++f) {
       const Source& parent = targets[static_cast<std::size_t>(j.parent)].source;
-      Vec3 local = rotation_at(f, parent).conjugate() * (position_at(f, targets[static_cast<std::size_t>(t)].source) - position_at(f, parent));
+      Vec3 local =
+          rotation_at(f, parent).conjugate() * (position_at(f, targets[static_cast<std::size_t>(t)].source) - position_at(f, parent));
       moves = (local - j.offset).norm() > tolerance;
     }
     if (moves) translated.push_back(t);

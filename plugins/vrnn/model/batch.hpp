@@ -28,8 +28,8 @@ class BatchTrainer {
   // gradient of the batch loss (mean over sequences) and returns the loss terms.
   // `sampling`: the probability that the LSTM reads the model's own one-step prediction
   // instead of the real frame, per step and sequence (scheduled sampling; 0: never).
-  TileLoss gradient(const Buffer<S>& params, Buffer<S>& grads, const Matrix<S>& windows, std::uint64_t seed,
-                    std::uint64_t step, S kl_weight, bool standard_first_prior, double sampling = 0) {
+  TileLoss gradient(const Buffer<S>& params, Buffer<S>& grads, const Matrix<S>& windows, std::uint64_t seed, std::uint64_t step,
+                    S kl_weight, bool standard_first_prior, double sampling = 0) {
     return run(params, &grads, windows, seed, stream_training_noise, step, kl_weight, standard_first_prior, sampling);
   }
   // The loss terms alone (mean over the windows), with noise from `stream`.
@@ -95,8 +95,8 @@ class BatchTrainer {
         }
         x_in = &w.x_in;
       }
-      tile_loss_[static_cast<std::size_t>(k)] =
-          w.trainer->run(params.data(), grads ? g.data() : nullptr, w.x, w.eps, scale, kl_weight, standard_first_prior, grads != nullptr, x_in);
+      tile_loss_[static_cast<std::size_t>(k)] = w.trainer->run(params.data(), grads ? g.data() : nullptr, w.x, w.eps, scale, kl_weight,
+                                                               standard_first_prior, grads != nullptr, x_in);
     }
     if (grads) grads->assign(layout_.size(), S(0));
     TileLoss total;

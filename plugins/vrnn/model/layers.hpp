@@ -75,9 +75,9 @@ void gaussian_head_backward(const Y& out, D&& d, int k) {
 //   gates [n x 4h]: pre-activations in, activations out; c = f c_prev + i g; h = o tanh(c)
 template <class G, class C0, class C, class T, class H>
 void lstm_forward(G&& gates, const C0& c_prev, C&& c, T&& tanh_c, H&& h, int hidden) {
-  gates.leftCols(2 * hidden) = gates.leftCols(2 * hidden).array().logistic();  // i, f
+  gates.leftCols(2 * hidden) = gates.leftCols(2 * hidden).array().logistic();                  // i, f
   gates.middleCols(2 * hidden, hidden) = gates.middleCols(2 * hidden, hidden).array().tanh();  // g
-  gates.rightCols(hidden) = gates.rightCols(hidden).array().logistic();  // o
+  gates.rightCols(hidden) = gates.rightCols(hidden).array().logistic();                        // o
   auto i = gates.leftCols(hidden).array();
   auto f = gates.middleCols(hidden, hidden).array();
   auto g = gates.middleCols(2 * hidden, hidden).array();

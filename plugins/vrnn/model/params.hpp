@@ -32,12 +32,12 @@ using Buffer = std::vector<S, Eigen::aligned_allocator<S>>;
 
 // Sizes of the model; the defaults are the paper's.
 struct Dims {
-  int x = 58;         // frame features
-  int f1 = 48;        // feature extractor layer 1 (and decoder layer f'1)
-  int f2 = 32;        // feature extractor layer 2: x''
-  int z = 8;          // latent
-  int h = 32;         // LSTM hidden
-  int psi = 32;       // decoder layer psi
+  int x = 58;                  // frame features
+  int f1 = 48;                 // feature extractor layer 1 (and decoder layer f'1)
+  int f2 = 32;                 // feature extractor layer 2: x''
+  int z = 8;                   // latent
+  int h = 32;                  // LSTM hidden
+  int psi = 32;                // decoder layer psi
   bool decoder_uses_h = true;  // psi sees [z_t, h_{t-1}] (Chung et al.); false: z_t only
 
   int enc_in() const { return f2 + h; }
@@ -49,14 +49,23 @@ struct Dims {
 // Every tensor, in buffer order. Linear weights are [in x out] (y = x W + b); split inputs
 // are row blocks (enc_w: the x'' rows, then the h rows). LSTM gate columns: i, f, g, o.
 enum class Param : int {
-  f1_w, f1_b,      // [x x f1], [f1]
-  f2_w, f2_b,      // [f1 x f2], [f2]
-  enc_w, enc_b,    // [(f2 + h) x 2z], [2z]: mu columns then sigma columns
-  pri_w, pri_b,    // [h x 2z], [2z]
-  psi_w, psi_b,    // [(z [+ h]) x psi], [psi]
-  g1_w, g1_b,      // [psi x f1], [f1]   (f'1)
-  g2_w, g2_b,      // [f1 x x], [x]      (f'2)
-  lstm_wx, lstm_wh, lstm_b,  // [(f2 + z) x 4h], [h x 4h], [4h]
+  f1_w,
+  f1_b,  // [x x f1], [f1]
+  f2_w,
+  f2_b,  // [f1 x f2], [f2]
+  enc_w,
+  enc_b,  // [(f2 + h) x 2z], [2z]: mu columns then sigma columns
+  pri_w,
+  pri_b,  // [h x 2z], [2z]
+  psi_w,
+  psi_b,  // [(z [+ h]) x psi], [psi]
+  g1_w,
+  g1_b,  // [psi x f1], [f1]   (f'1)
+  g2_w,
+  g2_b,  // [f1 x x], [x]      (f'2)
+  lstm_wx,
+  lstm_wh,
+  lstm_b,  // [(f2 + z) x 4h], [h x 4h], [4h]
   count
 };
 constexpr int param_count = static_cast<int>(Param::count);
@@ -72,12 +81,26 @@ class Layout {
  public:
   explicit Layout(const Dims& d) : dims_(d) {
     const int shapes[param_count][2] = {
-        {d.x, d.f1},       {1, d.f1},        {d.f1, d.f2}, {1, d.f2},  {d.enc_in(), 2 * d.z}, {1, 2 * d.z},
-        {d.h, 2 * d.z},    {1, 2 * d.z},     {d.psi_in(), d.psi}, {1, d.psi}, {d.psi, d.f1}, {1, d.f1},
-        {d.f1, d.x},       {1, d.x},         {d.lstm_in(), d.gates()}, {d.h, d.gates()}, {1, d.gates()},
+        {d.x, d.f1},
+        {1, d.f1},
+        {d.f1, d.f2},
+        {1, d.f2},
+        {d.enc_in(), 2 * d.z},
+        {1, 2 * d.z},
+        {d.h, 2 * d.z},
+        {1, 2 * d.z},
+        {d.psi_in(), d.psi},
+        {1, d.psi},
+        {d.psi, d.f1},
+        {1, d.f1},
+        {d.f1, d.x},
+        {1, d.x},
+        {d.lstm_in(), d.gates()},
+        {d.h, d.gates()},
+        {1, d.gates()},
     };
-    static const char* names[param_count] = {"f1.w",  "f1.b",  "f2.w",  "f2.b",  "enc.w", "enc.b", "prior.w", "prior.b", "psi.w",
-                                             "psi.b", "g1.w",  "g1.b",  "g2.w",  "g2.b",  "lstm.wx", "lstm.wh", "lstm.b"};
+    static const char* names[param_count] = {"f1.w",  "f1.b", "f2.w", "f2.b", "enc.w", "enc.b",   "prior.w", "prior.b", "psi.w",
+                                             "psi.b", "g1.w", "g1.b", "g2.w", "g2.b",  "lstm.wx", "lstm.wh", "lstm.b"};
     std::size_t offset = 0;
     for (int p = 0; p < param_count; ++p) {
       tensors_[static_cast<std::size_t>(p)] = {names[p], shapes[p][0], shapes[p][1], offset};

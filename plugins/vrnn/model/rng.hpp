@@ -12,7 +12,13 @@ namespace mtk::vrnn {
 
 // The purposes random streams are drawn for.
 enum : std::uint64_t {
-  stream_training_noise = 1, stream_generation_noise = 2, stream_init = 3, stream_shuffle = 4, stream_split = 5, stream_validation_noise = 6, stream_starts = 7,
+  stream_training_noise = 1,
+  stream_generation_noise = 2,
+  stream_init = 3,
+  stream_shuffle = 4,
+  stream_split = 5,
+  stream_validation_noise = 6,
+  stream_starts = 7,
   stream_sampling = 8
 };
 

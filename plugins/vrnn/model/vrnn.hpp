@@ -60,10 +60,12 @@ void extract(const Linear<S>& f1, const Linear<S>& f2, const X& x, Matrix<S>& a1
 // x~ = f'2(relu(f'1(relu(psi([z, h]))))) (psi reads z alone unless the decoder uses h),
 // rows at once, the hidden layers kept in d1, d2 for backward.
 template <class S, class Z, class H, class Out>
-void decode(const Linear<S>& psi, const Linear<S>& g1, const Linear<S>& g2, bool uses_h, const Z& z, const H& h, Matrix<S>& d1, Matrix<S>& d2,
-            Out&& out) {
-  if (uses_h) psi.forward(z, h, d1);
-  else psi.forward(z, d1);
+void decode(const Linear<S>& psi, const Linear<S>& g1, const Linear<S>& g2, bool uses_h, const Z& z, const H& h, Matrix<S>& d1,
+            Matrix<S>& d2, Out&& out) {
+  if (uses_h)
+    psi.forward(z, h, d1);
+  else
+    psi.forward(z, d1);
   relu(d1);
   g1.forward(d1, d2);
   relu(d2);
@@ -97,8 +99,8 @@ class TileTrainer {
   // x [T*b x dims.x] and eps [T*b x dims.z], time-major. Adds scale * d(loss)/d(params)
   // to `grads` when `backward`; returns the two loss terms times `scale`.
   // x_in [T*b x dims.x]: what the LSTM reads instead of x (scheduled sampling), or null.
-  TileLoss run(const S* params, S* grads, const Matrix<S>& x, const Matrix<S>& eps, S scale, S kl_weight,
-               bool standard_first_prior, bool backward = true, const Matrix<S>* x_in = nullptr) {
+  TileLoss run(const S* params, S* grads, const Matrix<S>& x, const Matrix<S>& eps, S scale, S kl_weight, bool standard_first_prior,
+               bool backward = true, const Matrix<S>* x_in = nullptr) {
     const Dims& d = layout_.dims();
     const int n = b_ * t_, b = b_, hd = d.h, zd = d.z;
     Views<S> p(layout_, const_cast<S*>(params));
@@ -113,7 +115,7 @@ class TileTrainer {
     // The LSTM's input product is a Linear over [x'', z]; the recurrent one has no bias.
     Linear<S> lstm_x = linear(p, g, Param::lstm_wx, Param::lstm_b);
     auto lstm_wz = lstm_x.w.bottomRows(zd);  // [z x 4h]
-    const int e = 2 * zd;                     // the encoder's columns in [enc | gates]
+    const int e = 2 * zd;                    // the encoder's columns in [enc | gates]
     auto enc_pre = pre_.leftCols(e);
     auto gates_pre = pre_.rightCols(d.gates());
     auto d_enc = dpre_.leftCols(e);
@@ -189,9 +191,9 @@ class TileTrainer {
     auto diff = (mq - mp);
     auto inv_sp2 = sp.square().inverse();
     // KL(q || p) per element: log sp - log sq + (sq^2 + (mq - mp)^2) / (2 sp^2) - 1/2
-    d_enc.leftCols(zd) = c * diff * inv_sp2;                                      // d/d mu_q
-    d_enc.rightCols(zd) = c * (sq * inv_sp2 - sq.inverse());                      // d/d sigma_q
-    dprior_.leftCols(zd) = -c * diff * inv_sp2;                                   // d/d mu_p
+    d_enc.leftCols(zd) = c * diff * inv_sp2;                                                    // d/d mu_q
+    d_enc.rightCols(zd) = c * (sq * inv_sp2 - sq.inverse());                                    // d/d sigma_q
+    dprior_.leftCols(zd) = -c * diff * inv_sp2;                                                 // d/d mu_p
     dprior_.rightCols(zd) = c * (sp.inverse() - (sq.square() + diff.square()) * inv_sp2 / sp);  // d/d sigma_p
     if (standard_first_prior) dprior_.topRows(b).setZero();
     gaussian_head_backward(prior_, dprior_, zd);
@@ -272,7 +274,7 @@ class TileTrainer {
   int b_, t_;
   Matrix<S> a1_, xf_, pre_, h_, c_, tanh_c_, z_, prior_, d1_, d2_, xhat_;  // pre_: [enc | gates]
   Matrix<S> dxhat_, dd2_, dd1_, dz_, dhp_, dprior_, dpre_, dxf_, da1_, dh_, dc_, dz_step_;
-  Matrix<S> wx_, wh_, dw_;  // joined weights [enc | lstm] for x'' and h, and their gradient
+  Matrix<S> wx_, wh_, dw_;                     // joined weights [enc | lstm] for x'' and h, and their gradient
   Matrix<S> a1_in_, xf_in_, dxf_in_, da1_in_;  // the extractor on x_in (scheduled sampling)
 };
 

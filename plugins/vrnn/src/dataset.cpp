@@ -8,9 +8,9 @@
 #include <cctype>
 #include <charconv>
 #include <map>
-#include <set>
 #include <numeric>
 #include <ostream>
+#include <set>
 
 namespace mtk::vrnn {
 
@@ -69,12 +69,15 @@ void split_by_clip(Dataset& data, const DataOptions& options) {
       const std::size_t n_test = std::max<std::size_t>(1, n / 10), n_val = n > n_test ? std::max<std::size_t>(1, n / 10) : 0;
       const std::size_t n_train = n - n_test - std::min(n_val, n - n_test);
       data.test.insert(data.test.end(), windows.end() - static_cast<std::ptrdiff_t>(n_test), windows.end());
-      data.validation.insert(data.validation.end(), windows.begin() + static_cast<std::ptrdiff_t>(n_train), windows.end() - static_cast<std::ptrdiff_t>(n_test));
+      data.validation.insert(data.validation.end(), windows.begin() + static_cast<std::ptrdiff_t>(n_train),
+                             windows.end() - static_cast<std::ptrdiff_t>(n_test));
       const int held_from = windows[n_train < n ? n_train : n - 1].first;
       std::size_t kept = 0;
       for (std::size_t k = 0; k < n_train; ++k)
         if (windows[k].first + options.window <= held_from) data.train.push_back(windows[k]), ++kept;
-      if (kept == 0) data.train.insert(data.train.end(), windows.begin(), windows.begin() + static_cast<std::ptrdiff_t>(std::max<std::size_t>(1, n_train)));
+      if (kept == 0)
+        data.train.insert(data.train.end(), windows.begin(),
+                          windows.begin() + static_cast<std::ptrdiff_t>(std::max<std::size_t>(1, n_train)));
     }
     if (data.validation.empty()) data.validation = data.test;
     if (data.train.empty() || data.test.empty()) throw Error(ErrorCode::bad_input, "not enough windows to hold any out");
@@ -92,16 +95,21 @@ void split_by_clip(Dataset& data, const DataOptions& options) {
     }
     std::set<std::string> test_keys, validation_keys;
     for (const auto& [r, key] : ranked) {
-      if (r % 10 == 0) test_keys.insert(key);
-      else if (r % 10 == 1) validation_keys.insert(key);
+      if (r % 10 == 0)
+        test_keys.insert(key);
+      else if (r % 10 == 1)
+        validation_keys.insert(key);
     }
     // Few trials: the lowest-ranked ones, so that each split has one.
     std::sort(ranked.begin(), ranked.end());
     for (const auto& [r, key] : ranked) {
       if (test_keys.size() + validation_keys.size() + 1 >= ranked.size()) break;
-      if (test_keys.empty() && !validation_keys.count(key)) test_keys.insert(key);
-      else if (validation_keys.empty() && !test_keys.count(key)) validation_keys.insert(key);
-      else if (!test_keys.empty() && !validation_keys.empty()) break;
+      if (test_keys.empty() && !validation_keys.count(key))
+        test_keys.insert(key);
+      else if (validation_keys.empty() && !test_keys.count(key))
+        validation_keys.insert(key);
+      else if (!test_keys.empty() && !validation_keys.empty())
+        break;
     }
     for (const auto& key : test_keys) test.insert(by_key[key].begin(), by_key[key].end());
     for (const auto& key : validation_keys) validation.insert(by_key[key].begin(), by_key[key].end());
@@ -145,8 +153,10 @@ std::vector<Vec3> mirrored_positions(const std::vector<Vec3>& positions) {
   std::array<int, rig_joints> other{};
   for (int j = 0; j < rig_joints; ++j) {
     std::string name = rig_names[static_cast<std::size_t>(j)];
-    if (name.rfind("Left", 0) == 0) name = "Right" + name.substr(4);
-    else if (name.rfind("Right", 0) == 0) name = "Left" + name.substr(5);
+    if (name.rfind("Left", 0) == 0)
+      name = "Right" + name.substr(4);
+    else if (name.rfind("Right", 0) == 0)
+      name = "Left" + name.substr(5);
     other[static_cast<std::size_t>(j)] = static_cast<int>(std::find(rig_names.begin(), rig_names.end(), name) - rig_names.begin());
   }
   std::vector<Vec3> out(positions.size());
@@ -194,7 +204,8 @@ double rate_override(const std::vector<RateOverride>& overrides, const fs::path&
     // A whole path component must match: "salsa" is not a prefix of "salsa2/x.bvh".
     std::string prefix = o.path;
     while (prefix.size() > 1 && prefix.back() == '/') prefix.pop_back();
-    const bool matches = prefix.empty() || path == prefix || (path.rfind(prefix, 0) == 0 && path.size() > prefix.size() && path[prefix.size()] == '/');
+    const bool matches =
+        prefix.empty() || path == prefix || (path.rfind(prefix, 0) == 0 && path.size() > prefix.size() && path[prefix.size()] == '/');
     if (matches && (fps == 0 || prefix.size() >= best)) {
       fps = o.fps;
       best = prefix.size();
@@ -219,8 +230,10 @@ Dataset load_dataset(const Registry& registry, const InputSpec& input, const Dat
     auto skip = [&](const std::string& why, bool problem = true) {
       const std::string text = why.rfind(file.string(), 0) == 0 ? why : file.string() + ": " + why;
       data.skipped.push_back(text);
-      if (problem) diagnostics.warning("skipped " + text);
-      else diagnostics.note("skipped " + text);
+      if (problem)
+        diagnostics.warning("skipped " + text);
+      else
+        diagnostics.note("skipped " + text);
     };
     Clip clip;
     try {
@@ -229,7 +242,8 @@ Dataset load_dataset(const Registry& registry, const InputSpec& input, const Dat
       skip(e.what());
       continue;
     }
-    if (const double fps = rate_override(options.rates, file); fps > 0) clip.motion.frame_rate = fps;  // the frames stay, their timing changes
+    if (const double fps = rate_override(options.rates, file); fps > 0)
+      clip.motion.frame_rate = fps;  // the frames stay, their timing changes
     RigMotion rig;
     try {
       rig = to_rig(std::move(clip), options.map);
@@ -239,7 +253,9 @@ Dataset load_dataset(const Registry& registry, const InputSpec& input, const Dat
       continue;
     }
     if (rig.frames() < options.window) {
-      skip("shorter than a window (" + std::to_string(rig.frames()) + " frames at 30 fps, a window is " + std::to_string(options.window) + ")", false);
+      skip("shorter than a window (" + std::to_string(rig.frames()) + " frames at 30 fps, a window is " + std::to_string(options.window) +
+               ")",
+           false);
       continue;
     }
     for (bool mirrored : {false, true}) {
@@ -267,8 +283,8 @@ Dataset load_dataset(const Registry& registry, const InputSpec& input, const Dat
     std::string where;
     for (const auto& i : input.paths) where += (where.empty() ? "" : ", ") + i;
     throw Error(ErrorCode::bad_input, "not enough training data in " + where + ": " + std::to_string(total_windows) + " windows of " +
-                                          std::to_string(options.window) + " frames from " + std::to_string(data.clips.size()) + " usable of " +
-                                          std::to_string(files.size()) + " files (at least 3 needed)");
+                                          std::to_string(options.window) + " frames from " + std::to_string(data.clips.size()) +
+                                          " usable of " + std::to_string(files.size()) + " files (at least 3 needed)");
   }
   split_by_clip(data, options);
   return data;

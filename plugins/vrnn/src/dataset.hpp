@@ -45,8 +45,8 @@ struct Dataset {
     std::string source;
     bool mirrored = false;
     int frames = 0;
-    std::vector<Vec3> positions;   // frames x 19, metres, Y up (as to_rig gives them)
-    std::vector<double> features;  // frames x dims
+    std::vector<Vec3> positions;                   // frames x 19, metres, Y up (as to_rig gives them)
+    std::vector<double> features;                  // frames x dims
     std::array<double, rig_joints> bone_length{};  // mean distance to the parent over the clip
   };
   std::vector<ClipFeatures> clips;
@@ -79,8 +79,8 @@ std::vector<Vec3> mirrored_positions(const std::vector<Vec3>& positions);
 // mtk::read_input (its --from, --skeleton and importer options). Unreadable files and, with map=auto, skeletons no preset fits are skipped
 // with a warning; with an explicit map, unmapped joints are an error. An input with no
 // usable clip is an error.
-Dataset load_dataset(const Registry& registry, const InputSpec& input, const DataOptions& options,
-                     Diagnostics& diagnostics, std::ostream* progress);
+Dataset load_dataset(const Registry& registry, const InputSpec& input, const DataOptions& options, Diagnostics& diagnostics,
+                     std::ostream* progress);
 // The same for plain paths (files, folders, patterns), read with their default options.
 Dataset load_dataset(const Registry& registry, const std::vector<std::filesystem::path>& paths, const DataOptions& options,
                      Diagnostics& diagnostics, std::ostream* progress);

@@ -39,7 +39,8 @@ std::pair<double, double> spectrum(const std::vector<Vec3>& p, int frames) {
     for (int k = 0; k < 3; ++k) {
       double mean = 0;
       for (int t = 0; t < frames; ++t) {
-        signal[static_cast<std::size_t>(t)] = p[static_cast<std::size_t>(t) * rig_joints + static_cast<std::size_t>(j)][k] - p[static_cast<std::size_t>(t) * rig_joints][k];
+        signal[static_cast<std::size_t>(t)] =
+            p[static_cast<std::size_t>(t) * rig_joints + static_cast<std::size_t>(j)][k] - p[static_cast<std::size_t>(t) * rig_joints][k];
         mean += signal[static_cast<std::size_t>(t)] / frames;
       }
       for (int f = 1; f <= frames / 2; ++f) {
@@ -85,16 +86,20 @@ double mean_speed(const std::vector<Vec3>& p, int frames) {
   int n = 0;
   for (int t = 1; t < frames; ++t)
     for (int j = 0; j < rig_joints; ++j, ++n)
-      sum += (p[static_cast<std::size_t>(t) * rig_joints + static_cast<std::size_t>(j)] - p[static_cast<std::size_t>(t - 1) * rig_joints + static_cast<std::size_t>(j)]).norm();
+      sum += (p[static_cast<std::size_t>(t) * rig_joints + static_cast<std::size_t>(j)] -
+              p[static_cast<std::size_t>(t - 1) * rig_joints + static_cast<std::size_t>(j)])
+                 .norm();
   return n ? sum / n * feature_fps : 0;
 }
 
 // The paper's features of world positions, standardized by `mean` and `stdev`.
-Eigen::MatrixXd paper_features(const std::vector<Vec3>& positions, int frames, const Eigen::RowVectorXd& mean, const Eigen::RowVectorXd& stdev) {
+Eigen::MatrixXd paper_features(const std::vector<Vec3>& positions, int frames, const Eigen::RowVectorXd& mean,
+                               const Eigen::RowVectorXd& stdev) {
   RigMotion rig;
   rig.positions = positions;
   const std::vector<double> f = compute_features(rig);
-  Eigen::MatrixXd out = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(f.data(), frames, feature_dims);
+  Eigen::MatrixXd out =
+      Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(f.data(), frames, feature_dims);
   out.rowwise() -= mean;
   out.array().rowwise() /= stdev.array();
   return out;
@@ -127,7 +132,8 @@ double frechet_distance(const std::vector<Eigen::MatrixXd>& a, const std::vector
 
 }  // namespace
 
-MotionStatistics motion_statistics(const std::vector<std::vector<Vec3>>& positions, const std::vector<Eigen::MatrixXd>& features, int frames) {
+MotionStatistics motion_statistics(const std::vector<std::vector<Vec3>>& positions, const std::vector<Eigen::MatrixXd>& features,
+                                   int frames) {
   MotionStatistics s;
   double high = 0, total = 0;
   Ground g;
@@ -217,7 +223,8 @@ Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& 
   // 1024 windows at least: the Frechet ratio of one model moved between 1.4 and 2.3 from
   // seed to seed with 64 windows, 1.41-1.66 with 256, 1.52-1.58 with 1024.
   e.generated_windows = options.samples > 0 ? options.samples : std::max(1024, e.test_windows);
-  const Eigen::MatrixXd generated = generate_features(model, e.generated_windows, frames, options.seed, {}, 0, options.temperature, options.threads);
+  const Eigen::MatrixXd generated =
+      generate_features(model, e.generated_windows, frames, options.seed, {}, 0, options.temperature, options.threads);
   const std::vector<Decoded> decoded = decode_sequences(model, generated, frames, start_frame(), decode, options.threads);
   std::set<int> starts;
   for (int i = 0; i < e.generated_windows; ++i) {
@@ -241,7 +248,8 @@ Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& 
     e.long_samples = options.long_samples;
     const Eigen::MatrixXd long_rows =
         generate_features(model, options.long_samples, options.long_frames, options.seed + 1, {}, 0, options.temperature, options.threads);
-    const std::vector<Decoded> long_decoded = decode_sequences(model, long_rows, options.long_frames, start_frame(), decode, options.threads);
+    const std::vector<Decoded> long_decoded =
+        decode_sequences(model, long_rows, options.long_frames, start_frame(), decode, options.threads);
     for (const Decoded& d : long_decoded) {
       std::vector<Vec3> all = world_positions(d.clip);
       long_positions.emplace_back(all.end() - static_cast<std::ptrdiff_t>(frames) * rig_joints, all.end());
@@ -254,8 +262,13 @@ Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& 
 }
 
 nlohmann::json MotionStatistics::to_json() const {
-  return {{"jerk", jerk},         {"high_frequency_share", high_frequency_share}, {"foot_skating", foot_skating}, {"diversity", diversity},
-          {"floating", floating}, {"penetration", penetration},                   {"speed", speed}};
+  return {{"jerk", jerk},
+          {"high_frequency_share", high_frequency_share},
+          {"foot_skating", foot_skating},
+          {"diversity", diversity},
+          {"floating", floating},
+          {"penetration", penetration},
+          {"speed", speed}};
 }
 
 nlohmann::json Evaluation::to_json() const {
@@ -286,12 +299,15 @@ nlohmann::json Evaluation::to_json() const {
                       {"pose_fit_error_m", {{"mean", fit_error_mean}, {"max", fit_error_max}}},
                       {"distinct_starts", distinct_starts}};
   if (long_frames > 0) {
-    j["long_horizon"] = {{"frames", long_frames}, {"samples", long_samples}, {"last_window", long_horizon.to_json()}, {"ratios", ratios(long_horizon)},
-                         {"frechet", frechet_long}, {"frechet_ratio", frechet_baseline > 0 ? frechet_long / frechet_baseline : 0}};
+    j["long_horizon"] = {{"frames", long_frames},
+                         {"samples", long_samples},
+                         {"last_window", long_horizon.to_json()},
+                         {"ratios", ratios(long_horizon)},
+                         {"frechet", frechet_long},
+                         {"frechet_ratio", frechet_baseline > 0 ? frechet_long / frechet_baseline : 0}};
   }
   return j;
 }
-
 
 std::string Evaluation::to_table() const {
   std::string out;
@@ -300,20 +316,24 @@ std::string Evaluation::to_table() const {
     std::snprintf(line, sizeof line, format, values...);
     out += line;
   };
-  add("held-out clips %d (%d windows), training windows %d, generated windows %d, %d frames each\n", test_clips, test_windows, train_windows,
-      generated_windows, window);
+  add("held-out clips %d (%d windows), training windows %d, generated windows %d, %d frames each\n", test_clips, test_windows,
+      train_windows, generated_windows, window);
   add("smoothing %s, grounding %s, temperature %g, distinct starts %d\n", smooth_hz > 0 ? (number_text(smooth_hz) + " Hz").c_str() : "off",
       ground ? "on" : "off", temperature, distinct_starts);
-  add("reconstruction per frame   %.4f\nKL per frame               %.4f\nnegative ELBO per window   %.2f\n", reconstruction_per_frame, kl_per_frame,
-      negative_elbo);
+  add("reconstruction per frame   %.4f\nKL per frame               %.4f\nnegative ELBO per window   %.2f\n", reconstruction_per_frame,
+      kl_per_frame, negative_elbo);
   const bool has_long = long_frames > 0;
   add("                           generated     real    ratio%s\n", has_long ? "   last 128 of long   ratio" : "");
   auto row = [&](const char* name, double g, double r, double l, bool ratio) {
-    if (ratio) add("%-26s %9.4f %8.4f %8.3f", name, g, r, r != 0 ? g / r : 0);
-    else add("%-26s %9.4f %8.4f %8s", name, g, r, "");
+    if (ratio)
+      add("%-26s %9.4f %8.4f %8.3f", name, g, r, r != 0 ? g / r : 0);
+    else
+      add("%-26s %9.4f %8.4f %8s", name, g, r, "");
     if (has_long) {
-      if (ratio) add(" %18.4f %7.3f", l, r != 0 ? l / r : 0);
-      else add(" %18.4f", l);
+      if (ratio)
+        add(" %18.4f %7.3f", l, r != 0 ? l / r : 0);
+      else
+        add(" %18.4f", l);
     }
     out += "\n";
   };
@@ -327,7 +347,8 @@ std::string Evaluation::to_table() const {
   add("Frechet distance           %.3f (held-out real vs training real: %.3f; ratio %.2f)", frechet, frechet_baseline, frechet_ratio());
   if (has_long) add("; last 128 of long: %.3f (ratio %.2f)", frechet_long, frechet_baseline > 0 ? frechet_long / frechet_baseline : 0);
   out += "\n";
-  add("bone-length error          mean %.2f %%, max %.2f %% (the model's own output, before any fit)\n", bone_error_mean * 100, bone_error_max * 100);
+  add("bone-length error          mean %.2f %%, max %.2f %% (the model's own output, before any fit)\n", bone_error_mean * 100,
+      bone_error_max * 100);
   add("pose fit error             mean %.1f mm, max %.1f mm", fit_error_mean * 1000, fit_error_max * 1000);
   return out;
 }

@@ -68,7 +68,8 @@ struct Evaluation {
 };
 
 // Statistics of windows given as world positions (each frames x 19, floor at y = 0) and features.
-MotionStatistics motion_statistics(const std::vector<std::vector<Vec3>>& positions, const std::vector<Eigen::MatrixXd>& features, int frames);
+MotionStatistics motion_statistics(const std::vector<std::vector<Vec3>>& positions, const std::vector<Eigen::MatrixXd>& features,
+                                   int frames);
 
 // `data` is brought to the model's features first.
 Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& options);

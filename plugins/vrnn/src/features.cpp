@@ -103,7 +103,8 @@ std::vector<Vec3> positions_from_features(const double* features, int frames, co
     if (f > 0) advance(frame, row[feature_vx], row[feature_vz], row[feature_wy]);
     Vec3* pose = &out[static_cast<std::size_t>(f) * rig_joints];
     pose[hips] = frame.origin + Vec3(0, row[0], 0);
-    for (int j = 1; j < rig_joints; ++j) pose[j] = frame.rotation * Vec3(row[1 + 3 * (j - 1)], row[2 + 3 * (j - 1)], row[3 + 3 * (j - 1)]) + frame.origin;
+    for (int j = 1; j < rig_joints; ++j)
+      pose[j] = frame.rotation * Vec3(row[1 + 3 * (j - 1)], row[2 + 3 * (j - 1)], row[3 + 3 * (j - 1)]) + frame.origin;
   }
   return out;
 }

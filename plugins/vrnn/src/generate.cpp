@@ -2,8 +2,8 @@
 
 #include "../model/batch.hpp"
 
-#include <mtk/fk.hpp>
 #include <mtk/detail/parallel.hpp>
+#include <mtk/fk.hpp>
 #include <mtk/signal.hpp>
 
 #include <algorithm>
@@ -25,8 +25,8 @@ int start_of(const Model& model, std::uint64_t seed, int sequence) {
 
 int generation_blocks(int count) { return count <= 16 ? 1 : 2 * ((count + 47) / 48); }
 
-Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime, int prime_frames,
-                                  double temperature, int threads) {
+Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime,
+                                  int prime_frames, double temperature, int threads) {
   const Layout layout = model.layout();
   const Dims& d = layout.dims();
   Matrix<float> eps(count, static_cast<Eigen::Index>(frames) * d.z), row(1, static_cast<Eigen::Index>(frames) * d.z), out;
@@ -43,14 +43,16 @@ Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std
     for (int t = 0; t < steps; ++t)
       for (int k = 0; k < d.x; ++k) {
         const double v = prime[static_cast<std::size_t>(t) * static_cast<std::size_t>(d.x) + static_cast<std::size_t>(k)];
-        starts.col(static_cast<Eigen::Index>(t) * d.x + k).setConstant(static_cast<float>((v - model.mean[static_cast<std::size_t>(k)]) / model.stdev[static_cast<std::size_t>(k)]));
+        starts.col(static_cast<Eigen::Index>(t) * d.x + k)
+            .setConstant(static_cast<float>((v - model.mean[static_cast<std::size_t>(k)]) / model.stdev[static_cast<std::size_t>(k)]));
       }
   } else if (model.start_count() > 0) {
     steps = model.start_frames;
     const Eigen::Index width = static_cast<Eigen::Index>(steps) * d.x;
     starts.resize(count, width);
     for (int i = 0; i < count; ++i)
-      starts.row(i) = Eigen::Map<const RowVector<float>>(model.starts.data() + static_cast<std::size_t>(start_of(model, seed, i)) * static_cast<std::size_t>(width), width);
+      starts.row(i) = Eigen::Map<const RowVector<float>>(
+          model.starts.data() + static_cast<std::size_t>(start_of(model, seed, i)) * static_cast<std::size_t>(width), width);
   }
   // Blocks of sequences on the threads; the blocks do not depend on the thread count, so
   // neither does the output.
@@ -66,7 +68,8 @@ Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std
       Generator<float> generator(layout, n);
       Matrix<float> block_eps = eps.middleRows(first, n), block_out, block_starts;
       if (steps > 0) block_starts = starts.middleRows(first, n);
-      generator.run(model.params.data(), block_eps, frames, model.config.standard_first_prior, block_out, steps > 0 ? &block_starts : nullptr, steps);
+      generator.run(model.params.data(), block_eps, frames, model.config.standard_first_prior, block_out,
+                    steps > 0 ? &block_starts : nullptr, steps);
       out.middleRows(first, n) = block_out;
     }
   });
@@ -147,7 +150,8 @@ void ground_feet(Clip& clip, double floor, WorldPoses& poses) {
   constexpr double band = 0.05;
   for (int f = 0; f < frames; ++f) {
     double local = low[static_cast<std::size_t>(f)];
-    for (int g = std::max(0, f - reach); g < std::min(frames, f + reach + 1); ++g) local = std::min(local, low[static_cast<std::size_t>(g)]);
+    for (int g = std::max(0, f - reach); g < std::min(frames, f + reach + 1); ++g)
+      local = std::min(local, low[static_cast<std::size_t>(g)]);
     if (slow[static_cast<std::size_t>(f)] && low[static_cast<std::size_t>(f)] <= local + band) contacts.push_back(f);
   }
   if (contacts.empty()) {
@@ -224,7 +228,8 @@ std::vector<char> foot_contacts(const WorldPoses& poses, const Leg& leg, int fra
     const int g = f > 0 ? f - 1 : std::min(1, frames - 1);
     const Vec3 d = poses.position(f, leg.toe) - poses.position(g, leg.toe);
     const double speed = std::hypot(d.x(), d.z()) * feature_fps;
-    contact[static_cast<std::size_t>(f)] = (poses.position(f, leg.toe).y() - floor < 0.05 || poses.position(f, leg.ankle).y() - floor < 0.10) && speed < 2.0;
+    contact[static_cast<std::size_t>(f)] =
+        (poses.position(f, leg.toe).y() - floor < 0.05 || poses.position(f, leg.ankle).y() - floor < 0.10) && speed < 2.0;
   }
   return contact;
 }
@@ -261,7 +266,8 @@ void anchor_root(Clip& clip, double floor, WorldPoses& poses) {
   constexpr double hz = 3.0;
   if (frames >= 8) {
     Eigen::MatrixXd columns(frames, 2);
-    for (int f = 0; f < frames; ++f) columns(f, 0) = offset[static_cast<std::size_t>(f)].x(), columns(f, 1) = offset[static_cast<std::size_t>(f)].z();
+    for (int f = 0; f < frames; ++f)
+      columns(f, 0) = offset[static_cast<std::size_t>(f)].x(), columns(f, 1) = offset[static_cast<std::size_t>(f)].z();
     filtfilt(butterworth_lowpass(2, hz, feature_fps), columns, feature_fps, hz);
     for (int f = 0; f < frames; ++f) offset[static_cast<std::size_t>(f)] = Vec3(columns(f, 0), 0, columns(f, 1));
   }
@@ -279,13 +285,16 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
   // Contacts and targets come from the poses as they were before any lock.
   const std::vector<Vec3> p = poses.positions;
   const int joints = poses.joints;
-  auto at = [&](int f, int j) -> const Vec3& { return p[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)]; };
+  auto at = [&](int f, int j) -> const Vec3& {
+    return p[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)];
+  };
   constexpr int blend = 3;  // frames of ramp before and after a lock
   for (const Leg& leg : legs) {
     const std::vector<char> contact = foot_contacts(poses, leg, frames, floor);
     // Each contact interval: the ankle and toe at their mean place over it.
     std::vector<double> weight(static_cast<std::size_t>(frames), 0.0);
-    std::vector<Vec3> ankle_target(static_cast<std::size_t>(frames), Vec3::Zero()), toe_target(static_cast<std::size_t>(frames), Vec3::Zero());
+    std::vector<Vec3> ankle_target(static_cast<std::size_t>(frames), Vec3::Zero()),
+        toe_target(static_cast<std::size_t>(frames), Vec3::Zero());
     std::vector<double> share(static_cast<std::size_t>(frames), 0.0);
     for (int f = 0; f < frames;) {
       if (!contact[static_cast<std::size_t>(f)]) {
@@ -296,7 +305,8 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
       // planted ankle without straightening fully (the foot then lifts and re-plants).
       const double leg_length = (at(f, leg.knee) - at(f, leg.hip)).norm() + (at(f, leg.ankle) - at(f, leg.knee)).norm();
       int end = f;
-      while (end < frames && contact[static_cast<std::size_t>(end)] && (at(end, leg.hip) - at(f, leg.ankle)).norm() < 0.995 * leg_length) ++end;
+      while (end < frames && contact[static_cast<std::size_t>(end)] && (at(end, leg.hip) - at(f, leg.ankle)).norm() < 0.995 * leg_length)
+        ++end;
       if (end == f) {
         ++f;
         continue;
@@ -311,7 +321,7 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
       // weight, so the foot never jumps from one to the other.
       auto smoothstep = [](double u) { return u * u * (3 - 2 * u); };
       for (int g = std::max(0, f - blend); g < std::min(frames, end + blend); ++g) {
-        const double w = g < f     ? smoothstep(1.0 - static_cast<double>(f - g) / (blend + 1))
+        const double w = g < f      ? smoothstep(1.0 - static_cast<double>(f - g) / (blend + 1))
                          : g >= end ? smoothstep(1.0 - static_cast<double>(g - end + 1) / (blend + 1))
                                     : 1.0;
         weight[static_cast<std::size_t>(g)] = std::max(weight[static_cast<std::size_t>(g)], w);
@@ -359,7 +369,8 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
       rotations[static_cast<std::size_t>(leg.toe)] = rotations[static_cast<std::size_t>(leg.ankle)] * clip.motion.rotation(f, leg.toe);
       for (int j : {leg.knee, leg.ankle, leg.toe}) {
         const int up = skeleton[j].parent;
-        positions[static_cast<std::size_t>(j)] = positions[static_cast<std::size_t>(up)] + rotations[static_cast<std::size_t>(up)] * local_translation(skeleton, clip.motion, f, j);
+        positions[static_cast<std::size_t>(j)] = positions[static_cast<std::size_t>(up)] +
+                                                 rotations[static_cast<std::size_t>(up)] * local_translation(skeleton, clip.motion, f, j);
       }
     }
   }
@@ -416,8 +427,8 @@ Decoded decode_features(const Model& model, const double* rows, int frames, cons
   return out;
 }
 
-std::vector<Decoded> decode_sequences(const Model& model, const Eigen::MatrixXd& features, int frames, const BodyFrame& first, const DecodeOptions& options,
-                                      int threads, const std::vector<double>& before) {
+std::vector<Decoded> decode_sequences(const Model& model, const Eigen::MatrixXd& features, int frames, const BodyFrame& first,
+                                      const DecodeOptions& options, int threads, const std::vector<double>& before) {
   const int count = static_cast<int>(features.rows()), dims = model.config.dims.x;
   std::vector<Decoded> out(static_cast<std::size_t>(count));
   const int parts = std::clamp(threads, 1, std::max(1, count));
@@ -426,7 +437,8 @@ std::vector<Decoded> decode_sequences(const Model& model, const Eigen::MatrixXd&
       std::vector<double> rows(before);
       const Eigen::RowVectorXd row = features.row(i);
       rows.insert(rows.end(), row.data(), row.data() + static_cast<std::ptrdiff_t>(frames) * dims);
-      out[static_cast<std::size_t>(i)] = decode_features(model, rows.data(), static_cast<int>(rows.size() / static_cast<std::size_t>(dims)), first, options);
+      out[static_cast<std::size_t>(i)] =
+          decode_features(model, rows.data(), static_cast<int>(rows.size() / static_cast<std::size_t>(dims)), first, options);
     }
   });
   return out;

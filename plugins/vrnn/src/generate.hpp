@@ -37,7 +37,9 @@ void smooth_positions(std::vector<Vec3>& positions, int frames, double cutoff_hz
 void smooth_features(double* rows, int frames, int dims, double cutoff_hz);
 
 inline Skeleton rig_skeleton(const Model& model) { return rig_skeleton(model.rest_offsets); }
-inline PoseFit fit_pose(const Model& model, const std::vector<Vec3>& positions, int frames) { return fit_pose(model.rest_offsets, positions, frames); }
+inline PoseFit fit_pose(const Model& model, const std::vector<Vec3>& positions, int frames) {
+  return fit_pose(model.rest_offsets, positions, frames);
+}
 
 // Feet on the floor (y = floor) without changing the pose: frames whose lowest foot joint
 // (ankles, toes) stands still (or is among the slowest third of the clip's, when its feet
@@ -88,21 +90,21 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses);
 
 struct DecodeOptions {
   double smooth_hz = 0;
-  bool ground = true;      // ground_feet, anchor_root, then lock_feet
+  bool ground = true;  // ground_feet, anchor_root, then lock_feet
 };
 struct Decoded {
   Clip clip;
-  std::vector<Vec3> raw_positions;        // what the model gave, before any fit (frames x 19)
-  double fit_mean = 0, fit_max = 0;       // pose fit error, metres (0 for rotation models)
-  double bone_mean = 0, bone_max = 0;     // relative bone-length deviation of raw_positions from the rig
+  std::vector<Vec3> raw_positions;     // what the model gave, before any fit (frames x 19)
+  double fit_mean = 0, fit_max = 0;    // pose fit error, metres (0 for rotation models)
+  double bone_mean = 0, bone_max = 0;  // relative bone-length deviation of raw_positions from the rig
 };
 // Feature rows of one sequence as a clip; the first frame placed at `first`.
 Decoded decode_features(const Model& model, const double* rows, int frames, const BodyFrame& first, const DecodeOptions& options);
 
 // decode_features of every row of `features` (count x frames*x, de-standardized), each
 // after the rows `before` (decoded too: a primed clip's frames), on up to `threads` threads.
-std::vector<Decoded> decode_sequences(const Model& model, const Eigen::MatrixXd& features, int frames, const BodyFrame& first, const DecodeOptions& options,
-                                      int threads = 1, const std::vector<double>& before = {});
+std::vector<Decoded> decode_sequences(const Model& model, const Eigen::MatrixXd& features, int frames, const BodyFrame& first,
+                                      const DecodeOptions& options, int threads = 1, const std::vector<double>& before = {});
 
 // Mean and max relative deviation of bone lengths in `positions` from the rest offsets.
 std::pair<double, double> bone_length_error(const RestOffsets& rest, const std::vector<Vec3>& positions);

@@ -1,8 +1,8 @@
 #include "model_file.hpp"
 
+#include <mtk/detail/nesting.hpp>
 #include <mtk/error.hpp>
 #include <mtk/io.hpp>
-#include <mtk/detail/nesting.hpp>
 
 #include <zlib.h>
 
@@ -119,9 +119,11 @@ Model decode_model(std::string_view bytes, const std::string& what) {
     model.kind = kind == "rotations" ? FeatureKind::rotations : FeatureKind::positions;
     const int expected_x = feature_count(model.kind);
     if (dims.x != expected_x)
-      throw fail("model expects " + std::to_string(dims.x) + " " + kind + " features per frame, mtk computes " + std::to_string(expected_x));
+      throw fail("model expects " + std::to_string(dims.x) + " " + kind + " features per frame, mtk computes " +
+                 std::to_string(expected_x));
     model.start_frames = header.value("start_frames", 0);
-    if (model.start_frames < 0 || model.start_frames > 100000) throw fail("model has an impossible start length " + std::to_string(model.start_frames));
+    if (model.start_frames < 0 || model.start_frames > 100000)
+      throw fail("model has an impossible start length " + std::to_string(model.start_frames));
     model.config.standard_first_prior = header.at("standard_first_prior").get<bool>();
     model.kl_weight = header.at("kl_weight").get<double>();
     model.mean = header.at("mean").get<std::vector<double>>();
@@ -129,12 +131,14 @@ Model decode_model(std::string_view bytes, const std::string& what) {
     if (model.mean.size() != static_cast<std::size_t>(dims.x) || model.stdev.size() != static_cast<std::size_t>(dims.x))
       throw fail("model standardization has the wrong size");
     for (std::size_t i = 0; i < model.mean.size(); ++i)
-      if (!std::isfinite(model.mean[i]) || !std::isfinite(model.stdev[i]) || !(model.stdev[i] > 0)) throw fail("model standardization is not finite and positive");
+      if (!std::isfinite(model.mean[i]) || !std::isfinite(model.stdev[i]) || !(model.stdev[i] > 0))
+        throw fail("model standardization is not finite and positive");
     const auto& rest = header.at("rest_offsets");
     if (!rest.is_array() || rest.size() != rig_joints) throw fail("model rest offsets have the wrong size");
     for (int j = 0; j < rig_joints; ++j) {
       auto v = rest.at(static_cast<std::size_t>(j)).get<std::vector<double>>();
-      if (v.size() != 3 || !std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) throw fail("model rest offset is not a finite 3-vector");
+      if (v.size() != 3 || !std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
+        throw fail("model rest offset is not a finite 3-vector");
       model.rest_offsets[static_cast<std::size_t>(j)] = Vec3(v[0], v[1], v[2]);
     }
     if (header.contains("record")) model.record = header.at("record");
@@ -150,9 +154,12 @@ Model decode_model(std::string_view bytes, const std::string& what) {
       offset += values.size() * sizeof(float);
       for (float v : values)
         if (!std::isfinite(v)) throw fail("model blob '" + name + "' holds a non-finite value");
-      if (name == "params") model.params = std::move(values);
-      else if (name == "starts") model.starts = std::move(values);
-      else model.extra[name] = std::move(values);
+      if (name == "params")
+        model.params = std::move(values);
+      else if (name == "starts")
+        model.starts = std::move(values);
+      else
+        model.extra[name] = std::move(values);
     }
     if (offset != end) throw fail("model blobs do not fill the file");
   } catch (const nlohmann::json::exception& e) {

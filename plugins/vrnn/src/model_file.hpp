@@ -32,7 +32,7 @@ struct Model {
   Config config;
   FeatureKind kind = FeatureKind::positions;  // what a frame vector holds (dims.x of them)
   double kl_weight = 1.0;
-  std::vector<double> mean, stdev;         // per feature, for standardization
+  std::vector<double> mean, stdev;              // per feature, for standardization
   std::array<Vec3, rig_joints> rest_offsets{};  // the rig skeleton generated clips use
   Buffer<float> params;
   // Snippets of start_frames standardized training frames each: a sequence is generated
@@ -40,9 +40,13 @@ struct Model {
   // real poses. Empty: every sequence starts from the zero state.
   Buffer<float> starts;
   int start_frames = 0;
-  int start_count() const { return start_frames > 0 ? static_cast<int>(starts.size() / (static_cast<std::size_t>(start_frames) * static_cast<std::size_t>(config.dims.x))) : 0; }
+  int start_count() const {
+    return start_frames > 0
+               ? static_cast<int>(starts.size() / (static_cast<std::size_t>(start_frames) * static_cast<std::size_t>(config.dims.x)))
+               : 0;
+  }
   nlohmann::json record = nlohmann::json::object();  // how it was trained, losses, ...
-  std::map<std::string, Buffer<float>> extra;   // checkpoint state (Adam moments, best)
+  std::map<std::string, Buffer<float>> extra;        // checkpoint state (Adam moments, best)
   nlohmann::json state = nlohmann::json::object();   // checkpoint counters
 
   Layout layout() const { return Layout(config.dims); }

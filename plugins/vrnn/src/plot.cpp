@@ -1,9 +1,9 @@
 #include "plot.hpp"
 
-#include <mtk/support/cairo_stream.hpp>
 #include <mtk/error.hpp>
 #include <mtk/io.hpp>
 #include <mtk/options.hpp>
+#include <mtk/support/cairo_stream.hpp>
 
 #include <cairo-pdf.h>
 #include <cairo-svg.h>
@@ -27,7 +27,6 @@ struct Series {
   const char* label;
   double r, g, b;
 };
-
 
 std::map<std::string, std::vector<double>> read_log(const std::filesystem::path& path) {
   const std::string text = read_text_file(path);
@@ -55,15 +54,18 @@ std::map<std::string, std::vector<double>> read_log(const std::filesystem::path&
       double v = 0;
       auto [end, ec] = std::from_chars(cells[k].data(), cells[k].data() + cells[k].size(), v);
       if (ec != std::errc() || end != cells[k].data() + cells[k].size())
-        throw Error(ErrorCode::bad_input, "'" + cells[k] + "' is not a number (column " + names[k] + ")", SourceLocation{path.string(), number, 0});
+        throw Error(ErrorCode::bad_input, "'" + cells[k] + "' is not a number (column " + names[k] + ")",
+                    SourceLocation{path.string(), number, 0});
       columns[names[k]].push_back(v);
     }
   }
   for (const char* needed : {"epoch", "loss", "reconstruction", "kl", "val_loss"})
     if (!columns.count(needed))
-      throw Error(ErrorCode::bad_input, std::string("not an mtk training log: no '") + needed + "' column" + (names.empty() ? " (empty file)" : ""),
+      throw Error(ErrorCode::bad_input,
+                  std::string("not an mtk training log: no '") + needed + "' column" + (names.empty() ? " (empty file)" : ""),
                   SourceLocation{path.string(), 1, 0});
-  if (columns["epoch"].empty()) throw Error(ErrorCode::bad_input, "the training log has no epochs yet", SourceLocation{path.string(), 0, 0});
+  if (columns["epoch"].empty())
+    throw Error(ErrorCode::bad_input, "the training log has no epochs yet", SourceLocation{path.string(), 0, 0});
   return columns;
 }
 
@@ -76,7 +78,8 @@ void panel(cairo_t* cr, const std::map<std::string, std::vector<double>>& data, 
     for (double v : data.at(s.column))
       if (!log_scale || v > 0) lo = std::min(lo, v), hi = std::max(hi, v);
   if (!(lo <= hi)) lo = 1, hi = 10;
-  if (log_scale) lo = std::pow(10, std::floor(std::log10(lo))), hi = std::pow(10, std::ceil(std::log10(hi)));
+  if (log_scale)
+    lo = std::pow(10, std::floor(std::log10(lo))), hi = std::pow(10, std::ceil(std::log10(hi)));
   else {
     lo = std::min(lo, 0.0);
     if (hi <= lo) hi = lo + 1;
@@ -94,7 +97,8 @@ void panel(cairo_t* cr, const std::map<std::string, std::vector<double>>& data, 
   cairo_rectangle(cr, x, y, w, h);
   cairo_stroke(cr);
   std::vector<double> y_ticks;
-  if (log_scale) for (double v = lo; v <= hi * 1.0001; v *= 10) y_ticks.push_back(v);
+  if (log_scale)
+    for (double v = lo; v <= hi * 1.0001; v *= 10) y_ticks.push_back(v);
   else {
     // Round steps (1, 2 or 5 times a power of ten).
     const double raw = (hi - lo) / 4, power = std::pow(10, std::floor(std::log10(raw)));
@@ -134,8 +138,10 @@ void panel(cairo_t* cr, const std::map<std::string, std::vector<double>>& data, 
     const auto& v = data.at(s.column);
     cairo_set_source_rgb(cr, s.r, s.g, s.b);
     for (std::size_t i = 0; i < v.size(); ++i) {
-      if (i == 0) cairo_move_to(cr, px(epoch[i]), py(v[i]));
-      else cairo_line_to(cr, px(epoch[i]), py(v[i]));
+      if (i == 0)
+        cairo_move_to(cr, px(epoch[i]), py(v[i]));
+      else
+        cairo_line_to(cr, px(epoch[i]), py(v[i]));
     }
     cairo_stroke(cr);
     cairo_move_to(cr, x + w - 150, legend_y);
@@ -152,14 +158,15 @@ void panel(cairo_t* cr, const std::map<std::string, std::vector<double>>& data, 
 
 void plot_training_log(const std::filesystem::path& log, const std::filesystem::path& output, int width, int height) {
   const std::string ext = lower_extension(output);
-  if (ext != "png" && ext != "svg" && ext != "pdf") throw Error(ErrorCode::usage, "plots are written as .png, .svg or .pdf", SourceLocation{output.string(), 0, 0});
+  if (ext != "png" && ext != "svg" && ext != "pdf")
+    throw Error(ErrorCode::usage, "plots are written as .png, .svg or .pdf", SourceLocation{output.string(), 0, 0});
   const auto data = read_log(log);
   FileOutputSink sink(output);
   std::ostream& out = sink.stream();
   using Surface = std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)>;
   Surface surface(ext == "png"   ? cairo_image_surface_create(CAIRO_FORMAT_ARGB32, width, height)
                   : ext == "svg" ? cairo_svg_surface_create_for_stream(write_to_ostream, &out, width, height)
-                                  : cairo_pdf_surface_create_for_stream(write_to_ostream, &out, width, height),
+                                 : cairo_pdf_surface_create_for_stream(write_to_ostream, &out, width, height),
                   cairo_surface_destroy);
   if (ext == "pdf") cairo_pdf_surface_set_metadata(surface.get(), CAIRO_PDF_METADATA_CREATE_DATE, "2000-01-01T00:00:00Z");
   cairo_t* cr = cairo_create(surface.get());
@@ -167,9 +174,12 @@ void plot_training_log(const std::filesystem::path& log, const std::filesystem::
   cairo_paint(cr);
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   const double left = 88, right = 20, top = 20, gap = 50, bottom = 45;
-  const double plot_w = width - left - right, upper_h = (height - top - gap - bottom) * 0.62, lower_h = height - top - gap - bottom - upper_h;
+  const double plot_w = width - left - right, upper_h = (height - top - gap - bottom) * 0.62,
+               lower_h = height - top - gap - bottom - upper_h;
   panel(cr, data,
-        {{"loss", "loss (train)", 0.1, 0.3, 0.75}, {"reconstruction", "reconstruction", 0.3, 0.65, 0.3}, {"val_loss", "validation loss", 0.85, 0.3, 0.1}},
+        {{"loss", "loss (train)", 0.1, 0.3, 0.75},
+         {"reconstruction", "reconstruction", 0.3, 0.65, 0.3},
+         {"val_loss", "validation loss", 0.85, 0.3, 0.1}},
         true, "per window (log)", left, top, plot_w, upper_h);
   panel(cr, data, {{"kl", "KL (train)", 0.5, 0.2, 0.6}}, true, "KL per window (log)", left, top + upper_h + gap, plot_w, lower_h);
   cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);

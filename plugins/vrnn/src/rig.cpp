@@ -23,10 +23,12 @@ RigMotion to_rig(Clip clip, const std::string& map) {
   std::string missing;
   for (int j = 0; j < rig_joints; ++j) {
     index[static_cast<std::size_t>(j)] = clip.skeleton.find(rig_names[static_cast<std::size_t>(j)]);
-    if (index[static_cast<std::size_t>(j)] < 0) missing += (missing.empty() ? "" : ", ") + std::string(rig_names[static_cast<std::size_t>(j)]);
+    if (index[static_cast<std::size_t>(j)] < 0)
+      missing += (missing.empty() ? "" : ", ") + std::string(rig_names[static_cast<std::size_t>(j)]);
   }
   if (!missing.empty())
-    throw Error(ErrorCode::bad_input, "the joint map leaves rig joints unmapped: " + missing + " (map " + map + ")", SourceLocation{what, 0, 0});
+    throw Error(ErrorCode::bad_input, "the joint map leaves rig joints unmapped: " + missing + " (map " + map + ")",
+                SourceLocation{what, 0, 0});
   std::vector<Vec3> world = world_positions(clip);
   const int frames = clip.motion.frame_count(), joints = clip.skeleton.size();
   RigMotion out;
@@ -34,8 +36,10 @@ RigMotion to_rig(Clip clip, const std::string& map) {
   out.positions.resize(static_cast<std::size_t>(frames) * rig_joints);
   for (int f = 0; f < frames; ++f)
     for (int j = 0; j < rig_joints; ++j) {
-      const Vec3& p = world[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(index[static_cast<std::size_t>(j)])];
-      if (!p.allFinite()) throw Error(ErrorCode::bad_input, "non-finite joint position at frame " + std::to_string(f), SourceLocation{what, 0, 0});
+      const Vec3& p = world[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) +
+                            static_cast<std::size_t>(index[static_cast<std::size_t>(j)])];
+      if (!p.allFinite())
+        throw Error(ErrorCode::bad_input, "non-finite joint position at frame " + std::to_string(f), SourceLocation{what, 0, 0});
       out.positions[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)] = p;
     }
   return out;

@@ -30,7 +30,9 @@ struct RigMotion {
   std::string source;
   std::vector<Vec3> positions;
   int frames() const { return static_cast<int>(positions.size() / rig_joints); }
-  const Vec3& at(int frame, int joint) const { return positions[static_cast<std::size_t>(frame) * rig_joints + static_cast<std::size_t>(joint)]; }
+  const Vec3& at(int frame, int joint) const {
+    return positions[static_cast<std::size_t>(frame) * rig_joints + static_cast<std::size_t>(joint)];
+  }
 };
 
 // `map`: "auto", a retarget preset name or a map file. Throws Error naming the file and the

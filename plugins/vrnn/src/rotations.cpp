@@ -35,7 +35,8 @@ std::vector<std::string> feature_names(FeatureKind kind) {
   if (kind == FeatureKind::positions) return feature_names();
   std::vector<std::string> names = {"root_y", "root_vx", "root_vz", "root_wy"};
   for (int j : posed_joints)
-    for (const char* k : {".r00", ".r10", ".r20", ".r01", ".r11", ".r21"}) names.push_back(std::string(rig_names[static_cast<std::size_t>(j)]) + k);
+    for (const char* k : {".r00", ".r10", ".r20", ".r01", ".r11", ".r21"})
+      names.push_back(std::string(rig_names[static_cast<std::size_t>(j)]) + k);
   return names;
 }
 

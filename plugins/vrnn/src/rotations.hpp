@@ -26,7 +26,7 @@ namespace mtk::vrnn {
 
 using RestOffsets = std::array<Vec3, rig_joints>;
 
-constexpr std::array<int, 14> posed_joints = {hips,  left_up_leg, left_leg, left_foot, right_up_leg,   right_leg, right_foot,
+constexpr std::array<int, 14> posed_joints = {hips,  left_up_leg, left_leg, left_foot, right_up_leg,  right_leg, right_foot,
                                               spine, spine1,      neck1,    left_arm,  left_fore_arm, right_arm, right_fore_arm};
 constexpr int rotation_dims = 4 + 6 * static_cast<int>(posed_joints.size());
 constexpr int rotation_root_y = 0, rotation_vx = 1, rotation_vz = 2, rotation_wy = 3;

@@ -22,8 +22,10 @@ using Clock = std::chrono::steady_clock;
 std::string duration_text(double seconds) {
   char text[32];
   const long s = std::lround(seconds);
-  if (s >= 3600) std::snprintf(text, sizeof text, "%ldh%02ldm", s / 3600, (s / 60) % 60);
-  else std::snprintf(text, sizeof text, "%ldm%02lds", s / 60, s % 60);
+  if (s >= 3600)
+    std::snprintf(text, sizeof text, "%ldh%02ldm", s / 3600, (s / 60) % 60);
+  else
+    std::snprintf(text, sizeof text, "%ldm%02lds", s / 60, s % 60);
   return text;
 }
 
@@ -42,7 +44,8 @@ RestOffsets rig_rest_offsets(const Dataset& data) {
     for (int f = 0; f < c.frames; ++f) {
       const Mat3 to_body = body[static_cast<std::size_t>(f)].rotation.transpose();
       auto at = [&](int j) { return c.positions[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)]; };
-      for (int j = 1; j < rig_joints; ++j) mean_offset[static_cast<std::size_t>(j)] += to_body * (at(j) - at(rig_parents[static_cast<std::size_t>(j)]));
+      for (int j = 1; j < rig_joints; ++j)
+        mean_offset[static_cast<std::size_t>(j)] += to_body * (at(j) - at(rig_parents[static_cast<std::size_t>(j)]));
     }
     frames += static_cast<std::size_t>(c.frames);
   }
@@ -59,12 +62,27 @@ RestOffsets rig_rest_offsets(const Dataset& data) {
     const double l = length[static_cast<std::size_t>(j)] / static_cast<double>(frames);
     Vec3 direction;
     switch (j) {
-      case left_leg: case left_foot: case right_leg: case right_foot: direction = Vec3(0, -1, 0); break;
-      case left_fore_arm: case left_hand: direction = Vec3(1, 0, 0); break;
-      case right_fore_arm: case right_hand: direction = Vec3(-1, 0, 0); break;
-      case left_toe: case right_toe: direction = Vec3(0, -0.3, 1).normalized(); break;
+      case left_leg:
+      case left_foot:
+      case right_leg:
+      case right_foot:
+        direction = Vec3(0, -1, 0);
+        break;
+      case left_fore_arm:
+      case left_hand:
+        direction = Vec3(1, 0, 0);
+        break;
+      case right_fore_arm:
+      case right_hand:
+        direction = Vec3(-1, 0, 0);
+        break;
+      case left_toe:
+      case right_toe:
+        direction = Vec3(0, -0.3, 1).normalized();
+        break;
       default:
-        out[static_cast<std::size_t>(j)] = mean_offset[static_cast<std::size_t>(j)].cwiseProduct(body_to_world) / static_cast<double>(frames);
+        out[static_cast<std::size_t>(j)] =
+            mean_offset[static_cast<std::size_t>(j)].cwiseProduct(body_to_world) / static_cast<double>(frames);
         continue;
     }
     out[static_cast<std::size_t>(j)] = l * direction;
@@ -113,7 +131,8 @@ void pick_starts(const Dataset& data, Model& model, int count, int frames, std::
     for (int t = 0; t < frames; ++t)
       for (int k = 0; k < dims; ++k) {
         const std::size_t at = static_cast<std::size_t>(t) * static_cast<std::size_t>(dims) + static_cast<std::size_t>(k);
-        model.starts.push_back(static_cast<float>((x[at] - model.mean[static_cast<std::size_t>(k)]) / model.stdev[static_cast<std::size_t>(k)]));
+        model.starts.push_back(
+            static_cast<float>((x[at] - model.mean[static_cast<std::size_t>(k)]) / model.stdev[static_cast<std::size_t>(k)]));
       }
   }
 }
@@ -136,7 +155,8 @@ Matrix<float> window_matrix(const Dataset& data, const std::vector<Dataset::Wind
 LossSummary evaluate_loss(const Model& model, const Matrix<float>& windows, int window, int threads) {
   const Layout layout = model.layout();
   BatchTrainer<float> trainer(layout, window, 64, threads);
-  TileLoss l = trainer.loss(model.params, windows, 0, stream_validation_noise, 0, static_cast<float>(model.kl_weight), model.config.standard_first_prior);
+  TileLoss l = trainer.loss(model.params, windows, 0, stream_validation_noise, 0, static_cast<float>(model.kl_weight),
+                            model.config.standard_first_prior);
   return {l.reconstruction + model.kl_weight * l.kl, l.reconstruction, l.kl};
 }
 
@@ -165,11 +185,15 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
   if (options.resume) {
     Model checkpoint = load_model(*options.resume);
     const std::string what = options.resume->string();
-    if (checkpoint.layout().size() != layout.size() || checkpoint.config.dims.h != options.dims.h || checkpoint.config.dims.z != options.dims.z)
+    if (checkpoint.layout().size() != layout.size() || checkpoint.config.dims.h != options.dims.h ||
+        checkpoint.config.dims.z != options.dims.z)
       throw Error(ErrorCode::usage, "checkpoint has other model sizes than the options", SourceLocation{what, 0, 0});
     for (int k = 0; k < data.dims; ++k)
-      if (checkpoint.kind != model.kind || std::abs(checkpoint.mean[static_cast<std::size_t>(k)] - model.mean[static_cast<std::size_t>(k)]) > 1e-9 * (1 + std::abs(model.mean[static_cast<std::size_t>(k)])))
-        throw Error(ErrorCode::usage, "the training data differ from the checkpoint's (other standardization): pass the same --data", SourceLocation{what, 0, 0});
+      if (checkpoint.kind != model.kind ||
+          std::abs(checkpoint.mean[static_cast<std::size_t>(k)] - model.mean[static_cast<std::size_t>(k)]) >
+              1e-9 * (1 + std::abs(model.mean[static_cast<std::size_t>(k)])))
+        throw Error(ErrorCode::usage, "the training data differ from the checkpoint's (other standardization): pass the same --data",
+                    SourceLocation{what, 0, 0});
     if (!checkpoint.extra.count("adam_m") || !checkpoint.extra.count("adam_v") || !checkpoint.extra.count("best"))
       throw Error(ErrorCode::bad_input, "not a training checkpoint (no optimizer state)", SourceLocation{what, 0, 0});
     model.params = checkpoint.params;
@@ -204,7 +228,11 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
     if (options.checkpoint.empty()) return;
     Model c = model;
     c.extra = {{"adam_m", adam.m}, {"adam_v", adam.v}, {"best", best}};
-    c.state = {{"epoch", epoch}, {"adam_steps", adam.steps}, {"best_validation", best_validation}, {"best_epoch", best_epoch}, {"seconds", seconds}};
+    c.state = {{"epoch", epoch},
+               {"adam_steps", adam.steps},
+               {"best_validation", best_validation},
+               {"best_epoch", best_epoch},
+               {"seconds", seconds}};
     save_model(c, options.checkpoint);
   };
 
@@ -216,23 +244,28 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
     std::iota(order.begin(), order.end(), 0);
     Random shuffle(options.seed, stream_shuffle, static_cast<std::uint64_t>(epoch));
     for (std::size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[static_cast<std::size_t>(shuffle.next() % (i + 1))]);
-    const double beta = options.kl_warmup > 0 ? options.kl_weight * std::min(1.0, static_cast<double>(epoch + 1) / options.kl_warmup) : options.kl_weight;
-    const double sampling = options.sampling *
-                            std::clamp(static_cast<double>(epoch + 1 - options.sampling_start) / std::max(1, options.sampling_ramp), 0.0, 1.0);
+    const double beta =
+        options.kl_warmup > 0 ? options.kl_weight * std::min(1.0, static_cast<double>(epoch + 1) / options.kl_warmup) : options.kl_weight;
+    const double sampling =
+        options.sampling *
+        std::clamp(static_cast<double>(epoch + 1 - options.sampling_start) / std::max(1, options.sampling_ramp), 0.0, 1.0);
     double rec = 0, kl = 0;
     int batches = 0;
     for (int first = 0; first + batch <= n; first += batch) {  // a ragged last batch is dropped (it changes each epoch)
       chosen.clear();
-      for (int i = first; i < first + batch; ++i) chosen.push_back(data.train[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])]);
+      for (int i = first; i < first + batch; ++i)
+        chosen.push_back(data.train[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])]);
       batch_windows = window_matrix(data, chosen, model);
-      TileLoss l = trainer.gradient(model.params, grads, batch_windows, options.seed, adam.steps, static_cast<float>(beta), options.standard_first_prior,
-                                    sampling);
+      TileLoss l = trainer.gradient(model.params, grads, batch_windows, options.seed, adam.steps, static_cast<float>(beta),
+                                    options.standard_first_prior, sampling);
       adam.step(model.params, grads);
       rec += l.reconstruction, kl += l.kl;
       ++batches;
     }
     for (float v : model.params)
-      if (!std::isfinite(v)) throw Error(ErrorCode::internal, "training diverged (non-finite parameters) at epoch " + std::to_string(epoch + 1) + "; lower --lr");
+      if (!std::isfinite(v))
+        throw Error(ErrorCode::internal,
+                    "training diverged (non-finite parameters) at epoch " + std::to_string(epoch + 1) + "; lower --lr");
     const double seconds = std::chrono::duration<double>(Clock::now() - epoch_start).count();
     train_seconds += seconds;
     last = {(rec + beta * kl) / batches, rec / batches, kl / batches};
@@ -242,8 +275,8 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
     const double elapsed = previous_seconds + std::chrono::duration<double>(Clock::now() - start).count();
     if (log) {
       char line[256];
-      std::snprintf(line, sizeof line, "%d,%.6g,%.6g,%.6g,%.4g,%.6g,%.6g,%.6g,%.0f,%.2f\n", epoch + 1, last.loss, last.reconstruction, last.kl, beta,
-                    val.loss, val.reconstruction, val.kl, fps, elapsed);
+      std::snprintf(line, sizeof line, "%d,%.6g,%.6g,%.6g,%.4g,%.6g,%.6g,%.6g,%.0f,%.2f\n", epoch + 1, last.loss, last.reconstruction,
+                    last.kl, beta, val.loss, val.reconstruction, val.kl, fps, elapsed);
       log << line << std::flush;
     }
     const int done = epoch + 1 - first_epoch;
@@ -251,8 +284,8 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
     const bool show = interactive || done == 1 || (epoch + 1) % std::max(1, options.epochs / 20) == 0 || epoch + 1 == options.epochs;
     if (show) {
       char line[256];
-      std::snprintf(line, sizeof line, "epoch %d/%d  loss %.2f  rec %.2f  kl %.2f  val %.2f  %.0fk frames/s  ETA %s", epoch + 1, options.epochs,
-                    last.loss, last.reconstruction, last.kl, val.loss, fps / 1000, duration_text(eta).c_str());
+      std::snprintf(line, sizeof line, "epoch %d/%d  loss %.2f  rec %.2f  kl %.2f  val %.2f  %.0fk frames/s  ETA %s", epoch + 1,
+                    options.epochs, last.loss, last.reconstruction, last.kl, val.loss, fps / 1000, duration_text(eta).c_str());
       progress << (interactive ? "\r" : "") << line << (interactive ? "  " : "\n") << std::flush;
     }
     if (options.checkpoint_every > 0 && (epoch + 1) % options.checkpoint_every == 0) save_checkpoint(epoch + 1, elapsed);
@@ -270,7 +303,8 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
   model.record["batch"] = batch;
   model.record["learning_rate"] = options.learning_rate;
   model.record["kl_warmup"] = options.kl_warmup;
-  model.record["scheduled_sampling"] = {{"probability", options.sampling}, {"start_epoch", options.sampling_start}, {"ramp_epochs", options.sampling_ramp}};
+  model.record["scheduled_sampling"] = {
+      {"probability", options.sampling}, {"start_epoch", options.sampling_start}, {"ramp_epochs", options.sampling_ramp}};
   model.record["seed"] = options.seed;
   model.record["threads"] = options.threads;
   model.record["wall_seconds"] = total_seconds;

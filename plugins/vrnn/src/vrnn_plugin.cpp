@@ -3,9 +3,9 @@
 #include "dataset.hpp"
 #include "evaluation.hpp"
 #include "generate.hpp"
+#include "npy.hpp"
 #include "plot.hpp"
 #include "training.hpp"
-#include "npy.hpp"
 
 #include "../model/batch.hpp"
 
@@ -13,12 +13,12 @@
 #include <mtk/signal.hpp>
 #include <mtk/threads.hpp>
 
+#include <unistd.h>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <ostream>
 #include <thread>
-#include <unistd.h>
 
 namespace mtk::vrnn {
 
@@ -26,21 +26,42 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-const OptionSpec model_option{"model", OptionType::path, "",
-                              "model file, or a bundled model: cmu (the default: rotations, grounded) or paper (the paper's sizes and position features)"};
-const OptionSpec map_option{"map", OptionType::string, "auto", "joint map: a retarget preset (cmu-asf, hdm05, cmu-mb, cmu-daz, cmu-max, cmu-asf-hip, mixamo) or a map file"};
+const OptionSpec model_option{
+    "model", OptionType::path, "",
+    "model file, or a bundled model: cmu (the default: rotations, grounded) or paper (the paper's sizes and position features)"};
+const OptionSpec map_option{"map", OptionType::string, "auto",
+                            "joint map: a retarget preset (cmu-asf, hdm05, cmu-mb, cmu-daz, cmu-max, cmu-asf-hip, mixamo) or a map file"};
 const OptionSpec threads_option{"threads", OptionType::integer, "1", "threads"};
-const OptionSpec rates_option{"rates", OptionType::string, "",
-                              "frame rate overrides for sets whose headers state a wrong one: FPS for every file, or PATH=FPS[;PATH=FPS...] "
-                              "for the files under PATH (a file or folder; the longest match wins), e.g. "
-                              "../shared/data/cmu-bvh/beemsoft-salsa=60; eval uses the model's own unless given"};
+const OptionSpec rates_option{
+    "rates", OptionType::string, "",
+    "frame rate overrides for sets whose headers state a wrong one: FPS for every file, or PATH=FPS[;PATH=FPS...] "
+    "for the files under PATH (a file or folder; the longest match wins), e.g. "
+    "../shared/data/cmu-bvh/beemsoft-salsa=60; eval uses the model's own unless given"};
 // Each model card chooses the cutoff that brings its jerk to that of real motion.
-const OptionSpec smooth_option{"smooth", OptionType::number, "",
-                               "zero-phase low-pass of generated motion, cutoff in Hz (0: off; default: the model's own, see its card)", {}, 0, 14.9};
-const OptionSpec temperature_option{"temperature", OptionType::number, "",
-                                    "scale of the latent noise (default: the model's own; 1 samples the learned prior as it is, lower is steadier)", {}, 0, 10};
-const OptionSpec generation_threads_option{"threads", OptionType::integer, "0", "threads generating and decoding (0: the thread budget, one per core unless MTK_THREADS says); the output does not depend on it", {}, 0, 1024};
-const OptionSpec ground_option{"ground", OptionType::boolean, "true", "put the feet on the floor (y = 0) where they stand still, never below it, and hold planted feet that slide (two-bone IK)"};
+const OptionSpec smooth_option{
+    "smooth", OptionType::number,
+    "",       "zero-phase low-pass of generated motion, cutoff in Hz (0: off; default: the model's own, see its card)",
+    {},       0,
+    14.9};
+const OptionSpec temperature_option{
+    "temperature",
+    OptionType::number,
+    "",
+    "scale of the latent noise (default: the model's own; 1 samples the learned prior as it is, lower is steadier)",
+    {},
+    0,
+    10};
+const OptionSpec generation_threads_option{
+    "threads",
+    OptionType::integer,
+    "0",
+    "threads generating and decoding (0: the thread budget, one per core unless MTK_THREADS says); the output does not depend on it",
+    {},
+    0,
+    1024};
+const OptionSpec ground_option{
+    "ground", OptionType::boolean, "true",
+    "put the feet on the floor (y = 0) where they stand still, never below it, and hold planted feet that slide (two-bone IK)"};
 
 int threads_of(const Options& options) {
   const int n = static_cast<int>(options.get_int("threads"));
@@ -72,13 +93,15 @@ std::vector<double> features_of(const Model& model, const RigMotion& rig) {
 
 int positive(const Options& o, const std::string& key, long long max = 1 << 24) {
   const long long v = o.get_int(key);
-  if (v < 1 || v > max) throw Error(ErrorCode::usage, "--" + key + " must be between 1 and " + std::to_string(max) + " (got " + std::to_string(v) + ")");
+  if (v < 1 || v > max)
+    throw Error(ErrorCode::usage, "--" + key + " must be between 1 and " + std::to_string(max) + " (got " + std::to_string(v) + ")");
   return static_cast<int>(v);
 }
 
 void write_features(const std::vector<double>& features, int frames, const std::filesystem::path& path) {
   const std::string ext = lower_extension(path);
-  if (ext != "csv" && ext != "npy") throw Error(ErrorCode::usage, "features are written as .csv or .npy", SourceLocation{path.string(), 0, 0});
+  if (ext != "csv" && ext != "npy")
+    throw Error(ErrorCode::usage, "features are written as .csv or .npy", SourceLocation{path.string(), 0, 0});
   FileOutputSink sink(path);
   std::ostream& out = sink.stream();
   if (ext == "csv") {
@@ -103,11 +126,19 @@ void write_features(const std::vector<double>& features, int frames, const std::
 class VrnnSynthesizer : public Synthesizer {
  public:
   VrnnSynthesizer()
-      : Synthesizer(PluginInfo{"vrnn", "human motion VRNN (Murakami and Ikuzawa), trained on CMU mocap; tasks: train, eval, features, plot, bench-train, bench-generate",
-                               {},
-                               {model_option, smooth_option, temperature_option, ground_option, map_option, generation_threads_option,
-                                {"prime_frames", OptionType::integer, "16", "with --prime: how many of its last frames the model reads", {}, 1, 100000},
-                                {"keep_prime", OptionType::boolean, "true", "with --prime: the primed clip's frames start the output"}}}) {}
+      : Synthesizer(PluginInfo{
+            "vrnn",
+            "human motion VRNN (Murakami and Ikuzawa), trained on CMU mocap; tasks: train, eval, features, plot, bench-train, "
+            "bench-generate",
+            {},
+            {model_option,
+             smooth_option,
+             temperature_option,
+             ground_option,
+             map_option,
+             generation_threads_option,
+             {"prime_frames", OptionType::integer, "16", "with --prime: how many of its last frames the model reads", {}, 1, 100000},
+             {"keep_prime", OptionType::boolean, "true", "with --prime: the primed clip's frames start the output"}}}) {}
 
   std::vector<Clip> synthesize(const SynthesisRequest& request) const override {
     const Model model = model_from(request.options);
@@ -133,8 +164,8 @@ class VrnnSynthesizer : public Synthesizer {
       first = body_frames(rig)[static_cast<std::size_t>(n - kept)];
     }
     const int threads = threads_of(request.options);
-    const Eigen::MatrixXd features = generate_features(model, request.count, request.frames, request.seed, read, request.prime ? prime_frames : 0,
-                                                       temperature_of(request.options, model), threads);
+    const Eigen::MatrixXd features = generate_features(model, request.count, request.frames, request.seed, read,
+                                                       request.prime ? prime_frames : 0, temperature_of(request.options, model), threads);
     std::vector<Decoded> decoded = decode_sequences(model, features, request.frames, first, decode, threads, prime_rows);
     std::vector<Clip> clips;
     double worst = 0, mean = 0;
@@ -145,7 +176,8 @@ class VrnnSynthesizer : public Synthesizer {
       Clip& clip = d.clip;
       clip.metadata.properties.push_back({"vrnn seed", std::to_string(request.seed)});
       clip.metadata.properties.push_back({"vrnn sequence", std::to_string(i)});
-      if (!request.prime && model.start_count() > 0) clip.metadata.properties.push_back({"vrnn start", std::to_string(start_of(model, request.seed, i))});
+      if (!request.prime && model.start_count() > 0)
+        clip.metadata.properties.push_back({"vrnn start", std::to_string(start_of(model, request.seed, i))});
       if (model.kind == FeatureKind::positions) {
         clip.metadata.properties.push_back({"pose fit mean error (m)", std::to_string(d.fit_mean)});
         clip.metadata.properties.push_back({"pose fit max error (m)", std::to_string(d.fit_max)});
@@ -164,16 +196,35 @@ class VrnnSynthesizer : public Synthesizer {
 
   std::vector<TaskInfo> tasks() const override {
     return {
-        {"train", "train a model: mtk train vrnn --data DIR [--data DIR...] -o MODEL [--preset paper]",
-         {map_option, rates_option,
-          {"preset", OptionType::choice, "cmu", "what the options left out default to: cmu (the bundled default model) or paper (the paper's model and training)",
+        {"train",
+         "train a model: mtk train vrnn --data DIR [--data DIR...] -o MODEL [--preset paper]",
+         {map_option,
+          rates_option,
+          {"preset",
+           OptionType::choice,
+           "cmu",
+           "what the options left out default to: cmu (the bundled default model) or paper (the paper's model and training)",
            {"cmu", "paper"}},
-          {"features", OptionType::choice, "", "frame features: rotations (6-D joint rotations, rigid bones; preset cmu) or positions (the paper's 58)",
+          {"features",
+           OptionType::choice,
+           "",
+           "frame features: rotations (6-D joint rotations, rigid bones; preset cmu) or positions (the paper's 58)",
            {"rotations", "positions"}},
           {"epochs", OptionType::integer, "", "epochs (preset cmu: 200, paper: 2000)", {}, 1, 10000000},
-          {"batch", OptionType::integer, "", "windows per batch (preset cmu: 32, paper: 1600; capped at the training set)", {}, 1, 10000000},
+          {"batch",
+           OptionType::integer,
+           "",
+           "windows per batch (preset cmu: 32, paper: 1600; capped at the training set)",
+           {},
+           1,
+           10000000},
           {"lr", OptionType::number, "0.001", "Adam learning rate", {}, 1e-9, 10},
-          {"seed", OptionType::integer, "1", "seed of initialization, shuffling and noise, 0 or more (same seed and data: identical model)", {}, 0},
+          {"seed",
+           OptionType::integer,
+           "1",
+           "seed of initialization, shuffling and noise, 0 or more (same seed and data: identical model)",
+           {},
+           0},
           threads_option,
           {"resume", OptionType::path, "", "continue from this checkpoint"},
           {"checkpoint", OptionType::path, "", "checkpoint file (default: MODEL.ckpt)"},
@@ -185,25 +236,64 @@ class VrnnSynthesizer : public Synthesizer {
           {"feature2", OptionType::integer, "", "width of f2, x'' (preset cmu: 64, paper: 32)", {}, 1, 4096},
           {"decoder", OptionType::integer, "", "width of psi (preset cmu: 64, paper: 32)", {}, 1, 4096},
           {"decoder_uses_h", OptionType::boolean, "true", "psi sees [z_t, h_{t-1}] (false: z_t only)"},
-          {"first_prior", OptionType::choice, "standard", "prior at t = 0: standard N(0, I) (the paper) or network (the PyTorch reference)", {"standard", "network"}},
+          {"first_prior",
+           OptionType::choice,
+           "standard",
+           "prior at t = 0: standard N(0, I) (the paper) or network (the PyTorch reference)",
+           {"standard", "network"}},
           {"kl_weight", OptionType::number, "", "weight of the KL term (preset cmu: 0.5, paper: 1)", {}, 0, 1e6},
-          {"kl_warmup", OptionType::integer, "", "epochs over which the KL weight ramps up from 0 (preset cmu: 50, paper: 0)", {}, 0, 10000000},
+          {"kl_warmup",
+           OptionType::integer,
+           "",
+           "epochs over which the KL weight ramps up from 0 (preset cmu: 50, paper: 0)",
+           {},
+           0,
+           10000000},
           {"mirror", OptionType::boolean, "", "add every clip mirrored left to right (preset cmu: true, paper: false)"},
-          {"sampling", OptionType::number, "",
-           "scheduled sampling: the share of steps whose LSTM reads the model's own prediction, reached after the ramp (preset cmu: 1, paper: 0)", {}, 0, 1},
+          {"sampling",
+           OptionType::number,
+           "",
+           "scheduled sampling: the share of steps whose LSTM reads the model's own prediction, reached after the ramp (preset cmu: 1, "
+           "paper: 0)",
+           {},
+           0,
+           1},
           {"sampling_start", OptionType::integer, "", "epoch where scheduled sampling starts (preset cmu: 40)", {}, 0, 10000000},
-          {"keep", OptionType::choice, "", "parameters kept: best (epoch on validation; preset paper) or last (preset cmu: scheduled sampling raises the teacher-forced loss)",
+          {"keep",
+           OptionType::choice,
+           "",
+           "parameters kept: best (epoch on validation; preset paper) or last (preset cmu: scheduled sampling raises the teacher-forced "
+           "loss)",
            {"best", "last"}},
           {"sampling_ramp", OptionType::integer, "", "epochs over which it rises to its share (preset cmu: 80)", {}, 1, 10000000},
-          {"smooth", OptionType::number, "", "the low-pass cutoff (Hz) generation uses unless told, recorded in the model (preset cmu: 7, paper: 8)", {}, 0, 14.9},
+          {"smooth",
+           OptionType::number,
+           "",
+           "the low-pass cutoff (Hz) generation uses unless told, recorded in the model (preset cmu: 7, paper: 8)",
+           {},
+           0,
+           14.9},
           {"temperature", OptionType::number, "1", "the latent noise scale generation uses unless told, recorded in the model", {}, 0, 10},
-          {"starts", OptionType::integer, "128", "snippets of training frames stored for generation to start from (0: none)", {}, 0, 100000},
+          {"starts",
+           OptionType::integer,
+           "128",
+           "snippets of training frames stored for generation to start from (0: none)",
+           {},
+           0,
+           100000},
           {"start_frames", OptionType::integer, "8", "frames per start snippet", {}, 1, 100000},
           {"window", OptionType::integer, "", "window length, frames (preset cmu: 64, paper: 128)", {}, 2, 100000},
           {"hop", OptionType::integer, "", "hop between windows, frames (preset cmu: 16, paper: 64)", {}, 1, 100000}},
          &train_task},
-        {"eval", "evaluate a model on data: test-split losses and generated-vs-real motion statistics",
-         {model_option, map_option, rates_option, threads_option, smooth_option, temperature_option, ground_option,
+        {"eval",
+         "evaluate a model on data: test-split losses and generated-vs-real motion statistics",
+         {model_option,
+          map_option,
+          rates_option,
+          threads_option,
+          smooth_option,
+          temperature_option,
+          ground_option,
           {"samples", OptionType::integer, "0", "generated windows (0: as many as test windows, at least 1024)", {}, 0, 1000000},
           {"window", OptionType::integer, "128", "frames per compared window", {}, 8, 100000},
           {"long_frames", OptionType::integer, "1000", "length of the long-horizon generations (0: none)", {}, 0, 1000000},
@@ -212,17 +302,29 @@ class VrnnSynthesizer : public Synthesizer {
           {"json", OptionType::boolean, "false", "one JSON line instead of a table"}},
          &eval_task},
         {"features", "the paper's 58 features per frame of a clip, as CSV or .npy", {map_option}, &features_task},
-        {"plot", "training curves of a training log (CSV) as PNG, SVG or PDF", {{"size", OptionType::string, "900x600", "picture size WxH"}}, &plot_task},
-        {"bench-train", "training speed: frame-steps per second (one JSON line)",
-         {{"batch", OptionType::integer, "1600", "windows per batch"}, threads_option, {"seconds", OptionType::number, "5", "timed seconds"},
-          {"sizes", OptionType::string, "48,32,8,32,32", "layer sizes f1,f2,z,h,psi (the paper's; the bundled cmu model: 128,64,16,128,64)"},
+        {"plot",
+         "training curves of a training log (CSV) as PNG, SVG or PDF",
+         {{"size", OptionType::string, "900x600", "picture size WxH"}},
+         &plot_task},
+        {"bench-train",
+         "training speed: frame-steps per second (one JSON line)",
+         {{"batch", OptionType::integer, "1600", "windows per batch"},
+          threads_option,
+          {"seconds", OptionType::number, "5", "timed seconds"},
+          {"sizes", OptionType::string, "48,32,8,32,32",
+           "layer sizes f1,f2,z,h,psi (the paper's; the bundled cmu model: 128,64,16,128,64)"},
           {"features", OptionType::choice, "positions", "frame features: positions (58) or rotations (88)", {"positions", "rotations"}},
           {"steps", OptionType::integer, "128", "frames per window"},
           {"tile", OptionType::integer, "16", "sequences per tile of work"}},
          &bench_train},
-        {"bench-generate", "generation latency: milliseconds for COUNT sequences of FRAMES (one JSON line)",
-         {model_option, smooth_option, {"count", OptionType::integer, "1", "sequences"}, {"frames", OptionType::integer, "128", "frames"},
-          {"repeat", OptionType::integer, "200", "timed runs (median reported)"}, generation_threads_option},
+        {"bench-generate",
+         "generation latency: milliseconds for COUNT sequences of FRAMES (one JSON line)",
+         {model_option,
+          smooth_option,
+          {"count", OptionType::integer, "1", "sequences"},
+          {"frames", OptionType::integer, "128", "frames"},
+          {"repeat", OptionType::integer, "200", "timed runs (median reported)"},
+          generation_threads_option},
          &bench_generate},
     };
   }
@@ -233,8 +335,12 @@ class VrnnSynthesizer : public Synthesizer {
     if (r.output.empty()) throw Error(ErrorCode::usage, "name the model file to write: -o MODEL");
     const bool paper = o.get("preset") == "paper";
     // An option left out takes the preset's value.
-    auto integer = [&](const char* key, long long cmu, long long paper_value) { return static_cast<int>(o.has(key) ? o.get_int(key) : paper ? paper_value : cmu); };
-    auto number = [&](const char* key, double cmu, double paper_value) { return o.has(key) ? o.get_number(key) : paper ? paper_value : cmu; };
+    auto integer = [&](const char* key, long long cmu, long long paper_value) {
+      return static_cast<int>(o.has(key) ? o.get_int(key) : paper ? paper_value : cmu);
+    };
+    auto number = [&](const char* key, double cmu, double paper_value) {
+      return o.has(key) ? o.get_number(key) : paper ? paper_value : cmu;
+    };
     DataOptions data_options;
     data_options.map = o.get("map");
     data_options.rates = parse_rate_overrides(o.has("rates") ? o.get("rates") : std::string());
@@ -257,8 +363,10 @@ class VrnnSynthesizer : public Synthesizer {
     t.seed = static_cast<std::uint64_t>(o.get_int("seed"));
     t.checkpoint_every = static_cast<int>(o.get_int("checkpoint_every"));
     t.output = r.output;
-    t.checkpoint = o.has("checkpoint") && !o.get("checkpoint").empty() ? std::filesystem::path(o.get("checkpoint")) : std::filesystem::path(r.output.string() + ".ckpt");
-    t.log = o.has("log") && !o.get("log").empty() ? std::filesystem::path(o.get("log")) : std::filesystem::path(r.output).replace_extension(".csv");
+    t.checkpoint = o.has("checkpoint") && !o.get("checkpoint").empty() ? std::filesystem::path(o.get("checkpoint"))
+                                                                       : std::filesystem::path(r.output.string() + ".ckpt");
+    t.log = o.has("log") && !o.get("log").empty() ? std::filesystem::path(o.get("log"))
+                                                  : std::filesystem::path(r.output).replace_extension(".csv");
     if (o.has("resume") && !o.get("resume").empty()) t.resume = o.get("resume");
     const int start_count = static_cast<int>(o.get_int("starts")), start_length = static_cast<int>(o.get_int("start_frames"));
     if (start_length > data_options.window) throw Error(ErrorCode::usage, "start_frames must not exceed the window");
@@ -270,14 +378,15 @@ class VrnnSynthesizer : public Synthesizer {
     for (const auto& c : data.clips)
       if (!c.mirrored) frames += static_cast<std::size_t>(c.frames), ++clips;
     r.progress << "data: " << clips << " clips" << (data_options.mirror ? " (and their mirror images)" : "") << ", " << frames
-               << " frames at 30 fps, split by clip: windows " << data.train.size() << " train / "
-               << data.validation.size() << " validation / " << data.test.size() << " test"
+               << " frames at 30 fps, split by clip: windows " << data.train.size() << " train / " << data.validation.size()
+               << " validation / " << data.test.size() << " test"
                << (data.skipped.empty() ? "" : ", " + std::to_string(data.skipped.size()) + " files skipped") << "\n";
     if (t.kind == FeatureKind::rotations) use_rotation_features(data, rig_rest_offsets(data));
     Model model = train(data, t, r.progress, isatty(STDERR_FILENO) != 0);
     pick_starts(data, model, start_count, start_length, t.seed);
     const Matrix<float> validation = window_matrix(data, data.validation, model), test = window_matrix(data, data.test, model);
-    const LossSummary val = evaluate_loss(model, validation, data.window, t.threads), tst = evaluate_loss(model, test, data.window, t.threads);
+    const LossSummary val = evaluate_loss(model, validation, data.window, t.threads),
+                      tst = evaluate_loss(model, test, data.window, t.threads);
     const Matrix<float> train_windows = window_matrix(data, data.train, model);
     const LossSummary trn = evaluate_loss(model, train_windows, data.window, t.threads);
     nlohmann::json files = nlohmann::json::array();
@@ -298,10 +407,9 @@ class VrnnSynthesizer : public Synthesizer {
     if (o.has("rates") && !o.get("rates").empty()) model.record["rates"] = o.get("rates");  // eval reads the data as training did
     model.record["map"] = data_options.map;
     model.record["load_seconds"] = load_seconds;
-    model.record["losses_per_sequence"] = {
-        {"train", {{"loss", trn.loss}, {"reconstruction", trn.reconstruction}, {"kl", trn.kl}}},
-        {"validation", {{"loss", val.loss}, {"reconstruction", val.reconstruction}, {"kl", val.kl}}},
-        {"test", {{"loss", tst.loss}, {"reconstruction", tst.reconstruction}, {"kl", tst.kl}}}};
+    model.record["losses_per_sequence"] = {{"train", {{"loss", trn.loss}, {"reconstruction", trn.reconstruction}, {"kl", trn.kl}}},
+                                           {"validation", {{"loss", val.loss}, {"reconstruction", val.reconstruction}, {"kl", val.kl}}},
+                                           {"test", {{"loss", tst.loss}, {"reconstruction", tst.reconstruction}, {"kl", tst.kl}}}};
     save_model(model, r.output);
     char line[200];
     std::snprintf(line, sizeof line, "kept the %s (best on validation: %d): loss per window train %.2f, validation %.2f, test %.2f\n",
@@ -314,7 +422,8 @@ class VrnnSynthesizer : public Synthesizer {
     DataOptions data_options;
     data_options.map = r.options.get("map");
     std::string rates = r.options.has("rates") ? r.options.get("rates") : std::string();
-    if (rates.empty() && model.record.contains("rates") && model.record["rates"].is_string()) rates = model.record["rates"].get<std::string>();
+    if (rates.empty() && model.record.contains("rates") && model.record["rates"].is_string())
+      rates = model.record["rates"].get<std::string>();
     data_options.rates = parse_rate_overrides(rates);
     // Every model is measured on the same windows, whatever it trained on.
     data_options.window = positive(r.options, "window", 100000);
@@ -357,7 +466,8 @@ class VrnnSynthesizer : public Synthesizer {
   }
 
   static void bench_train(const TaskRequest& r) {
-    const int batch = positive(r.options, "batch", 1000000), threads = positive(r.options, "threads", 1024), tile = positive(r.options, "tile", 100000);
+    const int batch = positive(r.options, "batch", 1000000), threads = positive(r.options, "threads", 1024),
+              tile = positive(r.options, "tile", 100000);
     const double seconds = r.options.get_number("seconds");
     // The sizes f1,f2,z,h,psi as the PyTorch reference's --sizes spells them; x follows the features.
     Dims dims;
@@ -388,7 +498,8 @@ class VrnnSynthesizer : public Synthesizer {
     }
     char line[256];
     std::snprintf(line, sizeof line,
-                  "{\"benchmark\":\"vrnn-train\",\"x\":%d,\"sizes\":\"%d,%d,%d,%d,%d\",\"batch\":%d,\"threads\":%d,\"tile\":%d,\"seq_len\":%d,\"steps\":%zu,"
+                  "{\"benchmark\":\"vrnn-train\",\"x\":%d,\"sizes\":\"%d,%d,%d,%d,%d\",\"batch\":%d,\"threads\":%d,\"tile\":%d,\"seq_len\":"
+                  "%d,\"steps\":%zu,"
                   "\"frame_steps_per_s\":%.0f}",
                   dims.x, dims.f1, dims.f2, dims.z, dims.h, dims.psi, batch, threads, tile, steps, rates.size(), median(rates));
     r.out << line << "\n";
@@ -396,7 +507,8 @@ class VrnnSynthesizer : public Synthesizer {
 
   static void bench_generate(const TaskRequest& r) {
     const Model model = model_from(r.options);
-    const int count = positive(r.options, "count", 100000), frames = positive(r.options, "frames", 1000000), repeat = positive(r.options, "repeat", 1000000);
+    const int count = positive(r.options, "count", 100000), frames = positive(r.options, "frames", 1000000),
+              repeat = positive(r.options, "repeat", 1000000);
     const int threads = threads_of(r.options);
     // The model alone, and the whole path to clips (decoding, smoothing, grounding and foot
     // locking) run by run: medians of each, the first run untimed.
@@ -416,8 +528,9 @@ class VrnnSynthesizer : public Synthesizer {
     }
     char line[320];
     std::snprintf(line, sizeof line,
-                  "{\"benchmark\":\"vrnn-generate\",\"count\":%d,\"frames\":%d,\"threads\":%d,\"repeat\":%d,\"ms\":%.4f,\"ms_decode\":%.4f,\"ms_to_clips\":%.4f}", count,
-                  frames, threads, repeat, median(model_ms), median(decode_ms), median(whole_ms));
+                  "{\"benchmark\":\"vrnn-generate\",\"count\":%d,\"frames\":%d,\"threads\":%d,\"repeat\":%d,\"ms\":%.4f,\"ms_decode\":%.4f,"
+                  "\"ms_to_clips\":%.4f}",
+                  count, frames, threads, repeat, median(model_ms), median(decode_ms), median(whole_ms));
     r.out << line << "\n";
   }
 };

@@ -33,8 +33,7 @@ inline std::size_t chunk_count(std::size_t bytes, int threads) {
 // `is_record_start(line)` holds; lines exclude their '\n') and cuts the text into at most
 // `parts` chunks of similar size, each beginning on a record's first line.
 template <class IsRecordStart>
-RecordCount split_records(std::string_view text, std::size_t begin, int first_line, std::size_t parts,
-                          IsRecordStart&& is_record_start) {
+RecordCount split_records(std::string_view text, std::size_t begin, int first_line, std::size_t parts, IsRecordStart&& is_record_start) {
   RecordCount out;
   if (parts < 1) parts = 1;
   const std::size_t size = text.size();

@@ -41,9 +41,7 @@ class TextScanner {
 
   SourceLocation location() const { return location_at(p_); }
   // `where` must lie on the current line.
-  SourceLocation location_at(const char* where) const {
-    return SourceLocation{file_, line_, static_cast<int>(where - line_start_) + 1};
-  }
+  SourceLocation location_at(const char* where) const { return SourceLocation{file_, line_, static_cast<int>(where - line_start_) + 1}; }
 
   [[noreturn]] void fail(const std::string& message) const { throw Error(ErrorCode::bad_input, message, location()); }
   [[noreturn]] void fail_at(const char* where, const std::string& message) const {
@@ -234,8 +232,10 @@ class TextScanner {
     }
     if (exponent < -22 || exponent > 22 || (p < end_ && !is_space(*p))) return nullptr;
     double v = static_cast<double>(digits);
-    if (exponent < 0) v /= powers[-exponent];
-    else if (exponent > 0) v *= powers[exponent];
+    if (exponent < 0)
+      v /= powers[-exponent];
+    else if (exponent > 0)
+      v *= powers[exponent];
     out = negative ? -v : v;
     return p;
   }

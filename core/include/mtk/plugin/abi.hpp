@@ -33,10 +33,10 @@ struct MtkPluginEntry {
 #define MTK_PLUGIN_ENTRY_FUNCTION(name) const MtkPluginEntry* mtk_builtin_entry_##name()
 #endif
 
-#define MTK_PLUGIN(name, version)                                                        \
-  static void mtk_register_##name(mtk::Registry& registry);                              \
-  extern "C" MTK_PLUGIN_ENTRY_FUNCTION(name) {                                           \
+#define MTK_PLUGIN(name, version)                                                                    \
+  static void mtk_register_##name(mtk::Registry& registry);                                          \
+  extern "C" MTK_PLUGIN_ENTRY_FUNCTION(name) {                                                       \
     static const MtkPluginEntry entry{MTK_PLUGIN_ABI_VERSION, #name, version, &mtk_register_##name}; \
-    return &entry;                                                                       \
-  }                                                                                      \
+    return &entry;                                                                                   \
+  }                                                                                                  \
   static void mtk_register_##name([[maybe_unused]] mtk::Registry& registry)

@@ -22,7 +22,10 @@ class Importer : public Plugin {
 
   // Content sniffing for files whose extension says nothing: true if `head` (the first
   // bytes of the file) looks like this format.
-  virtual bool can_read(std::string_view head) const { (void)head; return false; }
+  virtual bool can_read(std::string_view head) const {
+    (void)head;
+    return false;
+  }
 
   // Throws Error with the file (and line) on bad input. The registry validates the result.
   virtual Clip read(const ImportContext& context) const = 0;

@@ -19,7 +19,8 @@ bool is_pattern(const std::string& path);
 // True when the spec may name more than one file: several paths, a folder or a pattern.
 bool names_many(const InputSpec& spec);
 
-// Every file the spec names, in the order given (each folder's and pattern's files sorted). A folder or pattern takes the files a motion importer claims by extension (or
+// Every file the spec names, in the order given (each folder's and pattern's files sorted).
+// A folder or pattern takes the files a motion importer claims by extension (or
 // only those of `from`); a file named itself is taken whatever its extension. Throws
 // Error(io) for a path that does not exist or a folder it cannot list, Error(usage) for a
 // pattern or folder that holds no motion file.
@@ -47,7 +48,8 @@ struct OpenedInput {
 // Opens `file` as `spec` says: the importer by --from, extension or content, the options
 // routed, the skeleton given to an importer that takes one (Error(usage) for one that does
 // not). `exporter` (may be null) is the other side of the option routing.
-OpenedInput open_input(const Registry& registry, const InputSpec& spec, const std::filesystem::path& file, const Exporter* exporter = nullptr);
+OpenedInput open_input(const Registry& registry, const InputSpec& spec, const std::filesystem::path& file,
+                       const Exporter* exporter = nullptr);
 
 // open_input, then the validated read.
 Clip read_input(const Registry& registry, const InputSpec& spec, const std::filesystem::path& file, Diagnostics& diagnostics);

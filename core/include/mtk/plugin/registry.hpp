@@ -63,15 +63,14 @@ class Registry {
 
   // The calls into plugin code, each behind the exception boundary.
   Clip read(const Importer& importer, const InputSource& source, const OptionValues& options, Diagnostics& diagnostics) const;
-  void write(const Exporter& exporter, const Clip& clip, OutputSink& sink, const OptionValues& options,
-             Diagnostics& diagnostics) const;
+  void write(const Exporter& exporter, const Clip& clip, OutputSink& sink, const OptionValues& options, Diagnostics& diagnostics) const;
   // Several clips into one file; the exporter must declare writes_many().
   void write_many(const Exporter& exporter, const std::vector<const Clip*>& clips, OutputSink& sink, const OptionValues& options,
                   Diagnostics& diagnostics) const;
   Clip apply(const Filter& filter, Clip clip, const OptionValues& options, Diagnostics& diagnostics) const;
   // `prime`: motion the synthesizer continues, or none.
-  std::vector<Clip> synthesize(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed,
-                               const OptionValues& options, Diagnostics& diagnostics, const Clip* prime = nullptr) const;
+  std::vector<Clip> synthesize(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed, const OptionValues& options,
+                               Diagnostics& diagnostics, const Clip* prime = nullptr) const;
   // A synthesizer's task by name; Error(usage) listing the tasks when it has none so named.
   TaskInfo task(const Synthesizer& synthesizer, const std::string& name) const;
   // Runs a synthesizer's task (train, eval, ...): the task must exist, options are checked.
@@ -79,10 +78,9 @@ class Registry {
                 const OptionValues& options, Diagnostics& diagnostics, std::ostream& out, std::ostream& progress) const;
 
   // Convenience: select, read (validated) / validate, write atomically to a file.
-  Clip import_file(const std::filesystem::path& path, const std::string& from, const OptionValues& options,
+  Clip import_file(const std::filesystem::path& path, const std::string& from, const OptionValues& options, Diagnostics& diagnostics) const;
+  void export_file(const Clip& clip, const std::filesystem::path& path, const std::string& to, const OptionValues& options,
                    Diagnostics& diagnostics) const;
-  void export_file(const Clip& clip, const std::filesystem::path& path, const std::string& to,
-                   const OptionValues& options, Diagnostics& diagnostics) const;
 
  private:
   struct Library;

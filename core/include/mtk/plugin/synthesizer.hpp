@@ -26,10 +26,10 @@ struct SynthesisRequest {
 };
 
 struct TaskRequest {
-  const Registry& registry;     // to read data through the importers and filters
-  InputSpec input;              // the data (--data, repeatable), read with read_input()
-  std::filesystem::path output; // -o, empty if not given
-  const Options& options;       // checked against the task's options
+  const Registry& registry;      // to read data through the importers and filters
+  InputSpec input;               // the data (--data, repeatable), read with read_input()
+  std::filesystem::path output;  // -o, empty if not given
+  const Options& options;        // checked against the task's options
   Diagnostics& diagnostics;
   std::ostream& out;       // results (JSON lines, reports)
   std::ostream& progress;  // progress lines (a terminal, usually)

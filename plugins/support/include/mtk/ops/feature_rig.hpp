@@ -8,8 +8,25 @@ namespace mtk::feature_rig {
 
 constexpr int joint_count = 19;
 enum Joint : int {
-  hips, left_up_leg, left_leg, left_foot, left_toe, right_up_leg, right_leg, right_foot, right_toe,
-  spine, spine1, neck1, head, left_arm, left_fore_arm, left_hand, right_arm, right_fore_arm, right_hand
+  hips,
+  left_up_leg,
+  left_leg,
+  left_foot,
+  left_toe,
+  right_up_leg,
+  right_leg,
+  right_foot,
+  right_toe,
+  spine,
+  spine1,
+  neck1,
+  head,
+  left_arm,
+  left_fore_arm,
+  left_hand,
+  right_arm,
+  right_fore_arm,
+  right_hand
 };
 // "Hips", "LeftUpLeg", ... in Joint order.
 extern const std::array<const char*, joint_count> names;
