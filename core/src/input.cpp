@@ -10,16 +10,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::vector<std::string> motion_extensions(const Registry& registry, const std::string& from) {
-  std::vector<std::string> out;
-  for (const auto& r : registry.plugins()) {
-    if (r.plugin->kind() != PluginKind::importer || !r.plugin->info().has_motion) continue;
-    if (!from.empty() && r.plugin->info().name != from) continue;
-    for (const auto& e : r.plugin->info().extensions) out.push_back(e);
-  }
-  return out;
-}
-
 // Expands one pattern: `parts` are its components after the fixed base folder.
 class PatternWalk {
  public:

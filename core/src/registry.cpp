@@ -335,13 +335,18 @@ std::vector<std::pair<std::string, OptionValues>> resolve_filter_specs(const Reg
   return filters;
 }
 
-std::vector<fs::path> motion_files(const Registry& registry, const fs::path& root, const std::string& from) {
-  std::vector<std::string> extensions;
+std::vector<std::string> motion_extensions(const Registry& registry, const std::string& from) {
+  std::vector<std::string> out;
   for (const auto& r : registry.plugins()) {
     if (r.plugin->kind() != PluginKind::importer || !r.plugin->info().has_motion) continue;
     if (!from.empty() && r.plugin->info().name != from) continue;
-    for (const auto& e : r.plugin->info().extensions) extensions.push_back(e);
+    for (const auto& e : r.plugin->info().extensions) out.push_back(e);
   }
+  return out;
+}
+
+std::vector<fs::path> motion_files(const Registry& registry, const fs::path& root, const std::string& from) {
+  const std::vector<std::string> extensions = motion_extensions(registry, from);
   std::vector<fs::path> out;
   std::error_code ec;
   auto it = fs::recursive_directory_iterator(root, fs::directory_options::skip_permission_denied, ec);

@@ -98,6 +98,10 @@ std::pair<std::string, OptionValues> parse_filter_spec(const std::string& spec);
 // fails (Error(usage)) before any work.
 std::vector<std::pair<std::string, OptionValues>> resolve_filter_specs(const Registry& registry, const std::vector<std::string>& specs);
 
+// The extensions (lower-case, no dot) of the importers that read motion, or only of `from`
+// when it names one: what a folder listing or a pattern takes.
+std::vector<std::string> motion_extensions(const Registry& registry, const std::string& from = {});
+
 // The files under `root` (recursively, sorted) that a motion importer claims by extension,
 // or only those `from` claims when it names one: what a folder conversion converts and the
 // VRNN trains on. Subfolders it may not enter are skipped; a listing that fails otherwise
