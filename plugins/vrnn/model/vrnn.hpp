@@ -42,10 +42,21 @@ struct Config {
   bool standard_first_prior = true;
 };
 
-// The layer whose weight and bias are these two tensors, with its gradient views.
+// Every Linear layer of the model, bound to its weight and bias in the parameter buffer
+// and to the same tensors in the gradient buffer (pass the parameters again as `grads`
+// where no gradient is taken: generation, prediction). The LSTM's input product is a
+// Linear over [x'', z]; its recurrent product has no bias and is read as lstm_wh.
 template <class S>
-Linear<S> linear(const Views<S>& params, const Views<S>& grads, Param weight, Param bias) {
-  return {params(weight), params(bias), grads(weight), grads(bias)};
+struct Layers {
+  Linear<S> f1, f2, enc, pri, psi, g1, g2, lstm_x;
+};
+
+template <class S>
+Layers<S> bind_layers(const Views<S>& params, const Views<S>& grads) {
+  auto bind = [&](Param weight, Param bias) -> Linear<S> { return {params(weight), params(bias), grads(weight), grads(bias)}; };
+  return {bind(Param::f1_w, Param::f1_b),   bind(Param::f2_w, Param::f2_b),     bind(Param::enc_w, Param::enc_b),
+          bind(Param::pri_w, Param::pri_b), bind(Param::psi_w, Param::psi_b),   bind(Param::g1_w, Param::g1_b),
+          bind(Param::g2_w, Param::g2_b),   bind(Param::lstm_wx, Param::lstm_b)};
 }
 
 // x'' = relu(f2(relu(f1(x)))), rows at once, the hidden layer kept in a1 for backward.
@@ -105,15 +116,7 @@ class TileTrainer {
     const int n = b_ * t_, b = b_, hd = d.h, zd = d.z;
     Views<S> p(layout_, const_cast<S*>(params));
     Views<S> g(layout_, grads ? grads : const_cast<S*>(params));
-    Linear<S> f1 = linear(p, g, Param::f1_w, Param::f1_b);
-    Linear<S> f2 = linear(p, g, Param::f2_w, Param::f2_b);
-    Linear<S> enc = linear(p, g, Param::enc_w, Param::enc_b);
-    Linear<S> pri = linear(p, g, Param::pri_w, Param::pri_b);
-    Linear<S> psi = linear(p, g, Param::psi_w, Param::psi_b);
-    Linear<S> g1 = linear(p, g, Param::g1_w, Param::g1_b);
-    Linear<S> g2 = linear(p, g, Param::g2_w, Param::g2_b);
-    // The LSTM's input product is a Linear over [x'', z]; the recurrent one has no bias.
-    Linear<S> lstm_x = linear(p, g, Param::lstm_wx, Param::lstm_b);
+    auto [f1, f2, enc, pri, psi, g1, g2, lstm_x] = bind_layers(p, g);
     auto lstm_wz = lstm_x.w.bottomRows(zd);  // [z x 4h]
     const int e = 2 * zd;                    // the encoder's columns in [enc | gates]
     auto enc_pre = pre_.leftCols(e);
@@ -260,13 +263,11 @@ class TileTrainer {
     const Dims& d = layout_.dims();
     const int n = b_ * t_;
     Views<S> p(layout_, const_cast<S*>(params));
-    Linear<S> psi = linear(p, p, Param::psi_w, Param::psi_b);
-    Linear<S> g1 = linear(p, p, Param::g1_w, Param::g1_b);
-    Linear<S> g2 = linear(p, p, Param::g2_w, Param::g2_b);
+    const Layers<S> layers = bind_layers(p, p);
     auto hp_all = h_.topRows(n);
     z_ = prior_.leftCols(d.z).array() + prior_.rightCols(d.z).array() * eps.array();
     out.resize(n, d.x);
-    decode(psi, g1, g2, d.decoder_uses_h, z_, hp_all, d1_, d2_, out);
+    decode(layers.psi, layers.g1, layers.g2, d.decoder_uses_h, z_, hp_all, d1_, d2_, out);
   }
 
  private:
@@ -298,11 +299,8 @@ class Generator {
     const Dims& d = layout_.dims();
     Views<S> p(layout_, const_cast<S*>(params));
     // No gradients in generation: the gradient views just alias the parameters.
-    Linear<S> f1 = linear(p, p, Param::f1_w, Param::f1_b);
-    Linear<S> f2 = linear(p, p, Param::f2_w, Param::f2_b);
-    Linear<S> g1 = linear(p, p, Param::g1_w, Param::g1_b);
-    Linear<S> g2 = linear(p, p, Param::g2_w, Param::g2_b);
-    Linear<S> enc = linear(p, p, Param::enc_w, Param::enc_b);
+    const Layers<S> layers = bind_layers(p, p);
+    const Linear<S>&f1 = layers.f1, &f2 = layers.f2, &g1 = layers.g1, &g2 = layers.g2, &enc = layers.enc;
     fuse(p);
     auto wx = p(Param::lstm_wx).topRows(d.f2);  // [f2 x 4h]
     const int ph = d.decoder_uses_h ? d.psi : 0;
