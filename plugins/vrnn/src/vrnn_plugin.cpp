@@ -9,6 +9,7 @@
 
 #include "../model/batch.hpp"
 
+#include <mtk/ops/retarget.hpp>
 #include <mtk/plugin/input.hpp>
 #include <mtk/signal.hpp>
 #include <mtk/threads.hpp>
@@ -29,8 +30,9 @@ using Clock = std::chrono::steady_clock;
 const OptionSpec model_option{
     "model", OptionType::path, "",
     "model file, or a bundled model: cmu (the default: rotations, grounded) or paper (the paper's sizes and position features)"};
-const OptionSpec map_option{"map", OptionType::string, "auto",
-                            "joint map: a retarget preset (cmu-asf, hdm05, cmu-mb, cmu-daz, cmu-max, cmu-asf-hip, mixamo) or a map file"};
+const OptionSpec map_option{
+    "map", OptionType::string, "auto",
+    "joint map: a retarget preset (" + retarget_preset_names() + ") or a map file; auto picks the preset that fits"};
 const OptionSpec threads_option{"threads", OptionType::integer, "1", "threads"};
 const OptionSpec rates_option{
     "rates", OptionType::string, "",
@@ -39,26 +41,25 @@ const OptionSpec rates_option{
     "../shared/data/cmu-bvh/beemsoft-salsa=60; eval uses the model's own unless given"};
 // Each model card chooses the cutoff that brings its jerk to that of real motion.
 const OptionSpec smooth_option{
-    "smooth", OptionType::number,
-    "",       "zero-phase low-pass of generated motion, cutoff in Hz (0: off; default: the model's own, see its card)",
-    {},       0,
-    14.9};
+    .name = "smooth",
+    .type = OptionType::number,
+    .help = "zero-phase low-pass of generated motion, cutoff in Hz (0: off; default: the model's own, see its card)",
+    .minimum = 0,
+    .maximum = 14.9};
 const OptionSpec temperature_option{
-    "temperature",
-    OptionType::number,
-    "",
-    "scale of the latent noise (default: the model's own; 1 samples the learned prior as it is, lower is steadier)",
-    {},
-    0,
-    10};
+    .name = "temperature",
+    .type = OptionType::number,
+    .help = "scale of the latent noise (default: the model's own; 1 samples the learned prior as it is, lower is steadier)",
+    .minimum = 0,
+    .maximum = 10};
 const OptionSpec generation_threads_option{
-    "threads",
-    OptionType::integer,
-    "0",
-    "threads generating and decoding (0: the thread budget, one per core unless MTK_THREADS says); the output does not depend on it",
-    {},
-    0,
-    1024};
+    .name = "threads",
+    .type = OptionType::integer,
+    .default_value = "0",
+    .help =
+        "threads generating and decoding (0: the thread budget, one per core unless MTK_THREADS says); the output does not depend on it",
+    .minimum = 0,
+    .maximum = 1024};
 const OptionSpec ground_option{
     "ground", OptionType::boolean, "true",
     "put the feet on the floor (y = 0) where they stand still, never below it, and hold planted feet that slide (two-bone IK)"};
