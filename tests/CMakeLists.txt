@@ -105,8 +105,11 @@ mtk_add_header_checks(mtk_header_checks ROOT "${CMAKE_SOURCE_DIR}/core/include" 
 find_package(OpenMP REQUIRED)
 mtk_add_header_checks(mtk_vrnn_header_checks ROOT "${CMAKE_SOURCE_DIR}/plugins/vrnn" GLOB "model/*.hpp"
   LIBRARIES mtk::core mtk_vrnn_flags OpenMP::OpenMP_CXX)
+# The plugin-support library the filters and the VRNN share (cairo_stream needs Cairo).
+mtk_add_header_checks(mtk_support_header_checks ROOT "${CMAKE_SOURCE_DIR}/plugins/support/include" GLOB "mtk/*.hpp"
+  LIBRARIES mtk::motion_ops PkgConfig::CAIRO)
 add_test(NAME public_headers_compile_alone
-  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target mtk_header_checks mtk_vrnn_header_checks)
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target mtk_header_checks mtk_vrnn_header_checks mtk_support_header_checks)
 
 # mtk view in headless chromium (skipped with a message when chromium is missing).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
