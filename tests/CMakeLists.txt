@@ -39,7 +39,7 @@ mtk_add_test(gltf_tests SOURCES formats/gltf_test.cpp LIBRARIES nlohmann_json::n
 find_package(OpenEXR 3 REQUIRED)
 mtk_add_test(exr_tests SOURCES formats/exr_test.cpp LIBRARIES OpenEXR::OpenEXR)
 mtk_add_test(assimp_tests SOURCES formats/assimp_test.cpp LIBRARIES assimp::assimp)
-mtk_add_test(filter_tests SOURCES filters/filters_test.cpp)
+mtk_add_test(filter_tests SOURCES filters/filters_test.cpp LIBRARIES mtk::motion_ops)
 find_package(nlohmann_json 3 REQUIRED)
 mtk_add_test(sdk_tests SOURCES sdk/sdk_test.cpp LIBRARIES nlohmann_json::nlohmann_json)
 # Programs linking libmtk are built with this build's compiler and sanitizer flags (an

@@ -1,5 +1,7 @@
 #include <mtk/clip_ops.hpp>
 #include <mtk/fk.hpp>
+#include <mtk/ops/frame_of_reference.hpp>
+#include <mtk/ops/root_motion.hpp>
 #include <mtk/signal.hpp>
 
 #include "test_support.hpp"
@@ -247,6 +249,111 @@ TEST(Retarget, MapFileAndMissingJointsNamed) {
   EXPECT_NE(e.message().find("joints not in the skeleton: lknee (for Knee), lankle (for Foot)"), std::string::npos) << e.message();
   Error preset = error_of([&] { apply(daz_run(), "retarget", {{"map", "cmu-asf"}}); });
   EXPECT_NE(preset.message().find("root (for Hips)"), std::string::npos);
+}
+
+// World positions of the clip's joints, the first `skip` joints left out.
+std::vector<Vec3> positions_below(const Clip& clip, int skip) {
+  std::vector<Vec3> all = world_positions(clip), out;
+  const int joints = clip.skeleton.size();
+  for (std::size_t i = 0; i < all.size(); ++i)
+    if (static_cast<int>(i % static_cast<std::size_t>(joints)) >= skip) out.push_back(all[i]);
+  return out;
+}
+
+TEST(RootMotion, SplitPutsTheGroundPathAndHeadingOnANewTopJointAndKeepsTheBody) {
+  const Clip& walk = cmu_walk();
+  Clip split = apply(walk, "root-motion");
+  ASSERT_EQ(split.skeleton.size(), walk.skeleton.size() + 1);
+  // CMU's root is called root: the new joint takes the other default name.
+  EXPECT_EQ(split.skeleton[0].name, "root_motion");
+  EXPECT_EQ(split.skeleton[0].channels, (std::vector<Channel>{Channel::tx, Channel::ty, Channel::tz, Channel::ry}));
+  EXPECT_EQ(split.skeleton[1].name, "root");
+  EXPECT_EQ(split.skeleton[1].parent, 0);
+  for (int j = 2; j < split.skeleton.size(); ++j) EXPECT_EQ(split.skeleton[j].parent, walk.skeleton[j - 1].parent + 1);
+  // Every joint of the body stays where it was.
+  auto before = world_positions(walk), after = positions_below(split, 1);
+  ASSERT_EQ(before.size(), after.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < before.size(); ++i) worst = std::max(worst, (before[i] - after[i]).norm());
+  EXPECT_LT(worst, 1e-9 * rest_height(walk.skeleton, UpAxis::y));
+  // The top joint runs on the ground under the hips; the hips move in place above it.
+  const Motion& m = split.motion;
+  const int top = m.track_of(0), hips = m.track_of(1);
+  for (int f = 0; f < m.frame_count(); ++f) {
+    EXPECT_EQ(m.translation(f, top).y(), 0);
+    EXPECT_NEAR(m.translation(f, hips).x(), 0, 1e-12);
+    EXPECT_NEAR(m.translation(f, hips).z(), 0, 1e-12);
+    EXPECT_GT(m.translation(f, hips).y(), 10);  // 07_01's hips stand about 16 CMU units high
+  }
+  // The walk goes along +z, and the heading (0 facing +z, CMU's rest pose) follows it.
+  const Vec3 travel = m.translation(m.frame_count() - 1, top) - m.translation(0, top);
+  double mean_heading = 0;
+  for (int f = 0; f < m.frame_count(); ++f) mean_heading += heading_angle(m.rotation(f, 0), Vec3::UnitY(), 0);
+  mean_heading /= m.frame_count();
+  EXPECT_NEAR(radians_to_degrees(mean_heading), radians_to_degrees(std::atan2(travel.x(), travel.z())), 10);
+}
+
+TEST(RootMotion, MergeAfterSplitGivesTheClipBack) {
+  Clip z_up = apply(cmu_walk(), "axis", {{"up", "z"}});
+  for (const Clip* source : {&cmu_walk(), &daz_run(), static_cast<const Clip*>(&z_up)}) {
+    Clip split = apply(*source, "root-motion", {{"name", "Trajectory"}});
+    EXPECT_EQ(split.skeleton[0].name, "Trajectory");
+    EXPECT_EQ(split.skeleton[0].channels.back(), source->metadata.up == UpAxis::y ? Channel::ry : Channel::rz);
+    Clip back = apply(split, "root-motion", {{"mode", "merge"}});
+    ASSERT_EQ(back.skeleton.size(), source->skeleton.size());
+    for (int j = 0; j < back.skeleton.size(); ++j) {
+      EXPECT_EQ(back.skeleton[j].name, source->skeleton[j].name);
+      EXPECT_EQ(back.skeleton[j].parent, source->skeleton[j].parent);
+      EXPECT_EQ(back.skeleton[j].offset, source->skeleton[j].offset);
+      EXPECT_EQ(back.skeleton[j].channels, source->skeleton[j].channels);
+    }
+    EXPECT_EQ(back.motion.translated_joints(), source->motion.translated_joints());
+    EXPECT_LT(world_position_error(*source, back).max, 1e-9 * rest_height(source->skeleton, source->metadata.up));
+    double worst_angle = 0;
+    for (int f = 0; f < back.motion.frame_count(); ++f)
+      worst_angle = std::max(worst_angle, back.motion.rotation(f, 0).angularDistance(source->motion.rotation(f, 0)));
+    EXPECT_LT(worst_angle, 1e-12);
+  }
+}
+
+TEST(RootMotion, TheTopJointSurvivesBvhAndGltfFiles) {
+  // Engines read the trajectory as a joint of the file: a BVH top joint, a glTF root node.
+  const auto dir = test::temp_dir();
+  const Clip split = apply(cmu_walk(), "root-motion");
+  const double height_metres = rest_height(cmu_walk().skeleton, UpAxis::y) * cmu_walk().metadata.metres_per_unit;
+  for (const std::string name : {"walk.bvh", "walk.glb"}) {
+    const Clip read = test::import_path(test::export_path(split, dir / name));
+    ASSERT_EQ(read.skeleton.size(), split.skeleton.size()) << name;
+    EXPECT_EQ(read.skeleton[0].name, "root_motion") << name;
+    EXPECT_EQ(read.skeleton[1].parent, 0) << name;
+    const Clip back = to_metres(apply(read, "root-motion", {{"mode", "merge"}}));  // glTF stores metres
+    EXPECT_LT(world_position_error(to_metres(cmu_walk()), back).max, 1e-5 * height_metres) << name;
+  }
+}
+
+TEST(RootMotion, WithoutHeadingTheTopJointOnlyMoves) {
+  Clip split = apply(daz_run(), "root-motion", {{"heading", "false"}});
+  EXPECT_EQ(split.skeleton[0].name, "root");
+  EXPECT_EQ(split.skeleton[0].channels, (std::vector<Channel>{Channel::tx, Channel::ty, Channel::tz}));
+  for (int f = 0; f < split.motion.frame_count(); f += 7) {
+    EXPECT_EQ(split.motion.rotation(f, 0).coeffs(), Quat::Identity().coeffs());
+    EXPECT_EQ(split.motion.rotation(f, 1).coeffs(), daz_run().motion.rotation(f, 0).coeffs());
+  }
+}
+
+TEST(RootMotion, WhatCannotBeSplitOrMergedIsSaid) {
+  Error taken = error_of([] { apply(cmu_walk(), "root-motion", {{"name", "lfemur"}}); });
+  EXPECT_EQ(taken.code(), ErrorCode::usage);
+  EXPECT_NE(taken.message().find("already has a joint named 'lfemur'"), std::string::npos) << taken.message();
+  // CMU's root has three children (both hips and the lower back): nothing to fold into.
+  Error three = error_of([] { apply(cmu_walk(), "root-motion", {{"mode", "merge"}}); });
+  EXPECT_NE(three.message().find("folds the top joint 'root' into its only child; it has 3 children"), std::string::npos)
+      << three.message();
+  Clip two_roots = cmu_walk();
+  two_roots.skeleton[1].parent = -1;
+  Error roots = error_of([&] { apply(two_roots, "root-motion"); });
+  EXPECT_NE(roots.message().find("needs a clip with one root joint; this one has 2 (root, lhipjoint)"), std::string::npos)
+      << roots.message();
 }
 
 TEST(FilterBadOptions, ClearUsageErrors) {
