@@ -7,6 +7,14 @@ namespace mtk {
 
 const char* to_string(UpAxis up) { return up == UpAxis::y ? "Y" : "Z"; }
 
+Contacts Contacts::slice(int begin, int end) const {
+  Contacts out{joints, {}};
+  const std::size_t n = joints.size();
+  out.flags.assign(flags.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(begin) * n),
+                   flags.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(end) * n));
+  return out;
+}
+
 std::vector<std::string> problems(const Clip& clip) {
   const Skeleton& skeleton = clip.skeleton;
   const Motion& motion = clip.motion;
@@ -33,6 +41,9 @@ std::vector<std::string> problems(const Clip& clip) {
       }
     }
   }
+  if (!clip.contacts.empty() && clip.contacts.flags.size() != static_cast<std::size_t>(motion.frame_count()) * clip.contacts.joints.size())
+    out.push_back("contacts hold " + std::to_string(clip.contacts.flags.size()) + " flags, not " + std::to_string(motion.frame_count()) +
+                  " frames x " + std::to_string(clip.contacts.joints.size()) + " joints");
   const std::size_t tracks = motion.translated_joints().size();
   for (int f = 0; f < motion.frame_count(); ++f) {
     bool bad = false;

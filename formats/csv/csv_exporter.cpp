@@ -1,6 +1,6 @@
 // CSV export: world joint positions per frame, optional local rotations, and a hierarchy
 // table beside it. Layout (see README "CSV layout"):
-//   time,<Joint>.x,<Joint>.y,<Joint>.z,...[,<Joint>.<channel>... | ,<Joint>.qw,.qx,.qy,.qz...]
+//   time,<Joint>.x,<Joint>.y,<Joint>.z,...[,<Joint>.<channel>... | ,<Joint>.qw,.qx,.qy,.qz...][,contact.<Joint>...]
 //   <stem>_hierarchy.csv: joint,parent,offset_x,offset_y,offset_z,channels,end_x,end_y,end_z
 #include <mtk/fk.hpp>
 #include <mtk/plugin/registry.hpp>
@@ -92,6 +92,7 @@ class CsvExporter final : public Exporter {
       for (const Joint& j : skeleton.joints)
         for (const char* q : {".qw", ".qx", ".qy", ".qz"}) row.text(field(j.name + q));
     }
+    for (const std::string& name : clip.contacts.joints) row.text(field("contact." + name));
     row.end();
 
     const auto joints = static_cast<std::size_t>(skeleton.size());
@@ -126,6 +127,7 @@ class CsvExporter final : public Exporter {
           row.number(q.z());
         }
       }
+      for (std::size_t k = 0; k < clip.contacts.joints.size(); ++k) row.text(clip.contacts.at(f, k) ? "1" : "0");
       row.end();
     }
     if (worst_residual > 1e-6)

@@ -5,6 +5,7 @@
 //   rotations_local (F, J, 4)  quaternions, scalar last (x, y, z, w)
 //   rotations_world (F, J, 4)
 //   root_translation (F, 3)    the root's local translation (its track, or its offset)
+//   contacts (F, K) uint8, contact_joints (K,)   after the contacts filter: 1 where joint k touches the ground
 // Lengths are in the clip's unit unless `unit` says otherwise; metres_per_unit says which.
 #include "npy.hpp"
 
@@ -109,6 +110,10 @@ class NpzExporter final : public Exporter {
     add_doubles(archive, "rotations_local", {frames, joints, 4}, local);
     add_doubles(archive, "rotations_world", {frames, joints, 4}, world);
     add_doubles(archive, "root_translation", {frames, 3}, root);
+    if (!clip.contacts.empty()) {
+      add_strings(archive, "contact_joints", clip.contacts.joints, false);
+      archive.add("contacts", "|u1", {frames, clip.contacts.joints.size()}, clip.contacts.flags.data(), clip.contacts.flags.size());
+    }
     archive.write(context.sink.stream());
   }
 };

@@ -211,6 +211,16 @@ py::array positions(const Clip& clip) {
   return out;
 }
 
+// Foot contacts (after the contacts filter) as bool (frames, K); (frames, 0) when none.
+py::array contacts(const Clip& clip) {
+  const auto frames = static_cast<py::ssize_t>(clip.motion.frame_count());
+  const auto k = static_cast<py::ssize_t>(clip.contacts.joints.size());
+  py::array_t<bool> out({frames, k});
+  bool* data = out.mutable_data();
+  for (unsigned char flag : clip.contacts.flags) *data++ = flag != 0;
+  return out;
+}
+
 py::array rotations(py::object self, const std::string& space, const std::string& order) {
   const Clip& clip = self.cast<const Clip&>();
   const bool first = scalar_first(order);
@@ -356,6 +366,7 @@ Clip slice(const Clip& clip, const py::slice& range) {
   out.skeleton = clip.skeleton;
   out.metadata = clip.metadata;
   out.motion = clip.motion.slice(static_cast<int>(start), static_cast<int>(std::max(start, stop)));
+  if (!clip.contacts.empty()) out.contacts = clip.contacts.slice(static_cast<int>(start), static_cast<int>(std::max(start, stop)));
   return out;
 }
 
@@ -466,11 +477,15 @@ py::tuple clip_state(const Clip& c) {
   const Metadata& d = c.metadata;
   py::tuple metadata = py::make_tuple(d.source_path, d.source_format, d.name, d.metres_per_unit, d.unit_name, d.unit_guessed,
                                       static_cast<int>(d.up), d.properties);
-  return py::make_tuple(1, joints, m.frame_rate, m.frame_count(), m.translated_joints(), rotations, translations, metadata);
+  const py::bytes contact_flags(reinterpret_cast<const char*>(c.contacts.flags.data()), c.contacts.flags.size());
+  return py::make_tuple(1, joints, m.frame_rate, m.frame_count(), m.translated_joints(), rotations, translations, metadata,
+                        py::make_tuple(c.contacts.joints, contact_flags));
 }
 
 Clip clip_from_state(const py::tuple& state) {
-  if (state.size() != 8 || state[0].cast<int>() != 1) throw Error(ErrorCode::usage, "not a pickled mtk.Clip of this version");
+  // Version 1 pickles have 8 fields; contacts came as a ninth.
+  if ((state.size() != 8 && state.size() != 9) || state[0].cast<int>() != 1)
+    throw Error(ErrorCode::usage, "not a pickled mtk.Clip of this version");
   Clip c;
   for (auto item : state[1].cast<py::list>()) {
     const auto t = item.cast<py::tuple>();
@@ -510,6 +525,12 @@ Clip clip_from_state(const py::tuple& state) {
   c.metadata.unit_guessed = d[5].cast<bool>();
   c.metadata.up = d[6].cast<int>() == static_cast<int>(UpAxis::z) ? UpAxis::z : UpAxis::y;
   c.metadata.properties = d[7].cast<std::vector<std::pair<std::string, std::string>>>();
+  if (state.size() == 9) {
+    const auto contact = state[8].cast<py::tuple>();
+    c.contacts.joints = contact[0].cast<std::vector<std::string>>();
+    const std::string flags = contact[1].cast<std::string>();
+    c.contacts.flags.assign(flags.begin(), flags.end());
+  }
   validate(c, "a pickled mtk.Clip");
   return c;
 }
@@ -614,6 +635,11 @@ PYBIND11_MODULE(_mtk, m) {
              if (j < 0) throw py::key_error("no joint named " + name);
              return j;
            })
+      .def_property_readonly("contacts", &contacts,
+                             "foot contacts after clip.apply(\"contacts\"): bool (frames, K), True where contact_joints[k] touches "
+                             "the ground; (frames, 0) before (a new array)")
+      .def_property_readonly(
+          "contact_joints", [](const Clip& c) { return c.contacts.joints; }, "the joints `contacts` has a column for")
       .def("positions", &positions, "world joint positions, (frames, joints, 3) float64, in the clip's unit (a new array)")
       .def("rotations", &rotations, "space"_a = "local", "order"_a = "xyzw",
            "joint rotations as quaternions, (frames, joints, 4): local (to the parent) or world; order \"xyzw\" (scalar last) "

@@ -6,7 +6,11 @@
 
 #include "test_support.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <random>
+#include <sstream>
+#include <tuple>
 
 namespace mtk {
 namespace {
@@ -354,6 +358,142 @@ TEST(RootMotion, WhatCannotBeSplitOrMergedIsSaid) {
   Error roots = error_of([&] { apply(two_roots, "root-motion"); });
   EXPECT_NE(roots.message().find("needs a clip with one root joint; this one has 2 (root, lhipjoint)"), std::string::npos)
       << roots.message();
+}
+
+// The column of `joint` in the clip's contacts, as a string of 0s and 1s per frame.
+std::string contact_track(const Clip& clip, const std::string& joint) {
+  const auto& names = clip.contacts.joints;
+  const auto k = static_cast<std::size_t>(std::find(names.begin(), names.end(), joint) - names.begin());
+  if (k == names.size()) return "(no column " + joint + ")";
+  std::string out;
+  for (int f = 0; f < clip.motion.frame_count(); ++f) out += clip.contacts.at(f, k) ? '1' : '0';
+  return out;
+}
+
+int runs_of(const std::string& track, char value) {
+  int runs = 0;
+  for (std::size_t i = 0; i < track.size(); ++i) runs += track[i] == value && (i == 0 || track[i - 1] != value);
+  return runs;
+}
+
+TEST(Contacts, AgreeWithHandLabelledFramesOfACmuWalk) {
+  const Clip walk = apply(cmu_walk(), "contacts");
+  EXPECT_EQ(walk.contacts.joints, (std::vector<std::string>{"lfoot", "ltoes", "rfoot", "rtoes"}));
+  const std::string lfoot = contact_track(walk, "lfoot"), ltoes = contact_track(walk, "ltoes");
+  const std::string rfoot = contact_track(walk, "rfoot"), rtoes = contact_track(walk, "rtoes");
+  // tests/filters/07_01_contacts.csv: frame,left,right; 1 heel or toe down, 0 in the air, empty unlabelled.
+  std::istringstream labels(test::read_file(test::fs::path(MTK_SOURCE_DIR) / "tests/filters/07_01_contacts.csv"));
+  int labelled = 0, agreed = 0, in_air = 0;
+  std::string line, disagreements;
+  while (std::getline(labels, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("frame", 0) == 0) continue;
+    const std::size_t a = line.find(','), b = line.find(',', a + 1);
+    const auto f = static_cast<std::size_t>(std::stoi(line.substr(0, a)));
+    const std::string left = line.substr(a + 1, b - a - 1), right = line.substr(b + 1);
+    for (const auto& [label, heel, toe, side] : {std::tuple{left, &lfoot, &ltoes, "left"}, std::tuple{right, &rfoot, &rtoes, "right"}}) {
+      if (label.empty()) continue;
+      const char found = (*heel)[f] == '1' || (*toe)[f] == '1' ? '1' : '0';
+      ++labelled;
+      in_air += label == "0";
+      if (found == label[0])
+        ++agreed;
+      else
+        disagreements += std::string(" ") + side + "@" + std::to_string(f);
+    }
+  }
+  ASSERT_GE(labelled, 40);
+  ASSERT_GE(in_air, 12);  // the labels test both answers
+  EXPECT_GE(agreed, labelled - 2) << "disagree at" << disagreements;
+  // A walk of two and a half strides: each foot lands and lifts at least twice, and a
+  // contact neither flickers nor splits (no run shorter than the minimum duration).
+  for (const std::string* track : {&lfoot, &rfoot}) {
+    EXPECT_GE(runs_of(*track, '1'), 2) << *track;
+    EXPECT_GE(runs_of(*track, '0'), 2) << *track;
+    EXPECT_EQ(track->find("101"), std::string::npos) << *track;
+    EXPECT_EQ(track->find("010"), std::string::npos) << *track;
+  }
+}
+
+// A foot of one joint resting on the floor with `jitter` metres of noise, lifted in the air
+// over frames [lift_begin, lift_end).
+Clip resting_foot(double jitter, int lift_begin, int lift_end) {
+  Clip clip;
+  clip.skeleton.joints = {Joint{"foot", -1, Vec3::Zero(), {Channel::tx, Channel::ty, Channel::tz}}};
+  clip.motion = Motion(240, 1, 120, {0});
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> noise(-jitter, jitter);
+  for (int f = 0; f < 240; ++f) {
+    const double lifted = f >= lift_begin && f < lift_end ? 0.2 : 0.0;
+    clip.motion.translation(f, 0) = Vec3(0, 0.045 + lifted + noise(random), 0);
+  }
+  return clip;
+}
+
+TEST(Contacts, HysteresisAndTheMinimumDurationKeepAContactWhole) {
+  // +-3 cm of noise: up to 6 cm above the lowest the foot gets, across the 5 cm threshold.
+  // Flags straight from the thresholds flicker; hysteresis holds the contact, and a 4-frame
+  // lift (33 ms) is shorter than the minimum duration, so it is filled.
+  const Clip noisy = resting_foot(0.03, 100, 104);
+  const OptionValues raw{{"joints", "foot"}, {"hysteresis", "1"}, {"min_duration", "0"}, {"speed", "100"}};
+  const std::string flickers = contact_track(apply(noisy, "contacts", raw), "foot");
+  EXPECT_GE(runs_of(flickers, '0'), 3) << flickers;
+  const std::string whole = contact_track(apply(noisy, "contacts", {{"joints", "foot"}, {"speed", "100"}}), "foot");
+  EXPECT_EQ(whole, std::string(240, '1'));
+  // A lift of 20 frames is a real step (the frames either side of the jump move fast).
+  const std::string stepped = contact_track(apply(resting_foot(0, 100, 120), "contacts", {{"joints", "foot"}}), "foot");
+  EXPECT_EQ(stepped.substr(0, 99), std::string(99, '1'));
+  EXPECT_EQ(stepped.substr(102, 16), std::string(16, '0'));
+  EXPECT_EQ(stepped.substr(122), std::string(118, '1'));
+}
+
+TEST(Contacts, TrimResampleMirrorAndRetargetKeepThemInStep) {
+  const Clip walk = apply(cmu_walk(), "contacts");
+  const std::string lfoot = contact_track(walk, "lfoot"), rfoot = contact_track(walk, "rfoot");
+  EXPECT_EQ(contact_track(apply(walk, "trim", {{"start", "50"}, {"end", "150"}}), "lfoot"), lfoot.substr(50, 100));
+  const std::string quarter = contact_track(apply(walk, "resample", {{"fps", "30"}}), "lfoot");
+  ASSERT_EQ(quarter.size(), 79u);
+  for (std::size_t k = 0; k < quarter.size(); ++k) EXPECT_EQ(quarter[k], lfoot[4 * k]) << k;
+  // Mirrored, the left foot walks as the right did.
+  const Clip mirrored = apply(walk, "mirror");
+  EXPECT_EQ(contact_track(mirrored, "lfoot"), rfoot);
+  EXPECT_EQ(contact_track(mirrored, "rfoot"), lfoot);
+  // Retargeted onto the feature rig, the columns take the rig's names.
+  const Clip rig = apply(walk, "retarget", {{"map", "cmu-asf"}});
+  EXPECT_EQ(rig.contacts.joints, (std::vector<std::string>{"LeftFoot", "LeftToeBase", "RightFoot", "RightToeBase"}));
+  EXPECT_EQ(contact_track(rig, "LeftFoot"), lfoot);
+  EXPECT_TRUE(problems(rig).empty());
+  // Named joints and End Sites; the Daz run's toes are its feet's End Sites.
+  const Clip run = apply(daz_run(), "contacts");
+  EXPECT_EQ(run.contacts.joints, (std::vector<std::string>{"lFoot", "lFoot@end", "rFoot", "rFoot@end"}));
+  EXPECT_EQ(apply(daz_run(), "contacts", {{"joints", "lFoot@end;rFoot"}}).contacts.joints,
+            (std::vector<std::string>{"lFoot@end", "rFoot"}));
+}
+
+TEST(Contacts, WrittenAsCsvColumns) {
+  const Clip walk = apply(cmu_walk(), "contacts");
+  const std::string csv = test::export_text(walk, "csv", {{"hierarchy", "false"}});
+  std::istringstream lines(csv);
+  std::string header, row;
+  std::getline(lines, header);
+  EXPECT_NE(header.find(",contact.lfoot,contact.ltoes,contact.rfoot,contact.rtoes"), std::string::npos) << header.substr(0, 200);
+  std::string lfoot;
+  while (std::getline(lines, row)) {
+    // The fourth column from the end is the left heel.
+    std::size_t end = row.size();
+    for (int k = 0; k < 3; ++k) end = row.rfind(',', end - 1);
+    lfoot += row[row.rfind(',', end - 1) + 1];
+  }
+  EXPECT_EQ(lfoot, contact_track(walk, "lfoot"));
+}
+
+TEST(Contacts, UnknownJointsAndMapsWithoutFeetAreSaid) {
+  Error unknown = error_of([] { apply(cmu_walk(), "contacts", {{"joints", "lfoot;lheel"}}); });
+  EXPECT_EQ(unknown.code(), ErrorCode::usage);
+  EXPECT_NE(unknown.message().find("the clip has no joint 'lheel'"), std::string::npos) << unknown.message();
+  const auto dir = test::temp_dir();
+  test::write_file(dir / "arms.txt", "Hips root\nLeftHand lwrist\n");
+  Error no_feet = error_of([&] { apply(cmu_walk(), "contacts", {{"map", (dir / "arms.txt").string()}}); });
+  EXPECT_NE(no_feet.message().find("names no feet"), std::string::npos) << no_feet.message();
 }
 
 TEST(FilterBadOptions, ClearUsageErrors) {

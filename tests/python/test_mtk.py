@@ -142,6 +142,28 @@ def test_npz_export_loads_in_numpy_with_the_clips_arrays(sample, tmp_path):
         assert float(data["metres_per_unit"]) == 1.0
 
 
+def test_foot_contacts_reach_numpy_the_npz_and_pickles(sample, tmp_path):
+    import pickle
+    walk = mtk.read(sample("07_01.amc"))
+    assert walk.contacts.shape == (316, 0) and "contacts" not in np.load(_written(walk, tmp_path / "plain.npz"))
+    feet = walk.apply("contacts", speed=0.75)
+    assert feet.contact_joints == ["lfoot", "ltoes", "rfoot", "rtoes"]
+    assert feet.contacts.shape == (316, 4) and feet.contacts.dtype == np.bool_
+    # Walking, each foot is down more than a third of the time and up more than a quarter.
+    share = feet.contacts.mean(axis=0)
+    assert np.all(share > 0.33) and np.all(share < 0.75), share
+    with np.load(_written(feet, tmp_path / "feet.npz"), allow_pickle=False) as data:
+        np.testing.assert_array_equal(data["contacts"], feet.contacts.astype(np.uint8))
+        assert list(data["contact_joints"]) == feet.contact_joints
+    np.testing.assert_array_equal(feet[100:200].contacts, feet.contacts[100:200])
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(feet)).contacts, feet.contacts)
+
+
+def _written(clip, path):
+    mtk.write(clip, path)
+    return path
+
+
 def test_a_clip_from_arrays_is_written_and_read_back(tmp_path):
     rng = np.random.default_rng(3)
     names = ["Hips", "Spine", "Head", "LeftLeg", "LeftFoot"]

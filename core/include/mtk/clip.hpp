@@ -5,6 +5,7 @@
 #include <mtk/motion.hpp>
 #include <mtk/skeleton.hpp>
 
+#include <cstddef>
 #include <string>
 #include <utility>
 #include <vector>
@@ -25,10 +26,24 @@ struct Metadata {
   std::vector<std::pair<std::string, std::string>> properties;  // free-form, e.g. ASF :documentation
 };
 
+// Which joints touch the ground at each frame (foot contacts, as the contacts filter finds
+// them): a flag per frame per named joint. Empty unless something filled it; filters that
+// change the frames keep it in step (trim slices it, resample takes the nearest frame).
+struct Contacts {
+  std::vector<std::string> joints;   // joint names, or "joint@end" for a joint's End Site
+  std::vector<unsigned char> flags;  // frame-major: flags[frame * joints.size() + k], 1 in contact
+
+  bool empty() const { return joints.empty(); }
+  bool at(int frame, std::size_t k) const { return flags[static_cast<std::size_t>(frame) * joints.size() + k] != 0; }
+  // Frames [begin, end) of them.
+  Contacts slice(int begin, int end) const;
+};
+
 struct Clip {
   Skeleton skeleton;
   Motion motion;
   Metadata metadata;
+  Contacts contacts;
 };
 
 // Everything wrong with a clip: hierarchy problems, sizes that disagree, non-finite

@@ -2,6 +2,8 @@
 #include <mtk/clip_ops.hpp>
 #include <mtk/plugin/registry.hpp>
 
+#include <algorithm>
+
 namespace {
 
 using namespace mtk;
@@ -48,6 +50,24 @@ class Mirror final : public Filter {
         int j = in.translated_joints()[static_cast<std::size_t>(t)];
         out.motion.translation(f, t) = in.translation(f, in.track_of(partner[static_cast<std::size_t>(j)]));
       }
+    }
+    // A contact column takes its counterpart's flags, as its joint takes its motion.
+    const Contacts& contacts = clip.contacts;
+    const std::size_t columns = contacts.joints.size();
+    for (std::size_t c = 0; c < columns; ++c) {
+      std::string name = contacts.joints[c], suffix;
+      if (const std::size_t at = name.rfind("@end"); at != std::string::npos && at + 4 == name.size()) {
+        suffix = "@end";
+        name.resize(at);
+      }
+      const int j = skeleton.find(name);
+      if (j < 0) continue;
+      const std::string other = skeleton[partner[static_cast<std::size_t>(j)]].name + suffix;
+      const auto found = std::find(contacts.joints.begin(), contacts.joints.end(), other);
+      if (found == contacts.joints.end()) continue;
+      const auto from = static_cast<std::size_t>(found - contacts.joints.begin());
+      for (std::size_t f = 0; f < static_cast<std::size_t>(in.frame_count()); ++f)
+        out.contacts.flags[f * columns + c] = contacts.flags[f * columns + from];
     }
     Mat3 reflection = Mat3::Identity();
     const std::string& axis = context.options.get("axis");

@@ -14,7 +14,10 @@ class RootMotionFilter final : public Filter {
                           "split the root into a ground-projected trajectory with heading (a new top joint, the root motion "
                           "engines import) and the in-place motion below it; mode=merge folds it back",
                           {},
-                          {{"mode", OptionType::choice, "split", "split: add the trajectory joint; merge: fold the top joint into its child",
+                          {{"mode",
+                            OptionType::choice,
+                            "split",
+                            "split: add the trajectory joint; merge: fold the top joint into its child",
                             {"split", "merge"}},
                            {"name", OptionType::string, "", "name of the new top joint (default: root, or root_motion when taken)"},
                            {"heading", OptionType::boolean, "true",

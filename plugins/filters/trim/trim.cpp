@@ -37,6 +37,7 @@ class Trim final : public Filter {
     if (start >= end)
       throw Error(ErrorCode::usage, "trim keeps no frames (start " + std::to_string(start) + ", end " + std::to_string(end) + ")");
     clip.motion = clip.motion.slice(static_cast<int>(start), static_cast<int>(end));
+    if (!clip.contacts.empty()) clip.contacts = clip.contacts.slice(static_cast<int>(start), static_cast<int>(end));
     return clip;
   }
 };

@@ -3,6 +3,7 @@
 #include <mtk/error.hpp>
 #include <mtk/options.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -40,6 +41,16 @@ Clip resample(Clip clip, double out_rate, double max_memory_mb, const std::strin
       out.rotation(k, j) = a == 0 ? in.rotation(i, j) : in.rotation(i, j).slerp(a, in.rotation(i + 1, j)).normalized();
     for (int t = 0; t < tracks; ++t)
       out.translation(k, t) = a == 0 ? in.translation(i, t) : Vec3((1 - a) * in.translation(i, t) + a * in.translation(i + 1, t));
+  }
+  // Contacts are flags: each output frame takes the nearest input frame's.
+  if (!clip.contacts.empty()) {
+    const std::size_t n = clip.contacts.joints.size();
+    std::vector<unsigned char> flags(static_cast<std::size_t>(frames) * n);
+    for (int k = 0; k < frames; ++k) {
+      const auto i = static_cast<std::size_t>(std::min<double>(std::round(k * in_rate / out_rate), last));
+      std::copy_n(clip.contacts.flags.begin() + static_cast<std::ptrdiff_t>(i * n), n, flags.begin() + static_cast<std::ptrdiff_t>(k * n));
+    }
+    clip.contacts.flags = std::move(flags);
   }
   clip.motion = std::move(out);
   return clip;

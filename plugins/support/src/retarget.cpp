@@ -80,14 +80,11 @@ JointMap read_map_file(const std::string& path) {
   return map;
 }
 
-// A source joint: index, and whether the End Site of it is meant.
-struct Source {
-  int joint = -1;
-  bool end_site = false;
-};
+using Source = JointSource;
 
-// Finds `name` ("joint" or "joint@end"), also after a namespace prefix ("mixamorig7:").
-Source resolve(const Skeleton& skeleton, const std::string& name) {
+}  // namespace
+
+JointSource find_joint_source(const Skeleton& skeleton, const std::string& name) {
   Source s;
   std::string joint = name;
   if (joint.size() > 4 && joint.compare(joint.size() - 4, 4, "@end") == 0) {
@@ -107,6 +104,10 @@ Source resolve(const Skeleton& skeleton, const std::string& name) {
   if (s.joint >= 0 && s.end_site && !skeleton[s.joint].end_site) s.joint = -1;
   return s;
 }
+
+namespace {
+
+Source resolve(const Skeleton& skeleton, const std::string& name) { return find_joint_source(skeleton, name); }
 
 std::vector<std::string> missing(const Skeleton& skeleton, const JointMap& map) {
   std::vector<std::string> out;
@@ -239,6 +240,21 @@ Clip retarget(const Clip& clip, const JointMap& map, bool exact) {
         out.motion.translation(f, track) = parent_world.conjugate() * (position_at(f, target.source) - parent_position);
       }
     }
+  }
+  // Contacts follow their joints onto the targets' names; a dropped joint's are dropped.
+  const Contacts& contacts = clip.contacts;
+  std::vector<std::pair<std::size_t, std::string>> kept;  // (source column, target name)
+  for (std::size_t c = 0; c < contacts.joints.size(); ++c) {
+    const Source s = resolve(src, contacts.joints[c]);
+    for (const Target& target : targets)
+      if (s.joint >= 0 && target.source.joint == s.joint && target.source.end_site == s.end_site) kept.emplace_back(c, target.name);
+  }
+  if (!kept.empty()) {
+    const std::size_t from = contacts.joints.size(), to = kept.size();
+    out.contacts.flags.resize(static_cast<std::size_t>(frames) * to);
+    for (const auto& [column, name] : kept) out.contacts.joints.push_back(name);
+    for (std::size_t f = 0; f < static_cast<std::size_t>(frames); ++f)
+      for (std::size_t k = 0; k < to; ++k) out.contacts.flags[f * to + k] = contacts.flags[f * from + kept[k].first];
   }
   return out;
 }

@@ -19,8 +19,8 @@ void require_one_root(const Skeleton& skeleton, const std::string& what) {
   for (const Joint& joint : skeleton.joints)
     if (joint.parent < 0) names += (roots++ ? ", " : "") + joint.name;
   if (roots != 1)
-    throw Error(ErrorCode::usage, what + " needs a clip with one root joint; this one has " + std::to_string(roots) +
-                                      (roots ? " (" + names + ")" : ""));
+    throw Error(ErrorCode::usage,
+                what + " needs a clip with one root joint; this one has " + std::to_string(roots) + (roots ? " (" + names + ")" : ""));
 }
 
 // Root motion moves the joint's translation every frame: it needs all three channels

@@ -13,6 +13,15 @@ namespace mtk {
 // also matches after a namespace prefix ("mixamorig7:Hips").
 using JointMap = std::vector<std::pair<std::string, std::string>>;
 
+// A joint as a map names it: its index (-1 if the skeleton has none) and whether its End
+// Site is meant.
+struct JointSource {
+  int joint = -1;
+  bool end_site = false;
+};
+// Finds "joint" or "joint@end", also after a namespace prefix ("mixamorig7:Hips" for Hips).
+JointSource find_joint_source(const Skeleton& skeleton, const std::string& name);
+
 struct RetargetPreset {
   const char* name;
   const char* description;
