@@ -36,6 +36,7 @@ mtk_add_test(image_tests SOURCES formats/image_test.cpp LIBRARIES PkgConfig::CAI
 mtk_add_test(cli_tests SOURCES cli/cli_test.cpp)
 find_package(nlohmann_json 3 REQUIRED)
 mtk_add_test(gltf_tests SOURCES formats/gltf_test.cpp LIBRARIES nlohmann_json::nlohmann_json assimp::assimp)
+mtk_add_test(fbx_tests SOURCES formats/fbx_test.cpp LIBRARIES nlohmann_json::nlohmann_json assimp::assimp)
 find_package(OpenEXR 3 REQUIRED)
 mtk_add_test(exr_tests SOURCES formats/exr_test.cpp LIBRARIES OpenEXR::OpenEXR)
 mtk_add_test(assimp_tests SOURCES formats/assimp_test.cpp LIBRARIES assimp::assimp)

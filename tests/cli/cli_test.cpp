@@ -49,9 +49,9 @@ TEST(Cli, UsageErrorsExitOne) {
   fs::path out = temp_dir() / "x.bvh";
   auto no_args = run_mtk({"convert"});
   EXPECT_EQ(no_args.status, 1);
-  auto bad_to = run_mtk({"convert", sample("09_06.bvh").string(), out.string(), "--to", "fbx"});
+  auto bad_to = run_mtk({"convert", sample("09_06.bvh").string(), out.string(), "--to", "c3d"});
   EXPECT_EQ(bad_to.status, 1);
-  EXPECT_TRUE(contains(bad_to.err, "no exporter named 'fbx'")) << bad_to.err;
+  EXPECT_TRUE(contains(bad_to.err, "no exporter named 'c3d'")) << bad_to.err;
   auto bad_opt = run_mtk({"convert", sample("09_06.bvh").string(), out.string(), "--opt", "precison=3"});
   EXPECT_EQ(bad_opt.status, 1);
   EXPECT_TRUE(contains(bad_opt.err, "no plugin here takes option 'precison'")) << bad_opt.err;

@@ -1,6 +1,6 @@
-# Imports a .glb into an empty Blender scene and prints one JSON line: the armatures, their
+# Imports a .glb or .fbx into an empty Blender scene and prints one JSON line: the armatures, their
 # bone counts and the animation's frame range. Run headless:
-#   blender -b --factory-startup --python blender_check.py -- FILE.glb
+#   blender -b --factory-startup --python blender_check.py -- FILE.glb|FILE.fbx
 # Debian 12's Blender 3.4 add-ons predate Python 3.11 and NumPy 1.24; two shims let the
 # glTF importer run there (the test applies them, not mtk).
 import builtins
@@ -27,7 +27,10 @@ import bpy  # noqa: E402
 
 path = sys.argv[sys.argv.index("--") + 1]
 bpy.ops.wm.read_factory_settings(use_empty=True)
-bpy.ops.import_scene.gltf(filepath=path)
+if path.lower().endswith(".fbx"):
+    bpy.ops.import_scene.fbx(filepath=path)
+else:
+    bpy.ops.import_scene.gltf(filepath=path)
 armatures = [o for o in bpy.data.objects if o.type == "ARMATURE"]
 actions = [a for a in bpy.data.actions]
 ranges = [list(a.frame_range) for a in actions]

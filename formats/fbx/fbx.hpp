@@ -1,0 +1,16 @@
+#pragma once
+// Binary FBX 7.4 export: the skeleton as LimbNode models with their rest transforms, one
+// animation stack and layer with a curve per animated channel (Euler in each joint's
+// rotation order where its channels give one, keys at the clip's frames), the frame rate,
+// unit and up axis in the global settings.
+
+#include <mtk/clip.hpp>
+#include <mtk/diagnostics.hpp>
+
+#include <ostream>
+
+namespace mtk::fbx {
+
+void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics);
+
+}  // namespace mtk::fbx

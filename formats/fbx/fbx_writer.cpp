@@ -1,0 +1,363 @@
+#include "fbx.hpp"
+#include "fbx_binary.hpp"
+
+#include <mtk/detail/parallel.hpp>
+#include <mtk/error.hpp>
+#include <mtk/fk.hpp>
+#include <mtk/threads.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace mtk::fbx {
+
+namespace {
+
+constexpr std::int64_t ticks_per_second = 46186158000;  // FBX time (KTime) unit
+
+// FBX's rotation orders, named by the axis applied first: "XYZ" is Rz * Ry * Rx.
+constexpr std::array<const char*, 6> rotation_orders = {"XYZ", "XZY", "YZX", "YXZ", "ZXY", "ZYX"};
+
+// How a joint's rotation becomes FBX Euler angles: its channels' own order when they are
+// three different axes in the plain frame (a BVH joint's curves then hold its channel
+// values), else XYZ of the whole local rotation.
+struct EulerPlan {
+  int order = 0;  // index into rotation_orders
+  Joint solver;   // the three axes in application order, for channel_values
+  std::array<int, 3> slot_of_axis{};  // where axis x, y, z sits in the solver's values
+};
+
+EulerPlan plan_euler(const Joint& joint) {
+  std::vector<Axis> axes;
+  for (Channel c : joint.channels)
+    if (is_rotation(c)) axes.push_back(channel_axis(c));
+  const bool plain = joint.channel_frame.coeffs().isApprox(Quat::Identity().coeffs(), 1e-12);
+  const bool three = axes.size() == 3 && axes[0] != axes[1] && axes[1] != axes[2] && axes[0] != axes[2];
+  std::string applied = "XYZ";
+  if (plain && three) {
+    if (joint.composition == RotationComposition::first_outermost) std::reverse(axes.begin(), axes.end());
+    applied.clear();
+    for (Axis a : axes) applied += static_cast<char>('X' + static_cast<int>(a));
+  }
+  EulerPlan plan;
+  for (int k = 0; k < 6; ++k)
+    if (applied == rotation_orders[static_cast<std::size_t>(k)]) plan.order = k;
+  plan.solver.composition = RotationComposition::first_innermost;  // first listed applied first
+  for (int k = 0; k < 3; ++k) {
+    const int axis = applied[static_cast<std::size_t>(k)] - 'X';
+    plan.solver.channels.push_back(axis == 0 ? Channel::rx : axis == 1 ? Channel::ry : Channel::rz);
+    plan.slot_of_axis[static_cast<std::size_t>(axis)] = k;
+  }
+  return plan;
+}
+
+// The frame rates FBX names (its TimeMode enum); others are "custom" with the rate given.
+int time_mode(double fps) {
+  static const std::array<std::pair<double, int>, 10> named = {
+      {{120, 1}, {100, 2}, {60, 3}, {50, 4}, {48, 5}, {30, 6}, {24, 11}, {1000, 12}, {96, 15}, {72, 16}}};
+  for (const auto& [rate, mode] : named)
+    if (fps == rate) return mode;
+  return 14;
+}
+
+class Document {
+ public:
+  explicit Document(BinaryWriter& w) : w_(w) {}
+
+  std::int64_t new_id() { return next_id_++; }
+
+  // P: name, type, label, flags, values...
+  template <class... Values>
+  void property(const char* name, const char* type, const char* label, const char* flags, const Values&... values) {
+    w_.node("P", name, type, label, flags, values...);
+  }
+
+  void connect(std::int64_t child, std::int64_t parent) { links_.push_back({child, parent, ""}); }
+  void connect(std::int64_t child, std::int64_t parent, std::string property) { links_.push_back({child, parent, std::move(property)}); }
+
+  void write_connections() {
+    w_.begin("Connections");
+    for (const Link& link : links_) {
+      w_.begin("C");
+      w_.add_string(link.property.empty() ? "OO" : "OP");
+      w_.add_int64(link.child);
+      w_.add_int64(link.parent);
+      if (!link.property.empty()) w_.add_string(link.property);
+      w_.end();
+    }
+    w_.end();
+  }
+
+ private:
+  struct Link {
+    std::int64_t child, parent;
+    std::string property;
+  };
+  BinaryWriter& w_;
+  std::int64_t next_id_ = 1000000;
+  std::vector<Link> links_;
+};
+
+std::string object_name(const std::string& name, const char* kind) { return name + std::string("\0\1", 2) + kind; }
+
+}  // namespace
+
+void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics) {
+  (void)diagnostics;
+  const Skeleton& skeleton = clip.skeleton;
+  const Motion& motion = clip.motion;
+  const int frames = motion.frame_count(), joints = skeleton.size();
+  // Readers take a curve without keys for a broken file.
+  if (frames == 0) throw Error(ErrorCode::bad_input, "the clip has no frames to animate");
+  const double rate = motion.frame_rate;
+  std::vector<std::int64_t> times(static_cast<std::size_t>(frames));
+  for (int f = 0; f < frames; ++f) times[static_cast<std::size_t>(f)] = std::llround(f * (static_cast<double>(ticks_per_second) / rate));
+  const std::int64_t stop = times.back();
+
+  BinaryWriter w;
+  Document doc(w);
+
+  w.begin("FBXHeaderExtension");
+  w.node("FBXHeaderVersion", std::int32_t{1003});
+  w.node("FBXVersion", static_cast<std::int32_t>(BinaryWriter::version));
+  w.node("Creator", "mtk");
+  w.end();
+  w.node("Creator", "mtk");
+
+  // Y up: front +Z, X to the side. Z up: front -Y (as Blender writes Z-up scenes).
+  const bool z_up = clip.metadata.up == UpAxis::z;
+  w.begin("GlobalSettings");
+  w.node("Version", std::int32_t{1000});
+  w.begin("Properties70");
+  doc.property("UpAxis", "int", "Integer", "", std::int32_t{z_up ? 2 : 1});
+  doc.property("UpAxisSign", "int", "Integer", "", std::int32_t{1});
+  doc.property("FrontAxis", "int", "Integer", "", std::int32_t{z_up ? 1 : 2});
+  doc.property("FrontAxisSign", "int", "Integer", "", std::int32_t{z_up ? -1 : 1});
+  doc.property("CoordAxis", "int", "Integer", "", std::int32_t{0});
+  doc.property("CoordAxisSign", "int", "Integer", "", std::int32_t{1});
+  // FBX lengths are in centimetres times this factor.
+  doc.property("UnitScaleFactor", "double", "Number", "", clip.metadata.metres_per_unit * 100.0);
+  doc.property("OriginalUnitScaleFactor", "double", "Number", "", clip.metadata.metres_per_unit * 100.0);
+  doc.property("TimeMode", "enum", "", "", std::int32_t{time_mode(rate)});
+  doc.property("CustomFrameRate", "double", "Number", "", rate);
+  doc.property("TimeSpanStart", "KTime", "Time", "", std::int64_t{0});
+  doc.property("TimeSpanStop", "KTime", "Time", "", stop);
+  w.end();
+  w.end();
+
+  // Ids: every model, its attribute, then the animation objects.
+  std::vector<std::int64_t> model_ids(static_cast<std::size_t>(joints)), attribute_ids(static_cast<std::size_t>(joints));
+  for (int j = 0; j < joints; ++j) {
+    model_ids[static_cast<std::size_t>(j)] = doc.new_id();
+    attribute_ids[static_cast<std::size_t>(j)] = doc.new_id();
+  }
+  const std::int64_t stack_id = doc.new_id(), layer_id = doc.new_id();
+  std::vector<EulerPlan> plans;
+  for (const Joint& joint : skeleton.joints) plans.push_back(plan_euler(joint));
+  const int translated = static_cast<int>(motion.translated_joints().size());
+  const int curve_nodes = joints + translated, curves = 3 * curve_nodes;
+  int end_sites = 0;
+  for (const Joint& joint : skeleton.joints) end_sites += joint.end_site ? 1 : 0;
+
+  w.begin("Definitions");
+  w.node("Version", std::int32_t{100});
+  w.node("Count", std::int32_t{1 + 2 * (joints + end_sites) + 2 + curve_nodes + curves});
+  for (const auto& [type, count] : std::vector<std::pair<const char*, int>>{{"GlobalSettings", 1},
+                                                                            {"Model", joints + end_sites},
+                                                                            {"NodeAttribute", joints + end_sites},
+                                                                            {"AnimationStack", 1},
+                                                                            {"AnimationLayer", 1},
+                                                                            {"AnimationCurveNode", curve_nodes},
+                                                                            {"AnimationCurve", curves}}) {
+    w.begin("ObjectType");
+    w.add_string(type);
+    w.node("Count", std::int32_t{count});
+    w.end();
+  }
+  w.end();
+
+  w.begin("Objects");
+  for (int j = 0; j < joints; ++j) {
+    const Joint& joint = skeleton[j];
+    const auto jj = static_cast<std::size_t>(j);
+    w.begin("NodeAttribute");
+    w.add_int64(attribute_ids[jj]);
+    w.add_string(object_name(joint.name, "NodeAttribute"));
+    w.add_string("LimbNode");
+    w.node("TypeFlags", "Skeleton");
+    w.end();
+    doc.connect(attribute_ids[jj], model_ids[jj]);
+
+    w.begin("Model");
+    w.add_int64(model_ids[jj]);
+    w.add_string(object_name(joint.name, "Model"));
+    w.add_string("LimbNode");
+    w.node("Version", std::int32_t{232});
+    w.begin("Properties70");
+    doc.property("RotationOrder", "enum", "", "", std::int32_t{plans[jj].order});
+    doc.property("RotationActive", "bool", "", "", std::int32_t{1});
+    doc.property("InheritType", "enum", "", "", std::int32_t{1});
+    doc.property("DefaultAttributeIndex", "int", "Integer", "", std::int32_t{0});
+    // The rest pose: the offset, no rotation. The curves animate both.
+    doc.property("Lcl Translation", "Lcl Translation", "", "A", joint.offset.x(), joint.offset.y(), joint.offset.z());
+    doc.property("Lcl Rotation", "Lcl Rotation", "", "A", 0.0, 0.0, 0.0);
+    doc.property("Lcl Scaling", "Lcl Scaling", "", "A", 1.0, 1.0, 1.0);
+    w.end();
+    w.begin("Shading");
+    w.add_bool(true);
+    w.end();
+    w.node("Culling", "CullingOff");
+    w.end();
+    doc.connect(model_ids[jj], joint.parent < 0 ? 0 : model_ids[static_cast<std::size_t>(joint.parent)]);
+  }
+  // End Sites as unanimated leaf bones "<joint>_end", as Blender writes bone tails: readers
+  // get the last bones' lengths.
+  for (int j = 0; j < joints; ++j) {
+    const Joint& joint = skeleton[j];
+    if (!joint.end_site) continue;
+    const std::int64_t model = doc.new_id(), attribute = doc.new_id();
+    const std::string name = joint.name + "_end";
+    w.begin("NodeAttribute");
+    w.add_int64(attribute);
+    w.add_string(object_name(name, "NodeAttribute"));
+    w.add_string("LimbNode");
+    w.node("TypeFlags", "Skeleton");
+    w.end();
+    doc.connect(attribute, model);
+    w.begin("Model");
+    w.add_int64(model);
+    w.add_string(object_name(name, "Model"));
+    w.add_string("LimbNode");
+    w.node("Version", std::int32_t{232});
+    w.begin("Properties70");
+    const Vec3& tip = *joint.end_site;
+    doc.property("Lcl Translation", "Lcl Translation", "", "A", tip.x(), tip.y(), tip.z());
+    w.end();
+    w.end();
+    doc.connect(model, model_ids[static_cast<std::size_t>(j)]);
+  }
+
+  w.begin("AnimationStack");
+  w.add_int64(stack_id);
+  w.add_string(object_name(clip.metadata.name.empty() ? "Take 001" : clip.metadata.name, "AnimStack"));
+  w.add_string("");
+  w.begin("Properties70");
+  doc.property("LocalStart", "KTime", "Time", "", std::int64_t{0});
+  doc.property("LocalStop", "KTime", "Time", "", stop);
+  doc.property("ReferenceStart", "KTime", "Time", "", std::int64_t{0});
+  doc.property("ReferenceStop", "KTime", "Time", "", stop);
+  w.end();
+  w.end();
+  w.begin("AnimationLayer");
+  w.add_int64(layer_id);
+  w.add_string(object_name("BaseLayer", "AnimLayer"));
+  w.add_string("");
+  w.scope();
+  w.end();
+  doc.connect(layer_id, stack_id);
+
+  // One curve node per animated property, three curves under it; values as float, as FBX
+  // curves store them.
+  std::vector<float> values(static_cast<std::size_t>(frames));
+  const std::int32_t linear_interpolation = 0x4;
+  auto write_curve = [&](std::int64_t node, const char* component, const std::vector<float>& keys) {
+    const std::int64_t id = doc.new_id();
+    w.begin("AnimationCurve");
+    w.add_int64(id);
+    w.add_string(object_name("", "AnimCurve"));
+    w.add_string("");
+    w.node("Default", static_cast<double>(keys.front()));
+    w.node("KeyVer", std::int32_t{4009});
+    w.begin("KeyTime");
+    w.add_array(std::span<const std::int64_t>(times));
+    w.end();
+    w.begin("KeyValueFloat");
+    w.add_array(std::span<const float>(keys));
+    w.end();
+    const std::array<std::int32_t, 1> flags{linear_interpolation}, counts{static_cast<std::int32_t>(keys.size())};
+    const std::array<float, 4> data{0, 0, 0, 0};
+    w.begin("KeyAttrFlags");
+    w.add_array(std::span<const std::int32_t>(flags));
+    w.end();
+    w.begin("KeyAttrDataFloat");
+    w.add_array(std::span<const float>(data));
+    w.end();
+    w.begin("KeyAttrRefCount");
+    w.add_array(std::span<const std::int32_t>(counts));
+    w.end();
+    w.end();
+    doc.connect(id, node, std::string("d|") + component);
+  };
+  auto write_curve_node = [&](const char* name, const char* property, int joint, const Vec3& first,
+                              const std::array<std::vector<float>, 3>& tracks) {
+    const std::int64_t id = doc.new_id();
+    w.begin("AnimationCurveNode");
+    w.add_int64(id);
+    w.add_string(object_name(name, "AnimCurveNode"));
+    w.add_string("");
+    w.begin("Properties70");
+    doc.property("d|X", "Number", "", "A", first.x());
+    doc.property("d|Y", "Number", "", "A", first.y());
+    doc.property("d|Z", "Number", "", "A", first.z());
+    w.end();
+    w.end();
+    doc.connect(id, layer_id);
+    doc.connect(id, model_ids[static_cast<std::size_t>(joint)], property);
+    for (int a = 0; a < 3; ++a) write_curve(id, a == 0 ? "X" : a == 1 ? "Y" : "Z", tracks[static_cast<std::size_t>(a)]);
+  };
+
+  // The curves' values, joint by joint on the thread budget (the Euler solve is most of
+  // the cost), then written in order.
+  std::vector<std::array<std::vector<float>, 3>> rotation_curves(static_cast<std::size_t>(joints)),
+      translation_curves(static_cast<std::size_t>(joints));
+  auto solve_joint = [&](int j) {
+    const EulerPlan& plan = plans[static_cast<std::size_t>(j)];
+    auto& rotation = rotation_curves[static_cast<std::size_t>(j)];
+    for (auto& r : rotation) r.resize(static_cast<std::size_t>(frames));
+    std::array<double, 3> angles{}, previous{};
+    for (int f = 0; f < frames; ++f) {
+      std::span<const double> near;
+      if (f > 0) near = previous;
+      channel_values(plan.solver, motion.rotation(f, j), angles, near);  // three distinct axes express every rotation
+      previous = angles;
+      for (int a = 0; a < 3; ++a)
+        rotation[static_cast<std::size_t>(a)][static_cast<std::size_t>(f)] =
+            static_cast<float>(radians_to_degrees(angles[static_cast<std::size_t>(plan.slot_of_axis[static_cast<std::size_t>(a)])]));
+    }
+    if (motion.track_of(j) < 0) return;
+    auto& translation = translation_curves[static_cast<std::size_t>(j)];
+    for (auto& t : translation) t.resize(static_cast<std::size_t>(frames));
+    for (int f = 0; f < frames; ++f) {
+      const Vec3 t = local_translation(skeleton, motion, f, j);
+      for (int a = 0; a < 3; ++a) translation[static_cast<std::size_t>(a)][static_cast<std::size_t>(f)] = static_cast<float>(t[a]);
+    }
+  };
+  // Threads pay off from some ten thousand joint-frames on.
+  const std::size_t parts = std::clamp<std::size_t>(static_cast<std::size_t>(frames) * static_cast<std::size_t>(joints) / 10000, 1,
+                                                    std::min<std::size_t>(thread_budget(), static_cast<std::size_t>(joints)));
+  run_parts(parts, [&](std::size_t part) {
+    for (int j = static_cast<int>(part); j < joints; j += static_cast<int>(parts)) solve_joint(j);
+  });
+  for (int j = 0; j < joints; ++j) {
+    const auto& rotation = rotation_curves[static_cast<std::size_t>(j)];
+    const Vec3 first_rotation(rotation[0][0], rotation[1][0], rotation[2][0]);
+    write_curve_node("R", "Lcl Rotation", j, first_rotation, rotation);
+    if (motion.track_of(j) >= 0) {
+      const Vec3 first = local_translation(skeleton, motion, 0, j);
+      write_curve_node("T", "Lcl Translation", j, first, translation_curves[static_cast<std::size_t>(j)]);
+    }
+  }
+  w.end();  // Objects
+
+  doc.write_connections();
+
+  w.begin("Takes");
+  w.node("Current", "");
+  w.end();
+
+  const std::string& bytes = w.finish();
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+}  // namespace mtk::fbx

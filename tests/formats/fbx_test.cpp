@@ -1,0 +1,140 @@
+// FBX export: the file's record structure, Assimp's FBX importer reading every joint and
+// frame at mtk's world positions, the round trip to BVH, and Blender (skipped when absent).
+#include <mtk/fk.hpp>
+
+#include "assimp_check.hpp"
+#include "test_support.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstring>
+
+namespace mtk {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Sample {
+  const char* file;
+  OptionValues options;
+};
+const std::vector<Sample>& samples() {
+  // CMU ASF (Acclaim channel frames), Daz BVH (ZYX channels), and a Z-up clip.
+  static const std::vector<Sample> all = {{"01_01.amc", {}}, {"07_01.amc", {}}, {"09_06.bvh", {}}, {"09_06.bvh", {{"up", "z"}}}};
+  return all;
+}
+
+int end_sites(const Skeleton& skeleton) {
+  int n = 0;
+  for (const Joint& j : skeleton.joints) n += j.end_site ? 1 : 0;
+  return n;
+}
+
+TEST(FbxExport, AssimpReadsEveryJointAndFrameAtMtksWorldPositions) {
+  const fs::path dir = test::temp_dir();
+  for (const Sample& s : samples()) {
+    const Clip clip = test::import_path(test::sample(s.file), s.options);
+    const fs::path path = test::export_path(clip, dir / (fs::path(s.file).stem().string() + (s.options.empty() ? "" : "_z") + ".fbx"));
+    const double height = rest_height(clip.skeleton, clip.metadata.up);
+    // Assimp's own node tree and keys, evaluated by the test: every frame.
+    const test::AssimpComparison assimp = test::compare_with_assimp(path, clip);
+    ASSERT_TRUE(assimp.read) << s.file << ": " << assimp.error;
+    EXPECT_EQ(assimp.frames, clip.motion.frame_count()) << s.file;
+    EXPECT_EQ(assimp.joints_compared, clip.skeleton.size()) << s.file;
+    EXPECT_LT(assimp.max_error, 1e-4 * height) << s.file << ": worst " << assimp.worst;
+    // mtk reading it back (through Assimp): the same skeleton, rate, unit and up axis.
+    const Clip back = test::import_path(path);
+    ASSERT_EQ(back.skeleton.size(), clip.skeleton.size()) << s.file;
+    for (int j = 0; j < clip.skeleton.size(); ++j) {
+      EXPECT_EQ(back.skeleton[j].name, clip.skeleton[j].name);
+      EXPECT_EQ(back.skeleton[j].parent, clip.skeleton[j].parent);
+    }
+    EXPECT_EQ(end_sites(back.skeleton), end_sites(clip.skeleton)) << s.file;
+    EXPECT_EQ(back.motion.frame_count(), clip.motion.frame_count());
+    EXPECT_DOUBLE_EQ(back.motion.frame_rate, clip.motion.frame_rate);
+    EXPECT_NEAR(back.metadata.metres_per_unit, clip.metadata.metres_per_unit, 1e-6 * clip.metadata.metres_per_unit);
+    EXPECT_EQ(back.metadata.up, clip.metadata.up) << s.file;
+    const WorldError e = world_position_error(clip, back);
+    EXPECT_EQ(e.compared_joints, clip.skeleton.size());
+    EXPECT_LT(e.max, 1e-4 * height) << s.file << ": " << e.joint << " @ " << e.frame;
+  }
+}
+
+// Binary FBX 7.4 as its readers expect it: the header, top-level records whose end offsets
+// chain to a null record, then the footer.
+TEST(FbxExport, RecordsChainFromTheHeaderToTheFooter) {
+  const Clip clip = test::import_path(test::sample("07_01.amc"));
+  const std::string bytes = test::read_file(test::export_path(clip, test::temp_dir() / "walk.fbx"));
+  ASSERT_GT(bytes.size(), 27u);
+  EXPECT_EQ(bytes.substr(0, 23), std::string("Kaydara FBX Binary  \0\x1a\0", 23));
+  auto u32 = [&](std::size_t at) {
+    std::uint32_t v;
+    std::memcpy(&v, bytes.data() + at, 4);
+    return v;
+  };
+  EXPECT_EQ(u32(23), 7400u);
+  std::vector<std::string> names;
+  std::size_t at = 27;
+  while (true) {
+    ASSERT_LE(at + 13, bytes.size());
+    const std::uint32_t end = u32(at);
+    if (end == 0) break;  // the null record closing the top level
+    ASSERT_GT(end, at);
+    ASSERT_LE(end, bytes.size());
+    names.push_back(bytes.substr(at + 13, static_cast<unsigned char>(bytes[at + 12])));
+    at = end;
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"FBXHeaderExtension", "Creator", "GlobalSettings", "Definitions", "Objects", "Connections",
+                                             "Takes"}));
+  // Footer: an id, padding to 16 bytes, the version, 120 zero bytes and 16 bytes of magic.
+  const std::size_t footer = at + 13;
+  EXPECT_EQ(static_cast<unsigned char>(bytes[footer]), 0xfa);
+  const std::size_t version_at = bytes.size() - 16 - 120 - 4;
+  EXPECT_EQ(version_at % 16, 0u);
+  EXPECT_EQ(u32(version_at), 7400u);
+}
+
+TEST(FbxExport, ConvertingBackToBvhGivesTheClipWritten) {
+  const fs::path dir = test::temp_dir();
+  const fs::path source = test::sample("07_01.amc");
+  auto r = test::run_mtk({"convert", source.string(), (dir / "walk.fbx").string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = test::run_mtk({"convert", (dir / "walk.fbx").string(), (dir / "back.bvh").string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const Clip clip = test::import_path(source), back = test::import_path(dir / "back.bvh");
+  const WorldError e = world_position_error(clip, back);
+  EXPECT_EQ(e.compared_joints, clip.skeleton.size());
+  EXPECT_LT(e.max, 1e-4 * rest_height(clip.skeleton, UpAxis::y)) << e.joint << " @ " << e.frame;
+}
+
+TEST(FbxExport, AnEmptyClipIsRefusedAndNoFileIsLeft) {
+  Clip clip = test::import_path(test::sample("09_06.bvh"));
+  clip.motion = Motion(0, clip.skeleton.size(), clip.motion.frame_rate, clip.motion.translated_joints());
+  const fs::path path = test::temp_dir() / "empty.fbx";
+  Error e = test::error_of([&] { test::export_path(clip, path); });
+  EXPECT_NE(e.message().find("no frames"), std::string::npos) << e.what();
+  EXPECT_FALSE(fs::exists(path));
+}
+
+TEST(FbxExport, BlenderImportsOneArmatureWithEveryBoneAndTheFrameRange) {
+  if (!test::have_tool("blender")) GTEST_SKIP() << "Blender not installed (Debian package blender); this check is skipped";
+  const Clip clip = test::import_path(test::sample("07_01.amc"));
+  const fs::path dir = test::temp_dir();
+  const fs::path path = test::export_path(clip, dir / "07_01.fbx");
+  const fs::path script = fs::path(MTK_SOURCE_DIR) / "tests" / "tools" / "blender_check.py";
+  const test::RunResult run = test::run_command("cd " + test::quote(dir.string()) + " && blender -b --factory-startup --python " +
+                                                test::quote(script.string()) + " -- " + test::quote(path.string()));
+  const std::size_t at = run.out.find("MTK_BLENDER ");
+  ASSERT_NE(at, std::string::npos) << run.out << run.err;
+  auto report = nlohmann::json::parse(run.out.substr(at + 12, run.out.find('\n', at) - at - 12));
+  EXPECT_EQ(report["armatures"], 1);
+  // Blender makes a bone of every LimbNode, the "_end" tips included.
+  EXPECT_EQ(report["bones"][0], clip.skeleton.size() + end_sites(clip.skeleton));
+  ASSERT_EQ(report["actions"], 1);
+  const double fps = report["fps"].get<double>();
+  EXPECT_NEAR(report["frame_ranges"][0][1].get<double>() - report["frame_ranges"][0][0].get<double>(), clip.motion.duration() * fps,
+              1.0);
+}
+
+}  // namespace
+}  // namespace mtk
