@@ -39,7 +39,14 @@ std::array<double, 3> tait_bryan(const Mat3& m, int i, int j, int k) {
 }
 
 double wrap_near(double angle, double target) {
-  double d = std::remainder(angle - target, 2.0 * pi);
+  double d = angle - target;
+  // remainder() costs as much as the rest of a decomposition. Within [-pi, pi] it returns d
+  // itself, and within one more turn d -/+ 2 pi, which is exact there (Sterbenz): frame-to-
+  // frame angles and the other Euler solution nearly always fall in those ranges.
+  if (d > pi)
+    d = d <= 3.0 * pi ? d - 2.0 * pi : std::remainder(d, 2.0 * pi);
+  else if (d < -pi)
+    d = d >= -3.0 * pi ? d + 2.0 * pi : std::remainder(d, 2.0 * pi);
   return target + d;
 }
 
