@@ -21,10 +21,13 @@ class ContactsFilter final : public Filter {
             "contacts",
             "foot contacts: a flag per frame for the ankles and toes (or the joints named), from height and speed",
             {},
-            {{"joints", OptionType::string, "", "joints to test, ';'-separated (joint@end for an End Site); default: the feet the map finds"},
-             {"map", OptionType::string, "auto", "where the feet are, without joints: a retarget preset (" + retarget_preset_names() +
-                                                     ") or a map file naming LeftFoot, LeftToeBase, RightFoot, RightToeBase"},
-             number_option("height", "0.05", "metres above the joint's own ground level (the lowest it gets within half a second) for a contact", 0),
+            {{"joints", OptionType::string, "",
+              "joints to test, ';'-separated (joint@end for an End Site); default: the feet the map finds"},
+             {"map", OptionType::string, "auto",
+              "where the feet are, without joints: a retarget preset (" + retarget_preset_names() +
+                  ") or a map file naming LeftFoot, LeftToeBase, RightFoot, RightToeBase"},
+             number_option("height", "0.05",
+                           "metres above the joint's own ground level (the lowest it gets within half a second) for a contact", 0),
              number_option("speed", "0.75", "metres per second below which a low joint is in contact", 0),
              number_option("hysteresis", "1.5", "a contact lasts while height and speed stay under their thresholds times this", 1),
              number_option("min_duration", "0.067", "seconds: shorter contacts are dropped and shorter gaps between contacts filled",
