@@ -256,7 +256,7 @@ void Registry::write_many(const Exporter& exporter, const std::vector<const Clip
 Clip Registry::apply(const Filter& filter, Clip clip, const OptionValues& options, Diagnostics& diagnostics) const {
   Options resolved = resolve_options(filter.info().options, options, "filter " + filter.info().name, diagnostics);
   std::string what = clip.metadata.source_path;
-  Clip out = guarded(filter, what, [&] { return filter.apply(std::move(clip), FilterContext{resolved, diagnostics}); });
+  Clip out = guarded(filter, what, [&] { return filter.apply(std::move(clip), FilterContext{resolved, diagnostics, this}); });
   validate(out, what.empty() ? "filter " + filter.info().name : what);
   return out;
 }

@@ -5,9 +5,14 @@
 
 namespace mtk {
 
+class Registry;
+
 struct FilterContext {
   const Options& options;
   Diagnostics& diagnostics;
+  // The registry running the filter, for filters that read another file (retarget's
+  // to=CHARACTER); null outside one.
+  const Registry* registry = nullptr;
 };
 
 // Turns a clip into another clip (resampling, smoothing, retargeting...).
