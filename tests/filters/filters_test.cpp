@@ -1,6 +1,7 @@
 #include <mtk/clip_ops.hpp>
 #include <mtk/fk.hpp>
 #include <mtk/ops/frame_of_reference.hpp>
+#include <mtk/ops/retarget.hpp>
 #include <mtk/ops/root_motion.hpp>
 #include <mtk/signal.hpp>
 
@@ -8,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <random>
 #include <sstream>
 #include <tuple>
@@ -16,6 +18,7 @@ namespace mtk {
 namespace {
 
 using test::error_of;
+namespace fs = std::filesystem;
 
 Clip apply(Clip clip, const std::string& filter, const OptionValues& options = {}) {
   CollectedDiagnostics d;
@@ -494,6 +497,123 @@ TEST(Contacts, UnknownJointsAndMapsWithoutFeetAreSaid) {
   test::write_file(dir / "arms.txt", "Hips root\nLeftHand lwrist\n");
   Error no_feet = error_of([&] { apply(cmu_walk(), "contacts", {{"map", (dir / "arms.txt").string()}}); });
   EXPECT_NE(no_feet.message().find("names no feet"), std::string::npos) << no_feet.message();
+}
+
+TEST(RetargetCharacter, OntoItsOwnSkeletonIsTheIdentity) {
+  // The character is the ASF the walk was read with; every joint drives itself.
+  const Clip self = apply(cmu_walk(), "retarget", {{"to", test::sample("07.asf").string()}});
+  ASSERT_EQ(self.skeleton.size(), cmu_walk().skeleton.size());
+  const WorldError e = world_position_error(cmu_walk(), self);
+  EXPECT_EQ(e.compared_joints, cmu_walk().skeleton.size());
+  EXPECT_LT(e.max, 1e-6 * rest_height(cmu_walk().skeleton, UpAxis::y)) << e.joint << " @ " << e.frame;
+}
+
+TEST(RetargetCharacter, ACharacterNoMapFitsIsNamedWithTheOptionToGive) {
+  const auto dir = test::temp_dir();
+  // A BVH character of three joints whose names match no preset.
+  test::write_file(
+      dir / "odd.bvh",
+      "HIERARCHY\nROOT pelvis\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+      " JOINT knee\n {\n  OFFSET 0 -40 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  End Site\n  {\n   OFFSET 0 -40 0\n  }\n"
+      " }\n}\nMOTION\nFrames: 1\nFrame Time: 0.0333333\n0 90 0 0 0 0 0 0 0\n");
+  Error e = error_of([&] { apply(cmu_walk(), "retarget", {{"to", (dir / "odd.bvh").string()}}); });
+  EXPECT_NE(e.message().find("no retarget preset fits"), std::string::npos) << e.message();
+  EXPECT_NE(e.message().find("pass to_map="), std::string::npos) << e.message();
+  EXPECT_NE(std::string(e.what()).find("odd.bvh"), std::string::npos) << e.what();
+}
+
+// World positions (metres) of a rig joint through a map, frames x 1.
+std::vector<Vec3> rig_track(const Clip& clip, const JointMap& map, const char* rig_joint) {
+  std::string name;
+  for (const auto& [rig, source] : map)
+    if (rig == rig_joint) name = source;
+  const JointSource s = find_joint_source(clip.skeleton, name);
+  const auto joints = static_cast<std::size_t>(clip.skeleton.size());
+  std::vector<Vec3> all = world_positions(clip), ends = world_end_sites(clip.skeleton, clip.motion, 0, clip.motion.frame_count());
+  std::size_t end_index = 0, end_count = 0;
+  for (int j = 0; j < clip.skeleton.size(); ++j) {
+    if (j == s.joint) end_index = end_count;
+    end_count += clip.skeleton[j].end_site ? 1 : 0;
+  }
+  std::vector<Vec3> out;
+  for (int f = 0; f < clip.motion.frame_count(); ++f) {
+    const auto ff = static_cast<std::size_t>(f);
+    out.push_back((s.end_site ? ends[ff * end_count + end_index] : all[ff * joints + static_cast<std::size_t>(s.joint)]) *
+                  clip.metadata.metres_per_unit);
+  }
+  return out;
+}
+
+// Mean horizontal speed (m/s) of the toes over the frames the source's toes are planted.
+double toe_slide(const Clip& clip, const JointMap& map, const std::vector<std::vector<unsigned char>>& planted) {
+  double sum = 0;
+  int n = 0;
+  const char* toes[2] = {"LeftToeBase", "RightToeBase"};
+  const Vec3 up = clip.metadata.up == UpAxis::y ? Vec3::UnitY() : Vec3::UnitZ();
+  for (int side = 0; side < 2; ++side) {
+    const std::vector<Vec3> p = rig_track(clip, map, toes[side]);
+    for (std::size_t f = 1; f < p.size(); ++f)
+      if (planted[static_cast<std::size_t>(side)][f] && planted[static_cast<std::size_t>(side)][f - 1]) {
+        Vec3 d = p[f] - p[f - 1];
+        d -= d.dot(up) * up;
+        sum += d.norm() * clip.motion.frame_rate;
+        ++n;
+      }
+  }
+  return n ? sum / n : 0.0;
+}
+
+TEST(RetargetCharacter, CmuOntoMixamoAndBandaiNamcoSkeletons) {
+  const auto data = test::shared_data();
+  if (!data) GTEST_SKIP() << "../shared/data not found";
+  const fs::path targets[] = {*data / "bvh-misc/ganimator/mixamo_Joe_Walk-In-Circle.bvh",
+                              *data / "bvh-misc/bandai-namco-1/dataset-1_walk_normal_001.bvh"};
+  const char* bones[][2] = {{"LeftUpLeg", "LeftLeg"},      {"LeftLeg", "LeftFoot"},     {"LeftFoot", "LeftToeBase"},
+                            {"RightUpLeg", "RightLeg"},    {"RightLeg", "RightFoot"},   {"RightFoot", "RightToeBase"},
+                            {"LeftArm", "LeftForeArm"},    {"LeftForeArm", "LeftHand"}, {"RightArm", "RightForeArm"},
+                            {"RightForeArm", "RightHand"}, {"Neck1", "Head"},           {"Spine1", "Neck1"}};
+  for (const Clip* source : {&cmu_jumps(), &cmu_walk()}) {
+    const JointMap source_map = joint_map(source->skeleton, "auto");
+    // The source's planted toes, for foot skating.
+    const Clip with_contacts = apply(*source, "contacts", {{"joints", "ltoes;rtoes"}});
+    std::vector<std::vector<unsigned char>> planted(2);
+    for (int f = 0; f < source->motion.frame_count(); ++f)
+      for (std::size_t k = 0; k < 2; ++k) planted[k].push_back(with_contacts.contacts.at(f, k) ? 1 : 0);
+    const double source_slide = toe_slide(*source, source_map, planted);
+    for (const fs::path& target : targets) {
+      const Clip character = test::import_path(target);
+      const Clip out = apply(*source, "retarget", {{"to", target.string()}});
+      // Exactly the character's skeleton.
+      ASSERT_EQ(out.skeleton.size(), character.skeleton.size()) << target;
+      for (int j = 0; j < out.skeleton.size(); ++j) {
+        EXPECT_EQ(out.skeleton[j].name, character.skeleton[j].name);
+        EXPECT_EQ(out.skeleton[j].parent, character.skeleton[j].parent);
+        EXPECT_EQ(out.skeleton[j].offset, character.skeleton[j].offset);
+        EXPECT_EQ(out.skeleton[j].end_site, character.skeleton[j].end_site);
+      }
+      EXPECT_EQ(out.metadata.metres_per_unit, character.metadata.metres_per_unit);
+      EXPECT_EQ(out.motion.frame_count(), source->motion.frame_count());
+      // The mapped bones point as the source's do.
+      const JointMap target_map = joint_map(character.skeleton, "auto");
+      double sum = 0;
+      int n = 0;
+      for (const auto& [from, to] : bones) {
+        const auto a = rig_track(*source, source_map, from), b = rig_track(*source, source_map, to);
+        const auto c = rig_track(out, target_map, from), d = rig_track(out, target_map, to);
+        for (std::size_t f = 0; f < a.size(); f += 5) {
+          sum += radians_to_degrees(std::acos(std::clamp((b[f] - a[f]).normalized().dot((d[f] - c[f]).normalized()), -1.0, 1.0)));
+          ++n;
+        }
+      }
+      EXPECT_LT(sum / n, 5.0) << source->metadata.name << " onto " << target;
+      // Planted toes slide about as much as the source's: the other proportions add 2-4 cm/s
+      // today (no foot IK pass after retargeting yet, which is what would bring it to +0.02).
+      const double slide = toe_slide(out, target_map, planted);
+      EXPECT_LT(slide, source_slide + 0.05) << source->metadata.name << " onto " << target << ": source " << source_slide;
+      std::cout << source->metadata.name << " onto " << target.filename() << ": bone directions " << sum / n << " deg, toe slide " << slide
+                << " m/s (source " << source_slide << ")\n";
+    }
+  }
 }
 
 TEST(FilterBadOptions, ClearUsageErrors) {

@@ -27,7 +27,8 @@ struct RetargetPreset {
   const char* description;
   JointMap map;  // onto the feature rig (<mtk/ops/feature_rig.hpp>)
 };
-// The presets for the common skeletons: cmu-asf, hdm05, cmu-mb, cmu-daz, cmu-max, cmu-asf-hip, mixamo.
+// The presets for the common skeletons: cmu-asf, hdm05, cmu-mb, cmu-daz, cmu-max, cmu-asf-hip,
+// bandai-namco, mixamo.
 const std::vector<RetargetPreset>& retarget_presets();
 // "cmu-asf, hdm05, ...", for help texts.
 std::string retarget_preset_names();
@@ -40,5 +41,28 @@ JointMap joint_map(const Skeleton& skeleton, const std::string& which);
 // The clip on the map's targets. exact: a joint whose dropped ancestors move it off its rest
 // offset gets a translation track, so world positions stay exactly; otherwise rest offsets.
 Clip retarget(const Clip& clip, const JointMap& map, bool exact = true);
+
+// Retargeting onto a character: the output has exactly `character`'s skeleton (names,
+// hierarchy, offsets, end sites; its motion is ignored) and the source's motion. Both
+// skeletons are mapped onto the feature rig (`source_map`, `target_map`: "auto", a preset or
+// a map file); each mapped target bone takes its source bone's world rotation after the
+// two rest poses are aligned bone by bone (world bone directions; the hips and the chest
+// by a full frame from their children either side), so a T-pose source drives an A-pose
+// or oddly posed target. Unmapped target joints keep their rest pose. The hips move as the
+// source's, scaled by the ratio of leg lengths unless `scale_root` is false.
+struct CharacterSettings {
+  std::string source_map = "auto";
+  std::string target_map = "auto";
+  bool scale_root = true;
+  std::string character_name;  // the character's file, for messages
+};
+struct CharacterReport {
+  std::vector<std::pair<std::string, std::string>> pairs;  // (target joint, source joint or joint@end)
+  std::vector<std::string> unmapped_target;                // kept at rest
+  std::vector<std::string> dropped_source;                 // not driving anything
+  double root_scale = 1.0;
+};
+Clip retarget_to_character(const Clip& source, const Clip& character, const CharacterSettings& settings = {},
+                           CharacterReport* report = nullptr);
 
 }  // namespace mtk
