@@ -23,8 +23,8 @@ constexpr std::array<const char*, 6> rotation_orders = {"XYZ", "XZY", "YZX", "YX
 // three different axes in the plain frame (a BVH joint's curves then hold its channel
 // values), else XYZ of the whole local rotation.
 struct EulerPlan {
-  int order = 0;  // index into rotation_orders
-  Joint solver;   // the three axes in application order, for channel_values
+  int order = 0;                      // index into rotation_orders
+  Joint solver;                       // the three axes in application order, for channel_values
   std::array<int, 3> slot_of_axis{};  // where axis x, y, z sits in the solver's values
 };
 

@@ -132,8 +132,7 @@ TEST(FbxExport, BlenderImportsOneArmatureWithEveryBoneAndTheFrameRange) {
   EXPECT_EQ(report["bones"][0], clip.skeleton.size() + end_sites(clip.skeleton));
   ASSERT_EQ(report["actions"], 1);
   const double fps = report["fps"].get<double>();
-  EXPECT_NEAR(report["frame_ranges"][0][1].get<double>() - report["frame_ranges"][0][0].get<double>(), clip.motion.duration() * fps,
-              1.0);
+  EXPECT_NEAR(report["frame_ranges"][0][1].get<double>() - report["frame_ranges"][0][0].get<double>(), clip.motion.duration() * fps, 1.0);
 }
 
 }  // namespace
