@@ -209,6 +209,60 @@ int bench_export(Context& context, const BenchExportSettings& s) {
   return 0;
 }
 
+struct BenchFilterSettings {
+  InputSpec input;
+  std::vector<std::string> filters;  // NAME[:K=V,...], each measured alone
+  int repeat = 7;
+};
+
+// Each filter's speed on one clip (frames/s), against the BVH importer reading the same
+// clip, interleaved run by run as bench export does.
+int bench_filter(Context& context, const BenchFilterSettings& s) {
+  if (s.repeat < 1) throw Error(ErrorCode::usage, "--repeat must be at least 1");
+  if (s.filters.empty()) throw Error(ErrorCode::usage, "mtk bench filter needs at least one --filter NAME[:KEY=VALUE,...]");
+  const std::string file = input_files(context, s.input, true)[0].path.string();
+  CollectedDiagnostics quiet;
+  const Clip clip = read_input(context.registry, s.input, file, quiet);
+  const int frames = clip.motion.frame_count();
+  const auto filters = resolve_filter_specs(context.registry, s.filters);
+
+  const Exporter& bvh_exporter = context.registry.exporter_for("clip.bvh");
+  MemoryOutputSink bvh_sink("clip.bvh");
+  context.registry.write(bvh_exporter, clip, bvh_sink, {}, quiet);
+  const InputSource bvh_text = InputSource::from_memory(bvh_sink.text(), "clip.bvh");
+  const Importer& bvh_importer = context.registry.importer_for(bvh_text);
+
+  std::vector<double> baseline;
+  std::vector<std::vector<double>> times(filters.size());
+  std::vector<int> out_frames(filters.size());
+  for (int r = 0; r < s.repeat; ++r) {
+    auto start = std::chrono::steady_clock::now();
+    { Clip back = context.registry.read(bvh_importer, bvh_text, {}, quiet); }
+    baseline.push_back(seconds_since(start));
+    for (std::size_t k = 0; k < filters.size(); ++k) {
+      const Filter& filter = context.registry.filter(filters[k].first);
+      Clip copy = clip;  // copied outside the timing
+      start = std::chrono::steady_clock::now();
+      const Clip out = context.registry.apply(filter, std::move(copy), filters[k].second, quiet);
+      times[k].push_back(seconds_since(start));
+      out_frames[k] = out.motion.frame_count();
+    }
+  }
+  const double base = median(baseline);
+  const double base_fps = frames / base;
+  for (std::size_t k = 0; k < filters.size(); ++k) {
+    const double t = median(times[k]);
+    std::ostringstream out;
+    out.precision(6);
+    out << "{\"bench\":\"filter\",\"file\":\"" << file << "\",\"filter\":\"" << s.filters[k] << "\",\"frames\":" << frames
+        << ",\"joints\":" << clip.skeleton.size() << ",\"frames_out\":" << out_frames[k] << ",\"repeats\":" << s.repeat
+        << ",\"seconds\":" << t << ",\"frames_per_s\":" << frames / t << ",\"bvh_import\":{\"seconds\":" << base
+        << ",\"frames_per_s\":" << base_fps << "},\"frames_per_s_vs_bvh_import\":" << (frames / t) / base_fps << "}\n";
+    std::cout << out.str();
+  }
+  return 0;
+}
+
 }  // namespace
 
 Command add_bench(CLI::App& parent, Context& context) {
@@ -228,13 +282,21 @@ Command add_bench(CLI::App& parent, Context& context) {
   add_input_options(*exp, x->input, "exporter option KEY=VALUE (in.KEY for the importer); repeatable");
   exp->add_option("--to", x->to, "exporter to measure; repeatable (default: every exporter)")->type_name("FMT");
   exp->add_option("--repeat", x->repeat, "timed runs (median reported)")->capture_default_str();
+  auto f = std::make_shared<BenchFilterSettings>();
+  CLI::App* filter = app->add_subcommand("filter", "each filter's speed (frames/s) on one clip, against the BVH importer on the same clip");
+  filter->add_option("input", f->input.paths, "motion file to filter")->required()->expected(1);
+  add_input_options(*filter, f->input);
+  filter->add_option("--filter", f->filters, "filter NAME[:KEY=VALUE,...] to measure (each alone); repeatable")->type_name("SPEC");
+  filter->add_option("--repeat", f->repeat, "timed runs (median reported)")->capture_default_str();
   // A synthesizer's benchmarks (its bench-* tasks) as NAME-TASK: vrnn-train, vrnn-generate.
   auto synthesizers = std::make_shared<std::vector<TaskCommand>>(add_task_commands(*app, context, "", true));
-  return {app, [&context, s, import, x, exp, synthesizers] {
+  return {app, [&context, s, import, x, exp, f, filter, synthesizers] {
             if (import->parsed()) return bench_import(context, *s);
             if (exp->parsed()) return bench_export(context, *x);
+            if (filter->parsed()) return bench_filter(context, *f);
             if (const int status = run_parsed_task(context, *synthesizers); status >= 0) return status;
-            throw Error(ErrorCode::usage, "mtk bench: name a benchmark: import, export, or a synthesizer's NAME-TASK such as vrnn-train");
+            throw Error(ErrorCode::usage,
+                        "mtk bench: name a benchmark: import, export, filter, or a synthesizer's NAME-TASK such as vrnn-train");
           }};
 }
 

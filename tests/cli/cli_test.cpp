@@ -151,6 +151,19 @@ TEST(Cli, BenchImportPrintsOneJsonLine) {
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1);
 }
 
+TEST(Cli, BenchFilterPrintsALinePerFilterAgainstBvhImport) {
+  auto r =
+      run_mtk({"bench", "filter", sample("07_01.amc").string(), "--filter", "resample:fps=30", "--filter", "root-motion", "--repeat", "1"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 2) << r.out;
+  for (const char* key : {"\"filter\":\"resample:fps=30\"", "\"frames\":316,\"joints\":31,\"frames_out\":79", "\"filter\":\"root-motion\"",
+                          "\"frames_out\":316", "\"bvh_import\":{\"seconds\":", "\"frames_per_s_vs_bvh_import\":"})
+    EXPECT_TRUE(contains(r.out, key)) << key << " in " << r.out;
+  auto none = run_mtk({"bench", "filter", sample("07_01.amc").string()});
+  EXPECT_EQ(none.status, 1);
+  EXPECT_TRUE(contains(none.err, "needs at least one --filter")) << none.err;
+}
+
 }  // namespace
 }  // namespace mtk
 
