@@ -160,8 +160,7 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
       const Quat parent_world = parent < 0 ? Quat::Identity() : target_world[static_cast<std::size_t>(parent)];
       const Vec3 parent_position = parent < 0 ? Vec3::Zero() : target_position[static_cast<std::size_t>(parent)];
       // An End Site has no rotation of its own: it turns with its joint.
-      target_world[jj] = driven(j) ? Quat(source_world[static_cast<std::size_t>(driver[jj].joint)] * align[jj]).normalized()
-                                   : parent_world;
+      target_world[jj] = driven(j) ? Quat(source_world[static_cast<std::size_t>(driver[jj].joint)] * align[jj]).normalized() : parent_world;
       out.motion.rotation(f, j) = (parent_world.conjugate() * target_world[jj]).normalized();
       Vec3 local = ts[j].offset;
       if (j == target_hips) {
