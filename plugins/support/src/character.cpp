@@ -68,7 +68,7 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
   }
   if (!pair[hips])
     throw Error(ErrorCode::bad_input, "retarget to a character needs the hips of both skeletons mapped; the maps found no pair for Hips");
-  auto has = [&](int r) { return pair[static_cast<std::size_t>(r)].has_value(); };
+  auto has = [&](int r) { return r >= 0 && pair[static_cast<std::size_t>(r)].has_value(); };
 
   // The driver of each target joint: its rig joint's source, else a source joint of the
   // same name (fingers, clavicles, twist bones two rigs share), else none (kept at rest).
