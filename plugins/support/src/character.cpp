@@ -1,3 +1,5 @@
+#include "channels.hpp"
+
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
 #include <mtk/ops/feature_rig.hpp>
@@ -141,12 +143,7 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
   if (std::find(translated.begin(), translated.end(), target_hips) == translated.end()) {
     translated.push_back(target_hips);
     std::sort(translated.begin(), translated.end());
-    // The hips' track needs its channels: all three, in front as BVH lists them.
-    mtk::Joint& h = out.skeleton[target_hips];
-    std::vector<Channel> missing;
-    for (Channel c : {Channel::tx, Channel::ty, Channel::tz})
-      if (std::find(h.channels.begin(), h.channels.end(), c) == h.channels.end()) missing.push_back(c);
-    h.channels.insert(h.channels.begin(), missing.begin(), missing.end());
+    add_translation_channels(out.skeleton[target_hips]);
   }
   const int frames = source.motion.frame_count();
   out.motion = Motion(frames, ts.size(), source.motion.frame_rate, translated);

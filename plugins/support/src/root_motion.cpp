@@ -1,3 +1,5 @@
+#include "channels.hpp"
+
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
 #include <mtk/ops/root_motion.hpp>
@@ -21,15 +23,6 @@ void require_one_root(const Skeleton& skeleton, const std::string& what) {
   if (roots != 1)
     throw Error(ErrorCode::usage,
                 what + " needs a clip with one root joint; this one has " + std::to_string(roots) + (roots ? " (" + names + ")" : ""));
-}
-
-// Root motion moves the joint's translation every frame: it needs all three channels
-// (added in front, as BVH lists position channels first).
-void add_translation_channels(Joint& joint) {
-  std::vector<Channel> missing;
-  for (Channel c : {Channel::tx, Channel::ty, Channel::tz})
-    if (std::find(joint.channels.begin(), joint.channels.end(), c) == joint.channels.end()) missing.push_back(c);
-  joint.channels.insert(joint.channels.begin(), missing.begin(), missing.end());
 }
 
 }  // namespace
