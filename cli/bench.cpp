@@ -125,6 +125,30 @@ class CountingSink final : public OutputSink {
   std::ostream main_, sibling_;
 };
 
+// The baseline of bench export and bench filter: mtk's BVH importer reading the clip back
+// from its BVH text, timed run by run between the pieces measured.
+struct BvhBaseline {
+  BvhBaseline(const Registry& registry, const Clip& clip) : registry_(registry) {
+    MemoryOutputSink sink("clip.bvh");
+    registry.write(registry.exporter_for("clip.bvh"), clip, sink, {}, quiet_);
+    bytes = sink.text().size();
+    text_ = InputSource::from_memory(sink.text(), "clip.bvh");
+    importer_ = &registry.importer_for(text_);
+  }
+  double time_one_read() const {
+    const auto start = std::chrono::steady_clock::now();
+    { Clip back = registry_.read(*importer_, text_, {}, quiet_); }
+    return seconds_since(start);
+  }
+  std::size_t bytes = 0;
+
+ private:
+  const Registry& registry_;
+  mutable CollectedDiagnostics quiet_;
+  InputSource text_;
+  const Importer* importer_ = nullptr;
+};
+
 struct BenchExportSettings {
   InputSpec input;  // --opt in.KEY=VALUE lands here, for the importer
   std::vector<std::string> to;
@@ -167,27 +191,20 @@ int bench_export(Context& context, const BenchExportSettings& s) {
     if (!taken) throw Error(ErrorCode::usage, "no exporter measured here takes option '" + key + "'");
   }
 
-  // Baseline: the BVH importer reading this clip back from its BVH text, interleaved with
-  // every exporter so machine noise hits all alike.
-  const Exporter& bvh_exporter = context.registry.exporter_for("clip.bvh");
-  MemoryOutputSink bvh_sink("clip.bvh");
-  context.registry.write(bvh_exporter, clip, bvh_sink, {}, quiet);
-  const InputSource bvh_text = InputSource::from_memory(bvh_sink.text(), "clip.bvh");
-  const Importer& bvh_importer = context.registry.importer_for(bvh_text);
+  // Baseline interleaved with every exporter so machine noise hits all alike.
+  const BvhBaseline bvh(context.registry, clip);
 
   std::vector<double> baseline;
   std::vector<std::vector<double>> times(exporters.size());
   std::vector<std::size_t> sizes(exporters.size());
   for (int r = 0; r < s.repeat; ++r) {
-    auto start = std::chrono::steady_clock::now();
-    { Clip back = context.registry.read(bvh_importer, bvh_text, {}, quiet); }
-    baseline.push_back(seconds_since(start));
+    baseline.push_back(bvh.time_one_read());
     for (std::size_t e = 0; e < exporters.size(); ++e) {
       const Exporter& exporter = *exporters[e];
       const OptionValues& out_options = options_of[e];
       const std::string ext = exporter.info().extensions.empty() ? "out" : exporter.info().extensions.front();
       CountingSink sink("clip." + ext);
-      start = std::chrono::steady_clock::now();
+      const auto start = std::chrono::steady_clock::now();
       context.registry.write(exporter, clip, sink, out_options, quiet);
       times[e].push_back(seconds_since(start));
       sizes[e] = sink.bytes();
@@ -202,7 +219,7 @@ int bench_export(Context& context, const BenchExportSettings& s) {
     out << "{\"bench\":\"export\",\"file\":\"" << file << "\",\"exporter\":\"" << exporters[e]->info().name << "\",\"frames\":" << frames
         << ",\"joints\":" << clip.skeleton.size() << ",\"repeats\":" << s.repeat << ",\"bytes\":" << sizes[e] << ",\"seconds\":" << t
         << ",\"mb_per_s\":" << static_cast<double>(sizes[e]) / 1e6 / t << ",\"frames_per_s\":" << frames / t
-        << ",\"bvh_import\":{\"bytes\":" << bvh_sink.text().size() << ",\"seconds\":" << base << ",\"frames_per_s\":" << base_fps
+        << ",\"bvh_import\":{\"bytes\":" << bvh.bytes << ",\"seconds\":" << base << ",\"frames_per_s\":" << base_fps
         << "},\"frames_per_s_vs_bvh_import\":" << (frames / t) / base_fps << "}\n";
     std::cout << out.str();
   }
@@ -226,23 +243,17 @@ int bench_filter(Context& context, const BenchFilterSettings& s) {
   const int frames = clip.motion.frame_count();
   const auto filters = resolve_filter_specs(context.registry, s.filters);
 
-  const Exporter& bvh_exporter = context.registry.exporter_for("clip.bvh");
-  MemoryOutputSink bvh_sink("clip.bvh");
-  context.registry.write(bvh_exporter, clip, bvh_sink, {}, quiet);
-  const InputSource bvh_text = InputSource::from_memory(bvh_sink.text(), "clip.bvh");
-  const Importer& bvh_importer = context.registry.importer_for(bvh_text);
+  const BvhBaseline bvh(context.registry, clip);
 
   std::vector<double> baseline;
   std::vector<std::vector<double>> times(filters.size());
   std::vector<int> out_frames(filters.size());
   for (int r = 0; r < s.repeat; ++r) {
-    auto start = std::chrono::steady_clock::now();
-    { Clip back = context.registry.read(bvh_importer, bvh_text, {}, quiet); }
-    baseline.push_back(seconds_since(start));
+    baseline.push_back(bvh.time_one_read());
     for (std::size_t k = 0; k < filters.size(); ++k) {
       const Filter& filter = context.registry.filter(filters[k].first);
       Clip copy = clip;  // copied outside the timing
-      start = std::chrono::steady_clock::now();
+      const auto start = std::chrono::steady_clock::now();
       const Clip out = context.registry.apply(filter, std::move(copy), filters[k].second, quiet);
       times[k].push_back(seconds_since(start));
       out_frames[k] = out.motion.frame_count();
