@@ -178,23 +178,27 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics) {
   w.end();
 
   w.begin("Objects");
-  for (int j = 0; j < joints; ++j) {
-    const Joint& joint = skeleton[j];
-    const auto jj = static_cast<std::size_t>(j);
+  // A bone: its LimbNode attribute, then its Model, left open inside Properties70 for the
+  // caller's properties (close both with two end()s).
+  auto begin_limb = [&](std::int64_t model, std::int64_t attribute, const std::string& name) {
     w.begin("NodeAttribute");
-    w.add_int64(attribute_ids[jj]);
-    w.add_string(object_name(joint.name, "NodeAttribute"));
+    w.add_int64(attribute);
+    w.add_string(object_name(name, "NodeAttribute"));
     w.add_string("LimbNode");
     w.node("TypeFlags", "Skeleton");
     w.end();
-    doc.connect(attribute_ids[jj], model_ids[jj]);
-
+    doc.connect(attribute, model);
     w.begin("Model");
-    w.add_int64(model_ids[jj]);
-    w.add_string(object_name(joint.name, "Model"));
+    w.add_int64(model);
+    w.add_string(object_name(name, "Model"));
     w.add_string("LimbNode");
     w.node("Version", std::int32_t{232});
     w.begin("Properties70");
+  };
+  for (int j = 0; j < joints; ++j) {
+    const Joint& joint = skeleton[j];
+    const auto jj = static_cast<std::size_t>(j);
+    begin_limb(model_ids[jj], attribute_ids[jj], joint.name);
     doc.property("RotationOrder", "enum", "", "", std::int32_t{plans[jj].order});
     doc.property("RotationActive", "bool", "", "", std::int32_t{1});
     doc.property("InheritType", "enum", "", "", std::int32_t{1});
@@ -218,19 +222,7 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics) {
     if (!joint.end_site) continue;
     const std::int64_t model = doc.new_id(), attribute = doc.new_id();
     const std::string name = joint.name + "_end";
-    w.begin("NodeAttribute");
-    w.add_int64(attribute);
-    w.add_string(object_name(name, "NodeAttribute"));
-    w.add_string("LimbNode");
-    w.node("TypeFlags", "Skeleton");
-    w.end();
-    doc.connect(attribute, model);
-    w.begin("Model");
-    w.add_int64(model);
-    w.add_string(object_name(name, "Model"));
-    w.add_string("LimbNode");
-    w.node("Version", std::int32_t{232});
-    w.begin("Properties70");
+    begin_limb(model, attribute, name);
     const Vec3& tip = *joint.end_site;
     doc.property("Lcl Translation", "Lcl Translation", "", "A", tip.x(), tip.y(), tip.z());
     w.end();
