@@ -15,11 +15,11 @@ target_compile_definitions(mtk_test_support PUBLIC
   MTK_TEST_PLUGIN_DIR="${CMAKE_CURRENT_BINARY_DIR}/plugins")
 
 function(mtk_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE mtk_test_support GTest::gtest_main ${ARG_LIBRARIES})
   add_dependencies(${name} mtk)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ${ARG_PROPERTIES})
 endfunction()
 
 mtk_add_test(core_tests SOURCES
@@ -42,7 +42,9 @@ mtk_add_test(exr_tests SOURCES formats/exr_test.cpp LIBRARIES OpenEXR::OpenEXR)
 mtk_add_test(assimp_tests SOURCES formats/assimp_test.cpp LIBRARIES assimp::assimp)
 mtk_add_test(filter_tests SOURCES filters/filters_test.cpp LIBRARIES mtk::motion_ops)
 find_package(nlohmann_json 3 REQUIRED)
-mtk_add_test(sdk_tests SOURCES sdk/sdk_test.cpp LIBRARIES nlohmann_json::nlohmann_json)
+# Tests that run `cmake --install` of this build tree take turns: concurrent installs race on
+# its install_manifest.txt (under ctest -j2 one failed in 0.05 s now and then).
+mtk_add_test(sdk_tests SOURCES sdk/sdk_test.cpp LIBRARIES nlohmann_json::nlohmann_json PROPERTIES RESOURCE_LOCK build_tree_install)
 # Programs linking libmtk are built with this build's compiler and sanitizer flags (an
 # instrumented libmtk needs the sanitizer runtime in the program).
 set(example_flags "")
@@ -71,6 +73,7 @@ add_dependencies(hostile_tests mtk_test_plugins)
 
 add_test(NAME Package.DebianPackageDeclaresItsDependenciesAndRuns
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sdk/package_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} "${MTK_PYTHON_EXECUTABLE}")
+set_tests_properties(Package.DebianPackageDeclaresItsDependenciesAndRuns PROPERTIES RESOURCE_LOCK build_tree_install)
 set_tests_properties(Package.DebianPackageDeclaresItsDependenciesAndRuns PROPERTIES TIMEOUT 600)
 
 # The Python module's tests (pytest), against the module in build/python and the CLI.
