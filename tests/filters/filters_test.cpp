@@ -1,5 +1,6 @@
 #include <mtk/clip_ops.hpp>
 #include <mtk/fk.hpp>
+#include <mtk/io.hpp>
 #include <mtk/ops/frame_of_reference.hpp>
 #include <mtk/ops/retarget.hpp>
 #include <mtk/ops/root_motion.hpp>
@@ -563,17 +564,20 @@ double toe_slide(const Clip& clip, const JointMap& map, const std::vector<std::v
   return n ? sum / n : 0.0;
 }
 
-TEST(RetargetCharacter, CmuOntoMixamoAndBandaiNamcoSkeletons) {
+TEST(RetargetCharacter, CmuOntoMixamoBandaiNamcoCharacterCreatorAndCesiumMan) {
   const auto data = test::shared_data();
   if (!data) GTEST_SKIP() << "../shared/data not found";
+  // Presets map the first two; the Character Creator rig and CesiumMan's unnamed glTF
+  // nodes are matched by shape.
   const fs::path targets[] = {*data / "bvh-misc/ganimator/mixamo_Joe_Walk-In-Circle.bvh",
-                              *data / "bvh-misc/bandai-namco-1/dataset-1_walk_normal_001.bvh"};
+                              *data / "bvh-misc/bandai-namco-1/dataset-1_walk_normal_001.bvh",
+                              *data / "bvh-misc/iclone-cmu-ccrig/007_01.bvh", *data / "gltf/CesiumMan.gltf"};
   const char* bones[][2] = {{"LeftUpLeg", "LeftLeg"},      {"LeftLeg", "LeftFoot"},     {"LeftFoot", "LeftToeBase"},
                             {"RightUpLeg", "RightLeg"},    {"RightLeg", "RightFoot"},   {"RightFoot", "RightToeBase"},
                             {"LeftArm", "LeftForeArm"},    {"LeftForeArm", "LeftHand"}, {"RightArm", "RightForeArm"},
                             {"RightForeArm", "RightHand"}, {"Neck1", "Head"},           {"Spine1", "Neck1"}};
   for (const Clip* source : {&cmu_jumps(), &cmu_walk()}) {
-    const JointMap source_map = joint_map(source->skeleton, "auto");
+    const JointMap source_map = joint_map(*source, "auto");
     // The source's planted toes, for foot skating.
     const Clip with_contacts = apply(*source, "contacts", {{"joints", "ltoes;rtoes"}});
     std::vector<std::vector<unsigned char>> planted(2);
@@ -594,7 +598,7 @@ TEST(RetargetCharacter, CmuOntoMixamoAndBandaiNamcoSkeletons) {
       EXPECT_EQ(out.metadata.metres_per_unit, character.metadata.metres_per_unit);
       EXPECT_EQ(out.motion.frame_count(), source->motion.frame_count());
       // The mapped bones point as the source's do.
-      const JointMap target_map = joint_map(character.skeleton, "auto");
+      const JointMap target_map = joint_map(character, "auto");
       double sum = 0;
       int n = 0;
       for (const auto& [from, to] : bones) {
@@ -606,14 +610,101 @@ TEST(RetargetCharacter, CmuOntoMixamoAndBandaiNamcoSkeletons) {
         }
       }
       EXPECT_LT(sum / n, 5.0) << source->metadata.name << " onto " << target;
-      // Planted toes slide about as much as the source's: the other proportions add 2-4 cm/s
-      // today (no foot IK pass after retargeting yet, which is what would bring it to +0.02).
+      // Planted toes slide no more than the source's (+2 cm/s): the IK pass on the legs keeps
+      // them planted whatever the character's proportions.
       const double slide = toe_slide(out, target_map, planted);
-      EXPECT_LT(slide, source_slide + 0.05) << source->metadata.name << " onto " << target << ": source " << source_slide;
+      EXPECT_LT(slide, source_slide + 0.02) << source->metadata.name << " onto " << target << ": source " << source_slide;
       std::cout << source->metadata.name << " onto " << target.filename() << ": bone directions " << sum / n << " deg, toe slide " << slide
                 << " m/s (source " << source_slide << ")\n";
     }
   }
+}
+
+TEST(RetargetCharacter, LockedFeetHoldStillAndTheIkPassIsWhatPlantsThem) {
+  const auto data = test::shared_data();
+  if (!data) GTEST_SKIP() << "../shared/data not found";
+  const fs::path mixamo = *data / "bvh-misc/ganimator/mixamo_Joe_Walk-In-Circle.bvh";
+  const Clip& walk = cmu_walk();
+  const Clip with_contacts = apply(walk, "contacts", {{"joints", "ltoes;rtoes"}});
+  std::vector<std::vector<unsigned char>> planted(2);
+  for (int f = 0; f < walk.motion.frame_count(); ++f)
+    for (std::size_t k = 0; k < 2; ++k) planted[k].push_back(with_contacts.contacts.at(f, k) ? 1 : 0);
+  const double source_slide = toe_slide(walk, joint_map(walk, "auto"), planted);
+  auto slide = [&](const char* mode) {
+    const Clip out = apply(walk, "retarget", {{"to", mixamo.string()}, {"plant_feet", mode}});
+    return toe_slide(out, joint_map(out, "auto"), planted);
+  };
+  const double locked = slide("lock"), off = slide("off");
+  EXPECT_LT(locked, 0.2 * source_slide) << "source " << source_slide;
+  // Without the IK pass the character's other proportions make the toes slide more.
+  EXPECT_GT(off, source_slide + 0.01) << "source " << source_slide;
+  std::cout << "toe slide: source " << source_slide << ", lock " << locked << ", off " << off << " m/s\n";
+}
+
+TEST(RetargetCharacter, TheSavedMatchedMapPassedBackGivesTheSameClip) {
+  const auto data = test::shared_data();
+  if (!data) GTEST_SKIP() << "../shared/data not found";
+  const fs::path cesium = *data / "gltf/CesiumMan.gltf";
+  const auto dir = test::temp_dir();
+  const fs::path saved = dir / "cesium.map";
+  const Clip matched = apply(cmu_walk(), "retarget", {{"to", cesium.string()}, {"save_to_map", saved.string()}});
+  ASSERT_TRUE(fs::exists(saved));
+  const Clip mapped = apply(cmu_walk(), "retarget", {{"to", cesium.string()}, {"to_map", saved.string()}});
+  const WorldError e = world_position_error(matched, mapped);
+  EXPECT_EQ(e.max, 0.0) << e.joint << " @ " << e.frame;
+  // The file is a map file a user can read: one "Target Source" line per rig joint.
+  const std::string text = read_text_file(saved);
+  EXPECT_NE(text.find("LeftUpLeg    nodes[3]\n"), std::string::npos) << text;
+}
+
+// The skeletons the presets were written for, one per preset.
+std::vector<std::pair<fs::path, std::string>> preset_skeletons(const fs::path& data) {
+  return {{test::sample("07.asf"), "cmu-asf"},
+          {test::sample("09_06.bvh"), "cmu-daz"},
+          {data / "hdm05-asf-amc/bd/HDM_bd.asf", "hdm05"},
+          {data / "cmu-bvh/cgspeed-motionbuilder/01/01_01.bvh", "cmu-mb"},
+          {data / "cmu-bvh/cgspeed-3dsmax/102/102_01.bvh", "cmu-max"},
+          {data / "bvh-misc/ganimator/mixamo_Joe_Walk-In-Circle.bvh", "mixamo"},
+          {data / "bvh-misc/bandai-namco-1/dataset-1_walk_normal_001.bvh", "bandai-namco"}};
+}
+
+TEST(RigMatching, FindsWhatThePresetsSayOnTheirOwnSkeletons) {
+  const auto data = test::shared_data();
+  if (!data) GTEST_SKIP() << "../shared/data not found";
+  for (const auto& [file, preset] : preset_skeletons(*data)) {
+    if (!fs::exists(file)) continue;
+    const Clip clip = test::import_path(file);
+    std::string why;
+    const auto matched = match_feature_rig(clip, &why);
+    ASSERT_TRUE(matched) << file << ": " << why;
+    const JointMap expected = joint_map(clip, preset);
+    for (std::size_t r = 0; r < expected.size(); ++r) {
+      const JointSource a = find_joint_source(clip.skeleton, (*matched)[r].second),
+                        b = find_joint_source(clip.skeleton, expected[r].second);
+      EXPECT_TRUE(a.joint == b.joint && a.end_site == b.end_site)
+          << file << ": " << expected[r].first << " matched " << (*matched)[r].second << ", the preset says " << expected[r].second;
+    }
+  }
+}
+
+TEST(RigMatching, MatchesEveryAssortedBvhAndCesiumMan) {
+  const auto data = test::shared_data();
+  if (!data) GTEST_SKIP() << "../shared/data not found";
+  std::vector<fs::path> files{*data / "gltf/CesiumMan.gltf"};
+  for (const auto& entry : fs::recursive_directory_iterator(*data / "bvh-misc"))
+    if (entry.path().extension() == ".bvh") files.push_back(entry.path());
+  for (const fs::path& file : files) {
+    const Clip clip = test::import_path(file);
+    std::string why;
+    const auto matched = match_feature_rig(clip, &why);
+    ASSERT_TRUE(matched) << file << ": " << why;
+    // Left and right are told apart: no joint serves both sides.
+    for (std::size_t r = 0; r < matched->size(); ++r)
+      if ((*matched)[r].first.rfind("Left", 0) == 0)
+        for (const auto& [rig, source] : *matched)
+          if (rig == "Right" + (*matched)[r].first.substr(4)) EXPECT_NE(source, (*matched)[r].second) << file << ": " << rig;
+  }
+  std::cout << "matched " << files.size() << " of " << files.size() << " skeletons\n";
 }
 
 TEST(FilterBadOptions, ClearUsageErrors) {

@@ -7,6 +7,9 @@
 // "joint@end" is that joint's End Site. The output keeps world positions exactly: a joint
 // whose dropped ancestors move it off its rest offset gets a translation track
 // (exact=false keeps rest offsets instead).
+#include <algorithm>
+
+#include <mtk/io.hpp>
 #include <mtk/ops/retarget.hpp>
 #include <mtk/plugin/input.hpp>
 #include <mtk/plugin/registry.hpp>
@@ -14,6 +17,27 @@
 namespace {
 
 using namespace mtk;
+
+// A matched map on one line (notes are single lines), and how to get it as a file.
+std::string matched_note(const std::string& what, const JointMap& map, const char* save_option) {
+  std::string pairs;
+  for (const auto& [target, source] : map) pairs += (pairs.empty() ? "" : ", ") + target + "=" + source;
+  return "retarget: no preset fits " + (what.empty() ? std::string("the skeleton") : what) + "; matched by shape and names: " + pairs +
+         " (" + save_option + "=FILE saves it as a map file to edit and pass back)";
+}
+
+// Writes a map as a map file, replacing FILE only once it is whole.
+void save_map(const std::string& path, const JointMap& map, const std::string& what) {
+  FileOutputSink sink(path);
+  sink.stream() << "# joint map of " << what << " onto mtk's feature rig: target (rig joint) then source joint\n" << joint_map_text(map);
+  sink.commit();
+}
+
+FootPlanting foot_planting(const std::string& text) {
+  if (text == "follow") return FootPlanting::follow;
+  if (text == "lock") return FootPlanting::lock;
+  return FootPlanting::off;  // the option's choices allow nothing else
+}
 
 class Retarget final : public Filter {
  public:
@@ -25,22 +49,37 @@ class Retarget final : public Filter {
             {},
             {{"map", OptionType::string, "auto",
               "a map file (Target Source per line) or a preset: " + retarget_preset_names() +
-                  "; auto picks the preset that fits. With to=: how the source maps onto the feature rig"},
+                  "; auto picks the preset that fits, else matches the skeleton by shape and names (match: always); "
+                  "with to=: how the source maps onto the feature rig"},
              {"exact", OptionType::boolean, "true", "keep world positions exactly (translation tracks where dropped joints move)"},
              {"to", OptionType::path, "",
               "a character (BVH, glTF/GLB, FBX, ASF, ...): the output takes its skeleton exactly and the source's motion"},
              {"to_map", OptionType::string, "auto", "with to=: how the character maps onto the feature rig (a preset or a map file)"},
-             {"scale_root", OptionType::boolean, "true", "with to=: scale the hips' path by the ratio of leg lengths"}}}) {}
+             {"scale_root", OptionType::boolean, "true", "with to=: scale the hips' path by the ratio of leg lengths"},
+             {"save_map", OptionType::path, "", "write the map the source took (a preset's or a matched one) as a map file, to edit"},
+             {"save_to_map", OptionType::path, "", "with to=: write the character's map as a map file"},
+             {"plant_feet",
+              OptionType::choice,
+              "follow",
+              "with to=: where the source's ankles or toes are planted, two-bone IK on the legs keeps the character's planted: "
+              "follow (they drift as far as the source's do), lock (they hold still) or off",
+              {"follow", "lock", "off"}}}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
     const Options& o = context.options;
-    if (!o.has("to")) return retarget(clip, joint_map(clip.skeleton, o.get("map")), o.get_bool("exact"));
+    if (!o.has("to")) {
+      std::string how;
+      const JointMap map = joint_map(clip, o.get("map"), &how);
+      if (how.rfind("matched", 0) == 0) context.diagnostics.note(matched_note(clip.metadata.source_path, map, "save_map"));
+      if (o.has("save_map")) save_map(o.get("save_map"), map, clip.metadata.source_path);
+      return retarget(clip, map, o.get_bool("exact"));
+    }
     if (!context.registry) throw Error(ErrorCode::usage, "retarget to=: needs a registry to read the character");
     const std::string file = o.get("to");
     Clip character = read_input(*context.registry, InputSpec{{file}}, file, context.diagnostics);
+    const CharacterSettings settings{o.get("map"), o.get("to_map"), o.get_bool("scale_root"), foot_planting(o.get("plant_feet")), file};
     CharacterReport report;
-    const Clip out =
-        retarget_to_character(clip, character, CharacterSettings{o.get("map"), o.get("to_map"), o.get_bool("scale_root"), file}, &report);
+    const Clip out = retarget_to_character(clip, character, settings, &report);
     auto list = [](const std::vector<std::string>& names) {
       std::string text;
       for (const auto& n : names) text += (text.empty() ? "" : ", ") + n;
@@ -49,6 +88,11 @@ class Retarget final : public Filter {
     context.diagnostics.note("retarget onto " + file + ": " + std::to_string(report.pairs.size()) + " bones mapped, hips path scaled by " +
                              number_text(report.root_scale) + "; kept at rest: " + list(report.unmapped_target) +
                              "; source joints dropped: " + list(report.dropped_source));
+    const bool source_matched = report.source_map.rfind("matched", 0) == 0, target_matched = report.target_map.rfind("matched", 0) == 0;
+    if (source_matched) context.diagnostics.note(matched_note(clip.metadata.source_path, report.source_joint_map, "save_map"));
+    if (target_matched) context.diagnostics.note(matched_note(file, report.target_joint_map, "save_to_map"));
+    if (o.has("save_map")) save_map(o.get("save_map"), report.source_joint_map, clip.metadata.source_path);
+    if (o.has("save_to_map")) save_map(o.get("save_to_map"), report.target_joint_map, file);
     return out;
   }
 };

@@ -2,11 +2,13 @@
 
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
+#include <mtk/ops/contacts.hpp>
 #include <mtk/ops/feature_rig.hpp>
 #include <mtk/ops/frame_of_reference.hpp>
 #include <mtk/ops/retarget.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <optional>
 
@@ -37,21 +39,134 @@ Quat frame_alignment(const Vec3& from_primary, const Vec3& from_secondary, const
   return Quat(frame(to_primary, to_secondary) * frame(from_primary, from_secondary).transpose()).normalized();
 }
 
+// A leg of the character, and where the source's contacts of its ankle and toe are.
+struct PlantedLeg {
+  int upper = -1, lower = -1, foot = -1, toe = -1;  // character joints; toe -1 if unmapped
+  int foot_contact = -1, toe_contact = -1;          // columns of the source's contacts, -1 if none
+};
+
+// Per frame, the horizontal step that puts a planted foot where it should stand: while the
+// source's toe is planted the character's toe, else while the ankle is planted the ankle,
+// stays at its mean position over that contact plus, when `follow` holds the source's track
+// of that joint (scaled to the character), the source's own drift about its mean; between
+// contacts the step fades out over `blend` frames (or runs straight from one contact's step
+// to the next's when the gap is shorter), so the IK pass never pops.
+std::vector<Vec3> plant_steps(const std::vector<Vec3>& world, int joints, int frames, const PlantedLeg& leg, const Contacts& contacts,
+                              const std::vector<std::vector<Vec3>>& follow, const Vec3& up, int blend) {
+  std::vector<Vec3> step(static_cast<std::size_t>(frames), Vec3::Zero());
+  std::vector<bool> pinned(static_cast<std::size_t>(frames), false);
+  auto flat = [&](const Vec3& v) { return Vec3(v - up * v.dot(up)); };
+  auto at = [&](int f, int j) {
+    return world[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)];
+  };
+  auto pin = [&](int joint, int column) {
+    if (joint < 0 || column < 0) return;
+    const auto c = static_cast<std::size_t>(column);
+    const bool drift = !follow.empty();
+    for (int a = 0; a < frames;) {
+      if (!contacts.at(a, c)) {
+        ++a;
+        continue;
+      }
+      int b = a;
+      Vec3 mean = Vec3::Zero(), source_mean = Vec3::Zero();
+      for (; b < frames && contacts.at(b, c); ++b) {
+        mean += flat(at(b, joint));
+        if (drift) source_mean += flat(follow[c][static_cast<std::size_t>(b)]);
+      }
+      mean /= b - a;
+      source_mean /= b - a;
+      for (int f = a; f < b; ++f)
+        if (!pinned[static_cast<std::size_t>(f)]) {
+          const Vec3 goal = drift ? Vec3(mean + flat(follow[c][static_cast<std::size_t>(f)]) - source_mean) : mean;
+          step[static_cast<std::size_t>(f)] = goal - flat(at(f, joint));
+          pinned[static_cast<std::size_t>(f)] = true;
+        }
+      a = b;
+    }
+  };
+  pin(leg.toe, leg.toe_contact);
+  pin(leg.foot, leg.foot_contact);
+  int previous = -1;
+  for (int f = 0; f < frames; ++f) {
+    if (pinned[static_cast<std::size_t>(f)]) {
+      previous = f;
+      continue;
+    }
+    int next = f;
+    while (next < frames && !pinned[static_cast<std::size_t>(next)]) ++next;
+    for (int g = f; g < next; ++g) {
+      Vec3 s = Vec3::Zero();
+      if (previous >= 0 && next < frames && next - previous <= 2 * blend) {
+        const double t = static_cast<double>(g - previous) / (next - previous);
+        s = (1 - t) * step[static_cast<std::size_t>(previous)] + t * step[static_cast<std::size_t>(next)];
+      } else {
+        if (previous >= 0) s += step[static_cast<std::size_t>(previous)] * std::max(0.0, 1.0 - static_cast<double>(g - previous) / blend);
+        if (next < frames) s += step[static_cast<std::size_t>(next)] * std::max(0.0, 1.0 - static_cast<double>(next - g) / blend);
+      }
+      step[static_cast<std::size_t>(g)] = s;
+    }
+    f = next - 1;
+  }
+  return step;
+}
+
+// Two-bone IK on one frame: turns the knee in the leg's plane so the hip-ankle distance is
+// right, then the thigh about the hip so the ankle lands on `ankle_goal`; the foot keeps its
+// world rotation. `rotations` and `positions` are the frame's world pose; the motion's local
+// rotations along the chain are rewritten. `bend` is the last good knee axis of this leg.
+void reach_with_leg(const Skeleton& skeleton, Motion& motion, int frame, const PlantedLeg& leg, const std::vector<Quat>& rotations,
+                    const std::vector<Vec3>& positions, const Vec3& ankle_goal, Vec3& bend) {
+  auto p = [&](int j) { return positions[static_cast<std::size_t>(j)]; };
+  const Vec3 hip = p(leg.upper), knee = p(leg.lower), ankle = p(leg.foot);
+  const double l1 = (knee - hip).norm(), l2 = (ankle - knee).norm();
+  if (l1 < 1e-12 || l2 < 1e-12) return;
+  const Vec3 axis = (hip - knee).cross(ankle - knee);
+  if (axis.norm() > 1e-9 * l1 * l2) bend = axis.normalized();
+  if (bend.isZero()) return;
+  const double reach = std::clamp((ankle_goal - hip).norm(), std::abs(l1 - l2) + 1e-9 * (l1 + l2), (l1 + l2) * (1 - 1e-9));
+  const double now = std::acos(std::clamp((hip - knee).normalized().dot((ankle - knee).normalized()), -1.0, 1.0));
+  const double wanted = std::acos(std::clamp((l1 * l1 + l2 * l2 - reach * reach) / (2 * l1 * l2), -1.0, 1.0));
+  const Quat knee_turn(Eigen::AngleAxisd(wanted - now, bend));
+  const Vec3 moved_ankle = knee + knee_turn * (ankle - knee);
+  const Quat hip_turn = Quat::FromTwoVectors(moved_ankle - hip, ankle_goal - hip);
+
+  // The chain from the thigh to the foot, top down, with the turn each joint's world takes.
+  std::vector<int> chain;
+  for (int j = leg.foot; j >= 0 && j != skeleton[leg.upper].parent; j = skeleton[j].parent) chain.push_back(j);
+  std::reverse(chain.begin(), chain.end());
+  std::vector<Quat> turned(chain.size());
+  bool below_knee = false;
+  for (std::size_t i = 0; i < chain.size(); ++i) {
+    below_knee = below_knee || chain[i] == leg.lower;
+    const Quat& world = rotations[static_cast<std::size_t>(chain[i])];
+    turned[i] = chain[i] == leg.foot ? world : below_knee ? Quat(hip_turn * knee_turn * world) : Quat(hip_turn * world);
+  }
+  for (std::size_t i = 0; i < chain.size(); ++i) {
+    const int parent = skeleton[chain[i]].parent;
+    const Quat parent_world = i > 0 ? turned[i - 1] : parent < 0 ? Quat::Identity() : rotations[static_cast<std::size_t>(parent)];
+    motion.rotation(frame, chain[i]) = (parent_world.conjugate() * turned[i]).normalized();
+  }
+}
+
 }  // namespace
 
 Clip retarget_to_character(const Clip& source_clip, const Clip& character, const CharacterSettings& settings, CharacterReport* report) {
   const Clip source = to_up_axis(source_clip, character.metadata.up);
   const Skeleton& ss = source.skeleton;
   const Skeleton& ts = character.skeleton;
-  auto rig_sources = [](const Skeleton& skeleton, const std::string& which) {
+  std::string source_how, target_how;
+  JointMap source_map, target_map;
+  auto rig_sources = [&](const Clip& clip, const std::string& which, std::string* how, JointMap& map) {
     std::map<std::string, std::string> by_rig;
-    for (const auto& [rig, name] : joint_map(skeleton, which)) by_rig[rig] = name;
+    map = joint_map(clip, which, how);
+    for (const auto& [rig, name] : map) by_rig[rig] = name;
     return by_rig;
   };
-  const auto source_names = rig_sources(ss, settings.source_map);
+  const auto source_names = rig_sources(source, settings.source_map, &source_how, source_map);
   std::map<std::string, std::string> target_names;
   try {
-    target_names = rig_sources(ts, settings.target_map);
+    target_names = rig_sources(character, settings.target_map, &target_how, target_map);
   } catch (const Error& e) {
     // Say which skeleton, and which option maps it.
     std::string message = e.message();
@@ -170,9 +285,68 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
     }
   }
 
+  if (settings.plant_feet != FootPlanting::off && frames > 1) {
+    // Contacts of the source's ankles and toes, and the character's legs they pin.
+    ContactSettings contact_settings;
+    std::vector<JointSource> contact_sources;
+    std::vector<PlantedLeg> legs;
+    auto column = [&](int r) {
+      if (!has(r)) return -1;
+      contact_settings.joints.push_back(source_names.at(names[static_cast<std::size_t>(r)]));
+      contact_sources.push_back(pair[static_cast<std::size_t>(r)]->first);
+      return static_cast<int>(contact_settings.joints.size()) - 1;
+    };
+    for (const auto& [upper, lower, foot, toe] : {std::array<int, 4>{left_up_leg, left_leg, left_foot, left_toe},
+                                                  std::array<int, 4>{right_up_leg, right_leg, right_foot, right_toe}}) {
+      PlantedLeg leg{target_of(upper), target_of(lower), target_of(foot), target_of(toe)};
+      if (leg.upper < 0 || leg.lower < 0 || leg.foot < 0) continue;
+      leg.foot_contact = column(foot);
+      leg.toe_contact = leg.toe >= 0 ? column(toe) : -1;
+      legs.push_back(leg);
+    }
+    if (!legs.empty()) {
+      const Contacts contacts = detect_contacts(source, contact_settings);
+      // follow: the source's tracks of those joints, in the character's units. Not scaled with
+      // the hips: a planted foot drifts by as many centimetres as the source's, not more on a
+      // taller character.
+      std::vector<std::vector<Vec3>> follow;
+      if (settings.plant_feet == FootPlanting::follow) {
+        follow.assign(contact_sources.size(), std::vector<Vec3>(static_cast<std::size_t>(frames)));
+        for (int f = 0; f < frames; ++f) {
+          world_pose(ss, source.motion, f, source_world, source_position);
+          for (std::size_t k = 0; k < contact_sources.size(); ++k) {
+            const JointSource& js = contact_sources[k];
+            const auto j = static_cast<std::size_t>(js.joint);
+            const Vec3 p = js.end_site ? Vec3(source_position[j] + source_world[j] * *ss[js.joint].end_site) : source_position[j];
+            follow[k][static_cast<std::size_t>(f)] = p * (sm / tm);
+          }
+        }
+      }
+      const std::vector<Vec3> world = world_positions(out);
+      const Vec3 up = out.metadata.up == UpAxis::z ? Vec3::UnitZ() : Vec3::UnitY();
+      const int blend = std::max(1, static_cast<int>(std::lround(0.1 * out.motion.frame_rate)));
+      std::vector<std::vector<Vec3>> steps;
+      for (const PlantedLeg& leg : legs) steps.push_back(plant_steps(world, ts.size(), frames, leg, contacts, follow, up, blend));
+      std::vector<Vec3> bend(legs.size(), Vec3::Zero());
+      for (int f = 0; f < frames; ++f) {
+        world_pose(ts, out.motion, f, target_world, target_position);
+        for (std::size_t l = 0; l < legs.size(); ++l) {
+          const Vec3& step = steps[l][static_cast<std::size_t>(f)];
+          if (step.squaredNorm() < 1e-24) continue;
+          reach_with_leg(ts, out.motion, f, legs[l], target_world, target_position,
+                         target_position[static_cast<std::size_t>(legs[l].foot)] + step, bend[l]);
+        }
+      }
+    }
+  }
+
   if (report) {
     *report = {};
     report->root_scale = scale;
+    report->source_map = source_how;
+    report->target_map = target_how;
+    report->source_joint_map = source_map;
+    report->target_joint_map = target_map;
     std::vector<bool> used(static_cast<std::size_t>(ss.size()), false);
     for (int j = 0; j < ts.size(); ++j) {
       const JointSource& s = driver[static_cast<std::size_t>(j)];

@@ -74,7 +74,7 @@ Contacts detect_contacts(const Clip& clip, const ContactSettings& settings) {
   Contacts contacts;
   std::vector<JointSource> sources;
   if (settings.joints.empty()) {
-    const JointMap map = joint_map(skeleton, settings.map);
+    const JointMap map = joint_map(clip, settings.map);
     for (const char* foot : {"LeftFoot", "LeftToeBase", "RightFoot", "RightToeBase"})
       for (const auto& [target, source] : map)
         if (target == foot) sources.push_back(find_joint_source(skeleton, source));

@@ -127,30 +127,42 @@ std::string join(const std::vector<std::string>& items) {
 
 }  // namespace
 
-JointMap joint_map(const Skeleton& skeleton, const std::string& which) {
-  JointMap map;
+JointMap joint_map(const Clip& clip, const std::string& which, std::string* how) {
+  const Skeleton& skeleton = clip.skeleton;
+  auto matched = [&](const std::string& closest) {
+    std::string why_not;
+    if (auto map = match_feature_rig(clip, &why_not)) {
+      if (how) *how = "matched by shape and names";
+      return *map;
+    }
+    throw Error(ErrorCode::bad_input,
+                (closest.empty() ? std::string() : "no retarget preset fits this skeleton (closest: " + closest + ") and ") +
+                    "matching by shape failed: " + why_not + "; pass map=FILE");
+  };
+  if (which == "match") return matched("");
   if (which == "auto") {
     std::string closest;
     std::size_t fewest = SIZE_MAX;
     for (const auto& p : retarget_presets()) {
       auto gone = missing(skeleton, p.map);
       if (gone.empty()) {
-        map = p.map;
-        break;
+        if (how) *how = "preset " + std::string(p.name);
+        return p.map;
       }
       if (gone.size() < fewest) {
         fewest = gone.size();
         closest = std::string(p.name) + " lacks " + join(gone);
       }
     }
-    if (map.empty()) throw Error(ErrorCode::bad_input, "no retarget preset fits this skeleton (closest: " + closest + "); pass map=FILE");
-  } else {
-    auto preset =
-        std::find_if(retarget_presets().begin(), retarget_presets().end(), [&](const RetargetPreset& p) { return which == p.name; });
-    map = preset != retarget_presets().end() ? preset->map : read_map_file(which);
-    auto gone = missing(skeleton, map);
-    if (!gone.empty()) throw Error(ErrorCode::bad_input, "retarget map " + which + ": joints not in the skeleton: " + join(gone));
+    return matched(closest);
   }
+  auto preset =
+      std::find_if(retarget_presets().begin(), retarget_presets().end(), [&](const RetargetPreset& p) { return which == p.name; });
+  const bool is_preset = preset != retarget_presets().end();
+  JointMap map = is_preset ? preset->map : read_map_file(which);
+  auto gone = missing(skeleton, map);
+  if (!gone.empty()) throw Error(ErrorCode::bad_input, "retarget map " + which + ": joints not in the skeleton: " + join(gone));
+  if (how) *how = (is_preset ? "preset " : "map file ") + which;
   return map;
 }
 

@@ -12,7 +12,7 @@ namespace mtk::vrnn {
 RigMotion to_rig(Clip clip, const std::string& map) {
   const std::string what = clip.metadata.source_path;
   try {
-    clip = retarget(clip, joint_map(clip.skeleton, map));
+    clip = retarget(clip, joint_map(clip, map));
     if (std::abs(clip.motion.frame_rate - feature_fps) > 1e-9) clip = resample(std::move(clip), feature_fps);
     clip = to_up_axis(to_metres(std::move(clip)), UpAxis::y);
   } catch (const Error& e) {

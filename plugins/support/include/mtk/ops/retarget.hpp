@@ -3,6 +3,7 @@
 
 #include <mtk/clip.hpp>
 
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -33,10 +34,25 @@ const std::vector<RetargetPreset>& retarget_presets();
 // "cmu-asf, hdm05, ...", for help texts.
 std::string retarget_preset_names();
 
-// The map `which` names for `skeleton`: "auto" (the first preset all of whose sources the
-// skeleton has), a preset name, or a map file ("Target Source" lines, # comments). Throws
-// Error(bad_input) naming what is missing when the map does not fit.
-JointMap joint_map(const Skeleton& skeleton, const std::string& which);
+// The map `which` names for the clip's skeleton: "auto" (the first preset all of whose
+// sources the skeleton has, else match_feature_rig), "match" (match_feature_rig even where a
+// preset fits), a preset name, or a map file ("Target Source" lines, # comments). Throws Error(bad_input) naming what is missing when the
+// map does not fit. `how`, if given, receives where the map came from ("preset cmu-mb",
+// "map file F", "matched by shape and names").
+JointMap joint_map(const Clip& clip, const std::string& which, std::string* how = nullptr);
+
+// Maps an unknown skeleton onto the feature rig from its rest pose (else its first frame:
+// some rigs keep their rest pose in rotations), with names as hints:
+// the legs are the two chains ending lowest, the head chain the one ending highest, the hips
+// where they meet, the arms the two long branches off the spine; the knee and elbow start
+// the second of a limb's two longest consecutive bones (clavicles, hip joints and twist bones
+// are passed over) unless a name says knee or elbow; left and right come from names, else
+// from the rest pose (toes point forward). nullopt, with the reason in `why_not`, when the
+// skeleton does not have that shape.
+std::optional<JointMap> match_feature_rig(const Clip& clip, std::string* why_not = nullptr);
+
+// A map as map-file text ("Target Source" lines), to save and edit.
+std::string joint_map_text(const JointMap& map);
 
 // The clip on the map's targets. exact: a joint whose dropped ancestors move it off its rest
 // offset gets a translation track, so world positions stay exactly; otherwise rest offsets.
@@ -50,10 +66,16 @@ Clip retarget(const Clip& clip, const JointMap& map, bool exact = true);
 // by a full frame from their children either side), so a T-pose source drives an A-pose
 // or oddly posed target. Unmapped target joints keep their rest pose. The hips move as the
 // source's, scaled by the ratio of leg lengths unless `scale_root` is false.
+// follow: a planted foot drifts as the source's does, by the same distance (so a retarget
+// onto the source's own skeleton stays the identity); lock: it holds still.
+enum class FootPlanting { off, follow, lock };
 struct CharacterSettings {
   std::string source_map = "auto";
   std::string target_map = "auto";
   bool scale_root = true;
+  // Feet planted in the source stay planted: where the source's ankle or toe is in contact
+  // (detect_contacts), two-bone IK on the character's legs holds the foot where it stands.
+  FootPlanting plant_feet = FootPlanting::follow;
   std::string character_name;  // the character's file, for messages
 };
 struct CharacterReport {
@@ -61,6 +83,10 @@ struct CharacterReport {
   std::vector<std::string> unmapped_target;                // kept at rest
   std::vector<std::string> dropped_source;                 // not driving anything
   double root_scale = 1.0;
+  // Where each side's map onto the feature rig came from ("preset cmu-asf", "matched by
+  // shape and names"), and the maps.
+  std::string source_map, target_map;
+  JointMap source_joint_map, target_joint_map;
 };
 Clip retarget_to_character(const Clip& source, const Clip& character, const CharacterSettings& settings = {},
                            CharacterReport* report = nullptr);
