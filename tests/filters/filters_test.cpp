@@ -567,8 +567,7 @@ double toe_slide(const Clip& clip, const JointMap& map, const std::vector<std::v
 TEST(RetargetCharacter, CmuOntoMixamoBandaiNamcoCharacterCreatorAndCesiumMan) {
   const auto data = test::shared_data();
   if (!data) GTEST_SKIP() << "../shared/data not found";
-  // Presets map the first two; the Character Creator rig and CesiumMan's unnamed glTF
-  // nodes are matched by shape.
+  // Presets map the first three; CesiumMan's unnamed glTF nodes are matched by shape.
   const fs::path targets[] = {*data / "bvh-misc/ganimator/mixamo_Joe_Walk-In-Circle.bvh",
                               *data / "bvh-misc/bandai-namco-1/dataset-1_walk_normal_001.bvh",
                               *data / "bvh-misc/iclone-cmu-ccrig/007_01.bvh", *data / "gltf/CesiumMan.gltf"};
@@ -665,7 +664,12 @@ std::vector<std::pair<fs::path, std::string>> preset_skeletons(const fs::path& d
           {data / "cmu-bvh/cgspeed-motionbuilder/01/01_01.bvh", "cmu-mb"},
           {data / "cmu-bvh/cgspeed-3dsmax/102/102_01.bvh", "cmu-max"},
           {data / "bvh-misc/ganimator/mixamo_Joe_Walk-In-Circle.bvh", "mixamo"},
-          {data / "bvh-misc/bandai-namco-1/dataset-1_walk_normal_001.bvh", "bandai-namco"}};
+          {data / "bvh-misc/bandai-namco-1/dataset-1_walk_normal_001.bvh", "bandai-namco"},
+          {data / "bvh-misc/iclone-cmu-ccrig/007_01.bvh", "cc-iclone"},
+          {data / "bvh-misc/fairmotion/pfnn_hierarchy.bvh", "pfnn"},
+          {data / "bvh-misc/pymo/AV_8Walk_Meredith_HVHA_Rep1.bvh", "pymo"},
+          {data / "bvh-misc/20tab-bvh-python/test_mocapbank.bvh", "bvh-python"},
+          {data / "bvh-misc/olafhaag-bvh-toolbox/walk01.bvh", "bvh-toolbox"}};
 }
 
 TEST(RigMatching, FindsWhatThePresetsSayOnTheirOwnSkeletons) {

@@ -8,6 +8,9 @@
 // whose dropped ancestors move it off its rest offset gets a translation track
 // (exact=false keeps rest offsets instead).
 #include <algorithm>
+#include <filesystem>
+#include <memory>
+#include <mutex>
 
 #include <mtk/io.hpp>
 #include <mtk/ops/retarget.hpp>
@@ -65,6 +68,27 @@ class Retarget final : public Filter {
               "follow (they drift as far as the source's do), lock (they hold still) or off",
               {"follow", "lock", "off"}}}}) {}
 
+  // The character read once per file version: a folder conversion retargets every clip
+  // onto the same one. Keyed by path, size and modification time, so an edited character is
+  // read again.
+  std::shared_ptr<const Clip> character(const Registry& registry, const std::string& file, Diagnostics& diagnostics) const {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(file, ec);
+    const auto time = ec ? std::filesystem::file_time_type{} : std::filesystem::last_write_time(file, ec);
+    const std::string key = file + "\n" + std::to_string(ec ? 0 : size) + "\n" + std::to_string(time.time_since_epoch().count());
+    {
+      std::lock_guard lock(cache_mutex_);
+      if (!ec && key == cached_key_ && cached_character_) return cached_character_;
+    }
+    auto read = std::make_shared<const Clip>(read_input(registry, InputSpec{{file}}, file, diagnostics));
+    if (!ec) {
+      std::lock_guard lock(cache_mutex_);
+      cached_key_ = key;
+      cached_character_ = read;
+    }
+    return read;
+  }
+
   Clip apply(Clip clip, const FilterContext& context) const override {
     const Options& o = context.options;
     if (!o.has("to")) {
@@ -76,7 +100,8 @@ class Retarget final : public Filter {
     }
     if (!context.registry) throw Error(ErrorCode::usage, "retarget to=: needs a registry to read the character");
     const std::string file = o.get("to");
-    Clip character = read_input(*context.registry, InputSpec{{file}}, file, context.diagnostics);
+    const std::shared_ptr<const Clip> character_clip = character(*context.registry, file, context.diagnostics);
+    const Clip& character = *character_clip;
     const CharacterSettings settings{o.get("map"), o.get("to_map"), o.get_bool("scale_root"), foot_planting(o.get("plant_feet")), file};
     CharacterReport report;
     const Clip out = retarget_to_character(clip, character, settings, &report);
@@ -95,6 +120,11 @@ class Retarget final : public Filter {
     if (o.has("save_to_map")) save_map(o.get("save_to_map"), report.target_joint_map, file);
     return out;
   }
+
+ private:
+  mutable std::mutex cache_mutex_;
+  mutable std::string cached_key_;
+  mutable std::shared_ptr<const Clip> cached_character_;
 };
 
 }  // namespace

@@ -1,11 +1,13 @@
 #include "channels.hpp"
 
+#include <mtk/detail/parallel.hpp>
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
 #include <mtk/ops/contacts.hpp>
 #include <mtk/ops/feature_rig.hpp>
 #include <mtk/ops/frame_of_reference.hpp>
 #include <mtk/ops/retarget.hpp>
+#include <mtk/threads.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -39,6 +41,13 @@ Quat frame_alignment(const Vec3& from_primary, const Vec3& from_secondary, const
   return Quat(frame(to_primary, to_secondary) * frame(from_primary, from_secondary).transpose()).normalized();
 }
 
+// Whether `ancestor` is on the way from `joint` to its root.
+bool descends_from(const Skeleton& skeleton, int joint, int ancestor) {
+  for (int j = skeleton[joint].parent; j >= 0; j = skeleton[j].parent)
+    if (j == ancestor) return true;
+  return false;
+}
+
 // A leg of the character, and where the source's contacts of its ankle and toe are.
 struct PlantedLeg {
   int upper = -1, lower = -1, foot = -1, toe = -1;  // character joints; toe -1 if unmapped
@@ -51,16 +60,14 @@ struct PlantedLeg {
 // of that joint (scaled to the character), the source's own drift about its mean; between
 // contacts the step fades out over `blend` frames (or runs straight from one contact's step
 // to the next's when the gap is shorter), so the IK pass never pops.
-std::vector<Vec3> plant_steps(const std::vector<Vec3>& world, int joints, int frames, const PlantedLeg& leg, const Contacts& contacts,
-                              const std::vector<std::vector<Vec3>>& follow, const Vec3& up, int blend) {
+std::vector<Vec3> plant_steps(const std::vector<Vec3>& foot_track, const std::vector<Vec3>& toe_track, const PlantedLeg& leg,
+                              const Contacts& contacts, const std::vector<std::vector<Vec3>>& follow, const Vec3& up, int blend) {
+  const int frames = static_cast<int>(foot_track.size());
   std::vector<Vec3> step(static_cast<std::size_t>(frames), Vec3::Zero());
   std::vector<bool> pinned(static_cast<std::size_t>(frames), false);
   auto flat = [&](const Vec3& v) { return Vec3(v - up * v.dot(up)); };
-  auto at = [&](int f, int j) {
-    return world[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)];
-  };
-  auto pin = [&](int joint, int column) {
-    if (joint < 0 || column < 0) return;
+  auto pin = [&](const std::vector<Vec3>& track, int column) {
+    if (track.empty() || column < 0) return;
     const auto c = static_cast<std::size_t>(column);
     const bool drift = !follow.empty();
     for (int a = 0; a < frames;) {
@@ -71,7 +78,7 @@ std::vector<Vec3> plant_steps(const std::vector<Vec3>& world, int joints, int fr
       int b = a;
       Vec3 mean = Vec3::Zero(), source_mean = Vec3::Zero();
       for (; b < frames && contacts.at(b, c); ++b) {
-        mean += flat(at(b, joint));
+        mean += flat(track[static_cast<std::size_t>(b)]);
         if (drift) source_mean += flat(follow[c][static_cast<std::size_t>(b)]);
       }
       mean /= b - a;
@@ -79,14 +86,14 @@ std::vector<Vec3> plant_steps(const std::vector<Vec3>& world, int joints, int fr
       for (int f = a; f < b; ++f)
         if (!pinned[static_cast<std::size_t>(f)]) {
           const Vec3 goal = drift ? Vec3(mean + flat(follow[c][static_cast<std::size_t>(f)]) - source_mean) : mean;
-          step[static_cast<std::size_t>(f)] = goal - flat(at(f, joint));
+          step[static_cast<std::size_t>(f)] = goal - flat(track[static_cast<std::size_t>(f)]);
           pinned[static_cast<std::size_t>(f)] = true;
         }
       a = b;
     }
   };
-  pin(leg.toe, leg.toe_contact);
-  pin(leg.foot, leg.foot_contact);
+  pin(toe_track, leg.toe_contact);
+  pin(foot_track, leg.foot_contact);
   int previous = -1;
   for (int f = 0; f < frames; ++f) {
     if (pinned[static_cast<std::size_t>(f)]) {
@@ -111,48 +118,71 @@ std::vector<Vec3> plant_steps(const std::vector<Vec3>& world, int joints, int fr
   return step;
 }
 
+// What the IK pass needs of a leg, recorded per frame by the main pass: the world rotations
+// and positions along its chain (the thigh down to the foot), the rotation of the thigh's
+// parent, the toe's position, and the knee's bend axis.
+struct LegFrames {
+  std::vector<int> chain;              // joints from the thigh (upper) to the foot, top down
+  std::vector<Quat> rotations;         // frames x chain
+  std::vector<Vec3> positions;         // frames x chain
+  std::vector<Quat> parent_rotations;  // frames
+  std::vector<Vec3> foot, toe;         // frames (toe empty when not mapped)
+};
+
+// The knee's bend axis per frame: the normal of the hip-knee-ankle plane, carried over from
+// the nearest frame where the leg is not straight.
+std::vector<Vec3> bend_axes(const LegFrames& leg, std::size_t lower_index) {
+  const std::size_t n = leg.chain.size(), frames = leg.parent_rotations.size();
+  std::vector<Vec3> axes(frames, Vec3::Zero());
+  std::vector<bool> known(frames, false);
+  for (std::size_t f = 0; f < frames; ++f) {
+    const Vec3 &hip = leg.positions[f * n], &knee = leg.positions[f * n + lower_index], &ankle = leg.positions[f * n + n - 1];
+    const Vec3 axis = (hip - knee).cross(ankle - knee);
+    if (axis.norm() > 1e-9 * (hip - knee).norm() * (ankle - knee).norm() && axis.norm() > 0) axes[f] = axis.normalized(), known[f] = true;
+  }
+  for (std::size_t f = 1; f < frames; ++f)
+    if (!known[f] && known[f - 1]) axes[f] = axes[f - 1], known[f] = true;
+  for (std::size_t f = frames - 1; f-- > 0;)
+    if (!known[f] && known[f + 1]) axes[f] = axes[f + 1], known[f] = true;
+  return axes;
+}
+
 // Two-bone IK on one frame: turns the knee in the leg's plane so the hip-ankle distance is
 // right, then the thigh about the hip so the ankle lands on `ankle_goal`; the foot keeps its
-// world rotation. `rotations` and `positions` are the frame's world pose; the motion's local
-// rotations along the chain are rewritten. `bend` is the last good knee axis of this leg.
-void reach_with_leg(const Skeleton& skeleton, Motion& motion, int frame, const PlantedLeg& leg, const std::vector<Quat>& rotations,
-                    const std::vector<Vec3>& positions, const Vec3& ankle_goal, Vec3& bend) {
-  auto p = [&](int j) { return positions[static_cast<std::size_t>(j)]; };
-  const Vec3 hip = p(leg.upper), knee = p(leg.lower), ankle = p(leg.foot);
+// world rotation. Rewrites the motion's local rotations along the chain.
+void reach_with_leg(Motion& motion, int frame, const LegFrames& leg, std::size_t lower_index, const Vec3& bend, const Vec3& ankle_goal) {
+  const std::size_t n = leg.chain.size(), base = static_cast<std::size_t>(frame) * n;
+  const Vec3 &hip = leg.positions[base], &knee = leg.positions[base + lower_index], &ankle = leg.positions[base + n - 1];
   const double l1 = (knee - hip).norm(), l2 = (ankle - knee).norm();
-  if (l1 < 1e-12 || l2 < 1e-12) return;
-  const Vec3 axis = (hip - knee).cross(ankle - knee);
-  if (axis.norm() > 1e-9 * l1 * l2) bend = axis.normalized();
-  if (bend.isZero()) return;
+  if (l1 < 1e-12 || l2 < 1e-12 || bend.isZero()) return;
   const double reach = std::clamp((ankle_goal - hip).norm(), std::abs(l1 - l2) + 1e-9 * (l1 + l2), (l1 + l2) * (1 - 1e-9));
   const double now = std::acos(std::clamp((hip - knee).normalized().dot((ankle - knee).normalized()), -1.0, 1.0));
   const double wanted = std::acos(std::clamp((l1 * l1 + l2 * l2 - reach * reach) / (2 * l1 * l2), -1.0, 1.0));
   const Quat knee_turn(Eigen::AngleAxisd(wanted - now, bend));
   const Vec3 moved_ankle = knee + knee_turn * (ankle - knee);
-  const Quat hip_turn = Quat::FromTwoVectors(moved_ankle - hip, ankle_goal - hip);
-
-  // The chain from the thigh to the foot, top down, with the turn each joint's world takes.
-  std::vector<int> chain;
-  for (int j = leg.foot; j >= 0 && j != skeleton[leg.upper].parent; j = skeleton[j].parent) chain.push_back(j);
-  std::reverse(chain.begin(), chain.end());
-  std::vector<Quat> turned(chain.size());
-  bool below_knee = false;
-  for (std::size_t i = 0; i < chain.size(); ++i) {
-    below_knee = below_knee || chain[i] == leg.lower;
-    const Quat& world = rotations[static_cast<std::size_t>(chain[i])];
-    turned[i] = chain[i] == leg.foot ? world : below_knee ? Quat(hip_turn * knee_turn * world) : Quat(hip_turn * world);
-  }
-  for (std::size_t i = 0; i < chain.size(); ++i) {
-    const int parent = skeleton[chain[i]].parent;
-    const Quat parent_world = i > 0 ? turned[i - 1] : parent < 0 ? Quat::Identity() : rotations[static_cast<std::size_t>(parent)];
-    motion.rotation(frame, chain[i]) = (parent_world.conjugate() * turned[i]).normalized();
+  // The shortest turn from one direction to the other, (1 + a.b, a x b) normalised: the
+  // closed form for the small turns planting makes, Eigen's general one near a half turn.
+  const Vec3 from = (moved_ankle - hip).normalized(), to = (ankle_goal - hip).normalized();
+  const double w = 1 + from.dot(to);
+  const Vec3 v = from.cross(to);
+  const Quat hip_turn = w > 1e-6 ? Quat(w, v.x(), v.y(), v.z()).normalized() : Quat::FromTwoVectors(from, to);
+  // Joints above the knee turn with the hip, from the knee on with both, the foot not at all.
+  Quat parent_world = leg.parent_rotations[static_cast<std::size_t>(frame)];
+  for (std::size_t i = 0; i < n; ++i) {
+    const Quat& world = leg.rotations[base + i];
+    const Quat turned = i + 1 == n ? world : i >= lower_index ? Quat(hip_turn * knee_turn * world) : Quat(hip_turn * world);
+    motion.rotation(frame, leg.chain[i]) = (parent_world.conjugate() * turned).normalized();
+    parent_world = turned;
   }
 }
 
 }  // namespace
 
 Clip retarget_to_character(const Clip& source_clip, const Clip& character, const CharacterSettings& settings, CharacterReport* report) {
-  const Clip source = to_up_axis(source_clip, character.metadata.up);
+  // The source in the character's up axis; copied only when that differs.
+  std::optional<Clip> turned_source;
+  if (source_clip.metadata.up != character.metadata.up) turned_source = to_up_axis(source_clip, character.metadata.up);
+  const Clip& source = turned_source ? *turned_source : source_clip;
   const Skeleton& ss = source.skeleton;
   const Skeleton& ts = character.skeleton;
   std::string source_how, target_how;
@@ -262,34 +292,14 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
   }
   const int frames = source.motion.frame_count();
   out.motion = Motion(frames, ts.size(), source.motion.frame_rate, translated);
-  std::vector<Quat> source_world(static_cast<std::size_t>(ss.size())), target_world(static_cast<std::size_t>(ts.size()));
-  std::vector<Vec3> source_position(static_cast<std::size_t>(ss.size())), target_position(static_cast<std::size_t>(ts.size()));
-  for (int f = 0; f < frames; ++f) {
-    world_pose(ss, source.motion, f, source_world, source_position);
-    for (int j = 0; j < ts.size(); ++j) {
-      const auto jj = static_cast<std::size_t>(j);
-      const int parent = ts[j].parent;
-      const Quat parent_world = parent < 0 ? Quat::Identity() : target_world[static_cast<std::size_t>(parent)];
-      const Vec3 parent_position = parent < 0 ? Vec3::Zero() : target_position[static_cast<std::size_t>(parent)];
-      // An End Site has no rotation of its own: it turns with its joint.
-      target_world[jj] = driven(j) ? Quat(source_world[static_cast<std::size_t>(driver[jj].joint)] * align[jj]).normalized() : parent_world;
-      out.motion.rotation(f, j) = (parent_world.conjugate() * target_world[jj]).normalized();
-      Vec3 local = ts[j].offset;
-      if (j == target_hips) {
-        const Vec3 wanted = source_position[static_cast<std::size_t>(source_hips)] * (sm * scale / tm);
-        local = parent_world.conjugate() * (wanted - parent_position);
-      }
-      const int track = out.motion.track_of(j);
-      if (track >= 0) out.motion.translation(f, track) = local;
-      target_position[jj] = parent_position + parent_world * local;
-    }
-  }
 
-  if (settings.plant_feet != FootPlanting::off && frames > 1) {
-    // Contacts of the source's ankles and toes, and the character's legs they pin.
-    ContactSettings contact_settings;
-    std::vector<JointSource> contact_sources;
-    std::vector<PlantedLeg> legs;
+  // The legs to plant, what the source's contacts are detected on, and what the main pass
+  // records for them.
+  const bool planting = settings.plant_feet != FootPlanting::off && frames > 1;
+  ContactSettings contact_settings;
+  std::vector<JointSource> contact_sources;
+  std::vector<PlantedLeg> legs;
+  if (planting) {
     auto column = [&](int r) {
       if (!has(r)) return -1;
       contact_settings.joints.push_back(source_names.at(names[static_cast<std::size_t>(r)]));
@@ -299,45 +309,131 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
     for (const auto& [upper, lower, foot, toe] : {std::array<int, 4>{left_up_leg, left_leg, left_foot, left_toe},
                                                   std::array<int, 4>{right_up_leg, right_leg, right_foot, right_toe}}) {
       PlantedLeg leg{target_of(upper), target_of(lower), target_of(foot), target_of(toe)};
-      if (leg.upper < 0 || leg.lower < 0 || leg.foot < 0) continue;
+      if (leg.upper < 0 || leg.lower < 0 || leg.foot < 0 || !descends_from(ts, leg.lower, leg.upper) ||
+          !descends_from(ts, leg.foot, leg.lower))
+        continue;
       leg.foot_contact = column(foot);
       leg.toe_contact = leg.toe >= 0 ? column(toe) : -1;
       legs.push_back(leg);
     }
-    if (!legs.empty()) {
-      const Contacts contacts = detect_contacts(source, contact_settings);
-      // follow: the source's tracks of those joints, in the character's units. Not scaled with
-      // the hips: a planted foot drifts by as many centimetres as the source's, not more on a
-      // taller character.
-      std::vector<std::vector<Vec3>> follow;
-      if (settings.plant_feet == FootPlanting::follow) {
-        follow.assign(contact_sources.size(), std::vector<Vec3>(static_cast<std::size_t>(frames)));
-        for (int f = 0; f < frames; ++f) {
-          world_pose(ss, source.motion, f, source_world, source_position);
-          for (std::size_t k = 0; k < contact_sources.size(); ++k) {
-            const JointSource& js = contact_sources[k];
-            const auto j = static_cast<std::size_t>(js.joint);
-            const Vec3 p = js.end_site ? Vec3(source_position[j] + source_world[j] * *ss[js.joint].end_site) : source_position[j];
-            follow[k][static_cast<std::size_t>(f)] = p * (sm / tm);
-          }
+  }
+  const auto frame_count = static_cast<std::size_t>(frames);
+  std::vector<LegFrames> leg_frames(legs.size());
+  std::vector<std::size_t> lower_index(legs.size());
+  for (std::size_t l = 0; l < legs.size(); ++l) {
+    LegFrames& lf = leg_frames[l];
+    for (int j = legs[l].foot; j >= 0 && j != ts[legs[l].upper].parent; j = ts[j].parent) lf.chain.push_back(j);
+    std::reverse(lf.chain.begin(), lf.chain.end());
+    lower_index[l] = static_cast<std::size_t>(std::find(lf.chain.begin(), lf.chain.end(), legs[l].lower) - lf.chain.begin());
+    lf.rotations.resize(frame_count * lf.chain.size());
+    lf.positions.resize(frame_count * lf.chain.size());
+    lf.parent_rotations.resize(frame_count);
+    lf.foot.resize(frame_count);
+    if (legs[l].toe >= 0) lf.toe.resize(frame_count);
+  }
+  // The source's tracks of the contact joints (frames x contact joints, metres), for the
+  // contacts and for follow.
+  std::vector<Vec3> contact_tracks(planting ? frame_count * contact_sources.size() : 0);
+
+  // World positions the pass needs: the hips' (for their translation), the planted legs'
+  // (thigh to toe) and the translated joints', and so their ancestors'; the rest would be
+  // computed for nothing.
+  std::vector<bool> needs_position(static_cast<std::size_t>(ts.size()), false);
+  auto need = [&](int joint) {
+    for (int j = joint; j >= 0 && !needs_position[static_cast<std::size_t>(j)]; j = ts[j].parent)
+      needs_position[static_cast<std::size_t>(j)] = true;
+  };
+  need(target_hips);
+  for (const PlantedLeg& leg : legs) need(leg.toe >= 0 ? leg.toe : leg.foot), need(leg.foot);
+  for (int j : translated) need(j);  // their translation tracks are written as they go
+
+  std::vector<int> track_of(static_cast<std::size_t>(ts.size()));
+  for (int j = 0; j < ts.size(); ++j) track_of[static_cast<std::size_t>(j)] = out.motion.track_of(j);
+
+  // The main pass, frames split across threads (they pay off from some ten thousand
+  // joint-frames on).
+  const std::size_t parts = std::clamp<std::size_t>(frame_count * static_cast<std::size_t>(ts.size()) / 10000, 1, thread_budget());
+  run_parts(parts, [&](std::size_t part) {
+    const int begin = static_cast<int>(frame_count * part / parts), end = static_cast<int>(frame_count * (part + 1) / parts);
+    std::vector<Quat> source_world(static_cast<std::size_t>(ss.size())), target_world(static_cast<std::size_t>(ts.size()));
+    std::vector<Vec3> source_position(static_cast<std::size_t>(ss.size())), target_position(static_cast<std::size_t>(ts.size()));
+    for (int f = begin; f < end; ++f) {
+      world_pose(ss, source.motion, f, source_world, source_position);
+      for (int j = 0; j < ts.size(); ++j) {
+        const auto jj = static_cast<std::size_t>(j);
+        const int parent = ts[j].parent;
+        const Quat parent_world = parent < 0 ? Quat::Identity() : target_world[static_cast<std::size_t>(parent)];
+        if (!driven(j)) {
+          // Kept at rest (its local rotation stays the identity Motion starts with): it turns
+          // with its parent.
+          target_world[jj] = parent_world;
+          if (!needs_position[jj]) continue;
+        } else {
+          target_world[jj] = source_world[static_cast<std::size_t>(driver[jj].joint)] * align[jj];
+          out.motion.rotation(f, j) = (parent_world.conjugate() * target_world[jj]).normalized();
+          if (!needs_position[jj]) continue;
         }
-      }
-      const std::vector<Vec3> world = world_positions(out);
-      const Vec3 up = out.metadata.up == UpAxis::z ? Vec3::UnitZ() : Vec3::UnitY();
-      const int blend = std::max(1, static_cast<int>(std::lround(0.1 * out.motion.frame_rate)));
-      std::vector<std::vector<Vec3>> steps;
-      for (const PlantedLeg& leg : legs) steps.push_back(plant_steps(world, ts.size(), frames, leg, contacts, follow, up, blend));
-      std::vector<Vec3> bend(legs.size(), Vec3::Zero());
-      for (int f = 0; f < frames; ++f) {
-        world_pose(ts, out.motion, f, target_world, target_position);
-        for (std::size_t l = 0; l < legs.size(); ++l) {
-          const Vec3& step = steps[l][static_cast<std::size_t>(f)];
-          if (step.squaredNorm() < 1e-24) continue;
-          reach_with_leg(ts, out.motion, f, legs[l], target_world, target_position,
-                         target_position[static_cast<std::size_t>(legs[l].foot)] + step, bend[l]);
+        const Vec3 parent_position = parent < 0 ? Vec3::Zero() : target_position[static_cast<std::size_t>(parent)];
+        Vec3 local = ts[j].offset;
+        if (j == target_hips) {
+          const Vec3 wanted = source_position[static_cast<std::size_t>(source_hips)] * (sm * scale / tm);
+          local = parent_world.conjugate() * (wanted - parent_position);
         }
+        const int track = track_of[jj];
+        if (track >= 0) out.motion.translation(f, track) = local;
+        target_position[jj] = parent_position + parent_world * local;
       }
+      const auto ff = static_cast<std::size_t>(f);
+      for (std::size_t l = 0; l < legs.size(); ++l) {
+        LegFrames& lf = leg_frames[l];
+        const int parent = ts[legs[l].upper].parent;
+        lf.parent_rotations[ff] = parent < 0 ? Quat::Identity() : target_world[static_cast<std::size_t>(parent)];
+        for (std::size_t i = 0; i < lf.chain.size(); ++i) {
+          lf.rotations[ff * lf.chain.size() + i] = target_world[static_cast<std::size_t>(lf.chain[i])];
+          lf.positions[ff * lf.chain.size() + i] = target_position[static_cast<std::size_t>(lf.chain[i])];
+        }
+        lf.foot[ff] = target_position[static_cast<std::size_t>(legs[l].foot)];
+        if (!lf.toe.empty()) lf.toe[ff] = target_position[static_cast<std::size_t>(legs[l].toe)];
+      }
+      if (!contact_tracks.empty())
+        for (std::size_t k = 0; k < contact_sources.size(); ++k) {
+          const JointSource& js = contact_sources[k];
+          const auto j = static_cast<std::size_t>(js.joint);
+          const Vec3 p = js.end_site ? Vec3(source_position[j] + source_world[j] * *ss[js.joint].end_site) : source_position[j];
+          contact_tracks[ff * contact_sources.size() + k] = p * sm;
+        }
     }
+  });
+
+  if (!legs.empty()) {
+    Contacts contacts;
+    contacts.joints = contact_settings.joints;
+    contacts.flags = contact_flags(contact_tracks, contact_sources.size(), source.metadata.up, source.motion.frame_rate, contact_settings);
+    // follow: the source's tracks in the character's units. Not scaled with the hips: a
+    // planted foot drifts by as many centimetres as the source's, not more on a taller
+    // character.
+    std::vector<std::vector<Vec3>> follow;
+    if (settings.plant_feet == FootPlanting::follow) {
+      follow.assign(contact_sources.size(), std::vector<Vec3>(frame_count));
+      for (std::size_t f = 0; f < frame_count; ++f)
+        for (std::size_t k = 0; k < contact_sources.size(); ++k) follow[k][f] = contact_tracks[f * contact_sources.size() + k] / tm;
+    }
+    const Vec3 up = out.metadata.up == UpAxis::z ? Vec3::UnitZ() : Vec3::UnitY();
+    const int blend = std::max(1, static_cast<int>(std::lround(0.1 * out.motion.frame_rate)));
+    std::vector<std::vector<Vec3>> steps, bends;
+    for (std::size_t l = 0; l < legs.size(); ++l) {
+      steps.push_back(plant_steps(leg_frames[l].foot, leg_frames[l].toe, legs[l], contacts, follow, up, blend));
+      bends.push_back(bend_axes(leg_frames[l], lower_index[l]));
+    }
+    run_parts(parts, [&](std::size_t part) {
+      const int begin = static_cast<int>(frame_count * part / parts), end = static_cast<int>(frame_count * (part + 1) / parts);
+      for (int f = begin; f < end; ++f)
+        for (std::size_t l = 0; l < legs.size(); ++l) {
+          const auto ff = static_cast<std::size_t>(f);
+          if (steps[l][ff].squaredNorm() < 1e-24) continue;
+          reach_with_leg(out.motion, f, leg_frames[l], lower_index[l], bends[l][ff], leg_frames[l].foot[ff] + steps[l][ff]);
+        }
+    });
   }
 
   if (report) {

@@ -65,12 +65,16 @@ void remove_short_runs(std::vector<unsigned char>& flags, unsigned char value, i
   }
 }
 
+void check(const ContactSettings& settings) {
+  if (!(settings.height > 0) || !(settings.speed > 0) || !(settings.hysteresis >= 1) || !(settings.min_duration >= 0))
+    throw Error(ErrorCode::usage, "contacts: height and speed must be positive, hysteresis at least 1, min_duration not negative");
+}
+
 }  // namespace
 
 Contacts detect_contacts(const Clip& clip, const ContactSettings& settings) {
   const Skeleton& skeleton = clip.skeleton;
-  if (!(settings.height > 0) || !(settings.speed > 0) || !(settings.hysteresis >= 1) || !(settings.min_duration >= 0))
-    throw Error(ErrorCode::usage, "contacts: height and speed must be positive, hysteresis at least 1, min_duration not negative");
+  check(settings);
   Contacts contacts;
   std::vector<JointSource> sources;
   if (settings.joints.empty()) {
@@ -88,12 +92,20 @@ Contacts detect_contacts(const Clip& clip, const ContactSettings& settings) {
   for (const JointSource& s : sources) contacts.joints.push_back(skeleton[s.joint].name + (s.end_site ? "@end" : ""));
 
   const int frames = clip.motion.frame_count();
-  const std::size_t n = sources.size();
-  contacts.flags.assign(static_cast<std::size_t>(frames) * n, 0);
-  if (frames == 0) return contacts;
-  const std::vector<Vec3> p = tested_positions(clip, sources);
-  const Vec3 up = clip.metadata.up == UpAxis::y ? Vec3::UnitY() : Vec3::UnitZ();
-  const double rate = clip.motion.frame_rate;
+  if (frames == 0) {
+    contacts.flags.clear();
+    return contacts;
+  }
+  contacts.flags = contact_flags(tested_positions(clip, sources), sources.size(), clip.metadata.up, clip.motion.frame_rate, settings);
+  return contacts;
+}
+
+std::vector<unsigned char> contact_flags(const std::vector<Vec3>& p, std::size_t n, UpAxis up_axis, double rate,
+                                         const ContactSettings& settings) {
+  check(settings);
+  const int frames = n ? static_cast<int>(p.size() / n) : 0;
+  std::vector<unsigned char> out(static_cast<std::size_t>(frames) * n, 0);
+  const Vec3 up = up_axis == UpAxis::y ? Vec3::UnitY() : Vec3::UnitZ();
   const int min_frames = static_cast<int>(std::lround(settings.min_duration * rate));
   auto at = [&](int f, std::size_t k) -> const Vec3& { return p[static_cast<std::size_t>(f) * n + k]; };
   for (std::size_t k = 0; k < n; ++k) {
@@ -117,9 +129,9 @@ Contacts detect_contacts(const Clip& clip, const ContactSettings& settings) {
     }
     remove_short_runs(flags, 0, min_frames);
     remove_short_runs(flags, 1, min_frames);
-    for (int f = 0; f < frames; ++f) contacts.flags[static_cast<std::size_t>(f) * n + k] = flags[static_cast<std::size_t>(f)];
+    for (int f = 0; f < frames; ++f) out[static_cast<std::size_t>(f) * n + k] = flags[static_cast<std::size_t>(f)];
   }
-  return contacts;
+  return out;
 }
 
 }  // namespace mtk

@@ -47,6 +47,25 @@ const std::vector<RetargetPreset>& retarget_presets() {
       {"mixamo", "Mixamo rigs (mixamorig:Hips, ...; any namespace prefix)",
        rig_map({"Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase", "RightUpLeg", "RightLeg", "RightFoot", "RightToeBase", "Spine1",
                 "Spine2", "Neck", "Head", "LeftArm", "LeftForeArm", "LeftHand", "RightArm", "RightForeArm", "RightHand"})},
+      // Later presets are tried after the ones above, so adding them changed no earlier match.
+      {"cc-iclone", "Character Creator / iClone rigs (CC_Base_Hip, CC_Base_L_Thigh, ...; twist and share bones left at rest)",
+       rig_map({"CC_Base_Hip", "CC_Base_L_Thigh", "CC_Base_L_Calf", "CC_Base_L_Foot", "CC_Base_L_ToeBase", "CC_Base_R_Thigh",
+                "CC_Base_R_Calf", "CC_Base_R_Foot", "CC_Base_R_ToeBase", "CC_Base_Spine01", "CC_Base_Spine02", "CC_Base_NeckTwist02",
+                "CC_Base_Head", "CC_Base_L_Upperarm", "CC_Base_L_Forearm", "CC_Base_L_Hand", "CC_Base_R_Upperarm", "CC_Base_R_Forearm",
+                "CC_Base_R_Hand"})},
+      {"pfnn", "the PFNN / Holden hierarchy (Hips, LHipJoint, LeftUpLeg, LowerBack, Spine, Spine1, Neck, Neck1, ...)",
+       rig_map({"Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase", "RightUpLeg", "RightLeg", "RightFoot", "RightToeBase", "Spine",
+                "Spine1", "Neck1", "Head", "LeftArm", "LeftForeArm", "LeftHand", "RightArm", "RightForeArm", "RightHand"})},
+      {"pymo", "the PyMO samples (Hips, Spine, Head: the spine is one joint, shared by Spine and Spine1; Neck1 is the head's base)",
+       rig_map({"Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase", "RightUpLeg", "RightLeg", "RightFoot", "RightToeBase", "Spine",
+                "Spine", "Head", "Head", "LeftArm", "LeftForeArm", "LeftHand", "RightArm", "RightForeArm", "RightHand"})},
+      {"bvh-python",
+       "the bvh-python mocapbank sample (Hips, LeftHip, LeftKnee, LeftAnkle, Chest, Chest2, ...; toes from the ankle's End Site)",
+       rig_map({"Hips", "LeftHip", "LeftKnee", "LeftAnkle", "LeftAnkle@end", "RightHip", "RightKnee", "RightAnkle", "RightAnkle@end",
+                "Chest", "Chest2", "Neck", "Head", "LeftShoulder", "LeftElbow", "LeftWrist", "RightShoulder", "RightElbow", "RightWrist"})},
+      {"bvh-toolbox", "the bvh-toolbox samples (Hips, LeftUpLeg, ..., no toes: the foot's End Site)",
+       rig_map({"Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftFoot@end", "RightUpLeg", "RightLeg", "RightFoot", "RightFoot@end", "Spine",
+                "Spine1", "Neck", "Head", "LeftArm", "LeftForeArm", "LeftHand", "RightArm", "RightForeArm", "RightHand"})},
   };
   return all;
 }

@@ -81,9 +81,10 @@ int name_side(const std::string& name) {
   const auto tokens = name_tokens(name);
   if (has_token(tokens, {"left", "l"})) return 1;
   if (has_token(tokens, {"right", "r"})) return -1;
-  static const char* const bone_words[] = {"femur", "tibia", "foot", "toes", "toe", "humerus", "radius", "wrist", "hand",
-                                           "clavicle", "hipjoint", "fingers", "thumb", "thigh", "shin", "shldr", "forearm",
-                                           "collar", "shoulder", "shoulderjoint", "hip", "knee", "ankle", "elbow", "arm", "leg"};
+  static const char* const bone_words[] = {"femur", "tibia", "foot",     "toes",     "toe",      "humerus",       "radius",
+                                           "wrist", "hand",  "clavicle", "hipjoint", "fingers",  "thumb",         "thigh",
+                                           "shin",  "shldr", "forearm",  "collar",   "shoulder", "shoulderjoint", "hip",
+                                           "knee",  "ankle", "elbow",    "arm",      "leg"};
   for (const auto& t : tokens)
     if (t.size() > 2 && (t[0] == 'l' || t[0] == 'r'))
       for (const char* w : bone_words)
@@ -139,7 +140,8 @@ std::optional<Limb> limb_along(const Shape& shape, const std::vector<Point>& pts
     if (l > best_length + 1e-9) best = k, best_length = l;
   }
   for (int k = 1; k + 2 < n; ++k)
-    if (is_joint(k) && is_joint(k + 1) && is_joint(k + 2) && names_any(shape.skeleton[pts[static_cast<std::size_t>(k + 1)].joint].name, hint))
+    if (is_joint(k) && is_joint(k + 1) && is_joint(k + 2) &&
+        names_any(shape.skeleton[pts[static_cast<std::size_t>(k + 1)].joint].name, hint))
       best = k;
   if (best < 0) return std::nullopt;
   Limb limb;
@@ -263,8 +265,7 @@ std::optional<JointMap> match_in_pose(const Skeleton& skeleton, const Pose& pose
   int neck_root = -1;
   double neck_reach = -1;
   for (int c : skeleton.children(chest))
-    if (c != arm_roots[0] && c != arm_roots[1] && reach(c) > neck_reach)
-      neck_root = c, neck_reach = reach(c);
+    if (c != arm_roots[0] && c != arm_roots[1] && reach(c) > neck_reach) neck_root = c, neck_reach = reach(c);
   // The end of a branch: its leaf farthest along the bones (not in space, which a bent
   // elbow would decide).
   auto along_bones = [&](const Point& p, int from) {

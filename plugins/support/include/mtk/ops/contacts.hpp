@@ -26,4 +26,9 @@ struct ContactSettings {
 // when the map finds no feet.
 Contacts detect_contacts(const Clip& clip, const ContactSettings& settings = {});
 
+// The same rule on tracks already at hand: `positions` holds frames x n world positions in
+// metres (frame-major), `rate` frames per second. Flags as Contacts::flags lays them out.
+std::vector<unsigned char> contact_flags(const std::vector<Vec3>& positions, std::size_t n, UpAxis up, double rate,
+                                         const ContactSettings& settings = {});
+
 }  // namespace mtk

@@ -29,7 +29,7 @@ struct RetargetPreset {
   JointMap map;  // onto the feature rig (<mtk/ops/feature_rig.hpp>)
 };
 // The presets for the common skeletons: cmu-asf, hdm05, cmu-mb, cmu-daz, cmu-max, cmu-asf-hip,
-// bandai-namco, mixamo.
+// bandai-namco, mixamo, cc-iclone, pfnn, pymo, bvh-python, bvh-toolbox.
 const std::vector<RetargetPreset>& retarget_presets();
 // "cmu-asf, hdm05, ...", for help texts.
 std::string retarget_preset_names();
