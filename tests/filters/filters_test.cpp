@@ -656,6 +656,46 @@ TEST(RetargetCharacter, TheSavedMatchedMapPassedBackGivesTheSameClip) {
   EXPECT_NE(text.find("LeftUpLeg    nodes[3]\n"), std::string::npos) << text;
 }
 
+TEST(RetargetCharacter, ACharacterFileChangedSinceTheLastClipIsReadAgain) {
+  const auto data = test::shared_data();
+  if (!data) GTEST_SKIP() << "../shared/data not found";
+  // The filter keeps the characters it read; a file rewritten in between must not be served
+  // from that cache.
+  const auto dir = test::temp_dir();
+  const fs::path character = dir / "character.bvh";
+  fs::copy_file(test::sample("09_06.bvh"), character);
+  const Clip first = apply(cmu_walk(), "retarget", {{"to", character.string()}});
+  EXPECT_EQ(first.skeleton.size(), test::import_path(test::sample("09_06.bvh")).skeleton.size());
+  const fs::path mixamo = *data / "bvh-misc/ganimator/mixamo_Joe_Walk-In-Circle.bvh";
+  fs::copy_file(mixamo, character, fs::copy_options::overwrite_existing);
+  const Clip second = apply(cmu_walk(), "retarget", {{"to", character.string()}});
+  EXPECT_EQ(second.skeleton.size(), test::import_path(mixamo).skeleton.size());
+}
+
+TEST(RetargetCharacter, ARootBoneAboveTheHipsCarriesTheirPathOnTheGround) {
+  const auto data = test::shared_data();
+  if (!data) GTEST_SKIP() << "../shared/data not found";
+  // Bandai Namco's joint_Root sits above Hips: it follows the walk on the floor instead of
+  // staying at the origin with the body walking away from it.
+  const fs::path bandai = *data / "bvh-misc/bandai-namco-1/dataset-1_walk_normal_001.bvh";
+  const Clip out = apply(cmu_walk(), "retarget", {{"to", bandai.string()}});
+  const int root = out.skeleton.find("joint_Root"), hips = out.skeleton.find("Hips");
+  ASSERT_GE(root, 0);
+  ASSERT_EQ(out.skeleton[hips].parent, root);
+  const std::vector<Vec3> world = world_positions(out);
+  const auto joints = static_cast<std::size_t>(out.skeleton.size());
+  const double metres = out.metadata.metres_per_unit;
+  double farthest = 0, highest = 0;
+  for (int f = 0; f < out.motion.frame_count(); ++f) {
+    const Vec3 r = world[static_cast<std::size_t>(f) * joints + static_cast<std::size_t>(root)] * metres;
+    const Vec3 h = world[static_cast<std::size_t>(f) * joints + static_cast<std::size_t>(hips)] * metres;
+    farthest = std::max(farthest, Vec3(h.x() - r.x(), 0, h.z() - r.z()).norm());
+    highest = std::max(highest, std::abs(r.y() - out.skeleton[root].offset.y() * metres));
+  }
+  EXPECT_LT(farthest, 1e-9) << "the root strays from under the hips";
+  EXPECT_LT(highest, 1e-9) << "the root leaves its height";
+}
+
 // The skeletons the presets were written for, one per preset.
 std::vector<std::pair<fs::path, std::string>> preset_skeletons(const fs::path& data) {
   return {{test::sample("07.asf"), "cmu-asf"},

@@ -68,7 +68,7 @@ class Retarget final : public Filter {
               "follow (they drift as far as the source's do), lock (they hold still) or off",
               {"follow", "lock", "off"}}}}) {}
 
-  // The character read once per file version: a folder conversion retargets every clip
+  // Each character read once per file version: a folder conversion retargets every clip
   // onto the same one. Keyed by path, size and modification time, so an edited character is
   // read again.
   std::shared_ptr<const Clip> character(const Registry& registry, const std::string& file, Diagnostics& diagnostics) const {
@@ -78,13 +78,15 @@ class Retarget final : public Filter {
     const std::string key = file + "\n" + std::to_string(ec ? 0 : size) + "\n" + std::to_string(time.time_since_epoch().count());
     {
       std::lock_guard lock(cache_mutex_);
-      if (!ec && key == cached_key_ && cached_character_) return cached_character_;
+      for (const auto& [cached_key, cached] : cached_characters_)
+        if (!ec && cached_key == key) return cached;
     }
     auto read = std::make_shared<const Clip>(read_input(registry, InputSpec{{file}}, file, diagnostics));
     if (!ec) {
       std::lock_guard lock(cache_mutex_);
-      cached_key_ = key;
-      cached_character_ = read;
+      // A few characters (a pipeline may retarget onto several); the oldest goes first.
+      if (cached_characters_.size() == 4) cached_characters_.erase(cached_characters_.begin());
+      cached_characters_.emplace_back(key, read);
     }
     return read;
   }
@@ -123,8 +125,7 @@ class Retarget final : public Filter {
 
  private:
   mutable std::mutex cache_mutex_;
-  mutable std::string cached_key_;
-  mutable std::shared_ptr<const Clip> cached_character_;
+  mutable std::vector<std::pair<std::string, std::shared_ptr<const Clip>>> cached_characters_;
 };
 
 }  // namespace

@@ -284,12 +284,21 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
   out.metadata.unit_name = character.metadata.unit_name;
   out.metadata.unit_guessed = character.metadata.unit_guessed;
   out.metadata.up = character.metadata.up;
+  // A joint above the hips that nothing drives (a root bone: Bandai Namco's joint_Root,
+  // iClone's RL_BoneRoot) carries the hips' path on the ground at its own height, as
+  // engines' root motion expects, instead of staying behind at the origin; the hips move
+  // relative to it.
+  int trajectory = -1;
+  for (int j = ts[target_hips].parent; j >= 0; j = ts[j].parent) trajectory = j;
+  if (trajectory >= 0 && driven(trajectory)) trajectory = -1;
   std::vector<int> translated = character.motion.translated_joints();
-  if (std::find(translated.begin(), translated.end(), target_hips) == translated.end()) {
-    translated.push_back(target_hips);
-    std::sort(translated.begin(), translated.end());
-    add_translation_channels(out.skeleton[target_hips]);
-  }
+  for (int j : {target_hips, trajectory})
+    if (j >= 0 && std::find(translated.begin(), translated.end(), j) == translated.end()) {
+      translated.push_back(j);
+      std::sort(translated.begin(), translated.end());
+      add_translation_channels(out.skeleton[j]);
+    }
+  const Vec3 up = character.metadata.up == UpAxis::z ? Vec3::UnitZ() : Vec3::UnitY();
   const int frames = source.motion.frame_count();
   out.motion = Motion(frames, ts.size(), source.motion.frame_rate, translated);
 
@@ -375,9 +384,12 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
         }
         const Vec3 parent_position = parent < 0 ? Vec3::Zero() : target_position[static_cast<std::size_t>(parent)];
         Vec3 local = ts[j].offset;
-        if (j == target_hips) {
+        if (j == target_hips || j == trajectory) {
           const Vec3 wanted = source_position[static_cast<std::size_t>(source_hips)] * (sm * scale / tm);
-          local = parent_world.conjugate() * (wanted - parent_position);
+          if (j == trajectory)
+            local = wanted - up * wanted.dot(up) + up * local.dot(up);  // a root: no parent
+          else
+            local = parent_world.conjugate() * (wanted - parent_position);
         }
         const int track = track_of[jj];
         if (track >= 0) out.motion.translation(f, track) = local;
@@ -418,7 +430,6 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
       for (std::size_t f = 0; f < frame_count; ++f)
         for (std::size_t k = 0; k < contact_sources.size(); ++k) follow[k][f] = contact_tracks[f * contact_sources.size() + k] / tm;
     }
-    const Vec3 up = out.metadata.up == UpAxis::z ? Vec3::UnitZ() : Vec3::UnitY();
     const int blend = std::max(1, static_cast<int>(std::lround(0.1 * out.motion.frame_rate)));
     std::vector<std::vector<Vec3>> steps, bends;
     for (std::size_t l = 0; l < legs.size(); ++l) {
