@@ -2,7 +2,8 @@
 // Binary FBX 7.4 export: the skeleton as LimbNode models with their rest transforms, one
 // animation stack and layer with a curve per animated channel (Euler in each joint's
 // rotation order where its channels give one, keys at the clip's frames), the frame rate,
-// unit and up axis in the global settings.
+// unit and up axis in the global settings; optionally a box per bone (the glTF exporter's
+// body), skinned rigidly to the bones with the rest pose as the bind pose.
 
 #include <mtk/clip.hpp>
 #include <mtk/diagnostics.hpp>
@@ -11,6 +12,10 @@
 
 namespace mtk::fbx {
 
-void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics);
+struct WriteSettings {
+  bool body = true;  // the box body and its skin; false: bones only
+};
+
+void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const WriteSettings& settings = {});
 
 }  // namespace mtk::fbx

@@ -4,6 +4,7 @@
 #include <mtk/detail/parallel.hpp>
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
+#include <mtk/ops/body_mesh.hpp>
 #include <mtk/threads.hpp>
 
 #include <algorithm>
@@ -101,9 +102,136 @@ class Document {
 
 std::string object_name(const std::string& name, const char* kind) { return name + std::string("\0\1", 2) + kind; }
 
+// A 4x4 translation as FBX stores matrices (column-major: the translation last).
+std::array<double, 16> translation_matrix(const Vec3& t) { return {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, t.x(), t.y(), t.z(), 1}; }
+
+// The body as FBX skins a mesh: a Mesh model with its Geometry (triangles, normals per
+// vertex), a Skin deformer on the geometry and one Cluster per bone that holds vertices
+// (their indices, weight 1; Transform and TransformLink: the bone's bind transform and its
+// inverse), and a BindPose naming every bind transform.
+void write_body(BinaryWriter& w, Document& doc, const BodyMesh& body, const std::vector<std::vector<std::int32_t>>& vertices_of,
+                const Skeleton& skeleton, const std::vector<Vec3>& rest, const std::vector<std::int64_t>& model_ids) {
+  const std::int64_t geometry = doc.new_id(), mesh_model = doc.new_id(), skin = doc.new_id(), pose = doc.new_id();
+  std::vector<double> positions(body.positions.begin(), body.positions.end()), normals(body.normals.begin(), body.normals.end());
+  // Polygon vertex indices: the last corner of each polygon is stored as -(index + 1).
+  std::vector<std::int32_t> polygon_vertices;
+  polygon_vertices.reserve(body.indices.size());
+  for (std::size_t i = 0; i < body.indices.size(); ++i) {
+    const auto index = static_cast<std::int32_t>(body.indices[i]);
+    polygon_vertices.push_back(i % 3 == 2 ? -index - 1 : index);
+  }
+  w.begin("Geometry");
+  w.add_int64(geometry);
+  w.add_string(object_name("body", "Geometry"));
+  w.add_string("Mesh");
+  w.begin("Properties70");
+  w.scope();
+  w.end();
+  w.node("GeometryVersion", std::int32_t{124});
+  w.begin("Vertices");
+  w.add_array(std::span<const double>(positions));
+  w.end();
+  w.begin("PolygonVertexIndex");
+  w.add_array(std::span<const std::int32_t>(polygon_vertices));
+  w.end();
+  w.begin("LayerElementNormal");
+  w.add_int32(0);
+  w.node("Version", std::int32_t{101});
+  w.node("Name", "");
+  w.node("MappingInformationType", "ByVertice");
+  w.node("ReferenceInformationType", "Direct");
+  w.begin("Normals");
+  w.add_array(std::span<const double>(normals));
+  w.end();
+  w.end();
+  w.begin("Layer");
+  w.add_int32(0);
+  w.node("Version", std::int32_t{100});
+  w.begin("LayerElement");
+  w.node("Type", "LayerElementNormal");
+  w.node("TypedIndex", std::int32_t{0});
+  w.end();
+  w.end();
+  w.end();
+
+  w.begin("Model");
+  w.add_int64(mesh_model);
+  w.add_string(object_name("body", "Model"));
+  w.add_string("Mesh");
+  w.node("Version", std::int32_t{232});
+  w.begin("Properties70");
+  w.scope();
+  w.end();
+  w.begin("Shading");
+  w.add_bool(true);
+  w.end();
+  w.node("Culling", "CullingOff");
+  w.end();
+  doc.connect(geometry, mesh_model);
+  doc.connect(mesh_model, 0);
+
+  w.begin("Deformer");
+  w.add_int64(skin);
+  w.add_string(object_name("body", "Deformer"));
+  w.add_string("Skin");
+  w.node("Version", std::int32_t{101});
+  w.node("Link_DeformAcuracy", 50.0);
+  w.end();
+  doc.connect(skin, geometry);
+  for (int j = 0; j < skeleton.size(); ++j) {
+    const auto& indices = vertices_of[static_cast<std::size_t>(j)];
+    if (indices.empty()) continue;
+    const std::int64_t cluster = doc.new_id();
+    const std::vector<double> weights(indices.size(), 1.0);
+    const Vec3& at = rest[static_cast<std::size_t>(j)];
+    const std::array<double, 16> link = translation_matrix(at), inverse = translation_matrix(-at);
+    w.begin("Deformer");
+    w.add_int64(cluster);
+    w.add_string(object_name(skeleton[j].name, "SubDeformer"));
+    w.add_string("Cluster");
+    w.node("Version", std::int32_t{100});
+    w.node("UserData", "", "");
+    w.begin("Indexes");
+    w.add_array(std::span<const std::int32_t>(indices));
+    w.end();
+    w.begin("Weights");
+    w.add_array(std::span<const double>(weights));
+    w.end();
+    w.begin("Transform");
+    w.add_array(std::span<const double>(inverse));
+    w.end();
+    w.begin("TransformLink");
+    w.add_array(std::span<const double>(link));
+    w.end();
+    w.end();
+    doc.connect(cluster, skin);
+    doc.connect(model_ids[static_cast<std::size_t>(j)], cluster);
+  }
+
+  w.begin("Pose");
+  w.add_int64(pose);
+  w.add_string(object_name("body", "Pose"));
+  w.add_string("BindPose");
+  w.node("Type", "BindPose");
+  w.node("Version", std::int32_t{100});
+  w.node("NbPoseNodes", std::int32_t{skeleton.size() + 1});
+  auto pose_node = [&](std::int64_t node, const Vec3& at) {
+    const std::array<double, 16> matrix = translation_matrix(at);
+    w.begin("PoseNode");
+    w.node("Node", node);
+    w.begin("Matrix");
+    w.add_array(std::span<const double>(matrix));
+    w.end();
+    w.end();
+  };
+  pose_node(mesh_model, Vec3::Zero());
+  for (int j = 0; j < skeleton.size(); ++j) pose_node(model_ids[static_cast<std::size_t>(j)], rest[static_cast<std::size_t>(j)]);
+  w.end();
+}
+
 }  // namespace
 
-void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics) {
+void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const WriteSettings& settings) {
   (void)diagnostics;
   const Skeleton& skeleton = clip.skeleton;
   const Motion& motion = clip.motion;
@@ -160,16 +288,33 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics) {
   int end_sites = 0;
   for (const Joint& joint : skeleton.joints) end_sites += joint.end_site ? 1 : 0;
 
+  // The body: boxes in the rest pose (the bind pose: every joint's bind transform is a
+  // translation to its rest position), each vertex bound to one joint.
+  const std::vector<Vec3> rest = rest_positions(skeleton);
+  BodyMesh body;
+  std::vector<std::vector<std::int32_t>> vertices_of(static_cast<std::size_t>(joints));
+  int clusters = 0;
+  if (settings.body) {
+    double height = rest_height(skeleton, clip.metadata.up);
+    if (!(height > 1e-6)) height = 1.0;  // all joints on one point: boxes for a 1 m figure
+    body = body_mesh(skeleton, rest, height);
+    for (int v = 0; v < body.vertex_count(); ++v) vertices_of[body.joints[static_cast<std::size_t>(v)]].push_back(v);
+    for (const auto& v : vertices_of) clusters += v.empty() ? 0 : 1;
+  }
+  const int meshes = settings.body ? 1 : 0;
+
   w.begin("Definitions");
   w.node("Version", std::int32_t{100});
-  w.node("Count", std::int32_t{1 + 2 * (joints + end_sites) + 2 + curve_nodes + curves});
-  for (const auto& [type, count] : std::vector<std::pair<const char*, int>>{{"GlobalSettings", 1},
-                                                                            {"Model", joints + end_sites},
-                                                                            {"NodeAttribute", joints + end_sites},
-                                                                            {"AnimationStack", 1},
-                                                                            {"AnimationLayer", 1},
-                                                                            {"AnimationCurveNode", curve_nodes},
-                                                                            {"AnimationCurve", curves}}) {
+  w.node("Count", std::int32_t{1 + 2 * (joints + end_sites) + 2 + curve_nodes + curves + meshes * (3 + clusters + 1)});
+  std::vector<std::pair<const char*, int>> types{{"GlobalSettings", 1},
+                                                 {"Model", joints + end_sites + meshes},
+                                                 {"NodeAttribute", joints + end_sites},
+                                                 {"AnimationStack", 1},
+                                                 {"AnimationLayer", 1},
+                                                 {"AnimationCurveNode", curve_nodes},
+                                                 {"AnimationCurve", curves}};
+  if (settings.body) types.insert(types.end(), {{"Geometry", 1}, {"Deformer", 1 + clusters}, {"Pose", 1}});
+  for (const auto& [type, count] : types) {
     w.begin("ObjectType");
     w.add_string(type);
     w.node("Count", std::int32_t{count});
@@ -229,6 +374,8 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics) {
     w.end();
     doc.connect(model, model_ids[static_cast<std::size_t>(j)]);
   }
+
+  if (settings.body) write_body(w, doc, body, vertices_of, skeleton, rest, model_ids);
 
   w.begin("AnimationStack");
   w.add_int64(stack_id);

@@ -1,4 +1,4 @@
-#include "body_mesh.hpp"
+#include <mtk/ops/body_mesh.hpp>
 #include "gltf.hpp"
 
 #include <mtk/clip_ops.hpp>

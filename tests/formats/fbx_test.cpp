@@ -5,6 +5,8 @@
 #include "assimp_check.hpp"
 #include "test_support.hpp"
 
+#include <assimp/scene.h>
+#include <assimp/Importer.hpp>
 #include <nlohmann/json.hpp>
 
 #include <cstring>
@@ -57,6 +59,47 @@ TEST(FbxExport, AssimpReadsEveryJointAndFrameAtMtksWorldPositions) {
     const WorldError e = world_position_error(clip, back);
     EXPECT_EQ(e.compared_joints, clip.skeleton.size());
     EXPECT_LT(e.max, 1e-4 * height) << s.file << ": " << e.joint << " @ " << e.frame;
+  }
+}
+
+// The box body as Assimp's FBX importer sees it: one mesh of 12 triangles per box, a bone
+// per joint, every vertex weighted 1 to one bone, and each bone's offset matrix the inverse
+// of its joint's rest transform (so the mesh sits on the skeleton at rest).
+TEST(FbxExport, AssimpReadsTheBoxBodySkinnedToEveryJoint) {
+  const fs::path dir = test::temp_dir();
+  for (const char* file : {"07_01.amc", "09_06.bvh"}) {
+    const Clip clip = test::import_path(test::sample(file));
+    const fs::path path = test::export_path(clip, dir / (fs::path(file).stem().string() + ".fbx"));
+    const double height = rest_height(clip.skeleton, clip.metadata.up);
+    Assimp::Importer importer;
+    const aiScene* scene = importer.ReadFile(path.string(), 0);
+    ASSERT_TRUE(scene) << file << ": " << importer.GetErrorString();
+    ASSERT_EQ(scene->mNumMeshes, 1u) << file;
+    const aiMesh* mesh = scene->mMeshes[0];
+    EXPECT_EQ(mesh->mNumFaces % 12, 0u) << file;
+    EXPECT_GE(mesh->mNumFaces, 12u * static_cast<unsigned>(clip.skeleton.size())) << file;
+    ASSERT_EQ(mesh->mNumBones, static_cast<unsigned>(clip.skeleton.size())) << file;
+    std::vector<double> weight(mesh->mNumVertices, 0.0);
+    for (unsigned b = 0; b < mesh->mNumBones; ++b) {
+      const aiBone* bone = mesh->mBones[b];
+      for (unsigned k = 0; k < bone->mNumWeights; ++k) weight[bone->mWeights[k].mVertexId] += bone->mWeights[k].mWeight;
+      const aiNode* node = scene->mRootNode->FindNode(bone->mName);
+      ASSERT_TRUE(node) << file << ": no node for bone " << bone->mName.C_Str();
+      aiMatrix4x4 global = node->mTransformation;
+      for (const aiNode* n = node->mParent; n; n = n->mParent) global = n->mTransformation * global;
+      const aiMatrix4x4 product = global * bone->mOffsetMatrix;
+      for (unsigned r = 0; r < 3; ++r) {
+        for (unsigned c = 0; c < 3; ++c) EXPECT_NEAR(product[r][c], r == c ? 1.0 : 0.0, 1e-5) << file << ": " << bone->mName.C_Str();
+        EXPECT_NEAR(product[r][3], 0.0, 1e-5 * height) << file << ": " << bone->mName.C_Str();
+      }
+    }
+    for (unsigned v = 0; v < mesh->mNumVertices; ++v) ASSERT_NEAR(weight[v], 1.0, 1e-6) << file << ": vertex " << v;
+    // mesh=none: bones only.
+    const fs::path bones = test::export_path(clip, dir / (fs::path(file).stem().string() + "_bones.fbx"), {{"mesh", "none"}});
+    Assimp::Importer bones_importer;
+    const aiScene* bones_scene = bones_importer.ReadFile(bones.string(), 0);
+    ASSERT_TRUE(bones_scene) << bones_importer.GetErrorString();
+    EXPECT_EQ(bones_scene->mNumMeshes, 0u) << file;
   }
 }
 

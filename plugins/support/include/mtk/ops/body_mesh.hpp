@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace mtk::gltf {
+namespace mtk {
 
 struct BodyMesh {
   std::vector<float> positions;        // xyz per vertex, bind pose (rest, world space)
@@ -21,4 +21,4 @@ struct BodyMesh {
 // the skeleton's height, which sets box thickness and the size of a bone-less joint's cube.
 BodyMesh body_mesh(const Skeleton& skeleton, const std::vector<Vec3>& rest, double scale);
 
-}  // namespace mtk::gltf
+}  // namespace mtk

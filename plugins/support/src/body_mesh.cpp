@@ -1,9 +1,9 @@
-#include "body_mesh.hpp"
+#include <mtk/ops/body_mesh.hpp>
 
 #include <algorithm>
 #include <array>
 
-namespace mtk::gltf {
+namespace mtk {
 namespace {
 
 void add_box(BodyMesh& mesh, const Vec3& from, const Vec3& to, double half_width, int joint) {
@@ -64,4 +64,4 @@ BodyMesh body_mesh(const Skeleton& skeleton, const std::vector<Vec3>& rest, doub
   return mesh;
 }
 
-}  // namespace mtk::gltf
+}  // namespace mtk
