@@ -24,7 +24,7 @@ endfunction()
 
 mtk_add_test(core_tests SOURCES
   core/math_test.cpp core/skeleton_fk_test.cpp core/clip_test.cpp core/options_test.cpp
-  core/io_test.cpp core/text_scanner_test.cpp core/registry_test.cpp core/limits_test.cpp)
+  core/io_test.cpp core/text_scanner_test.cpp core/registry_test.cpp core/limits_test.cpp core/fixed_number_test.cpp)
 mtk_add_test(bvh_tests SOURCES formats/bvh_test.cpp)
 mtk_add_test(asf_amc_tests SOURCES formats/asf_amc_test.cpp)
 mtk_add_test(csv_tests SOURCES formats/csv_test.cpp)

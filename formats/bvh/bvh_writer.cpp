@@ -1,5 +1,6 @@
 #include "bvh.hpp"
 
+#include <mtk/detail/fixed_number.hpp>
 #include <mtk/error.hpp>
 
 #include <algorithm>
@@ -114,15 +115,11 @@ class Writer {
   void text(std::string_view s) { buffer_.append(s); }
   void number(double v) {
     char tmp[64];
-    auto [p, ec] = std::to_chars(tmp, tmp + sizeof tmp, v, std::chars_format::fixed, precision_);
-    if (ec != std::errc()) throw Error(ErrorCode::internal, "number does not fit the output format");
-    std::string_view s(tmp, static_cast<std::size_t>(p - tmp));
-    // "-0.000000" would read back the same but looks like noise.
-    if (s.front() == '-' && s.find_first_not_of("-0.") == std::string_view::npos) s.remove_prefix(1);
-    buffer_.append(s);
+    buffer_.append(detail::fixed_number(v, precision_, tmp));
     if (buffer_.size() > (1 << 16)) flush();
   }
   void indent(int depth) { buffer_.append(static_cast<std::size_t>(depth), '\t'); }
+
   void flush() {
     out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
     buffer_.clear();

@@ -2,6 +2,7 @@
 // table beside it. Layout (see README "CSV layout"):
 //   time,<Joint>.x,<Joint>.y,<Joint>.z,...[,<Joint>.<channel>... | ,<Joint>.qw,.qx,.qy,.qz...][,contact.<Joint>...]
 //   <stem>_hierarchy.csv: joint,parent,offset_x,offset_y,offset_z,channels,end_x,end_y,end_z
+#include <mtk/detail/fixed_number.hpp>
 #include <mtk/fk.hpp>
 #include <mtk/plugin/registry.hpp>
 #include <mtk/units.hpp>
@@ -29,11 +30,7 @@ class Row {
   void number(double v) {
     separate();
     char tmp[64];
-    auto [p, ec] = std::to_chars(tmp, tmp + sizeof tmp, v, std::chars_format::fixed, precision_);
-    (void)ec;
-    std::string_view s(tmp, static_cast<std::size_t>(p - tmp));
-    if (s.front() == '-' && s.find_first_not_of("-0.") == std::string_view::npos) s.remove_prefix(1);
-    line_ += s;
+    line_ += detail::fixed_number(v, precision_, tmp);
   }
   void end() {
     line_ += '\n';
