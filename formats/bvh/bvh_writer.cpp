@@ -1,9 +1,12 @@
 #include "bvh.hpp"
 
 #include <mtk/detail/fixed_number.hpp>
+#include <mtk/detail/parallel.hpp>
 #include <mtk/error.hpp>
+#include <mtk/threads.hpp>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 
@@ -112,7 +115,10 @@ class Writer {
   Writer(std::ostream& out, int precision) : out_(out), precision_(precision) { buffer_.reserve(1 << 16); }
   ~Writer() { flush(); }
 
-  void text(std::string_view s) { buffer_.append(s); }
+  void text(std::string_view s) {
+    buffer_.append(s);
+    if (buffer_.size() > (1 << 16)) flush();
+  }
   void number(double v) {
     char tmp[64];
     buffer_.append(detail::fixed_number(v, precision_, tmp));
@@ -217,39 +223,74 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
   }
   w.text("\n");
 
-  // Previous frame's angles per joint, so every curve stays continuous.
-  std::vector<std::array<double, 3>> previous(static_cast<std::size_t>(skeleton.size()));
-  std::vector<bool> have_previous(static_cast<std::size_t>(skeleton.size()), false);
-  for (int f = 0; f < motion.frame_count(); ++f) {
-    bool first_value = true;
-    for (int j : order) {
-      const JointLayout& l = layout[static_cast<std::size_t>(j)];
-      if (!l.positions.empty()) {
-        int track = motion.track_of(j);
-        Vec3 t = track >= 0 ? motion.translation(f, track) : skeleton[j].offset;
-        for (Channel c : l.positions) {
-          if (!first_value) w.text(" ");
-          first_value = false;
-          w.number(t[static_cast<int>(channel_axis(c))]);
-        }
-      }
-      if (!l.rotations.empty()) {
+  // Frames go out in blocks. Per block the joints' angles are solved on the thread budget,
+  // each joint continuing from its previous frame's angles (so every curve stays
+  // continuous, as when solved in one pass), then the block's rows are formatted in
+  // parts, one buffer each, and written in order: the same bytes as one thread writes.
+  const int frames = motion.frame_count(), joints = skeleton.size();
+  constexpr int block = 4096;
+  std::vector<std::size_t> angle_offset(static_cast<std::size_t>(joints), 0);  // into a frame's angle row
+  std::size_t angles_per_frame = 0;
+  for (int j = 0; j < joints; ++j) {
+    angle_offset[static_cast<std::size_t>(j)] = angles_per_frame;
+    angles_per_frame += layout[static_cast<std::size_t>(j)].rotations.size();
+  }
+  std::vector<double> angles(static_cast<std::size_t>(std::min(frames, block)) * angles_per_frame);
+  std::vector<std::array<double, 3>> previous(static_cast<std::size_t>(joints));
+  std::vector<unsigned char> have_previous(static_cast<std::size_t>(joints), 0);  // one byte each: threads set their own joints'
+  std::vector<int> track_of(static_cast<std::size_t>(joints));
+  for (int j = 0; j < joints; ++j) track_of[static_cast<std::size_t>(j)] = motion.track_of(j);
+  const std::size_t threads = std::max<std::size_t>(1, thread_budget());
+  std::vector<std::string> texts(threads);
+  for (int begin = 0; begin < frames; begin += block) {
+    const int end = std::min(frames, begin + block), count = end - begin;
+    // Threads pay off from some ten thousand joint-frames on.
+    const std::size_t parts =
+        std::clamp<std::size_t>(static_cast<std::size_t>(count) * static_cast<std::size_t>(joints) / 10000, 1, threads);
+    run_parts(std::min<std::size_t>(parts, static_cast<std::size_t>(std::max(joints, 1))), [&](std::size_t part) {
+      const std::size_t used = std::min<std::size_t>(parts, static_cast<std::size_t>(std::max(joints, 1)));
+      for (int j = static_cast<int>(part); j < joints; j += static_cast<int>(used)) {
         const auto u = static_cast<std::size_t>(j);
-        std::array<double, 3> angles{};
-        std::span<double> out_angles(angles.data(), l.rotations.size());
-        std::span<const double> near;
-        if (have_previous[u]) near = std::span<const double>(previous[u].data(), l.rotations.size());
-        decompose_rotation(motion.rotation(f, j), l.rotations, out_angles, near);
-        previous[u] = angles;
-        have_previous[u] = true;
-        for (std::size_t a = 0; a < l.rotations.size(); ++a) {
-          if (!first_value) w.text(" ");
-          first_value = false;
-          w.number(radians_to_degrees(angles[a]));
+        const std::size_t n = layout[u].rotations.size();
+        if (n == 0) continue;
+        for (int f = begin; f < end; ++f) {
+          std::span<double> out_angles(angles.data() + static_cast<std::size_t>(f - begin) * angles_per_frame + angle_offset[u], n);
+          std::span<const double> near;
+          if (have_previous[u]) near = std::span<const double>(previous[u].data(), n);
+          decompose_rotation(motion.rotation(f, j), layout[u].rotations, out_angles, near);
+          std::copy(out_angles.begin(), out_angles.end(), previous[u].begin());
+          have_previous[u] = 1;
         }
       }
-    }
-    w.text("\n");
+    });
+    run_parts(parts, [&](std::size_t part) {
+      std::string& text = texts[part];
+      text.clear();
+      const int from = begin + static_cast<int>(static_cast<std::size_t>(count) * part / parts);
+      const int to = begin + static_cast<int>(static_cast<std::size_t>(count) * (part + 1) / parts);
+      char tmp[64];
+      for (int f = from; f < to; ++f) {
+        bool first_value = true;
+        auto value = [&](double v) {
+          if (!first_value) text += ' ';
+          first_value = false;
+          text += detail::fixed_number(v, settings.precision, tmp);
+        };
+        for (int j : order) {
+          const auto u = static_cast<std::size_t>(j);
+          const JointLayout& l = layout[u];
+          if (!l.positions.empty()) {
+            const int track = track_of[u];
+            const Vec3 t = track >= 0 ? motion.translation(f, track) : skeleton[j].offset;
+            for (Channel c : l.positions) value(t[static_cast<int>(channel_axis(c))]);
+          }
+          const double* row = angles.data() + static_cast<std::size_t>(f - begin) * angles_per_frame + angle_offset[u];
+          for (std::size_t a = 0; a < l.rotations.size(); ++a) value(radians_to_degrees(row[a]));
+        }
+        text += '\n';
+      }
+    });
+    for (std::size_t part = 0; part < parts; ++part) w.text(texts[part]);
   }
   w.flush();  // a failed write is reported by the sink, with its reason
 }

@@ -28,11 +28,18 @@ TEST(FixedNumber, WritesWhatToCharsWritesForEveryPrecision) {
     for (int i = 0; i < 20000; ++i) {
       double v = 0;
       switch (i % 4) {
-        case 0: v = angle(rng); break;
-        case 1: v = std::ldexp(unit(rng), exponent(rng)); break;
+        case 0:
+          v = angle(rng);
+          break;
+        case 1:
+          v = std::ldexp(unit(rng), exponent(rng));
+          break;
         // Exact halves at this precision, and their neighbours.
-        case 2: v = (std::round(angle(rng) * 1000) + 0.5) / std::pow(10.0, std::min(decimals, 9)); break;
-        default: v = std::nextafter((std::round(angle(rng)) + 0.5) / std::pow(10.0, std::min(decimals, 9)), i % 8 < 4 ? 0.0 : 1e9);
+        case 2:
+          v = (std::round(angle(rng) * 1000) + 0.5) / std::pow(10.0, std::min(decimals, 9));
+          break;
+        default:
+          v = std::nextafter((std::round(angle(rng)) + 0.5) / std::pow(10.0, std::min(decimals, 9)), i % 8 < 4 ? 0.0 : 1e9);
       }
       char buffer[64];
       ASSERT_EQ(std::string(detail::fixed_number(v, decimals, buffer)), reference(v, decimals)) << v << " with " << decimals << " decimals";
@@ -45,7 +52,7 @@ TEST(FixedNumber, NegativeZeroAndLargeValues) {
   EXPECT_EQ(detail::fixed_number(-1e-9, 6, buffer), "0.000000");
   EXPECT_EQ(detail::fixed_number(-1.5e-6, 6, buffer), "-0.000002");
   EXPECT_EQ(detail::fixed_number(123456789012.25, 2, buffer), "123456789012.25");  // past the shortcut's range
-  EXPECT_EQ(detail::fixed_number(0.125, 2, buffer), reference(0.125, 2));       // an exact half
+  EXPECT_EQ(detail::fixed_number(0.125, 2, buffer), reference(0.125, 2));          // an exact half
 }
 
 }  // namespace
