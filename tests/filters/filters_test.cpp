@@ -731,6 +731,37 @@ TEST(RigMatching, FindsWhatThePresetsSayOnTheirOwnSkeletons) {
   }
 }
 
+TEST(RigMatching, ALegsTreeAndAnUpperBodyTreeApartAreRefusedWithTheReason) {
+  // Two roots: the hips with both legs, and a chest with arms and a head floating above.
+  auto chain = [](const std::string& name, const std::string& offset, int depth) {
+    std::string text, pad(static_cast<std::size_t>(depth), ' ');
+    text +=
+        pad + "JOINT " + name + "\n" + pad + "{\n" + pad + " OFFSET " + offset + "\n" + pad + " CHANNELS 3 Zrotation Xrotation Yrotation\n";
+    return text;
+  };
+  auto limb = [&](const std::string& side, const std::string& first, const std::string& step) {
+    return chain(side + "1", first, 1) + chain(side + "2", step, 2) + chain(side + "3", step, 3) + "    End Site\n    {\n     OFFSET " +
+           step + "\n    }\n   }\n  }\n }\n";
+  };
+  const std::string bvh =
+      "HIERARCHY\nROOT pelvis\n{\n OFFSET 0 90 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n" +
+      limb("lleg", "10 0 0", "0 -30 0") + limb("rleg", "-10 0 0", "0 -30 0") +
+      "}\nROOT chest\n{\n OFFSET 0 140 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n" +
+      limb("larm", "15 0 0", "25 0 0") + limb("rarm", "-15 0 0", "-25 0 0") + limb("neck", "0 5 0", "0 8 0") +
+      "}\nMOTION\nFrames: 1\nFrame Time: 0.0333333\n";
+  // One frame at rest: each root's position and rotation, then three angles per joint.
+  std::string values = "0 90 0 0 0 0";
+  for (int k = 0; k < 6; ++k) values += " 0 0 0";
+  values += " 0 140 0 0 0 0";
+  for (int k = 0; k < 9; ++k) values += " 0 0 0";
+  const auto dir = test::temp_dir();
+  test::write_file(dir / "apart.bvh", bvh + values + "\n");
+  const Clip clip = test::import_path(dir / "apart.bvh");
+  std::string why;
+  EXPECT_FALSE(match_feature_rig(clip, &why));
+  EXPECT_NE(why.find("separate hierarchies"), std::string::npos) << why;
+}
+
 TEST(RigMatching, MatchesEveryAssortedBvhAndCesiumMan) {
   const auto data = test::shared_data();
   if (!data) GTEST_SKIP() << "../shared/data not found";

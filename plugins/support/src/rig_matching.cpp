@@ -256,6 +256,7 @@ std::optional<JointMap> match_in_pose(const Skeleton& skeleton, const Pose& pose
   }
   if (chest < 0) return fail("no chest joint with two arms and a neck");
   const int hips_joint = shape.common_ancestor(legs_meet, chest);
+  if (hips_joint < 0) return fail("the legs and the chest are in separate hierarchies");
   const std::vector<int> spine_path = shape.path_from(hips_joint, chest);
   const int chest_index = static_cast<int>(spine_path.size()) - 1;
   const int spine_joint = spine_path[static_cast<std::size_t>(chest_index / 2)];
