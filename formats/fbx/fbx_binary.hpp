@@ -44,6 +44,14 @@ class BinaryWriter {
     end();
   }
 
+  // A node holding one array: array_node("KeyTime", times).
+  template <class T>
+  void array_node(std::string_view name, std::span<const T> values) {
+    begin(name);
+    add_array(values);
+    end();
+  }
+
   // Closes the top level and appends the footer; the bytes of the whole file.
   const std::string& finish();
 

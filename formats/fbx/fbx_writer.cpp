@@ -102,6 +102,16 @@ class Document {
 
 std::string object_name(const std::string& name, const char* kind) { return name + std::string("\0\1", 2) + kind; }
 
+// Closes a Model left open in its Properties70: the shading and culling every model states.
+void end_model(BinaryWriter& w) {
+  w.end();  // Properties70
+  w.begin("Shading");
+  w.add_bool(true);
+  w.end();
+  w.node("Culling", "CullingOff");
+  w.end();
+}
+
 // A 4x4 translation as FBX stores matrices (column-major: the translation last).
 std::array<double, 16> translation_matrix(const Vec3& t) { return {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, t.x(), t.y(), t.z(), 1}; }
 
@@ -128,21 +138,15 @@ void write_body(BinaryWriter& w, Document& doc, const BodyMesh& body, const std:
   w.scope();
   w.end();
   w.node("GeometryVersion", std::int32_t{124});
-  w.begin("Vertices");
-  w.add_array(std::span<const double>(positions));
-  w.end();
-  w.begin("PolygonVertexIndex");
-  w.add_array(std::span<const std::int32_t>(polygon_vertices));
-  w.end();
+  w.array_node("Vertices", std::span<const double>(positions));
+  w.array_node("PolygonVertexIndex", std::span<const std::int32_t>(polygon_vertices));
   w.begin("LayerElementNormal");
   w.add_int32(0);
   w.node("Version", std::int32_t{101});
   w.node("Name", "");
   w.node("MappingInformationType", "ByVertice");
   w.node("ReferenceInformationType", "Direct");
-  w.begin("Normals");
-  w.add_array(std::span<const double>(normals));
-  w.end();
+  w.array_node("Normals", std::span<const double>(normals));
   w.end();
   w.begin("Layer");
   w.add_int32(0);
@@ -161,12 +165,7 @@ void write_body(BinaryWriter& w, Document& doc, const BodyMesh& body, const std:
   w.node("Version", std::int32_t{232});
   w.begin("Properties70");
   w.scope();
-  w.end();
-  w.begin("Shading");
-  w.add_bool(true);
-  w.end();
-  w.node("Culling", "CullingOff");
-  w.end();
+  end_model(w);
   doc.connect(geometry, mesh_model);
   doc.connect(mesh_model, 0);
 
@@ -191,18 +190,10 @@ void write_body(BinaryWriter& w, Document& doc, const BodyMesh& body, const std:
     w.add_string("Cluster");
     w.node("Version", std::int32_t{100});
     w.node("UserData", "", "");
-    w.begin("Indexes");
-    w.add_array(std::span<const std::int32_t>(indices));
-    w.end();
-    w.begin("Weights");
-    w.add_array(std::span<const double>(weights));
-    w.end();
-    w.begin("Transform");
-    w.add_array(std::span<const double>(inverse));
-    w.end();
-    w.begin("TransformLink");
-    w.add_array(std::span<const double>(link));
-    w.end();
+    w.array_node("Indexes", std::span<const std::int32_t>(indices));
+    w.array_node("Weights", std::span<const double>(weights));
+    w.array_node("Transform", std::span<const double>(inverse));
+    w.array_node("TransformLink", std::span<const double>(link));
     w.end();
     doc.connect(cluster, skin);
     doc.connect(model_ids[static_cast<std::size_t>(j)], cluster);
@@ -219,9 +210,7 @@ void write_body(BinaryWriter& w, Document& doc, const BodyMesh& body, const std:
     const std::array<double, 16> matrix = translation_matrix(at);
     w.begin("PoseNode");
     w.node("Node", node);
-    w.begin("Matrix");
-    w.add_array(std::span<const double>(matrix));
-    w.end();
+    w.array_node("Matrix", std::span<const double>(matrix));
     w.end();
   };
   pose_node(mesh_model, Vec3::Zero());
@@ -352,12 +341,7 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
     doc.property("Lcl Translation", "Lcl Translation", "", "A", joint.offset.x(), joint.offset.y(), joint.offset.z());
     doc.property("Lcl Rotation", "Lcl Rotation", "", "A", 0.0, 0.0, 0.0);
     doc.property("Lcl Scaling", "Lcl Scaling", "", "A", 1.0, 1.0, 1.0);
-    w.end();
-    w.begin("Shading");
-    w.add_bool(true);
-    w.end();
-    w.node("Culling", "CullingOff");
-    w.end();
+    end_model(w);
     doc.connect(model_ids[jj], joint.parent < 0 ? 0 : model_ids[static_cast<std::size_t>(joint.parent)]);
   }
   // End Sites as unanimated leaf bones "<joint>_end", as Blender writes bone tails: readers
@@ -408,23 +392,13 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
     w.add_string("");
     w.node("Default", static_cast<double>(keys.front()));
     w.node("KeyVer", std::int32_t{4009});
-    w.begin("KeyTime");
-    w.add_array(std::span<const std::int64_t>(times));
-    w.end();
-    w.begin("KeyValueFloat");
-    w.add_array(std::span<const float>(keys));
-    w.end();
+    w.array_node("KeyTime", std::span<const std::int64_t>(times));
+    w.array_node("KeyValueFloat", std::span<const float>(keys));
     const std::array<std::int32_t, 1> flags{linear_interpolation}, counts{static_cast<std::int32_t>(keys.size())};
     const std::array<float, 4> data{0, 0, 0, 0};
-    w.begin("KeyAttrFlags");
-    w.add_array(std::span<const std::int32_t>(flags));
-    w.end();
-    w.begin("KeyAttrDataFloat");
-    w.add_array(std::span<const float>(data));
-    w.end();
-    w.begin("KeyAttrRefCount");
-    w.add_array(std::span<const std::int32_t>(counts));
-    w.end();
+    w.array_node("KeyAttrFlags", std::span<const std::int32_t>(flags));
+    w.array_node("KeyAttrDataFloat", std::span<const float>(data));
+    w.array_node("KeyAttrRefCount", std::span<const std::int32_t>(counts));
     w.end();
     doc.connect(id, node, std::string("d|") + component);
   };
