@@ -2,6 +2,7 @@
 
 #include <mtk/error.hpp>
 
+#include <charconv>
 #include <cstring>
 #include <limits>
 
@@ -137,6 +138,116 @@ const std::string& BinaryWriter::finish() {
   bytes_.append(120, '\0');
   bytes_.append(reinterpret_cast<const char*>(footer_magic), 16);
   return bytes_;
+}
+
+AsciiWriter::AsciiWriter() { text_ = "; FBX 7.4.0 project file\n; written by mtk\n\n"; }
+
+void AsciiWriter::open_scope() {
+  Open& node = open_.back();
+  if (node.scope_open) return;
+  node.scope_open = true;
+  text_ += " {\n";
+}
+
+void AsciiWriter::begin(std::string_view name) {
+  if (!open_.empty()) open_scope();
+  text_.append(open_.size(), '\t');
+  text_.append(name);
+  text_ += ": ";
+  open_.push_back({});
+}
+
+void AsciiWriter::scope() { open_scope(); }
+
+void AsciiWriter::end() {
+  if (open_.empty()) throw Error(ErrorCode::internal, "FBX node closed twice");
+  const Open node = open_.back();
+  open_.pop_back();
+  if (node.scope_open) {
+    text_.append(open_.size(), '\t');
+    text_ += "}\n";
+  } else {
+    text_ += '\n';
+  }
+}
+
+void AsciiWriter::separate() {
+  if (open_.empty() || open_.back().scope_open) throw Error(ErrorCode::internal, "FBX property outside a node's header");
+  if (open_.back().properties++ > 0) text_ += ", ";
+}
+
+namespace {
+
+template <class T>
+void append_number(std::string& text, T v) {
+  char buffer[64];
+  auto [p, ec] = std::to_chars(buffer, buffer + sizeof buffer, v);  // shortest text that reads back the same
+  text.append(buffer, p);
+}
+
+}  // namespace
+
+void AsciiWriter::add_int16(std::int16_t v) {
+  separate();
+  append_number(text_, v);
+}
+void AsciiWriter::add_bool(bool v) {
+  separate();
+  text_ += v ? 'T' : 'F';
+}
+void AsciiWriter::add_int32(std::int32_t v) {
+  separate();
+  append_number(text_, v);
+}
+void AsciiWriter::add_int64(std::int64_t v) {
+  separate();
+  append_number(text_, v);
+}
+void AsciiWriter::add_double(double v) {
+  separate();
+  append_number(text_, v);
+}
+void AsciiWriter::add_string(std::string_view s) {
+  separate();
+  // Binary "Name\0\1Class" is ASCII "Class::Name"; a quote cannot be escaped in FBX text,
+  // so it is written as the SDK writes it.
+  std::string value;
+  if (const auto at = s.find(std::string_view("\0\1", 2)); at != std::string_view::npos)
+    value = std::string(s.substr(at + 2)) + "::" + std::string(s.substr(0, at));
+  else
+    value = std::string(s);
+  text_ += '"';
+  for (char c : value) {
+    if (c == '"')
+      text_ += "&quot;";
+    else
+      text_ += c;
+  }
+  text_ += '"';
+}
+
+template <class T>
+void AsciiWriter::add_array_of(std::span<const T> values) {
+  separate();
+  text_ += '*';
+  append_number(text_, values.size());
+  open_scope();
+  text_.append(open_.size(), '\t');
+  text_ += "a: ";
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i) text_ += ',';
+    append_number(text_, values[i]);
+  }
+  text_ += '\n';
+}
+void AsciiWriter::add_array(std::span<const float> values) { add_array_of(values); }
+void AsciiWriter::add_array(std::span<const double> values) { add_array_of(values); }
+void AsciiWriter::add_array(std::span<const std::int32_t> values) { add_array_of(values); }
+void AsciiWriter::add_array(std::span<const std::int64_t> values) { add_array_of(values); }
+
+const std::string& AsciiWriter::finish() {
+  if (!open_.empty()) throw Error(ErrorCode::internal, "FBX node left open");
+  return text_;
 }
 
 }  // namespace mtk::fbx

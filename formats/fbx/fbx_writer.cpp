@@ -64,7 +64,7 @@ int time_mode(double fps) {
 
 class Document {
  public:
-  explicit Document(BinaryWriter& w) : w_(w) {}
+  explicit Document(RecordWriter& w) : w_(w) {}
 
   std::int64_t new_id() { return next_id_++; }
 
@@ -95,7 +95,7 @@ class Document {
     std::int64_t child, parent;
     std::string property;
   };
-  BinaryWriter& w_;
+  RecordWriter& w_;
   std::int64_t next_id_ = 1000000;
   std::vector<Link> links_;
 };
@@ -103,7 +103,7 @@ class Document {
 std::string object_name(const std::string& name, const char* kind) { return name + std::string("\0\1", 2) + kind; }
 
 // Closes a Model left open in its Properties70: the shading and culling every model states.
-void end_model(BinaryWriter& w) {
+void end_model(RecordWriter& w) {
   w.end();  // Properties70
   w.begin("Shading");
   w.add_bool(true);
@@ -119,7 +119,7 @@ std::array<double, 16> translation_matrix(const Vec3& t) { return {1, 0, 0, 0, 0
 // vertex), a Skin deformer on the geometry and one Cluster per bone that holds vertices
 // (their indices, weight 1; Transform and TransformLink: the bone's bind transform and its
 // inverse), and a BindPose naming every bind transform.
-void write_body(BinaryWriter& w, Document& doc, const BodyMesh& body, const std::vector<std::vector<std::int32_t>>& vertices_of,
+void write_body(RecordWriter& w, Document& doc, const BodyMesh& body, const std::vector<std::vector<std::int32_t>>& vertices_of,
                 const Skeleton& skeleton, const std::vector<Vec3>& rest, const std::vector<std::int64_t>& model_ids) {
   const std::int64_t geometry = doc.new_id(), mesh_model = doc.new_id(), skin = doc.new_id(), pose = doc.new_id();
   std::vector<double> positions(body.positions.begin(), body.positions.end()), normals(body.normals.begin(), body.normals.end());
@@ -232,12 +232,14 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
   for (int f = 0; f < frames; ++f) times[static_cast<std::size_t>(f)] = std::llround(f * (static_cast<double>(ticks_per_second) / rate));
   const std::int64_t stop = times.back();
 
-  BinaryWriter w;
+  BinaryWriter binary;
+  AsciiWriter ascii;
+  RecordWriter& w = settings.ascii ? static_cast<RecordWriter&>(ascii) : binary;
   Document doc(w);
 
   w.begin("FBXHeaderExtension");
   w.node("FBXHeaderVersion", std::int32_t{1003});
-  w.node("FBXVersion", static_cast<std::int32_t>(BinaryWriter::version));
+  w.node("FBXVersion", static_cast<std::int32_t>(RecordWriter::version));
   w.node("Creator", "mtk");
   w.end();
   w.node("Creator", "mtk");

@@ -103,6 +103,28 @@ TEST(FbxExport, AssimpReadsTheBoxBodySkinnedToEveryJoint) {
   }
 }
 
+// ASCII FBX (format=ascii) says the same to Assimp as the binary file: every joint at
+// every frame at mtk's world positions, and the skinned body.
+TEST(FbxExport, AsciiGivesAssimpTheSameJointsFramesAndBody) {
+  const fs::path dir = test::temp_dir();
+  for (const char* file : {"07_01.amc", "09_06.bvh"}) {
+    const Clip clip = test::import_path(test::sample(file));
+    const fs::path path = test::export_path(clip, dir / (fs::path(file).stem().string() + "_ascii.fbx"), {{"format", "ascii"}});
+    EXPECT_EQ(test::read_file(path).rfind("; FBX 7.4.0 project file\n", 0), 0u) << file;
+    const double height = rest_height(clip.skeleton, clip.metadata.up);
+    const test::AssimpComparison assimp = test::compare_with_assimp(path, clip);
+    ASSERT_TRUE(assimp.read) << file << ": " << assimp.error;
+    EXPECT_EQ(assimp.frames, clip.motion.frame_count()) << file;
+    EXPECT_EQ(assimp.joints_compared, clip.skeleton.size()) << file;
+    EXPECT_LT(assimp.max_error, 1e-4 * height) << file << ": worst " << assimp.worst;
+    Assimp::Importer importer;
+    const aiScene* scene = importer.ReadFile(path.string(), 0);
+    ASSERT_TRUE(scene) << importer.GetErrorString();
+    ASSERT_EQ(scene->mNumMeshes, 1u) << file;
+    EXPECT_EQ(scene->mMeshes[0]->mNumBones, static_cast<unsigned>(clip.skeleton.size())) << file;
+  }
+}
+
 // Binary FBX 7.4 as its readers expect it: the header, top-level records whose end offsets
 // chain to a null record, then the footer.
 TEST(FbxExport, RecordsChainFromTheHeaderToTheFooter) {
