@@ -126,6 +126,11 @@ class Writer {
   }
   void indent(int depth) { buffer_.append(static_cast<std::size_t>(depth), '\t'); }
 
+  // Large text goes to the stream directly, after what is buffered: no second copy.
+  void large_text(std::string_view s) {
+    flush();
+    out_.write(s.data(), static_cast<std::streamsize>(s.size()));
+  }
   void flush() {
     out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
     buffer_.clear();
@@ -235,7 +240,10 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
     angle_offset[static_cast<std::size_t>(j)] = angles_per_frame;
     angles_per_frame += layout[static_cast<std::size_t>(j)].rotations.size();
   }
-  std::vector<double> angles(static_cast<std::size_t>(std::min(frames, block)) * angles_per_frame);
+  // Joint-major (each joint's block of angles contiguous), so threads solving different
+  // joints never write the same cache line.
+  const auto capacity = static_cast<std::size_t>(std::min(frames, block));
+  std::vector<double> angles(capacity * angles_per_frame);
   std::vector<std::array<double, 3>> previous(static_cast<std::size_t>(joints));
   std::vector<unsigned char> have_previous(static_cast<std::size_t>(joints), 0);  // one byte each: threads set their own joints'
   std::vector<int> track_of(static_cast<std::size_t>(joints));
@@ -253,19 +261,25 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
         const auto u = static_cast<std::size_t>(j);
         const std::size_t n = layout[u].rotations.size();
         if (n == 0) continue;
+        std::array<double, 3> last = previous[u];
+        bool have_last = have_previous[u] != 0;
+        double* joint_angles = angles.data() + angle_offset[u] * capacity;
         for (int f = begin; f < end; ++f) {
-          std::span<double> out_angles(angles.data() + static_cast<std::size_t>(f - begin) * angles_per_frame + angle_offset[u], n);
+          std::span<double> out_angles(joint_angles + static_cast<std::size_t>(f - begin) * n, n);
           std::span<const double> near;
-          if (have_previous[u]) near = std::span<const double>(previous[u].data(), n);
+          if (have_last) near = std::span<const double>(last.data(), n);
           decompose_rotation(motion.rotation(f, j), layout[u].rotations, out_angles, near);
-          std::copy(out_angles.begin(), out_angles.end(), previous[u].begin());
-          have_previous[u] = 1;
+          std::copy(out_angles.begin(), out_angles.end(), last.begin());
+          have_last = true;
         }
+        previous[u] = last;
+        have_previous[u] = 1;
       }
     });
     run_parts(parts, [&](std::size_t part) {
       std::string& text = texts[part];
       text.clear();
+      text.reserve(static_cast<std::size_t>(count / static_cast<int>(parts) + 1) * (angles_per_frame + 6) * 12);
       const int from = begin + static_cast<int>(static_cast<std::size_t>(count) * part / parts);
       const int to = begin + static_cast<int>(static_cast<std::size_t>(count) * (part + 1) / parts);
       char tmp[64];
@@ -284,13 +298,13 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
             const Vec3 t = track >= 0 ? motion.translation(f, track) : skeleton[j].offset;
             for (Channel c : l.positions) value(t[static_cast<int>(channel_axis(c))]);
           }
-          const double* row = angles.data() + static_cast<std::size_t>(f - begin) * angles_per_frame + angle_offset[u];
+          const double* row = angles.data() + angle_offset[u] * capacity + static_cast<std::size_t>(f - begin) * l.rotations.size();
           for (std::size_t a = 0; a < l.rotations.size(); ++a) value(radians_to_degrees(row[a]));
         }
         text += '\n';
       }
     });
-    for (std::size_t part = 0; part < parts; ++part) w.text(texts[part]);
+    for (std::size_t part = 0; part < parts; ++part) w.large_text(texts[part]);
   }
   w.flush();  // a failed write is reported by the sink, with its reason
 }
