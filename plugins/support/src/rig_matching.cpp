@@ -98,7 +98,6 @@ struct Shape {
   Vec3 up;
 
   double height_of(const Vec3& p) const { return p.dot(up); }
-  Vec3 point(const Point& p) const { return p.position; }
 
   std::vector<int> path_from(int ancestor, int joint) const {  // ancestor excluded, joint included
     std::vector<int> path;
