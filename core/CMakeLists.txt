@@ -24,6 +24,23 @@ target_include_directories(mtk_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(mtk_core PUBLIC Eigen3::Eigen PRIVATE ${CMAKE_DL_LIBS})
 target_compile_features(mtk_core PUBLIC cxx_std_20)
+# glibc's vector math library (libmvec, glibc >= 2.35 on x86-64) for the Euler solves of
+# whole curves; without it they run one by one.
+include(CheckCXXSourceCompiles)
+include(CMakePushCheckState)
+cmake_push_check_state(RESET)
+set(CMAKE_REQUIRED_LIBRARIES mvec m)
+check_cxx_source_compiles([[
+#include <emmintrin.h>
+extern "C" __m128d _ZGVbN2vv_atan2(__m128d, __m128d);
+extern "C" __m128d _ZGVbN2v_asin(__m128d);
+int main() { __m128d v = _mm_set1_pd(0.5); v = _ZGVbN2vv_atan2(v, _ZGVbN2v_asin(v)); return _mm_cvtsd_f64(v) > 1.0; }
+]] MTK_HAVE_LIBMVEC)
+cmake_pop_check_state()
+if(MTK_HAVE_LIBMVEC)
+  target_compile_definitions(mtk_core PRIVATE MTK_HAVE_LIBMVEC=1)
+  target_link_libraries(mtk_core PRIVATE mvec)
+endif()
 # One Eigen memory layout for mtk and every plugin, whatever CPU flags each is built with:
 # fixed-size types (Vec3, Quat) 16-byte aligned, heap arrays 64-byte aligned. The first
 # keeps the structs plugins share with core identical; the second makes vectorized sums

@@ -4,6 +4,14 @@
 #include <cassert>
 #include <cmath>
 
+#if MTK_HAVE_LIBMVEC
+#include <emmintrin.h>
+// glibc's vector math (libmvec), two lanes in SSE registers: callable from any x86-64 code,
+// the library picks its SSE4 or AVX kernels itself. Within 4 ulps of the scalar functions.
+extern "C" __m128d _ZGVbN2vv_atan2(__m128d y, __m128d x);
+extern "C" __m128d _ZGVbN2v_asin(__m128d x);
+#endif
+
 namespace mtk {
 
 namespace {
@@ -48,6 +56,37 @@ double wrap_near(double angle, double target) {
   else if (d < -pi)
     d = d >= -3.0 * pi ? d + 2.0 * pi : std::remainder(d, 2.0 * pi);
   return target + d;
+}
+
+// Of the two Tait-Bryan solutions of one rotation, (t0, t1, t2) and (t0 + pi, pi - t1, t2 + pi),
+// the one nearest `near`, each angle unwrapped towards it.
+void choose_near(std::array<double, 3>& t, std::span<const double> near) {
+  std::array<double, 3> alt{t[0] + pi, pi - t[1], t[2] + pi};
+  auto distance = [&](std::array<double, 3>& s) {
+    double sum = 0;
+    for (int a = 0; a < 3; ++a) {
+      s[a] = wrap_near(s[a], near[a]);
+      sum += std::abs(s[a] - near[a]);
+    }
+    return sum;
+  };
+  if (distance(alt) < distance(t)) t = alt;
+}
+
+// out[i] = atan2(y[i], x[i]) and asin(x[i]) over whole arrays.
+void atan2_many(const double* y, const double* x, double* out, std::size_t n) {
+  std::size_t i = 0;
+#if MTK_HAVE_LIBMVEC
+  for (; i + 2 <= n; i += 2) _mm_storeu_pd(out + i, _ZGVbN2vv_atan2(_mm_loadu_pd(y + i), _mm_loadu_pd(x + i)));
+#endif
+  for (; i < n; ++i) out[i] = std::atan2(y[i], x[i]);
+}
+void asin_many(const double* x, double* out, std::size_t n) {
+  std::size_t i = 0;
+#if MTK_HAVE_LIBMVEC
+  for (; i + 2 <= n; i += 2) _mm_storeu_pd(out + i, _ZGVbN2v_asin(_mm_loadu_pd(x + i)));
+#endif
+  for (; i < n; ++i) out[i] = std::asin(x[i]);
 }
 
 }  // namespace
@@ -100,23 +139,51 @@ double decompose_rotation(const Quat& q, std::span<const Axis> axes, std::span<d
   std::array<double, 3> t = tait_bryan(m, order[0], order[1], order[2]);
 
   if (n == 3 && near.size() == 3) {
-    // The other solution of the same rotation; pick whichever lies closer to `near`.
-    std::array<double, 3> alt{t[0] + pi, pi - t[1], t[2] + pi};
-    auto distance = [&](std::array<double, 3>& s) {
-      double sum = 0;
-      for (int a = 0; a < 3; ++a) {
-        s[a] = wrap_near(s[a], near[a]);
-        sum += std::abs(s[a] - near[a]);
-      }
-      return sum;
-    };
-    if (distance(alt) < distance(t)) t = alt;
+    choose_near(t, near);
   } else if (near.size() == n) {
     for (std::size_t a = 0; a < n; ++a) t[a] = wrap_near(t[a], near[a]);
   }
   for (std::size_t a = 0; a < n; ++a) radians[a] = t[a];
   if (n == 3) return 0.0;
   return rotation_distance(q, compose_rotation(axes, std::span<const double>(radians.data(), n)));
+}
+
+void decompose_rotation_track(std::span<const Quat> rotations, std::span<const Axis, 3> axes, std::span<double> radians,
+                              std::span<const double> near_first) {
+  assert(radians.size() == 3 * rotations.size() && (near_first.empty() || near_first.size() == 3));
+  const int i = index(axes[0]), j = index(axes[1]), k = index(axes[2]);
+  assert(i != j && j != k && i != k);
+  const double s = ((j - i + 3) % 3 == 1) ? 1.0 : -1.0;  // as in tait_bryan
+  // Blocks small enough to stay in L1: the matrix terms, then the three angle arrays.
+  constexpr std::size_t block = 256;
+  alignas(16) double sin_middle[block], y0[block], x0[block], y2[block], x2[block];
+  alignas(16) double t0[block], t1[block], t2[block];
+  std::array<double, 3> previous{};
+  bool have_near = near_first.size() == 3;
+  if (have_near) std::copy(near_first.begin(), near_first.end(), previous.begin());
+  for (std::size_t begin = 0; begin < rotations.size(); begin += block) {
+    const std::size_t count = std::min(block, rotations.size() - begin);
+    for (std::size_t r = 0; r < count; ++r) {
+      const Mat3 m = rotations[begin + r].normalized().toRotationMatrix();
+      sin_middle[r] = std::clamp(s * m(i, k), -1.0, 1.0);
+      y0[r] = -s * m(j, k);
+      x0[r] = m(k, k);
+      y2[r] = -s * m(i, j);
+      x2[r] = m(i, i);
+    }
+    asin_many(sin_middle, t1, count);
+    atan2_many(y0, x0, t0, count);
+    atan2_many(y2, x2, t2, count);
+    // Continuity runs frame after frame; gimbal lock (rare) takes the scalar path.
+    for (std::size_t r = 0; r < count; ++r) {
+      std::array<double, 3> t{t0[r], t1[r], t2[r]};
+      if (std::abs(sin_middle[r]) >= 1.0 - 1e-12) t = tait_bryan(rotations[begin + r].normalized().toRotationMatrix(), i, j, k);
+      if (have_near) choose_near(t, previous);
+      previous = t;
+      have_near = true;
+      std::copy(t.begin(), t.end(), radians.begin() + static_cast<std::ptrdiff_t>(3 * (begin + r)));
+    }
+  }
 }
 
 char axis_letter(Axis axis) { return "XYZ"[index(axis)]; }

@@ -52,6 +52,9 @@ class RecordWriter {
 
   // Closes the top level (and, binary, appends the footer); the bytes of the whole file.
   virtual const std::string& finish() = 0;
+  // Room for a document of about this many bytes, so the buffer is not regrown and copied
+  // as megabytes of curves arrive.
+  virtual void reserve(std::size_t bytes) = 0;
 
  private:
   void add(std::int32_t v) { add_int32(v); }
@@ -80,6 +83,7 @@ class BinaryWriter final : public RecordWriter {
   void add_array(std::span<const std::int32_t> values) override;
   void add_array(std::span<const std::int64_t> values) override;
   const std::string& finish() override;
+  void reserve(std::size_t bytes) override { bytes_.reserve(bytes); }
 
  private:
   void property_header(char type);
@@ -120,6 +124,7 @@ class AsciiWriter final : public RecordWriter {
   void add_array(std::span<const std::int32_t> values) override;
   void add_array(std::span<const std::int64_t> values) override;
   const std::string& finish() override;
+  void reserve(std::size_t bytes) override { text_.reserve(bytes); }
 
  private:
   struct Open {

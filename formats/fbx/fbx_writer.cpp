@@ -24,9 +24,9 @@ constexpr std::array<const char*, 6> rotation_orders = {"XYZ", "XZY", "YZX", "YX
 // three different axes in the plain frame (a BVH joint's curves then hold its channel
 // values), else XYZ of the whole local rotation.
 struct EulerPlan {
-  int order = 0;                      // index into rotation_orders
-  Joint solver;                       // the three axes in application order, for channel_values
-  std::array<int, 3> slot_of_axis{};  // where axis x, y, z sits in the solver's values
+  int order = 0;                          // index into rotation_orders
+  std::array<Axis, 3> outermost_first{};  // the three axes as decompose_rotation_track takes them
+  std::array<int, 3> slot_of_axis{};      // where axis x, y, z sits in its angles
 };
 
 EulerPlan plan_euler(const Joint& joint) {
@@ -44,11 +44,10 @@ EulerPlan plan_euler(const Joint& joint) {
   EulerPlan plan;
   for (int k = 0; k < 6; ++k)
     if (applied == rotation_orders[static_cast<std::size_t>(k)]) plan.order = k;
-  plan.solver.composition = RotationComposition::first_innermost;  // first listed applied first
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < 3; ++k) {  // applied[0] is innermost
     const int axis = applied[static_cast<std::size_t>(k)] - 'X';
-    plan.solver.channels.push_back(axis == 0 ? Channel::rx : axis == 1 ? Channel::ry : Channel::rz);
-    plan.slot_of_axis[static_cast<std::size_t>(axis)] = k;
+    plan.outermost_first[static_cast<std::size_t>(2 - k)] = static_cast<Axis>(axis);
+    plan.slot_of_axis[static_cast<std::size_t>(axis)] = 2 - k;
   }
   return plan;
 }
@@ -235,6 +234,14 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
   BinaryWriter binary;
   AsciiWriter ascii;
   RecordWriter& w = settings.ascii ? static_cast<RecordWriter&>(ascii) : binary;
+  {
+    // The curves are nearly all of the file: per key a time (8 bytes) and a float (4) in
+    // binary, some 10 and 13 characters in ASCII; three curves per animated property.
+    std::size_t curves = 0;
+    for (int j = 0; j < joints; ++j) curves += motion.track_of(j) >= 0 ? 6 : 3;
+    const std::size_t per_key = settings.ascii ? 24 : 12;
+    w.reserve(curves * (static_cast<std::size_t>(frames) * per_key + 512) + static_cast<std::size_t>(joints) * 4096 + (1u << 16));
+  }
   Document doc(w);
 
   w.begin("FBXHeaderExtension");
@@ -430,16 +437,14 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
     const EulerPlan& plan = plans[static_cast<std::size_t>(j)];
     auto& rotation = rotation_curves[static_cast<std::size_t>(j)];
     for (auto& r : rotation) r.resize(static_cast<std::size_t>(frames));
-    std::array<double, 3> angles{}, previous{};
-    for (int f = 0; f < frames; ++f) {
-      std::span<const double> near;
-      if (f > 0) near = previous;
-      channel_values(plan.solver, motion.rotation(f, j), angles, near);  // three distinct axes express every rotation
-      previous = angles;
+    std::vector<Quat> track(static_cast<std::size_t>(frames));
+    for (int f = 0; f < frames; ++f) track[static_cast<std::size_t>(f)] = motion.rotation(f, j);
+    std::vector<double> angles(3 * static_cast<std::size_t>(frames));
+    decompose_rotation_track(track, plan.outermost_first, angles);  // three distinct axes express every rotation
+    for (int f = 0; f < frames; ++f)
       for (int a = 0; a < 3; ++a)
-        rotation[static_cast<std::size_t>(a)][static_cast<std::size_t>(f)] =
-            static_cast<float>(radians_to_degrees(angles[static_cast<std::size_t>(plan.slot_of_axis[static_cast<std::size_t>(a)])]));
-    }
+        rotation[static_cast<std::size_t>(a)][static_cast<std::size_t>(f)] = static_cast<float>(radians_to_degrees(
+            angles[3 * static_cast<std::size_t>(f) + static_cast<std::size_t>(plan.slot_of_axis[static_cast<std::size_t>(a)])]));
     if (motion.track_of(j) < 0) return;
     auto& translation = translation_curves[static_cast<std::size_t>(j)];
     for (auto& t : translation) t.resize(static_cast<std::size_t>(frames));

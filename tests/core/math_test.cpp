@@ -91,6 +91,49 @@ TEST(Math, NearPicksTheContinuousSolution) {
   for (int a = 0; a < 3; ++a) EXPECT_NEAR(out[a], next_in[a], 1e-9);
 }
 
+TEST(Math, TrackDecompositionMatchesOneByOneAndStaysContinuous) {
+  // A curve that winds past 180 degrees on every axis, passes through gimbal lock, and has
+  // an odd length (the vector path works in pairs): the whole-track solve must give what
+  // decompose_rotation gives frame by frame, and consecutive frames must not jump.
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  for (const auto& order : all_orders) {
+    const std::array<Axis, 3> axes{order[0], order[1], order[2]};
+    const int frames = 601;
+    std::vector<Quat> track(frames);
+    for (int f = 0; f < frames; ++f) {
+      double in[3] = {0.02 * f + noise(rng), 1.4 * std::sin(0.01 * f), -0.015 * f + noise(rng)};
+      if (f == 300) in[1] = std::numbers::pi / 2;  // exactly locked
+      track[static_cast<std::size_t>(f)] = compose_rotation(order, in);
+    }
+    std::vector<double> whole(3 * frames);
+    decompose_rotation_track(track, axes, whole);
+    double previous[3];
+    for (int f = 0; f < frames; ++f) {
+      double one[3];
+      decompose_rotation(track[static_cast<std::size_t>(f)], order, one,
+                         f > 0 ? std::span<const double>(previous) : std::span<const double>());
+      for (int a = 0; a < 3; ++a) {
+        EXPECT_NEAR(whole[3 * f + a], one[a], 1e-12) << "frame " << f << " axis " << a;
+        if (f > 0 && f != 300 && f != 301) EXPECT_LT(std::abs(whole[3 * f + a] - previous[a]), 0.2) << "frame " << f;
+      }
+      EXPECT_LT(rotation_distance(compose_rotation(order, std::span<const double>(&whole[3 * f], 3)), track[static_cast<std::size_t>(f)]),
+                1e-9);
+      std::copy(std::begin(one), std::end(one), previous);
+    }
+  }
+}
+
+TEST(Math, TrackDecompositionStartsNearTheGivenAngles) {
+  const std::array<Axis, 3> axes{Axis::z, Axis::y, Axis::x};
+  double in[3] = {3.2, 0.2, 0.1};  // beyond pi: near (3.1, 0.2, 0.1) it is not wrapped to -3.08
+  std::vector<Quat> track{compose_rotation(axes, in)};
+  std::vector<double> out(3);
+  const double near[3] = {3.1, 0.2, 0.1};
+  decompose_rotation_track(track, axes, out, near);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(out[static_cast<std::size_t>(a)], in[a], 1e-9);
+}
+
 TEST(Math, MultiplyAxisRotationMatchesQuaternionProduct) {
   Quat q = Quat(0.3, -0.2, 0.9, 0.1).normalized();
   for (Axis a : {Axis::x, Axis::y, Axis::z}) {

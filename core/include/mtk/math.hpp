@@ -55,6 +55,14 @@ inline void multiply_axis_rotation(Quat& q, Axis axis, double radians) {
 // are unwrapped towards it), so curves exported frame by frame stay continuous.
 double decompose_rotation(const Quat& q, std::span<const Axis> axes, std::span<double> radians, std::span<const double> near = {});
 
+// A joint's curve at once: the angles about three distinct axes (outermost first) of each of
+// `rotations`, into `radians` (three per rotation). Each frame takes the solution nearest the
+// frame before it, the first the one nearest `near_first` when given, as decompose_rotation
+// chooses with `near`; the angles agree with it to a few ulps. The trigonometry runs on the
+// C library's vector functions where it has them, several times the speed of one by one.
+void decompose_rotation_track(std::span<const Quat> rotations, std::span<const Axis, 3> axes, std::span<double> radians,
+                              std::span<const double> near_first = {});
+
 // Angle in radians between two rotations (0..pi), insensitive to quaternion sign.
 double rotation_distance(const Quat& a, const Quat& b);
 
