@@ -257,6 +257,7 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
         std::clamp<std::size_t>(static_cast<std::size_t>(count) * static_cast<std::size_t>(joints) / 10000, 1, threads);
     run_parts(std::min<std::size_t>(parts, static_cast<std::size_t>(std::max(joints, 1))), [&](std::size_t part) {
       const std::size_t used = std::min<std::size_t>(parts, static_cast<std::size_t>(std::max(joints, 1)));
+      std::vector<Quat> block_track;
       for (int j = static_cast<int>(part); j < joints; j += static_cast<int>(used)) {
         const auto u = static_cast<std::size_t>(j);
         const std::size_t n = layout[u].rotations.size();
@@ -264,7 +265,20 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
         std::array<double, 3> last = previous[u];
         bool have_last = have_previous[u] != 0;
         double* joint_angles = angles.data() + angle_offset[u] * capacity;
-        for (int f = begin; f < end; ++f) {
+        const auto& axes = layout[u].rotations;
+        const bool whole_track = n == 3 && axes[0] != axes[1] && axes[1] != axes[2] && axes[0] != axes[2];
+        if (whole_track) {
+          // Three axes, the usual case: the whole block's curve at once (vectorised).
+          block_track.resize(static_cast<std::size_t>(count));
+          for (int f = begin; f < end; ++f) block_track[static_cast<std::size_t>(f - begin)] = motion.rotation(f, j);
+          std::span<const double> near;
+          if (have_last) near = std::span<const double>(last.data(), 3);
+          decompose_rotation_track(block_track, std::span<const Axis, 3>(axes.data(), 3),
+                                   std::span<double>(joint_angles, 3 * static_cast<std::size_t>(count)), near);
+          std::copy(joint_angles + 3 * (count - 1), joint_angles + 3 * count, last.begin());
+          have_last = true;
+        }
+        for (int f = begin; f < end && !whole_track; ++f) {
           std::span<double> out_angles(joint_angles + static_cast<std::size_t>(f - begin) * n, n);
           std::span<const double> near;
           if (have_last) near = std::span<const double>(last.data(), n);
