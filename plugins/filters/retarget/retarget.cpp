@@ -106,7 +106,7 @@ class Retarget final : public Filter {
     const Clip& character = *character_clip;
     const CharacterSettings settings{o.get("map"), o.get("to_map"), o.get_bool("scale_root"), foot_planting(o.get("plant_feet")), file};
     CharacterReport report;
-    const Clip out = retarget_to_character(clip, character, settings, &report);
+    Clip out = retarget_to_character(clip, character, settings, &report);  // not const: returned by move
     auto list = [](const std::vector<std::string>& names) {
       std::string text;
       for (const auto& n : names) text += (text.empty() ? "" : ", ") + n;
