@@ -1,5 +1,6 @@
 // FBX export: the file's record structure, Assimp's FBX importer reading every joint and
 // frame at mtk's world positions, the round trip to BVH, and Blender (skipped when absent).
+#include <mtk/clip_ops.hpp>
 #include <mtk/fk.hpp>
 
 #include "assimp_check.hpp"
@@ -183,21 +184,54 @@ TEST(FbxExport, AnEmptyClipIsRefusedAndNoFileIsLeft) {
 
 TEST(FbxExport, BlenderImportsOneArmatureWithEveryBoneAndTheFrameRange) {
   if (!test::have_tool("blender")) GTEST_SKIP() << "Blender not installed (Debian package blender); this check is skipped";
-  const Clip clip = test::import_path(test::sample("07_01.amc"));
   const fs::path dir = test::temp_dir();
-  const fs::path path = test::export_path(clip, dir / "07_01.fbx");
   const fs::path script = fs::path(MTK_SOURCE_DIR) / "tests" / "tools" / "blender_check.py";
-  const test::RunResult run = test::run_command("cd " + test::quote(dir.string()) + " && blender -b --factory-startup --python " +
-                                                test::quote(script.string()) + " -- " + test::quote(path.string()));
-  const std::size_t at = run.out.find("MTK_BLENDER ");
-  ASSERT_NE(at, std::string::npos) << run.out << run.err;
-  auto report = nlohmann::json::parse(run.out.substr(at + 12, run.out.find('\n', at) - at - 12));
-  EXPECT_EQ(report["armatures"], 1);
-  // Blender makes a bone of every LimbNode, the "_end" tips included.
-  EXPECT_EQ(report["bones"][0], clip.skeleton.size() + end_sites(clip.skeleton));
-  ASSERT_EQ(report["actions"], 1);
-  const double fps = report["fps"].get<double>();
-  EXPECT_NEAR(report["frame_ranges"][0][1].get<double>() - report["frame_ranges"][0][0].get<double>(), clip.motion.duration() * fps, 1.0);
+  // A Y-up ASF clip and a Z-up BVH one: Blender turns each into its own Z-up metres.
+  for (const Sample& s : {samples()[1], samples()[3]}) {
+    const Clip clip = test::import_path(test::sample(s.file), s.options);
+    const fs::path path = test::export_path(clip, dir / (fs::path(s.file).stem().string() + (s.options.empty() ? "" : "_z") + ".fbx"));
+    const int frames = clip.motion.frame_count();
+    const std::vector<int> sampled = {0, frames / 3, frames - 1};
+    std::string frame_list;
+    for (int f : sampled) frame_list += " " + std::to_string(f);
+    const test::RunResult run = test::run_command("cd " + test::quote(dir.string()) + " && blender -b --factory-startup --python " +
+                                                  test::quote(script.string()) + " -- " + test::quote(path.string()) + frame_list);
+    const std::size_t at = run.out.find("MTK_BLENDER ");
+    ASSERT_NE(at, std::string::npos) << run.out << run.err;
+    auto report = nlohmann::json::parse(run.out.substr(at + 12, run.out.find('\n', at) - at - 12));
+    EXPECT_EQ(report["armatures"], 1) << s.file;
+    // Blender makes a bone of every LimbNode, the "_end" tips included.
+    EXPECT_EQ(report["bones"][0], clip.skeleton.size() + end_sites(clip.skeleton)) << s.file;
+    ASSERT_EQ(report["actions"], 1) << s.file;
+    EXPECT_NEAR(report["fps"].get<double>(), clip.motion.frame_rate, 1e-6) << s.file;
+    EXPECT_NEAR(report["frame_ranges"][0][1].get<double>() - report["frame_ranges"][0][0].get<double>(), frames - 1, 1e-6) << s.file;
+
+    // Every joint's world position through Blender's importer and its own evaluation of the
+    // curves, against mtk's FK in Blender's space.
+    const Mat3 to_blender = up_axis_conversion(clip.metadata.up, UpAxis::z) * clip.metadata.metres_per_unit;
+    const double height = rest_height(clip.skeleton, clip.metadata.up) * clip.metadata.metres_per_unit;
+    const std::vector<Vec3> world = world_positions(clip);
+    const auto& heads = report["heads"];
+    int compared = 0;
+    double worst = 0;
+    std::string worst_at;
+    for (int j = 0; j < clip.skeleton.size(); ++j) {
+      const std::string& name = clip.skeleton[j].name;
+      ASSERT_TRUE(heads.contains(name)) << s.file << ": no bone " << name;
+      for (std::size_t k = 0; k < sampled.size(); ++k) {
+        const auto& h = heads[name][k];
+        const Vec3 blender(h[0].get<double>(), h[1].get<double>(), h[2].get<double>());
+        const Vec3 expected =
+            to_blender *
+            world[static_cast<std::size_t>(sampled[k]) * static_cast<std::size_t>(clip.skeleton.size()) + static_cast<std::size_t>(j)];
+        const double e = (blender - expected).norm();
+        if (e > worst) worst = e, worst_at = name + " @ " + std::to_string(sampled[k]);
+      }
+      ++compared;
+    }
+    EXPECT_EQ(compared, clip.skeleton.size());
+    EXPECT_LT(worst, 1e-4 * height) << s.file << ": worst " << worst << " m at " << worst_at;
+  }
 }
 
 }  // namespace
