@@ -249,7 +249,7 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
   std::vector<int> track_of(static_cast<std::size_t>(joints));
   for (int j = 0; j < joints; ++j) track_of[static_cast<std::size_t>(j)] = motion.track_of(j);
   const std::size_t threads = std::max<std::size_t>(1, thread_budget());
-  std::vector<std::string> texts(threads);
+  std::vector<detail::NumberText> texts(threads);
   for (int begin = 0; begin < frames; begin += block) {
     const int end = std::min(frames, begin + block), count = end - begin;
     // Threads pay off from some ten thousand joint-frames on.
@@ -291,18 +291,18 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
       }
     });
     run_parts(parts, [&](std::size_t part) {
-      std::string& text = texts[part];
+      // The text object on this thread's stack (its buffer kept from block to block): the
+      // parts' objects share a cache line in `texts`, and every append writes the size.
+      detail::NumberText text = std::move(texts[part]);
       text.clear();
-      text.reserve(static_cast<std::size_t>(count / static_cast<int>(parts) + 1) * (angles_per_frame + 6) * 12);
       const int from = begin + static_cast<int>(static_cast<std::size_t>(count) * part / parts);
       const int to = begin + static_cast<int>(static_cast<std::size_t>(count) * (part + 1) / parts);
-      char tmp[64];
       for (int f = from; f < to; ++f) {
         bool first_value = true;
         auto value = [&](double v) {
-          if (!first_value) text += ' ';
+          if (!first_value) text.put(' ');
           first_value = false;
-          text += detail::fixed_number(v, settings.precision, tmp);
+          text.number(v, settings.precision);
         };
         for (int j : order) {
           const auto u = static_cast<std::size_t>(j);
@@ -315,10 +315,11 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
           const double* row = angles.data() + angle_offset[u] * capacity + static_cast<std::size_t>(f - begin) * l.rotations.size();
           for (std::size_t a = 0; a < l.rotations.size(); ++a) value(radians_to_degrees(row[a]));
         }
-        text += '\n';
+        text.put('\n');
       }
+      texts[part] = std::move(text);
     });
-    for (std::size_t part = 0; part < parts; ++part) w.large_text(texts[part]);
+    for (std::size_t part = 0; part < parts; ++part) w.large_text(texts[part].view());
   }
   w.flush();  // a failed write is reported by the sink, with its reason
 }

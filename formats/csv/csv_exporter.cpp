@@ -3,10 +3,14 @@
 //   time,<Joint>.x,<Joint>.y,<Joint>.z,...[,<Joint>.<channel>... | ,<Joint>.qw,.qx,.qy,.qz...][,contact.<Joint>...]
 //   <stem>_hierarchy.csv: joint,parent,offset_x,offset_y,offset_z,channels,end_x,end_y,end_z
 #include <mtk/detail/fixed_number.hpp>
+#include <mtk/detail/parallel.hpp>
 #include <mtk/fk.hpp>
 #include <mtk/plugin/registry.hpp>
+#include <mtk/threads.hpp>
 #include <mtk/units.hpp>
 
+#include <algorithm>
+#include <array>
 #include <charconv>
 
 namespace mtk::csv {
@@ -20,35 +24,38 @@ std::string field(const std::string& text) {
   return out + "\"";
 }
 
+// One CSV line after another into a text buffer; end() closes a line.
 class Row {
  public:
-  Row(std::ostream& out, int precision) : out_(out), precision_(precision) {}
+  Row(detail::NumberText& text, int precision) : text_(text), precision_(precision) {}
   void text(const std::string& s) {
     separate();
-    line_ += s;
+    text_.put(s);
   }
   void number(double v) {
     separate();
-    char tmp[64];
-    line_ += detail::fixed_number(v, precision_, tmp);
+    text_.number(v, precision_);
   }
   void end() {
-    line_ += '\n';
-    out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
-    line_.clear();
+    text_.put('\n');
     first_ = true;
   }
 
  private:
   void separate() {
-    if (!first_) line_ += ',';
+    if (!first_) text_.put(',');
     first_ = false;
   }
-  std::ostream& out_;
+  detail::NumberText& text_;
   int precision_;
-  std::string line_;
   bool first_ = true;
 };
+
+void write_text(std::ostream& out, detail::NumberText& text) {
+  const std::string_view bytes = text.view();
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  text.clear();
+}
 
 class CsvExporter final : public Exporter {
  public:
@@ -77,7 +84,8 @@ class CsvExporter final : public Exporter {
     const double scale = output_length_scale(clip.metadata.metres_per_unit, context.options.get("unit"));
 
     std::ostream& out = context.sink.stream();
-    Row row(out, static_cast<int>(precision));
+    detail::NumberText header;
+    Row row(header, static_cast<int>(precision));
     row.text("time");
     for (const Joint& j : skeleton.joints)
       for (const char* axis : {".x", ".y", ".z"}) row.text(field(j.name + axis));
@@ -91,41 +99,75 @@ class CsvExporter final : public Exporter {
     }
     for (const std::string& name : clip.contacts.joints) row.text(field("contact." + name));
     row.end();
+    write_text(out, header);
 
+    // Euler columns are solved per block, joint after joint, each continuing from its
+    // previous frame (across blocks too).
     const auto joints = static_cast<std::size_t>(skeleton.size());
-    std::vector<Quat> world_rotations(joints);
-    std::vector<Vec3> positions(joints);
+    const int frames = motion.frame_count();
+    std::vector<std::size_t> angle_offset(joints, 0);  // into a frame's angle row
+    std::size_t angles_per_frame = 0;
+    if (rotations == "euler")
+      for (std::size_t j = 0; j < joints; ++j) {
+        angle_offset[j] = angles_per_frame;
+        for (Channel c : skeleton.joints[j].channels) angles_per_frame += is_rotation(c) ? 1 : 0;
+      }
+    // Rows in blocks of frames, each block's rows formatted in parts on the thread budget
+    // (world positions included), one buffer per part, written in order.
+    constexpr int block = 4096;
+    const std::size_t threads = std::max<std::size_t>(1, thread_budget());
+    std::vector<detail::NumberText> texts(threads);
+    std::vector<double> angles(static_cast<std::size_t>(std::min(frames, block)) * angles_per_frame);
     std::vector<std::array<double, 3>> previous(joints);
     double worst_residual = 0;
-    for (int f = 0; f < motion.frame_count(); ++f) {
-      world_pose(skeleton, motion, f, world_rotations, positions);
-      row.number(f / motion.frame_rate);
-      for (const Vec3& p : positions)
-        for (int a = 0; a < 3; ++a) row.number(p[a] * scale);
-      if (rotations == "euler") {
-        for (std::size_t j = 0; j < joints; ++j) {
-          const Joint& joint = skeleton.joints[j];
-          std::size_t n = 0;
-          for (Channel c : joint.channels) n += is_rotation(c) ? 1 : 0;
-          if (n == 0) continue;
-          std::array<double, 3> angles{};
+    for (int begin = 0; begin < frames; begin += block) {
+      const int count = std::min(frames, begin + block) - begin;
+      for (std::size_t j = 0; j < joints && angles_per_frame > 0; ++j) {
+        const Joint& joint = skeleton.joints[j];
+        const std::size_t n = (j + 1 < joints ? angle_offset[j + 1] : angles_per_frame) - angle_offset[j];
+        if (n == 0) continue;
+        std::array<double, 3> solved{};
+        for (int f = begin; f < begin + count; ++f) {
           std::span<const double> near;
           if (f > 0) near = std::span<const double>(previous[j].data(), n);
           worst_residual = std::max(
-              worst_residual, channel_values(joint, motion.rotation(f, static_cast<int>(j)), std::span<double>(angles.data(), n), near));
-          previous[j] = angles;
-          for (std::size_t a = 0; a < n; ++a) row.number(radians_to_degrees(angles[a]));
-        }
-      } else if (rotations == "quaternion") {
-        for (const Quat& q : motion.frame_rotations(f)) {
-          row.number(q.w());
-          row.number(q.x());
-          row.number(q.y());
-          row.number(q.z());
+              worst_residual, channel_values(joint, motion.rotation(f, static_cast<int>(j)), std::span<double>(solved.data(), n), near));
+          previous[j] = solved;
+          std::copy(solved.begin(), solved.begin() + static_cast<std::ptrdiff_t>(n),
+                    angles.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(f - begin) * angles_per_frame + angle_offset[j]));
         }
       }
-      for (std::size_t k = 0; k < clip.contacts.joints.size(); ++k) row.text(clip.contacts.at(f, k) ? "1" : "0");
-      row.end();
+      // Threads pay off from some ten thousand joint-frames on.
+      const std::size_t parts = std::clamp<std::size_t>(static_cast<std::size_t>(count) * joints / 10000, 1, threads);
+      run_parts(parts, [&](std::size_t part) {
+        // The text object on this thread's stack (its buffer kept from block to block): the
+        // parts' objects share a cache line in `texts`, and every append writes the size.
+        detail::NumberText text = std::move(texts[part]);
+        Row r(text, static_cast<int>(precision));
+        std::vector<Quat> world_rotations(joints);
+        std::vector<Vec3> positions(joints);
+        const int from = begin + static_cast<int>(static_cast<std::size_t>(count) * part / parts);
+        const int to = begin + static_cast<int>(static_cast<std::size_t>(count) * (part + 1) / parts);
+        for (int f = from; f < to; ++f) {
+          world_pose(skeleton, motion, f, world_rotations, positions);
+          r.number(f / motion.frame_rate);
+          for (const Vec3& p : positions)
+            for (int a = 0; a < 3; ++a) r.number(p[a] * scale);
+          for (std::size_t k = 0; k < angles_per_frame; ++k)
+            r.number(radians_to_degrees(angles[static_cast<std::size_t>(f - begin) * angles_per_frame + k]));
+          if (rotations == "quaternion")
+            for (const Quat& q : motion.frame_rotations(f)) {
+              r.number(q.w());
+              r.number(q.x());
+              r.number(q.y());
+              r.number(q.z());
+            }
+          for (std::size_t k = 0; k < clip.contacts.joints.size(); ++k) r.text(clip.contacts.at(f, k) ? "1" : "0");
+          r.end();
+        }
+        texts[part] = std::move(text);
+      });
+      for (std::size_t part = 0; part < parts; ++part) write_text(out, texts[part]);
     }
     if (worst_residual > 1e-6)
       context.diagnostics.warning("some joints rotate beyond what their channels express; Euler columns are approximate (up to " +
@@ -135,7 +177,8 @@ class CsvExporter final : public Exporter {
       std::filesystem::path main = context.sink.path();
       std::filesystem::path table = main.parent_path() / (main.stem().string() + "_hierarchy.csv");
       std::ostream& h = context.sink.sibling(table);
-      Row r(h, static_cast<int>(precision));
+      detail::NumberText text;
+      Row r(text, static_cast<int>(precision));
       for (const char* name : {"joint", "parent", "offset_x", "offset_y", "offset_z", "channels", "end_x", "end_y", "end_z"}) r.text(name);
       r.end();
       for (const Joint& j : skeleton.joints) {
@@ -154,6 +197,7 @@ class CsvExporter final : public Exporter {
         }
         r.end();
       }
+      write_text(h, text);
     }
     // A failed write is reported by the sink, with its reason.
   }
