@@ -277,26 +277,21 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
                                    std::span<double>(joint_angles, 3 * static_cast<std::size_t>(count)), near);
           std::copy(joint_angles + 3 * (count - 1), joint_angles + 3 * count, last.begin());
           have_last = true;
-        }
-        for (int f = begin; f < end && !whole_track; ++f) {
-          std::span<double> out_angles(joint_angles + static_cast<std::size_t>(f - begin) * n, n);
-          std::span<const double> near;
-          if (have_last) near = std::span<const double>(last.data(), n);
-          decompose_rotation(motion.rotation(f, j), layout[u].rotations, out_angles, near);
-          std::copy(out_angles.begin(), out_angles.end(), last.begin());
-          have_last = true;
+        } else {
+          for (int f = begin; f < end; ++f) {
+            std::span<double> out_angles(joint_angles + static_cast<std::size_t>(f - begin) * n, n);
+            std::span<const double> near;
+            if (have_last) near = std::span<const double>(last.data(), n);
+            decompose_rotation(motion.rotation(f, j), axes, out_angles, near);
+            std::copy(out_angles.begin(), out_angles.end(), last.begin());
+            have_last = true;
+          }
         }
         previous[u] = last;
         have_previous[u] = 1;
       }
     });
-    run_parts(parts, [&](std::size_t part) {
-      // The text object on this thread's stack (its buffer kept from block to block): the
-      // parts' objects share a cache line in `texts`, and every append writes the size.
-      detail::NumberText text = std::move(texts[part]);
-      text.clear();
-      const int from = begin + static_cast<int>(static_cast<std::size_t>(count) * part / parts);
-      const int to = begin + static_cast<int>(static_cast<std::size_t>(count) * (part + 1) / parts);
+    detail::format_in_parts(texts, parts, begin, count, [&](detail::NumberText& text, int from, int to) {
       for (int f = from; f < to; ++f) {
         bool first_value = true;
         auto value = [&](double v) {
@@ -317,7 +312,6 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
         }
         text.put('\n');
       }
-      texts[part] = std::move(text);
     });
     for (std::size_t part = 0; part < parts; ++part) w.large_text(texts[part].view());
   }

@@ -3,7 +3,6 @@
 //   time,<Joint>.x,<Joint>.y,<Joint>.z,...[,<Joint>.<channel>... | ,<Joint>.qw,.qx,.qy,.qz...][,contact.<Joint>...]
 //   <stem>_hierarchy.csv: joint,parent,offset_x,offset_y,offset_z,channels,end_x,end_y,end_z
 #include <mtk/detail/fixed_number.hpp>
-#include <mtk/detail/parallel.hpp>
 #include <mtk/fk.hpp>
 #include <mtk/plugin/registry.hpp>
 #include <mtk/threads.hpp>
@@ -139,15 +138,10 @@ class CsvExporter final : public Exporter {
       }
       // Threads pay off from some ten thousand joint-frames on.
       const std::size_t parts = std::clamp<std::size_t>(static_cast<std::size_t>(count) * joints / 10000, 1, threads);
-      run_parts(parts, [&](std::size_t part) {
-        // The text object on this thread's stack (its buffer kept from block to block): the
-        // parts' objects share a cache line in `texts`, and every append writes the size.
-        detail::NumberText text = std::move(texts[part]);
+      detail::format_in_parts(texts, parts, begin, count, [&](detail::NumberText& text, int from, int to) {
         Row r(text, static_cast<int>(precision));
         std::vector<Quat> world_rotations(joints);
         std::vector<Vec3> positions(joints);
-        const int from = begin + static_cast<int>(static_cast<std::size_t>(count) * part / parts);
-        const int to = begin + static_cast<int>(static_cast<std::size_t>(count) * (part + 1) / parts);
         for (int f = from; f < to; ++f) {
           world_pose(skeleton, motion, f, world_rotations, positions);
           r.number(f / motion.frame_rate);
@@ -165,7 +159,6 @@ class CsvExporter final : public Exporter {
           for (std::size_t k = 0; k < clip.contacts.joints.size(); ++k) r.text(clip.contacts.at(f, k) ? "1" : "0");
           r.end();
         }
-        texts[part] = std::move(text);
       });
       for (std::size_t part = 0; part < parts; ++part) write_text(out, texts[part]);
     }

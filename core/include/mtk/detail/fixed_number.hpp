@@ -5,6 +5,7 @@
 // a few ulps of a half (where that multiplication could round the other way), and then
 // to_chars does. A negative value that prints as zero loses its sign ("-0.000" is noise).
 
+#include <mtk/detail/parallel.hpp>
 #include <mtk/error.hpp>
 
 #include <algorithm>
@@ -16,13 +17,13 @@
 #include <memory>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 namespace mtk::detail {
 
 // `buffer` must hold 64 characters; the text returned lives in it.
 inline std::string_view fixed_number(double v, int decimals, char* buffer) {
   static constexpr double powers[] = {1, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
-  std::string_view text;
   const double scaled = std::abs(v) * (decimals >= 0 && decimals <= 9 ? powers[decimals] : 0.0);
   const double whole = std::floor(scaled), fraction = scaled - whole;
   if (decimals >= 0 && decimals <= 9 && std::abs(v) < 1e9 &&
@@ -53,11 +54,10 @@ inline std::string_view fixed_number(double v, int decimals, char* buffer) {
     if (digits > 0 || *p == '.' || p == end) *--p = static_cast<char>('0' + digits);
     if (negative) *--p = '-';
     return std::string_view(p, static_cast<std::size_t>(end - p));
-  } else {
-    auto [p, ec] = std::to_chars(buffer, buffer + 64, v, std::chars_format::fixed, decimals);
-    if (ec != std::errc()) throw Error(ErrorCode::internal, "number does not fit the output format");
-    text = std::string_view(buffer, static_cast<std::size_t>(p - buffer));
   }
+  auto [p, ec] = std::to_chars(buffer, buffer + 64, v, std::chars_format::fixed, decimals);
+  if (ec != std::errc()) throw Error(ErrorCode::internal, "number does not fit the output format");
+  std::string_view text(buffer, static_cast<std::size_t>(p - buffer));
   if (text.front() == '-' && text.find_first_not_of("-0.") == std::string_view::npos) text.remove_prefix(1);
   return text;
 }
@@ -111,5 +111,22 @@ class NumberText {
   std::unique_ptr<char[]> data_;
   std::size_t size_ = 0, capacity_ = 0;
 };
+
+// The text exporters' rows in parallel: frames [begin, begin + count) split into `parts`
+// consecutive ranges, part p formatted by format_range(text, from, to) into texts[p] on a
+// thread of its own; the caller then writes texts[0..parts) in order. While a part works its
+// text lives on its thread's stack: side by side in `texts` the objects share a cache line,
+// and every append writes the size (two threads ran slower than one).
+template <class FormatRange>
+void format_in_parts(std::vector<NumberText>& texts, std::size_t parts, int begin, int count, FormatRange&& format_range) {
+  run_parts(parts, [&](std::size_t part) {
+    NumberText text = std::move(texts[part]);
+    text.clear();
+    const int from = begin + static_cast<int>(static_cast<std::size_t>(count) * part / parts);
+    const int to = begin + static_cast<int>(static_cast<std::size_t>(count) * (part + 1) / parts);
+    format_range(text, from, to);
+    texts[part] = std::move(text);
+  });
+}
 
 }  // namespace mtk::detail
