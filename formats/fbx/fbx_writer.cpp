@@ -391,7 +391,6 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
 
   // One curve node per animated property, three curves under it; values as float, as FBX
   // curves store them.
-  std::vector<float> values(static_cast<std::size_t>(frames));
   const std::int32_t linear_interpolation = 0x4;
   auto write_curve = [&](std::int64_t node, const char* component, const std::vector<float>& keys) {
     const std::int64_t id = doc.new_id();
