@@ -185,20 +185,15 @@ TEST(FbxExport, AnEmptyClipIsRefusedAndNoFileIsLeft) {
 TEST(FbxExport, BlenderImportsOneArmatureWithEveryBoneAndTheFrameRange) {
   if (!test::have_tool("blender")) GTEST_SKIP() << "Blender not installed (Debian package blender); this check is skipped";
   const fs::path dir = test::temp_dir();
-  const fs::path script = fs::path(MTK_SOURCE_DIR) / "tests" / "tools" / "blender_check.py";
   // A Y-up ASF clip and a Z-up BVH one: Blender turns each into its own Z-up metres.
   for (const Sample& s : {samples()[1], samples()[3]}) {
     const Clip clip = test::import_path(test::sample(s.file), s.options);
     const fs::path path = test::export_path(clip, dir / (fs::path(s.file).stem().string() + (s.options.empty() ? "" : "_z") + ".fbx"));
     const int frames = clip.motion.frame_count();
     const std::vector<int> sampled = {0, frames / 3, frames - 1};
-    std::string frame_list;
-    for (int f : sampled) frame_list += " " + std::to_string(f);
-    const test::RunResult run = test::run_command("cd " + test::quote(dir.string()) + " && blender -b --factory-startup --python " +
-                                                  test::quote(script.string()) + " -- " + test::quote(path.string()) + frame_list);
-    const std::size_t at = run.out.find("MTK_BLENDER ");
-    ASSERT_NE(at, std::string::npos) << run.out << run.err;
-    auto report = nlohmann::json::parse(run.out.substr(at + 12, run.out.find('\n', at) - at - 12));
+    const test::BlenderReport blender = test::blender_report(path, sampled);
+    ASSERT_FALSE(blender.json.empty()) << s.file << ": " << blender.output;
+    auto report = nlohmann::json::parse(blender.json);
     EXPECT_EQ(report["armatures"], 1) << s.file;
     // Blender makes a bone of every LimbNode, the "_end" tips included.
     EXPECT_EQ(report["bones"][0], clip.skeleton.size() + end_sites(clip.skeleton)) << s.file;
@@ -212,7 +207,6 @@ TEST(FbxExport, BlenderImportsOneArmatureWithEveryBoneAndTheFrameRange) {
     const double height = rest_height(clip.skeleton, clip.metadata.up) * clip.metadata.metres_per_unit;
     const std::vector<Vec3> world = world_positions(clip);
     const auto& heads = report["heads"];
-    int compared = 0;
     double worst = 0;
     std::string worst_at;
     for (int j = 0; j < clip.skeleton.size(); ++j) {
@@ -227,9 +221,7 @@ TEST(FbxExport, BlenderImportsOneArmatureWithEveryBoneAndTheFrameRange) {
         const double e = (blender - expected).norm();
         if (e > worst) worst = e, worst_at = name + " @ " + std::to_string(sampled[k]);
       }
-      ++compared;
     }
-    EXPECT_EQ(compared, clip.skeleton.size());
     EXPECT_LT(worst, 1e-4 * height) << s.file << ": worst " << worst << " m at " << worst_at;
   }
 }

@@ -143,15 +143,9 @@ TEST(GltfExport, BlenderImportsOneArmatureWithEveryBoneAndTheFrameRange) {
   const Clip clip = test::import_path(test::sample("07_01.amc"));
   const fs::path dir = test::temp_dir();
   const fs::path path = test::export_path(clip, dir / "07_01.glb");
-  // From an empty folder: Blender's image library loads every .so under ./plugins, and
-  // the tests' own folder has mtk's test plugins there.
-  const test::RunResult run =
-      test::run_command("cd " + test::quote(dir.string()) + " && blender -b --factory-startup --python " +
-                        test::quote((validator_dir / "blender_check.py").string()) + " -- " + test::quote(path.string()));
-  const std::string& out = run.out;
-  const std::size_t at = out.find("MTK_BLENDER ");
-  ASSERT_NE(at, std::string::npos) << out << run.err;
-  auto report = nlohmann::json::parse(out.substr(at + 12, out.find('\n', at) - at - 12));
+  const test::BlenderReport blender = test::blender_report(path);
+  ASSERT_FALSE(blender.json.empty()) << blender.output;
+  auto report = nlohmann::json::parse(blender.json);
   EXPECT_EQ(report["armatures"], 1);
   EXPECT_EQ(report["bones"][0], clip.skeleton.size());
   EXPECT_EQ(report["meshes"], 1);

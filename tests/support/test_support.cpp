@@ -93,6 +93,19 @@ RunResult run_mtk(const std::vector<std::string>& args, const std::string& envir
 
 bool have_tool(const std::string& name) { return std::system(("command -v " + quote(name) + " >/dev/null 2>&1").c_str()) == 0; }
 
+BlenderReport blender_report(const fs::path& file, const std::vector<int>& frames) {
+  const fs::path script = fs::path(MTK_SOURCE_DIR) / "tests" / "tools" / "blender_check.py";
+  std::string command = "cd " + quote(temp_dir().string()) + " && blender -b --factory-startup --python " + quote(script.string()) +
+                        " -- " + quote(file.string());
+  for (int f : frames) command += " " + std::to_string(f);
+  const RunResult run = run_command(command);
+  BlenderReport report{std::string(), run.out + run.err};
+  const std::string prefix = "MTK_BLENDER ";
+  const std::size_t at = run.out.find(prefix);
+  if (at != std::string::npos) report.json = run.out.substr(at + prefix.size(), run.out.find('\n', at) - at - prefix.size());
+  return report;
+}
+
 fs::path temp_dir() {
   static int counter = 0;
   static fs::path root = [] {

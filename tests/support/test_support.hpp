@@ -43,6 +43,16 @@ RunResult run_command(const std::string& command);
 std::string quote(const std::string& text);  // for the shell
 bool have_tool(const std::string& name);     // on the PATH
 
+// Blender importing `file` headless (tests/tools/blender_check.py, each bone's world head
+// sampled at `frames`), run from a fresh empty folder: Blender loads every .so under
+// ./plugins, and the tests' folder has mtk's test plugins there. `json` is its report line,
+// empty when it printed none (then `output` says why).
+struct BlenderReport {
+  std::string json;
+  std::string output;
+};
+BlenderReport blender_report(const fs::path& file, const std::vector<int>& frames = {});
+
 // A fresh empty folder for this test, removed at exit.
 fs::path temp_dir();
 
