@@ -14,6 +14,7 @@ packages=(
   zlib1g-dev              # CRC-32 of VRNN model files
   libtinygltf-dev         # glTF 2.0 export
   libopenexr-dev openexr  # EXR animation textures (openexr: exrheader, used by the tests)
+  libdeflate-dev          # EXR ZIP chunks, deflated in parallel
   libcpp-httplib-dev      # mtk view --serve
   pybind11-dev python3-dev python3-numpy  # the Python module (import mtk)
   python3-pytest python3-tqdm             # its tests; progress bars of mtk.train

@@ -14,6 +14,9 @@ namespace mtk::exr {
 struct WriteSettings {
   bool half = false;  // 16-bit pixels instead of 32-bit floats
   Imf::Compression compression = Imf::ZIP_COMPRESSION;
+  // Let OpenEXR pack and compress every chunk, also for none, ZIPS and ZIP, which mtk
+  // otherwise does itself in parallel (exr_chunks.hpp); the option chunks=openexr.
+  bool library_chunks = false;
 };
 
 void write(const Clip& clip, std::ostream& out, const WriteSettings& settings);

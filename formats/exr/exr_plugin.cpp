@@ -26,11 +26,17 @@ class ExrExporter final : public Exporter {
       : Exporter(exr_info({
             {"pixel", OptionType::choice, "float", "pixel type: float (32-bit) or half (16-bit)", {"float", "half"}},
             {"compression", OptionType::choice, "zip", "lossless compression", {"zip", "zips", "piz", "rle", "none"}},
+            {"chunks",
+             OptionType::choice,
+             "mtk",
+             "who packs and compresses none, zips and zip chunks: mtk (in parallel, libdeflate) or openexr (zlib, one chunk after another)",
+             {"mtk", "openexr"}},
         })) {}
 
   void write(const Clip& clip, const ExportContext& context) const override {
     WriteSettings settings;
     settings.half = context.options.get("pixel") == "half";
+    settings.library_chunks = context.options.get("chunks") == "openexr";
     const std::string c = context.options.get("compression");
     settings.compression = c == "none"   ? Imf::NO_COMPRESSION
                            : c == "zips" ? Imf::ZIPS_COMPRESSION

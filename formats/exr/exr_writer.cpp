@@ -1,8 +1,11 @@
 #include "exr.hpp"
+#include "exr_chunks.hpp"
 #include "exr_layout.hpp"
 
+#include <mtk/detail/parallel.hpp>
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
+#include <mtk/threads.hpp>
 
 #include <ImfChannelList.h>
 #include <ImfDoubleAttribute.h>
@@ -37,10 +40,10 @@ Imf::Rational rational_rate(double fps) {
 // down a chain of local rotations those errors add up. Each joint's stored rotation is
 // instead taken relative to its parent as a reader will rebuild it (rounded, normalized),
 // so every joint's world rotation is within one rounding of the truth, at any depth.
-void compensate_half_rounding(const Skeleton& skeleton, const Motion& motion, std::vector<float>& rotations) {
+void compensate_half_rounding(const Skeleton& skeleton, const Motion& motion, int begin, int end, std::vector<float>& rotations) {
   const auto joints = static_cast<std::size_t>(skeleton.size());
   std::vector<Quat> truth(joints), rebuilt(joints);
-  for (int f = 0; f < motion.frame_count(); ++f) {
+  for (int f = begin; f < end; ++f) {
     for (std::size_t j = 0; j < joints; ++j) {
       const int parent = skeleton[static_cast<int>(j)].parent;
       const Quat local = motion.rotation(f, static_cast<int>(j)).normalized();
@@ -68,24 +71,38 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings) {
   // Pixels: 4 floats per joint per frame for each layer, frame-major like the image rows.
   const std::size_t pixels = static_cast<std::size_t>(joints) * static_cast<std::size_t>(frames);
   std::vector<float> positions(4 * pixels), rotations(4 * pixels);
-  const std::vector<Vec3> world = world_positions(clip);
+  // Frames in parallel runs (FK and the pixels were a fifth of the ZIP export's time).
+  const unsigned threads = thread_budget();
+  const std::size_t parts = std::clamp<std::size_t>(threads, 1, static_cast<std::size_t>(frames) / 256 + 1);
+  std::vector<Bounds> part_bounds(parts);
+  run_parts(parts, [&](std::size_t part) {
+    const int begin = static_cast<int>(static_cast<std::size_t>(frames) * part / parts);
+    const int end = static_cast<int>(static_cast<std::size_t>(frames) * (part + 1) / parts);
+    const std::vector<Vec3> world = world_positions(skeleton, motion, begin, end);
+    Bounds bounds;
+    const std::size_t first = static_cast<std::size_t>(begin) * static_cast<std::size_t>(joints);
+    for (std::size_t i = first; i < static_cast<std::size_t>(end) * static_cast<std::size_t>(joints); ++i) {
+      const Vec3& p = world[i - first];
+      bounds.add(p);
+      for (int k = 0; k < 3; ++k) positions[4 * i + static_cast<std::size_t>(k)] = static_cast<float>(p[k]);
+      positions[4 * i + 3] = 1.0f;
+      const Quat q = motion.rotations()[i].normalized();
+      rotations[4 * i + 0] = static_cast<float>(q.x());
+      rotations[4 * i + 1] = static_cast<float>(q.y());
+      rotations[4 * i + 2] = static_cast<float>(q.z());
+      rotations[4 * i + 3] = static_cast<float>(q.w());
+    }
+    if (settings.half) compensate_half_rounding(skeleton, motion, begin, end, rotations);
+    part_bounds[part] = bounds;
+  });
   Bounds bounds;
-  for (std::size_t i = 0; i < pixels; ++i) {
-    bounds.add(world[i]);
-    for (int k = 0; k < 3; ++k) positions[4 * i + static_cast<std::size_t>(k)] = static_cast<float>(world[i][k]);
-    positions[4 * i + 3] = 1.0f;
-    const Quat q = motion.rotations()[i].normalized();
-    rotations[4 * i + 0] = static_cast<float>(q.x());
-    rotations[4 * i + 1] = static_cast<float>(q.y());
-    rotations[4 * i + 2] = static_cast<float>(q.z());
-    rotations[4 * i + 3] = static_cast<float>(q.w());
-  }
-  if (settings.half) compensate_half_rounding(skeleton, motion, rotations);
+  for (const Bounds& b : part_bounds)
+    if (!b.empty()) bounds.add(b.min), bounds.add(b.max);
 
   Imf::Header header(joints, frames);
   header.compression() = settings.compression;
-  // zlib level 1: on float mocap the files are as small as at the default 4 (the bytes are
-  // mostly mantissa noise), and deflate is most of the export time.
+  // zlib level 1 where OpenEXR compresses (library_chunks): on float mocap the files are as
+  // small as at the default 4 (the bytes are mostly mantissa noise).
   header.zipCompressionLevel() = 1;
   const Imf::PixelType type = settings.half ? Imf::HALF : Imf::FLOAT;
   for (const char* name : position_channels) header.channels().insert(name, Imf::Channel(type));
@@ -126,6 +143,12 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings) {
   header.insert(attribute::position_min, Imf::V3fAttribute(v3f(bounds.min)));
   header.insert(attribute::position_max, Imf::V3fAttribute(v3f(bounds.max)));
 
+  if (packs_own_chunks(settings.compression) && !settings.library_chunks) {
+    const TextureLayers layers{positions.data(), rotations.data(), joints, frames, settings.half};
+    const std::string bytes = write_scanline_file(header, layers, threads);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    return;
+  }
   // The whole file is built in memory: OpenEXR seeks back to write its offset table.
   MemoryOStream stream(2 * positions.size() * sizeof(float) + 65536);
   {

@@ -88,6 +88,51 @@ TEST(ExrTexture, PositionsAreWorldFkPixelByPixel) {
   for (std::size_t i = 0; i < world.size(); i += 97) EXPECT_LT((world[i] - world_back[i]).norm(), 1e-4) << i;
 }
 
+// Every channel's pixels as OpenEXR's own reader decodes them, as 32-bit floats.
+std::vector<std::vector<float>> decoded_pixels(const fs::path& path) {
+  Imf::InputFile file(path.c_str());
+  const Imath::Box2i window = file.header().dataWindow();
+  const int width = window.max.x - window.min.x + 1, height = window.max.y - window.min.y + 1;
+  std::vector<std::vector<float>> channels;
+  Imf::FrameBuffer buffer;
+  for (auto it = file.header().channels().begin(); it != file.header().channels().end(); ++it) {
+    channels.emplace_back(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
+    char* origin = reinterpret_cast<char*>(channels.back().data()) -
+                   (static_cast<std::ptrdiff_t>(window.min.x) + static_cast<std::ptrdiff_t>(window.min.y) * width) *
+                       static_cast<std::ptrdiff_t>(sizeof(float));
+    buffer.insert(it.name(), Imf::Slice(Imf::FLOAT, origin, sizeof(float), sizeof(float) * static_cast<std::size_t>(width)));
+  }
+  file.setFrameBuffer(buffer);
+  file.readPixels(window.min.y, window.max.y);
+  return channels;
+}
+
+TEST(ExrTexture, ChunksMtkDeflatesDecodeInOpenExrToTheLibrarysOwnPixels) {
+  // mtk packs and deflates none, ZIPS and ZIP chunks itself (in parallel): OpenEXR must
+  // read them back to exactly the pixels of the file it compresses itself, and the
+  // uncompressed files must be the library's bytes.
+  for (const char* file : {"01_01.amc", "09_06.bvh"}) {
+    const Clip source = test::import_path(test::sample(file));
+    for (const char* pixel : {"float", "half"}) {
+      for (const char* compression : {"none", "zips", "zip"}) {
+        SCOPED_TRACE(std::string(file) + " " + pixel + " " + compression);
+        const fs::path ours = test::export_path(source, test::temp_dir() / "ours.exr", {{"pixel", pixel}, {"compression", compression}});
+        const fs::path library = test::export_path(source, test::temp_dir() / "library.exr",
+                                                   {{"pixel", pixel}, {"compression", compression}, {"chunks", "openexr"}});
+        const std::string our_bytes = test::read_file(ours), library_bytes = test::read_file(library);
+        if (std::string(compression) == "none") {
+          EXPECT_EQ(our_bytes, library_bytes);
+        } else {
+          // Deflated: smaller than the raw pixels, within 2 % of zlib's size.
+          EXPECT_LT(our_bytes.size(), test::export_text(source, "exr", {{"pixel", pixel}, {"compression", "none"}}).size());
+          EXPECT_NEAR(static_cast<double>(our_bytes.size()), static_cast<double>(library_bytes.size()), 0.02 * library_bytes.size());
+        }
+        EXPECT_EQ(decoded_pixels(ours), decoded_pixels(library));
+      }
+    }
+  }
+}
+
 TEST(ExrTexture, ExrheaderListsBothLayersAndEveryAttribute) {
   if (!test::have_tool("exrheader")) GTEST_SKIP() << "exrheader missing (Debian package openexr, installed by scripts/install-deps.sh)";
   const Clip source = test::import_path(test::sample("07_01.amc"));
