@@ -14,6 +14,7 @@ add_executable(mtk
   eval.cpp
   features.cpp
   tasks.cpp
+  timings.cpp
   render.cpp
   plot.cpp
   view.cpp

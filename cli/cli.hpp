@@ -2,6 +2,8 @@
 // Shared state of the mtk command line: the registry and how to report to the user.
 // Each subcommand lives in its own file and talks to plugins only through the registry.
 
+#include "timings.hpp"
+
 #include <mtk/plugin/input.hpp>
 
 #include <CLI/CLI.hpp>
@@ -28,6 +30,7 @@ struct Context {
   std::vector<std::string> plugin_paths;
   bool quiet = false;
   StderrDiagnostics diagnostics{quiet};
+  Timings timings;  // --timings; commands lap their phases into it
 };
 
 // A subcommand: its CLI11 parser and what runs when it is chosen (returns the exit status).

@@ -25,14 +25,28 @@ void convert_one(Context& context, const ConvertSettings& s, const fs::path& in,
   std::error_code ec;
   if (fs::is_directory(out, ec))
     throw Error(ErrorCode::usage, "output is a directory, not a file (a folder converts only a folder)", SourceLocation{out.string()});
+  Timings& timings = context.timings;
   const Exporter& exporter = context.registry.exporter_for(out, s.to);
   const OpenedInput input = open_input(context.registry, s.input, in, &exporter);
+  const std::uintmax_t input_bytes = input.source.bytes().size();
+  timings.input_bytes += input_bytes;
+  timings.lap("open");
   Clip clip = context.registry.read(*input.importer, input.source, input.importer_options, diagnostics);
-  for (const auto& [name, options] : s.filters)
+  timings.lap("read (" + input.importer->info().name + ")", Timings::amount(input_bytes, timings.since_lap(), clip.motion.frame_count()));
+  for (const auto& [name, options] : s.filters) {
     clip = context.registry.apply(context.registry.filter(name), std::move(clip), options, diagnostics);
+    timings.lap("filter " + name);
+  }
   FileOutputSink sink(out);
   context.registry.write(exporter, clip, sink, input.exporter_options, diagnostics);
+  const double write_seconds = timings.since_lap();
+  timings.lap("write (" + exporter.info().name + ")");
+  const std::size_t write_phase = timings.phase_count() - 1;
   sink.commit();
+  timings.lap("commit");
+  ec.clear();
+  const std::uintmax_t written = fs::is_regular_file(out, ec) ? fs::file_size(out, ec) : 0;
+  if (written > 0 && !ec) timings.set_detail(write_phase, Timings::amount(written, write_seconds));
 }
 
 // Collects warnings of one file so parallel workers do not interleave them.
@@ -272,6 +286,20 @@ int convert_tree(Context& context, const ConvertSettings& s) {
   while (pool.running() > 0) collect();
   bar.finish();
   folders.remove_empty();
+  {
+    // The batch as a whole: its files run in worker processes, whose phases are their own.
+    std::uintmax_t bytes = 0;
+    std::error_code size_error;
+    for (const fs::path& f : files) {
+      const std::uintmax_t size = fs::file_size(f, size_error);
+      if (!size_error) bytes += size;
+    }
+    const double seconds = context.timings.since_lap();
+    const std::size_t converted = files.size() - failures.size();
+    char rate[96];
+    std::snprintf(rate, sizeof rate, ", %.1f files/s, %u jobs", seconds > 0 ? static_cast<double>(converted) / seconds : 0.0, jobs);
+    context.timings.lap("convert " + std::to_string(converted) + " files", Timings::amount(bytes, seconds) + rate);
+  }
   std::sort(failures.begin(), failures.end());
   std::cerr << "converted " << (files.size() - failures.size()) << " of " << files.size() << " files into " << s.output << "\n";
   if (!failures.empty()) {

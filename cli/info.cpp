@@ -72,9 +72,14 @@ std::string stated_rate(const Metadata& md) {
 
 // One file's description: text, or one line of JSON.
 std::string describe(Context& context, const InfoSettings& s, const std::filesystem::path& file) {
+  Timings& timings = context.timings;
   const OpenedInput input = open_input(context.registry, s.input, file);
   const Importer& importer = *input.importer;
+  timings.input_bytes += input.source.bytes().size();
+  timings.lap("open");
   Clip clip = context.registry.read(importer, input.source, input.importer_options, context.diagnostics);
+  timings.lap("read (" + importer.info().name + ")",
+              Timings::amount(input.source.bytes().size(), timings.since_lap(), clip.motion.frame_count()));
   const std::string name = file.string();
   const Skeleton& sk = clip.skeleton;
   const Motion& m = clip.motion;
@@ -85,6 +90,7 @@ std::string describe(Context& context, const InfoSettings& s, const std::filesys
     animated += j.channels.empty() ? 0 : 1;
   }
   Bounds bounds = world_bounds(clip);
+  timings.lap("bounds (FK of every frame)");
   auto groups = layout_groups(sk);
   const char* composition = "BVH (first channel outermost)";
   for (const Joint& j : sk.joints)
@@ -154,6 +160,7 @@ std::string describe(Context& context, const InfoSettings& s, const std::filesys
             << "\n";
     }
   }
+  timings.lap("describe");
   return out.str();
 }
 
@@ -168,7 +175,8 @@ Command add_info(CLI::App& parent, Context& context) {
   app->add_flag("--joints", s->joints, "list every joint: name, parent, offset, channels, end site (what a retarget map needs)");
   return {app, [&context, s] {
             if (!names_many(s->input)) {
-              std::cout << describe(context, *s, input_files(context, s->input)[0].path);
+              std::cout << describe(context, *s, input_files(context, s->input)[0].path) << std::flush;
+              context.timings.lap("print");
               return 0;
             }
             // Many files: each described or its error told, the rest go on; the worst status.

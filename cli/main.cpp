@@ -87,11 +87,14 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("mtk ") + MTK_VERSION);
   app.add_option("--plugin-path", context.plugin_paths, "extra plugin library or folder (repeatable)")->type_name("PATH");
   app.add_flag("-q,--quiet", context.quiet, "no warnings");
+  app.add_flag("--timings", context.timings.enabled,
+               "print where the time went when the command ends: each phase (read, filters, write...), CPU time, peak memory");
 
   // The plugins come first: synthesizers' options and tasks become flags and subcommands,
   // so `mtk train vrnn --help` is built from the plugin's specs like any other help.
   try {
     load_plugins(context.registry, cli::plugin_paths_of(argc, argv));
+    context.timings.lap("load plugins");
   } catch (const Error& e) {
     std::cerr << "mtk: " << e.what() << "\n";
     return exit_status(e.code());
@@ -120,17 +123,35 @@ int main(int argc, char** argv) {
     return status == 0 ? 0 : 1;
   }
 
+  // What the command did not lap itself is one phase named after it.
+  std::string command_name;
+  const std::size_t laps_before = context.timings.phase_count();
+  auto report_timings = [&] {
+    if (!context.timings.enabled) return;
+    if (context.timings.phase_count() == laps_before)
+      context.timings.lap(command_name);
+    else if (context.timings.since_lap() > 1e-3)
+      context.timings.lap("the rest");
+    context.timings.print(std::cerr);
+  };
+  int status = 1;
   try {
     remove_temporaries_on_signals();
     for (const auto& failure : context.registry.failures()) context.diagnostics.warning("plugin refused: " + failure.to_string());
-    for (const auto& command : commands)
-      if (command.app->parsed()) return command.run();
+    for (const auto& command : commands) {
+      if (!command.app->parsed()) continue;
+      command_name = command.app->get_name();
+      for (const CLI::App* sub : command.app->get_subcommands()) command_name += " " + sub->get_name();
+      status = command.run();
+      break;
+    }
   } catch (const Error& e) {
     std::cerr << "mtk: " << e.what() << "\n";
-    return exit_status(e.code());
+    status = exit_status(e.code());
   } catch (const std::exception& e) {
     std::cerr << "mtk: internal error: " << e.what() << "\n";
-    return 2;
+    status = 2;
   }
-  return 1;
+  report_timings();
+  return status;
 }

@@ -5,15 +5,39 @@
 #include <cassert>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 
+#include <sys/mman.h>
+
 namespace mtk {
+
+namespace {
+
+// A large array's memory in 2 MB pages where the kernel allows it (transparent huge pages
+// in "madvise" mode, Debian's default): its first touch then takes one page fault per 2 MB
+// instead of one per 4 KB. Faulting in the rotations of a 41 MB BVH page by page was a
+// fifth of `mtk info` on it (perf). Only whole 2 MB spans inside the block are advised.
+template <class T>
+void reserve_in_huge_pages(std::vector<T>& array, std::size_t count) {
+  array.reserve(count);
+  constexpr std::uintptr_t huge = std::uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(array.data());
+  const std::uintptr_t first = (begin + huge - 1) & ~(huge - 1), last = (begin + count * sizeof(T)) & ~(huge - 1);
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+}
+
+}  // namespace
 
 Motion::Motion(int frame_count, int joint_count, double rate, std::vector<int> translated_joints)
     : frame_rate(rate), frames_(frame_count), joints_(joint_count), translated_(std::move(translated_joints)) {
   assert(std::is_sorted(translated_.begin(), translated_.end()));
-  rotations_.assign(static_cast<std::size_t>(frames_) * static_cast<std::size_t>(joints_), Quat::Identity());
-  translations_.assign(static_cast<std::size_t>(frames_) * translated_.size(), Vec3::Zero());
+  const std::size_t rotation_count = static_cast<std::size_t>(frames_) * static_cast<std::size_t>(joints_);
+  const std::size_t translation_count = static_cast<std::size_t>(frames_) * translated_.size();
+  reserve_in_huge_pages(rotations_, rotation_count);
+  reserve_in_huge_pages(translations_, translation_count);
+  rotations_.assign(rotation_count, Quat::Identity());
+  translations_.assign(translation_count, Vec3::Zero());
 }
 
 double Motion::duration() const {

@@ -1,5 +1,8 @@
 #include "test_support.hpp"
 
+#include <map>
+#include <sstream>
+
 namespace mtk {
 namespace {
 
@@ -95,6 +98,48 @@ TEST(Cli, FolderConversionGoesOnPastFailuresAndSummarises) {
   EXPECT_FALSE(fs::exists(out / "walks" / "07.bvh")) << "skeleton files are not motion";
   auto needs_to = run_mtk({"convert", in.string(), out.string()});
   EXPECT_EQ(needs_to.status, 1);
+}
+
+// The phase lines of --timings: name -> milliseconds ("  read (amc)   12.3 ms  40.1 %   ...").
+std::map<std::string, double> timing_phases(const std::string& err) {
+  std::map<std::string, double> phases;
+  std::istringstream lines(err.substr(std::min(err.size(), err.find("mtk: timings"))));
+  std::string line;
+  std::getline(lines, line);
+  while (std::getline(lines, line)) {
+    const std::size_t ms = line.find(" ms");
+    if (line.rfind("  ", 0) != 0 || ms == std::string::npos) break;
+    const std::size_t number = line.find_last_of(' ', ms - 1);
+    std::string name = line.substr(2, number - 2);
+    name.erase(name.find_last_not_of(' ') + 1);
+    phases[name] = std::stod(line.substr(number + 1, ms - number - 1));
+  }
+  return phases;
+}
+
+TEST(Cli, TimingsShowWhereAConversionsTimeWent) {
+  const fs::path out = temp_dir() / "out.bvh";
+  auto r = run_mtk({"convert", sample("01_01.amc").string(), out.string(), "--filter", "lowpass:cutoff=6", "--timings"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  ASSERT_TRUE(fs::exists(out));
+  const std::map<std::string, double> phases = timing_phases(r.err);
+  for (const char* phase : {"load plugins", "open", "read (amc)", "filter lowpass", "write (bvh)", "commit", "total"})
+    EXPECT_TRUE(phases.count(phase)) << phase << "\n" << r.err;
+  // The phases account for the run: together within the total, and most of it.
+  double sum = 0;
+  for (const auto& [name, ms] : phases)
+    if (name != "total") sum += ms;
+  EXPECT_LE(sum, phases.at("total") + 0.5) << r.err;
+  EXPECT_GE(sum, 0.9 * phases.at("total")) << r.err;
+  EXPECT_TRUE(contains(r.err, "frames")) << r.err;
+  EXPECT_TRUE(contains(r.err, "x the input")) << r.err;
+  // info names its own phases; without the flag nothing is printed.
+  auto info = run_mtk({"info", sample("09_06.bvh").string(), "--timings"});
+  ASSERT_EQ(info.status, 0) << info.err;
+  EXPECT_TRUE(timing_phases(info.err).count("read (bvh)")) << info.err;
+  EXPECT_TRUE(contains(info.out, "frames:")) << "the description still goes to standard output";
+  auto quiet = run_mtk({"convert", sample("09_06.bvh").string(), (temp_dir() / "b.bvh").string()});
+  EXPECT_FALSE(contains(quiet.err, "timings")) << quiet.err;
 }
 
 TEST(Cli, PluginsListsBuiltinsAndOutsidePluginsAndRefusals) {
