@@ -59,7 +59,8 @@ void Timings::print(std::ostream& out) const {
   const double peak = static_cast<double>(usage.ru_maxrss) * 1024.0 / 1e6;  // ru_maxrss is in KiB
   // Peak memory less what the program held at the start: what the work itself took.
   const double grown = std::max(0.0, peak * 1e6 - resident_at_start_);
-  int n = std::snprintf(line, sizeof line, "  %-*s %9.1f ms          CPU %.0f ms user + %.0f ms system; peak memory %.1f MB, %.1f MB over the start",
+  int n = std::snprintf(line, sizeof line,
+                        "  %-*s %9.1f ms          CPU %.0f ms user + %.0f ms system; peak memory %.1f MB, %.1f MB over the start",
                         static_cast<int>(width), "total", total * 1e3, user * 1e3, system * 1e3, peak, grown / 1e6);
   if (input_bytes > 0)
     std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), " (%.2fx the input)", grown / static_cast<double>(input_bytes));

@@ -25,7 +25,7 @@ target_include_directories(mtk_core PUBLIC
 target_link_libraries(mtk_core PUBLIC Eigen3::Eigen PRIVATE ${CMAKE_DL_LIBS})
 target_compile_features(mtk_core PUBLIC cxx_std_20)
 # glibc's vector math library (libmvec, glibc >= 2.35 on x86-64) for the Euler solves of
-# whole curves; without it they run one by one.
+# whole curves and the sines of whole rows of channels; without it they run one by one.
 include(CheckCXXSourceCompiles)
 include(CMakePushCheckState)
 cmake_push_check_state(RESET)
@@ -34,7 +34,9 @@ check_cxx_source_compiles([[
 #include <emmintrin.h>
 extern "C" __m128d _ZGVbN2vv_atan2(__m128d, __m128d);
 extern "C" __m128d _ZGVbN2v_asin(__m128d);
-int main() { __m128d v = _mm_set1_pd(0.5); v = _ZGVbN2vv_atan2(v, _ZGVbN2v_asin(v)); return _mm_cvtsd_f64(v) > 1.0; }
+extern "C" __m128d _ZGVbN2v_sin(__m128d);
+extern "C" __m128d _ZGVbN2v_cos(__m128d);
+int main() { __m128d v = _mm_set1_pd(0.5); v = _ZGVbN2vv_atan2(_ZGVbN2v_sin(v), _ZGVbN2v_asin(_ZGVbN2v_cos(v))); return _mm_cvtsd_f64(v) > 1.0; }
 ]] MTK_HAVE_LIBMVEC)
 cmake_pop_check_state()
 if(MTK_HAVE_LIBMVEC)

@@ -74,7 +74,25 @@ InputSource InputSource::from_file(const fs::path& path) {
                 std::string("is a ") + (S_ISSOCK(st.st_mode) ? "socket" : "device") + ", not a file (read standard input with '-')",
                 SourceLocation{state->name, 0, 0});
   }
-  if (S_ISREG(st.st_mode) && st.st_size > 0) {
+  // Small files are read, not mapped: unmapping costs a TLB flush on every core the
+  // process ran on, a quarter of the time of importing a 100 KB BVH (perf).
+  constexpr off_t small_file_bytes = off_t{4} << 20;
+  if (S_ISREG(st.st_mode) && st.st_size > 0 && st.st_size < small_file_bytes) {
+    state->owned.resize(static_cast<std::size_t>(st.st_size));
+    std::size_t got = 0;
+    while (got < state->owned.size()) {
+      const ssize_t n = ::read(fd, state->owned.data() + got, state->owned.size() - got);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) {
+        int err = errno;
+        close_fd();
+        throw_io("cannot read", state->name, err);
+      }
+      if (n == 0) break;  // the file shrank since fstat
+      got += static_cast<std::size_t>(n);
+    }
+    state->owned.resize(got);  // and if it grew, the loop below reads the rest
+  } else if (S_ISREG(st.st_mode) && st.st_size > 0) {
     // Populated at once: every file is read whole, and mapping its pages in one call instead
     // of a fault per few pages took `mtk info` of a 41 MB BVH from 96 to 67 ms in its read.
     void* p = mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);

@@ -10,6 +10,8 @@
 // the library picks its SSE4 or AVX kernels itself. Within 4 ulps of the scalar functions.
 extern "C" __m128d _ZGVbN2vv_atan2(__m128d y, __m128d x);
 extern "C" __m128d _ZGVbN2v_asin(__m128d x);
+extern "C" __m128d _ZGVbN2v_sin(__m128d x);
+extern "C" __m128d _ZGVbN2v_cos(__m128d x);
 #endif
 
 namespace mtk {
@@ -90,6 +92,19 @@ void asin_many(const double* x, double* out, std::size_t n) {
 }
 
 }  // namespace
+
+void half_angle_sincos(const double* radians, double* sines, double* cosines, std::size_t n) {
+  std::size_t i = 0;
+#if MTK_HAVE_LIBMVEC
+  const __m128d half = _mm_set1_pd(0.5);
+  for (; i + 2 <= n; i += 2) {
+    const __m128d h = _mm_mul_pd(half, _mm_loadu_pd(radians + i));
+    _mm_storeu_pd(sines + i, _ZGVbN2v_sin(h));
+    _mm_storeu_pd(cosines + i, _ZGVbN2v_cos(h));
+  }
+#endif
+  for (; i < n; ++i) ::sincos(0.5 * radians[i], &sines[i], &cosines[i]);
+}
 
 Quat axis_rotation(Axis axis, double radians) {
   double h = 0.5 * radians;

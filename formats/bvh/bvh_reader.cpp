@@ -226,7 +226,7 @@ class MotionRows {
   void rows(TextScanner& in, std::size_t base, int first_frame, int end_frame) {
     const std::size_t channel_count = slots_.size();
     const auto& translated = motion_.translated_joints();
-    std::vector<double> angles(static_cast<std::size_t>(skeleton_.size()) * 3);
+    std::vector<double> angles(static_cast<std::size_t>(skeleton_.size()) * 3), sines(angles.size()), cosines(angles.size());
     constexpr std::size_t release_every = std::size_t{4} << 20;
     std::size_t released = 0;
     for (int f = first_frame; f < end_frame; ++f) {
@@ -253,10 +253,13 @@ class MotionRows {
       if (!in.at_line_end())
         in.fail("motion row of frame " + std::to_string(f) + " has more than the expected " + std::to_string(channel_count) + " values");
       std::span<Quat> rotations = motion_.frame_rotations(f);
+      half_angle_sincos(angles.data(), sines.data(), cosines.data(), angles.size());
       for (std::size_t j = 0; j < rotations.size(); ++j) {
         Quat q = Quat::Identity();
-        for (int a = 0; a < rotation_count_[j]; ++a)
-          multiply_axis_rotation(q, axes_[j][static_cast<std::size_t>(a)], angles[j * 3 + static_cast<std::size_t>(a)]);
+        for (int a = 0; a < rotation_count_[j]; ++a) {
+          const std::size_t at = j * 3 + static_cast<std::size_t>(a);
+          if (angles[at] != 0.0) multiply_axis_rotation(q, axes_[j][static_cast<std::size_t>(a)], sines[at], cosines[at]);
+        }
         rotations[j] = q;
       }
       if (in.offset() >= released + release_every) {
