@@ -105,20 +105,29 @@ std::vector<std::string> Skeleton::problems() const {
 }
 
 Quat channel_rotation(const Joint& joint, std::span<const double> rotation_radians) {
+  double sines[3], cosines[3];
+  const std::size_t n = std::min<std::size_t>(rotation_radians.size(), 3);
+  for (std::size_t k = 0; k < n; ++k) ::sincos(0.5 * rotation_radians[k], &sines[k], &cosines[k]);
+  return channel_rotation(joint, std::span<const double>(sines, n), std::span<const double>(cosines, n));
+}
+
+Quat channel_rotation(const Joint& joint, std::span<const double> half_sines, std::span<const double> half_cosines) {
   Axis axes[3];
-  double angles[3];
+  std::size_t order[3];  // composition order: channel indices
   std::size_t n = 0;
   for (Channel c : joint.channels) {
-    if (!is_rotation(c) || n == 3) continue;
+    if (!is_rotation(c) || n == 3 || n == half_sines.size()) continue;
     axes[n] = channel_axis(c);
-    angles[n] = rotation_radians[n];
+    order[n] = n;
     ++n;
   }
   if (joint.composition == RotationComposition::first_innermost) {
     std::reverse(axes, axes + n);
-    std::reverse(angles, angles + n);
+    std::reverse(order, order + n);
   }
-  Quat m = compose_rotation(std::span<const Axis>(axes, n), std::span<const double>(angles, n));
+  Quat m = Quat::Identity();
+  for (std::size_t k = 0; k < n; ++k)
+    if (half_sines[order[k]] != 0.0) multiply_axis_rotation(m, axes[k], half_sines[order[k]], half_cosines[order[k]]);
   if (joint.channel_frame.coeffs() == Quat::Identity().coeffs()) return m;
   return joint.channel_frame * m * joint.channel_frame.conjugate();
 }

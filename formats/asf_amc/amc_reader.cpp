@@ -131,6 +131,7 @@ class AmcParser {
     std::vector<int> seen(joint_count, -1);  // frame in which each joint was last given
     std::vector<int> order;                  // bone order of the previous frame, to guess the next name
     order.reserve(joint_count);
+    AngleScratch scratch;
     long long first_number = 0, previous_number = 0;
     constexpr std::size_t release_every = std::size_t{4} << 20;
     std::size_t released = 0;
@@ -182,7 +183,7 @@ class AmcParser {
         in.next_line();
       }
       order.swap(this_order);
-      store(motion, f, values);
+      store(motion, f, values, scratch);
       if (in.offset() >= released + release_every) {
         source_.release(base + released, base + in.offset());
         released = in.offset();
@@ -192,13 +193,30 @@ class AmcParser {
   }
 
   // Turns one frame's dof values into rotations and translations.
-  void store(Motion& motion, int f, const std::vector<double>& values) {
+  // A chunk's room for one frame's angles and their half-angle sines and cosines.
+  struct AngleScratch {
+    std::vector<double> angles, sines, cosines;
+  };
+
+  void store(Motion& motion, int f, const std::vector<double>& values, AngleScratch& scratch) {
     std::span<Quat> rotations = motion.frame_rotations(f);
     for (std::size_t t = 0; t < translated_.size(); ++t) motion.translation(f, static_cast<int>(t)) = joints_[translated_[t]].offset;
+    // The frame's rotation angles first, then their sines all at once (vector math).
+    const auto joint_count = static_cast<std::size_t>(joints_.size());
+    std::vector<double>& angles = scratch.angles;
+    angles.assign(3 * joint_count, 0.0);
+    scratch.sines.resize(3 * joint_count);
+    scratch.cosines.resize(3 * joint_count);
+    for (std::size_t u = 0; u < joint_count; ++u) {
+      const Joint& joint = joints_[static_cast<int>(u)];
+      std::size_t seen = 0;
+      for (std::size_t c = 0; c < joint.channels.size() && seen < 3; ++c)
+        if (is_rotation(joint.channels[c])) angles[3 * u + seen++] = degrees_ ? degrees_to_radians(values[u * 7 + c]) : values[u * 7 + c];
+    }
+    half_angle_sincos(angles.data(), scratch.sines.data(), scratch.cosines.data(), angles.size());
     for (int j = 0; j < joints_.size(); ++j) {
       const Joint& joint = joints_[j];
       const auto u = static_cast<std::size_t>(j);
-      double angles[3];
       std::size_t rotations_seen = 0;
       Vec3 shift = Vec3::Zero();
       bool shifted = false;
@@ -207,7 +225,7 @@ class AmcParser {
         const double v = values[u * 7 + c];
         const Channel ch = joint.channels[c];
         if (is_rotation(ch))
-          angles[rotations_seen++] = degrees_ ? degrees_to_radians(v) : v;
+          ++rotations_seen;
         else if (is_translation(ch)) {
           shift[static_cast<int>(channel_axis(ch))] = v;
           shifted = true;
@@ -215,7 +233,9 @@ class AmcParser {
           length_change = v;
         }
       }
-      rotations[u] = channel_rotation(joint, std::span<const double>(angles, rotations_seen));
+      rotations_seen = std::min<std::size_t>(rotations_seen, 3);
+      rotations[u] = channel_rotation(joint, std::span<const double>(scratch.sines.data() + 3 * u, rotations_seen),
+                                      std::span<const double>(scratch.cosines.data() + 3 * u, rotations_seen));
       if (shifted) {
         Vec3& t = motion.translation(f, motion.track_of(j));
         if (joint.parent < 0) {

@@ -75,6 +75,9 @@ class Skeleton {
 // The local rotation a joint's rotation channel values (radians, in channel order)
 // describe, channel frame included.
 Quat channel_rotation(const Joint& joint, std::span<const double> rotation_radians);
+// The same from the sines and cosines of half of each angle (half_angle_sincos in
+// math.hpp), for readers that turn a whole row of channels into sines at once.
+Quat channel_rotation(const Joint& joint, std::span<const double> half_sines, std::span<const double> half_cosines);
 
 // The inverse: rotation channel values (radians, channel order) for a local rotation.
 // Returns the angle between `local` and what the values describe (0 when the joint's
