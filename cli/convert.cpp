@@ -249,9 +249,13 @@ int convert_tree(Context& context, const ConvertSettings& s) {
   CreatedFolders folders;
   WorkerPool pool;
   std::size_t next = 0, done = failures.size();
+  std::uintmax_t converted_bytes = 0;  // for --timings
   auto collect = [&] {
     auto [index, result] = pool.wait();
     if (!result.failure.empty()) failures.push_back(result.failure);
+    std::error_code size_error;
+    const std::uintmax_t size = result.failure.empty() ? fs::file_size(files[index], size_error) : 0;
+    if (!size_error) converted_bytes += size;
     for (const auto& w : result.warnings) context.diagnostics.warning(w);
     bar.update(++done, failures.size());
   };
@@ -288,17 +292,11 @@ int convert_tree(Context& context, const ConvertSettings& s) {
   folders.remove_empty();
   {
     // The batch as a whole: its files run in worker processes, whose phases are their own.
-    std::uintmax_t bytes = 0;
-    std::error_code size_error;
-    for (const fs::path& f : files) {
-      const std::uintmax_t size = fs::file_size(f, size_error);
-      if (!size_error) bytes += size;
-    }
     const double seconds = context.timings.since_lap();
     const std::size_t converted = files.size() - failures.size();
     char rate[96];
     std::snprintf(rate, sizeof rate, ", %.1f files/s, %u jobs", seconds > 0 ? static_cast<double>(converted) / seconds : 0.0, jobs);
-    context.timings.lap("convert " + std::to_string(converted) + " files", Timings::amount(bytes, seconds) + rate);
+    context.timings.lap("convert " + std::to_string(converted) + " files", Timings::amount(converted_bytes, seconds) + rate);
   }
   std::sort(failures.begin(), failures.end());
   std::cerr << "converted " << (files.size() - failures.size()) << " of " << files.size() << " files into " << s.output << "\n";

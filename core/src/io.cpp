@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <memory>
 
 namespace mtk {
 
@@ -25,6 +26,9 @@ struct InputSource::State {
   std::string name;
   std::optional<fs::path> path;
   std::string owned;  // memory sources and pipes
+  // Small files, read whole: not zero-filled first (a std::string would be), which was a
+  // tenth of converting a folder of BVH files.
+  std::unique_ptr<char[]> file_bytes;
   const char* mapped = nullptr;
   std::size_t mapped_size = 0;
   std::string_view view;
@@ -75,13 +79,16 @@ InputSource InputSource::from_file(const fs::path& path) {
                 SourceLocation{state->name, 0, 0});
   }
   // Small files are read, not mapped: unmapping costs a TLB flush on every core the
-  // process ran on, a quarter of the time of importing a 100 KB BVH (perf).
-  constexpr off_t small_file_bytes = off_t{4} << 20;
+  // process ran on, a quarter of the time of importing a 100 KB BVH again and again (perf).
+  // Larger ones are mapped: a fresh process faults in a read buffer page by page, and
+  // converting a folder of 0.3-4 MB BVH files, a process each, took 5.5 s read, 4.7 mapped.
+  constexpr off_t small_file_bytes = off_t{256} << 10;
   if (S_ISREG(st.st_mode) && st.st_size > 0 && st.st_size < small_file_bytes) {
-    state->owned.resize(static_cast<std::size_t>(st.st_size));
+    const auto size = static_cast<std::size_t>(st.st_size);
+    state->file_bytes.reset(new char[size]);
     std::size_t got = 0;
-    while (got < state->owned.size()) {
-      const ssize_t n = ::read(fd, state->owned.data() + got, state->owned.size() - got);
+    while (got < size) {
+      const ssize_t n = ::read(fd, state->file_bytes.get() + got, size - got);
       if (n < 0 && errno == EINTR) continue;
       if (n < 0) {
         int err = errno;
@@ -91,7 +98,23 @@ InputSource InputSource::from_file(const fs::path& path) {
       if (n == 0) break;  // the file shrank since fstat
       got += static_cast<std::size_t>(n);
     }
-    state->owned.resize(got);  // and if it grew, the loop below reads the rest
+    // All of it, unless the file grew since fstat: then the loop below reads it again whole.
+    char probe;
+    ssize_t more = 0;
+    while ((more = ::read(fd, &probe, 1)) < 0 && errno == EINTR) {}
+    if (more == 0) {
+      close_fd();
+      state->view = std::string_view(state->file_bytes.get(), got);
+      InputSource source;
+      source.state_ = std::move(state);
+      return source;
+    }
+    state->file_bytes.reset();
+    if (::lseek(fd, 0, SEEK_SET) != 0) {
+      int err = errno;
+      close_fd();
+      throw_io("cannot read", state->name, err);
+    }
   } else if (S_ISREG(st.st_mode) && st.st_size > 0) {
     // Populated at once: every file is read whole, and mapping its pages in one call instead
     // of a fault per few pages took `mtk info` of a 41 MB BVH from 96 to 67 ms in its read.
