@@ -1,3 +1,4 @@
+#include <mtk/detail/huge_pages.hpp>
 #include <mtk/error.hpp>
 #include <mtk/motion.hpp>
 
@@ -8,23 +9,15 @@
 #include <cstdint>
 #include <cstdio>
 
-#include <sys/mman.h>
-
 namespace mtk {
 
 namespace {
 
-// A large array's memory in 2 MB pages where the kernel allows it (transparent huge pages
-// in "madvise" mode, Debian's default): its first touch then takes one page fault per 2 MB
-// instead of one per 4 KB. Faulting in the rotations of a 41 MB BVH page by page was a
-// fifth of `mtk info` on it (perf). Only whole 2 MB spans inside the block are advised.
+// Before the first touch (see huge_pages.hpp).
 template <class T>
 void reserve_in_huge_pages(std::vector<T>& array, std::size_t count) {
   array.reserve(count);
-  constexpr std::uintptr_t huge = std::uintptr_t{2} << 20;
-  const auto begin = reinterpret_cast<std::uintptr_t>(array.data());
-  const std::uintptr_t first = (begin + huge - 1) & ~(huge - 1), last = (begin + count * sizeof(T)) & ~(huge - 1);
-  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+  detail::advise_huge_pages(array.data(), count * sizeof(T));
 }
 
 }  // namespace

@@ -250,6 +250,9 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
   for (int j = 0; j < joints; ++j) track_of[static_cast<std::size_t>(j)] = motion.track_of(j);
   const std::size_t threads = std::max<std::size_t>(1, thread_budget());
   std::vector<detail::NumberText> texts(threads);
+  // "-123.456789 " per value: sign, three digits, the point, the decimals, a space.
+  const std::size_t bytes_per_frame =
+      static_cast<std::size_t>(skeleton.channel_count()) * static_cast<std::size_t>(settings.precision + 6) + 1;
   for (int begin = 0; begin < frames; begin += block) {
     const int end = std::min(frames, begin + block), count = end - begin;
     // Threads pay off from some ten thousand joint-frames on.
@@ -291,7 +294,7 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
         have_previous[u] = 1;
       }
     });
-    detail::format_in_parts(texts, parts, begin, count, [&](detail::NumberText& text, int from, int to) {
+    detail::format_in_parts(texts, parts, begin, count, bytes_per_frame, [&](detail::NumberText& text, int from, int to) {
       for (int f = from; f < to; ++f) {
         bool first_value = true;
         auto value = [&](double v) {

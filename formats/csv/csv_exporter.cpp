@@ -138,7 +138,9 @@ class CsvExporter final : public Exporter {
       }
       // Threads pay off from some ten thousand joint-frames on.
       const std::size_t parts = std::clamp<std::size_t>(static_cast<std::size_t>(count) * joints / 10000, 1, threads);
-      detail::format_in_parts(texts, parts, begin, count, [&](detail::NumberText& text, int from, int to) {
+      // A time, three coordinates per joint and the rotation columns, each "-123.456789,".
+      const std::size_t bytes_per_frame = (1 + 3 * joints + std::max<std::size_t>(angles_per_frame, 4 * joints)) * (precision + 6) + 1;
+      detail::format_in_parts(texts, parts, begin, count, bytes_per_frame, [&](detail::NumberText& text, int from, int to) {
         Row r(text, static_cast<int>(precision));
         std::vector<Quat> world_rotations(joints);
         std::vector<Vec3> positions(joints);

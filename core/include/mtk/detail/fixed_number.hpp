@@ -5,6 +5,7 @@
 // a few ulps of a half (where that multiplication could round the other way), and then
 // to_chars does. A negative value that prints as zero loses its sign ("-0.000" is noise).
 
+#include <mtk/detail/huge_pages.hpp>
 #include <mtk/detail/parallel.hpp>
 #include <mtk/error.hpp>
 
@@ -76,6 +77,10 @@ class NumberText {
     return *this;
   }
   void clear() { size_ = 0; }
+  // Room for `bytes` in all, so a part's text is not copied over and over as it grows.
+  void reserve(std::size_t bytes) {
+    if (bytes > capacity_) grow(bytes);
+  }
   std::string_view view() const { return std::string_view(data_.get(), size_); }
   void put(char c) {
     room(1);
@@ -102,8 +107,11 @@ class NumberText {
   static constexpr std::size_t slack = 32;
   void room(std::size_t n) {
     if (size_ + n + slack <= capacity_) return;
-    const std::size_t capacity = std::max<std::size_t>(2 * capacity_, size_ + n + slack + 4096);
+    grow(std::max<std::size_t>(2 * capacity_, size_ + n + slack + 4096));
+  }
+  void grow(std::size_t capacity) {
     auto grown = std::make_unique_for_overwrite<char[]>(capacity);
+    advise_huge_pages(grown.get(), capacity);
     if (size_) std::memcpy(grown.get(), data_.get(), size_);
     data_ = std::move(grown);
     capacity_ = capacity;
@@ -117,11 +125,14 @@ class NumberText {
 // thread of its own; the caller then writes texts[0..parts) in order. While a part works its
 // text lives on its thread's stack: side by side in `texts` the objects share a cache line,
 // and every append writes the size (two threads ran slower than one).
+// `bytes_per_frame` (an estimate) sizes each part's text before it is written.
 template <class FormatRange>
-void format_in_parts(std::vector<NumberText>& texts, std::size_t parts, int begin, int count, FormatRange&& format_range) {
+void format_in_parts(std::vector<NumberText>& texts, std::size_t parts, int begin, int count, std::size_t bytes_per_frame,
+                     FormatRange&& format_range) {
   run_parts(parts, [&](std::size_t part) {
     NumberText text = std::move(texts[part]);
     text.clear();
+    text.reserve(bytes_per_frame * (static_cast<std::size_t>(count) / parts + 1));
     const int from = begin + static_cast<int>(static_cast<std::size_t>(count) * part / parts);
     const int to = begin + static_cast<int>(static_cast<std::size_t>(count) * (part + 1) / parts);
     format_range(text, from, to);
