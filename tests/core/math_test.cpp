@@ -1,9 +1,12 @@
 #include <mtk/math.hpp>
 #include <mtk/signal.hpp>
+#include <mtk/skeleton.hpp>
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
+#include <vector>
 
 namespace mtk {
 namespace {
@@ -141,6 +144,45 @@ TEST(Math, MultiplyAxisRotationMatchesQuaternionProduct) {
     Quat got = q;
     multiply_axis_rotation(got, a, 0.77);
     EXPECT_LT((got.coeffs() - expected.coeffs()).norm(), 1e-15);
+  }
+}
+
+TEST(Math, HalfAngleSinesOfAWholeRowMatchSincosWithinUlps) {
+  // Odd lengths exercise the scalar tail after the vector pairs; angles of mocap rows reach
+  // past a turn either way, and zero must stay exactly zero.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> angle(-20.0, 20.0);
+  for (std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{2}, std::size_t{93}, std::size_t{1001}}) {
+    std::vector<double> radians(n), sines(n), cosines(n);
+    for (double& r : radians) r = angle(rng);
+    if (n > 2) radians[1] = 0.0, radians[2] = -1e-300;
+    half_angle_sincos(radians.data(), sines.data(), cosines.data(), n);
+    for (std::size_t i = 0; i < n; ++i) {
+      double s, c;
+      ::sincos(0.5 * radians[i], &s, &c);
+      EXPECT_NEAR(sines[i], s, 4 * std::numeric_limits<double>::epsilon()) << radians[i];
+      EXPECT_NEAR(cosines[i], c, 4 * std::numeric_limits<double>::epsilon()) << radians[i];
+    }
+    if (n > 2) {
+      EXPECT_EQ(sines[1], 0.0);
+      EXPECT_EQ(cosines[1], 1.0);
+    }
+  }
+}
+
+TEST(Math, ChannelRotationFromHalfAngleSinesEqualsItFromAngles) {
+  // Both compositions (BVH's first-outermost, Acclaim's first-innermost about a channel frame).
+  for (RotationComposition composition : {RotationComposition::first_outermost, RotationComposition::first_innermost}) {
+    Joint joint;
+    joint.channels = {Channel::tx, Channel::rz, Channel::rx, Channel::ry};
+    joint.composition = composition;
+    if (composition == RotationComposition::first_innermost) joint.channel_frame = Quat(0.9, 0.1, -0.3, 0.2).normalized();
+    const double radians[3] = {0.4, -2.5, 7.1};
+    double sines[3], cosines[3];
+    half_angle_sincos(radians, sines, cosines, 3);
+    const Quat from_angles = channel_rotation(joint, radians);
+    const Quat from_sines = channel_rotation(joint, sines, cosines);
+    EXPECT_LT((from_angles.coeffs() - from_sines.coeffs()).norm(), 1e-15);
   }
 }
 
