@@ -98,7 +98,8 @@ InputSource InputSource::from_file(const fs::path& path) {
       if (n == 0) break;  // the file shrank since fstat
       got += static_cast<std::size_t>(n);
     }
-    // All of it, unless the file grew since fstat: then the loop below reads it again whole.
+    // All of it, unless the file grew since fstat: then what was read goes first and the
+    // loop below appends the rest.
     char probe;
     ssize_t more = 0;
     while ((more = ::read(fd, &probe, 1)) < 0 && errno == EINTR) {}
@@ -109,12 +110,9 @@ InputSource InputSource::from_file(const fs::path& path) {
       source.state_ = std::move(state);
       return source;
     }
+    state->owned.assign(state->file_bytes.get(), got);
+    if (more > 0) state->owned.push_back(probe);
     state->file_bytes.reset();
-    if (::lseek(fd, 0, SEEK_SET) != 0) {
-      int err = errno;
-      close_fd();
-      throw_io("cannot read", state->name, err);
-    }
   } else if (S_ISREG(st.st_mode) && st.st_size > 0) {
     // Populated at once: every file is read whole, and mapping its pages in one call instead
     // of a fault per few pages took `mtk info` of a 41 MB BVH from 96 to 67 ms in its read.

@@ -192,12 +192,12 @@ class AmcParser {
     return first_number;
   }
 
-  // Turns one frame's dof values into rotations and translations.
   // A chunk's room for one frame's angles and their half-angle sines and cosines.
   struct AngleScratch {
     std::vector<double> angles, sines, cosines;
   };
 
+  // Turns one frame's dof values into rotations and translations.
   void store(Motion& motion, int f, const std::vector<double>& values, AngleScratch& scratch) {
     std::span<Quat> rotations = motion.frame_rotations(f);
     for (std::size_t t = 0; t < translated_.size(); ++t) motion.translation(f, static_cast<int>(t)) = joints_[translated_[t]].offset;
@@ -217,25 +217,23 @@ class AmcParser {
     for (int j = 0; j < joints_.size(); ++j) {
       const Joint& joint = joints_[j];
       const auto u = static_cast<std::size_t>(j);
-      std::size_t rotations_seen = 0;
       Vec3 shift = Vec3::Zero();
       bool shifted = false;
       double length_change = 0;
       for (std::size_t c = 0; c < joint.channels.size(); ++c) {
         const double v = values[u * 7 + c];
         const Channel ch = joint.channels[c];
-        if (is_rotation(ch))
-          ++rotations_seen;
-        else if (is_translation(ch)) {
+        if (is_rotation(ch)) continue;  // in the sines above
+        if (is_translation(ch)) {
           shift[static_cast<int>(channel_axis(ch))] = v;
           shifted = true;
         } else {
           length_change = v;
         }
       }
-      rotations_seen = std::min<std::size_t>(rotations_seen, 3);
-      rotations[u] = channel_rotation(joint, std::span<const double>(scratch.sines.data() + 3 * u, rotations_seen),
-                                      std::span<const double>(scratch.cosines.data() + 3 * u, rotations_seen));
+      // The joint's three slots: channel_rotation takes as many as the joint has rotation channels.
+      rotations[u] = channel_rotation(joint, std::span<const double>(scratch.sines.data() + 3 * u, 3),
+                                      std::span<const double>(scratch.cosines.data() + 3 * u, 3));
       if (shifted) {
         Vec3& t = motion.translation(f, motion.track_of(j));
         if (joint.parent < 0) {

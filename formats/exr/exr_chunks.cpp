@@ -121,8 +121,7 @@ std::string write_scanline_file(const Imf::Header& header, const TextureLayers& 
   std::vector<std::string> framed(parts);
   std::vector<std::size_t> chunk_sizes(static_cast<std::size_t>(chunks));
   run_parts(parts, [&](std::size_t part) {
-    const int first_chunk = static_cast<int>(static_cast<std::size_t>(chunks) * part / parts);
-    const int end_chunk = static_cast<int>(static_cast<std::size_t>(chunks) * (part + 1) / parts);
+    const auto [first_chunk, end_chunk] = part_range(static_cast<std::size_t>(chunks), part, parts);
     std::unique_ptr<libdeflate_compressor, CompressorDeleter> compressor;
     if (compression != Imf::NO_COMPRESSION) {
       compressor.reset(libdeflate_alloc_compressor(deflate_level));

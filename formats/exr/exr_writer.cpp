@@ -76,8 +76,7 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings) {
   const std::size_t parts = std::clamp<std::size_t>(threads, 1, static_cast<std::size_t>(frames) / 256 + 1);
   std::vector<Bounds> part_bounds(parts);
   run_parts(parts, [&](std::size_t part) {
-    const int begin = static_cast<int>(static_cast<std::size_t>(frames) * part / parts);
-    const int end = static_cast<int>(static_cast<std::size_t>(frames) * (part + 1) / parts);
+    const auto [begin, end] = part_range(static_cast<std::size_t>(frames), part, parts);
     const std::vector<Vec3> world = world_positions(skeleton, motion, begin, end);
     Bounds bounds;
     const std::size_t first = static_cast<std::size_t>(begin) * static_cast<std::size_t>(joints);

@@ -363,7 +363,7 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
   // joint-frames on).
   const std::size_t parts = std::clamp<std::size_t>(frame_count * static_cast<std::size_t>(ts.size()) / 10000, 1, thread_budget());
   run_parts(parts, [&](std::size_t part) {
-    const int begin = static_cast<int>(frame_count * part / parts), end = static_cast<int>(frame_count * (part + 1) / parts);
+    const auto [begin, end] = part_range(frame_count, part, parts);
     std::vector<Quat> source_world(static_cast<std::size_t>(ss.size())), target_world(static_cast<std::size_t>(ts.size()));
     std::vector<Vec3> source_position(static_cast<std::size_t>(ss.size())), target_position(static_cast<std::size_t>(ts.size()));
     for (int f = begin; f < end; ++f) {
@@ -437,7 +437,7 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
       bends.push_back(bend_axes(leg_frames[l], lower_index[l]));
     }
     run_parts(parts, [&](std::size_t part) {
-      const int begin = static_cast<int>(frame_count * part / parts), end = static_cast<int>(frame_count * (part + 1) / parts);
+      const auto [begin, end] = part_range(frame_count, part, parts);
       for (int f = begin; f < end; ++f)
         for (std::size_t l = 0; l < legs.size(); ++l) {
           const auto ff = static_cast<std::size_t>(f);

@@ -133,9 +133,8 @@ void format_in_parts(std::vector<NumberText>& texts, std::size_t parts, int begi
     NumberText text = std::move(texts[part]);
     text.clear();
     text.reserve(bytes_per_frame * (static_cast<std::size_t>(count) / parts + 1));
-    const int from = begin + static_cast<int>(static_cast<std::size_t>(count) * part / parts);
-    const int to = begin + static_cast<int>(static_cast<std::size_t>(count) * (part + 1) / parts);
-    format_range(text, from, to);
+    const PartRange range = part_range(static_cast<std::size_t>(count), part, parts);
+    format_range(text, begin + range.begin, begin + range.end);
     texts[part] = std::move(text);
   });
 }
