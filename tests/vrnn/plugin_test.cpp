@@ -200,6 +200,45 @@ TEST(VrnnTraining, ResumingACheckpointGivesTheUninterruptedModel) {
   EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 5);
 }
 
+TEST(VrnnTraining, WeightAveragingKeepsTheMeanOfTheLastEpochsAndSurvivesAResume) {
+  const Dataset data = sample_data();
+  const fs::path dir = test::temp_dir();
+  std::ostringstream progress;
+  // The parameters at the end of epochs 2, 3 and 4, each from an uninterrupted run.
+  std::vector<Model> ends;
+  for (int epochs = 2; epochs <= 4; ++epochs) {
+    TrainingOptions t = quick_options(epochs, 1);
+    t.keep_last = true;
+    ends.push_back(train(data, t, progress, false));
+  }
+  TrainingOptions averaged = quick_options(4, 1);
+  averaged.average_from = 2;
+  const Model mean = train(data, averaged, progress, false);
+  ASSERT_EQ(mean.params.size(), ends[0].params.size());
+  double largest_step = 0, largest_error = 0;
+  for (std::size_t k = 0; k < mean.params.size(); ++k) {
+    const double expected = (static_cast<double>(ends[0].params[k]) + ends[1].params[k] + ends[2].params[k]) / 3;
+    largest_error = std::max(largest_error, std::abs(mean.params[k] - expected));
+    largest_step = std::max(largest_step, static_cast<double>(std::abs(ends[2].params[k] - ends[0].params[k])));
+  }
+  EXPECT_LT(largest_error, 1e-6);
+  EXPECT_GT(largest_step, 1e-4);  // the epochs moved the parameters, so the mean is not any one of them
+  EXPECT_EQ(mean.record.at("kept").get<std::string>(), "average of the last 3 epochs");
+
+  // Interrupted after epoch 3 and resumed, the average carries on from the checkpoint.
+  TrainingOptions first = quick_options(3, 1);
+  first.average_from = 2;
+  first.checkpoint = dir / "run.ckpt";
+  first.log = dir / "run.csv";
+  train(data, first, progress, false);
+  TrainingOptions second = quick_options(4, 1);
+  second.average_from = 2;
+  second.resume = dir / "run.ckpt";
+  second.log = dir / "run.csv";
+  const Model resumed = train(data, second, progress, false);
+  EXPECT_EQ(std::memcmp(resumed.params.data(), mean.params.data(), mean.params.size() * sizeof(float)), 0);
+}
+
 TEST(VrnnTraining, OverfitsOneBatch) {
   const Dataset data = sample_data();
   Model model = small_model();

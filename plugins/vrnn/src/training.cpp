@@ -180,6 +180,10 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
   double best_validation = std::numeric_limits<double>::infinity();
   int best_epoch = -1;
   Buffer<float> best = model.params;
+  // Running mean of the end-of-epoch parameters (weight averaging), in float like the
+  // parameters, so a checkpoint holds it exactly and a resumed run ends bit-identical.
+  Buffer<float> average;
+  long long averaged_epochs = 0;
   double previous_seconds = 0;
 
   if (options.resume) {
@@ -205,7 +209,14 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
     best_validation = checkpoint.state.at("best_validation").get<double>();
     best_epoch = checkpoint.state.at("best_epoch").get<int>();
     previous_seconds = checkpoint.state.value("seconds", 0.0);
-    if (adam.m.size() != layout.size() || adam.v.size() != layout.size() || best.size() != layout.size())
+    averaged_epochs = checkpoint.state.value("averaged_epochs", 0LL);
+    if (averaged_epochs > 0) {
+      if (!checkpoint.extra.count("average"))
+        throw Error(ErrorCode::bad_input, "checkpoint counts averaged epochs but holds no average", SourceLocation{what, 0, 0});
+      average = checkpoint.extra.at("average");
+    }
+    if (adam.m.size() != layout.size() || adam.v.size() != layout.size() || best.size() != layout.size() ||
+        (averaged_epochs > 0 && average.size() != layout.size()))
       throw Error(ErrorCode::bad_input, "checkpoint optimizer state has the wrong size", SourceLocation{what, 0, 0});
   }
 
@@ -228,11 +239,9 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
     if (options.checkpoint.empty()) return;
     Model c = model;
     c.extra = {{"adam_m", adam.m}, {"adam_v", adam.v}, {"best", best}};
-    c.state = {{"epoch", epoch},
-               {"adam_steps", adam.steps},
-               {"best_validation", best_validation},
-               {"best_epoch", best_epoch},
-               {"seconds", seconds}};
+    if (averaged_epochs > 0) c.extra["average"] = average;
+    c.state = {{"epoch", epoch},           {"adam_steps", adam.steps}, {"best_validation", best_validation},
+               {"best_epoch", best_epoch}, {"seconds", seconds},       {"averaged_epochs", averaged_epochs}};
     save_model(c, options.checkpoint);
   };
 
@@ -271,6 +280,12 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
     last = {(rec + beta * kl) / batches, rec / batches, kl / batches};
     const LossSummary val = evaluate_loss(model, validation, data.window, options.threads);
     if (val.loss < best_validation) best_validation = val.loss, best_epoch = epoch + 1, best = model.params;
+    if (options.average_from > 0 && epoch + 1 >= options.average_from) {
+      if (averaged_epochs == 0) average.assign(model.params.size(), 0.0f);
+      ++averaged_epochs;
+      const float share = 1.0f / static_cast<float>(averaged_epochs);
+      for (std::size_t k = 0; k < average.size(); ++k) average[k] += (model.params[k] - average[k]) * share;
+    }
     const double fps = static_cast<double>(batches) * batch * data.window / seconds;
     const double elapsed = previous_seconds + std::chrono::duration<double>(Clock::now() - start).count();
     if (log) {
@@ -294,11 +309,17 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
   const double total_seconds = previous_seconds + std::chrono::duration<double>(Clock::now() - start).count();
   save_checkpoint(options.epochs, total_seconds);
 
-  if (!options.keep_last) model.params = best;
+  if (averaged_epochs > 0)
+    model.params = average;
+  else if (!options.keep_last)
+    model.params = best;
   model.extra.clear();
   model.state = nlohmann::json::object();
   model.record["best_epoch"] = best_epoch;
-  model.record["kept"] = options.keep_last ? "last epoch" : "best epoch on validation";
+  model.record["kept"] = averaged_epochs > 0 ? "average of the last " + std::to_string(averaged_epochs) + " epochs"
+                         : options.keep_last ? "last epoch"
+                                             : "best epoch on validation";
+  model.record["average_from"] = options.average_from;
   model.record["epochs"] = options.epochs;
   model.record["batch"] = batch;
   model.record["learning_rate"] = options.learning_rate;

@@ -28,6 +28,9 @@ struct TrainingOptions {
   // last: with scheduled sampling the teacher-forced loss rises as the model learns to
   // run on its own, so the best of it is an early model.
   bool keep_last = false;
+  // Stochastic weight averaging: from this epoch (1-based) on, the parameters at the end of
+  // every epoch are averaged, and the average is what the model keeps (0: off).
+  int average_from = 0;
   std::uint64_t seed = 1;
   int threads = 1;
   int tile = 16;                 // sequences per tile of work (small tiles stay in cache)

@@ -267,6 +267,14 @@ class VrnnSynthesizer : public Synthesizer {
            "loss)",
            {"best", "last"}},
           {"sampling_ramp", OptionType::integer, "", "epochs over which it rises to its share (preset cmu: 80)", {}, 1, 10000000},
+          {"average_from",
+           OptionType::integer,
+           "",
+           "keep the average of the parameters at the end of every epoch from this one on (stochastic weight averaging; 0: off; "
+           "preset cmu: 150, paper: 0)",
+           {},
+           0,
+           10000000},
           {"smooth",
            OptionType::number,
            "",
@@ -361,6 +369,11 @@ class VrnnSynthesizer : public Synthesizer {
     t.sampling_start = integer("sampling_start", 40, 0);
     t.sampling_ramp = integer("sampling_ramp", 80, 1);
     t.keep_last = o.has("keep") ? o.get("keep") == "last" : !paper;
+    t.average_from = integer("average_from", 150, 0);
+    if (t.average_from > t.epochs) {
+      if (o.has("average_from")) throw Error(ErrorCode::usage, "average_from is past the last epoch");
+      t.average_from = 0;  // the preset's epoch, past a shorter run: no averaging
+    }
     t.seed = static_cast<std::uint64_t>(o.get_int("seed"));
     t.checkpoint_every = static_cast<int>(o.get_int("checkpoint_every"));
     t.output = r.output;
@@ -414,7 +427,7 @@ class VrnnSynthesizer : public Synthesizer {
     save_model(model, r.output);
     char line[200];
     std::snprintf(line, sizeof line, "kept the %s (best on validation: %d): loss per window train %.2f, validation %.2f, test %.2f\n",
-                  t.keep_last ? "last epoch" : "best epoch", model.record["best_epoch"].get<int>(), trn.loss, val.loss, tst.loss);
+                  model.record["kept"].get<std::string>().c_str(), model.record["best_epoch"].get<int>(), trn.loss, val.loss, tst.loss);
     r.progress << line << "wrote " << r.output.string() << "\n";
   }
 
