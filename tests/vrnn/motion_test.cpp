@@ -119,6 +119,21 @@ TEST(VrnnGrounding, FloatingAndSunkenFeetAreBroughtToTheFloorAndAJumpKeepsItsArc
   for (int f = 0; f < 90; ++f) EXPECT_GE(lowest_foot(jump, f), -1e-9);
 }
 
+TEST(VrnnGrounding, ABodyHoveringForTwoSecondsIsBroughtDown) {
+  // Generated motion can rise and glide with its feet moving for longer than any flight:
+  // 2 s at 40 cm above its stance, gliding 1.5 m/s. A jump keeps its arc (above); this
+  // comes down to the floor, and no foot goes below it.
+  const RestOffsets rest = sample_rest();
+  Clip hover = standing(rest, 120, 1.2);
+  for (int f = 30; f < 90; ++f) hover.motion.translation(f, 0) += Vec3(0.05 * (f - 30), 0.4, 0);
+  for (int f = 90; f < 120; ++f) hover.motion.translation(f, 0).x() += 3.0;
+  ground_feet(hover);
+  EXPECT_NEAR(lowest_foot(hover, 10), 0.0, 1e-4);  // the 3 Hz low-pass of the shift leaks micrometres
+  EXPECT_NEAR(lowest_foot(hover, 110), 0.0, 1e-4);
+  for (int f = 45; f < 75; ++f) EXPECT_LT(lowest_foot(hover, f), 0.05) << f;
+  for (int f = 0; f < 120; ++f) EXPECT_GE(lowest_foot(hover, f), -1e-9) << f;
+}
+
 TEST(VrnnGrounding, ASlidingPlantedFootIsHeldStillWithRigidBones) {
   // Knees bent, the body gliding forward 0.18 m/s over the floor with its feet on
   // it: after lock_feet the feet stay put in the middle of the contact, the bones keep

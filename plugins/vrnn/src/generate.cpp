@@ -154,22 +154,59 @@ void ground_feet(Clip& clip, double floor, WorldPoses& poses) {
       local = std::min(local, low[static_cast<std::size_t>(g)]);
     if (slow[static_cast<std::size_t>(f)] && low[static_cast<std::size_t>(f)] <= local + band) contacts.push_back(f);
   }
+  // The vertical shift: each contact's puts its foot on the floor, linear in between,
+  // held before the first and after the last.
+  auto interpolate = [&](const std::vector<int>& frames_at, const std::vector<double>& shifts) {
+    for (std::size_t k = 0; k < frames_at.size(); ++k) {
+      const int a = frames_at[k], b = k + 1 < frames_at.size() ? frames_at[k + 1] : frames;
+      const double to = b < frames ? shifts[k + 1] : shifts[k];
+      for (int f = a; f < b; ++f) shift[static_cast<std::size_t>(f)] = shifts[k] + (to - shifts[k]) * (f - a) / (b - a);
+    }
+    for (int f = 0; f < frames_at.front(); ++f) shift[static_cast<std::size_t>(f)] = shifts.front();
+  };
+  std::vector<double> contact_shift;
+  for (int f : contacts) contact_shift.push_back(-low[static_cast<std::size_t>(f)]);
   if (contacts.empty()) {
     const double lowest = *std::min_element(low.begin(), low.end());
     std::fill(shift.begin(), shift.end(), -lowest);
   } else {
-    for (std::size_t k = 0; k < contacts.size(); ++k) {
-      const int a = contacts[k], b = k + 1 < contacts.size() ? contacts[k + 1] : frames;
-      const double from = -low[static_cast<std::size_t>(a)];
-      const double to = b < frames ? -low[static_cast<std::size_t>(b)] : from;
-      for (int f = a; f < b; ++f) shift[static_cast<std::size_t>(f)] = from + (to - from) * (f - a) / std::max(1, b - a);
-    }
-    for (int f = 0; f < contacts.front(); ++f) shift[static_cast<std::size_t>(f)] = -low[static_cast<std::size_t>(contacts.front())];
-    if (frames >= 8) {
-      Eigen::MatrixXd column = Eigen::Map<Eigen::VectorXd>(shift.data(), frames);
-      filtfilt(butterworth_lowpass(2, 3.0, feature_fps), column, feature_fps, 3.0);
-      Eigen::Map<Eigen::VectorXd>(shift.data(), frames) = column;
-    }
+    interpolate(contacts, contact_shift);
+  }
+  // Nobody stays airborne for a second (a high jump's flight is under 0.9 s). A longer
+  // stretch without contact whose lowest foot joint rises above toe-standing height is a
+  // generated body hovering with its feet never still: it is taken to touch the floor
+  // wherever that joint is slowest within a quarter second either side and slow enough for
+  // the foot locks below to hold it, so it comes down. These supports only ever lower the
+  // body: a stretch that sinks is left to the floor clamp below.
+  constexpr int longest_flight = 30, support_reach = 7;
+  constexpr double lockable = 2.0;   // m/s: as fast as a foot lock below holds
+  constexpr double hovering = 0.15;  // m: lower than this, a stretch may be toe-standing
+  std::vector<int> anchors;
+  std::vector<double> anchor_shifts;
+  bool supported = false;
+  for (std::size_t k = 0; k <= contacts.size(); ++k) {
+    const int from = k == 0 ? 0 : contacts[k - 1] + 1, to = k < contacts.size() ? contacts[k] : frames;
+    double highest = 0;  // of the lowest foot joint over the stretch, grounded by the contacts
+    for (int f = from; f < to; ++f) highest = std::max(highest, low[static_cast<std::size_t>(f)] + shift[static_cast<std::size_t>(f)]);
+    if (to - from > longest_flight && highest > hovering)
+      for (int f = from; f < to; ++f) {
+        double slowest = speed[static_cast<std::size_t>(f)];
+        for (int g = std::max(from, f - support_reach); g < std::min(to, f + support_reach + 1); ++g)
+          slowest = std::min(slowest, speed[static_cast<std::size_t>(g)]);
+        const double down = -low[static_cast<std::size_t>(f)];
+        if (speed[static_cast<std::size_t>(f)] <= slowest && speed[static_cast<std::size_t>(f)] < lockable &&
+            down < shift[static_cast<std::size_t>(f)]) {
+          anchors.push_back(f), anchor_shifts.push_back(down);
+          supported = true;
+        }
+      }
+    if (k < contacts.size()) anchors.push_back(contacts[k]), anchor_shifts.push_back(contact_shift[k]);
+  }
+  if (supported) interpolate(anchors, anchor_shifts);
+  if (frames >= 8) {
+    Eigen::MatrixXd column = Eigen::Map<Eigen::VectorXd>(shift.data(), frames);
+    filtfilt(butterworth_lowpass(2, 3.0, feature_fps), column, feature_fps, 3.0);
+    Eigen::Map<Eigen::VectorXd>(shift.data(), frames) = column;
   }
   for (int f = 0; f < frames; ++f) {
     double s = std::max(shift[static_cast<std::size_t>(f)], -low[static_cast<std::size_t>(f)]);  // never below the floor
