@@ -237,6 +237,10 @@ TEST(VrnnTraining, WeightAveragingKeepsTheMeanOfTheLastEpochsAndSurvivesAResume)
   second.log = dir / "run.csv";
   const Model resumed = train(data, second, progress, false);
   EXPECT_EQ(std::memcmp(resumed.params.data(), mean.params.data(), mean.params.size() * sizeof(float)), 0);
+  // Resumed with another start, the average would mix two schedules: refused.
+  TrainingOptions other = second;
+  other.average_from = 3;
+  EXPECT_NE(std::string(error_of([&] { train(data, other, progress, false); }).what()).find("--average_from"), std::string::npos);
 }
 
 TEST(VrnnTraining, OverfitsOneBatch) {

@@ -210,6 +210,11 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
     best_epoch = checkpoint.state.at("best_epoch").get<int>();
     previous_seconds = checkpoint.state.value("seconds", 0.0);
     averaged_epochs = checkpoint.state.value("averaged_epochs", 0LL);
+    if (checkpoint.state.value("average_from", 0) != options.average_from)
+      throw Error(ErrorCode::usage,
+                  "the checkpoint averages parameters from epoch " + std::to_string(checkpoint.state.value("average_from", 0)) +
+                      " (0: not at all), the options from " + std::to_string(options.average_from) + ": pass the same --average_from",
+                  SourceLocation{what, 0, 0});
     if (averaged_epochs > 0) {
       if (!checkpoint.extra.count("average"))
         throw Error(ErrorCode::bad_input, "checkpoint counts averaged epochs but holds no average", SourceLocation{what, 0, 0});
@@ -240,8 +245,9 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
     Model c = model;
     c.extra = {{"adam_m", adam.m}, {"adam_v", adam.v}, {"best", best}};
     if (averaged_epochs > 0) c.extra["average"] = average;
-    c.state = {{"epoch", epoch},           {"adam_steps", adam.steps}, {"best_validation", best_validation},
-               {"best_epoch", best_epoch}, {"seconds", seconds},       {"averaged_epochs", averaged_epochs}};
+    c.state = {
+        {"epoch", epoch},     {"adam_steps", adam.steps},           {"best_validation", best_validation},  {"best_epoch", best_epoch},
+        {"seconds", seconds}, {"averaged_epochs", averaged_epochs}, {"average_from", options.average_from}};
     save_model(c, options.checkpoint);
   };
 

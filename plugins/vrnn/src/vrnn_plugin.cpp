@@ -271,7 +271,7 @@ class VrnnSynthesizer : public Synthesizer {
            OptionType::integer,
            "",
            "keep the average of the parameters at the end of every epoch from this one on (stochastic weight averaging; 0: off; "
-           "preset cmu: 150, paper: 0)",
+           "preset cmu: 150, off if training ends before it; paper: 0)",
            {},
            0,
            10000000},
