@@ -1,6 +1,7 @@
 // The text exporters' fixed-decimal numbers: the characters std::to_chars(fixed) writes,
 // for every count of decimals the exporters allow, on angles, tiny and large values, and
-// values that sit exactly on a half, where the shortcut must hand over to to_chars.
+// values that sit exactly on a half, where the shortcut must hand over to to_chars; both
+// fixed_number and the NumberText the exporters write with.
 #include <mtk/detail/fixed_number.hpp>
 
 #include <gtest/gtest.h>
@@ -24,6 +25,7 @@ TEST(FixedNumber, WritesWhatToCharsWritesForEveryPrecision) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> angle(-720, 720), unit(-1, 1);
   std::uniform_int_distribution<int> exponent(-40, 40);
+  detail::NumberText text;
   for (int decimals = 0; decimals <= 17; ++decimals)
     for (int i = 0; i < 20000; ++i) {
       double v = 0;
@@ -42,7 +44,14 @@ TEST(FixedNumber, WritesWhatToCharsWritesForEveryPrecision) {
           v = std::nextafter((std::round(angle(rng)) + 0.5) / std::pow(10.0, std::min(decimals, 9)), i % 8 < 4 ? 0.0 : 1e9);
       }
       char buffer[64];
-      ASSERT_EQ(std::string(detail::fixed_number(v, decimals, buffer)), reference(v, decimals)) << v << " with " << decimals << " decimals";
+      const std::string expected = reference(v, decimals);
+      ASSERT_EQ(std::string(detail::fixed_number(v, decimals, buffer)), expected) << v << " with " << decimals << " decimals";
+      // What the exporters write: NumberText, through write_fixed<decimals> up to 9.
+      text.clear();
+      text.put('[');
+      text.number(v, decimals);
+      text.put(']');
+      ASSERT_EQ(std::string(text.view()), "[" + expected + "]") << v << " with " << decimals << " decimals";
     }
 }
 
@@ -53,6 +62,12 @@ TEST(FixedNumber, NegativeZeroAndLargeValues) {
   EXPECT_EQ(detail::fixed_number(-1.5e-6, 6, buffer), "-0.000002");
   EXPECT_EQ(detail::fixed_number(123456789012.25, 2, buffer), "123456789012.25");  // past the shortcut's range
   EXPECT_EQ(detail::fixed_number(0.125, 2, buffer), reference(0.125, 2));          // an exact half
+  detail::NumberText text;
+  for (double v : {-0.0, -1e-9, -1.5e-6, 123456789012.25, 0.125, 999.9999996, 1000.0, -5.5}) {
+    text.clear();
+    text.number(v, 6);
+    EXPECT_EQ(std::string(text.view()), reference(v, 6)) << v;
+  }
 }
 
 }  // namespace

@@ -22,6 +22,16 @@
 
 namespace mtk::detail {
 
+// std::to_chars's fixed text of v, without the sign of what prints as zero. `buffer` must
+// hold 64 characters; the text returned lives in it.
+inline std::string_view exact_fixed_number(double v, int decimals, char* buffer) {
+  auto [p, ec] = std::to_chars(buffer, buffer + 64, v, std::chars_format::fixed, decimals);
+  if (ec != std::errc()) throw Error(ErrorCode::internal, "number does not fit the output format");
+  std::string_view text(buffer, static_cast<std::size_t>(p - buffer));
+  if (text.front() == '-' && text.find_first_not_of("-0.") == std::string_view::npos) text.remove_prefix(1);
+  return text;
+}
+
 // `buffer` must hold 64 characters; the text returned lives in it.
 inline std::string_view fixed_number(double v, int decimals, char* buffer) {
   static constexpr double powers[] = {1, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
@@ -56,11 +66,75 @@ inline std::string_view fixed_number(double v, int decimals, char* buffer) {
     if (negative) *--p = '-';
     return std::string_view(p, static_cast<std::size_t>(end - p));
   }
-  auto [p, ec] = std::to_chars(buffer, buffer + 64, v, std::chars_format::fixed, decimals);
-  if (ec != std::errc()) throw Error(ErrorCode::internal, "number does not fit the output format");
-  std::string_view text(buffer, static_cast<std::size_t>(p - buffer));
-  if (text.front() == '-' && text.find_first_not_of("-0.") == std::string_view::npos) text.remove_prefix(1);
-  return text;
+  return exact_fixed_number(v, decimals, buffer);
+}
+
+// exact_fixed_number written to `out`; out of line, so write_fixed's fast path inlines.
+[[gnu::noinline, gnu::cold]] inline char* write_exact_fixed(char* out, double v, int decimals) {
+  char buffer[64];
+  const std::string_view text = exact_fixed_number(v, decimals, buffer);
+  std::memcpy(out, text.data(), text.size());
+  return out + text.size();
+}
+
+// fixed_number with the decimals known at compile time, written straight to `out` (which
+// must have room for 64 characters); returns the end. Half as costly per number: the
+// digit splits are divisions by constants and nothing is copied from a scratch buffer.
+template <int Decimals>
+[[gnu::always_inline]] inline char* write_fixed(char* out, double v) {
+  static_assert(Decimals >= 0 && Decimals <= 9);
+  constexpr std::uint64_t scale = [] {
+    std::uint64_t p = 1;
+    for (int i = 0; i < Decimals; ++i) p *= 10;
+    return p;
+  }();
+  static constexpr char pairs[] =
+      "0001020304050607080910111213141516171819202122232425262728293031323334353637383940414243444546474849"
+      "5051525354555657585960616263646566676869707172737475767778798081828384858687888990919293949596979899";
+  const double magnitude = std::abs(v);
+  if (magnitude < 1e9) {
+    const double scaled = magnitude * static_cast<double>(scale);
+    const auto truncated = static_cast<std::int64_t>(scaled);  // floor: scaled >= 0
+    const double fraction = scaled - static_cast<double>(truncated);
+    // As fixed_number: within a few ulps of a half, the exact expansion decides.
+    if (std::abs(fraction - 0.5) > 4 * std::numeric_limits<double>::epsilon() * (scaled + 1)) {
+      const auto digits = static_cast<std::uint64_t>(truncated + (fraction > 0.5));
+      *out = '-';
+      out += std::signbit(v) && digits != 0;  // what prints as zero has no sign
+      std::uint64_t whole = digits / scale;
+      if (whole < 1000) {  // the usual case, without a branch on the digit count
+        const auto w = static_cast<std::uint32_t>(whole);
+        char three[3];
+        three[0] = static_cast<char>('0' + w / 100);
+        std::memcpy(three + 1, pairs + 2 * (w % 100), 2);
+        const int count = 1 + (w >= 10) + (w >= 100);
+        std::memcpy(out, three + 3 - count, 3);  // what lies past `count` is overwritten below
+        out += count;
+      } else {
+        char tmp[24];
+        char* p = tmp + sizeof tmp;
+        for (; whole >= 100; whole /= 100) std::memcpy(p -= 2, pairs + 2 * (whole % 100), 2);
+        if (whole >= 10)
+          std::memcpy(p -= 2, pairs + 2 * whole, 2);
+        else
+          *--p = static_cast<char>('0' + whole);
+        const auto count = static_cast<std::size_t>(tmp + sizeof tmp - p);
+        std::memcpy(out, p, count);
+        out += count;
+      }
+      if constexpr (Decimals > 0) {
+        std::uint64_t fraction_digits = digits % scale;
+        *out = '.';
+        char* p = out + 1 + Decimals;
+        int d = Decimals;
+        for (; d >= 2; d -= 2, fraction_digits /= 100) std::memcpy(p -= 2, pairs + 2 * (fraction_digits % 100), 2);
+        if (d == 1) *--p = static_cast<char>('0' + fraction_digits);
+        out += 1 + Decimals;
+      }
+      return out;
+    }
+  }
+  return write_exact_fixed(out, v, Decimals);
 }
 
 // Text built from many short pieces, for the exporters' rows: each number is formatted in
@@ -93,8 +167,32 @@ class NumberText {
   }
   void number(double v, int decimals) {
     room(slack);
-    alignas(16) char tmp[2 * slack + 64];  // fixed_number's 64, plus what the fixed move reads past
-    const std::string_view text = fixed_number(v, decimals, tmp);
+    switch (decimals) {  // one predictable jump: the exporters use one count for a whole file
+      case 0:
+        return put_fixed<0>(v);
+      case 1:
+        return put_fixed<1>(v);
+      case 2:
+        return put_fixed<2>(v);
+      case 3:
+        return put_fixed<3>(v);
+      case 4:
+        return put_fixed<4>(v);
+      case 5:
+        return put_fixed<5>(v);
+      case 6:
+        return put_fixed<6>(v);
+      case 7:
+        return put_fixed<7>(v);
+      case 8:
+        return put_fixed<8>(v);
+      case 9:
+        return put_fixed<9>(v);
+      default:
+        break;
+    }
+    alignas(16) char tmp[2 * slack + 64];                                // exact_fixed_number's 64, plus what the fixed move reads past
+    const std::string_view text = exact_fixed_number(v, decimals, tmp);  // more than 9 decimals
     if (text.size() <= slack) {
       std::memcpy(data_.get() + size_, text.data(), slack);
       size_ += text.size();
@@ -104,7 +202,11 @@ class NumberText {
   }
 
  private:
-  static constexpr std::size_t slack = 32;
+  static constexpr std::size_t slack = 64;  // write_fixed's room
+  template <int Decimals>
+  void put_fixed(double v) {
+    size_ = static_cast<std::size_t>(write_fixed<Decimals>(data_.get() + size_, v) - data_.get());
+  }
   void room(std::size_t n) {
     if (size_ + n + slack <= capacity_) return;
     grow(std::max<std::size_t>(2 * capacity_, size_ + n + slack + 4096));
