@@ -104,7 +104,7 @@ template <int Decimals>
       std::uint64_t whole = digits / scale;
       if (whole < 1000) {  // the usual case, without a branch on the digit count
         const auto w = static_cast<std::uint32_t>(whole);
-        char three[3];
+        char three[5] = {};  // three digits, then room for the 3-byte copy of the last one
         three[0] = static_cast<char>('0' + w / 100);
         std::memcpy(three + 1, pairs + 2 * (w % 100), 2);
         const int count = 1 + (w >= 10) + (w >= 100);
