@@ -22,64 +22,21 @@
 
 namespace mtk::detail {
 
-// std::to_chars's fixed text of v, without the sign of what prints as zero. `buffer` must
-// hold 64 characters; the text returned lives in it.
-inline std::string_view exact_fixed_number(double v, int decimals, char* buffer) {
-  auto [p, ec] = std::to_chars(buffer, buffer + 64, v, std::chars_format::fixed, decimals);
-  if (ec != std::errc()) throw Error(ErrorCode::internal, "number does not fit the output format");
-  std::string_view text(buffer, static_cast<std::size_t>(p - buffer));
-  if (text.front() == '-' && text.find_first_not_of("-0.") == std::string_view::npos) text.remove_prefix(1);
-  return text;
-}
-
-// `buffer` must hold 64 characters; the text returned lives in it.
-inline std::string_view fixed_number(double v, int decimals, char* buffer) {
-  static constexpr double powers[] = {1, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
-  const double scaled = std::abs(v) * (decimals >= 0 && decimals <= 9 ? powers[decimals] : 0.0);
-  const double whole = std::floor(scaled), fraction = scaled - whole;
-  if (decimals >= 0 && decimals <= 9 && std::abs(v) < 1e9 &&
-      std::abs(fraction - 0.5) > 4 * std::numeric_limits<double>::epsilon() * (scaled + 1)) {
-    auto digits = static_cast<std::uint64_t>(fraction > 0.5 ? whole + 1 : whole);
-    const bool negative = std::signbit(v) && digits != 0;  // what prints as zero has no sign
-    // Backwards from the end: decimals (two at a time), the point, the integer part, the sign.
-    static constexpr char pairs[] =
-        "0001020304050607080910111213141516171819202122232425262728293031323334353637383940414243444546474849"
-        "5051525354555657585960616263646566676869707172737475767778798081828384858687888990919293949596979899";
-    char* end = buffer + 40;
-    char* p = end;
-    int d = 0;
-    for (; d + 2 <= decimals; d += 2, digits /= 100) {
-      p -= 2;
-      std::memcpy(p, pairs + 2 * (digits % 100), 2);
-    }
-    if (d < decimals) {
-      *--p = static_cast<char>('0' + digits % 10);
-      digits /= 10;
-    }
-    if (decimals > 0) *--p = '.';
-    while (digits >= 10) {
-      p -= 2;
-      std::memcpy(p, pairs + 2 * (digits % 100), 2);
-      digits /= 100;
-    }
-    if (digits > 0 || *p == '.' || p == end) *--p = static_cast<char>('0' + digits);
-    if (negative) *--p = '-';
-    return std::string_view(p, static_cast<std::size_t>(end - p));
-  }
-  return exact_fixed_number(v, decimals, buffer);
-}
-
-// exact_fixed_number written to `out`; out of line, so write_fixed's fast path inlines.
+// std::to_chars's fixed text of v, without the sign of what prints as zero, at `out` (room
+// for 64 characters); returns the end. Out of line, so write_fixed's fast path inlines.
 [[gnu::noinline, gnu::cold]] inline char* write_exact_fixed(char* out, double v, int decimals) {
-  char buffer[64];
-  const std::string_view text = exact_fixed_number(v, decimals, buffer);
-  std::memcpy(out, text.data(), text.size());
-  return out + text.size();
+  auto [end, ec] = std::to_chars(out, out + 64, v, std::chars_format::fixed, decimals);
+  if (ec != std::errc()) throw Error(ErrorCode::internal, "number does not fit the output format");
+  if (*out == '-' && std::string_view(out, static_cast<std::size_t>(end - out)).find_first_not_of("-0.") == std::string_view::npos) {
+    std::memmove(out, out + 1, static_cast<std::size_t>(end - out - 1));
+    --end;
+  }
+  return end;
 }
 
-// fixed_number with the decimals known at compile time, written straight to `out` (which
-// must have room for 64 characters); returns the end. Half as costly per number: the
-// digit splits are divisions by constants and nothing is copied from a scratch buffer.
+// A number with `Decimals` decimals, written straight to `out` (which must have room for 64
+// characters); returns the end. The count is a template argument so the digit splits are
+// divisions by constants.
 template <int Decimals>
 [[gnu::always_inline]] inline char* write_fixed(char* out, double v) {
   static_assert(Decimals >= 0 && Decimals <= 9);
@@ -137,9 +94,43 @@ template <int Decimals>
   return write_exact_fixed(out, v, Decimals);
 }
 
-// Text built from many short pieces, for the exporters' rows: each number is formatted in
-// place and copied as one fixed 32-byte move (no call, no per-append capacity check of
-// std::string, which was 15% of a CSV export). The buffer is kept when cleared.
+// write_fixed for a count of decimals known at run time: one predictable jump, since a
+// file uses one count throughout; more than 9 decimals go to to_chars.
+inline char* write_fixed(char* out, double v, int decimals) {
+  switch (decimals) {
+    case 0:
+      return write_fixed<0>(out, v);
+    case 1:
+      return write_fixed<1>(out, v);
+    case 2:
+      return write_fixed<2>(out, v);
+    case 3:
+      return write_fixed<3>(out, v);
+    case 4:
+      return write_fixed<4>(out, v);
+    case 5:
+      return write_fixed<5>(out, v);
+    case 6:
+      return write_fixed<6>(out, v);
+    case 7:
+      return write_fixed<7>(out, v);
+    case 8:
+      return write_fixed<8>(out, v);
+    case 9:
+      return write_fixed<9>(out, v);
+    default:
+      return write_exact_fixed(out, v, decimals);
+  }
+}
+
+// `buffer` must hold 64 characters; the text returned lives in it.
+inline std::string_view fixed_number(double v, int decimals, char* buffer) {
+  return std::string_view(buffer, static_cast<std::size_t>(write_fixed(buffer, v, decimals) - buffer));
+}
+
+// Text built from many short pieces, for the exporters' rows: each number is written in
+// place after one capacity check (std::string's per-append checks and copies were 15% of a
+// CSV export). The buffer is kept when cleared.
 class NumberText {
  public:
   NumberText() = default;
@@ -167,46 +158,11 @@ class NumberText {
   }
   void number(double v, int decimals) {
     room(slack);
-    switch (decimals) {  // one predictable jump: the exporters use one count for a whole file
-      case 0:
-        return put_fixed<0>(v);
-      case 1:
-        return put_fixed<1>(v);
-      case 2:
-        return put_fixed<2>(v);
-      case 3:
-        return put_fixed<3>(v);
-      case 4:
-        return put_fixed<4>(v);
-      case 5:
-        return put_fixed<5>(v);
-      case 6:
-        return put_fixed<6>(v);
-      case 7:
-        return put_fixed<7>(v);
-      case 8:
-        return put_fixed<8>(v);
-      case 9:
-        return put_fixed<9>(v);
-      default:
-        break;
-    }
-    alignas(16) char tmp[2 * slack + 64];                                // exact_fixed_number's 64, plus what the fixed move reads past
-    const std::string_view text = exact_fixed_number(v, decimals, tmp);  // more than 9 decimals
-    if (text.size() <= slack) {
-      std::memcpy(data_.get() + size_, text.data(), slack);
-      size_ += text.size();
-    } else {
-      put(text);
-    }
+    size_ = static_cast<std::size_t>(write_fixed(data_.get() + size_, v, decimals) - data_.get());
   }
 
  private:
   static constexpr std::size_t slack = 64;  // write_fixed's room
-  template <int Decimals>
-  void put_fixed(double v) {
-    size_ = static_cast<std::size_t>(write_fixed<Decimals>(data_.get() + size_, v) - data_.get());
-  }
   void room(std::size_t n) {
     if (size_ + n + slack <= capacity_) return;
     grow(std::max<std::size_t>(2 * capacity_, size_ + n + slack + 4096));
