@@ -181,14 +181,14 @@ void ground_feet(Clip& clip, double floor, WorldPoses& poses) {
   constexpr int longest_flight = 30, support_reach = 7;
   constexpr double lockable = 2.0;   // m/s: as fast as a foot lock below holds
   constexpr double hovering = 0.15;  // m: lower than this, a stretch may be toe-standing
-  std::vector<int> anchors;
+  std::vector<int> anchors;          // the contacts and the supports, in frame order
   std::vector<double> anchor_shifts;
-  bool supported = false;
   for (std::size_t k = 0; k <= contacts.size(); ++k) {
     const int from = k == 0 ? 0 : contacts[k - 1] + 1, to = k < contacts.size() ? contacts[k] : frames;
     double highest = 0;  // of the lowest foot joint over the stretch, grounded by the contacts
-    for (int f = from; f < to; ++f) highest = std::max(highest, low[static_cast<std::size_t>(f)] + shift[static_cast<std::size_t>(f)]);
-    if (to - from > longest_flight && highest > hovering)
+    if (to - from > longest_flight)
+      for (int f = from; f < to; ++f) highest = std::max(highest, low[static_cast<std::size_t>(f)] + shift[static_cast<std::size_t>(f)]);
+    if (highest > hovering)
       for (int f = from; f < to; ++f) {
         double slowest = speed[static_cast<std::size_t>(f)];
         for (int g = std::max(from, f - support_reach); g < std::min(to, f + support_reach + 1); ++g)
@@ -197,12 +197,11 @@ void ground_feet(Clip& clip, double floor, WorldPoses& poses) {
         if (speed[static_cast<std::size_t>(f)] <= slowest && speed[static_cast<std::size_t>(f)] < lockable &&
             down < shift[static_cast<std::size_t>(f)]) {
           anchors.push_back(f), anchor_shifts.push_back(down);
-          supported = true;
         }
       }
     if (k < contacts.size()) anchors.push_back(contacts[k]), anchor_shifts.push_back(contact_shift[k]);
   }
-  if (supported) interpolate(anchors, anchor_shifts);
+  if (anchors.size() > contacts.size()) interpolate(anchors, anchor_shifts);  // some supports
   if (frames >= 8) {
     Eigen::MatrixXd column = Eigen::Map<Eigen::VectorXd>(shift.data(), frames);
     filtfilt(butterworth_lowpass(2, 3.0, feature_fps), column, feature_fps, 3.0);
