@@ -253,9 +253,11 @@ int convert_tree(Context& context, const ConvertSettings& s) {
   auto collect = [&] {
     auto [index, result] = pool.wait();
     if (!result.failure.empty()) failures.push_back(result.failure);
-    std::error_code size_error;
-    const std::uintmax_t size = result.failure.empty() ? fs::file_size(files[index], size_error) : 0;
-    if (!size_error) converted_bytes += size;
+    if (context.timings.enabled && result.failure.empty()) {  // a stat per file only when asked for
+      std::error_code size_error;
+      const std::uintmax_t size = fs::file_size(files[index], size_error);
+      if (!size_error) converted_bytes += size;
+    }
     for (const auto& w : result.warnings) context.diagnostics.warning(w);
     bar.update(++done, failures.size());
   };
