@@ -165,6 +165,28 @@ TEST(VrnnGrounding, ASlidingPlantedFootIsHeldStillWithRigidBones) {
     }
 }
 
+TEST(VrnnGrounding, APlantedFootThatJerksForTwoFramesStaysWhereItStands) {
+  // Generated feet on the floor often speed past the contact threshold for a frame or
+  // two. The body glides as above, and for two frames lurches 7 cm a frame (2.3 m/s): the
+  // feet are held through the lurch by one lock, not released and re-planted on the floor.
+  const RestOffsets rest = sample_rest();
+  Clip clip = standing(rest, 40, 1.0);
+  double z = 0;
+  for (int f = 0; f < 40; ++f) {
+    z += f == 18 || f == 19 ? 0.07 : 0.006;
+    clip.motion.translation(f, 0).z() += z;
+    for (int j : {left_up_leg, right_up_leg}) clip.motion.rotation(f, j) = Quat(Eigen::AngleAxisd(-0.5, Vec3::UnitX()));
+    for (int j : {left_leg, right_leg}) clip.motion.rotation(f, j) = Quat(Eigen::AngleAxisd(1.0, Vec3::UnitX()));
+  }
+  ground_feet(clip);
+  lock_feet(clip);
+  const std::vector<Vec3> after = world_positions(clip);
+  auto at = [&](int f, int j) { return after[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)]; };
+  for (int j : foot_joints)
+    for (int f = 5; f < 35; ++f) EXPECT_LT((at(f, j) - at(5, j)).norm(), 0.005) << j << " " << f;
+  EXPECT_LT(bone_length_error(rest, after).second, 1e-9);
+}
+
 TEST(VrnnGrounding, ABodyGlidingOverPlantedFeetIsBroughtBackOverThem) {
   // Standing with the feet on the floor while the whole body glides 0.24 m/s sideways:
   // anchor_root takes the glide out of the root (the feet stop sliding) once the 3 Hz

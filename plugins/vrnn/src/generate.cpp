@@ -11,6 +11,12 @@
 
 namespace mtk::vrnn {
 
+namespace {
+// m/s: the fastest a foot joint near the floor moves and still counts as planted. Generated
+// feet slide where real ones stand, so this is looser than a mocap contact label.
+constexpr double lockable_speed = 2.0;
+}  // namespace
+
 int start_of(const Model& model, std::uint64_t seed, int sequence) {
   const int n = model.start_count();
   if (n == 0) return -1;
@@ -179,7 +185,6 @@ void ground_feet(Clip& clip, double floor, WorldPoses& poses) {
   // the foot locks below to hold it, so it comes down. These supports only ever lower the
   // body: a stretch that sinks is left to the floor clamp below.
   constexpr int longest_flight = 30, support_reach = 7;
-  constexpr double lockable = 2.0;   // m/s: as fast as a foot lock below holds
   constexpr double hovering = 0.15;  // m: lower than this, a stretch may be toe-standing
   std::vector<int> anchors;          // the contacts and the supports, in frame order
   std::vector<double> anchor_shifts;
@@ -194,7 +199,7 @@ void ground_feet(Clip& clip, double floor, WorldPoses& poses) {
         for (int g = std::max(from, f - support_reach); g < std::min(to, f + support_reach + 1); ++g)
           slowest = std::min(slowest, speed[static_cast<std::size_t>(g)]);
         const double down = -low[static_cast<std::size_t>(f)];
-        if (speed[static_cast<std::size_t>(f)] <= slowest && speed[static_cast<std::size_t>(f)] < lockable &&
+        if (speed[static_cast<std::size_t>(f)] <= slowest && speed[static_cast<std::size_t>(f)] < lockable_speed &&
             down < shift[static_cast<std::size_t>(f)]) {
           anchors.push_back(f), anchor_shifts.push_back(down);
         }
@@ -257,7 +262,9 @@ namespace {
 constexpr Leg legs[2] = {{left_up_leg, left_leg, left_foot, left_toe}, {right_up_leg, right_leg, right_foot, right_toe}};
 
 // Frames where the leg's foot is planted: toe within 5 cm of the floor (or ankle within
-// 10 cm), the toe moving slower than 2 m/s.
+// 10 cm), the toe moving slower than `lockable_speed`. A break of at most two frames
+// between two contacts is closed: no step lifts and re-plants a foot within 1/15 s, and
+// each break would ease the lock out and back in while the foot is on the floor, sliding it.
 std::vector<char> foot_contacts(const WorldPoses& poses, const Leg& leg, int frames, double floor) {
   std::vector<char> contact(static_cast<std::size_t>(frames), 0);
   for (int f = 0; f < frames; ++f) {
@@ -265,7 +272,15 @@ std::vector<char> foot_contacts(const WorldPoses& poses, const Leg& leg, int fra
     const Vec3 d = poses.position(f, leg.toe) - poses.position(g, leg.toe);
     const double speed = std::hypot(d.x(), d.z()) * feature_fps;
     contact[static_cast<std::size_t>(f)] =
-        (poses.position(f, leg.toe).y() - floor < 0.05 || poses.position(f, leg.ankle).y() - floor < 0.10) && speed < 2.0;
+        (poses.position(f, leg.toe).y() - floor < 0.05 || poses.position(f, leg.ankle).y() - floor < 0.10) && speed < lockable_speed;
+  }
+  constexpr int longest_break = 2;
+  for (int f = 1; f < frames; ++f) {
+    if (contact[static_cast<std::size_t>(f)] || !contact[static_cast<std::size_t>(f - 1)]) continue;
+    int resumes = f;
+    while (resumes < frames && !contact[static_cast<std::size_t>(resumes)]) ++resumes;
+    if (resumes < frames && resumes - f <= longest_break) std::fill(contact.begin() + f, contact.begin() + resumes, 1);
+    f = resumes;
   }
   return contact;
 }

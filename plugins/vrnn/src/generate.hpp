@@ -79,7 +79,8 @@ void anchor_root(Clip& clip, double floor = 0);
 void anchor_root(Clip& clip, double floor, WorldPoses& poses);
 
 // Planted feet that slide are held still: a foot whose toe is within 5 cm of the floor
-// (or ankle within 10 cm) and moves slower than 2 m/s is in contact; through each contact
+// (or ankle within 10 cm) and moves slower than 2 m/s is in contact (a break of one or two
+// frames between two contacts closed); through each contact
 // its ankle and toe keep their mean place over it, reached by a two-bone IK of hip and
 // knee (the knee bends in its own plane) and a foot rotation pointing at the toe, eased in
 // and out over 3 frames before and after it (places blended where two locks' ramps meet).
