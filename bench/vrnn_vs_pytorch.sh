@@ -30,7 +30,11 @@ out=build/bench/vrnn_vs_pytorch.jsonl
 for run in $(seq 1 "$runs"); do
   echo "run $run/$runs: PyTorch" >&2
   env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE /usr/bin/python3 "$reference/bench.py" --blas openblas --threads "$thread_counts" --batches "$batches" \
-    --sizes "$sizes" --seq-len "$steps" --repeats 3 --block-time 1.5 --gen-batches 1,36 --gen-repeats 15 2>/dev/null | sed 's/^/{"run":'"$run"',"who":"pytorch","result":/; s/$/}/' >>"$out"
+    --sizes "$sizes" --seq-len "$steps" --repeats 3 --block-time 1.5 --no-gen 2>/dev/null | sed 's/^/{"run":'"$run"',"who":"pytorch","result":/; s/$/}/' >>"$out"
+  # Generation separately: the reference generates --seq-len frames, and that row is of 128
+  # whatever the training window.
+  env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE /usr/bin/python3 "$reference/bench.py" --blas openblas --threads 1 --sizes "$sizes" \
+    --seq-len 128 --no-train --gen-batches 1,36 --gen-repeats 15 2>/dev/null | sed 's/^/{"run":'"$run"',"who":"pytorch","result":/; s/$/}/' >>"$out"
   echo "run $run/$runs: mtk" >&2
   for threads in ${thread_counts//,/ }; do
     for batch in ${batches//,/ }; do
@@ -50,11 +54,11 @@ for r in rows:
     res = r["result"]
     if r["who"] == "pytorch":
         best = {}
-        for t in res["train"]:
+        for t in res.get("train", []):
             key = (t["threads"], t["batch"])
             best[key] = max(best.get(key, 0), t["frame_steps_per_s"])  # the faster of hoisted and naive
         for k, v in best.items(): torch_train.setdefault(k, []).append(v)
-        for g in res["generate"]:
+        for g in res.get("generate", []):
             if g["threads"] == 1: torch_gen.setdefault(g["n"], []).append(g["ms_median"])
     elif res["benchmark"] == "vrnn-train":
         mtk_train.setdefault((res["threads"], res["batch"]), []).append(res["frame_steps_per_s"])
