@@ -149,6 +149,26 @@ struct BvhBaseline {
   const Importer* importer_ = nullptr;
 };
 
+// Times `items` pieces `repeat` times, each run of a piece just after a baseline read of
+// its own: a read per round shared by all was slowed twofold by what ran before it (the
+// GIF exporter's second of work), and so flattered every piece measured against it.
+// `run(k)` runs piece k and returns its seconds. Returns the medians, piece by piece.
+struct InterleavedTimes {
+  std::vector<double> baseline, piece;
+};
+template <class Run>
+InterleavedTimes time_interleaved(const BvhBaseline& bvh, std::size_t items, int repeat, Run run) {
+  std::vector<std::vector<double>> baselines(items), times(items);
+  for (int r = 0; r < repeat; ++r)
+    for (std::size_t k = 0; k < items; ++k) {
+      baselines[k].push_back(bvh.time_one_read());
+      times[k].push_back(run(k));
+    }
+  InterleavedTimes medians;
+  for (std::size_t k = 0; k < items; ++k) medians.baseline.push_back(median(baselines[k])), medians.piece.push_back(median(times[k]));
+  return medians;
+}
+
 struct BenchExportSettings {
   InputSpec input;  // --opt in.KEY=VALUE lands here, for the importer
   std::vector<std::string> to;
@@ -191,29 +211,20 @@ int bench_export(Context& context, const BenchExportSettings& s) {
     if (!taken) throw Error(ErrorCode::usage, "no exporter measured here takes option '" + key + "'");
   }
 
-  // Baseline interleaved with every exporter so machine noise hits all alike.
   const BvhBaseline bvh(context.registry, clip);
-
-  std::vector<double> baseline;
-  std::vector<std::vector<double>> times(exporters.size());
   std::vector<std::size_t> sizes(exporters.size());
-  for (int r = 0; r < s.repeat; ++r) {
-    baseline.push_back(bvh.time_one_read());
-    for (std::size_t e = 0; e < exporters.size(); ++e) {
-      const Exporter& exporter = *exporters[e];
-      const OptionValues& out_options = options_of[e];
-      const std::string ext = exporter.info().extensions.empty() ? "out" : exporter.info().extensions.front();
-      CountingSink sink("clip." + ext);
-      const auto start = std::chrono::steady_clock::now();
-      context.registry.write(exporter, clip, sink, out_options, quiet);
-      times[e].push_back(seconds_since(start));
-      sizes[e] = sink.bytes();
-    }
-  }
-  const double base = median(baseline);
-  const double base_fps = frames / base;
+  const InterleavedTimes medians = time_interleaved(bvh, exporters.size(), s.repeat, [&](std::size_t e) {
+    const Exporter& exporter = *exporters[e];
+    const std::string ext = exporter.info().extensions.empty() ? "out" : exporter.info().extensions.front();
+    CountingSink sink("clip." + ext);
+    const auto start = std::chrono::steady_clock::now();
+    context.registry.write(exporter, clip, sink, options_of[e], quiet);
+    const double seconds = seconds_since(start);
+    sizes[e] = sink.bytes();
+    return seconds;
+  });
   for (std::size_t e = 0; e < exporters.size(); ++e) {
-    const double t = median(times[e]);
+    const double base = medians.baseline[e], base_fps = frames / base, t = medians.piece[e];
     std::ostringstream out;
     out.precision(6);
     out << "{\"bench\":\"export\",\"file\":\"" << file << "\",\"exporter\":\"" << exporters[e]->info().name << "\",\"frames\":" << frames
@@ -244,25 +255,18 @@ int bench_filter(Context& context, const BenchFilterSettings& s) {
   const auto filters = resolve_filter_specs(context.registry, s.filters);
 
   const BvhBaseline bvh(context.registry, clip);
-
-  std::vector<double> baseline;
-  std::vector<std::vector<double>> times(filters.size());
   std::vector<int> out_frames(filters.size());
-  for (int r = 0; r < s.repeat; ++r) {
-    baseline.push_back(bvh.time_one_read());
-    for (std::size_t k = 0; k < filters.size(); ++k) {
-      const Filter& filter = context.registry.filter(filters[k].first);
-      Clip copy = clip;  // copied outside the timing
-      const auto start = std::chrono::steady_clock::now();
-      const Clip out = context.registry.apply(filter, std::move(copy), filters[k].second, quiet);
-      times[k].push_back(seconds_since(start));
-      out_frames[k] = out.motion.frame_count();
-    }
-  }
-  const double base = median(baseline);
-  const double base_fps = frames / base;
+  const InterleavedTimes medians = time_interleaved(bvh, filters.size(), s.repeat, [&](std::size_t k) {
+    const Filter& filter = context.registry.filter(filters[k].first);
+    Clip copy = clip;  // copied outside the timing
+    const auto start = std::chrono::steady_clock::now();
+    const Clip out = context.registry.apply(filter, std::move(copy), filters[k].second, quiet);
+    const double seconds = seconds_since(start);
+    out_frames[k] = out.motion.frame_count();
+    return seconds;
+  });
   for (std::size_t k = 0; k < filters.size(); ++k) {
-    const double t = median(times[k]);
+    const double base = medians.baseline[k], base_fps = frames / base, t = medians.piece[k];
     std::ostringstream out;
     out.precision(6);
     out << "{\"bench\":\"filter\",\"file\":\"" << file << "\",\"filter\":\"" << s.filters[k] << "\",\"frames\":" << frames
