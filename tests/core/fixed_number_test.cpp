@@ -52,6 +52,10 @@ TEST(FixedNumber, WritesWhatToCharsWritesForEveryPrecision) {
       text.number(v, decimals);
       text.put(']');
       ASSERT_EQ(std::string(text.view()), "[" + expected + "]") << v << " with " << decimals << " decimals";
+      // And the exporters' rows, with the decimals a constant by with_decimals.
+      text.clear();
+      detail::with_decimals(decimals, [&](auto constant) { text.number<decltype(constant)::value>(v, decimals); });
+      ASSERT_EQ(std::string(text.view()), expected) << v << " with " << decimals << " decimals, as a constant";
     }
 }
 

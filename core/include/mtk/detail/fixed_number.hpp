@@ -17,6 +17,7 @@
 #include <limits>
 #include <memory>
 #include <string_view>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -123,6 +124,37 @@ inline char* write_fixed(char* out, double v, int decimals) {
   }
 }
 
+// Calls f(std::integral_constant<int, D>{}) with D = decimals for 0-9, so that a loop
+// inside f writing with write_fixed<D> has it inlined, its divisors constants; with -1
+// beyond 9 (then to_chars writes).
+template <class F>
+decltype(auto) with_decimals(int decimals, F&& f) {
+  switch (decimals) {
+    case 0:
+      return f(std::integral_constant<int, 0>{});
+    case 1:
+      return f(std::integral_constant<int, 1>{});
+    case 2:
+      return f(std::integral_constant<int, 2>{});
+    case 3:
+      return f(std::integral_constant<int, 3>{});
+    case 4:
+      return f(std::integral_constant<int, 4>{});
+    case 5:
+      return f(std::integral_constant<int, 5>{});
+    case 6:
+      return f(std::integral_constant<int, 6>{});
+    case 7:
+      return f(std::integral_constant<int, 7>{});
+    case 8:
+      return f(std::integral_constant<int, 8>{});
+    case 9:
+      return f(std::integral_constant<int, 9>{});
+    default:
+      return f(std::integral_constant<int, -1>{});
+  }
+}
+
 // `buffer` must hold 64 characters; the text returned lives in it.
 inline std::string_view fixed_number(double v, int decimals, char* buffer) {
   return std::string_view(buffer, static_cast<std::size_t>(write_fixed(buffer, v, decimals) - buffer));
@@ -159,6 +191,17 @@ class NumberText {
   void number(double v, int decimals) {
     room(slack);
     size_ = static_cast<std::size_t>(write_fixed(data_.get() + size_, v, decimals) - data_.get());
+  }
+  // The same with the count of decimals a constant (from with_decimals; -1: `decimals`).
+  template <int Decimals>
+  void number(double v, int decimals) {
+    room(slack);
+    char* at = data_.get() + size_;
+    if constexpr (Decimals >= 0)
+      at = write_fixed<Decimals>(at, v);
+    else
+      at = write_exact_fixed(at, v, decimals);
+    size_ = static_cast<std::size_t>(at - data_.get());
   }
 
  private:
