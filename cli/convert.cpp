@@ -6,6 +6,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -82,85 +83,153 @@ struct JobResult {
   std::vector<std::string> warnings;
 };
 
-// Each file of a batch is converted in a child process of its own, so that nothing a
-// file does (a stack overflow in a third-party parser, an abort) can take the batch down:
-// the parent reads the child's report from a pipe and names the file if it died.
+// The files of a batch are converted in worker processes, so that nothing a file does (a
+// stack overflow in a third-party parser, an abort) can take the batch down: the parent
+// hands each worker one file at a time over a socket and reads back its report, and a
+// worker that dies fails the file it held (named, with the signal) and is replaced. A worker
+// converts file after file: a process forked per file faulted in every buffer afresh (1,250
+// page faults a file, each dear on this virtual machine), which was two thirds of a
+// batch's time.
 class WorkerPool {
  public:
-  // Starts `job` in a child; its report goes to a pipe the parent reads at wait().
-  void start(std::size_t index, std::string name, const std::function<JobResult()>& job) {
-    int fds[2];
-    if (::pipe2(fds, O_CLOEXEC) != 0) throw Error(ErrorCode::io, std::string("cannot start a worker: ") + std::strerror(errno));
-    std::cout.flush();
-    const pid_t pid = ::fork();
-    if (pid < 0) {
-      ::close(fds[0]), ::close(fds[1]);
-      throw Error(ErrorCode::io, std::string("cannot start a worker: ") + std::strerror(errno));
-    }
-    if (pid == 0) {
-      ::close(fds[0]);
-      JobResult result = job();
-      std::string report = (result.failure.empty() ? "O" : "F" + result.failure) + '\0';
-      for (const auto& w : result.warnings) report += w + '\0';
-      for (std::string_view rest = report; !rest.empty();) {
-        const ssize_t n = ::write(fds[1], rest.data(), rest.size());
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) break;
-        rest.remove_prefix(static_cast<std::size_t>(n));
-      }
-      ::_exit(result.failure.empty() ? 0 : 2);
-    }
-    ::close(fds[1]);
-    running_.push_back({pid, fds[0], index, std::move(name), {}});
+  using Job = std::function<JobResult(std::size_t index)>;
+  explicit WorkerPool(Job job) : job_(std::move(job)) {}
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+  // Idle workers read the end of their socket and exit.
+  ~WorkerPool() {
+    for (Worker& w : pool_) ::close(w.socket);
+    for (Worker& w : pool_)
+      while (::waitpid(w.pid, nullptr, 0) < 0 && errno == EINTR) {}
   }
 
-  std::size_t running() const { return running_.size(); }
+  // Hands file `index` to an idle worker, or to a new one if none is idle: the caller keeps
+  // running() below the count of workers it wants.
+  void start(std::size_t index, std::string name) {
+    auto idle = std::find_if(pool_.begin(), pool_.end(), [](const Worker& w) { return !w.busy; });
+    if (idle == pool_.end()) idle = pool_.insert(pool_.end(), spawn());
+    idle->busy = true, idle->index = index, idle->name = std::move(name), idle->report.clear();
+    const auto order = static_cast<std::uint64_t>(index);
+    // A worker that died since its last report shows as the end of its socket at wait().
+    (void)send_all(idle->socket, &order, sizeof order);
+  }
 
-  // Waits for any child to end; returns its index and report.
+  // Files handed out and not yet reported.
+  std::size_t running() const {
+    return static_cast<std::size_t>(std::count_if(pool_.begin(), pool_.end(), [](const Worker& w) { return w.busy; }));
+  }
+
+  // Waits for a worker to report, or to die; returns the file's index and its report.
   std::pair<std::size_t, JobResult> wait() {
     for (;;) {
       std::vector<pollfd> polls;
-      for (const auto& r : running_) polls.push_back({r.pipe, POLLIN, 0});
+      std::vector<std::size_t> of;
+      for (std::size_t i = 0; i < pool_.size(); ++i)
+        if (pool_[i].busy) polls.push_back({pool_[i].socket, POLLIN, 0}), of.push_back(i);
+      if (polls.empty()) throw Error(ErrorCode::internal, "waiting for a conversion while none runs");
       if (::poll(polls.data(), polls.size(), -1) < 0 && errno != EINTR)
         throw Error(ErrorCode::io, std::string("poll: ") + std::strerror(errno));
-      for (std::size_t i = 0; i < running_.size(); ++i) {
-        if (!(polls[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
-        Running& r = running_[i];
+      for (std::size_t p = 0; p < polls.size(); ++p) {
+        if (!(polls[p].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+        Worker& w = pool_[of[p]];
         char buffer[4096];
-        const ssize_t n = ::read(r.pipe, buffer, sizeof buffer);
+        const ssize_t n = ::recv(w.socket, buffer, sizeof buffer, 0);
         if (n < 0 && errno == EINTR) continue;
         if (n > 0) {
-          r.report.append(buffer, static_cast<std::size_t>(n));
-          continue;
+          w.report.append(buffer, static_cast<std::size_t>(n));
+          std::uint64_t length = 0;
+          if (w.report.size() < sizeof length) continue;
+          std::memcpy(&length, w.report.data(), sizeof length);
+          if (w.report.size() < sizeof length + length) continue;
+          w.busy = false;
+          return {w.index, parse(w.report.substr(sizeof length, length))};
         }
-        // End of the report: the child has exited or is about to.
-        ::close(r.pipe);
+        // The end of the socket before a whole report: the worker died on this file.
+        ::close(w.socket);
         int status = 0;
-        while (::waitpid(r.pid, &status, 0) < 0 && errno == EINTR) {}
-        JobResult result = parse(r.report);
-        const std::string& name = r.name;
+        while (::waitpid(w.pid, &status, 0) < 0 && errno == EINTR) {}
+        JobResult result;
         if (WIFSIGNALED(status)) {
           const int sig = WTERMSIG(status);
           result.failure =
-              name + ": crashed (signal " + std::to_string(sig) + ", " + strsignal(sig) + ") while converting; nothing was written";
-        } else if (r.report.empty()) {
-          result.failure = name + ": the conversion ended without a report (exit status " + std::to_string(WEXITSTATUS(status)) + ")";
+              w.name + ": crashed (signal " + std::to_string(sig) + ", " + strsignal(sig) + ") while converting; nothing was written";
+        } else {
+          result.failure = w.name + ": the conversion ended without a report (exit status " + std::to_string(WEXITSTATUS(status)) + ")";
         }
-        const std::size_t index = r.index;
-        running_.erase(running_.begin() + static_cast<std::ptrdiff_t>(i));
+        const std::size_t index = w.index;
+        pool_.erase(pool_.begin() + static_cast<std::ptrdiff_t>(of[p]));
         return {index, std::move(result)};
       }
     }
   }
 
  private:
-  struct Running {
-    pid_t pid;
-    int pipe;
-    std::size_t index;
+  struct Worker {
+    pid_t pid = -1;
+    int socket = -1;  // the parent's end
+    bool busy = false;
+    std::size_t index = 0;
     std::string name;
-    std::string report;
+    std::string report;  // received so far: its length (8 bytes), then the report
   };
+
+  static bool send_all(int socket, const void* data, std::size_t size) {
+    const char* at = static_cast<const char*>(data);
+    while (size > 0) {
+      const ssize_t n = ::send(socket, at, size, MSG_NOSIGNAL);  // a dead peer is an error, not SIGPIPE
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) return false;
+      at += n, size -= static_cast<std::size_t>(n);
+    }
+    return true;
+  }
+  static bool receive_all(int socket, void* data, std::size_t size) {
+    char* at = static_cast<char*>(data);
+    while (size > 0) {
+      const ssize_t n = ::recv(socket, at, size, 0);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) return false;
+      at += n, size -= static_cast<std::size_t>(n);
+    }
+    return true;
+  }
+
+  Worker spawn() {
+    int sockets[2];
+    if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sockets) != 0)
+      throw Error(ErrorCode::io, std::string("cannot start a worker: ") + std::strerror(errno));
+    std::cout.flush();
+    const pid_t pid = ::fork();
+    if (pid < 0) {
+      ::close(sockets[0]), ::close(sockets[1]);
+      throw Error(ErrorCode::io, std::string("cannot start a worker: ") + std::strerror(errno));
+    }
+    if (pid == 0) {
+      // Only its own end: a copy of another worker's would keep that socket open after the
+      // worker died (no end seen) or after the parent closed it (the worker never exits).
+      for (const Worker& other : pool_) ::close(other.socket);
+      ::close(sockets[0]);
+      serve(sockets[1]);
+    }
+    ::close(sockets[1]);
+    Worker w;
+    w.pid = pid, w.socket = sockets[0];
+    return w;
+  }
+
+  // The worker: file after file until the parent closes its end.
+  [[noreturn]] void serve(int socket) {
+    for (;;) {
+      std::uint64_t index = 0;
+      if (!receive_all(socket, &index, sizeof index)) ::_exit(0);
+      const JobResult result = job_(static_cast<std::size_t>(index));
+      std::string report = (result.failure.empty() ? "O" : "F" + result.failure) + '\0';
+      for (const auto& w : result.warnings) report += w + '\0';
+      const auto length = static_cast<std::uint64_t>(report.size());
+      if (!send_all(socket, &length, sizeof length) || !send_all(socket, report.data(), report.size())) ::_exit(0);
+    }
+  }
+
   static JobResult parse(const std::string& report) {
     JobResult result;
     std::size_t start = 0;
@@ -179,7 +248,9 @@ class WorkerPool {
     }
     return result;
   }
-  std::vector<Running> running_;
+
+  Job job_;
+  std::vector<Worker> pool_;
 };
 
 // Folders a batch creates, so that those left empty by failed conversions go again.
@@ -247,7 +318,23 @@ int convert_tree(Context& context, const ConvertSettings& s) {
   jobs = std::min<unsigned>(jobs, static_cast<unsigned>(files.size()));
   ProgressBar bar(files.size(), !context.quiet);
   CreatedFolders folders;
-  WorkerPool pool;
+  WorkerPool pool([&context, &s, &files, &outputs, budget, jobs](std::size_t index) {
+    // The machine shared among the workers: each parses on its part of the budget.
+    set_thread_budget(std::max(1u, budget / jobs));
+    const fs::path& in = files[index];
+    JobResult result;
+    BufferedDiagnostics diagnostics;
+    try {
+      convert_one(context, s, in, outputs[index], diagnostics);
+    } catch (const Error& e) {
+      result.failure = e.what();
+      if (e.where().file.empty()) result.failure = in.string() + ": " + result.failure;
+    } catch (const std::exception& e) {
+      result.failure = in.string() + ": internal error: " + e.what();
+    }
+    result.warnings = std::move(diagnostics.lines);
+    return result;
+  });
   std::size_t next = 0, done = failures.size();
   std::uintmax_t converted_bytes = 0;  // for --timings
   auto collect = [&] {
@@ -271,23 +358,7 @@ int convert_tree(Context& context, const ConvertSettings& s) {
       bar.update(++done, failures.size());
       continue;
     }
-    const fs::path in = files[next], out = outputs[next];
-    pool.start(next, in.string(), [&context, &s, in, out, budget, jobs] {
-      // The machine shared among the workers: each parses on its part of the budget.
-      set_thread_budget(std::max(1u, budget / jobs));
-      JobResult result;
-      BufferedDiagnostics diagnostics;
-      try {
-        convert_one(context, s, in, out, diagnostics);
-      } catch (const Error& e) {
-        result.failure = e.what();
-        if (e.where().file.empty()) result.failure = in.string() + ": " + result.failure;
-      } catch (const std::exception& e) {
-        result.failure = in.string() + ": internal error: " + e.what();
-      }
-      result.warnings = std::move(diagnostics.lines);
-      return result;
-    });
+    pool.start(next, files[next].string());
   }
   while (pool.running() > 0) collect();
   bar.finish();

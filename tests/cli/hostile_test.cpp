@@ -225,18 +225,23 @@ TEST(HostileInput, ModelWhoseHeaderNestsDeeplyIsRefused) {
 }
 
 TEST(HostileInput, ABatchOutlivesAFileThatCrashesItsConverter) {
-  const fs::path in = temp_dir(), out = temp_dir() / "converted";
+  // Workers convert file after file: with one job, the worker that crashes on boom.crash
+  // has converted a.bvh before it, and a fresh one converts the files after it.
+  const fs::path in = temp_dir();
   fs::copy_file(sample("09_06.bvh"), in / "a.bvh");
+  fs::copy_file(sample("09_06.bvh"), in / "c.bvh");
   fs::copy_file(sample("09_06.bvh"), in / "z.bvh");
   write_file(in / "boom.crash", "anything");
-  Measured m = run_measured(
-      {"--plugin-path", std::string(MTK_TEST_PLUGIN_DIR) + "/hostile", "convert", in.string(), out.string(), "--to", "bvh", "-j", "2"});
-  EXPECT_EQ(m.status, 2) << m.err;
-  EXPECT_TRUE(contains(m.err, "converted 2 of 3 files")) << m.err;
-  EXPECT_TRUE(contains(m.err, "boom.crash: crashed (signal ")) << m.err;  // 11; ASan turns it into 6
-  EXPECT_TRUE(fs::exists(out / "a.bvh"));
-  EXPECT_TRUE(fs::exists(out / "z.bvh"));
-  EXPECT_FALSE(fs::exists(out / "boom.bvh"));
+  for (const char* jobs : {"1", "2"}) {
+    const fs::path out = temp_dir() / "converted";
+    Measured m = run_measured(
+        {"--plugin-path", std::string(MTK_TEST_PLUGIN_DIR) + "/hostile", "convert", in.string(), out.string(), "--to", "bvh", "-j", jobs});
+    EXPECT_EQ(m.status, 2) << m.err;
+    EXPECT_TRUE(contains(m.err, "converted 3 of 4 files")) << jobs << " jobs: " << m.err;
+    EXPECT_TRUE(contains(m.err, "boom.crash: crashed (signal ")) << m.err;  // 11; ASan turns it into 6
+    for (const char* name : {"a.bvh", "c.bvh", "z.bvh"}) EXPECT_TRUE(fs::exists(out / name)) << jobs << " jobs: " << name;
+    EXPECT_FALSE(fs::exists(out / "boom.bvh"));
+  }
 }
 
 TEST(HostileInput, AssimpIsHandedTerminatedCopies) {
