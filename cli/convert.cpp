@@ -85,11 +85,11 @@ struct JobResult {
 
 // The files of a batch are converted in worker processes, so that nothing a file does (a
 // stack overflow in a third-party parser, an abort) can take the batch down: the parent
-// hands each worker one file at a time over a socket and reads back its report, and a
-// worker that dies fails the file it held (named, with the signal) and is replaced. A worker
-// converts file after file: a process forked per file faulted in every buffer afresh (1,250
-// page faults a file, each dear on this virtual machine), which was two thirds of a
-// batch's time.
+// hands each worker one file at a time over a socket and reads back its report. A worker
+// that dies fails the file it held (named, with the signal) and is replaced, as is one
+// whose file failed. A worker converts file after file: a process forked per file faulted
+// in every buffer afresh (1,250 page faults a file, each dear on this virtual machine),
+// which was two thirds of a batch's time.
 class WorkerPool {
  public:
   using Job = std::function<JobResult(std::size_t index)>;
@@ -141,8 +141,11 @@ class WorkerPool {
           if (w.report.size() < sizeof length) continue;
           std::memcpy(&length, w.report.data(), sizeof length);
           if (w.report.size() < sizeof length + length) continue;
+          JobResult result = parse(w.report.substr(sizeof length, length));
+          const std::size_t index = w.index;
           w.busy = false;
-          return {w.index, parse(w.report.substr(sizeof length, length))};
+          if (!result.failure.empty()) retire(of[p]);
+          return {index, std::move(result)};
         }
         // The end of the socket before a whole report: the worker died on this file.
         ::close(w.socket);
@@ -172,6 +175,14 @@ class WorkerPool {
     std::string name;
     std::string report;  // received so far: its length (8 bytes), then the report
   };
+
+  // A worker whose file failed exits after its report: the parser that refused the file
+  // may have been left in a state no later file should meet.
+  void retire(std::size_t i) {
+    ::close(pool_[i].socket);
+    while (::waitpid(pool_[i].pid, nullptr, 0) < 0 && errno == EINTR) {}
+    pool_.erase(pool_.begin() + static_cast<std::ptrdiff_t>(i));
+  }
 
   static bool send_all(int socket, const void* data, std::size_t size) {
     const char* at = static_cast<const char*>(data);
@@ -226,7 +237,8 @@ class WorkerPool {
       std::string report = (result.failure.empty() ? "O" : "F" + result.failure) + '\0';
       for (const auto& w : result.warnings) report += w + '\0';
       const auto length = static_cast<std::uint64_t>(report.size());
-      if (!send_all(socket, &length, sizeof length) || !send_all(socket, report.data(), report.size())) ::_exit(0);
+      if (!send_all(socket, &length, sizeof length) || !send_all(socket, report.data(), report.size()) || !result.failure.empty())
+        ::_exit(0);
     }
   }
 
