@@ -111,25 +111,27 @@ Quat channel_rotation(const Joint& joint, std::span<const double> rotation_radia
   return channel_rotation(joint, std::span<const double>(sines, n), std::span<const double>(cosines, n));
 }
 
-Quat channel_rotation(const Joint& joint, std::span<const double> half_sines, std::span<const double> half_cosines) {
-  Axis axes[3];
-  std::size_t order[3];  // composition order: channel indices
+ChannelRotationPlan channel_rotation_plan(const Joint& joint, std::size_t slots) {
+  ChannelRotationPlan plan;
   std::size_t n = 0;
   for (Channel c : joint.channels) {
-    if (!is_rotation(c) || n == 3 || n == half_sines.size()) continue;
-    axes[n] = channel_axis(c);
-    order[n] = n;
+    if (!is_rotation(c) || n == 3 || n == slots) continue;
+    plan.axes[n] = channel_axis(c);
+    plan.slots[n] = static_cast<std::uint8_t>(n);
     ++n;
   }
   if (joint.composition == RotationComposition::first_innermost) {
-    std::reverse(axes, axes + n);
-    std::reverse(order, order + n);
+    std::reverse(plan.axes, plan.axes + n);
+    std::reverse(plan.slots, plan.slots + n);
   }
-  Quat m = Quat::Identity();
-  for (std::size_t k = 0; k < n; ++k)
-    if (half_sines[order[k]] != 0.0) multiply_axis_rotation(m, axes[k], half_sines[order[k]], half_cosines[order[k]]);
-  if (joint.channel_frame.coeffs() == Quat::Identity().coeffs()) return m;
-  return joint.channel_frame * m * joint.channel_frame.conjugate();
+  plan.count = static_cast<std::uint8_t>(n);
+  plan.framed = joint.channel_frame.coeffs() != Quat::Identity().coeffs();
+  plan.frame = joint.channel_frame;
+  return plan;
+}
+
+Quat channel_rotation(const Joint& joint, std::span<const double> half_sines, std::span<const double> half_cosines) {
+  return channel_rotation(channel_rotation_plan(joint, half_sines.size()), half_sines.data(), half_cosines.data());
 }
 
 double channel_values(const Joint& joint, const Quat& local, std::span<double> rotation_radians, std::span<const double> near) {

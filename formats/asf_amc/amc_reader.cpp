@@ -38,7 +38,26 @@ class AmcParser {
  public:
   AmcParser(const InputSource& source, const Skeleton& asf, double frame_rate, double max_memory_mb, Diagnostics& diagnostics)
       : source_(source), asf_(asf), joints_(asf.joints), frame_rate_(frame_rate), max_memory_mb_(max_memory_mb), diagnostics_(diagnostics) {
-    for (int j = 0; j < joints_.size(); ++j) index_.emplace(joints_[j].name, j);
+    for (int j = 0; j < joints_.size(); ++j) {
+      index_.emplace(joints_[j].name, j);
+      // What store() would otherwise work out from the joint's channels in every frame.
+      rotation_plans_.push_back(channel_rotation_plan(joints_[j]));
+      ChannelMap map;
+      const std::vector<Channel>& channels = joints_[j].channels;
+      for (std::size_t c = 0; c < channels.size(); ++c) {
+        const auto at = static_cast<std::uint8_t>(c);
+        if (is_rotation(channels[c])) {
+          if (map.rotations < 3) map.rotation[map.rotations++] = at;
+        } else if (is_translation(channels[c])) {
+          if (map.translations == 3) continue;  // a channel listed twice: the skeleton's checks refuse it
+          map.translation_axis[map.translations] = static_cast<std::uint8_t>(channel_axis(channels[c]));
+          map.translation[map.translations++] = at;
+        } else {
+          map.length = static_cast<int>(c);
+        }
+      }
+      channel_maps_.push_back(map);
+    }
   }
 
   Clip parse(int threads) {
@@ -208,42 +227,31 @@ class AmcParser {
     scratch.sines.resize(3 * joint_count);
     scratch.cosines.resize(3 * joint_count);
     for (std::size_t u = 0; u < joint_count; ++u) {
-      const Joint& joint = joints_[static_cast<int>(u)];
-      std::size_t seen = 0;
-      for (std::size_t c = 0; c < joint.channels.size() && seen < 3; ++c)
-        if (is_rotation(joint.channels[c])) angles[3 * u + seen++] = degrees_ ? degrees_to_radians(values[u * 7 + c]) : values[u * 7 + c];
+      const ChannelMap& map = channel_maps_[u];
+      for (std::size_t k = 0; k < map.rotations; ++k) {
+        const double v = values[u * 7 + map.rotation[k]];
+        angles[3 * u + k] = degrees_ ? degrees_to_radians(v) : v;
+      }
     }
     half_angle_sincos(angles.data(), scratch.sines.data(), scratch.cosines.data(), angles.size());
     for (int j = 0; j < joints_.size(); ++j) {
       const Joint& joint = joints_[j];
       const auto u = static_cast<std::size_t>(j);
-      Vec3 shift = Vec3::Zero();
-      bool shifted = false;
-      double length_change = 0;
-      for (std::size_t c = 0; c < joint.channels.size(); ++c) {
-        const double v = values[u * 7 + c];
-        const Channel ch = joint.channels[c];
-        if (is_rotation(ch)) continue;  // in the sines above
-        if (is_translation(ch)) {
-          shift[static_cast<int>(channel_axis(ch))] = v;
-          shifted = true;
-        } else {
-          length_change = v;
-        }
-      }
+      const ChannelMap& map = channel_maps_[u];
       // The joint's three slots: channel_rotation takes as many as the joint has rotation channels.
-      rotations[u] = channel_rotation(joint, std::span<const double>(scratch.sines.data() + 3 * u, 3),
-                                      std::span<const double>(scratch.cosines.data() + 3 * u, 3));
-      if (shifted) {
+      rotations[u] = channel_rotation(rotation_plans_[u], scratch.sines.data() + 3 * u, scratch.cosines.data() + 3 * u);
+      if (map.translations > 0) {
         Vec3& t = motion.translation(f, motion.track_of(j));
         if (joint.parent < 0) {
           // Root translation is absolute, in the world frame.
-          for (Channel ch : joint.channels)
-            if (is_translation(ch)) t[static_cast<int>(channel_axis(ch))] = shift[static_cast<int>(channel_axis(ch))];
+          for (std::size_t k = 0; k < map.translations; ++k) t[map.translation_axis[k]] = values[u * 7 + map.translation[k]];
         } else {
+          Vec3 shift = Vec3::Zero();
+          for (std::size_t k = 0; k < map.translations; ++k) shift[map.translation_axis[k]] = values[u * 7 + map.translation[k]];
           t += joint.channel_frame * shift;  // a bone moves along its own axes
         }
       }
+      const double length_change = map.length >= 0 ? values[u * 7 + static_cast<std::size_t>(map.length)] : 0.0;
       if (length_change != 0) {
         const Vec3& bone = asf_.bone_vector[u];
         const double len = bone.norm();
@@ -256,6 +264,15 @@ class AmcParser {
   const InputSource& source_;
   const Skeleton& asf_;
   const mtk::Skeleton& joints_;
+  std::vector<ChannelRotationPlan> rotation_plans_;  // one per joint
+  // Where a joint's values sit in its row of 7: rotations (the first three, in channel
+  // order), translations with their axes, and the length channel (-1: none).
+  struct ChannelMap {
+    std::uint8_t rotation[3] = {0, 0, 0}, rotations = 0;
+    std::uint8_t translation[3] = {0, 0, 0}, translation_axis[3] = {0, 0, 0}, translations = 0;
+    int length = -1;
+  };
+  std::vector<ChannelMap> channel_maps_;
   double frame_rate_;
   double max_memory_mb_;
   Diagnostics& diagnostics_;

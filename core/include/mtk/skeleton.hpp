@@ -4,6 +4,7 @@
 
 #include <mtk/math.hpp>
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -78,6 +79,27 @@ Quat channel_rotation(const Joint& joint, std::span<const double> rotation_radia
 // The same from the sines and cosines of half of each angle (half_angle_sincos in
 // math.hpp), for readers that turn a whole row of channels into sines at once.
 Quat channel_rotation(const Joint& joint, std::span<const double> half_sines, std::span<const double> half_cosines);
+
+// What channel_rotation works out from a joint before any value: its rotation axes in
+// composition order, the channel slot each reads, and its channel frame. Readers that turn
+// many frames of one skeleton into rotations make one per joint, once.
+struct ChannelRotationPlan {
+  Axis axes[3] = {Axis::x, Axis::x, Axis::x};
+  std::uint8_t slots[3] = {0, 0, 0};  // index into the joint's half sines and cosines
+  std::uint8_t count = 0;
+  bool framed = false;  // a channel frame other than the identity
+  Quat frame = Quat::Identity();
+};
+// `slots`: how many rotation values the reader passes (channel_rotation's span size).
+ChannelRotationPlan channel_rotation_plan(const Joint& joint, std::size_t slots = 3);
+// The same result as channel_rotation(joint, half_sines, half_cosines), bit for bit.
+inline Quat channel_rotation(const ChannelRotationPlan& plan, const double* half_sines, const double* half_cosines) {
+  Quat m = Quat::Identity();
+  for (std::size_t k = 0; k < plan.count; ++k)
+    if (half_sines[plan.slots[k]] != 0.0) multiply_axis_rotation(m, plan.axes[k], half_sines[plan.slots[k]], half_cosines[plan.slots[k]]);
+  if (!plan.framed) return m;
+  return plan.frame * m * plan.frame.conjugate();
+}
 
 // The inverse: rotation channel values (radians, channel order) for a local rotation.
 // Returns the angle between `local` and what the values describe (0 when the joint's
