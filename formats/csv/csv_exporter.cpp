@@ -24,7 +24,7 @@ std::string field(const std::string& text) {
 }
 
 // One CSV line after another into a text buffer; end() closes a line. `Decimals` is the
-// precision as a constant (-1: the run-time `precision`).
+// precision as a constant (-1: the run-time `precision`, as NumberText::number takes it).
 template <int Decimals = -1>
 class Row {
  public:

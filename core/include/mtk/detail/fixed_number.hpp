@@ -96,7 +96,8 @@ template <int Decimals>
 }
 
 // write_fixed for a count of decimals known at run time: one predictable jump, since a
-// file uses one count throughout; more than 9 decimals go to to_chars.
+// file uses one count throughout; more than 9 decimals go to to_chars. A switch of its own
+// rather than with_decimals: through that, GCC 12's code made BVH export 5 % slower.
 inline char* write_fixed(char* out, double v, int decimals) {
   switch (decimals) {
     case 0:
@@ -188,19 +189,15 @@ class NumberText {
     std::memcpy(data_.get() + size_, s.data(), s.size());
     size_ += s.size();
   }
-  void number(double v, int decimals) {
-    room(slack);
-    size_ = static_cast<std::size_t>(write_fixed(data_.get() + size_, v, decimals) - data_.get());
-  }
-  // The same with the count of decimals a constant (from with_decimals; -1: `decimals`).
-  template <int Decimals>
+  // `Decimals`: the count as a constant (from with_decimals), or -1 for `decimals` at run time.
+  template <int Decimals = -1>
   void number(double v, int decimals) {
     room(slack);
     char* at = data_.get() + size_;
     if constexpr (Decimals >= 0)
       at = write_fixed<Decimals>(at, v);
     else
-      at = write_exact_fixed(at, v, decimals);
+      at = write_fixed(at, v, decimals);
     size_ = static_cast<std::size_t>(at - data_.get());
   }
 
