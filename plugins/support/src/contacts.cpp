@@ -51,7 +51,13 @@ std::vector<double> window_minimum(const std::vector<double>& values, int radius
   return out;
 }
 
-// Runs shorter than `frames` of `value` become the other value.
+void check(const ContactSettings& settings) {
+  if (!(settings.height > 0) || !(settings.speed > 0) || !(settings.hysteresis >= 1) || !(settings.min_duration >= 0))
+    throw Error(ErrorCode::usage, "contacts: height and speed must be positive, hysteresis at least 1, min_duration not negative");
+}
+
+}  // namespace
+
 void remove_short_runs(std::vector<unsigned char>& flags, unsigned char value, int frames) {
   const int n = static_cast<int>(flags.size());
   for (int begin = 0; begin < n;) {
@@ -64,13 +70,6 @@ void remove_short_runs(std::vector<unsigned char>& flags, unsigned char value, i
     begin = end;
   }
 }
-
-void check(const ContactSettings& settings) {
-  if (!(settings.height > 0) || !(settings.speed > 0) || !(settings.hysteresis >= 1) || !(settings.min_duration >= 0))
-    throw Error(ErrorCode::usage, "contacts: height and speed must be positive, hysteresis at least 1, min_duration not negative");
-}
-
-}  // namespace
 
 Contacts detect_contacts(const Clip& clip, const ContactSettings& settings) {
   const Skeleton& skeleton = clip.skeleton;

@@ -4,6 +4,7 @@
 
 #include <mtk/detail/parallel.hpp>
 #include <mtk/fk.hpp>
+#include <mtk/ops/contacts.hpp>
 #include <mtk/signal.hpp>
 
 #include <algorithm>
@@ -265,8 +266,8 @@ constexpr Leg legs[2] = {{left_up_leg, left_leg, left_foot, left_toe}, {right_up
 // 10 cm), the toe moving slower than `lockable_speed`. A break of at most two frames
 // between two contacts is closed: no step lifts and re-plants a foot within 1/15 s, and
 // each break would ease the lock out and back in while the foot is on the floor, sliding it.
-std::vector<char> foot_contacts(const WorldPoses& poses, const Leg& leg, int frames, double floor) {
-  std::vector<char> contact(static_cast<std::size_t>(frames), 0);
+std::vector<unsigned char> foot_contacts(const WorldPoses& poses, const Leg& leg, int frames, double floor) {
+  std::vector<unsigned char> contact(static_cast<std::size_t>(frames), 0);
   for (int f = 0; f < frames; ++f) {
     const int g = f > 0 ? f - 1 : std::min(1, frames - 1);
     const Vec3 d = poses.position(f, leg.toe) - poses.position(g, leg.toe);
@@ -275,13 +276,7 @@ std::vector<char> foot_contacts(const WorldPoses& poses, const Leg& leg, int fra
         (poses.position(f, leg.toe).y() - floor < 0.05 || poses.position(f, leg.ankle).y() - floor < 0.10) && speed < lockable_speed;
   }
   constexpr int longest_break = 2;
-  for (int f = 1; f < frames; ++f) {
-    if (contact[static_cast<std::size_t>(f)] || !contact[static_cast<std::size_t>(f - 1)]) continue;
-    int resumes = f;
-    while (resumes < frames && !contact[static_cast<std::size_t>(resumes)]) ++resumes;
-    if (resumes < frames && resumes - f <= longest_break) std::fill(contact.begin() + f, contact.begin() + resumes, 1);
-    f = resumes;
-  }
+  remove_short_runs(contact, 0, longest_break + 1);
   return contact;
 }
 
@@ -295,7 +290,8 @@ void anchor_root(Clip& clip, double floor) {
 void anchor_root(Clip& clip, double floor, WorldPoses& poses) {
   const int frames = clip.motion.frame_count();
   if (frames < 2) return;
-  const std::vector<char> contacts[2] = {foot_contacts(poses, legs[0], frames, floor), foot_contacts(poses, legs[1], frames, floor)};
+  const std::vector<unsigned char> contacts[2] = {foot_contacts(poses, legs[0], frames, floor),
+                                                  foot_contacts(poses, legs[1], frames, floor)};
   // The body moves against the slide of its planted feet (their mean, ankle and toe), so a
   // foot that slid stays nearer where it was put down.
   auto foot = [&](int f, const Leg& leg) { return Vec3(0.5 * (poses.position(f, leg.ankle) + poses.position(f, leg.toe))); };
@@ -304,7 +300,7 @@ void anchor_root(Clip& clip, double floor, WorldPoses& poses) {
     Vec3 slide = Vec3::Zero();
     int planted = 0;
     for (int k = 0; k < 2; ++k) {
-      const std::vector<char>& c = contacts[k];
+      const std::vector<unsigned char>& c = contacts[k];
       if (!c[static_cast<std::size_t>(f)] || !c[static_cast<std::size_t>(f - 1)]) continue;
       slide += foot(f, legs[k]) - foot(f - 1, legs[k]);
       ++planted;
@@ -341,7 +337,7 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
   };
   constexpr int blend = 3;  // frames of ramp before and after a lock
   for (const Leg& leg : legs) {
-    const std::vector<char> contact = foot_contacts(poses, leg, frames, floor);
+    const std::vector<unsigned char> contact = foot_contacts(poses, leg, frames, floor);
     // Each contact interval: the ankle and toe at their mean place over it.
     std::vector<double> weight(static_cast<std::size_t>(frames), 0.0);
     std::vector<Vec3> ankle_target(static_cast<std::size_t>(frames), Vec3::Zero()),

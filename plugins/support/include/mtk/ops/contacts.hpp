@@ -31,4 +31,8 @@ Contacts detect_contacts(const Clip& clip, const ContactSettings& settings = {})
 std::vector<unsigned char> contact_flags(const std::vector<Vec3>& positions, std::size_t n, UpAxis up, double rate,
                                          const ContactSettings& settings = {});
 
+// Runs of `value` (0: gaps, 1: contacts) shorter than `frames` become the other value; a
+// gap is filled only between two contacts, not at the clip's ends.
+void remove_short_runs(std::vector<unsigned char>& flags, unsigned char value, int frames);
+
 }  // namespace mtk
