@@ -148,19 +148,17 @@ class WorkerPool {
           return {index, std::move(result)};
         }
         // The end of the socket before a whole report: the worker died on this file.
-        ::close(w.socket);
-        int status = 0;
-        while (::waitpid(w.pid, &status, 0) < 0 && errno == EINTR) {}
+        const std::size_t index = w.index;
+        const std::string name = w.name;
+        const int status = retire(of[p]);
         JobResult result;
         if (WIFSIGNALED(status)) {
           const int sig = WTERMSIG(status);
           result.failure =
-              w.name + ": crashed (signal " + std::to_string(sig) + ", " + strsignal(sig) + ") while converting; nothing was written";
+              name + ": crashed (signal " + std::to_string(sig) + ", " + strsignal(sig) + ") while converting; nothing was written";
         } else {
-          result.failure = w.name + ": the conversion ended without a report (exit status " + std::to_string(WEXITSTATUS(status)) + ")";
+          result.failure = name + ": the conversion ended without a report (exit status " + std::to_string(WEXITSTATUS(status)) + ")";
         }
-        const std::size_t index = w.index;
-        pool_.erase(pool_.begin() + static_cast<std::ptrdiff_t>(of[p]));
         return {index, std::move(result)};
       }
     }
@@ -176,12 +174,15 @@ class WorkerPool {
     std::string report;  // received so far: its length (8 bytes), then the report
   };
 
-  // A worker whose file failed exits after its report: the parser that refused the file
-  // may have been left in a state no later file should meet.
-  void retire(std::size_t i) {
+  // Closes worker i's socket, waits for it to end and drops it; returns its wait status.
+  // Used for a worker that died, and for one whose file failed (it exits after its report:
+  // the parser that refused the file may have been left in a state no later file should meet).
+  int retire(std::size_t i) {
     ::close(pool_[i].socket);
-    while (::waitpid(pool_[i].pid, nullptr, 0) < 0 && errno == EINTR) {}
+    int status = 0;
+    while (::waitpid(pool_[i].pid, &status, 0) < 0 && errno == EINTR) {}
     pool_.erase(pool_.begin() + static_cast<std::ptrdiff_t>(i));
+    return status;
   }
 
   static bool send_all(int socket, const void* data, std::size_t size) {
