@@ -39,6 +39,35 @@ double worst_relative_error(B& buffer, const B& analytic, const std::vector<std:
   return worst;
 }
 
+// --- the few-rows product of the recurrence
+
+// row_product against Eigen's product on blocks of larger matrices (strided rows), at
+// every remainder: rows past the 8/4/2/1 blocks, columns past whole and half packets.
+template <class S>
+void check_row_product(double tolerance) {
+  std::mt19937 rng(7);
+  for (int rows : {1, 2, 3, 5, 8, 13, 16, 36})
+    for (int inner : {1, 7, 16, 33})
+      for (int cols : {1, 3, 4, 8, 12, 16, 17, 31, 32, 40, 67}) {
+        Matrix<S> x_big = random_matrix<S>(rows + 2, inner + 3, rng), w_big = random_matrix<S>(inner + 1, cols + 5, rng);
+        Matrix<S> y_big = random_matrix<S>(rows + 1, cols + 4, rng), start = y_big;
+        auto x = x_big.block(1, 2, rows, inner);
+        auto w = w_big.block(1, 3, inner, cols);
+        auto y = y_big.block(1, 1, rows, cols);
+        Matrix<S> expected = x * w;
+        row_product(x, w, y);
+        EXPECT_LE((y - expected).cwiseAbs().maxCoeff(), tolerance * inner) << rows << " x " << inner << " x " << cols;
+        Matrix<S> before = y;
+        row_product_add(x, w, y);
+        EXPECT_LE((y - (before + x * w)).cwiseAbs().maxCoeff(), tolerance * inner) << rows << " x " << inner << " x " << cols;
+        // Nothing outside the block is touched.
+        y_big.block(1, 1, rows, cols) = start.block(1, 1, rows, cols);
+        EXPECT_EQ(y_big, start) << rows << " x " << inner << " x " << cols;
+      }
+}
+TEST(VrnnRowProduct, FloatMatchesEigenAtEveryRemainder) { check_row_product<float>(1e-5); }
+TEST(VrnnRowProduct, DoubleMatchesEigenAtEveryRemainder) { check_row_product<double>(1e-13); }
+
 // --- each layer on its own, in double
 
 TEST(VrnnLayers, LinearGradientsMatchFiniteDifferences) {

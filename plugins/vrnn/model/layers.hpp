@@ -4,12 +4,17 @@
 // applied to every time step of a tile at once is one matrix product.
 
 #include "params.hpp"
+#include "row_product.hpp"
 
 #include <Eigen/Core>
 
 #include <type_traits>
 
 namespace mtk::vrnn {
+
+// Up to this many rows (one step of a tile, the sequences being generated) a product goes
+// through row_product; more rows (every step of a tile at once) through Eigen's packed one.
+constexpr Eigen::Index few_rows = 64;
 
 // y = x W + b.   x [n x in], W [in x out], b [1 x out], y [n x out]
 template <class S>
@@ -19,14 +24,22 @@ struct Linear {
 
   template <class X, class Y>
   void forward(const X& x, Y&& y) const {
-    y.noalias() = x * w;
+    if (x.rows() <= few_rows)
+      row_product(x, w, y);
+    else
+      y.noalias() = x * w;
     y.rowwise() += b.row(0);
   }
   // y = x W + b for an input made of two blocks side by side: [x1, x2] W = x1 W_top + x2 W_bottom.
   template <class X1, class X2, class Y>
   void forward(const X1& x1, const X2& x2, Y&& y) const {
-    y.noalias() = x1 * w.topRows(x1.cols());
-    y.noalias() += x2 * w.bottomRows(x2.cols());
+    if (x1.rows() <= few_rows) {
+      row_product(x1, w.topRows(x1.cols()), y);
+      row_product_add(x2, w.bottomRows(x2.cols()), y);
+    } else {
+      y.noalias() = x1 * w.topRows(x1.cols());
+      y.noalias() += x2 * w.bottomRows(x2.cols());
+    }
     y.rowwise() += b.row(0);
   }
   // dW += x^T dy, db += sum of rows of dy.   dy [n x out]

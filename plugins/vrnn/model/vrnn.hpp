@@ -26,6 +26,8 @@
 // pre-activations sit side by side in one matrix [enc | gates] and each input takes one
 // product with the joined weights [enc_w | lstm_w] (a copy made per run); likewise their
 // gradients [denc | dgates]. That halves the number of small products in the loop.
+// Those in-loop products take b rows each and go through row_product, which reads the
+// weights in place; the transposed weights they need are copied once per run.
 
 #include "layers.hpp"
 #include "params.hpp"
@@ -102,6 +104,7 @@ class TileTrainer {
     dh_.resize(b_, d.h), dc_.resize(b_, d.h), dz_step_.resize(b_, d.z);
     a1_in_.resize(n, d.f1), xf_in_.resize(n, d.f2), dxf_in_.resize(n, d.f2), da1_in_.resize(n, d.f1);
     wx_.resize(d.f2, 2 * d.z + d.gates()), wh_.resize(d.h, 2 * d.z + d.gates()), dw_.resize(d.f2 + d.h, 2 * d.z + d.gates());
+    wh_t_.resize(2 * d.z + d.gates(), d.h), wz_t_.resize(d.gates(), d.z);
   }
 
   int batch() const { return b_; }
@@ -144,13 +147,13 @@ class TileTrainer {
     for (int t = 0; t < t_; ++t) {
       const int r = t * b;
       auto hp = h_.middleRows(r, b);
-      pre_.middleRows(r, b).noalias() += hp * wh_;
+      row_product_add(hp, wh_, pre_.middleRows(r, b));
       auto enc_t = enc_pre.middleRows(r, b);
       gaussian_head(enc_t, zd);
       auto z_t = z_.middleRows(r, b);
       z_t = enc_t.leftCols(zd).array() + enc_t.rightCols(zd).array() * eps.middleRows(r, b).array();
       auto gates_t = gates_pre.middleRows(r, b);
-      gates_t.noalias() += z_t * lstm_wz;
+      row_product_add(z_t, lstm_wz, gates_t);
       lstm_forward(gates_t, c_.middleRows(r, b), c_.middleRows(r + b, b), tanh_c_.middleRows(r, b), h_.middleRows(r + b, b), hd);
     }
 
@@ -204,20 +207,22 @@ class TileTrainer {
     dhp_.noalias() += dprior_ * pri.w.transpose();
 
     // ---- backward, the recurrence (t = T-1 .. 0)
-    dh_.setZero();  // gradient reaching h_t from the in-loop consumers of step t+1
+    wh_t_ = wh_.transpose();      // [(2z + 4h) x h]
+    wz_t_ = lstm_wz.transpose();  // [4h x z]
+    dh_.setZero();                // gradient reaching h_t from the in-loop consumers of step t+1
     dc_.setZero();
     for (int t = t_ - 1; t >= 0; --t) {
       const int r = t * b;
       if (t + 1 < t_) dh_ += dhp_.middleRows(r + b, b);  // decoder and prior of step t+1 read h_t
       auto dgates_t = d_gates.middleRows(r, b);
       lstm_backward(gates_pre.middleRows(r, b), c_.middleRows(r, b), tanh_c_.middleRows(r, b), dh_, dc_, dgates_t, hd);
-      dz_step_.noalias() = dgates_t * lstm_wz.transpose();
+      row_product(dgates_t, wz_t_, dz_step_);
       dz_step_ += dz_.middleRows(r, b);
       auto denc_t = d_enc.middleRows(r, b);
       denc_t.leftCols(zd) += dz_step_;
       denc_t.rightCols(zd).array() += dz_step_.array() * eps.middleRows(r, b).array();
       gaussian_head_backward(enc_pre.middleRows(r, b), denc_t, zd);
-      dh_.noalias() = dpre_.middleRows(r, b) * wh_.transpose();
+      row_product(dpre_.middleRows(r, b), wh_t_, dh_);
     }
 
     // ---- backward, bulk: every weight touched inside the loop, then the extractor
@@ -276,6 +281,7 @@ class TileTrainer {
   Matrix<S> a1_, xf_, pre_, h_, c_, tanh_c_, z_, prior_, d1_, d2_, xhat_;  // pre_: [enc | gates]
   Matrix<S> dxhat_, dd2_, dd1_, dz_, dhp_, dprior_, dpre_, dxf_, da1_, dh_, dc_, dz_step_;
   Matrix<S> wx_, wh_, dw_;                     // joined weights [enc | lstm] for x'' and h, and their gradient
+  Matrix<S> wh_t_, wz_t_;                      // wh_ and the LSTM's z rows transposed, for the backward loop
   Matrix<S> a1_in_, xf_in_, dxf_in_, da1_in_;  // the extractor on x_in (scheduled sampling)
 };
 
@@ -372,17 +378,17 @@ class Generator {
     from_z_.resize(n_, wz_.cols());
   }
   void multiply_h() {
-    from_h_.noalias() = h_ * wh_;
+    row_product(h_, wh_, from_h_);
     from_h_.rowwise() += bh_.row(0);
   }
   void multiply_z() {
-    from_z_.noalias() = z_ * wz_;
+    row_product(z_, wz_, from_z_);
     from_z_.rowwise() += bz_.row(0);
   }
   // h, c <- LSTM([x'', z], h, c) with x'' in xf_; the z and h parts already multiplied.
   template <class Wx, class GH, class GZ>
   void recur(const Wx& wx, const GH& gates_from_h, const GZ& gates_from_z) {
-    gates_.noalias() = xf_ * wx;
+    row_product(xf_, wx, gates_);
     gates_ += gates_from_h + gates_from_z;
     lstm_forward(gates_, c_, c_next_, tanh_c_, h_, layout_.dims().h);
     c_.swap(c_next_);
