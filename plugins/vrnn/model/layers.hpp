@@ -12,11 +12,10 @@
 
 namespace mtk::vrnn {
 
-// Up to this many rows (one step of a tile, the sequences being generated) a product goes
-// through row_product; more rows (every step of a tile at once) through Eigen's packed one.
-constexpr Eigen::Index few_rows = 64;
-
 // y = x W + b.   x [n x in], W [in x out], b [1 x out], y [n x out]
+// Products with the weights on the right go through row_product (row-major weights read
+// in place: 1.4-3x Eigen's product at these sizes, whether for the few rows of one step or
+// all T*b rows of a tile); weight gradients (x^T dy) stay Eigen's.
 template <class S>
 struct Linear {
   MatrixMap<S> w, b;    // parameters
@@ -24,22 +23,14 @@ struct Linear {
 
   template <class X, class Y>
   void forward(const X& x, Y&& y) const {
-    if (x.rows() <= few_rows)
-      row_product(x, w, y);
-    else
-      y.noalias() = x * w;
+    row_product(x, w, y);
     y.rowwise() += b.row(0);
   }
   // y = x W + b for an input made of two blocks side by side: [x1, x2] W = x1 W_top + x2 W_bottom.
   template <class X1, class X2, class Y>
   void forward(const X1& x1, const X2& x2, Y&& y) const {
-    if (x1.rows() <= few_rows) {
-      row_product(x1, w.topRows(x1.cols()), y);
-      row_product_add(x2, w.bottomRows(x2.cols()), y);
-    } else {
-      y.noalias() = x1 * w.topRows(x1.cols());
-      y.noalias() += x2 * w.bottomRows(x2.cols());
-    }
+    row_product(x1, w.topRows(x1.cols()), y);
+    row_product_add(x2, w.bottomRows(x2.cols()), y);
     y.rowwise() += b.row(0);
   }
   // dW += x^T dy, db += sum of rows of dy.   dy [n x out]
@@ -55,10 +46,12 @@ struct Linear {
     db.row(0) += dy.colwise().sum();
   }
   // dx = dy W^T (rows [first, first + count) of W: the gradient of one input block).
+  // W's rows are copied transposed (in x out values, against n x in x out multiply-adds).
   template <class DY, class DX>
   void input_gradient(const DY& dy, DX&& dx, int first = 0, int count = -1) const {
     if (count < 0) count = static_cast<int>(w.rows()) - first;
-    dx.noalias() = dy * w.middleRows(first, count).transpose();
+    const Matrix<S> w_t = w.middleRows(first, count).transpose();
+    row_product(dy, w_t, dx);
   }
 };
 

@@ -43,9 +43,8 @@ inline void block(const S* x, Index xs, const S* w, Index ws, S* y, Index ys, In
   constexpr int n = unpacket_traits<P>::size;
   constexpr int U = R * V >= 8 ? 1 : 8 / (R * V);
   P acc[U][R][V];
-  MTK_UNROLL for (int u = 0; u < U; ++u)
-    MTK_UNROLL for (int r = 0; r < R; ++r)
-      MTK_UNROLL for (int v = 0; v < V; ++v) acc[u][r][v] = Add && u == 0 ? ploadu<P>(y + r * ys + v * n) : pset1<P>(S(0));
+  MTK_UNROLL for (int u = 0; u < U; ++u) MTK_UNROLL for (int r = 0; r < R; ++r) MTK_UNROLL for (int v = 0; v < V; ++v) acc[u][r][v] =
+      Add && u == 0 ? ploadu<P>(y + r * ys + v * n) : pset1<P>(S(0));
   auto step = [&](P(&a)[R][V], Index k) {
     P wk[V];
     MTK_UNROLL for (int v = 0; v < V; ++v) wk[v] = ploadu<P>(w + k * ws + v * n);
@@ -55,14 +54,11 @@ inline void block(const S* x, Index xs, const S* w, Index ws, S* y, Index ys, In
     }
   };
   Index k = 0;
-  for (; k + U <= inner; k += U)
-    MTK_UNROLL for (int u = 0; u < U; ++u) step(acc[u], k + u);
+  for (; k + U <= inner; k += U) MTK_UNROLL for (int u = 0; u < U; ++u) step(acc[u], k + u);
   for (; k < inner; ++k) step(acc[0], k);
-  MTK_UNROLL for (int u = 1; u < U; ++u)
-    MTK_UNROLL for (int r = 0; r < R; ++r)
-      MTK_UNROLL for (int v = 0; v < V; ++v) acc[0][r][v] = padd(acc[0][r][v], acc[u][r][v]);
-  MTK_UNROLL for (int r = 0; r < R; ++r)
-    MTK_UNROLL for (int v = 0; v < V; ++v) pstoreu(y + r * ys + v * n, acc[0][r][v]);
+  MTK_UNROLL for (int u = 1; u < U; ++u) MTK_UNROLL for (int r = 0; r < R; ++r) MTK_UNROLL for (int v = 0; v < V; ++v) acc[0][r][v] =
+      padd(acc[0][r][v], acc[u][r][v]);
+  MTK_UNROLL for (int r = 0; r < R; ++r) MTK_UNROLL for (int v = 0; v < V; ++v) pstoreu(y + r * ys + v * n, acc[0][r][v]);
 }
 
 // Rows [0, rows) (a multiple of R) of y's columns [c, c + V*n), in blocks of R rows.
@@ -83,8 +79,22 @@ void columns_from(const S* x, Index xs, const S* w, Index ws, S* y, Index ys, In
     columns_from<R, V / 2, Add, P>(x, xs, w, ws, y, ys, rows, inner, c, cols);
   } else if constexpr (Eigen::internal::unpacket_traits<Half>::size < n) {  // a narrower packet exists
     columns_from<R, 1, Add, Half>(x, xs, w, ws, y, ys, rows, inner, c, cols);
+  } else if (c < cols && cols >= n) {
+    // The last columns, fewer than the narrowest packet holds: that packet ending at the
+    // last column, through scratch (it overlaps columns already written, left alone).
+    const Index start = cols - n;
+    S scratch[R * n];
+    for (Index r = 0; r < rows; r += R) {
+      block<R, 1, false, P>(x + r * xs, xs, w + start, ws, scratch, n, inner);
+      for (int i = 0; i < R; ++i)
+        for (Index j = c; j < cols; ++j) {
+          S& out = y[(r + i) * ys + j];
+          out = (Add ? out : S(0)) + scratch[i * n + (j - start)];
+        }
+    }
   } else {
-    // Four partial sums, so that one long chain of dependent additions does not set the pace.
+    // Fewer columns than any packet holds. Four partial sums, so that one long chain of
+    // dependent additions does not set the pace.
     for (Index r = 0; r < rows; ++r)
       for (Index j = c; j < cols; ++j) {
         S sum[4] = {Add ? y[r * ys + j] : S(0), S(0), S(0), S(0)};

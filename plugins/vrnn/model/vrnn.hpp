@@ -26,8 +26,9 @@
 // pre-activations sit side by side in one matrix [enc | gates] and each input takes one
 // product with the joined weights [enc_w | lstm_w] (a copy made per run); likewise their
 // gradients [denc | dgates]. That halves the number of small products in the loop.
-// Those in-loop products take b rows each and go through row_product, which reads the
-// weights in place; the transposed weights they need are copied once per run.
+// Every product with the weights on the right (in the loop: b rows each) goes through
+// row_product, which reads the weights in place; the transposed weights the backward pass
+// needs are copied once per run.
 
 #include "layers.hpp"
 #include "params.hpp"
@@ -133,10 +134,10 @@ class TileTrainer {
     extract(f1, f2, x, a1_, xf_);
     if (x_in) {
       extract(f1, f2, *x_in, a1_in_, xf_in_);
-      enc_pre.noalias() = xf_ * wx_.leftCols(e);
-      gates_pre.noalias() = xf_in_ * wx_.rightCols(d.gates());
+      row_product(xf_, wx_.leftCols(e), enc_pre);
+      row_product(xf_in_, wx_.rightCols(d.gates()), gates_pre);
     } else {
-      pre_.noalias() = xf_ * wx_;  // + h and z parts per step
+      row_product(xf_, wx_, pre_);  // + h and z parts per step
     }
     enc_pre.rowwise() += enc.b.row(0);
     gates_pre.rowwise() += lstm_x.b.row(0);
@@ -204,7 +205,8 @@ class TileTrainer {
     if (standard_first_prior) dprior_.topRows(b).setZero();
     gaussian_head_backward(prior_, dprior_, zd);
     pri.accumulate(hp_all, dprior_);
-    dhp_.noalias() += dprior_ * pri.w.transpose();
+    const Matrix<S> pri_w_t = pri.w.transpose();
+    row_product_add(dprior_, pri_w_t, dhp_);
 
     // ---- backward, the recurrence (t = T-1 .. 0)
     wh_t_ = wh_.transpose();      // [(2z + 4h) x h]
@@ -241,15 +243,17 @@ class TileTrainer {
     lstm_x.db.row(0) += d_gates.colwise().sum();
     lstm_x.dw.bottomRows(zd).noalias() += z_.transpose() * d_gates;
     if (x_in) {
-      dxf_.noalias() = d_enc * wx_.leftCols(e).transpose();
-      dxf_in_.noalias() = d_gates * wx_.rightCols(d.gates()).transpose();
+      wx_t_ = wx_.transpose();  // [(2z + 4h) x f2]
+      row_product(d_enc, wx_t_.topRows(e), dxf_);
+      row_product(d_gates, wx_t_.bottomRows(d.gates()), dxf_in_);
       relu_backward(xf_in_, dxf_in_);
       f2.accumulate(a1_in_, dxf_in_);
       f2.input_gradient(dxf_in_, da1_in_);
       relu_backward(a1_in_, da1_in_);
       f1.accumulate(*x_in, da1_in_);
     } else {
-      dxf_.noalias() = dpre_ * wx_.transpose();
+      wx_t_ = wx_.transpose();
+      row_product(dpre_, wx_t_, dxf_);
     }
     relu_backward(xf_, dxf_);
     f2.accumulate(a1_, dxf_);
@@ -281,7 +285,7 @@ class TileTrainer {
   Matrix<S> a1_, xf_, pre_, h_, c_, tanh_c_, z_, prior_, d1_, d2_, xhat_;  // pre_: [enc | gates]
   Matrix<S> dxhat_, dd2_, dd1_, dz_, dhp_, dprior_, dpre_, dxf_, da1_, dh_, dc_, dz_step_;
   Matrix<S> wx_, wh_, dw_;                     // joined weights [enc | lstm] for x'' and h, and their gradient
-  Matrix<S> wh_t_, wz_t_;                      // wh_ and the LSTM's z rows transposed, for the backward loop
+  Matrix<S> wh_t_, wz_t_, wx_t_;               // wh_, the LSTM's z rows and wx_ transposed, for the backward pass
   Matrix<S> a1_in_, xf_in_, dxf_in_, da1_in_;  // the extractor on x_in (scheduled sampling)
 };
 
