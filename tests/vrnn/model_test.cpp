@@ -39,7 +39,7 @@ double worst_relative_error(B& buffer, const B& analytic, const std::vector<std:
   return worst;
 }
 
-// --- the few-rows product of the recurrence
+// --- row_product, the model's products with the weights on the right
 
 // row_product against Eigen's product on blocks of larger matrices (strided rows), at
 // every remainder: rows past the 8/4/2/1 blocks, columns past whole and half packets.

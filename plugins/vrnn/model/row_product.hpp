@@ -1,10 +1,11 @@
 #pragma once
-// y = x w or y += x w for the few rows of one recurrence step (a tile of sequences, or the
-// sequences being generated), every operand row-major.
+// y = x w or y += x w, every operand row-major: the VRNN's products with the weights on
+// the right, for the few rows of one recurrence step as for all rows of a tile.
 //
 // Why not Eigen's product: at 1-36 rows a general product spends a third of its time
 // packing w into panels, once per call, and the recurrence calls it with the same weights
-// at every step. A row-major w already is a panel layout: the columns [c, c + P) of row k
+// at every step (at 1-2k rows it still measured 1.4-3x slower on these small widths).
+// A row-major w already is a panel layout: the columns [c, c + P) of row k
 // are one packet. So each block of y is R rows by V packets of accumulators, fed by one
 // load of w and one broadcast of x per inner index, with nothing copied.
 
@@ -68,7 +69,7 @@ inline void column_panel(const S* x, Index xs, const S* w, Index ws, S* y, Index
 }
 
 // Columns [c, cols): panels V packets wide, then narrower ones, then the same with half
-// packets (the paper's 8-wide latent on 16-wide registers), then one column at a time.
+// packets (the paper's 8-wide latent on 16-wide registers), then the last few columns.
 template <int R, int V, bool Add, class P, class S>
 void columns_from(const S* x, Index xs, const S* w, Index ws, S* y, Index ys, Index rows, Index inner, Index c, Index cols) {
   using Half = typename Eigen::internal::unpacket_traits<P>::half;
@@ -121,8 +122,14 @@ void multiply(const S* x, Index xs, const S* w, Index ws, S* y, Index ys, Index 
 }
 
 template <class M>
-constexpr void require_row_major() {
-  static_assert(static_cast<bool>(std::decay_t<M>::Flags & Eigen::RowMajorBit), "row_product reads row-major operands");
+constexpr bool is_row_major = static_cast<bool>(std::decay_t<M>::Flags& Eigen::RowMajorBit);
+
+template <bool Add, class X, class W, class Y>
+void product(const X& x, const W& w, Y& y) {
+  static_assert(is_row_major<X> && is_row_major<W> && is_row_major<Y>, "row_product reads row-major operands");
+  eigen_assert(x.cols() == w.rows() && y.rows() == x.rows() && y.cols() == w.cols());
+  eigen_assert(x.innerStride() == 1 && w.innerStride() == 1 && y.innerStride() == 1);
+  multiply<Add>(x.data(), x.outerStride(), w.data(), w.outerStride(), y.data(), y.outerStride(), x.rows(), x.cols(), w.cols());
 }
 
 #undef MTK_UNROLL
@@ -137,21 +144,13 @@ constexpr void require_row_major() {
 // overlap x or w.
 template <class X, class W, class Y>
 void row_product(const X& x, const W& w, Y&& y) {
-  using namespace row_product_detail;
-  require_row_major<X>(), require_row_major<W>(), require_row_major<Y>();
-  eigen_assert(x.cols() == w.rows() && y.rows() == x.rows() && y.cols() == w.cols());
-  eigen_assert(x.innerStride() == 1 && w.innerStride() == 1 && y.innerStride() == 1);
-  multiply<false>(x.data(), x.outerStride(), w.data(), w.outerStride(), y.data(), y.outerStride(), x.rows(), x.cols(), w.cols());
+  row_product_detail::product<false>(x, w, y);
 }
 
 // y += x w, the same shapes.
 template <class X, class W, class Y>
 void row_product_add(const X& x, const W& w, Y&& y) {
-  using namespace row_product_detail;
-  require_row_major<X>(), require_row_major<W>(), require_row_major<Y>();
-  eigen_assert(x.cols() == w.rows() && y.rows() == x.rows() && y.cols() == w.cols());
-  eigen_assert(x.innerStride() == 1 && w.innerStride() == 1 && y.innerStride() == 1);
-  multiply<true>(x.data(), x.outerStride(), w.data(), w.outerStride(), y.data(), y.outerStride(), x.rows(), x.cols(), w.cols());
+  row_product_detail::product<true>(x, w, y);
 }
 
 }  // namespace mtk::vrnn

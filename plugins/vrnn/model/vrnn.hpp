@@ -105,7 +105,7 @@ class TileTrainer {
     dh_.resize(b_, d.h), dc_.resize(b_, d.h), dz_step_.resize(b_, d.z);
     a1_in_.resize(n, d.f1), xf_in_.resize(n, d.f2), dxf_in_.resize(n, d.f2), da1_in_.resize(n, d.f1);
     wx_.resize(d.f2, 2 * d.z + d.gates()), wh_.resize(d.h, 2 * d.z + d.gates()), dw_.resize(d.f2 + d.h, 2 * d.z + d.gates());
-    wh_t_.resize(2 * d.z + d.gates(), d.h), wz_t_.resize(d.gates(), d.z);
+    wh_t_.resize(2 * d.z + d.gates(), d.h), wz_t_.resize(d.gates(), d.z), wx_t_.resize(2 * d.z + d.gates(), d.f2);
   }
 
   int batch() const { return b_; }
@@ -242,8 +242,8 @@ class TileTrainer {
     enc.db.row(0) += d_enc.colwise().sum();
     lstm_x.db.row(0) += d_gates.colwise().sum();
     lstm_x.dw.bottomRows(zd).noalias() += z_.transpose() * d_gates;
+    wx_t_ = wx_.transpose();  // [(2z + 4h) x f2]
     if (x_in) {
-      wx_t_ = wx_.transpose();  // [(2z + 4h) x f2]
       row_product(d_enc, wx_t_.topRows(e), dxf_);
       row_product(d_gates, wx_t_.bottomRows(d.gates()), dxf_in_);
       relu_backward(xf_in_, dxf_in_);
@@ -252,7 +252,6 @@ class TileTrainer {
       relu_backward(a1_in_, da1_in_);
       f1.accumulate(*x_in, da1_in_);
     } else {
-      wx_t_ = wx_.transpose();
       row_product(dpre_, wx_t_, dxf_);
     }
     relu_backward(xf_, dxf_);
