@@ -3,6 +3,7 @@
 add_library(mtk_core SHARED
   src/error.cpp
   src/math.cpp
+  src/fixed_number.cpp
   src/skeleton.cpp
   src/motion.cpp
   src/clip.cpp

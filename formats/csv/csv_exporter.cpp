@@ -23,9 +23,8 @@ std::string field(const std::string& text) {
   return out + "\"";
 }
 
-// One CSV line after another into a text buffer; end() closes a line. `Decimals` is the
-// precision as a constant (-1: the run-time `precision`, as NumberText::number takes it).
-template <int Decimals = -1>
+// One CSV line after another into a text buffer, for the header and the hierarchy table;
+// end() closes a line.
 class Row {
  public:
   Row(detail::NumberText& text, int precision) : text_(text), precision_(precision) {}
@@ -35,7 +34,7 @@ class Row {
   }
   void number(double v) {
     separate();
-    text_.template number<Decimals>(v, precision_);
+    text_.number(v, precision_);
   }
   void end() {
     text_.put('\n');
@@ -86,7 +85,7 @@ class CsvExporter final : public Exporter {
 
     std::ostream& out = context.sink.stream();
     detail::NumberText header;
-    Row<> row(header, static_cast<int>(precision));
+    Row row(header, static_cast<int>(precision));
     row.text("time");
     for (const Joint& j : skeleton.joints)
       for (const char* axis : {".x", ".y", ".z"}) row.text(field(j.name + axis));
@@ -143,28 +142,30 @@ class CsvExporter final : public Exporter {
       // A time, three coordinates per joint and the rotation columns, each "-123.456789,".
       const std::size_t bytes_per_frame = (1 + 3 * joints + std::max<std::size_t>(angles_per_frame, 4 * joints)) * (precision + 6) + 1;
       detail::format_in_parts(texts, parts, begin, count, bytes_per_frame, [&](detail::NumberText& text, int from, int to) {
-        detail::with_decimals(static_cast<int>(precision), [&](auto decimals) {
-          Row<decltype(decimals)::value> r(text, static_cast<int>(precision));
-          std::vector<Quat> world_rotations(joints);
-          std::vector<Vec3> positions(joints);
-          for (int f = from; f < to; ++f) {
-            world_pose(skeleton, motion, f, world_rotations, positions);
-            r.number(f / motion.frame_rate);
-            for (const Vec3& p : positions)
-              for (int a = 0; a < 3; ++a) r.number(p[a] * scale);
-            for (std::size_t k = 0; k < angles_per_frame; ++k)
-              r.number(radians_to_degrees(angles[static_cast<std::size_t>(f - begin) * angles_per_frame + k]));
-            if (rotations == "quaternion")
-              for (const Quat& q : motion.frame_rotations(f)) {
-                r.number(q.w());
-                r.number(q.x());
-                r.number(q.y());
-                r.number(q.z());
-              }
-            for (std::size_t k = 0; k < clip.contacts.joints.size(); ++k) r.text(clip.contacts.at(f, k) ? "1" : "0");
-            r.end();
-          }
-        });
+        // A frame's numbers gathered into one row, then written at once (write_fixed_row).
+        const std::size_t numbers = 1 + 3 * joints + angles_per_frame + (rotations == "quaternion" ? 4 * joints : 0);
+        std::vector<double> row(numbers);
+        std::vector<Quat> world_rotations(joints);
+        std::vector<Vec3> positions(joints);
+        for (int f = from; f < to; ++f) {
+          world_pose(skeleton, motion, f, world_rotations, positions);
+          double* value = row.data();
+          *value++ = f / motion.frame_rate;
+          for (const Vec3& p : positions)
+            for (int a = 0; a < 3; ++a) *value++ = p[a] * scale;
+          for (std::size_t k = 0; k < angles_per_frame; ++k)
+            *value++ = radians_to_degrees(angles[static_cast<std::size_t>(f - begin) * angles_per_frame + k]);
+          if (rotations == "quaternion")
+            for (const Quat& q : motion.frame_rotations(f)) {
+              *value++ = q.w();
+              *value++ = q.x();
+              *value++ = q.y();
+              *value++ = q.z();
+            }
+          text.numbers(row.data(), numbers, static_cast<int>(precision), ',');
+          for (std::size_t k = 0; k < clip.contacts.joints.size(); ++k) text.put(clip.contacts.at(f, k) ? ",1" : ",0");
+          text.put('\n');
+        }
       });
       for (std::size_t part = 0; part < parts; ++part) write_text(out, texts[part]);
     }
@@ -177,7 +178,7 @@ class CsvExporter final : public Exporter {
       std::filesystem::path table = main.parent_path() / (main.stem().string() + "_hierarchy.csv");
       std::ostream& h = context.sink.sibling(table);
       detail::NumberText text;
-      Row<> r(text, static_cast<int>(precision));
+      Row r(text, static_cast<int>(precision));
       for (const char* name : {"joint", "parent", "offset_x", "offset_y", "offset_z", "channels", "end_x", "end_y", "end_z"}) r.text(name);
       r.end();
       for (const Joint& j : skeleton.joints) {

@@ -8,7 +8,9 @@
 
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <random>
+#include <vector>
 
 namespace mtk {
 namespace {
@@ -72,6 +74,55 @@ TEST(FixedNumber, NegativeZeroAndLargeValues) {
     text.number(v, 6);
     EXPECT_EQ(std::string(text.view()), reference(v, 6)) << v;
   }
+}
+
+// Whole rows (write_fixed_row, eight numbers at once where the CPU has AVX-512): the same
+// characters as to_chars value by value, for every row length around the 8 lanes, every
+// precision, and the values each lane must hand over (halves, 999.9999996 rounding to four
+// integer digits, signs that vanish, large, infinite and NaN).
+TEST(FixedNumber, RowsWriteWhatToCharsWritesValueByValue) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> angle(-720, 720), unit(-1, 1);
+  std::uniform_int_distribution<int> exponent(-30, 12), pick(0, 9);
+  detail::NumberText text;
+  for (int decimals = 0; decimals <= 12; ++decimals)
+    for (std::size_t length = 1; length <= 27; ++length)
+      for (int round = 0; round < 40; ++round) {
+        std::vector<double> row(length);
+        for (double& v : row) {
+          const double half = (std::round(angle(rng) * 1000) + 0.5) / std::pow(10.0, std::min(decimals, 9));
+          switch (pick(rng)) {
+            case 0:
+              v = std::ldexp(unit(rng), exponent(rng));
+              break;
+            case 1:
+              v = half;
+              break;
+            case 2:
+              v = std::nextafter(half, round % 2 ? 0.0 : 1e9);
+              break;
+            case 3:
+              v = (round % 2 ? -1 : 1) * (1000 - 0.4 / std::pow(10.0, std::min(decimals, 9)));
+              break;
+            case 4:
+              v = -0.4 / std::pow(10.0, std::min(decimals, 9));  // prints as zero, without its sign
+              break;
+            case 5:
+              v = round % 3 == 0 ? std::numeric_limits<double>::infinity() : round % 3 == 1 ? -1e15 : std::nan("");
+              break;
+            default:
+              v = angle(rng);
+          }
+        }
+        std::string expected;
+        for (std::size_t i = 0; i < length; ++i) {
+          if (i) expected += ' ';
+          expected += reference(row[i], decimals);
+        }
+        text.clear();
+        text.numbers(row.data(), row.size(), decimals, ' ');
+        ASSERT_EQ(std::string(text.view()), expected) << "row of " << length << " with " << decimals << " decimals";
+      }
 }
 
 }  // namespace

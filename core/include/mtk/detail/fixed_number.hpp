@@ -156,6 +156,11 @@ decltype(auto) with_decimals(int decimals, F&& f) {
   }
 }
 
+// values[0..n) with `decimals` decimals, `separator` between them, at `out` (room for 64
+// characters a value); returns the end. The same bytes as write_fixed one by one, several
+// numbers at once where the CPU has the vector units for it (core/src/fixed_number.cpp).
+char* write_fixed_row(char* out, const double* values, std::size_t n, int decimals, char separator);
+
 // `buffer` must hold 64 characters; the text returned lives in it.
 inline std::string_view fixed_number(double v, int decimals, char* buffer) {
   return std::string_view(buffer, static_cast<std::size_t>(write_fixed(buffer, v, decimals) - buffer));
@@ -201,6 +206,12 @@ class NumberText {
     size_ = static_cast<std::size_t>(at - data_.get());
   }
 
+  // values[0..n) separated by `separator` (write_fixed_row).
+  void numbers(const double* values, std::size_t n, int decimals, char separator) {
+    room(n * (slack + 1));
+    size_ = static_cast<std::size_t>(write_fixed_row(data_.get() + size_, values, n, decimals, separator) - data_.get());
+  }
+
  private:
   static constexpr std::size_t slack = 64;  // write_fixed's room
   void room(std::size_t n) {
@@ -230,7 +241,8 @@ void format_in_parts(std::vector<NumberText>& texts, std::size_t parts, int begi
   run_parts(parts, [&](std::size_t part) {
     NumberText text = std::move(texts[part]);
     text.clear();
-    text.reserve(bytes_per_frame * (static_cast<std::size_t>(count) / parts + 1));
+    // Ten frames more than the estimate: a row's write checks for 65 bytes a value.
+    text.reserve(bytes_per_frame * (static_cast<std::size_t>(count) / parts + 11));
     const PartRange range = part_range(static_cast<std::size_t>(count), part, parts);
     format_range(text, begin + range.begin, begin + range.end);
     texts[part] = std::move(text);
