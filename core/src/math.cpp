@@ -12,6 +12,14 @@ extern "C" __m128d _ZGVbN2vv_atan2(__m128d y, __m128d x);
 extern "C" __m128d _ZGVbN2v_asin(__m128d x);
 extern "C" __m128d _ZGVbN2v_sin(__m128d x);
 extern "C" __m128d _ZGVbN2v_cos(__m128d x);
+#if defined(__x86_64__)
+#include <immintrin.h>
+// Eight lanes, for CPUs with AVX-512 (checked at run time; called only from code compiled
+// for it): the Euler solves of whole curves take a third of the time of two lanes.
+#define MTK_HAVE_LIBMVEC_AVX512 1
+extern "C" __m512d _ZGVeN8vv_atan2(__m512d y, __m512d x);
+extern "C" __m512d _ZGVeN8v_asin(__m512d x);
+#endif
 #endif
 
 namespace mtk {
@@ -62,7 +70,7 @@ double wrap_near(double angle, double target) {
 
 // Of the two Tait-Bryan solutions of one rotation, (t0, t1, t2) and (t0 + pi, pi - t1, t2 + pi),
 // the one nearest `near`, each angle unwrapped towards it.
-void choose_near(std::array<double, 3>& t, std::span<const double> near) {
+[[gnu::always_inline]] inline void choose_near(std::array<double, 3>& t, std::span<const double> near) {
   std::array<double, 3> alt{t[0] + pi, pi - t[1], t[2] + pi};
   auto distance = [&](std::array<double, 3>& s) {
     double sum = 0;
@@ -75,9 +83,34 @@ void choose_near(std::array<double, 3>& t, std::span<const double> near) {
   if (distance(alt) < distance(t)) t = alt;
 }
 
+#if MTK_HAVE_LIBMVEC_AVX512
+bool have_avx512() {
+  static const bool have = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") != 0;
+  }();
+  return have;
+}
+
+// Whole 8-lane groups of atan2 and asin; returns how many values it did.
+[[gnu::target("avx512f")]] std::size_t atan2_many_avx512(const double* y, const double* x, double* out, std::size_t n) {
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) _mm512_storeu_pd(out + i, _ZGVeN8vv_atan2(_mm512_loadu_pd(y + i), _mm512_loadu_pd(x + i)));
+  return i;
+}
+[[gnu::target("avx512f")]] std::size_t asin_many_avx512(const double* x, double* out, std::size_t n) {
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) _mm512_storeu_pd(out + i, _ZGVeN8v_asin(_mm512_loadu_pd(x + i)));
+  return i;
+}
+#endif
+
 // out[i] = atan2(y[i], x[i]) and asin(x[i]) over whole arrays.
 void atan2_many(const double* y, const double* x, double* out, std::size_t n) {
   std::size_t i = 0;
+#if MTK_HAVE_LIBMVEC_AVX512
+  if (have_avx512()) i = atan2_many_avx512(y, x, out, n);
+#endif
 #if MTK_HAVE_LIBMVEC
   for (; i + 2 <= n; i += 2) _mm_storeu_pd(out + i, _ZGVbN2vv_atan2(_mm_loadu_pd(y + i), _mm_loadu_pd(x + i)));
 #endif
@@ -85,6 +118,9 @@ void atan2_many(const double* y, const double* x, double* out, std::size_t n) {
 }
 void asin_many(const double* x, double* out, std::size_t n) {
   std::size_t i = 0;
+#if MTK_HAVE_LIBMVEC_AVX512
+  if (have_avx512()) i = asin_many_avx512(x, out, n);
+#endif
 #if MTK_HAVE_LIBMVEC
   for (; i + 2 <= n; i += 2) _mm_storeu_pd(out + i, _ZGVbN2v_asin(_mm_loadu_pd(x + i)));
 #endif
@@ -163,42 +199,86 @@ double decompose_rotation(const Quat& q, std::span<const Axis> axes, std::span<d
   return rotation_distance(q, compose_rotation(axes, std::span<const double>(radians.data(), n)));
 }
 
+namespace {
+
+// Up to four tracks of decompose_rotation_tracks, in blocks of frames small enough for L1:
+// the matrix terms and the vectorised trigonometry track by track, then the continuity
+// choices frame after frame with the tracks' chains interleaved. Each chain (the angles
+// unwrapped near the frame before, the nearer of two solutions picked) is a string of
+// dependent steps; one track alone left the core waiting on it.
+void decompose_track_group(std::span<const EulerTrack> tracks) {
+  constexpr std::size_t group = 4, block = 128;
+  struct State {
+    int i, j, k;
+    double s;
+    alignas(64) double sin_middle[block], y0[block], x0[block], y2[block], x2[block], t0[block], t1[block], t2[block];
+    std::array<double, 3> previous{};
+    bool have_near = false;
+  };
+  assert(tracks.size() <= group);
+  State states[group];
+  std::size_t frames = 0;
+  for (std::size_t g = 0; g < tracks.size(); ++g) {
+    const EulerTrack& track = tracks[g];
+    assert(track.radians.size() == 3 * track.count && (track.near_first.empty() || track.near_first.size() == 3));
+    State& state = states[g];
+    state.i = index(track.axes[0]);
+    state.j = index(track.axes[1]);
+    state.k = index(track.axes[2]);
+    assert(state.i != state.j && state.j != state.k && state.i != state.k);
+    state.s = ((state.j - state.i + 3) % 3 == 1) ? 1.0 : -1.0;  // as in tait_bryan
+    state.have_near = track.near_first.size() == 3;
+    if (state.have_near) std::copy(track.near_first.begin(), track.near_first.end(), state.previous.begin());
+    frames = std::max(frames, track.count);
+  }
+  for (std::size_t begin = 0; begin < frames; begin += block) {
+    std::size_t counts[group] = {};
+    std::size_t longest = 0;
+    for (std::size_t g = 0; g < tracks.size(); ++g) {
+      const EulerTrack& track = tracks[g];
+      State& st = states[g];
+      const std::size_t count = track.count > begin ? std::min(block, track.count - begin) : 0;
+      counts[g] = count;
+      longest = std::max(longest, count);
+      for (std::size_t r = 0; r < count; ++r) {
+        const Mat3 m = track.rotations[(begin + r) * track.stride].normalized().toRotationMatrix();
+        st.sin_middle[r] = std::clamp(st.s * m(st.i, st.k), -1.0, 1.0);
+        st.y0[r] = -st.s * m(st.j, st.k);
+        st.x0[r] = m(st.k, st.k);
+        st.y2[r] = -st.s * m(st.i, st.j);
+        st.x2[r] = m(st.i, st.i);
+      }
+      asin_many(st.sin_middle, st.t1, count);
+      atan2_many(st.y0, st.x0, st.t0, count);
+      atan2_many(st.y2, st.x2, st.t2, count);
+    }
+    for (std::size_t r = 0; r < longest; ++r)
+      for (std::size_t g = 0; g < tracks.size(); ++g) {
+        if (r >= counts[g]) continue;
+        State& st = states[g];
+        std::array<double, 3> t{st.t0[r], st.t1[r], st.t2[r]};
+        // Gimbal lock (rare) takes the scalar path.
+        if (std::abs(st.sin_middle[r]) >= 1.0 - 1e-12)
+          t = tait_bryan(tracks[g].rotations[(begin + r) * tracks[g].stride].normalized().toRotationMatrix(), st.i, st.j, st.k);
+        if (st.have_near) choose_near(t, st.previous);
+        st.previous = t;
+        st.have_near = true;
+        std::copy(t.begin(), t.end(), tracks[g].radians.begin() + static_cast<std::ptrdiff_t>(3 * (begin + r)));
+      }
+  }
+}
+
+}  // namespace
+
+void decompose_rotation_tracks(std::span<const EulerTrack> tracks) {
+  for (std::size_t first = 0; first < tracks.size(); first += 4)
+    decompose_track_group(tracks.subspan(first, std::min<std::size_t>(4, tracks.size() - first)));
+}
+
 void decompose_rotation_track(std::span<const Quat> rotations, std::span<const Axis, 3> axes, std::span<double> radians,
                               std::span<const double> near_first) {
-  assert(radians.size() == 3 * rotations.size() && (near_first.empty() || near_first.size() == 3));
-  const int i = index(axes[0]), j = index(axes[1]), k = index(axes[2]);
-  assert(i != j && j != k && i != k);
-  const double s = ((j - i + 3) % 3 == 1) ? 1.0 : -1.0;  // as in tait_bryan
-  // Blocks small enough to stay in L1: the matrix terms, then the three angle arrays.
-  constexpr std::size_t block = 256;
-  alignas(16) double sin_middle[block], y0[block], x0[block], y2[block], x2[block];
-  alignas(16) double t0[block], t1[block], t2[block];
-  std::array<double, 3> previous{};
-  bool have_near = near_first.size() == 3;
-  if (have_near) std::copy(near_first.begin(), near_first.end(), previous.begin());
-  for (std::size_t begin = 0; begin < rotations.size(); begin += block) {
-    const std::size_t count = std::min(block, rotations.size() - begin);
-    for (std::size_t r = 0; r < count; ++r) {
-      const Mat3 m = rotations[begin + r].normalized().toRotationMatrix();
-      sin_middle[r] = std::clamp(s * m(i, k), -1.0, 1.0);
-      y0[r] = -s * m(j, k);
-      x0[r] = m(k, k);
-      y2[r] = -s * m(i, j);
-      x2[r] = m(i, i);
-    }
-    asin_many(sin_middle, t1, count);
-    atan2_many(y0, x0, t0, count);
-    atan2_many(y2, x2, t2, count);
-    // Continuity runs frame after frame; gimbal lock (rare) takes the scalar path.
-    for (std::size_t r = 0; r < count; ++r) {
-      std::array<double, 3> t{t0[r], t1[r], t2[r]};
-      if (std::abs(sin_middle[r]) >= 1.0 - 1e-12) t = tait_bryan(rotations[begin + r].normalized().toRotationMatrix(), i, j, k);
-      if (have_near) choose_near(t, previous);
-      previous = t;
-      have_near = true;
-      std::copy(t.begin(), t.end(), radians.begin() + static_cast<std::ptrdiff_t>(3 * (begin + r)));
-    }
-  }
+  const EulerTrack track{rotations.data(), rotations.size(), 1, {axes[0], axes[1], axes[2]}, radians, near_first};
+  decompose_track_group(std::span<const EulerTrack>(&track, 1));
 }
 
 char axis_letter(Axis axis) { return "XYZ"[index(axis)]; }

@@ -9,6 +9,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <memory>
 
 namespace mtk::bvh {
 
@@ -240,10 +241,14 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
     angle_offset[static_cast<std::size_t>(j)] = angles_per_frame;
     angles_per_frame += layout[static_cast<std::size_t>(j)].rotations.size();
   }
+  std::size_t values_per_frame = 0;
+  for (const JointLayout& l : layout) values_per_frame += l.positions.size() + l.rotations.size();
   // Joint-major (each joint's block of angles contiguous), so threads solving different
   // joints never write the same cache line.
   const auto capacity = static_cast<std::size_t>(std::min(frames, block));
-  std::vector<double> angles(capacity * angles_per_frame);
+  // Every value is solved before it is read: no zeroing of what can be megabytes.
+  const auto angles_buffer = std::make_unique_for_overwrite<double[]>(capacity * angles_per_frame);
+  double* const angles = angles_buffer.get();
   std::vector<std::array<double, 3>> previous(static_cast<std::size_t>(joints));
   std::vector<unsigned char> have_previous(static_cast<std::size_t>(joints), 0);  // one byte each: threads set their own joints'
   std::vector<int> track_of(static_cast<std::size_t>(joints));
@@ -260,27 +265,43 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
         std::clamp<std::size_t>(static_cast<std::size_t>(count) * static_cast<std::size_t>(joints) / 10000, 1, threads);
     run_parts(std::min<std::size_t>(parts, static_cast<std::size_t>(std::max(joints, 1))), [&](std::size_t part) {
       const std::size_t used = std::min<std::size_t>(parts, static_cast<std::size_t>(std::max(joints, 1)));
-      std::vector<Quat> block_track;
+      // Three-axis joints, the usual case: four curves of the block at once (vectorised,
+      // their continuity interleaved).
+      constexpr std::size_t group = 4;
+      std::array<EulerTrack, group> tracks;
+      std::array<std::size_t, group> track_joints{};
+      std::size_t waiting = 0;
+      auto solve_waiting = [&] {
+        decompose_rotation_tracks(std::span<const EulerTrack>(tracks.data(), waiting));
+        for (std::size_t t = 0; t < waiting; ++t) {
+          const std::size_t u = track_joints[t];
+          const double* last = tracks[t].radians.data() + 3 * (count - 1);
+          std::copy(last, last + 3, previous[u].begin());
+          have_previous[u] = 1;
+        }
+        waiting = 0;
+      };
       for (int j = static_cast<int>(part); j < joints; j += static_cast<int>(used)) {
         const auto u = static_cast<std::size_t>(j);
         const std::size_t n = layout[u].rotations.size();
         if (n == 0) continue;
-        std::array<double, 3> last = previous[u];
-        bool have_last = have_previous[u] != 0;
-        double* joint_angles = angles.data() + angle_offset[u] * capacity;
+        double* joint_angles = angles + angle_offset[u] * capacity;
         const auto& axes = layout[u].rotations;
         const bool whole_track = n == 3 && axes[0] != axes[1] && axes[1] != axes[2] && axes[0] != axes[2];
         if (whole_track) {
-          // Three axes, the usual case: the whole block's curve at once (vectorised).
-          block_track.resize(static_cast<std::size_t>(count));
-          for (int f = begin; f < end; ++f) block_track[static_cast<std::size_t>(f - begin)] = motion.rotation(f, j);
           std::span<const double> near;
-          if (have_last) near = std::span<const double>(last.data(), 3);
-          decompose_rotation_track(block_track, std::span<const Axis, 3>(axes.data(), 3),
-                                   std::span<double>(joint_angles, 3 * static_cast<std::size_t>(count)), near);
-          std::copy(joint_angles + 3 * (count - 1), joint_angles + 3 * count, last.begin());
-          have_last = true;
+          if (have_previous[u]) near = std::span<const double>(previous[u].data(), 3);
+          tracks[waiting] = EulerTrack{&motion.rotation(begin, j),
+                                       static_cast<std::size_t>(count),
+                                       static_cast<std::size_t>(joints),
+                                       {axes[0], axes[1], axes[2]},
+                                       std::span<double>(joint_angles, 3 * static_cast<std::size_t>(count)),
+                                       near};
+          track_joints[waiting] = u;
+          if (++waiting == group) solve_waiting();
         } else {
+          std::array<double, 3> last = previous[u];
+          bool have_last = have_previous[u] != 0;
           for (int f = begin; f < end; ++f) {
             std::span<double> out_angles(joint_angles + static_cast<std::size_t>(f - begin) * n, n);
             std::span<const double> near;
@@ -289,30 +310,29 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
             std::copy(out_angles.begin(), out_angles.end(), last.begin());
             have_last = true;
           }
+          previous[u] = last;
+          have_previous[u] = 1;
         }
-        previous[u] = last;
-        have_previous[u] = 1;
       }
+      if (waiting) solve_waiting();
     });
     detail::format_in_parts(texts, parts, begin, count, bytes_per_frame, [&](detail::NumberText& text, int from, int to) {
+      // A frame's values gathered into one row, then written at once (write_fixed_row).
+      std::vector<double> row(values_per_frame);
       for (int f = from; f < to; ++f) {
-        bool first_value = true;
-        auto value = [&](double v) {
-          if (!first_value) text.put(' ');
-          first_value = false;
-          text.number(v, settings.precision);
-        };
+        std::size_t values = 0;
         for (int j : order) {
           const auto u = static_cast<std::size_t>(j);
           const JointLayout& l = layout[u];
           if (!l.positions.empty()) {
             const int track = track_of[u];
             const Vec3 t = track >= 0 ? motion.translation(f, track) : skeleton[j].offset;
-            for (Channel c : l.positions) value(t[static_cast<int>(channel_axis(c))]);
+            for (Channel c : l.positions) row[values++] = t[static_cast<int>(channel_axis(c))];
           }
-          const double* row = angles.data() + angle_offset[u] * capacity + static_cast<std::size_t>(f - begin) * l.rotations.size();
-          for (std::size_t a = 0; a < l.rotations.size(); ++a) value(radians_to_degrees(row[a]));
+          const double* joint_angles = angles + angle_offset[u] * capacity + static_cast<std::size_t>(f - begin) * l.rotations.size();
+          for (std::size_t a = 0; a < l.rotations.size(); ++a) row[values++] = radians_to_degrees(joint_angles[a]);
         }
+        text.numbers(row.data(), values, settings.precision, ' ');
         text.put('\n');
       }
     });

@@ -118,7 +118,9 @@ TEST(Math, TrackDecompositionMatchesOneByOneAndStaysContinuous) {
                          f > 0 ? std::span<const double>(previous) : std::span<const double>());
       for (int a = 0; a < 3; ++a) {
         EXPECT_NEAR(whole[3 * f + a], one[a], 1e-12) << "frame " << f << " axis " << a;
-        if (f > 0 && f != 300 && f != 301) EXPECT_LT(std::abs(whole[3 * f + a] - previous[a]), 0.2) << "frame " << f;
+        if (f > 0 && f != 300 && f != 301) {
+          EXPECT_LT(std::abs(whole[3 * f + a] - previous[a]), 0.2) << "frame " << f;
+        }
       }
       EXPECT_LT(rotation_distance(compose_rotation(order, std::span<const double>(&whole[3 * f], 3)), track[static_cast<std::size_t>(f)]),
                 1e-9);
@@ -135,6 +137,48 @@ TEST(Math, TrackDecompositionStartsNearTheGivenAngles) {
   const double near[3] = {3.1, 0.2, 0.1};
   decompose_rotation_track(track, axes, out, near);
   for (int a = 0; a < 3; ++a) EXPECT_NEAR(out[static_cast<std::size_t>(a)], in[a], 1e-9);
+}
+
+// The BVH writer solves four joints' curves together, read in place from a frame-major
+// motion (a stride): each must be exactly what it is solved alone, whatever its length
+// (past the 128-frame blocks or none at all), axis order and starting angles.
+TEST(Math, TracksSolvedTogetherEqualEachSolvedAlone) {
+  const std::array<std::array<Axis, 3>, 6> orders{{{Axis::z, Axis::y, Axis::x},
+                                                   {Axis::z, Axis::x, Axis::y},
+                                                   {Axis::x, Axis::y, Axis::z},
+                                                   {Axis::y, Axis::x, Axis::z},
+                                                   {Axis::x, Axis::z, Axis::y},
+                                                   {Axis::y, Axis::z, Axis::x}}};
+  const std::array<std::size_t, 6> lengths{300, 1, 129, 0, 257, 300};
+  constexpr std::size_t joints = 6, frames = 300;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  std::vector<Quat> motion(frames * joints);  // frame-major, as Motion stores rotations
+  for (std::size_t f = 0; f < frames; ++f)
+    for (std::size_t j = 0; j < joints; ++j) {
+      double in[3] = {0.05 * double(f) + noise(rng), 1.5 * std::sin(0.02 * double(f + j)), -0.04 * double(f) + noise(rng)};
+      if (f == 140 && j == 4) in[1] = std::numbers::pi / 2;  // gimbal lock inside a group
+      motion[f * joints + j] = compose_rotation(orders[j], in);
+    }
+  const double near[3] = {6.0, 0.1, -6.5};  // a turn away: the first frames unwrap towards it
+  std::vector<std::vector<double>> together(joints);
+  std::vector<EulerTrack> tracks;
+  for (std::size_t j = 0; j < joints; ++j) {
+    together[j].assign(3 * lengths[j], 0.0);
+    tracks.push_back(EulerTrack{motion.data() + j, lengths[j], joints, orders[j], together[j],
+                                j % 2 ? std::span<const double>(near) : std::span<const double>()});
+  }
+  decompose_rotation_tracks(tracks);
+  for (std::size_t j = 0; j < joints; ++j) {
+    std::vector<Quat> column(lengths[j]);
+    for (std::size_t f = 0; f < lengths[j]; ++f) column[f] = motion[f * joints + j];
+    std::vector<double> alone(3 * lengths[j]);
+    decompose_rotation_track(column, orders[j], alone, j % 2 ? std::span<const double>(near) : std::span<const double>());
+    for (std::size_t i = 0; i < alone.size(); ++i) ASSERT_EQ(together[j][i], alone[i]) << "joint " << j << " value " << i;
+    if (j % 2 && lengths[j] > 0) {
+      EXPECT_GT(together[j][0], 3.0) << "joint " << j << " did not start near the given angles";
+    }
+  }
 }
 
 TEST(Math, MultiplyAxisRotationMatchesQuaternionProduct) {

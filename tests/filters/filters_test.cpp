@@ -777,7 +777,9 @@ TEST(RigMatching, MatchesEveryAssortedBvhAndCesiumMan) {
     for (std::size_t r = 0; r < matched->size(); ++r)
       if ((*matched)[r].first.rfind("Left", 0) == 0)
         for (const auto& [rig, source] : *matched)
-          if (rig == "Right" + (*matched)[r].first.substr(4)) EXPECT_NE(source, (*matched)[r].second) << file << ": " << rig;
+          if (rig == "Right" + (*matched)[r].first.substr(4)) {
+            EXPECT_NE(source, (*matched)[r].second) << file << ": " << rig;
+          }
   }
   std::cout << "matched " << files.size() << " of " << files.size() << " skeletons\n";
 }

@@ -72,6 +72,20 @@ double decompose_rotation(const Quat& q, std::span<const Axis> axes, std::span<d
 void decompose_rotation_track(std::span<const Quat> rotations, std::span<const Axis, 3> axes, std::span<double> radians,
                               std::span<const double> near_first = {});
 
+// One joint's curve for decompose_rotation_tracks.
+struct EulerTrack {
+  const Quat* rotations = nullptr;  // rotations[r * stride] for r in [0, count): a joint's column
+  std::size_t count = 0;            // of a frame-major Motion needs no copy
+  std::size_t stride = 1;
+  std::array<Axis, 3> axes{};          // three distinct axes, outermost first
+  std::span<double> radians;           // three per rotation
+  std::span<const double> near_first;  // empty, or three angles the first frame stays near
+};
+
+// Several joints' curves, each exactly as decompose_rotation_track solves it, faster than
+// one after another: the frame-to-frame choices of up to four curves run interleaved.
+void decompose_rotation_tracks(std::span<const EulerTrack> tracks);
+
 // Angle in radians between two rotations (0..pi), insensitive to quaternion sign.
 double rotation_distance(const Quat& a, const Quat& b);
 
