@@ -34,7 +34,7 @@ constexpr std::size_t lanes = 8;
 // integer digits): the rest, and anything within a few ulps of a half, goes to write_fixed,
 // which decides exactly as for one number, so the bytes are the same.
 [[gnu::target("avx512f,avx512dq,avx512vl,avx512bw")]] char* write_fixed_row_avx512(char* out, const double* values, std::size_t n,
-                                                                                 int decimals, char separator) {
+                                                                                   int decimals, char separator) {
   double scale = 1;
   for (int d = 0; d < decimals; ++d) scale *= 10;
   const auto scale_int = static_cast<std::uint64_t>(scale);
@@ -54,8 +54,7 @@ constexpr std::size_t lanes = 8;
     const Signed truncated = __builtin_convertvector(scaled, Signed);  // floor: scaled >= 0
     const Doubles fraction = scaled - __builtin_convertvector(truncated, Doubles);
     const Unsigned off_half_bits = (Unsigned)(fraction - 0.5) & magnitude_bits;
-    const Signed clear_of_half =
-        (Doubles)(off_half_bits) > 4 * std::numeric_limits<double>::epsilon() * (scaled + 1);
+    const Signed clear_of_half = (Doubles)(off_half_bits) > 4 * std::numeric_limits<double>::epsilon() * (scaled + 1);
     const auto digits = (Unsigned)(truncated - (fraction > 0.5));  // the mask is -1
     // digits / scale: exact in doubles (digits < 2^53, and the quotient's fraction is at most
     // 1 - 10^-8, far from rounding up to the next integer at these magnitudes).

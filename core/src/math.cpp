@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <utility>
 
 #if MTK_HAVE_LIBMVEC
 #include <emmintrin.h>
@@ -15,10 +16,13 @@ extern "C" __m128d _ZGVbN2v_cos(__m128d x);
 #if defined(__x86_64__)
 #include <immintrin.h>
 // Eight lanes, for CPUs with AVX-512 (checked at run time; called only from code compiled
-// for it): the Euler solves of whole curves take a third of the time of two lanes.
+// for it): the Euler solves of whole curves take a third of the time of two lanes, and
+// the importers' sines of whole rows of channels half.
 #define MTK_HAVE_LIBMVEC_AVX512 1
-extern "C" __m512d _ZGVeN8vv_atan2(__m512d y, __m512d x);
-extern "C" __m512d _ZGVeN8v_asin(__m512d x);
+extern "C" [[gnu::target("avx512f")]] __m512d _ZGVeN8vv_atan2(__m512d y, __m512d x);
+extern "C" [[gnu::target("avx512f")]] __m512d _ZGVeN8v_asin(__m512d x);
+extern "C" [[gnu::target("avx512f")]] __m512d _ZGVeN8v_sin(__m512d x);
+extern "C" [[gnu::target("avx512f")]] __m512d _ZGVeN8v_cos(__m512d x);
 #endif
 #endif
 
@@ -69,18 +73,20 @@ double wrap_near(double angle, double target) {
 }
 
 // Of the two Tait-Bryan solutions of one rotation, (t0, t1, t2) and (t0 + pi, pi - t1, t2 + pi),
-// the one nearest `near`, each angle unwrapped towards it.
-[[gnu::always_inline]] inline void choose_near(std::array<double, 3>& t, std::span<const double> near) {
-  std::array<double, 3> alt{t[0] + pi, pi - t[1], t[2] + pi};
-  auto distance = [&](std::array<double, 3>& s) {
-    double sum = 0;
-    for (int a = 0; a < 3; ++a) {
-      s[a] = wrap_near(s[a], near[a]);
-      sum += std::abs(s[a] - near[a]);
-    }
-    return sum;
-  };
-  if (distance(alt) < distance(t)) t = alt;
+// the one nearest (n0, n1, n2), each angle unwrapped towards it. On scalars, not arrays:
+// the track loop carries the result to the next frame, and an array went through memory
+// in pieces the CPU could not forward (a stall in every frame's chain).
+[[gnu::always_inline]] inline void choose_near(double& t0, double& t1, double& t2, double n0, double n1, double n2) {
+  const double a0 = wrap_near(t0 + pi, n0), a1 = wrap_near(pi - t1, n1), a2 = wrap_near(t2 + pi, n2);
+  const double alternative = std::abs(a0 - n0) + std::abs(a1 - n1) + std::abs(a2 - n2);
+  t0 = wrap_near(t0, n0);
+  t1 = wrap_near(t1, n1);
+  t2 = wrap_near(t2, n2);
+  if (alternative < std::abs(t0 - n0) + std::abs(t1 - n1) + std::abs(t2 - n2)) {
+    t0 = a0;
+    t1 = a1;
+    t2 = a2;
+  }
 }
 
 #if MTK_HAVE_LIBMVEC_AVX512
@@ -101,6 +107,16 @@ bool have_avx512() {
 [[gnu::target("avx512f")]] std::size_t asin_many_avx512(const double* x, double* out, std::size_t n) {
   std::size_t i = 0;
   for (; i + 8 <= n; i += 8) _mm512_storeu_pd(out + i, _ZGVeN8v_asin(_mm512_loadu_pd(x + i)));
+  return i;
+}
+[[gnu::target("avx512f")]] std::size_t half_angle_sincos_avx512(const double* radians, double* sines, double* cosines, std::size_t n) {
+  std::size_t i = 0;
+  const __m512d half = _mm512_set1_pd(0.5);
+  for (; i + 8 <= n; i += 8) {
+    const __m512d h = _mm512_mul_pd(half, _mm512_loadu_pd(radians + i));
+    _mm512_storeu_pd(sines + i, _ZGVeN8v_sin(h));
+    _mm512_storeu_pd(cosines + i, _ZGVeN8v_cos(h));
+  }
   return i;
 }
 #endif
@@ -131,6 +147,9 @@ void asin_many(const double* x, double* out, std::size_t n) {
 
 void half_angle_sincos(const double* radians, double* sines, double* cosines, std::size_t n) {
   std::size_t i = 0;
+#if MTK_HAVE_LIBMVEC_AVX512
+  if (have_avx512()) i = half_angle_sincos_avx512(radians, sines, cosines, n);
+#endif
 #if MTK_HAVE_LIBMVEC
   const __m128d half = _mm_set1_pd(0.5);
   for (; i + 2 <= n; i += 2) {
@@ -190,7 +209,7 @@ double decompose_rotation(const Quat& q, std::span<const Axis> axes, std::span<d
   std::array<double, 3> t = tait_bryan(m, order[0], order[1], order[2]);
 
   if (n == 3 && near.size() == 3) {
-    choose_near(t, near);
+    choose_near(t[0], t[1], t[2], near[0], near[1], near[2]);
   } else if (near.size() == n) {
     for (std::size_t a = 0; a < n; ++a) t[a] = wrap_near(t[a], near[a]);
   }
@@ -210,7 +229,6 @@ void decompose_track_group(std::span<const EulerTrack> tracks) {
   constexpr std::size_t group = 4, block = 128;
   struct State {
     int i, j, k;
-    double s;
     alignas(64) double sin_middle[block], y0[block], x0[block], y2[block], x2[block], t0[block], t1[block], t2[block];
     std::array<double, 3> previous{};
     bool have_near = false;
@@ -226,7 +244,6 @@ void decompose_track_group(std::span<const EulerTrack> tracks) {
     state.j = index(track.axes[1]);
     state.k = index(track.axes[2]);
     assert(state.i != state.j && state.j != state.k && state.i != state.k);
-    state.s = ((state.j - state.i + 3) % 3 == 1) ? 1.0 : -1.0;  // as in tait_bryan
     state.have_near = track.near_first.size() == 3;
     if (state.have_near) std::copy(track.near_first.begin(), track.near_first.end(), state.previous.begin());
     frames = std::max(frames, track.count);
@@ -240,13 +257,37 @@ void decompose_track_group(std::span<const EulerTrack> tracks) {
       const std::size_t count = track.count > begin ? std::min(block, track.count - begin) : 0;
       counts[g] = count;
       longest = std::max(longest, count);
-      for (std::size_t r = 0; r < count; ++r) {
-        const Mat3 m = track.rotations[(begin + r) * track.stride].normalized().toRotationMatrix();
-        st.sin_middle[r] = std::clamp(st.s * m(st.i, st.k), -1.0, 1.0);
-        st.y0[r] = -st.s * m(st.j, st.k);
-        st.x0[r] = m(st.k, st.k);
-        st.y2[r] = -st.s * m(st.i, st.j);
-        st.x2[r] = m(st.i, st.i);
+      // The axes as constants: only the five terms used are computed, and the matrix stays
+      // in registers (indexed at run time it went through the stack, frame after frame).
+      auto terms = [&]<int I, int J, int K>(std::integer_sequence<int, I, J, K>) {
+        constexpr double s = ((J - I + 3) % 3 == 1) ? 1.0 : -1.0;  // as in tait_bryan
+        for (std::size_t r = 0; r < count; ++r) {
+          const Mat3 m = track.rotations[(begin + r) * track.stride].normalized().toRotationMatrix();
+          st.sin_middle[r] = std::clamp(s * m(I, K), -1.0, 1.0);
+          st.y0[r] = -s * m(J, K);
+          st.x0[r] = m(K, K);
+          st.y2[r] = -s * m(I, J);
+          st.x2[r] = m(I, I);
+        }
+      };
+      switch (3 * st.i + st.j) {  // k is the remaining axis
+        case 1:
+          terms(std::integer_sequence<int, 0, 1, 2>{});
+          break;
+        case 2:
+          terms(std::integer_sequence<int, 0, 2, 1>{});
+          break;
+        case 3:
+          terms(std::integer_sequence<int, 1, 0, 2>{});
+          break;
+        case 5:
+          terms(std::integer_sequence<int, 1, 2, 0>{});
+          break;
+        case 6:
+          terms(std::integer_sequence<int, 2, 0, 1>{});
+          break;
+        default:
+          terms(std::integer_sequence<int, 2, 1, 0>{});
       }
       asin_many(st.sin_middle, st.t1, count);
       atan2_many(st.y0, st.x0, st.t0, count);
@@ -256,14 +297,22 @@ void decompose_track_group(std::span<const EulerTrack> tracks) {
       for (std::size_t g = 0; g < tracks.size(); ++g) {
         if (r >= counts[g]) continue;
         State& st = states[g];
-        std::array<double, 3> t{st.t0[r], st.t1[r], st.t2[r]};
+        double t0 = st.t0[r], t1 = st.t1[r], t2 = st.t2[r];
         // Gimbal lock (rare) takes the scalar path.
-        if (std::abs(st.sin_middle[r]) >= 1.0 - 1e-12)
-          t = tait_bryan(tracks[g].rotations[(begin + r) * tracks[g].stride].normalized().toRotationMatrix(), st.i, st.j, st.k);
-        if (st.have_near) choose_near(t, st.previous);
-        st.previous = t;
+        if (std::abs(st.sin_middle[r]) >= 1.0 - 1e-12) [[unlikely]] {
+          const std::array<double, 3> t =
+              tait_bryan(tracks[g].rotations[(begin + r) * tracks[g].stride].normalized().toRotationMatrix(), st.i, st.j, st.k);
+          t0 = t[0];
+          t1 = t[1];
+          t2 = t[2];
+        }
+        if (st.have_near) choose_near(t0, t1, t2, st.previous[0], st.previous[1], st.previous[2]);
+        st.previous = {t0, t1, t2};
         st.have_near = true;
-        std::copy(t.begin(), t.end(), tracks[g].radians.begin() + static_cast<std::ptrdiff_t>(3 * (begin + r)));
+        double* out = tracks[g].radians.data() + 3 * (begin + r);
+        out[0] = t0;
+        out[1] = t1;
+        out[2] = t2;
       }
   }
 }
