@@ -13,11 +13,13 @@ extern "C" __m128d _ZGVbN2vv_atan2(__m128d y, __m128d x);
 extern "C" __m128d _ZGVbN2v_asin(__m128d x);
 extern "C" __m128d _ZGVbN2v_sin(__m128d x);
 extern "C" __m128d _ZGVbN2v_cos(__m128d x);
-#if defined(__x86_64__)
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #include <immintrin.h>
 // Eight lanes, for CPUs with AVX-512 (checked at run time; called only from code compiled
 // for it): the Euler solves of whole curves take a third of the time of two lanes, and
-// the importers' sines of whole rows of channels half.
+// the importers' sines of whole rows of channels half. GCC only: Clang 14 passes the
+// second __m512d of atan2 elsewhere than libmvec reads it (at -O0, and with UBSan, every
+// result was atan2(y, y)), so its builds keep the two lanes.
 #define MTK_HAVE_LIBMVEC_AVX512 1
 extern "C" [[gnu::target("avx512f")]] __m512d _ZGVeN8vv_atan2(__m512d y, __m512d x);
 extern "C" [[gnu::target("avx512f")]] __m512d _ZGVeN8v_asin(__m512d x);
