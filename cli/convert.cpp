@@ -327,13 +327,16 @@ int convert_tree(Context& context, const ConvertSettings& s) {
   }
 
   const unsigned budget = thread_budget();
+  // -j N: N conversions at once on at most N cores, as `make -j N` means (so `-j 1` is one
+  // core, for a machine shared with other work); by default all cores.
+  const unsigned cores = s.jobs ? std::min(s.jobs, budget) : budget;
   unsigned jobs = s.jobs ? s.jobs : budget;
   jobs = std::min<unsigned>(jobs, static_cast<unsigned>(files.size()));
   ProgressBar bar(files.size(), !context.quiet);
   CreatedFolders folders;
-  WorkerPool pool([&context, &s, &files, &outputs, budget, jobs](std::size_t index) {
-    // The machine shared among the workers: each parses on its part of the budget.
-    set_thread_budget(std::max(1u, budget / jobs));
+  WorkerPool pool([&context, &s, &files, &outputs, cores, jobs](std::size_t index) {
+    // The cores shared among the workers: each parses and formats on its part of them.
+    set_thread_budget(std::max(1u, cores / jobs));
     const fs::path& in = files[index];
     JobResult result;
     BufferedDiagnostics diagnostics;
@@ -409,7 +412,7 @@ void add_conversion_options(CLI::App& app, ConvertSettings& settings) {
   app.add_option("--to", settings.to, "output format (exporter name), instead of the extension")->type_name("FMT");
   app.add_option("--filter", settings.filter_specs, "filter NAME[:KEY=VALUE[,KEY=VALUE...]], applied in order; repeatable")
       ->type_name("FILTER");
-  app.add_option("-j,--jobs", settings.jobs, "parallel conversions of many inputs (default: all cores)")->type_name("N");
+  app.add_option("-j,--jobs", settings.jobs, "convert many inputs N at a time, on at most N cores (default: all cores)")->type_name("N");
 }
 
 int run_conversion(Context& context, ConvertSettings& settings) {
