@@ -1,5 +1,7 @@
 #include <mtk/detail/fixed_number.hpp>
 
+#include "cpu_features.hpp"
+
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -99,21 +101,13 @@ constexpr std::size_t lanes = 8;
   return out;
 }
 
-bool have_avx512() {
-  static const bool have = [] {
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl") &&
-           __builtin_cpu_supports("avx512bw");
-  }();
-  return have;
-}
 #endif
 
 }  // namespace
 
 char* write_fixed_row(char* out, const double* values, std::size_t n, int decimals, char separator) {
 #if MTK_FIXED_ROW_AVX512
-  if (decimals >= 1 && decimals <= 8 && have_avx512()) return write_fixed_row_avx512(out, values, n, decimals, separator);
+  if (decimals >= 1 && decimals <= 8 && cpu::has_avx512()) return write_fixed_row_avx512(out, values, n, decimals, separator);
 #endif
   return write_fixed_row_one_by_one(out, values, n, decimals, separator);
 }

@@ -1,5 +1,7 @@
 #include <mtk/math.hpp>
 
+#include "cpu_features.hpp"
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
@@ -92,14 +94,6 @@ double wrap_near(double angle, double target) {
 }
 
 #if MTK_HAVE_LIBMVEC_AVX512
-bool have_avx512() {
-  static const bool have = [] {
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx512f") != 0;
-  }();
-  return have;
-}
-
 // Whole 8-lane groups of atan2 and asin; returns how many values it did.
 [[gnu::target("avx512f")]] std::size_t atan2_many_avx512(const double* y, const double* x, double* out, std::size_t n) {
   std::size_t i = 0;
@@ -127,7 +121,7 @@ bool have_avx512() {
 void atan2_many(const double* y, const double* x, double* out, std::size_t n) {
   std::size_t i = 0;
 #if MTK_HAVE_LIBMVEC_AVX512
-  if (have_avx512()) i = atan2_many_avx512(y, x, out, n);
+  if (cpu::has_avx512()) i = atan2_many_avx512(y, x, out, n);
 #endif
 #if MTK_HAVE_LIBMVEC
   for (; i + 2 <= n; i += 2) _mm_storeu_pd(out + i, _ZGVbN2vv_atan2(_mm_loadu_pd(y + i), _mm_loadu_pd(x + i)));
@@ -137,7 +131,7 @@ void atan2_many(const double* y, const double* x, double* out, std::size_t n) {
 void asin_many(const double* x, double* out, std::size_t n) {
   std::size_t i = 0;
 #if MTK_HAVE_LIBMVEC_AVX512
-  if (have_avx512()) i = asin_many_avx512(x, out, n);
+  if (cpu::has_avx512()) i = asin_many_avx512(x, out, n);
 #endif
 #if MTK_HAVE_LIBMVEC
   for (; i + 2 <= n; i += 2) _mm_storeu_pd(out + i, _ZGVbN2v_asin(_mm_loadu_pd(x + i)));
@@ -150,7 +144,7 @@ void asin_many(const double* x, double* out, std::size_t n) {
 void half_angle_sincos(const double* radians, double* sines, double* cosines, std::size_t n) {
   std::size_t i = 0;
 #if MTK_HAVE_LIBMVEC_AVX512
-  if (have_avx512()) i = half_angle_sincos_avx512(radians, sines, cosines, n);
+  if (cpu::has_avx512()) i = half_angle_sincos_avx512(radians, sines, cosines, n);
 #endif
 #if MTK_HAVE_LIBMVEC
   const __m128d half = _mm_set1_pd(0.5);
