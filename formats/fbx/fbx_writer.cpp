@@ -432,31 +432,47 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
   // the cost), then written in order.
   std::vector<std::array<std::vector<float>, 3>> rotation_curves(static_cast<std::size_t>(joints)),
       translation_curves(static_cast<std::size_t>(joints));
-  auto solve_joint = [&](int j) {
-    const EulerPlan& plan = plans[static_cast<std::size_t>(j)];
-    auto& rotation = rotation_curves[static_cast<std::size_t>(j)];
-    for (auto& r : rotation) r.resize(static_cast<std::size_t>(frames));
-    std::vector<Quat> track(static_cast<std::size_t>(frames));
-    for (int f = 0; f < frames; ++f) track[static_cast<std::size_t>(f)] = motion.rotation(f, j);
-    std::vector<double> angles(3 * static_cast<std::size_t>(frames));
-    decompose_rotation_track(track, plan.outermost_first, angles);  // three distinct axes express every rotation
-    for (int f = 0; f < frames; ++f)
-      for (int a = 0; a < 3; ++a)
-        rotation[static_cast<std::size_t>(a)][static_cast<std::size_t>(f)] = static_cast<float>(radians_to_degrees(
-            angles[3 * static_cast<std::size_t>(f) + static_cast<std::size_t>(plan.slot_of_axis[static_cast<std::size_t>(a)])]));
-    if (motion.track_of(j) < 0) return;
-    auto& translation = translation_curves[static_cast<std::size_t>(j)];
-    for (auto& t : translation) t.resize(static_cast<std::size_t>(frames));
-    for (int f = 0; f < frames; ++f) {
-      const Vec3 t = local_translation(skeleton, motion, f, j);
-      for (int a = 0; a < 3; ++a) translation[static_cast<std::size_t>(a)][static_cast<std::size_t>(f)] = static_cast<float>(t[a]);
+  // Up to four joints at once: their Euler solves run interleaved, each reading its column
+  // of the motion in place (decompose_rotation_tracks).
+  auto solve_joints = [&](std::span<const int> group) {
+    std::array<std::vector<double>, 4> angles;
+    std::array<EulerTrack, 4> curves;
+    for (std::size_t g = 0; g < group.size(); ++g) {
+      angles[g].resize(3 * static_cast<std::size_t>(frames));
+      curves[g] = EulerTrack{&motion.rotation(0, group[g]),
+                             static_cast<std::size_t>(frames),
+                             static_cast<std::size_t>(joints),
+                             plans[static_cast<std::size_t>(group[g])].outermost_first,
+                             angles[g],
+                             {}};
+    }
+    decompose_rotation_tracks(std::span<const EulerTrack>(curves.data(), group.size()));  // three distinct axes express every rotation
+    for (std::size_t g = 0; g < group.size(); ++g) {
+      const int j = group[g];
+      const EulerPlan& plan = plans[static_cast<std::size_t>(j)];
+      auto& rotation = rotation_curves[static_cast<std::size_t>(j)];
+      for (auto& r : rotation) r.resize(static_cast<std::size_t>(frames));
+      for (int f = 0; f < frames; ++f)
+        for (int a = 0; a < 3; ++a)
+          rotation[static_cast<std::size_t>(a)][static_cast<std::size_t>(f)] = static_cast<float>(radians_to_degrees(
+              angles[g][3 * static_cast<std::size_t>(f) + static_cast<std::size_t>(plan.slot_of_axis[static_cast<std::size_t>(a)])]));
+      if (motion.track_of(j) < 0) continue;
+      auto& translation = translation_curves[static_cast<std::size_t>(j)];
+      for (auto& t : translation) t.resize(static_cast<std::size_t>(frames));
+      for (int f = 0; f < frames; ++f) {
+        const Vec3 t = local_translation(skeleton, motion, f, j);
+        for (int a = 0; a < 3; ++a) translation[static_cast<std::size_t>(a)][static_cast<std::size_t>(f)] = static_cast<float>(t[a]);
+      }
     }
   };
   // Threads pay off from some ten thousand joint-frames on.
   const std::size_t parts = std::clamp<std::size_t>(static_cast<std::size_t>(frames) * static_cast<std::size_t>(joints) / 10000, 1,
                                                     std::min<std::size_t>(thread_budget(), static_cast<std::size_t>(joints)));
   run_parts(parts, [&](std::size_t part) {
-    for (int j = static_cast<int>(part); j < joints; j += static_cast<int>(parts)) solve_joint(j);
+    std::vector<int> mine;
+    for (int j = static_cast<int>(part); j < joints; j += static_cast<int>(parts)) mine.push_back(j);
+    for (std::size_t first = 0; first < mine.size(); first += 4)
+      solve_joints(std::span<const int>(mine).subspan(first, std::min<std::size_t>(4, mine.size() - first)));
   });
   for (int j = 0; j < joints; ++j) {
     const auto& rotation = rotation_curves[static_cast<std::size_t>(j)];
