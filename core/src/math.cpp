@@ -216,13 +216,15 @@ double decompose_rotation(const Quat& q, std::span<const Axis> axes, std::span<d
 
 namespace {
 
+constexpr std::size_t interleaved_tracks = 4;
+
 // Up to four tracks of decompose_rotation_tracks, in blocks of frames small enough for L1:
 // the matrix terms and the vectorised trigonometry track by track, then the continuity
 // choices frame after frame with the tracks' chains interleaved. Each chain (the angles
 // unwrapped near the frame before, the nearer of two solutions picked) is a string of
 // dependent steps; one track alone left the core waiting on it.
 void decompose_track_group(std::span<const EulerTrack> tracks) {
-  constexpr std::size_t group = 4, block = 128;
+  constexpr std::size_t group = interleaved_tracks, block = 128;
   struct State {
     int i, j, k;
     alignas(64) double sin_middle[block], y0[block], x0[block], y2[block], x2[block], t0[block], t1[block], t2[block];
@@ -316,8 +318,8 @@ void decompose_track_group(std::span<const EulerTrack> tracks) {
 }  // namespace
 
 void decompose_rotation_tracks(std::span<const EulerTrack> tracks) {
-  for (std::size_t first = 0; first < tracks.size(); first += 4)
-    decompose_track_group(tracks.subspan(first, std::min<std::size_t>(4, tracks.size() - first)));
+  for (std::size_t first = 0; first < tracks.size(); first += interleaved_tracks)
+    decompose_track_group(tracks.subspan(first, std::min(interleaved_tracks, tracks.size() - first)));
 }
 
 void decompose_rotation_track(std::span<const Quat> rotations, std::span<const Axis, 3> axes, std::span<double> radians,

@@ -265,22 +265,10 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
         std::clamp<std::size_t>(static_cast<std::size_t>(count) * static_cast<std::size_t>(joints) / 10000, 1, threads);
     run_parts(std::min<std::size_t>(parts, static_cast<std::size_t>(std::max(joints, 1))), [&](std::size_t part) {
       const std::size_t used = std::min<std::size_t>(parts, static_cast<std::size_t>(std::max(joints, 1)));
-      // Three-axis joints, the usual case: four curves of the block at once (vectorised,
-      // their continuity interleaved).
-      constexpr std::size_t group = 4;
-      std::array<EulerTrack, group> tracks;
-      std::array<std::size_t, group> track_joints{};
-      std::size_t waiting = 0;
-      auto solve_waiting = [&] {
-        decompose_rotation_tracks(std::span<const EulerTrack>(tracks.data(), waiting));
-        for (std::size_t t = 0; t < waiting; ++t) {
-          const std::size_t u = track_joints[t];
-          const double* last = tracks[t].radians.data() + 3 * (count - 1);
-          std::copy(last, last + 3, previous[u].begin());
-          have_previous[u] = 1;
-        }
-        waiting = 0;
-      };
+      // Three-axis joints, the usual case: the part's curves of the block solved together
+      // (vectorised, their continuity interleaved), after the loop.
+      std::vector<EulerTrack> tracks;
+      std::vector<std::size_t> track_joints;
       for (int j = static_cast<int>(part); j < joints; j += static_cast<int>(used)) {
         const auto u = static_cast<std::size_t>(j);
         const std::size_t n = layout[u].rotations.size();
@@ -291,14 +279,13 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
         if (whole_track) {
           std::span<const double> near;
           if (have_previous[u]) near = std::span<const double>(previous[u].data(), 3);
-          tracks[waiting] = EulerTrack{&motion.rotation(begin, j),
-                                       static_cast<std::size_t>(count),
-                                       static_cast<std::size_t>(joints),
-                                       {axes[0], axes[1], axes[2]},
-                                       std::span<double>(joint_angles, 3 * static_cast<std::size_t>(count)),
-                                       near};
-          track_joints[waiting] = u;
-          if (++waiting == group) solve_waiting();
+          tracks.push_back(EulerTrack{&motion.rotation(begin, j),
+                                      static_cast<std::size_t>(count),
+                                      static_cast<std::size_t>(joints),
+                                      {axes[0], axes[1], axes[2]},
+                                      std::span<double>(joint_angles, 3 * static_cast<std::size_t>(count)),
+                                      near});
+          track_joints.push_back(u);
         } else {
           std::array<double, 3> last = previous[u];
           bool have_last = have_previous[u] != 0;
@@ -314,7 +301,13 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
           have_previous[u] = 1;
         }
       }
-      if (waiting) solve_waiting();
+      decompose_rotation_tracks(tracks);
+      for (std::size_t t = 0; t < tracks.size(); ++t) {
+        const std::size_t u = track_joints[t];
+        const double* last = tracks[t].radians.data() + 3 * (count - 1);
+        std::copy(last, last + 3, previous[u].begin());
+        have_previous[u] = 1;
+      }
     });
     detail::format_in_parts(texts, parts, begin, count, bytes_per_frame, [&](detail::NumberText& text, int from, int to) {
       // A frame's values gathered into one row, then written at once (write_fixed_row).

@@ -432,11 +432,11 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
   // the cost), then written in order.
   std::vector<std::array<std::vector<float>, 3>> rotation_curves(static_cast<std::size_t>(joints)),
       translation_curves(static_cast<std::size_t>(joints));
-  // Up to four joints at once: their Euler solves run interleaved, each reading its column
+  // A thread's joints at once: their Euler solves run interleaved, each reading its column
   // of the motion in place (decompose_rotation_tracks).
   auto solve_joints = [&](std::span<const int> group) {
-    std::array<std::vector<double>, 4> angles;
-    std::array<EulerTrack, 4> curves;
+    std::vector<std::vector<double>> angles(group.size());
+    std::vector<EulerTrack> curves(group.size());
     for (std::size_t g = 0; g < group.size(); ++g) {
       angles[g].resize(3 * static_cast<std::size_t>(frames));
       curves[g] = EulerTrack{&motion.rotation(0, group[g]),
@@ -446,7 +446,7 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
                              angles[g],
                              {}};
     }
-    decompose_rotation_tracks(std::span<const EulerTrack>(curves.data(), group.size()));  // three distinct axes express every rotation
+    decompose_rotation_tracks(curves);  // three distinct axes express every rotation
     for (std::size_t g = 0; g < group.size(); ++g) {
       const int j = group[g];
       const EulerPlan& plan = plans[static_cast<std::size_t>(j)];
@@ -471,8 +471,7 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
   run_parts(parts, [&](std::size_t part) {
     std::vector<int> mine;
     for (int j = static_cast<int>(part); j < joints; j += static_cast<int>(parts)) mine.push_back(j);
-    for (std::size_t first = 0; first < mine.size(); first += 4)
-      solve_joints(std::span<const int>(mine).subspan(first, std::min<std::size_t>(4, mine.size() - first)));
+    solve_joints(mine);
   });
   for (int j = 0; j < joints; ++j) {
     const auto& rotation = rotation_curves[static_cast<std::size_t>(j)];
