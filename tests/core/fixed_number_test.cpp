@@ -48,16 +48,16 @@ TEST(FixedNumber, WritesWhatToCharsWritesForEveryPrecision) {
       char buffer[64];
       const std::string expected = reference(v, decimals);
       ASSERT_EQ(std::string(detail::fixed_number(v, decimals, buffer)), expected) << v << " with " << decimals << " decimals";
-      // What the exporters write: NumberText, through write_fixed<decimals> up to 9.
+      // NumberText, through write_fixed<decimals> up to 9.
       text.clear();
       text.put('[');
       text.number(v, decimals);
       text.put(']');
       ASSERT_EQ(std::string(text.view()), "[" + expected + "]") << v << " with " << decimals << " decimals";
-      // And the exporters' rows, with the decimals a constant by with_decimals.
+      // And the exporters' rows (write_fixed_row), here a row of one.
       text.clear();
-      detail::with_decimals(decimals, [&](auto constant) { text.number<decltype(constant)::value>(v, decimals); });
-      ASSERT_EQ(std::string(text.view()), expected) << v << " with " << decimals << " decimals, as a constant";
+      text.numbers(&v, 1, decimals, ' ');
+      ASSERT_EQ(std::string(text.view()), expected) << v << " with " << decimals << " decimals, as a row";
     }
 }
 

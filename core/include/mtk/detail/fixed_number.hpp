@@ -17,7 +17,6 @@
 #include <limits>
 #include <memory>
 #include <string_view>
-#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -96,8 +95,7 @@ template <int Decimals>
 }
 
 // write_fixed for a count of decimals known at run time: one predictable jump, since a
-// file uses one count throughout; more than 9 decimals go to to_chars. A switch of its own
-// rather than with_decimals: through that, GCC 12's code made BVH export 5 % slower.
+// file uses one count throughout; more than 9 decimals go to to_chars.
 inline char* write_fixed(char* out, double v, int decimals) {
   switch (decimals) {
     case 0:
@@ -122,37 +120,6 @@ inline char* write_fixed(char* out, double v, int decimals) {
       return write_fixed<9>(out, v);
     default:
       return write_exact_fixed(out, v, decimals);
-  }
-}
-
-// Calls f(std::integral_constant<int, D>{}) with D = decimals for 0-9, so that a loop
-// inside f writing with write_fixed<D> has it inlined, its divisors constants; with -1
-// beyond 9 (then to_chars writes).
-template <class F>
-decltype(auto) with_decimals(int decimals, F&& f) {
-  switch (decimals) {
-    case 0:
-      return f(std::integral_constant<int, 0>{});
-    case 1:
-      return f(std::integral_constant<int, 1>{});
-    case 2:
-      return f(std::integral_constant<int, 2>{});
-    case 3:
-      return f(std::integral_constant<int, 3>{});
-    case 4:
-      return f(std::integral_constant<int, 4>{});
-    case 5:
-      return f(std::integral_constant<int, 5>{});
-    case 6:
-      return f(std::integral_constant<int, 6>{});
-    case 7:
-      return f(std::integral_constant<int, 7>{});
-    case 8:
-      return f(std::integral_constant<int, 8>{});
-    case 9:
-      return f(std::integral_constant<int, 9>{});
-    default:
-      return f(std::integral_constant<int, -1>{});
   }
 }
 
@@ -194,16 +161,9 @@ class NumberText {
     std::memcpy(data_.get() + size_, s.data(), s.size());
     size_ += s.size();
   }
-  // `Decimals`: the count as a constant (from with_decimals), or -1 for `decimals` at run time.
-  template <int Decimals = -1>
   void number(double v, int decimals) {
     room(slack);
-    char* at = data_.get() + size_;
-    if constexpr (Decimals >= 0)
-      at = write_fixed<Decimals>(at, v);
-    else
-      at = write_fixed(at, v, decimals);
-    size_ = static_cast<std::size_t>(at - data_.get());
+    size_ = static_cast<std::size_t>(write_fixed(data_.get() + size_, v, decimals) - data_.get());
   }
 
   // values[0..n) separated by `separator` (write_fixed_row).
