@@ -19,8 +19,14 @@ option(MTK_BUILD_FUZZERS "Build the libFuzzer harnesses of tests/fuzz (needs cla
 include(GNUInstallDirs)
 # Plugins are found next to the install: <prefix>/lib/mtk/plugins.
 set(MTK_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/mtk/plugins")
+# Binaries find mtk's libraries beside themselves ($ORIGIN) and nowhere else, built or
+# installed: the build tree has the install's layout and its binaries are linked with the
+# install's RPATH. (CMake's default build RPATH is padded with ':' to leave room for the
+# install path, and an empty element means the current folder: a libz.so.1 among
+# downloaded files would run inside mtk. tests/sdk/runpath_test.sh reads every RUNPATH.)
+set(CMAKE_BUILD_WITH_INSTALL_RPATH ON)
 set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
-set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}")
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-missing-field-initializers)

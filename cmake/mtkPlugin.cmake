@@ -37,7 +37,9 @@ function(mtk_add_plugin name)
     add_library(${target} MODULE ${ARG_SOURCES})
     mtk_configure_plugin_module(${target} ${name})
     if(MTK_EMBED_PLUGINS)  # a module of mtk's own: beside the others, and installed
-      set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib/mtk/plugins")
+      # libmtk_core is two folders up (<libdir>/mtk/plugins); the process has it loaded anyway.
+      set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${CMAKE_LIBRARY_OUTPUT_DIRECTORY}/mtk/plugins"
+        INSTALL_RPATH "$ORIGIN/../..")
       install(TARGETS ${target} LIBRARY DESTINATION ${MTK_PLUGIN_INSTALL_DIR})
     endif()
   endif()

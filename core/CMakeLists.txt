@@ -49,7 +49,8 @@ endif()
 # keeps the structs plugins share with core identical; the second makes vectorized sums
 # independent of where a buffer happens to land, so training is bit-reproducible.
 target_compile_definitions(mtk_core PUBLIC EIGEN_MAX_ALIGN_BYTES=64 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
-set_target_properties(mtk_core PROPERTIES OUTPUT_NAME mtk_core EXPORT_NAME core VERSION ${PROJECT_VERSION} SOVERSION 0)
+# No RUNPATH: it links only system libraries.
+set_target_properties(mtk_core PROPERTIES OUTPUT_NAME mtk_core EXPORT_NAME core VERSION ${PROJECT_VERSION} SOVERSION 0 INSTALL_RPATH "")
 install(TARGETS mtk_core EXPORT mtkTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 # The public surface: the model, FK, the registry, the plugin interfaces and options.
 # detail/ holds helpers the built-in parsers share (text scanning, chunking, threads,

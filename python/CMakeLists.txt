@@ -33,7 +33,10 @@ file(RELATIVE_PATH MTK_PYTHON_TO_LIBDIR "/prefix/${rpath_from}/mtk" "/prefix/${C
 pybind11_add_module(mtk_python MODULE src/module.cpp)
 set(package_dir "${CMAKE_BINARY_DIR}/python/mtk")
 set_target_properties(mtk_python PROPERTIES OUTPUT_NAME _mtk LIBRARY_OUTPUT_DIRECTORY "${package_dir}"
-  INSTALL_RPATH "$ORIGIN/${MTK_PYTHON_TO_LIBDIR}")
+  # The installed module finds libmtk through the first entry, the built one (python/mtk/
+  # of the build tree) through the second: one RUNPATH serves both, so none is edited at
+  # install (CMake's editing pads it with empty elements, which mean the current folder).
+  INSTALL_RPATH "$ORIGIN/${MTK_PYTHON_TO_LIBDIR};$ORIGIN/../../${CMAKE_INSTALL_LIBDIR}")
 # mtk.features() calls the VRNN's feature code that libmtk carries, compiled as that plugin is.
 target_include_directories(mtk_python PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn/src ${CMAKE_SOURCE_DIR}/plugins/support/include)
 target_link_libraries(mtk_python PRIVATE mtk::mtk mtk_vrnn_flags)

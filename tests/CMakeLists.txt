@@ -76,6 +76,11 @@ add_test(NAME Package.DebianPackageDeclaresItsDependenciesAndRuns
 set_tests_properties(Package.DebianPackageDeclaresItsDependenciesAndRuns PROPERTIES RESOURCE_LOCK build_tree_install)
 set_tests_properties(Package.DebianPackageDeclaresItsDependenciesAndRuns PROPERTIES TIMEOUT 600)
 
+# No binary of the build tree loads libraries from the folder it is run in (the package
+# test checks the installed trees the same way).
+add_test(NAME Runpath.BuildTreeHasNoElementResolvedAgainstTheCurrentFolder
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sdk/runpath_check.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_LIBRARY_OUTPUT_DIRECTORY} ${CMAKE_BINARY_DIR}/python ${CMAKE_BINARY_DIR}/tests/plugins)
+
 # The Python module's tests (pytest), against the module in build/python and the CLI.
 if(TARGET mtk_python)
   add_test(NAME Python.Module COMMAND ${MTK_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)

@@ -15,6 +15,7 @@ for needed in libassimp5 libopenexr libcairo2 libeigen3-dev; do
   case "$depends" in *"$needed"*) ;; *) echo "the package does not declare $needed"; exit 1 ;; esac
 done
 dpkg-deb -x "$deb" "$work/root"
+"$source/tests/sdk/runpath_check.sh" "$work/root"
 for file in usr/bin/mtk usr/lib/libmtk.so usr/lib/libmtk_core.so usr/include/mtk/mtk.hpp usr/lib/cmake/mtk/mtkConfig.cmake usr/lib/pkgconfig/mtk.pc; do
   [ -e "$work/root/$file" ] || { echo "missing from the package: /$file"; exit 1; }
 done
@@ -34,6 +35,7 @@ fi
 # cmake --install to another prefix puts the module where that prefix's Python finds it.
 if [ -n "$python" ] && [ -e "$build/python/mtk/__init__.py" ]; then
   cmake --install "$build" --prefix "$work/prefix" >/dev/null
+  "$source/tests/sdk/runpath_check.sh" "$work/prefix"
   site=$("$python" -c 'import sys; print(f"lib/python{sys.version_info.major}.{sys.version_info.minor}/dist-packages")')
   PYTHONPATH="$work/prefix/$site" "$python" -c "
 import mtk
