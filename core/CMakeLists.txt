@@ -17,6 +17,8 @@ add_library(mtk_core SHARED
   src/clip_ops.cpp
   src/signal.cpp
   src/nesting.cpp
+  src/clip_bytes.cpp
+  src/isolated.cpp
   src/suggest.cpp
 )
 add_library(mtk::core ALIAS mtk_core)

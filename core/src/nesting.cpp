@@ -36,26 +36,41 @@ void check_bracket_nesting(std::string_view text, const std::string& file, int l
 
 void check_element_nesting(std::string_view text, const std::string& file, int limit) {
   int depth = 0;
-  for (std::size_t i = text.find('<'); i != std::string_view::npos && i + 1 < text.size(); i = text.find('<', i + 1)) {
+  const std::size_t n = text.size();
+  auto skip_past = [&](std::size_t from, std::string_view marker) {
+    const std::size_t at = text.find(marker, from);
+    return at == std::string_view::npos ? n : at + marker.size();
+  };
+  for (std::size_t i = text.find('<'); i != std::string_view::npos && i + 1 < n; i = text.find('<', i)) {
     const char next = text[i + 1];
-    if (text.compare(i, 4, "<!--") == 0) {  // comments and CDATA may hold anything
-      i = text.find("-->", i + 4);
-      if (i == std::string_view::npos) return;
-      continue;
-    }
-    if (text.compare(i, 9, "<![CDATA[") == 0) {
-      i = text.find("]]>", i + 9);
-      if (i == std::string_view::npos) return;
-      continue;
-    }
-    if (next == '?' || next == '!') continue;
-    if (next == '/') {
+    if (text.compare(i, 4, "<!--") == 0) {  // comments, CDATA and instructions may hold anything
+      i = skip_past(i + 4, "-->");
+    } else if (text.compare(i, 9, "<![CDATA[") == 0) {
+      i = skip_past(i + 9, "]]>");
+    } else if (next == '?') {
+      i = skip_past(i + 2, "?>");
+    } else if (next == '!') {
+      i = skip_past(i + 2, ">");
+    } else if (next == '/') {
       if (depth > 0) --depth;
-      continue;
+      i = skip_past(i + 2, ">");
+    } else {
+      // A start tag ends at the first '>' outside its quoted attribute values (which may
+      // hold '>' and "/>"); it opens an element unless it ends with "/>".
+      std::size_t j = i + 1;
+      while (j < n && text[j] != '>') {
+        if (text[j] == '"' || text[j] == '\'') {
+          const std::size_t close = text.find(text[j], j + 1);
+          j = close == std::string_view::npos ? n : close + 1;
+        } else {
+          ++j;
+        }
+      }
+      if (j >= n) return;
+      if (text[j - 1] != '/' && ++depth > limit) too_deep("XML elements", i, limit, file);
+      i = j + 1;
     }
-    const std::size_t close = text.find('>', i + 1);
-    if (close == std::string_view::npos) return;
-    if (text[close - 1] != '/' && ++depth > limit) too_deep("XML elements", i, limit, file);
+    if (i >= n) return;
   }
 }
 

@@ -3,6 +3,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 
 namespace mtk {
 
@@ -26,6 +27,14 @@ double output_length_scale(double metres_per_unit, const std::string& unit) {
   const auto u = parse_length_unit(unit);
   if (!u) throw Error(ErrorCode::usage, "unknown unit '" + unit + "' (source, m, cm, mm, in, or metres per unit)");
   return metres_per_unit / u->metres;
+}
+
+std::string length_unit_name(double metres_per_unit) {
+  for (const auto& u : known_units)
+    if (std::abs(metres_per_unit - u.metres) <= 1e-6 * u.metres) return u.name;
+  char text[64];
+  std::snprintf(text, sizeof text, "%.9g m", metres_per_unit);
+  return text;
 }
 
 LengthUnit guess_length_unit(double rest_height) {

@@ -24,6 +24,9 @@ class AssimpImporter final : public Importer {
                  "length unit: m, cm, mm, in, ft, cmu, a number of metres, or auto (FBX's stated unit, metres for glTF, else guessed)"},
                 {"up", OptionType::choice, "auto", "up axis: auto (FBX's stated axis, else y), y or z", {"auto", "y", "z"}},
                 max_memory_option(),
+                {"external_root", OptionType::path, "",
+                 "folder whose files (and those below it) the file's references may read, such as a .gltf's buffers (default: the "
+                 "input's own folder; references outside it, and anything but regular files, are refused)"},
             }}) {}
 
   Clip read(const ImportContext& context) const override {
@@ -40,6 +43,7 @@ class AssimpImporter final : public Importer {
     settings.unit = context.options.get("unit");
     settings.up = context.options.get("up");
     settings.max_memory_mb = context.options.get_number("max_memory");
+    if (context.options.has("external_root")) settings.external_root = context.options.get("external_root");
     return assimp::read(context.source, settings, context.diagnostics);
   }
 };

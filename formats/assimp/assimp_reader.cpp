@@ -1,6 +1,9 @@
 #include "assimp_reader.hpp"
 #include "gltf_checks.hpp"
+#include "structure_checks.hpp"
 
+#include <mtk/detail/clip_bytes.hpp>
+#include <mtk/detail/isolated.hpp>
 #include <mtk/detail/nesting.hpp>
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
@@ -15,6 +18,10 @@
 #include <assimp/Importer.hpp>
 
 #include <Eigen/SVD>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <charconv>
@@ -209,37 +216,125 @@ void check_glb_container(std::string_view bytes, const std::string& file) {
   }
 }
 
-// What Assimp's recursive parsers would see, measured first: a glTF's JSON, a COLLADA
-// file's elements, the braces of DirectX .x and OpenGEX text.
-void check_nesting(std::string_view bytes, const std::string& extension, const std::string& file) {
+// What Assimp's recursive parsers would see, measured first: a glTF's JSON and node
+// hierarchy, FBX records, a COLLADA file's elements, the tokens of DirectX .x, B3D chunks,
+// OpenGEX braces; and what declared sizes unpack to, against the memory budget.
+GltfFacts check_structure(std::string_view bytes, const std::string& extension, const std::string& file, double budget_bytes) {
+  const std::string raise = "--opt max_memory=MB";
   if (bytes.size() >= 4 && bytes.substr(0, 4) == "glTF") {
     check_glb_container(bytes, file);
     return check_gltf(bytes, file);
   }
   if (extension == "gltf" || extension == "glb") return check_gltf(bytes, file);
-  if (extension == "x" || extension == "ogex") return check_bracket_nesting(bytes, file);
-  if (extension == "dae") return check_element_nesting(bytes, file);
+  if (extension == "fbx") check_fbx(bytes, file, budget_bytes, raise);
+  if (extension == "x") check_x(bytes, file, budget_bytes, raise);
+  if (extension == "b3d") check_b3d(bytes, file);
+  if (extension == "ogex") check_opengex(bytes, file);
+  if (extension == "dae") check_element_nesting(bytes, file);
+  return {};
+}
+
+// Which other files a scene may read: regular files inside `root` (the input's folder
+// unless the user widened it) and below, as many bytes as `budget_bytes` allows. A path in
+// a file never decides where mtk reads beyond what the user named.
+struct ReferencePolicy {
+  std::optional<std::filesystem::path> root;  // canonical; none: the input came from memory or a pipe
+  double budget_bytes = 0;
+};
+
+// A reference as the file spells it ("walk%201.bin") as a path ("walk 1.bin").
+std::string percent_decoded(std::string_view uri) {
+  std::string out;
+  for (std::size_t i = 0; i < uri.size(); ++i) {
+    if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[i + 1])) &&
+        std::isxdigit(static_cast<unsigned char>(uri[i + 2]))) {
+      out += static_cast<char>(std::stoi(std::string(uri.substr(i + 1, 2)), nullptr, 16));
+      i += 2;
+    } else {
+      out += uri[i];
+    }
+  }
+  return out;
+}
+
+// The canonical path of `file` when `policy` lets it be read, else nullopt and, when it
+// exists but is not allowed, why in `refusal`.
+std::optional<std::filesystem::path> admitted(const std::string& file, const ReferencePolicy& policy, std::string& refusal) {
+  namespace fs = std::filesystem;
+  if (!policy.root) {
+    refusal = "it refers to another file ('" + file + "'), and a file read from standard input or memory has no folder to read it from";
+    return std::nullopt;
+  }
+  std::error_code ec;
+  const fs::path canonical = fs::canonical(fs::path(file), ec);
+  if (ec) return std::nullopt;  // missing: Assimp says so
+  const fs::path relative = canonical.lexically_relative(*policy.root);
+  if (relative.empty() || *relative.begin() == "..") {
+    refusal = "it refers to '" + file + "', outside the folder its references may be read from (" + policy.root->string() +
+              "); --opt external_root=DIR names another";
+    return std::nullopt;
+  }
+  if (!fs::is_regular_file(canonical, ec)) {
+    refusal = "it refers to '" + file + "', which is not a regular file";
+    return std::nullopt;
+  }
+  return canonical;
 }
 
 // Gives Assimp the bytes mtk already read for the main file, NUL-padded (Assimp's format
 // detection runs strlen over what it reads, one byte past a buffer that ends without a
-// NUL), and the file system for the files beside it (a .gltf's .bin, textures).
+// NUL), and the files beside it that the reference policy admits (a .gltf's .bin), read
+// whole into memory: a FIFO or a device is never opened for Assimp, a file outside the
+// folder never read. What was refused is kept, for the error after the read.
 class SourceIOSystem : public Assimp::DefaultIOSystem {
  public:
-  SourceIOSystem(std::string main_path, const std::string& padded, std::size_t size)
-      : main_(std::move(main_path)), padded_(padded), size_(size) {}
-  bool Exists(const char* file) const override { return is_main(file) || Assimp::DefaultIOSystem::Exists(file); }
+  SourceIOSystem(std::string main_path, const std::string& padded, std::size_t size, ReferencePolicy policy)
+      : main_(std::move(main_path)), padded_(padded), size_(size), policy_(std::move(policy)) {}
+  bool Exists(const char* file) const override { return is_main(file) || (file && admitted(file, policy_, refusal_)); }
   Assimp::IOStream* Open(const char* file, const char* mode) override {
     if (is_main(file)) return new Assimp::MemoryIOStream(reinterpret_cast<const std::uint8_t*>(padded_.data()), size_, false);
-    return Assimp::DefaultIOSystem::Open(file, mode);
+    if (!file || (mode && std::strpbrk(mode, "wa+"))) return nullptr;  // Assimp's importers only read
+    const auto path = admitted(file, policy_, refusal_);
+    if (!path) return nullptr;
+    const int fd = ::open(path->c_str(), O_RDONLY | O_NONBLOCK | O_NOFOLLOW | O_CLOEXEC);
+    if (fd < 0) return nullptr;
+    struct stat st {};
+    std::uint8_t* data = nullptr;
+    std::size_t got = 0;
+    if (fstat(fd, &st) == 0 && S_ISREG(st.st_mode)) {
+      const auto size = static_cast<std::size_t>(st.st_size);
+      if (read_bytes_ + static_cast<double>(size) > policy_.budget_bytes) {
+        refusal_ = "its references ('" + std::string(file) + "' and others) hold more than the memory budget of " +
+                   std::to_string(static_cast<long long>(policy_.budget_bytes / 1e6)) + " MB; raise it with --opt max_memory=MB";
+      } else {
+        data = new std::uint8_t[size + 1];
+        while (got < size) {
+          const ssize_t n = ::read(fd, data + got, size - got);
+          if (n < 0 && errno == EINTR) continue;
+          if (n <= 0) break;
+          got += static_cast<std::size_t>(n);
+        }
+        data[got] = 0;
+        read_bytes_ += static_cast<double>(got);
+      }
+    } else {
+      refusal_ = "it refers to '" + std::string(file) + "', which is not a regular file";
+    }
+    ::close(fd);
+    if (!data) return nullptr;
+    return new Assimp::MemoryIOStream(data, got, true);
   }
   void Close(Assimp::IOStream* stream) override { delete stream; }
+  const std::string& refusal() const { return refusal_; }
 
  private:
   bool is_main(const char* file) const { return file && main_ == file; }
   std::string main_;
   const std::string& padded_;
   std::size_t size_;
+  ReferencePolicy policy_;
+  mutable std::string refusal_;
+  double read_bytes_ = 0;
 };
 
 // True when some Assimp importer of this extension (glTF 1 and 2 share .gltf) recognises
@@ -272,10 +367,31 @@ const std::vector<std::string>& animated_extensions() {
   return extensions;
 }
 
-Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& diagnostics) {
+namespace {
+
+// Every channel's keys must come in time order: Track and the resampling assume it, and
+// a file whose key times wrap (a malformed FBX KeyTime array) would otherwise read as
+// other rotations without a word.
+void check_key_order(const aiAnimation& animation, const std::string& file) {
+  for (unsigned c = 0; c < animation.mNumChannels; ++c) {
+    const aiNodeAnim& ch = *animation.mChannels[c];
+    auto check = [&](const auto* keys, unsigned count, const char* what) {
+      for (unsigned k = 1; k < count; ++k)
+        if (!(keys[k].mTime >= keys[k - 1].mTime))
+          throw Error(ErrorCode::bad_input,
+                      std::string("the ") + what + " keys of '" + ch.mNodeName.C_Str() + "' go back in time at key " + std::to_string(k) +
+                          " (" + std::to_string(keys[k - 1].mTime) + " then " + std::to_string(keys[k].mTime) + " ticks): broken key times",
+                      SourceLocation{file});
+    };
+    check(ch.mPositionKeys, ch.mNumPositionKeys, "position");
+    check(ch.mRotationKeys, ch.mNumRotationKeys, "rotation");
+    check(ch.mScalingKeys, ch.mNumScalingKeys, "scale");
+  }
+}
+
+Clip read_in_process(const InputSource& source, const ReadSettings& settings, const ReferencePolicy& policy, Diagnostics& diagnostics) {
   const std::string& file = source.name();
   const std::string_view bytes = source.bytes();
-  check_nesting(bytes, source.extension(), file);
   std::string padded;
   padded.reserve(bytes.size() + 16);
   padded.assign(bytes).append(16, '\0');
@@ -285,7 +401,8 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   // By path, so that files beside it are found; a memory source gets a name of its kind.
   const std::string extension = source.extension();
   const std::string path = source.path() ? source.path()->string() : "memory." + extension;
-  importer.SetIOHandler(new SourceIOSystem(path, padded, bytes.size()));
+  auto* io = new SourceIOSystem(path, padded, bytes.size(), policy);
+  importer.SetIOHandler(io);  // the importer owns it
   // The importer of the file's extension must recognise its content. Otherwise Assimp
   // tries every other importer on it, and some of those read past their own buffers
   // (fuzz_glb found one in 20 s): a file is read as what it claims to be, or refused.
@@ -294,6 +411,7 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
                 "not a ." + extension + " file: Assimp's " + format_name(importer, extension) + " does not recognise its content",
                 SourceLocation{file});
   const aiScene* scene = importer.ReadFile(path, 0);
+  if (!io->refusal().empty()) throw Error(ErrorCode::bad_input, io->refusal(), SourceLocation{file});
   if (!scene || !scene->mRootNode) {
     std::string why = importer.GetErrorString();
     throw Error(ErrorCode::bad_input, "Assimp cannot read this file: " + (why.empty() ? std::string("unknown format") : why),
@@ -305,6 +423,7 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
                     " animations): mtk reads animated skeletons",
                 SourceLocation{file});
   const aiAnimation& animation = choose_animation(*scene, settings.animation, file, diagnostics);
+  check_key_order(animation, file);
 
   // The nodes that matter: every node the animation drives, and every mesh bone.
   std::map<const aiNode*, const aiNodeAnim*> channel_of;
@@ -522,7 +641,7 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
     meta.unit_name = unit->name;
   } else if (auto factor = scene_metadata_number(*scene, "UnitScaleFactor"); factor && *factor > 0) {
     meta.metres_per_unit = *factor * 0.01;  // FBX: centimetres per unit
-    meta.unit_name = *factor == 1.0 ? "cm" : std::to_string(meta.metres_per_unit) + " m";
+    meta.unit_name = length_unit_name(meta.metres_per_unit);
   } else if (extension == "gltf" || extension == "glb") {
     meta.metres_per_unit = 1.0;
     meta.unit_name = "m";
@@ -533,6 +652,56 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
     meta.unit_guessed = true;
   }
   return clip;
+}
+
+}  // namespace
+
+Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& diagnostics) {
+  namespace fs = std::filesystem;
+  const std::string& file = source.name();
+  const std::string extension = source.extension();
+  const std::string_view bytes = source.bytes();
+  // The files a scene may reference: inside the input's folder, or the folder the user named.
+  ReferencePolicy policy;
+  std::error_code ec;
+  if (settings.external_root) {
+    policy.root = fs::canonical(*settings.external_root, ec);
+    if (ec || !fs::is_directory(*policy.root, ec))
+      throw Error(ErrorCode::usage, "external_root: no folder '" + settings.external_root->string() + "'");
+  } else if (source.path()) {
+    const fs::path folder = source.path()->parent_path().empty() ? fs::path(".") : source.path()->parent_path();
+    if (auto canonical = fs::canonical(folder, ec); !ec) policy.root = canonical;
+  }
+  double budget = motion_budget_bytes(settings.max_memory_mb, bytes.size());
+  const GltfFacts gltf = check_structure(bytes, extension, file, budget);
+  // A .gltf's buffers are part of its input: their bytes count as the input's, so a large
+  // .bin beside a small .gltf reads within the default budget.
+  if (source.path() && policy.root) {
+    double referenced = 0;
+    for (const auto& buffer : gltf.buffers) {
+      if (buffer.uri.empty() || buffer.uri.rfind("data:", 0) == 0) continue;
+      std::string ignored;
+      const std::string named = (source.path()->parent_path() / percent_decoded(buffer.uri)).string();
+      if (auto path = admitted(named, policy, ignored)) referenced += static_cast<double>(fs::file_size(*path, ec));
+    }
+    budget = motion_budget_bytes(settings.max_memory_mb, bytes.size() + static_cast<std::size_t>(referenced));
+  }
+  policy.budget_bytes = budget;
+  // Assimp runs in a child process: whatever a hostile file makes it do there (overflow its
+  // stack, abort on an assertion, allocate past the budget) ends as an error naming the file.
+  IsolationLimits limits;
+  limits.memory_bytes = static_cast<std::size_t>(budget);
+  limits.cpu_seconds = 30 + 10 * static_cast<double>(bytes.size()) / 1e6;
+  limits.memory_hint = "--opt max_memory=MB";
+  const std::string answer = run_isolated(
+      [&] {
+        CollectedDiagnostics collected;
+        const Clip clip = read_in_process(source, settings, policy, collected);
+        return encode_diagnostics(collected) + encode_clip(clip);
+      },
+      limits, file, "Assimp");
+  const std::size_t used = replay_diagnostics(answer, diagnostics, file);
+  return decode_clip(std::string_view(answer).substr(used), file);
 }
 
 }  // namespace mtk::assimp

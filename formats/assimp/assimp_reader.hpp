@@ -6,6 +6,7 @@
 #include <mtk/clip.hpp>
 #include <mtk/io.hpp>
 
+#include <filesystem>
 #include <optional>
 #include <string>
 
@@ -17,6 +18,8 @@ struct ReadSettings {
   std::string unit = "auto";    // auto: the file's unit when it states one, else guessed
   std::string up = "auto";      // auto: the file's up axis when it states one, else y
   double max_memory_mb = 0;     // what the frames may take; 0: motion_budget_bytes' default
+  // The folder whose files (and below) a scene's references may read; none: the input's.
+  std::optional<std::filesystem::path> external_root;
 };
 
 Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& diagnostics);

@@ -20,7 +20,10 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <functional>
+#include <limits>
 #include <thread>
+#include <tuple>
 
 namespace mtk {
 namespace {
@@ -262,6 +265,200 @@ TEST(HostileInput, AssimpIsHandedTerminatedCopies) {
   }
 }
 
+// ---- what Assimp reads beside a file, and what crashes it ------------------------------------
+
+// animated_gltf's file with its buffer in a file of its own at `uri`; returns the JSON and
+// writes the buffer's bytes to `bin`.
+std::string gltf_with_buffer_file(const std::string& uri, const fs::path& bin) {
+  std::string json = animated_gltf({0, 1}, 2);
+  const std::size_t begin = json.find("\"uri\":\"data:");
+  const std::size_t end = json.find('"', begin + 7);
+  const std::string b64 = json.substr(json.find("base64,", begin) + 7, end - json.find("base64,", begin) - 7);
+  std::string bytes;
+  std::uint32_t acc = 0;
+  int bits = 0;
+  for (char c : b64) {
+    if (c == '=') break;
+    const char* alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    acc = (acc << 6) | static_cast<std::uint32_t>(std::strchr(alphabet, c) - alphabet);
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      bytes += static_cast<char>((acc >> bits) & 0xff);
+    }
+  }
+  if (!bin.empty()) write_file(bin, bytes);
+  return json.substr(0, begin) + "\"uri\":\"" + uri + "\"" + json.substr(end + 1);
+}
+
+TEST(HostileInput, ReferencesAreReadOnlyInsideTheInputsFolder) {
+  const fs::path root = temp_dir();
+  const fs::path dir = root / "mocap";
+  fs::create_directories(dir / "sub");
+  const std::string secret = "TOP SECRET: the launch codes are 0000";
+  write_file(root / "secret.bin", secret + std::string(36, 'x'));
+  // A buffer inside the folder (and below) reads, as before.
+  write_file(dir / "fine.gltf", gltf_with_buffer_file("sub/anim.bin", dir / "sub" / "anim.bin"));
+  Measured m = run_measured({"convert", (dir / "fine.gltf").string(), (root / "fine.npz").string()});
+  EXPECT_EQ(m.status, 0) << m.err;
+  // An absolute path, a ../ chain and a link leading out are refused, naming the reference.
+  fs::create_symlink(root / "secret.bin", dir / "sub" / "link.bin");
+  for (const std::string& uri : {(root / "secret.bin").string(), std::string("../secret.bin"), std::string("sub/../../secret.bin"),
+                                 std::string("sub/link.bin"), std::string("%2e%2e/secret.bin")}) {
+    write_file(dir / "leak.gltf", gltf_with_buffer_file(uri, ""));
+    m = run_measured({"convert", (dir / "leak.gltf").string(), (root / "leak.npz").string()});
+    EXPECT_EQ(m.status, 2) << uri << ": " << m.err;
+    EXPECT_TRUE(contains(m.err, "leak.gltf")) << m.err;
+    EXPECT_TRUE(contains(m.err, "outside the folder") || contains(m.err, "Assimp cannot read")) << uri << ": " << m.err;
+    EXPECT_FALSE(fs::exists(root / "leak.npz")) << uri;
+    EXPECT_FALSE(contains(m.err + m.out, "TOP SECRET"));
+  }
+  // Also in a folder batch run from elsewhere.
+  write_file(dir / "leak.gltf", gltf_with_buffer_file("../secret.bin", ""));
+  m = run_measured({"convert", dir.string(), (root / "out").string(), "--to", "npz"});
+  EXPECT_EQ(m.status, 2) << m.err;
+  EXPECT_TRUE(contains(m.err, "leak.gltf: it refers to '")) << m.err;
+  EXPECT_FALSE(fs::exists(root / "out" / "leak.npz"));
+  // The user may widen the root on purpose.
+  m = run_measured({"info", (dir / "leak.gltf").string(), "--opt", "external_root=" + root.string()});
+  EXPECT_FALSE(contains(m.err, "outside the folder")) << m.err;
+  // A FIFO or a device is never opened: no hang.
+  ASSERT_EQ(::mkfifo((dir / "fifo.bin").c_str(), 0600), 0);
+  fs::create_symlink("/dev/zero", dir / "zero.bin");
+  for (const char* uri : {"fifo.bin", "zero.bin"}) {
+    write_file(dir / "odd.gltf", gltf_with_buffer_file(uri, ""));
+    m = run_measured({"info", (dir / "odd.gltf").string()});
+    EXPECT_EQ(m.status, 2) << uri << ": " << m.err;
+    // The link to /dev/zero leads outside the folder as well.
+    EXPECT_TRUE(contains(m.err, "which is not a regular file") || contains(m.err, "outside the folder")) << m.err;
+    EXPECT_LT(m.seconds, 5);
+  }
+  // Read from standard input, a file has no folder: references are refused.
+  write_file(dir / "fine.gltf", gltf_with_buffer_file("sub/anim.bin", ""));
+  m = run_measured({"info", "-", "--from", "assimp"}, (dir / "fine.gltf").string());
+  EXPECT_EQ(m.status, 2) << m.err;
+  EXPECT_TRUE(contains(m.err, "no folder to read it from")) << m.err;
+}
+
+std::string deep_binary_fbx(int depth, bool wide) {
+  const std::size_t word = wide ? 8 : 4, head = 3 * word + 1 + 1, sentinel = 3 * word + 1;
+  std::string out = std::string("Kaydara FBX Binary  ") + '\0' + '\x1a' + '\0';
+  put_u32(out, wide ? 7500 : 7400);
+  auto put_word = [&](std::uint64_t v) { out.append(reinterpret_cast<const char*>(&v), word); };
+  std::size_t at = out.size();
+  for (int d = 0; d <= depth; ++d) {
+    const std::size_t size = head * static_cast<std::size_t>(depth - d + 1) + sentinel * static_cast<std::size_t>(depth - d);
+    put_word(at + size);
+    put_word(0);
+    put_word(0);
+    out += '\x01';
+    out += 'N';
+    at += head;
+  }
+  out += std::string(sentinel * static_cast<std::size_t>(depth + 1), '\0');
+  return out;
+}
+
+std::string deep_b3d(int depth) {
+  std::string inner;
+  for (int d = 0; d < depth; ++d) {
+    std::string body = std::string("n") + '\0' + std::string(40, '\0') + inner;
+    inner = "NODE";
+    put_u32(inner, static_cast<std::uint32_t>(body.size()));
+    inner += body;
+  }
+  std::string body;
+  put_u32(body, 1);
+  body += inner;
+  std::string out = "BB3D";
+  put_u32(out, static_cast<std::uint32_t>(body.size()));
+  return out + body;
+}
+
+// Writes what `make` returns to `path` and gives its size, keeping nothing in this process:
+// a child forked from a large test process starts with its pages, and peak RSS would count
+// them.
+std::size_t write_generated(const fs::path& path, const std::function<std::string()>& make) {
+  std::string bytes = make();
+  write_file(path, bytes);
+  return bytes.size();
+}
+
+TEST(HostileInput, FilesThatWouldCrashAssimpAreRefusedByName) {
+  const fs::path dir = temp_dir();
+  const std::vector<std::tuple<std::string, std::function<std::string()>, std::string>> cases = {
+      {"deep.fbx", [] { return deep_binary_fbx(100000, false); }, "FBX records nest deeper than 1000 levels"},
+      {"deep75.fbx", [] { return deep_binary_fbx(50000, true); }, "FBX records nest deeper than 1000 levels"},
+      {"ascii.fbx", [] { return "; FBX 7.4.0 project file\n" + repeat("A: {\n", 200000) + repeat("}\n", 200000); },
+       "FBX braces nest deeper"},
+      // A comment opening a quote hid the braces from a check that knew JSON's strings.
+      {"comment.x", [] { return "xof 0302txt 0032\n" + repeat("Frame a { // \"\n", 200000) + repeat("}\n", 200000); },
+       ".x braces nest deeper"},
+      {"binary.x",
+       [] {
+         std::string x = "xof 0302bin 0032";
+         const char token[] = {1, 0, 5, 0, 0, 0, 'F', 'r', 'a', 'm', 'e', 0x0a, 0};
+         for (int k = 0; k < 200000; ++k) x.append(token, sizeof token);
+         return x;
+       },
+       ".x braces nest deeper"},
+      // A quoted "/>" ended the tags early for a check that did not know attributes.
+      {"attributes.dae",
+       [] {
+         return "<?xml version=\"1.0\"?><COLLADA version=\"1.4.1\">" + repeat("<node name=\"/>\">", 200000) + repeat("</node>", 200000) +
+                "</COLLADA>";
+       },
+       "XML elements nest deeper"},
+      {"chain.gltf",
+       [] {
+         std::string chain = R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[)";
+         for (int n = 0; n < 100000; ++n) chain += (n ? "," : "") + std::string("{\"children\":[") + std::to_string(n + 1) + "]}";
+         return chain + R"(,{"name":"last"}]})";
+       },
+       "nodes nest deeper than 1000 levels"},
+      {"deep.b3d", [] { return deep_b3d(100000); }, "B3D chunks nest deeper"},
+  };
+  for (const auto& [name, make, why] : cases) {
+    const std::size_t size = write_generated(dir / name, make);
+    Measured m = run_measured({"convert", (dir / name).string(), (dir / "out.bvh").string()});
+    expect_clean_refusal(m, name, why);
+    expect_proportionate(m, size, name);
+    EXPECT_FALSE(fs::exists(dir / "out.bvh"));
+  }
+}
+
+TEST(HostileInput, ACrashInsideAssimpEndsAsAnErrorNamingTheFile) {
+  // A negative count trips an assertion in Assimp's COLLADA loader (SIGABRT): no check of
+  // mtk's knows every such spot, so Assimp reads in a child process and its crash is a
+  // message, in a single-file run as in a batch.
+  const fs::path dir = temp_dir();
+  const std::string dae = R"(<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <library_animations><animation id="a">
+    <source id="t"><float_array id="t-array" count="-3">0 1 2</float_array>
+      <technique_common><accessor source="#t-array" count="-3" stride="1"><param name="TIME" type="float"/></accessor></technique_common></source>
+    <sampler id="s"><input semantic="INPUT" source="#t"/><input semantic="OUTPUT" source="#t"/></sampler>
+    <channel source="#s" target="j/transform"/>
+  </animation></library_animations>
+  <library_visual_scenes><visual_scene id="v"><node id="j" sid="j" type="JOINT"><matrix sid="transform">1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1</matrix></node></visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#v"/></scene>
+</COLLADA>
+)";
+  write_file(dir / "negative.dae", dae);
+  Measured m = run_measured({"info", (dir / "negative.dae").string()});
+  expect_clean_refusal(m, "negative.dae", "Assimp crashed reading this file (signal ");
+  fs::copy_file(sample("09_06.bvh"), dir / "fine.bvh");
+  m = run_measured({"convert", dir.string(), (dir / "out").string(), "--to", "bvh"});
+  EXPECT_EQ(m.status, 2) << m.err;
+  EXPECT_TRUE(contains(m.err, "converted 1 of 2 files")) << m.err;
+  EXPECT_TRUE(fs::exists(dir / "out" / "fine.bvh"));
+  // From the library too: the calling process survives.
+  CollectedDiagnostics d;
+  Error e = test::error_of([&] { test::import_path(dir / "negative.dae"); });
+  EXPECT_EQ(e.code(), ErrorCode::bad_input);
+  EXPECT_TRUE(contains(e.message(), "crashed")) << e.what();
+}
+
 // ---- memory and time out of proportion -----------------------------------------------------
 
 TEST(HostileInput, BvhOfManyStillJointsCannotAskForGigabytes) {
@@ -306,6 +503,108 @@ TEST(HostileInput, AmcOfBareFrameNumbersCannotAskForGigabytes) {
   expect_clean_refusal(m, "wide_01.amc", "10000 frames x 5001 joints");
   expect_proportionate(m, frames.size() + asf.size(), "ASF 5,000 bones + AMC 10,000 bare frames");
   for (const auto& item : fs::directory_iterator(dir)) EXPECT_FALSE(contains(item.path().filename().string(), ".mtk-")) << "temporary left";
+}
+
+TEST(HostileInput, DeclaredSizesAreCountedAgainstTheBudgetBeforeAnythingUnpacks) {
+  const fs::path dir = temp_dir();
+  const std::vector<std::tuple<std::string, std::function<std::string()>, std::string>> cases = {
+      // An FBX array of 20 million doubles, deflated to 155 KB.
+      {"bomb.fbx",
+       [] {
+         const std::string zeros(8u * 20000000u, '\0');
+         std::string packed(compressBound(static_cast<uLong>(zeros.size())), '\0');
+         uLongf packed_size = static_cast<uLongf>(packed.size());
+         compress2(reinterpret_cast<Bytef*>(packed.data()), &packed_size, reinterpret_cast<const Bytef*>(zeros.data()),
+                   static_cast<uLong>(zeros.size()), 9);
+         packed.resize(packed_size);
+         std::string properties = "d";
+         put_u32(properties, 20000000);
+         put_u32(properties, 1);
+         put_u32(properties, static_cast<std::uint32_t>(packed.size()));
+         properties += packed;
+         std::string fbx = std::string("Kaydara FBX Binary  ") + '\0' + '\x1a' + '\0';
+         put_u32(fbx, 7400);
+         const std::string name = "Vertices";
+         put_u32(fbx, static_cast<std::uint32_t>(27 + 13 + name.size() + properties.size()));
+         put_u32(fbx, 1);
+         put_u32(fbx, static_cast<std::uint32_t>(properties.size()));
+         fbx += static_cast<char>(name.size());
+         return fbx + name + properties + std::string(13, '\0');
+       },
+       "its arrays unpack to 160 MB, over the memory budget"},
+      // A compressed .x whose 10,000 empty MSZIP blocks Assimp reserves 32 KB each for.
+      {"blocks.x",
+       [] {
+         std::string tzip = "xof 0302tzip0032" + std::string(6, '\0');
+         for (int b = 0; b < 10000; ++b) tzip += std::string("\0\0CK", 4);
+         return tzip;
+       },
+       "its compressed blocks unpack to 328 MB, over the memory budget"},
+  };
+  for (const auto& [file, make, why] : cases) {
+    const std::size_t size = write_generated(dir / file, make);
+    Measured m = run_measured({"info", (dir / file).string()});
+    expect_clean_refusal(m, file, why);
+    expect_proportionate(m, size, file);
+  }
+  // 15 MB of empty JSON objects: read as a stream, nothing is kept of them.
+  for (const std::string& where : {std::string("extras"), std::string("nodes")}) {
+    const std::size_t size = write_generated(dir / "objects.gltf", [&] {
+      std::string json = R"({"asset":{"version":"2.0"},")" + where + R"(":[)";
+      json.reserve(15000100);
+      for (int k = 0; k < 5000000; ++k) json += k ? ",{}" : "{}";
+      return json + "]}";
+    });
+    Measured m = run_measured({"info", (dir / "objects.gltf").string()});
+    EXPECT_EQ(m.status, 2) << m.err;
+    EXPECT_TRUE(contains(m.err, "objects.gltf")) << m.err;
+    expect_proportionate(m, size, "glTF of 5,000,000 {} in " + where);
+  }
+}
+
+TEST(HostileInput, KeysThatGoBackInTimeAreRefused) {
+  // mtk's own FBX with one KeyTime wrapped past the int64 range: Assimp takes it as it
+  // comes, and the clip would have read with wrong rotations and no word.
+  const fs::path dir = temp_dir();
+  Measured m = run_measured({"convert", sample("09_06.bvh").string(), (dir / "run.fbx").string(), "--opt", "mesh=none"});
+  ASSERT_EQ(m.status, 0) << m.err;
+  std::string fbx = read_file(dir / "run.fbx");
+  const std::size_t key_time = fbx.find("KeyTime");
+  ASSERT_NE(key_time, std::string::npos);
+  const std::size_t array = key_time + 7;  // 'l', count, encoding, byte length, values
+  ASSERT_EQ(fbx[array], 'l');
+  std::uint32_t encoding = 0;
+  std::memcpy(&encoding, fbx.data() + array + 5, 4);
+  ASSERT_EQ(encoding, 0u) << "the writer stores key times raw";
+  const std::int64_t wrapped = std::numeric_limits<std::int64_t>::min() + 5;
+  std::memcpy(fbx.data() + array + 13 + 8 * 3, &wrapped, 8);  // the fourth key
+  write_file(dir / "wrapped.fbx", fbx);
+  m = run_measured({"info", (dir / "wrapped.fbx").string()});
+  EXPECT_EQ(m.status, 2) << m.err;
+  EXPECT_TRUE(contains(m.err, "wrapped.fbx")) << m.err;
+  EXPECT_TRUE(contains(m.err, "go back at key 3 (769769300 then -9223372036854775803 ticks)")) << m.err;
+}
+
+TEST(HostileInput, AGlbBufferLongerThanItsBinChunkIsRefused) {
+  const fs::path dir = temp_dir();
+  // animated_gltf's buffer moved into the BIN chunk, and declared 1,000 bytes longer than it.
+  const fs::path bin = dir / "anim.bin";
+  std::string json = gltf_with_buffer_file("x", bin);
+  const std::string bytes = read_file(bin);
+  json.replace(json.find(",\"uri\":\"x\""), 10, "");
+  const std::string declared = "\"byteLength\":" + std::to_string(bytes.size());
+  json.replace(json.find(declared), declared.size(), "\"byteLength\":" + std::to_string(bytes.size() + 1000));
+  write_file(dir / "long.glb", glb(json, bytes));
+  Measured m = run_measured({"info", (dir / "long.glb").string()});
+  expect_clean_refusal(
+      m, "long.glb",
+      "buffer 0 declares " + std::to_string(bytes.size() + 1000) + " bytes, the BIN chunk holds " + std::to_string(bytes.size()));
+  // Declared right, the same file reads.
+  const std::string long_declared = "\"byteLength\":" + std::to_string(bytes.size() + 1000);
+  json.replace(json.find(long_declared), long_declared.size(), declared);
+  write_file(dir / "right.glb", glb(json, bytes));
+  m = run_measured({"info", (dir / "right.glb").string()});
+  EXPECT_EQ(m.status, 0) << m.err;
 }
 
 TEST(HostileInput, SparseGltfKeysCannotBecomeMillionsOfFrames) {

@@ -15,7 +15,8 @@ inline constexpr int max_text_nesting = 1000;
 // strings (JSON's rules, backslash escapes included) nest deeper than `limit`.
 void check_bracket_nesting(std::string_view text, const std::string& file, int limit = max_text_nesting);
 
-// The same for XML elements: start tags not closed before the next one opens.
+// The same for XML elements: start tags not closed before the next one opens (a tag ends at
+// the first ">" outside its quoted attribute values; comments, CDATA and instructions skipped).
 void check_element_nesting(std::string_view text, const std::string& file, int limit = max_text_nesting);
 
 }  // namespace mtk
