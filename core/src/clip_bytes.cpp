@@ -60,7 +60,8 @@ class Reader {
   // A count of items of at least `item_bytes` each, checked against what is left.
   std::size_t count(std::size_t item_bytes) {
     const std::uint32_t n = u32();
-    if (item_bytes > 0 && n > (bytes_.size() - at_) / item_bytes) fail("a count of " + std::to_string(n) + " more than the bytes left hold");
+    if (item_bytes > 0 && n > (bytes_.size() - at_) / item_bytes)
+      fail("a count of " + std::to_string(n) + " more than the bytes left hold");
     return n;
   }
   std::size_t at() const { return at_; }

@@ -160,6 +160,19 @@ void route_options(const std::vector<std::string>& assignments, const Plugin* im
                                           filters.substr(0, filters.find(',')) + ":" + text);
       throw Error(ErrorCode::usage, "no plugin here takes option '" + key + "' (" + known + ")");
     }
+    // Both sides taking the key means two things (the bvh importer's unit is the file's,
+    // the csv exporter's the one written): sending it to both wrote centimetres labelled
+    // metres. The user says which.
+    if (to_importer && to_exporter) {
+      auto help_of = [&](const Plugin* plugin) {
+        for (const auto& o : plugin->info().options)
+          if (o.name == canonical) return o.help;
+        return std::string();
+      };
+      throw Error(ErrorCode::usage, "'" + key + "' is an option of both the " + importer->info().name + " importer (" + help_of(importer) +
+                                        ") and the " + exporter->info().name + " exporter (" + help_of(exporter) +
+                                        "): say which, --opt in." + text + " or --opt out." + text);
+    }
     // The key as given: Options::resolve warns about an old spelling.
     if (to_importer) importer_options[key] = value;
     if (to_exporter) exporter_options[key] = value;

@@ -5,9 +5,9 @@
 
 #include <cctype>
 #include <climits>
-#include <cstdlib>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <vector>
 
@@ -17,9 +17,7 @@ namespace mtk::assimp {
 
 namespace {
 
-[[noreturn]] void refuse(const std::string& why, const std::string& file) {
-  throw Error(ErrorCode::bad_input, why, SourceLocation{file});
-}
+[[noreturn]] void refuse(const std::string& why, const std::string& file) { throw Error(ErrorCode::bad_input, why, SourceLocation{file}); }
 
 [[noreturn]] void too_deep(const char* what, std::size_t at, const std::string& file) {
   refuse(std::string(what) + " nest deeper than " + std::to_string(max_text_nesting) + " levels (at byte " + std::to_string(at) +
@@ -89,12 +87,20 @@ void check_binary_fbx(std::string_view bytes, const std::string& file, double bu
       const char type = bytes[cursor++];
       std::size_t size = 0;
       switch (type) {
-        case 'Y': size = 2; break;
-        case 'C': size = 1; break;
+        case 'Y':
+          size = 2;
+          break;
+        case 'C':
+          size = 1;
+          break;
         case 'I':
-        case 'F': size = 4; break;
+        case 'F':
+          size = 4;
+          break;
         case 'D':
-        case 'L': size = 8; break;
+        case 'L':
+          size = 8;
+          break;
         case 'S':
         case 'R':
           if (properties_end - cursor < 4) fail("a string property is cut short", cursor);
@@ -113,7 +119,9 @@ void check_binary_fbx(std::string_view bytes, const std::string& file, double bu
           size = 12 + static_cast<std::size_t>(little<std::uint32_t>(bytes, cursor + 8));
           break;
         }
-        default: fail(std::string("a property of unknown type '") + (std::isprint(static_cast<unsigned char>(type)) ? type : '?') + "'", cursor - 1);
+        default:
+          fail(std::string("a property of unknown type '") + (std::isprint(static_cast<unsigned char>(type)) ? type : '?') + "'",
+               cursor - 1);
       }
       if (size > properties_end - cursor) fail("a property runs past the property list", cursor);
       cursor += size;
@@ -142,7 +150,8 @@ void check_binary_fbx(std::string_view bytes, const std::string& file, double bu
       std::memcpy(times.data(), data.data(), data.size());
     } else {
       uLongf size = static_cast<uLongf>(8u * count);
-      if (uncompress(reinterpret_cast<Bytef*>(times.data()), &size, reinterpret_cast<const Bytef*>(data.data()), static_cast<uLong>(data.size())) != Z_OK ||
+      if (uncompress(reinterpret_cast<Bytef*>(times.data()), &size, reinterpret_cast<const Bytef*>(data.data()),
+                     static_cast<uLong>(data.size())) != Z_OK ||
           size != 8u * count)
         fail("a KeyTime array that does not inflate to its count", k.at);
     }
@@ -242,26 +251,40 @@ void check_binary_x(std::string_view bytes, std::size_t float_bytes, const std::
     i += 2;
     auto skip_counted = [&](std::size_t per_item, std::size_t extra) {
       if (bytes.size() - i < 4) return false;
-      const double skip = 4.0 + static_cast<double>(little<std::uint32_t>(bytes, i)) * static_cast<double>(per_item) + static_cast<double>(extra);
+      const double skip =
+          4.0 + static_cast<double>(little<std::uint32_t>(bytes, i)) * static_cast<double>(per_item) + static_cast<double>(extra);
       if (skip > static_cast<double>(bytes.size() - i)) return false;
       i += static_cast<std::size_t>(skip);
       return true;
     };
     bool more = true;
     switch (token) {
-      case 1: more = skip_counted(1, 0); break;   // name
-      case 2: more = skip_counted(1, 2); break;   // string and its terminator
-      case 3: more = bytes.size() - i >= 4 && (i += 4, true); break;     // integer
-      case 5: more = bytes.size() - i >= 16 && (i += 16, true); break;   // GUID
-      case 6: more = skip_counted(4, 0); break;   // integer list
-      case 7: more = skip_counted(float_bytes, 0); break;  // float list
+      case 1:
+        more = skip_counted(1, 0);
+        break;  // name
+      case 2:
+        more = skip_counted(1, 2);
+        break;  // string and its terminator
+      case 3:
+        more = bytes.size() - i >= 4 && (i += 4, true);
+        break;  // integer
+      case 5:
+        more = bytes.size() - i >= 16 && (i += 16, true);
+        break;  // GUID
+      case 6:
+        more = skip_counted(4, 0);
+        break;  // integer list
+      case 7:
+        more = skip_counted(float_bytes, 0);
+        break;  // float list
       case 0x0a:
         if (++depth > max_text_nesting) too_deep(".x braces", i - 2, file);
         break;
       case 0x0b:
         if (depth > 0) --depth;
         break;
-      default: break;
+      default:
+        break;
     }
     if (!more) return;  // Assimp's tokenizer ends there too
   }

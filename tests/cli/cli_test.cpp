@@ -1,5 +1,6 @@
 #include "test_support.hpp"
 
+#include <cmath>
 #include <map>
 #include <sstream>
 
@@ -79,6 +80,42 @@ TEST(Cli, OptionsReachTheRightPlugin) {
       run_mtk({"convert", sample("07_01.amc").string(), (dir / "b.csv").string(), "--skeleton", sample("07.asf").string()});
   EXPECT_EQ(explicit_skeleton.status, 0) << explicit_skeleton.err;
   EXPECT_TRUE(fs::exists(dir / "b_hierarchy.csv"));
+}
+
+TEST(Cli, AnOptionBothSidesTakeMustSayWhichSide) {
+  // bvh's unit is the file's, csv's the one written: sent to both, it wrote centimetres
+  // labelled as metres.
+  fs::path dir = temp_dir();
+  for (const char* value : {"unit=m", "unit=source", "fps=10"}) {
+    const std::string out = (dir / (std::string(value).find("fps") == 0 ? "a.gif" : "a.csv")).string();
+    auto r = run_mtk({"convert", sample("09_06.bvh").string(), out, "--opt", value});
+    EXPECT_EQ(r.status, 1) << value << ": " << r.err;
+    EXPECT_TRUE(contains(r.err, "is an option of both the bvh importer")) << r.err;
+    EXPECT_TRUE(contains(r.err, std::string("--opt in.") + value + " or --opt out." + value)) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  // Said, it means what it says: metres in the CSV are the centimetre BVH's over 100.
+  auto r = run_mtk({"convert", sample("09_06.bvh").string(), (dir / "m.csv").string(), "--opt", "in.unit=cm", "--opt", "out.unit=m"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = run_mtk({"convert", sample("09_06.bvh").string(), (dir / "cm.csv").string(), "--opt", "in.unit=cm", "--opt", "out.unit=source"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  auto second_row_value = [](const std::string& text) {
+    std::istringstream lines(text);
+    std::string header, row;
+    std::getline(lines, header);
+    std::getline(lines, row);
+    std::istringstream cells(row);
+    std::string cell;
+    std::getline(cells, cell, ',');  // time
+    std::getline(cells, cell, ',');
+    return std::stod(cell);
+  };
+  const double metres = second_row_value(test::read_file(dir / "m.csv")), centimetres = second_row_value(test::read_file(dir / "cm.csv"));
+  EXPECT_NEAR(metres * 100, centimetres, 1e-3) << metres << " vs " << centimetres;
+  EXPECT_GT(std::abs(centimetres), 1e-3);
+  // An option only one side takes needs no prefix.
+  r = run_mtk({"convert", sample("07_01.amc").string(), (dir / "w.csv").string(), "--opt", "unit=m"});
+  EXPECT_EQ(r.status, 0) << r.err;
 }
 
 TEST(Cli, FolderConversionGoesOnPastFailuresAndSummarises) {
