@@ -330,7 +330,12 @@ int convert_tree(Context& context, const ConvertSettings& s) {
   // -j N: N conversions at once on at most N cores, as `make -j N` means (so `-j 1` is one
   // core, for a machine shared with other work); by default all cores.
   const unsigned cores = s.jobs ? std::min(s.jobs, budget) : budget;
-  unsigned jobs = s.jobs ? s.jobs : budget;
+  // More workers than cores only compete for them (-j 100 started 101 processes on 2
+  // cores): capped at the cores mtk may use, which MTK_THREADS raises for a user who means it.
+  unsigned jobs = s.jobs ? std::min(s.jobs, budget) : budget;
+  if (s.jobs > budget && !context.quiet)
+    std::cerr << "mtk: note: -j " << s.jobs << ": " << budget << " worker" << (budget == 1 ? "" : "s")
+              << ", one per core mtk may use (MTK_THREADS=" << s.jobs << " allows more)\n";
   jobs = std::min<unsigned>(jobs, static_cast<unsigned>(files.size()));
   ProgressBar bar(files.size(), !context.quiet);
   CreatedFolders folders;

@@ -17,6 +17,7 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <mutex>
 
 namespace mtk {
 
@@ -31,11 +32,10 @@ struct InputSource::State {
   std::unique_ptr<char[]> file_bytes;
   const char* mapped = nullptr;
   std::size_t mapped_size = 0;
+  int guard = -1;  // the mapping's slot among the guarded ones (see map_guarded)
   std::string_view view;
 
-  ~State() {
-    if (mapped) munmap(const_cast<char*>(mapped), mapped_size);
-  }
+  ~State();
 };
 
 namespace {
@@ -49,7 +49,86 @@ std::size_t page_size() {
   return size;
 }
 
+// ---- a mapped file cut short while it is read ---------------------------------------------
+//
+// Reading a page of a mapping past the end of a file another program truncated raises
+// SIGBUS, which would end mtk with no message. The handler maps a page of zeros over the
+// lost page and marks the mapping; the parser reads zeros, and the registry turns the mark
+// into an error naming the file. Slots are fixed, so the handler walks no pointer that
+// could dangle.
+
+struct GuardedMapping {
+  std::atomic<std::uintptr_t> begin{0}, end{0};
+  std::atomic<bool> lost{false};
+};
+constexpr int guarded_slots = 256;
+GuardedMapping guarded_mappings[guarded_slots];
+std::mutex guard_mutex;  // claims and frees slots; the handler only reads them
+struct sigaction previous_bus_action;
+std::uintptr_t guard_page_size = 4096;
+
+void on_bus_error(int signal, siginfo_t* info, void* context) {
+  const auto address = reinterpret_cast<std::uintptr_t>(info->si_addr);
+  for (auto& m : guarded_mappings) {
+    const std::uintptr_t begin = m.begin.load(std::memory_order_acquire);
+    if (begin == 0 || address < begin || address >= m.end.load(std::memory_order_acquire)) continue;
+    void* page = reinterpret_cast<void*>(address & ~(guard_page_size - 1));
+    if (mmap(page, guard_page_size, PROT_READ, MAP_PRIVATE | MAP_ANONYMOUS | MAP_FIXED, -1, 0) != MAP_FAILED) {
+      m.lost.store(true, std::memory_order_release);
+      return;  // the read is retried, and sees zeros
+    }
+  }
+  // Not a mapping of ours: what would have happened without this handler.
+  if (previous_bus_action.sa_flags & SA_SIGINFO) {
+    if (previous_bus_action.sa_sigaction) return previous_bus_action.sa_sigaction(signal, info, context);
+  } else if (previous_bus_action.sa_handler != SIG_DFL && previous_bus_action.sa_handler != SIG_IGN) {
+    return previous_bus_action.sa_handler(signal);
+  }
+  struct sigaction fallback {};
+  fallback.sa_handler = SIG_DFL;
+  sigemptyset(&fallback.sa_mask);
+  sigaction(SIGBUS, &fallback, nullptr);  // the fault repeats and ends the process as before
+}
+
+// A slot for [begin, begin + size), or -1 when all are taken (then the file is read instead).
+int guard_mapping(const char* begin, std::size_t size) {
+  static std::once_flag installed;
+  std::call_once(installed, [] {
+    guard_page_size = static_cast<std::uintptr_t>(sysconf(_SC_PAGESIZE));
+    struct sigaction action {};
+    action.sa_sigaction = on_bus_error;
+    action.sa_flags = SA_SIGINFO | SA_NODEFER;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGBUS, &action, &previous_bus_action);
+  });
+  std::lock_guard<std::mutex> lock(guard_mutex);
+  for (int k = 0; k < guarded_slots; ++k) {
+    GuardedMapping& m = guarded_mappings[k];
+    if (m.begin.load() != 0) continue;
+    m.lost.store(false);
+    m.end.store(reinterpret_cast<std::uintptr_t>(begin) + size, std::memory_order_release);
+    m.begin.store(reinterpret_cast<std::uintptr_t>(begin), std::memory_order_release);
+    return k;
+  }
+  return -1;
+}
+
+void unguard_mapping(int slot) {
+  std::lock_guard<std::mutex> lock(guard_mutex);
+  guarded_mappings[slot].begin.store(0, std::memory_order_release);
+  guarded_mappings[slot].end.store(0, std::memory_order_release);
+}
+
 }  // namespace
+
+InputSource::State::~State() {
+  if (guard >= 0) unguard_mapping(guard);
+  if (mapped) munmap(const_cast<char*>(mapped), mapped_size);
+}
+
+bool InputSource::cut_short_while_read() const {
+  return state_->guard >= 0 && guarded_mappings[state_->guard].lost.load(std::memory_order_acquire);
+}
 
 InputSource InputSource::from_file(const fs::path& path) {
   auto state = std::make_shared<State>();
@@ -117,8 +196,11 @@ InputSource InputSource::from_file(const fs::path& path) {
     // Populated at once: every file is read whole, and mapping its pages in one call instead
     // of a fault per few pages took `mtk info` of a 41 MB BVH from 96 to 67 ms in its read.
     void* p = mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
-    if (p != MAP_FAILED) {
+    const int guard = p != MAP_FAILED ? guard_mapping(static_cast<const char*>(p), static_cast<std::size_t>(st.st_size)) : -1;
+    if (p != MAP_FAILED && guard < 0) munmap(p, static_cast<std::size_t>(st.st_size));
+    if (p != MAP_FAILED && guard >= 0) {
       madvise(p, static_cast<std::size_t>(st.st_size), MADV_SEQUENTIAL);
+      state->guard = guard;
       state->mapped = static_cast<const char*>(p);
       state->mapped_size = static_cast<std::size_t>(st.st_size);
       state->view = std::string_view(state->mapped, state->mapped_size);
@@ -130,6 +212,8 @@ InputSource InputSource::from_file(const fs::path& path) {
   }
   // Pipes, empty files, and anything mmap refuses: read it, up to a bound.
   char buffer[1 << 16];
+  // Room for all an unsized file may hold, taken once: doubling would touch twice the bound.
+  if (S_ISREG(st.st_mode) && st.st_size == 0) state->owned.reserve(max_unsized_file_bytes + sizeof buffer);
   for (;;) {
     ssize_t n = ::read(fd, buffer, sizeof buffer);
     if (n < 0) {
@@ -139,10 +223,14 @@ InputSource InputSource::from_file(const fs::path& path) {
       throw_io("cannot read", state->name, err);
     }
     if (n == 0) break;
-    if (!S_ISREG(st.st_mode) && state->owned.size() + static_cast<std::size_t>(n) > max_pipe_bytes) {
+    // A pipe may hold a large clip; a "regular" file that said it was empty (/proc,
+    // /sys) and streams on is no motion file.
+    const std::size_t bound = S_ISREG(st.st_mode) && st.st_size == 0 ? max_unsized_file_bytes : max_pipe_bytes;
+    if (state->owned.size() + static_cast<std::size_t>(n) > bound && (!S_ISREG(st.st_mode) || st.st_size == 0)) {
       close_fd();
       throw Error(ErrorCode::bad_input,
-                  "stopped reading after " + std::to_string(max_pipe_bytes >> 20) + " MB from a stream that does not end",
+                  "stopped reading after " + std::to_string(bound >> 20) + " MB from " +
+                      (S_ISREG(st.st_mode) ? "a file whose size is stated as 0 (a /proc or /sys file?)" : "a stream that does not end"),
                   SourceLocation{state->name, 0, 0});
     }
     state->owned.append(buffer, static_cast<std::size_t>(n));

@@ -228,7 +228,18 @@ const Synthesizer& Registry::synthesizer(const std::string& name) const {
 
 Clip Registry::read(const Importer& importer, const InputSource& source, const OptionValues& options, Diagnostics& diagnostics) const {
   Options resolved = resolve_options(importer.info().options, options, "importer " + importer.info().name, diagnostics);
-  Clip clip = guarded(importer, source.name(), [&] { return importer.read(ImportContext{source, resolved, diagnostics}); });
+  auto cut_short = [&] {
+    return Error(ErrorCode::io, "the file was cut short by another program while mtk read it; nothing was made of it",
+                 SourceLocation{source.name(), 0, 0});
+  };
+  Clip clip;
+  try {
+    clip = guarded(importer, source.name(), [&] { return importer.read(ImportContext{source, resolved, diagnostics}); });
+  } catch (const Error&) {
+    if (source.cut_short_while_read()) throw cut_short();
+    throw;
+  }
+  if (source.cut_short_while_read()) throw cut_short();
   if (clip.metadata.source_path.empty()) clip.metadata.source_path = source.name();
   if (clip.metadata.source_format.empty()) clip.metadata.source_format = importer.info().name;
   validate(clip, source.name());

@@ -118,6 +118,20 @@ TEST(Cli, AnOptionBothSidesTakeMustSayWhichSide) {
   EXPECT_EQ(r.status, 0) << r.err;
 }
 
+TEST(Cli, JobsBeyondTheCoresAreCappedWithANote) {
+  fs::path in = temp_dir(), out = temp_dir() / "converted";
+  for (const char* name : {"a.bvh", "b.bvh", "c.bvh", "d.bvh"}) fs::copy_file(sample("09_06.bvh"), in / name);
+  auto r = run_mtk({"convert", in.string(), out.string(), "--to", "bvh", "-j", "100", "--timings"}, "MTK_THREADS=2");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "-j 100: 2 workers, one per core mtk may use (MTK_THREADS=100 allows more)")) << r.err;
+  EXPECT_TRUE(contains(r.err, ", 2 jobs")) << r.err;
+  // Asked for, more run.
+  r = run_mtk({"convert", in.string(), (out.string() + "2"), "--to", "bvh", "-j", "3", "--timings"}, "MTK_THREADS=3");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, ", 3 jobs")) << r.err;
+  EXPECT_FALSE(contains(r.err, "note: -j")) << r.err;
+}
+
 TEST(Cli, FolderConversionGoesOnPastFailuresAndSummarises) {
   fs::path in = temp_dir(), out = temp_dir() / "converted";
   fs::create_directories(in / "walks");

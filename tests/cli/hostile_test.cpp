@@ -644,6 +644,10 @@ TEST(HostileInput, DevicesAreNoInputFiles) {
   EXPECT_EQ(m.status, 2) << m.err;
   EXPECT_TRUE(contains(m.err, "zero.bvh: is a device, not a file")) << m.err;
   EXPECT_LT(m.seconds, 5);
+  // A /proc file states size 0 and may not end.
+  m = run_measured({"info", "/proc/self/pagemap", "--from", "bvh"});
+  expect_clean_refusal(m, "/proc/self/pagemap", "stopped reading after 16 MB");
+  expect_proportionate(m, 0, "/proc/self/pagemap");
   // Standard input is read with '-'.
   m = run_measured({"info", "-", "--from", "bvh"}, sample("09_06.bvh").string());
   EXPECT_EQ(m.status, 0) << m.err;

@@ -1,5 +1,6 @@
 #include <mtk/error.hpp>
 #include <mtk/io.hpp>
+#include <mtk/plugin/registry.hpp>
 
 #include "test_support.hpp"
 
@@ -91,6 +92,36 @@ TEST(InputSource, FileMemoryAndEmptyFileReadTheSame) {
   write_file(empty, "");
   EXPECT_TRUE(InputSource::from_file(empty).bytes().empty());
   EXPECT_EQ(InputSource::from_memory("abc", "m.amc").extension(), "amc");
+}
+
+TEST(InputSource, AFileCutShortWhileMappedReadsZerosAndSaysSoInsteadOfSigbus) {
+  // Another program truncating a mapped input used to end mtk with SIGBUS (exit 135).
+  const auto path = temp_dir() / "big.bvh";
+  write_file(path, std::string(1 << 20, 'x'));
+  InputSource source = InputSource::from_file(path);
+  EXPECT_FALSE(source.cut_short_while_read());
+  std::filesystem::resize_file(path, 4096);
+  const std::string_view bytes = source.bytes();
+  EXPECT_EQ(bytes[100], 'x') << "the first page is still the file's";
+  EXPECT_EQ(bytes[512 * 1024], '\0') << "a lost page reads as zeros";
+  EXPECT_TRUE(source.cut_short_while_read());
+  // Through the registry, the import fails with that reason.
+  write_file(path, std::string(1 << 20, 'x'));
+  InputSource again = InputSource::from_file(path);
+  std::filesystem::resize_file(path, 0);
+  CollectedDiagnostics d;
+  Error e = test::error_of([&] { test::registry().read(test::registry().importer_for(again, "bvh"), again, {}, d); });
+  EXPECT_EQ(e.code(), ErrorCode::io);
+  EXPECT_NE(e.message().find("cut short by another program while mtk read it"), std::string::npos) << e.what();
+}
+
+TEST(InputSource, AFileThatSaysItIsEmptyButStreamsIsReadOnlyUpToABound) {
+  // /proc/self/pagemap states size 0 and never ends: it was read until bad_alloc.
+  Error e = test::error_of([] { InputSource::from_file("/proc/self/pagemap"); });
+  EXPECT_EQ(e.code(), ErrorCode::bad_input);
+  EXPECT_NE(e.message().find("stopped reading after 16 MB from a file whose size is stated as 0"), std::string::npos) << e.what();
+  // A file in /proc that does end reads whole.
+  EXPECT_FALSE(InputSource::from_file("/proc/self/status").bytes().empty());
 }
 
 }  // namespace

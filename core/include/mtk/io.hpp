@@ -27,6 +27,8 @@ class InputSource {
   // What a pipe or standard input may hold: a stream that does not end (a FIFO fed from
   // /dev/zero) must not grow without bound.
   static constexpr std::size_t max_pipe_bytes = std::size_t{1} << 30;
+  // What a regular file whose size is stated as 0 may hold (/proc and /sys files stream).
+  static constexpr std::size_t max_unsized_file_bytes = std::size_t{16} << 20;
 
   std::string_view bytes() const;
   std::string_view head(std::size_t max_bytes = 4096) const;
@@ -37,6 +39,11 @@ class InputSource {
   // Hint that bytes [begin, end) will not be read again: a mapped file gives those pages
   // back, so a large file does not stay resident while its parsed form is built.
   void release(std::size_t begin, std::size_t end) const;
+
+  // True when the mapped file was cut short by another program while it was read: the
+  // bytes past the new end read as zeros (instead of SIGBUS ending the process), and what
+  // was made of them must not be used. Registry::read checks it.
+  bool cut_short_while_read() const;
 
  private:
   struct State;
