@@ -2,6 +2,8 @@
 #include <mtk/plugin/registry.hpp>
 
 #include <dlfcn.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -74,6 +76,28 @@ void Registry::add_entry(const MtkPluginEntry& entry, const std::string& origin)
   for (auto& plugin : staged) records_.push_back(PluginRecord{std::move(plugin), entry.name, entry.version ? entry.version : "", origin});
 }
 
+namespace {
+
+// Why a plugin file may not be trusted, or empty: it, or the folder it is in, is writable
+// by everyone, or belongs to someone other than this user or root (who could swap it).
+std::string untrusted_because(const fs::path& file) {
+  const uid_t me = ::geteuid();
+  const fs::path places[] = {file, file.parent_path()};
+  for (const fs::path& p : places) {
+    struct stat st {};
+    if (::stat(p.c_str(), &st) != 0) continue;  // dlopen says what is wrong
+    const char* what = &p == &places[0] ? "the file" : "its folder";
+    if (st.st_mode & S_IWOTH)
+      return std::string(what) + " is writable by every user (" + p.string() + "): anyone could have put code there; not loaded";
+    if (st.st_uid != me && st.st_uid != 0)
+      return std::string(what) + " belongs to another user (uid " + std::to_string(st.st_uid) + ", " + p.string() +
+             "), who could swap the code; not loaded";
+  }
+  return {};
+}
+
+}  // namespace
+
 std::vector<PluginLoadFailure> Registry::load(const fs::path& path) {
   std::vector<PluginLoadFailure> found;
   auto refuse = [&](const fs::path& file, std::string reason) { found.push_back(PluginLoadFailure{file.string(), std::move(reason)}); };
@@ -92,6 +116,12 @@ std::vector<PluginLoadFailure> Registry::load(const fs::path& path) {
     fs::path canonical = fs::weakly_canonical(file, ec);
     bool already = std::any_of(libraries_.begin(), libraries_.end(), [&](const auto& lib) { return lib->path == canonical; });
     if (already) continue;
+    // Loading runs the library's constructors before any check of its entry: code that
+    // someone else could have put there is never loaded.
+    if (std::string why = untrusted_because(canonical); !why.empty()) {
+      refuse(file, why);
+      continue;
+    }
     dlerror();
     void* handle = dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);
     if (!handle) {
@@ -109,7 +139,16 @@ std::vector<PluginLoadFailure> Registry::load(const fs::path& path) {
       refuse(file, "no " MTK_PLUGIN_ENTRY_SYMBOL "() symbol: not an mtk plugin (build it with mtk_add_plugin)");
       continue;
     }
-    const MtkPluginEntry* entry = function();
+    const MtkPluginEntry* entry = nullptr;
+    try {
+      entry = function();
+    } catch (const std::exception& e) {
+      refuse(file, std::string(MTK_PLUGIN_ENTRY_SYMBOL "() threw: ") + e.what());
+      continue;
+    } catch (...) {
+      refuse(file, MTK_PLUGIN_ENTRY_SYMBOL "() threw");
+      continue;
+    }
     if (!entry) {
       refuse(file, MTK_PLUGIN_ENTRY_SYMBOL "() returned null");
       continue;

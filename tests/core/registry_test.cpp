@@ -6,6 +6,8 @@
 
 #include <stdexcept>
 
+#include <unistd.h>
+
 namespace mtk {
 namespace {
 
@@ -164,6 +166,39 @@ TEST(Registry, LoadsAGoodModuleAndRefusesBadOnesByName) {
   EXPECT_EQ(clash[0].reason, "an importer named 'bvh' is already registered (from built-in)");
   EXPECT_EQ(with_builtins.find(PluginKind::importer, "bvh")->origin, "built-in");
   EXPECT_EQ(with_builtins.load(plugin_dir / "missing.so").at(0).reason, "no such file or directory");
+}
+
+TEST(Registry, AnEntryThatThrowsIsRefusedNotFatal) {
+  // It threw out of the loader: std::terminate, exit 134.
+  Registry r;
+  auto failures = r.load(plugin_dir / "entry");
+  ASSERT_EQ(failures.size(), 1u);
+  EXPECT_EQ(failures[0].reason, "mtk_plugin_entry() threw: the entry point itself failed");
+}
+
+TEST(Registry, PluginsSomeoneElseCouldHavePlacedAreNotLoaded) {
+  // A library's constructors run when it loads, before any check: a folder every user can
+  // write to, or a file of another user, is refused before dlopen.
+  const fs::path dir = test::temp_dir() / "plugins";
+  fs::create_directory(dir);
+  fs::copy_file(plugin_dir / "good_plugin.so", dir / "good_plugin.so");
+  fs::permissions(dir, fs::perms::all);  // 0777
+  Registry open_folder;
+  auto failures = open_folder.load(dir);
+  ASSERT_EQ(failures.size(), 1u);
+  EXPECT_NE(failures[0].reason.find("its folder is writable by every user"), std::string::npos) << failures[0].reason;
+  EXPECT_EQ(open_folder.find(PluginKind::exporter, "joint-list"), nullptr);
+  fs::permissions(dir, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec);
+  Registry closed_folder;
+  EXPECT_TRUE(closed_folder.load(dir).empty());
+  EXPECT_NE(closed_folder.find(PluginKind::exporter, "joint-list"), nullptr);
+  if (::geteuid() == 0) {
+    ASSERT_EQ(::chown((dir / "good_plugin.so").c_str(), 65534, 65534), 0);  // nobody
+    Registry foreign;
+    failures = foreign.load(dir);
+    ASSERT_EQ(failures.size(), 1u);
+    EXPECT_NE(failures[0].reason.find("the file belongs to another user (uid 65534"), std::string::npos) << failures[0].reason;
+  }
 }
 
 }  // namespace
