@@ -28,6 +28,7 @@ mtk_add_test(core_tests SOURCES
 mtk_add_test(bvh_tests SOURCES formats/bvh_test.cpp)
 mtk_add_test(asf_amc_tests SOURCES formats/asf_amc_test.cpp)
 mtk_add_test(csv_tests SOURCES formats/csv_test.cpp)
+mtk_add_test(names_tests SOURCES formats/names_test.cpp)
 find_package(ZLIB REQUIRED)
 mtk_add_test(npz_tests SOURCES formats/npz_test.cpp LIBRARIES ZLIB::ZLIB)
 find_package(PkgConfig REQUIRED)

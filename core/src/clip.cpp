@@ -2,6 +2,7 @@
 #include <mtk/error.hpp>
 
 #include <cmath>
+#include <cstdio>
 
 namespace mtk {
 
@@ -19,7 +20,14 @@ std::vector<std::string> problems(const Clip& clip) {
   const Skeleton& skeleton = clip.skeleton;
   const Motion& motion = clip.motion;
   std::vector<std::string> out = skeleton.problems();
-  if (!(motion.frame_rate > 0) || !std::isfinite(motion.frame_rate)) out.push_back("frame rate must be positive and finite");
+  if (!(motion.frame_rate > 0) || !std::isfinite(motion.frame_rate))
+    out.push_back("frame rate must be positive and finite");
+  else if (motion.frame_rate < min_frame_rate || motion.frame_rate > max_frame_rate) {
+    char text[160];
+    std::snprintf(text, sizeof text, "frame rate %g fps is outside %g-%g fps (no motion is sampled so; frame times would overflow)",
+                  motion.frame_rate, min_frame_rate, max_frame_rate);
+    out.push_back(text);
+  }
   if (!(clip.metadata.metres_per_unit > 0) || !std::isfinite(clip.metadata.metres_per_unit))
     out.push_back("length unit must be positive and finite");
   if (motion.joint_count() != skeleton.size()) {

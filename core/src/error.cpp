@@ -1,5 +1,7 @@
 #include <mtk/error.hpp>
 
+#include <cstdint>
+
 namespace mtk {
 
 const char* to_string(ErrorCode code) {
@@ -56,6 +58,32 @@ std::string printable(std::string_view text) {
       out += "\\x";
       out += hex[u >> 4];
       out += hex[u & 15];
+    }
+  }
+  return out;
+}
+
+std::string valid_utf8(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (std::size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    std::size_t length = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xe ? 3 : (c >> 3) == 0x1e ? 4 : 0;
+    bool ok = length > 0 && i + length <= text.size();
+    for (std::size_t k = 1; ok && k < length; ++k) ok = (static_cast<unsigned char>(text[i + k]) & 0xc0) == 0x80;
+    if (ok && length > 1) {
+      // Overlong forms, surrogates and values past U+10FFFF are not UTF-8 either.
+      std::uint32_t v = c & (0xff >> (length + 1));
+      for (std::size_t k = 1; k < length; ++k) v = (v << 6) | (static_cast<unsigned char>(text[i + k]) & 0x3f);
+      static const std::uint32_t least[] = {0, 0, 0x80, 0x800, 0x10000};
+      ok = v >= least[length] && v <= 0x10ffff && (v < 0xd800 || v > 0xdfff);
+    }
+    if (ok) {
+      out.append(text.substr(i, length));
+      i += length;
+    } else {
+      out += "\xef\xbf\xbd";
+      ++i;
     }
   }
   return out;

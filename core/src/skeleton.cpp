@@ -1,3 +1,4 @@
+#include <mtk/error.hpp>
 #include <mtk/skeleton.hpp>
 
 #include <algorithm>
@@ -80,8 +81,15 @@ std::vector<std::string> Skeleton::problems() const {
   std::vector<std::string> out;
   if (joints.empty()) out.push_back("skeleton has no joints");
   std::unordered_set<std::string_view> names;
+  std::vector<int> depth(joints.size(), 0);
   for (int j = 0; j < size(); ++j) {
     const Joint& jt = (*this)[j];
+    if (jt.parent >= 0 && jt.parent < j) {
+      depth[static_cast<std::size_t>(j)] = depth[static_cast<std::size_t>(jt.parent)] + 1;
+      if (depth[static_cast<std::size_t>(j)] == max_skeleton_depth + 1)
+        out.push_back("joint " + std::to_string(j) + ": joints nest deeper than " + std::to_string(max_skeleton_depth) +
+                      " levels (no real skeleton does; file formats and their readers cannot hold it)");
+    }
     std::string who = "joint " + std::to_string(j) + " '" + jt.name + "'";
     if (jt.name.empty()) out.push_back("joint " + std::to_string(j) + " has no name");
     if (!names.insert(jt.name).second) out.push_back(who + ": duplicate joint name");
@@ -102,6 +110,64 @@ std::vector<std::string> Skeleton::problems() const {
     }
   }
   return out;
+}
+
+std::string replace_control_characters(std::string name, char with) {
+  for (char& c : name)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = with;
+  return name;
+}
+
+std::vector<std::string> writable_names(const Skeleton& skeleton, const std::function<std::string(const std::string&)>& clean,
+                                        std::vector<std::string>* changed) {
+  std::vector<std::string> out;
+  out.reserve(skeleton.joints.size());
+  std::unordered_set<std::string> taken;
+  // Names already fine keep their spelling even if a changed one would take it first.
+  std::vector<bool> kept(skeleton.joints.size());
+  for (std::size_t j = 0; j < skeleton.joints.size(); ++j) {
+    const std::string& name = skeleton.joints[j].name;
+    kept[j] = !name.empty() && clean(name) == name && taken.insert(name).second;
+  }
+  for (std::size_t j = 0; j < skeleton.joints.size(); ++j) {
+    const std::string& name = skeleton.joints[j].name;
+    if (kept[j]) {
+      out.push_back(name);
+      continue;
+    }
+    std::string base = clean(name);
+    if (base.empty()) base = "joint" + std::to_string(j);
+    std::string unique = base;
+    for (int k = 2; !taken.insert(unique).second; ++k) unique = base + "_" + std::to_string(k);
+    if (changed) changed->push_back("'" + printable(name) + "' as '" + printable(unique) + "'");
+    out.push_back(std::move(unique));
+  }
+  return out;
+}
+
+Skeleton with_writable_names(const Skeleton& skeleton, const std::function<std::string(const std::string&)>& clean,
+                             const std::string& format, Diagnostics& diagnostics) {
+  std::vector<std::string> changed;
+  std::vector<std::string> names = writable_names(skeleton, clean, &changed);
+  warn_renamed(changed, format, diagnostics);
+  Skeleton out = skeleton;
+  for (std::size_t j = 0; j < names.size(); ++j) out.joints[j].name = std::move(names[j]);
+  return out;
+}
+
+std::string unique_tip_name(const std::string& joint_name, std::vector<std::string>& taken) {
+  std::string name = joint_name + "_end";
+  for (int k = 2; std::find(taken.begin(), taken.end(), name) != taken.end(); ++k) name = joint_name + "_end" + std::to_string(k);
+  taken.push_back(name);
+  return name;
+}
+
+void warn_renamed(const std::vector<std::string>& changed, const std::string& format, Diagnostics& diagnostics) {
+  if (changed.empty()) return;
+  std::string list;
+  for (std::size_t k = 0; k < changed.size() && k < 4; ++k) list += (k ? ", " : "") + changed[k];
+  if (changed.size() > 4) list += " and " + std::to_string(changed.size() - 4) + " more";
+  diagnostics.warning(std::to_string(changed.size()) + " joint names written differently, as " + format + " can hold them: " + list);
 }
 
 Quat channel_rotation(const Joint& joint, std::span<const double> rotation_radians) {

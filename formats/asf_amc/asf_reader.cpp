@@ -13,8 +13,8 @@ namespace mtk::asf_amc {
 
 namespace {
 
-constexpr std::size_t max_name_length = 1024;
-constexpr int max_depth = 256;  // as in the BVH reader: real skeletons are a few dozen deep
+constexpr std::size_t max_name_length = max_joint_name_bytes;
+constexpr int max_depth = max_skeleton_depth;
 
 struct Bone {
   std::string name;

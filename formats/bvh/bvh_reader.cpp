@@ -17,8 +17,8 @@ namespace mtk::bvh {
 namespace {
 
 // Deeper hierarchies than this are hostile or broken; real skeletons stay far below.
-constexpr int max_depth = 256;
-constexpr std::size_t max_name_length = 1024;
+constexpr int max_depth = max_skeleton_depth;
+constexpr std::size_t max_name_length = max_joint_name_bytes;
 
 bool equal_ignoring_case(std::string_view a, std::string_view b) {
   return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {

@@ -153,13 +153,28 @@ void write_offset(Writer& w, const Vec3& v, int depth) {
   w.text("\n");
 }
 
-void write_joint(Writer& w, const Skeleton& skeleton, const std::vector<JointLayout>& layout, const std::vector<std::vector<int>>& children,
-                 int j, int depth) {
+// A joint name as a BVH line can hold it: the rest of a ROOT/JOINT line, read up to its
+// end with the blanks around it trimmed and a final '{' taken as the opening brace.
+std::string bvh_name(const std::string& name) {
+  std::string out = replace_control_characters(name);
+  const std::size_t first = out.find_first_not_of(' ');
+  out = first == std::string::npos ? std::string() : out.substr(first, out.find_last_not_of(' ') - first + 1);
+  if (!out.empty() && out.back() == '{') out.back() = '_';
+  if (out.size() > max_joint_name_bytes - 16) {  // room for a "_N" that keeps it unique
+    std::size_t cut = max_joint_name_bytes - 16;
+    while (cut > 0 && (static_cast<unsigned char>(out[cut]) & 0xc0) == 0x80) --cut;  // not inside a UTF-8 character
+    out.resize(cut);
+  }
+  return out;
+}
+
+void write_joint(Writer& w, const Skeleton& skeleton, const std::vector<std::string>& names, const std::vector<JointLayout>& layout,
+                 const std::vector<std::vector<int>>& children, int j, int depth) {
   const Joint& joint = skeleton[j];
   const JointLayout& l = layout[static_cast<std::size_t>(j)];
   w.indent(depth);
   w.text(joint.parent < 0 ? "ROOT " : "JOINT ");
-  w.text(joint.name);
+  w.text(names[static_cast<std::size_t>(j)]);
   w.text("\n");
   w.indent(depth);
   w.text("{\n");
@@ -176,7 +191,7 @@ void write_joint(Writer& w, const Skeleton& skeleton, const std::vector<JointLay
     w.text(channel_name(rotation_channel(a)));
   }
   w.text("\n");
-  for (int child : children[static_cast<std::size_t>(j)]) write_joint(w, skeleton, layout, children, child, depth + 1);
+  for (int child : children[static_cast<std::size_t>(j)]) write_joint(w, skeleton, names, layout, children, child, depth + 1);
   if (joint.end_site) {
     w.indent(depth + 1);
     w.text("End Site\n");
@@ -196,6 +211,9 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
   const Skeleton& skeleton = clip.skeleton;
   const Motion& motion = clip.motion;
   std::vector<JointLayout> layout = plan_layout(clip, settings, diagnostics);
+  std::vector<std::string> changed;
+  const std::vector<std::string> names = writable_names(skeleton, bvh_name, &changed);
+  warn_renamed(changed, "BVH", diagnostics);
   std::vector<std::vector<int>> children(static_cast<std::size_t>(skeleton.size()));
   for (int j = 0; j < skeleton.size(); ++j)
     if (skeleton[j].parent >= 0) children[static_cast<std::size_t>(skeleton[j].parent)].push_back(j);
@@ -203,7 +221,7 @@ void write(const Clip& clip, std::ostream& out, const WriteSettings& settings, D
   Writer w(out, settings.precision);
   w.text("HIERARCHY\n");
   for (int j = 0; j < skeleton.size(); ++j)
-    if (skeleton[j].parent < 0) write_joint(w, skeleton, layout, children, j, 0);
+    if (skeleton[j].parent < 0) write_joint(w, skeleton, names, layout, children, j, 0);
 
   // Values go out in hierarchy (depth-first) order, which is how the file lists joints.
   std::vector<int> order;

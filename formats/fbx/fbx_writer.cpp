@@ -220,8 +220,12 @@ void write_body(RecordWriter& w, Document& doc, const BodyMesh& body, const std:
 }  // namespace
 
 void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const WriteSettings& settings) {
-  (void)diagnostics;
-  const Skeleton& skeleton = clip.skeleton;
+  // Names are "Name\0\1Class" in binary FBX and quoted in ASCII: a NUL or a line break in a
+  // name would split it, and FBX tools expect UTF-8.
+  const auto clean = [](const std::string& name) { return replace_control_characters(valid_utf8(name)); };
+  const Skeleton named = with_writable_names(clip.skeleton, clean, "FBX", diagnostics);
+  const Skeleton& skeleton = named;
+  const std::string take = clean(clip.metadata.name);
   const Motion& motion = clip.motion;
   const int frames = motion.frame_count(), joints = skeleton.size();
   // Readers take a curve without keys for a broken file.
@@ -355,11 +359,13 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
   }
   // End Sites as unanimated leaf bones "<joint>_end", as Blender writes bone tails: readers
   // get the last bones' lengths.
+  std::vector<std::string> taken;
+  for (const Joint& joint : skeleton.joints) taken.push_back(joint.name);
   for (int j = 0; j < joints; ++j) {
     const Joint& joint = skeleton[j];
     if (!joint.end_site) continue;
     const std::int64_t model = doc.new_id(), attribute = doc.new_id();
-    const std::string name = joint.name + "_end";
+    const std::string name = unique_tip_name(joint.name, taken);
     begin_limb(model, attribute, name);
     const Vec3& tip = *joint.end_site;
     doc.property("Lcl Translation", "Lcl Translation", "", "A", tip.x(), tip.y(), tip.z());
@@ -372,7 +378,7 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
 
   w.begin("AnimationStack");
   w.add_int64(stack_id);
-  w.add_string(object_name(clip.metadata.name.empty() ? "Take 001" : clip.metadata.name, "AnimStack"));
+  w.add_string(object_name(take.empty() ? "Take 001" : take, "AnimStack"));
   w.add_string("");
   w.begin("Properties70");
   doc.property("LocalStart", "KTime", "Time", "", std::int64_t{0});

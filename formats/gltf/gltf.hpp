@@ -19,7 +19,8 @@ struct WriteSettings {
   bool body = true;  // false: skeleton only
 };
 
-void write(const Clip& clip, OutputSink& sink, const WriteSettings& settings);
+// Joint names are written as valid UTF-8 without control characters (renamed ones warned).
+void write(const Clip& clip, OutputSink& sink, const WriteSettings& settings, Diagnostics& diagnostics);
 
 // Standard base64 (RFC 4648, padded): embedded buffers, and the viewer page's clips.
 std::string base64(std::string_view bytes);

@@ -36,7 +36,7 @@ class GltfExporter final : public Exporter {
       const bool bin = context.options.has("buffer") && context.options.get("buffer") == "bin";
       settings.container = bin ? Container::gltf_with_bin : Container::gltf_embedded;
     }
-    gltf::write(clip, context.sink, settings);
+    gltf::write(clip, context.sink, settings, context.diagnostics);
   }
 
  private:

@@ -219,10 +219,14 @@ std::string base64(std::string_view text) {
   return out;
 }
 
-void write(const Clip& source, OutputSink& sink, const WriteSettings& settings) {
+void write(const Clip& source, OutputSink& sink, const WriteSettings& settings, Diagnostics& diagnostics) {
   if (source.motion.frame_count() == 0) throw Error(ErrorCode::bad_input, "the clip has no frames to animate");
   // glTF is Y-up and in metres; conversions are exact changes of basis and scale.
   Clip clip = source;
+  // JSON strings are UTF-8, and a control character in a node name is no name to any tool.
+  const auto clean = [](const std::string& name) { return replace_control_characters(valid_utf8(name)); };
+  clip.skeleton = with_writable_names(clip.skeleton, clean, "glTF", diagnostics);
+  clip.metadata.name = clean(clip.metadata.name);
   change_basis(clip, up_axis_conversion(clip.metadata.up, UpAxis::y));
   scale_lengths(clip, clip.metadata.metres_per_unit);
   const Skeleton& skeleton = clip.skeleton;
@@ -244,10 +248,12 @@ void write(const Clip& source, OutputSink& sink, const WriteSettings& settings) 
   }
   // End sites as unanimated tip nodes (as Blender writes bone tails), after all joints so
   // joint j stays node j; importers that read tips (Blender, mtk) get the bone lengths.
+  std::vector<std::string> taken;
+  for (const Joint& joint : skeleton.joints) taken.push_back(joint.name);
   for (int j = 0; j < skeleton.size(); ++j) {
     if (!skeleton[j].end_site) continue;
     tinygltf::Node tip;
-    tip.name = skeleton[j].name + "_end";
+    tip.name = unique_tip_name(skeleton[j].name, taken);
     const Vec3& e = *skeleton[j].end_site;
     tip.translation = {e.x(), e.y(), e.z()};
     model.nodes[static_cast<std::size_t>(j)].children.push_back(static_cast<int>(model.nodes.size()));

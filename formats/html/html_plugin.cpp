@@ -98,7 +98,7 @@ class HtmlExporter final : public Exporter {
     for (std::size_t i = 0; i < clips.size(); ++i) {
       const Clip& clip = *clips[i];
       MemoryOutputSink glb_sink("clip.glb");
-      gltf::write(clip, glb_sink, settings);
+      gltf::write(clip, glb_sink, settings, context.diagnostics);
       const std::string glb = glb_sink.text();
       // Side of every glb node the page draws: joint j is node j, then the end-site tips in
       // joint order (as the glTF writer lays them out), each on its joint's side.

@@ -46,6 +46,10 @@ struct Clip {
   Contacts contacts;
 };
 
+// The frame rates a clip may have: beyond them no capture is sampled, and frame times or
+// frame counts derived from the rate stop being numbers a file can hold.
+inline constexpr double min_frame_rate = 0.001, max_frame_rate = 100000;
+
 // Everything wrong with a clip: hierarchy problems, sizes that disagree, non-finite
 // values, non-unit quaternions, a frame rate that is not positive. Empty if none.
 std::vector<std::string> problems(const Clip& clip);

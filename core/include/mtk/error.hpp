@@ -57,6 +57,10 @@ class Error : public std::runtime_error {
 // of file contents and names, so a hostile file cannot drive the user's terminal.
 std::string printable(std::string_view text);
 
+// `text` as valid UTF-8: each byte that starts no well-formed sequence (a Latin-1 name, a
+// cut sequence) becomes U+FFFD. What JSON output and formats that require UTF-8 get.
+std::string valid_utf8(std::string_view text);
+
 // Shorthands for the common cases.
 [[noreturn]] void throw_usage(const std::string& message);
 [[noreturn]] void throw_bad_input(const std::string& message, SourceLocation where = {});

@@ -2,9 +2,12 @@
 // The joint hierarchy of a clip, with enough of each joint's channel layout to write the
 // source file back channel for channel.
 
+#include <mtk/diagnostics.hpp>
 #include <mtk/math.hpp>
 
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -17,6 +20,14 @@ namespace mtk {
 // the value. Clips are refused on import and before every export.
 inline constexpr double max_length_value = 1e30;
 inline std::string max_length_text() { return "1e30 units (no real motion is that large)"; }
+
+// Deeper than this no real skeleton nests (a few dozen levels), and the formats' readers
+// and writers recurse or bound their nesting near it: clips are refused beyond it, so
+// every file mtk writes reads back.
+inline constexpr int max_skeleton_depth = 256;
+
+// The longest joint name the text readers take (BVH, ASF); writers cut longer ones.
+inline constexpr std::size_t max_joint_name_bytes = 1024;
 
 // One animated value of a joint, as a file lists it.
 enum class Channel : unsigned char {
@@ -69,9 +80,28 @@ class Skeleton {
   std::vector<Axis> rotation_axes(int joint) const;
   int channel_count() const;  // over all joints
 
-  // Problems with the hierarchy itself (parent order, names, finite offsets); empty if none.
+  // Problems with the hierarchy itself (parent order, names, depth, finite offsets); empty if none.
   std::vector<std::string> problems() const;
 };
+
+// Joint names as a format can write them. `clean` rewrites one name for the format (a
+// control character that would end a BVH line, a quote in FBX text); then an empty name
+// becomes "joint<N>" and one equal to an earlier name gets "_2", "_3"..., so names stay
+// unique. When `changed` is given, "'old' as 'new'" (printable) is added for each name
+// that changed.
+std::vector<std::string> writable_names(const Skeleton& skeleton, const std::function<std::string(const std::string&)>& clean,
+                                        std::vector<std::string>* changed = nullptr);
+// Warns, through `diagnostics`, that `format` could not hold these names as they were
+// (what writable_names listed), the first few by name; nothing when none changed.
+void warn_renamed(const std::vector<std::string>& changed, const std::string& format, Diagnostics& diagnostics);
+// A copy of `skeleton` with writable_names(skeleton, clean) as its names, warning as
+// warn_renamed does; and a unique name for a joint's tip ("<name>_end"), given the names
+// taken so far (which it joins).
+Skeleton with_writable_names(const Skeleton& skeleton, const std::function<std::string(const std::string&)>& clean,
+                             const std::string& format, Diagnostics& diagnostics);
+std::string unique_tip_name(const std::string& joint_name, std::vector<std::string>& taken);
+// `name` with every control character (below 0x20, and DEL) replaced by `with`.
+std::string replace_control_characters(std::string name, char with = '_');
 
 // The local rotation a joint's rotation channel values (radians, in channel order)
 // describe, channel frame included.
