@@ -37,12 +37,14 @@ std::vector<std::pair<std::string, std::vector<std::string>>> layout_groups(cons
   return groups;
 }
 
-std::string json_escape(const std::string& s) {
+// A JSON string's inside: valid UTF-8 (a Latin-1 file name's bytes become U+FFFD), control
+// characters and DEL as \u escapes.
+std::string json_escape(const std::string& text) {
   std::string out;
-  for (unsigned char c : s) {
+  for (unsigned char c : valid_utf8(text)) {
     if (c == '"' || c == '\\')
       out += '\\', out += static_cast<char>(c);
-    else if (c < 0x20) {
+    else if (c < 0x20 || c == 0x7f) {
       char tmp[8];
       std::snprintf(tmp, sizeof tmp, "\\u%04x", c);
       out += tmp;
@@ -66,8 +68,11 @@ const std::string* property(const Metadata& md, const std::string& key) {
 
 // " (Frame Time 0.008333 in the file)": the header's own words beside the rate read.
 std::string stated_rate(const Metadata& md) {
-  const std::string* t = property(md, "frame time");
-  return t ? " (the file states Frame Time " + *t + "; override with --opt fps=N)" : "";
+  if (const std::string* t = property(md, "frame time"))
+    return " (the file states Frame Time " + printable(*t) + "; override with --opt fps=N)";
+  if (const std::string* t = property(md, "frame rate source"))
+    return " (" + printable(*t) + (*t == "--opt fps" ? "" : "; set with --opt fps=N") + ")";
+  return "";
 }
 
 // One file's description: text, or one line of JSON.
@@ -106,6 +111,7 @@ std::string describe(Context& context, const InfoSettings& s, const std::filesys
         << ",\"unit_guessed\":" << (md.unit_guessed ? "true" : "false") << ",\"up\":\"" << to_string(md.up)
         << "\",\"rest_height\":" << rest_height(sk, md.up);
     if (const std::string* t = property(md, "frame time")) out << ",\"stated_frame_time\":\"" << json_escape(*t) << "\"";
+    if (const std::string* t = property(md, "frame rate source")) out << ",\"frame_rate_source\":\"" << json_escape(*t) << "\"";
     out << ",\"layout\":[";
     for (std::size_t g = 0; g < groups.size(); ++g)
       out << (g ? "," : "") << "{\"channels\":\"" << groups[g].first << "\",\"joints\":" << groups[g].second.size() << "}";
@@ -130,14 +136,16 @@ std::string describe(Context& context, const InfoSettings& s, const std::filesys
     }
     out << "}\n";
   } else {
-    out << "file:        " << name << "\n"
-        << "format:      " << importer.info().name << (md.name.empty() ? "" : " (" + md.name + ")") << "\n"
+    // Names and texts from the file and its path are shown escaped: a hostile one must not
+    // drive the terminal.
+    out << "file:        " << printable(name) << "\n"
+        << "format:      " << importer.info().name << (md.name.empty() ? "" : " (" + printable(md.name) + ")") << "\n"
         << "joints:      " << sk.size() << " (" << animated << " animated, " << end_sites << " end sites)\n"
         << "frames:      " << m.frame_count() << "\n"
         << "frame rate:  " << m.frame_rate << " fps" << stated_rate(md) << "\n"
         << std::fixed << std::setprecision(3) << "duration:    " << m.duration() << " s\n"
-        << std::defaultfloat << std::setprecision(6) << "units:       " << md.unit_name << " (" << md.metres_per_unit << " m per unit"
-        << (md.unit_guessed ? ", guessed from the standing height; set with --opt unit=..." : "") << ")\n"
+        << std::defaultfloat << std::setprecision(6) << "units:       " << printable(md.unit_name) << " (" << md.metres_per_unit
+        << " m per unit" << (md.unit_guessed ? ", guessed from the standing height; set with --opt unit=..." : "") << ")\n"
         << "up axis:     " << to_string(md.up) << "\n"
         << "rest height: " << rest_height(sk, md.up) << " units\n"
         << "channels:    " << sk.channel_count() << " per frame, " << composition << "\n";
@@ -145,7 +153,7 @@ std::string describe(Context& context, const InfoSettings& s, const std::filesys
       out << "  " << std::setw(22) << std::left << layout << std::right << " x" << names.size();
       if (names.size() <= 3) {
         out << " (";
-        for (std::size_t n = 0; n < names.size(); ++n) out << (n ? ", " : "") << names[n];
+        for (std::size_t n = 0; n < names.size(); ++n) out << (n ? ", " : "") << printable(names[n]);
         out << ")";
       }
       out << "\n";

@@ -854,6 +854,27 @@ TEST(HostileInput, ControlCharactersInNamesAndContentsAreEscaped) {
   EXPECT_TRUE(contains(m.err, "evil\\x1b[31mred.bvh")) << m.err;
 }
 
+TEST(HostileInput, InfoShowsNamesEscapedAndItsJsonIsValidUtf8) {
+  // mtk info printed raw ESC and BEL from joint names on its channels line, and its JSON
+  // carried a file name's \xff\xfe bytes as they were.
+  const fs::path dir = temp_dir();
+  std::string bvh = read_file(sample("09_06.bvh"));
+  const std::size_t root = bvh.find("ROOT ") + 5;
+  bvh.replace(root, bvh.find('\n', root) - root, "hip\x1b]0;owned\x07");
+  const std::string name = "\xff\xfe name.bvh";
+  write_file(dir / name, bvh);
+  Measured m = run_measured({"info", (dir / name).string()});
+  ASSERT_EQ(m.status, 0) << m.err;
+  EXPECT_FALSE(contains(m.out, "\x1b")) << "no raw escape reaches the terminal";
+  EXPECT_FALSE(contains(m.out, "\x07"));
+  EXPECT_TRUE(contains(m.out, "hip\\x1b]0;owned\\x07")) << m.out;
+  m = run_measured({"info", "--json", "--joints", (dir / name).string()});
+  ASSERT_EQ(m.status, 0) << m.err;
+  EXPECT_EQ(valid_utf8(m.out), m.out) << "the JSON is UTF-8";
+  EXPECT_TRUE(contains(m.out, "\\u001b]0;owned\\u0007")) << m.out;
+  EXPECT_TRUE(contains(m.out, "\xef\xbf\xbd\xef\xbf\xbd name.bvh")) << "undecodable bytes become U+FFFD";
+}
+
 TEST(HostileInput, ByteOrderMarksAreAccepted) {
   const fs::path dir = temp_dir();
   const std::string bom = "\xEF\xBB\xBF";
