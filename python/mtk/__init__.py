@@ -45,6 +45,11 @@ __all__ = [
 ]
 
 
+def _restore_clip(state):
+    """A clip from the state Clip.__reduce__ gives: what pickle (every protocol) and copy call."""
+    return _mtk._clip_from_state(state)
+
+
 def synth(synthesizer="vrnn", frames=128, count=1, seed=0, model=None, prime=None, **options):
     """New clips from a synthesizer: mtk.synth("vrnn", frames=128, count=36, seed=7).
 

@@ -509,11 +509,22 @@ Clip clip_from_state(const py::tuple& state) {
     }
     c.skeleton.joints.push_back(std::move(j));
   }
-  c.motion = Motion(state[3].cast<int>(), c.skeleton.size(), state[2].cast<double>(), state[4].cast<std::vector<int>>());
-  const std::string rotations = state[5].cast<std::string>(), translations = state[6].cast<std::string>();
-  if (rotations.size() != c.motion.rotations().size() * sizeof(Quat) ||
-      translations.size() != c.motion.translations().size() * sizeof(Vec3))
+  // The arrays must hold what the shape says before the motion is allocated: a state is
+  // bytes from anywhere (a crafted one claimed 2,000,000 frames and took 2.8 GB first).
+  const int frames = state[3].cast<int>();
+  const std::vector<int> translated = state[4].cast<std::vector<int>>();
+  const py::bytes rotation_bytes = state[5].cast<py::bytes>(), translation_bytes = state[6].cast<py::bytes>();
+  const auto rotation_size = static_cast<double>(PyBytes_Size(rotation_bytes.ptr())),
+             translation_size = static_cast<double>(PyBytes_Size(translation_bytes.ptr()));
+  if (frames < 0 || rotation_size != static_cast<double>(frames) * c.skeleton.size() * static_cast<double>(sizeof(Quat)) ||
+      translation_size != static_cast<double>(frames) * static_cast<double>(translated.size()) * static_cast<double>(sizeof(Vec3)))
     throw Error(ErrorCode::usage, "a pickled mtk.Clip whose arrays do not match its shape");
+  for (std::size_t t = 0; t < translated.size(); ++t)
+    if (translated[t] < 0 || translated[t] >= c.skeleton.size() || (t > 0 && translated[t] <= translated[t - 1]))
+      throw Error(ErrorCode::usage, "a pickled mtk.Clip whose translated joints are out of range or order");
+  c.motion = Motion(frames, c.skeleton.size(), state[2].cast<double>(), translated);
+  const std::string_view rotations(PyBytes_AsString(rotation_bytes.ptr()), static_cast<std::size_t>(rotation_size)),
+      translations(PyBytes_AsString(translation_bytes.ptr()), static_cast<std::size_t>(translation_size));
   std::memcpy(static_cast<void*>(c.motion.rotations().data()), rotations.data(), rotations.size());
   std::memcpy(static_cast<void*>(c.motion.translations().data()), translations.data(), translations.size());
   const auto d = state[7].cast<py::tuple>();
@@ -656,6 +667,11 @@ PYBIND11_MODULE(_mtk, m) {
           "chain"_a, "a new clip through a chain of filters: apply([\"resample:fps=30\", \"lowpass:cutoff=6\"])")
       .def("copy", [](const Clip& c) { return Clip(c); })
       .def(py::pickle(&clip_state, &clip_from_state))
+      // Every pickle protocol, copy.copy and copy.deepcopy: protocols 0 and 1 (and a plain
+      // __reduce__) went through copyreg, which builds the object without pybind11 and
+      // aborted the interpreter.
+      .def("__reduce__",
+           [](const Clip& c) { return py::make_tuple(py::module_::import("mtk").attr("_restore_clip"), py::make_tuple(clip_state(c))); })
       .def("__len__", [](const Clip& c) { return c.motion.frame_count(); })
       .def("__getitem__", &slice, "frames [start:stop] as a new clip")
       .def("__repr__", [](const Clip& c) {
@@ -666,6 +682,7 @@ PYBIND11_MODULE(_mtk, m) {
         return std::string(text);
       });
 
+  m.def("_clip_from_state", &clip_from_state, "state"_a, "a clip from Clip.__reduce__'s state (pickle)");
   m.def("read", &read_clip, "path"_a, "skeleton"_a = py::none(), "format"_a = "",
         "Read a motion file with the importer its extension (or its content, or `format`) picks; keyword options are the "
         "importer's own (mtk.plugins()). skeleton: the ASF of an AMC file.");

@@ -261,6 +261,66 @@ def test_clips_pickle_exactly(sample, tmp_path):
         mtk.Clip.__new__(mtk.Clip).__setstate__((2,))
 
 
+def test_every_pickle_protocol_and_copy_work(sample):
+    # Protocols 0 and 1 and a plain __reduce__ aborted the interpreter (copyreg built the
+    # object without pybind11).
+    import copy
+    import pickle
+    clip = mtk.read(sample("09_06.bvh"))
+    for protocol in range(pickle.HIGHEST_PROTOCOL + 1):
+        back = pickle.loads(pickle.dumps(clip, protocol=protocol))
+        np.testing.assert_array_equal(back.positions(), clip.positions())
+    function, arguments = clip.__reduce__()
+    np.testing.assert_array_equal(function(*arguments).rotations(), clip.rotations())
+    for duplicate in (copy.copy(clip), copy.deepcopy(clip)):
+        np.testing.assert_array_equal(duplicate.positions(), clip.positions())
+
+
+def test_a_crafted_pickle_state_is_refused_before_it_allocates(sample):
+    import resource
+    state = list(mtk.read(sample("09_06.bvh")).__reduce__()[1][0])
+    state[3] = 2_000_000  # frames, without the bytes to back them (2.8 GB of motion)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    with pytest.raises(mtk.UsageError, match="arrays do not match its shape"):
+        mtk._restore_clip(tuple(state))
+    grown_mb = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024
+    assert grown_mb < 100, grown_mb
+    state[3], state[4] = 142, [0, 0]  # a translated joint twice
+    with pytest.raises(mtk.UsageError):
+        mtk._restore_clip(tuple(state))
+
+
+def test_arrays_no_format_can_hold_are_refused_not_a_crash(tmp_path):
+    one = np.tile([0.0, 0.0, 0.0, 1.0], (2, 1, 1))
+    with pytest.raises(mtk.BadInputError, match=r"frame rate 1e-300 fps is outside"):
+        mtk.Clip.from_arrays(["a"], [-1], np.zeros((1, 3)), one, fps=1e-300)
+    # 100,000 joints each the child of the last: writing it to BVH crashed Python
+    # (the writer's recursion); no format's reader would take it back either.
+    n = 100_000
+    with pytest.raises(mtk.BadInputError, match="nest deeper than 256 levels"):
+        mtk.Clip.from_arrays([f"j{k}" for k in range(n)], np.arange(-1, n - 1), np.tile([0.0, 1.0, 0.0], (n, 1)),
+                             np.tile([0.0, 0.0, 0.0, 1.0], (1, n, 1)))
+
+
+def test_names_from_anywhere_reach_numpy_and_csv_readers_exactly(tmp_path):
+    # Joint names from a stranger's file hold what they like: npz and CSV keep them exactly,
+    # and NumPy's and Python's own readers get them back.
+    import csv
+    names = ["Hips", "a\nMOTION\nFrames: 1", "quote\"name", "comma,name", "esc\x1b[31m", "tab\tname", "\u00fcn\u00ef"]
+    parents = [-1] + [0] * (len(names) - 1)
+    offsets = np.tile([0.0, 0.1, 0.0], (len(names), 1))
+    clip = mtk.Clip.from_arrays(names, parents, offsets, np.tile([0.0, 0.0, 0.0, 1.0], (3, len(names), 1)), np.zeros((3, 3)), fps=30)
+    mtk.write(clip, tmp_path / "n.npz")
+    assert list(np.load(tmp_path / "n.npz")["joint_names"]) == names
+    mtk.write(clip, tmp_path / "n.csv")
+    with open(tmp_path / "n.csv", newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    assert rows[0][1::3] == [n + ".x" for n in names]
+    assert all(len(r) == 1 + 3 * len(names) for r in rows) and len(rows) == 4
+    with open(tmp_path / "n_hierarchy.csv", newline="", encoding="utf-8") as f:
+        assert [r[0] for r in csv.reader(f)][1:] == names
+
+
 def test_warnings_become_python_warnings(sample, tmp_path):
     clip = mtk.read(sample("07_01.amc"))
     with warnings.catch_warnings(record=True) as caught:
