@@ -114,7 +114,8 @@ TEST(Cli, AnOptionBothSidesTakeMustSayWhichSide) {
   EXPECT_NEAR(metres * 100, centimetres, 1e-3) << metres << " vs " << centimetres;
   EXPECT_GT(std::abs(centimetres), 1e-3);
   // An option only one side takes needs no prefix.
-  r = run_mtk({"convert", sample("07_01.amc").string(), (dir / "w.csv").string(), "--opt", "unit=m"});
+  ASSERT_EQ(run_mtk({"convert", sample("09_06.bvh").string(), (dir / "w.exr").string()}).status, 0);
+  r = run_mtk({"convert", (dir / "w.exr").string(), (dir / "w.csv").string(), "--opt", "unit=m"});
   EXPECT_EQ(r.status, 0) << r.err;
 }
 

@@ -1,8 +1,11 @@
 #include <mtk/fk.hpp>
+#include <mtk/units.hpp>
 
 #include "test_support.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <sstream>
 
 namespace mtk {
 namespace {
@@ -184,11 +187,61 @@ TEST(AsfAmc, MissingSkeletonSaysHowToPassIt) {
   EXPECT_NE(two.message().find("2 .asf files in"), std::string::npos);
 }
 
+TEST(AsfAmc, TheAsfNamedAfterTheAmcIsFoundFirst) {
+  // Collections publish pairs as backflip.asf + backflip.amc: the lookup tried the name's
+  // prefixes at '_' but never the whole name ("none named after it").
+  const fs::path dir = temp_dir();
+  write_file(dir / "backflip.asf", test::read_file(test::sample("07.asf")));
+  write_file(dir / "other.asf", test::read_file(test::sample("01.asf")));
+  write_file(dir / "backflip.amc", test::read_file(test::sample("07_01.amc")));
+  write_file(dir / "07_01.amc", test::read_file(test::sample("07_01.amc")));
+  write_file(dir / "07.asf", test::read_file(test::sample("07.asf")));
+  const Clip clip = test::import_path(dir / "backflip.amc");
+  EXPECT_EQ(clip.motion.frame_count(), 316);
+  EXPECT_EQ(clip.skeleton.size(), test::import_path(test::sample("07_01.amc")).skeleton.size());
+  EXPECT_EQ(test::import_path(dir / "07_01.amc").motion.frame_count(), 316) << "NN.asf for NN_MM.amc still";
+}
+
+TEST(AsfAmc, ASkeletonOfNoPersonsSizeGetsAWordAndUnitSetsIt) {
+  // ':units length m' over millimetre numbers stood 1,581 m tall without a word.
+  std::string asf = test::read_file(test::sample("07.asf"));
+  asf = replace(asf, "  length 0.45", "  length m");
+  std::string scaled;
+  // The same skeleton with lengths in millimetres: each bone's length times 25.4/0.45.
+  std::istringstream lines(asf);
+  for (std::string line; std::getline(lines, line);) {
+    const auto at = line.find("length ");
+    if (at != std::string::npos && line.find("length m") == std::string::npos) {
+      const double v = std::stod(line.substr(at + 7));
+      line = line.substr(0, at) + "length " + std::to_string(v * 25.4 / 0.45);
+    }
+    scaled += line + "\n";
+  }
+  const fs::path dir = temp_dir();
+  write_file(dir / "07.asf", scaled);
+  write_file(dir / "07_01.amc", test::read_file(test::sample("07_01.amc")));
+  std::vector<std::string> warnings;
+  Clip clip = test::import_path(dir / "07_01.amc", {}, &warnings);
+  bool warned = false;
+  for (const auto& w : warnings)
+    warned = warned || (w.find("tall in the unit its ASF states (m)") != std::string::npos && w.find("--opt unit=mm") != std::string::npos);
+  EXPECT_TRUE(warned) << (warnings.empty() ? "no warning" : warnings[0]);
+  warnings.clear();
+  clip = test::import_path(dir / "07_01.amc", {{"unit", "mm"}}, &warnings);
+  EXPECT_EQ(clip.metadata.unit_name, "mm");
+  EXPECT_NEAR(rest_height(clip.skeleton, clip.metadata.up) * clip.metadata.metres_per_unit,
+              rest_height(test::import_path(test::sample("07_01.amc")).skeleton, UpAxis::y) * cmu_unit_metres, 0.01);
+  EXPECT_TRUE(warnings.empty()) << warnings[0];
+}
+
 TEST(AsfAmc, CmuSixtyFpsTrialsAreRecognised) {
   std::vector<std::string> warnings;
   Clip clip = test::import_path(write_pair(asf_text, amc_text, "79.asf", "79_12.amc"), {}, &warnings);
   EXPECT_DOUBLE_EQ(clip.motion.frame_rate, 60.0);
-  ASSERT_EQ(warnings.size(), 1u);
+  // One about the rate (the tiny test skeleton also earns one about its height).
+  EXPECT_EQ(std::count_if(warnings.begin(), warnings.end(),
+                          [](const auto& w) { return w.find("CMU lists this trial at 60") != std::string::npos; }),
+            1);
   EXPECT_DOUBLE_EQ(test::import_path(write_pair(asf_text, amc_text, "136.asf", "136_18.amc")).motion.frame_rate, 120.0);
   EXPECT_DOUBLE_EQ(test::import_path(write_pair(asf_text, amc_text, "136.asf", "136_19.amc")).motion.frame_rate, 60.0);
   EXPECT_DOUBLE_EQ(test::import_path(write_pair(asf_text, amc_text), {{"fps", "100"}}).motion.frame_rate, 100.0);
@@ -263,8 +316,9 @@ TEST(AsfAmcBadInput, CycleDetachedFromTheRootIsACycle) {
   std::vector<std::string> warnings;
   Clip clip = test::import_path(amc, {}, &warnings);
   EXPECT_EQ(clip.skeleton.size(), 2);
-  ASSERT_EQ(warnings.size(), 1u);
-  EXPECT_NE(warnings[0].find("bone 'lower' is not in :hierarchy; ignored"), std::string::npos);
+  EXPECT_EQ(std::count_if(warnings.begin(), warnings.end(),
+                          [](const auto& w) { return w.find("bone 'lower' is not in :hierarchy; ignored") != std::string::npos; }),
+            1);
 }
 
 }  // namespace
