@@ -613,8 +613,26 @@ TEST(RetargetCharacter, CmuOntoMixamoBandaiNamcoCharacterCreatorAndCesiumMan) {
       // them planted whatever the character's proportions.
       const double slide = toe_slide(out, target_map, planted);
       EXPECT_LT(slide, source_slide + 0.02) << source->metadata.name << " onto " << target << ": source " << source_slide;
+      // Feet on the floor: in no more frames than in the character's own motion is the lowest
+      // foot joint more than 5% of its height above the clip's floor (the clip's lowest foot
+      // point, and the ground plane). Onto Mixamo's walk a quarter of the frames floated.
+      const auto floating = [](const Clip& clip, const JointMap& map) {
+        const int up = clip.metadata.up == UpAxis::z ? 2 : 1;
+        const double height = rest_height(clip.skeleton, clip.metadata.up);
+        std::vector<double> lowest(static_cast<std::size_t>(clip.motion.frame_count()), INFINITY);
+        for (const char* name : {"LeftFoot", "LeftToeBase", "RightFoot", "RightToeBase"}) {
+          const std::vector<Vec3> p = rig_track(clip, map, name);
+          for (std::size_t f = 0; f < p.size(); ++f) lowest[f] = std::min(lowest[f], p[f][up]);
+        }
+        const double floor = std::min(0.0, *std::min_element(lowest.begin(), lowest.end()));
+        return static_cast<double>(std::count_if(lowest.begin(), lowest.end(), [&](double h) { return h - floor > 0.05 * height; })) /
+               static_cast<double>(lowest.size());
+      };
+      const double out_floating = floating(out, target_map), own_floating = floating(character, target_map);
+      if (character.motion.frame_count() > 1) EXPECT_LE(out_floating, own_floating + 0.02) << source->metadata.name << " onto " << target;
       std::cout << source->metadata.name << " onto " << target.filename() << ": bone directions " << sum / n << " deg, toe slide " << slide
-                << " m/s (source " << source_slide << ")\n";
+                << " m/s (source " << source_slide << "), feet off the floor in " << 100 * out_floating << "% of frames (its own motion "
+                << 100 * own_floating << "%)\n";
     }
   }
 }

@@ -8,6 +8,7 @@
 // whose dropped ancestors move it off its rest offset gets a translation track
 // (exact=false keeps rest offsets instead).
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <mutex>
@@ -113,8 +114,12 @@ class Retarget final : public Filter {
       return text.empty() ? std::string("none") : text;
     };
     context.diagnostics.note("retarget onto " + file + ": " + std::to_string(report.pairs.size()) + " bones mapped, hips path scaled by " +
-                             number_text(report.root_scale) + "; kept at rest: " + list(report.unmapped_target) +
-                             "; source joints dropped: " + list(report.dropped_source));
+                             number_text(report.root_scale) +
+                             (report.ground_lift != 0
+                                  ? std::string(report.ground_lift > 0 ? ", raised" : ", lowered") + " by " +
+                                        number_text(std::abs(report.ground_lift)) + " units to set the feet on the floor"
+                                  : "") +
+                             "; kept at rest: " + list(report.unmapped_target) + "; source joints dropped: " + list(report.dropped_source));
     const bool source_matched = report.source_map.rfind("matched", 0) == 0, target_matched = report.target_map.rfind("matched", 0) == 0;
     if (source_matched) context.diagnostics.note(matched_note(clip.metadata.source_path, report.source_joint_map, "save_map"));
     if (target_matched) context.diagnostics.note(matched_note(file, report.target_joint_map, "save_to_map"));

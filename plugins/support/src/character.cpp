@@ -54,19 +54,21 @@ struct PlantedLeg {
   int foot_contact = -1, toe_contact = -1;          // columns of the source's contacts, -1 if none
 };
 
-// Per frame, the horizontal step that puts a planted foot where it should stand: while the
-// source's toe is planted the character's toe, else while the ankle is planted the ankle,
-// stays at its mean position over that contact plus, when `follow` holds the source's track
-// of that joint (scaled to the character), the source's own drift about its mean; between
-// contacts the step fades out over `blend` frames (or runs straight from one contact's step
-// to the next's when the gap is shorter), so the IK pass never pops.
+// Per frame, the step that puts a planted foot where it should stand: while the source's
+// toe is planted the character's toe, else while the ankle is planted the ankle, stays at
+// its mean position over that contact plus, when `follow` holds the source's track of that
+// joint (scaled to the character), the source's own drift about its mean, and at the
+// height `toe_heights` / `foot_heights` give for the frame; between contacts
+// the step fades out over `blend` frames (or runs straight from one contact's step to the
+// next's when the gap is shorter), so the IK pass never pops.
 std::vector<Vec3> plant_steps(const std::vector<Vec3>& foot_track, const std::vector<Vec3>& toe_track, const PlantedLeg& leg,
-                              const Contacts& contacts, const std::vector<std::vector<Vec3>>& follow, const Vec3& up, int blend) {
+                              const Contacts& contacts, const std::vector<std::vector<Vec3>>& follow, const Vec3& up, int blend,
+                              const std::vector<double>& foot_heights, const std::vector<double>& toe_heights) {
   const int frames = static_cast<int>(foot_track.size());
   std::vector<Vec3> step(static_cast<std::size_t>(frames), Vec3::Zero());
   std::vector<bool> pinned(static_cast<std::size_t>(frames), false);
   auto flat = [&](const Vec3& v) { return Vec3(v - up * v.dot(up)); };
-  auto pin = [&](const std::vector<Vec3>& track, int column) {
+  auto pin = [&](const std::vector<Vec3>& track, int column, const std::vector<double>& heights) {
     if (track.empty() || column < 0) return;
     const auto c = static_cast<std::size_t>(column);
     const bool drift = !follow.empty();
@@ -86,14 +88,15 @@ std::vector<Vec3> plant_steps(const std::vector<Vec3>& foot_track, const std::ve
       for (int f = a; f < b; ++f)
         if (!pinned[static_cast<std::size_t>(f)]) {
           const Vec3 goal = drift ? Vec3(mean + flat(follow[c][static_cast<std::size_t>(f)]) - source_mean) : mean;
-          step[static_cast<std::size_t>(f)] = goal - flat(track[static_cast<std::size_t>(f)]);
+          const Vec3& at = track[static_cast<std::size_t>(f)];
+          step[static_cast<std::size_t>(f)] = goal - flat(at) + up * (heights[static_cast<std::size_t>(f)] - at.dot(up));
           pinned[static_cast<std::size_t>(f)] = true;
         }
       a = b;
     }
   };
-  pin(toe_track, leg.toe_contact);
-  pin(foot_track, leg.foot_contact);
+  pin(toe_track, leg.toe_contact, toe_heights);
+  pin(foot_track, leg.foot_contact, foot_heights);
   int previous = -1;
   for (int f = 0; f < frames; ++f) {
     if (pinned[static_cast<std::size_t>(f)]) {
@@ -417,6 +420,7 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
     }
   });
 
+  double ground_lift = 0;
   if (!legs.empty()) {
     Contacts contacts;
     contacts.joints = contact_settings.joints;
@@ -430,10 +434,101 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
       for (std::size_t f = 0; f < frame_count; ++f)
         for (std::size_t k = 0; k < contact_sources.size(); ++k) follow[k][f] = contact_tracks[f * contact_sources.size() + k] / tm;
     }
+    // The hips path, scaled by the legs' ratio, carries the feet wherever the source's
+    // ankle height, scaled, puts them (a Mixamo character's toes hovered 7 cm over a CMU
+    // walk in a quarter of its frames). A planted joint stands where the character's own
+    // joint stands in contact (the median of its own motion's contacts; without them, its
+    // rest pose's height above the floor it stands on), moved by the source joint's
+    // clearance over its own median contact (in metres, as follow's drift): one lift of
+    // the hips for the whole clip (it cannot pop), then each planted frame's height held by
+    // the IK as its place is. Onto the source's own skeleton and motion nothing moves.
+    const Vec3 source_up = source.metadata.up == UpAxis::z ? Vec3::UnitZ() : Vec3::UnitY();
+    auto floor_of = [](const Skeleton& skeleton, const std::vector<Vec3>& rest, const Vec3& axis, bool& standing) {
+      double lowest = INFINITY, highest = -INFINITY;
+      for (int j = 0; j < skeleton.size(); ++j) {
+        const Vec3& p = rest[static_cast<std::size_t>(j)];
+        for (const Vec3& q : {p, skeleton[j].end_site ? Vec3(p + *skeleton[j].end_site) : p}) {
+          lowest = std::min(lowest, q.dot(axis));
+          highest = std::max(highest, q.dot(axis));
+        }
+      }
+      // A rest pose standing on the ground plane keeps its joints' heights above it; one
+      // hanging about its hips stands on its lowest point.
+      standing = lowest >= -0.02 * (highest - lowest) && lowest <= 0.05 * (highest - lowest);
+      return standing ? 0.0 : lowest;
+    };
+    const std::vector<Vec3> target_rest = rest_positions(ts), source_rest = rest_positions(ss);
+    bool target_stands = false, source_stands = false;
+    const double target_floor = floor_of(ts, target_rest, up, target_stands);
+    const double source_floor = floor_of(ss, source_rest, source_up, source_stands);
+    // The character's own motion, where it has enough of one to find contacts in.
+    const int own_frames = character.motion.frame_count();
+    std::vector<Vec3> own_positions;
+    if (own_frames >= 8 && character.skeleton.size() == ts.size()) own_positions = world_positions(character);
+    auto median = [](std::vector<double> values) {
+      std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2), values.end());
+      return values[values.size() / 2];
+    };
+    // Per leg, per frame: the height a planted toe and ankle should have (character units).
+    auto goal_heights = [&](int joint, int column) {
+      std::vector<double> heights(frame_count, 0.0);
+      if (joint < 0 || column < 0) return heights;
+      const auto c = static_cast<std::size_t>(column);
+      std::vector<double> source_contact;
+      for (std::size_t f = 0; f < frame_count; ++f)
+        if (contacts.at(static_cast<int>(f), c)) source_contact.push_back(contact_tracks[f * contact_sources.size() + c].dot(source_up));
+      if (source_contact.empty()) return heights;
+      const double source_level = median(source_contact);  // metres
+      double level = NAN;                                  // character units
+      if (!own_positions.empty()) {
+        std::vector<Vec3> track(static_cast<std::size_t>(own_frames));
+        for (int f = 0; f < own_frames; ++f)
+          track[static_cast<std::size_t>(f)] =
+              own_positions[static_cast<std::size_t>(f) * static_cast<std::size_t>(ts.size()) + static_cast<std::size_t>(joint)] * tm;
+        const auto own_flags = contact_flags(track, 1, character.metadata.up, character.motion.frame_rate);
+        std::vector<double> own_contact;
+        for (int f = 0; f < own_frames; ++f)
+          if (own_flags[static_cast<std::size_t>(f)]) own_contact.push_back(track[static_cast<std::size_t>(f)].dot(up) / tm);
+        if (own_contact.size() >= 4) level = median(own_contact);
+      }
+      if (std::isnan(level)) {
+        const double standing = target_rest[static_cast<std::size_t>(joint)].dot(up) - target_floor;
+        // A rest pose on the ground plane says where the joint stands; of one that hangs,
+        // only the source's clearance over its own rest sole is known.
+        const JointSource& js = contact_sources[c];
+        const double source_standing = rest_point(ss, source_rest, js, sm).dot(source_up) - source_floor * sm;
+        level = target_stands ? standing : standing + (source_level - source_standing) / tm;
+      }
+      for (std::size_t f = 0; f < frame_count; ++f)
+        heights[f] = level + (contact_tracks[f * contact_sources.size() + c].dot(source_up) - source_level) / tm;
+      return heights;
+    };
+    std::vector<std::vector<double>> toe_goals, foot_goals;
+    std::vector<double> gaps;
+    for (std::size_t l = 0; l < legs.size(); ++l) {
+      toe_goals.push_back(goal_heights(legs[l].toe, legs[l].toe_contact));
+      foot_goals.push_back(goal_heights(legs[l].foot, legs[l].foot_contact));
+      for (int f = 0; f < frames; ++f) {
+        const auto ff = static_cast<std::size_t>(f);
+        if (legs[l].toe >= 0 && legs[l].toe_contact >= 0 && contacts.at(f, static_cast<std::size_t>(legs[l].toe_contact)))
+          gaps.push_back(toe_goals[l][ff] - leg_frames[l].toe[ff].dot(up));
+        else if (legs[l].foot_contact >= 0 && contacts.at(f, static_cast<std::size_t>(legs[l].foot_contact)))
+          gaps.push_back(foot_goals[l][ff] - leg_frames[l].foot[ff].dot(up));
+      }
+    }
+    const int hips_parent = ts[target_hips].parent;
+    if (gaps.size() >= 2 && (hips_parent < 0 || !driven(hips_parent))) {
+      ground_lift = median(gaps);
+      // Heights before the lift, which moves everything after the IK.
+      for (auto* goals : {&toe_goals, &foot_goals})
+        for (auto& leg_goals : *goals)
+          for (double& h : leg_goals) h -= ground_lift;
+    }
     const int blend = std::max(1, static_cast<int>(std::lround(0.1 * out.motion.frame_rate)));
     std::vector<std::vector<Vec3>> steps, bends;
     for (std::size_t l = 0; l < legs.size(); ++l) {
-      steps.push_back(plant_steps(leg_frames[l].foot, leg_frames[l].toe, legs[l], contacts, follow, up, blend));
+      steps.push_back(
+          plant_steps(leg_frames[l].foot, leg_frames[l].toe, legs[l], contacts, follow, up, blend, foot_goals[l], toe_goals[l]));
       bends.push_back(bend_axes(leg_frames[l], lower_index[l]));
     }
     run_parts(parts, [&](std::size_t part) {
@@ -445,11 +540,16 @@ Clip retarget_to_character(const Clip& source_clip, const Clip& character, const
           reach_with_leg(out.motion, f, leg_frames[l], lower_index[l], bends[l][ff], leg_frames[l].foot[ff] + steps[l][ff]);
         }
     });
+    if (ground_lift != 0) {
+      const int track = track_of[static_cast<std::size_t>(target_hips)];
+      for (int f = 0; f < frames; ++f) out.motion.translation(f, track) += up * ground_lift;
+    }
   }
 
   if (report) {
     *report = {};
     report->root_scale = scale;
+    report->ground_lift = ground_lift;
     report->source_map = source_how;
     report->target_map = target_how;
     report->source_joint_map = source_map;

@@ -83,6 +83,9 @@ struct CharacterReport {
   std::vector<std::string> unmapped_target;                // kept at rest
   std::vector<std::string> dropped_source;                 // not driving anything
   double root_scale = 1.0;
+  // Added to the hips' height (character units) so feet in contact stand where the
+  // character's rest pose has them above its floor.
+  double ground_lift = 0.0;
   // Where each side's map onto the feature rig came from ("preset cmu-asf", "matched by
   // shape and names"), and the maps.
   std::string source_map, target_map;
