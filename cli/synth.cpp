@@ -2,6 +2,7 @@
 // written through the exporters (the output's extension picks the format).
 #include "tasks.hpp"
 
+#include <charconv>
 #include <cstdio>
 #include <optional>
 
@@ -44,40 +45,44 @@ int run_synth(Context& context, SynthSettings* s) {
   std::optional<Clip> prime;
   if (!prime_input.paths.empty())
     prime = read_input(context.registry, prime_input, input_files(context, prime_input, true)[0].path, context.diagnostics);
-  std::vector<Clip> clips =
-      context.registry.synthesize(synthesizer, s->frames, s->count, s->seed, options, context.diagnostics, prime ? &*prime : nullptr);
-  if (static_cast<int>(clips.size()) != s->count)
-    throw Error(ErrorCode::plugin,
-                "synthesizer " + s->name + " made " + std::to_string(clips.size()) + " clips, not " + std::to_string(s->count));
-  // Write every file to its temporary first, closing each (a thousand clips must
-  // not hold a thousand descriptors), then rename them all: a failure leaves none.
-  std::vector<std::unique_ptr<FileOutputSink>> sinks;
-  for (int i = 0; i < s->count; ++i) {
-    sinks.push_back(std::make_unique<FileOutputSink>(numbered(out, i, s->count)));
-    context.registry.write(exporter, clips[static_cast<std::size_t>(i)], *sinks.back(), exporter_options, context.diagnostics);
-    sinks.back()->finish();
-  }
-  // The page is written with the clips and renamed with them: all or nothing.
   const std::filesystem::path page = std::filesystem::path(out).replace_extension(".html");
-  if (s->view) {
-    if (page == out)
-      throw Error(ErrorCode::usage, "--view writes " + page.string() + ", which is the output itself; name the clips otherwise");
-    sinks.push_back(std::make_unique<FileOutputSink>(page));
-    std::vector<const Clip*> all;
-    for (int i = 0; i < s->count; ++i) {
-      Clip& clip = clips[static_cast<std::size_t>(i)];
-      clip.metadata.name = numbered(out, i, s->count).filename().string();  // the page's label
-      all.push_back(&clip);
+  if (s->view && page == out)
+    throw Error(ErrorCode::usage, "--view writes " + page.string() + ", which is the output itself; name the clips otherwise");
+  // Every file goes to its temporary as its clip is made, closed at once (a thousand clips
+  // must not hold a thousand descriptors, nor 100,000 their memory), then all are renamed:
+  // a failure leaves none. Sinks go last made first, so the one that made the output
+  // folder removes it after the others have taken their temporaries out of it.
+  struct Sinks {
+    std::vector<std::unique_ptr<FileOutputSink>> all;
+    ~Sinks() {
+      while (!all.empty()) all.pop_back();
     }
-    context.registry.write_many(context.registry.exporter_for(page, "html"), all, *sinks.back(), {}, context.diagnostics);
-    sinks.back()->finish();
+  } sinks;
+  std::vector<Clip> kept;  // for --view's page, which shows them all
+  int frames_written = 0;
+  context.registry.synthesize_each(synthesizer, s->frames, s->count, s->seed, options, context.diagnostics, prime ? &*prime : nullptr,
+                                   [&](Clip&& clip, int i) {
+                                     sinks.all.push_back(std::make_unique<FileOutputSink>(numbered(out, i, s->count)));
+                                     context.registry.write(exporter, clip, *sinks.all.back(), exporter_options, context.diagnostics);
+                                     sinks.all.back()->finish();
+                                     frames_written = clip.motion.frame_count();
+                                     if (s->view) {
+                                       clip.metadata.name = numbered(out, i, s->count).filename().string();  // the page's label
+                                       kept.push_back(std::move(clip));
+                                     }
+                                   });
+  // The page is written with the clips and renamed with them: all or nothing.
+  if (s->view) {
+    sinks.all.push_back(std::make_unique<FileOutputSink>(page));
+    std::vector<const Clip*> all;
+    for (const Clip& clip : kept) all.push_back(&clip);
+    context.registry.write_many(context.registry.exporter_for(page, "html"), all, *sinks.all.back(), {}, context.diagnostics);
+    sinks.all.back()->finish();
   }
-  for (auto& sink : sinks) sink->commit();
+  for (auto& sink : sinks.all) sink->commit();
   if (!context.quiet)
-    std::cerr << "mtk: wrote " << s->count << (s->count == 1 ? " clip" : " clips") << " of " << clips[0].motion.frame_count() << " frames"
-              << (prime && clips[0].motion.frame_count() != s->frames
-                      ? " (" + std::to_string(s->frames) + " generated after the primed clip)"
-                      : "")
+    std::cerr << "mtk: wrote " << s->count << (s->count == 1 ? " clip" : " clips") << " of " << frames_written << " frames"
+              << (prime && frames_written != s->frames ? " (" + std::to_string(s->frames) + " generated after the primed clip)" : "")
               << " to " << (s->count == 1 ? out.string() : numbered(out, 0, s->count).string() + " ...")
               << (s->view ? " and " + page.string() : "") << "\n";
   return 0;
@@ -98,9 +103,19 @@ Command add_synth(CLI::App& parent, Context& context) {
     CLI::App* sub = app->add_subcommand(s->name, record.plugin->info().description);
     sub->add_option("--frames", s->frames, "frames per clip")->capture_default_str()->check(CLI::Range(1, 1 << 24));
     sub->add_option("--count", s->count, "number of clips (files NAME_000.EXT ...)")->capture_default_str()->check(CLI::Range(1, 100000));
-    sub->add_option("--seed", s->seed, "random seed, 0 to 2^64-1 (same seed, same files)")
-        ->capture_default_str()
-        ->check(CLI::NonNegativeNumber);
+    // Read exactly: CLI11 saturated 2^64 to 2^64-1 without a word.
+    sub->add_option_function<std::string>(
+           "--seed",
+           [s](const std::string& text) {
+             std::uint64_t value = 0;
+             const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+             if (ec != std::errc() || end != text.data() + text.size() || text.empty())
+               throw CLI::ValidationError("--seed", "a whole number from 0 to 2^64-1 (18446744073709551615), got '" + text + "'");
+             s->seed = value;
+           },
+           "random seed, 0 to 2^64-1 (same seed, same files)")
+        ->default_str("0")
+        ->type_name("UINT");
     sub->add_option("-o,--output", s->output, "output file (default: NAME.bvh here; its folder is made if missing)")->type_name("OUT");
     sub->add_option("--to", s->to, "output format (exporter name)")->type_name("FMT");
     sub->add_option("--prime", s->prime.paths,

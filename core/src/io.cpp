@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <chrono>
@@ -15,6 +16,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <memory>
 #include <mutex>
@@ -287,21 +289,33 @@ namespace {
 struct TemporaryNode {
   enum : int { free_node, claimed, live };
   std::atomic<int> state{claimed};
-  char path[PATH_MAX] = {};
+  char* path = nullptr;  // never freed: the handler may be reading it
+  std::size_t capacity = 0;
   TemporaryNode* next = nullptr;
 };
 std::atomic<TemporaryNode*> temporaries{nullptr};
+// How many nodes are free: with none (a synth of 100,000 files waiting for one commit), a
+// new temporary takes a new node at once instead of walking the whole list for one.
+std::atomic<long> free_temporaries{0};
 
 TemporaryNode* remember_temporary(const fs::path& path) {
-  if (path.native().size() >= PATH_MAX) return nullptr;
+  const std::size_t size = path.native().size() + 1;
   TemporaryNode* node = nullptr;
-  for (TemporaryNode* n = temporaries.load(); n && !node; n = n->next) {
-    int expected = TemporaryNode::free_node;
-    if (n->state.compare_exchange_strong(expected, TemporaryNode::claimed)) node = n;
-  }
+  if (free_temporaries.load() > 0)
+    for (TemporaryNode* n = temporaries.load(); n && !node; n = n->next) {
+      int expected = TemporaryNode::free_node;
+      if (n->capacity >= size && n->state.compare_exchange_strong(expected, TemporaryNode::claimed)) {
+        node = n;
+        --free_temporaries;
+      }
+    }
   const bool fresh = !node;
-  if (fresh) node = new TemporaryNode;
-  std::memcpy(node->path, path.c_str(), path.native().size() + 1);
+  if (fresh) {
+    node = new TemporaryNode;
+    node->path = new char[size];
+    node->capacity = size;
+  }
+  std::memcpy(node->path, path.c_str(), size);
   node->state.store(TemporaryNode::live);
   if (fresh) {
     node->next = temporaries.load();
@@ -311,7 +325,9 @@ TemporaryNode* remember_temporary(const fs::path& path) {
 }
 
 void forget_temporary(TemporaryNode* node) {
-  if (node) node->state.store(TemporaryNode::free_node);
+  if (!node) return;
+  node->state.store(TemporaryNode::free_node);
+  ++free_temporaries;
 }
 
 void remove_temporaries_and_reraise(int signal) {
@@ -356,18 +372,26 @@ class DescriptorBuffer : public std::streambuf {
  public:
   void attach(int fd) {
     fd_ = fd;
-    setp(buffer_, buffer_ + sizeof buffer_);
+    buffer_ = std::make_unique_for_overwrite<char[]>(buffer_size);
+    setp(buffer_.get(), buffer_.get() + buffer_size);
+  }
+  // The buffer goes once the file is written: sinks waiting for their commit (a synth of
+  // 100,000 clips) held 64 KB each.
+  void release() {
+    buffer_.reset();
+    setp(nullptr, nullptr);
   }
   int error() const { return error_; }
   bool drain() {
+    if (!buffer_) return true;
     if (!write_all(pbase(), static_cast<std::size_t>(pptr() - pbase()))) return false;
-    setp(buffer_, buffer_ + sizeof buffer_);
+    setp(buffer_.get(), buffer_.get() + buffer_size);
     return true;
   }
 
  protected:
   int overflow(int c) override {
-    if (!drain()) return traits_type::eof();
+    if (!buffer_ || !drain()) return traits_type::eof();
     if (!traits_type::eq_int_type(c, traits_type::eof())) {
       *pptr() = traits_type::to_char_type(c);
       pbump(1);
@@ -388,9 +412,10 @@ class DescriptorBuffer : public std::streambuf {
 
  private:
   bool write_all(const char* data, std::size_t size) { return !error_ && write_whole(fd_, std::string_view(data, size), error_); }
+  static constexpr std::size_t buffer_size = std::size_t{1} << 16;
   int fd_ = -1;
   int error_ = 0;
-  char buffer_[1 << 16];
+  std::unique_ptr<char[]> buffer_;
 };
 
 // Follows a chain of symbolic links to the path they finally name (which may not exist).
@@ -448,10 +473,72 @@ std::string random_suffix() {
 }
 
 // A name beside `target` for a temporary or a backup: short, so that targets near the
-// 255-byte name limit still have room ("." + 16 bytes of the name + ".mtk-XXXXXXXX").
+// 255-byte name limit still have room ("." + 16 bytes of the name + ".mtk-PID-XXXXXXXX"),
+// and naming its process, so a later run can tell one that `kill -9` left behind.
 fs::path sibling_name(const fs::path& target, const char* kind) {
   std::string stem = target.filename().string().substr(0, 16);
-  return target.parent_path() / ("." + stem + "." + kind + "-" + random_suffix());
+  return target.parent_path() / ("." + stem + "." + kind + "-" + std::to_string(::getpid()) + "-" + random_suffix());
+}
+
+// When this process started (near enough: when libmtk_core was loaded).
+const std::time_t process_start = std::time(nullptr);
+
+// Removes, once per folder per process, the temporaries and backups of this naming that a
+// killed run left: files of this user, older than this run, whose process is gone (a name
+// without a process, from mtk 0.1, only by age).
+void remove_stale_temporaries(const fs::path& folder) {
+  static std::mutex mutex;
+  static std::vector<fs::path> done;
+  std::lock_guard<std::mutex> lock(mutex);
+  const fs::path key = folder.empty() ? fs::path(".") : folder;
+  if (std::find(done.begin(), done.end(), key) != done.end()) return;
+  done.push_back(key);
+  std::error_code ec;
+  for (const auto& item : fs::directory_iterator(key, ec)) {
+    const std::string name = item.path().filename().string();
+    if (name.size() < 2 || name[0] != '.') continue;
+    std::size_t kind = name.rfind(".mtk-");
+    if (kind == std::string::npos) kind = name.rfind(".old-");
+    if (kind == std::string::npos || kind < 2 || kind > 17) continue;
+    const std::string tail = name.substr(kind + 5);  // "PID-XXXXXXXX" or "XXXXXXXX"
+    auto random_part = [](std::string_view s) {
+      return s.size() == 8 && std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)); });
+    };
+    long pid = -1;
+    if (const std::size_t dash = tail.find('-'); dash != std::string::npos) {
+      const auto [end, err] = std::from_chars(tail.data(), tail.data() + dash, pid);
+      if (err != std::errc() || end != tail.data() + dash || !random_part(std::string_view(tail).substr(dash + 1))) continue;
+    } else if (!random_part(tail)) {
+      continue;
+    }
+    struct stat st {};
+    if (::lstat(item.path().c_str(), &st) != 0 || !S_ISREG(st.st_mode) || st.st_uid != ::geteuid() || st.st_mtime >= process_start)
+      continue;
+    if (pid > 0 && (pid == ::getpid() || ::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH)) continue;
+    ::unlink(item.path().c_str());
+  }
+}
+
+// A link in a folder others can write to may be theirs: one that belongs to someone other
+// than this user or root is not followed (as Linux's fs.protected_symlinks rules for
+// sticky folders, here everywhere), so root writing to /tmp/out.bvh never replaces a file
+// another user's link names.
+void refuse_foreign_links(const fs::path& path) {
+  fs::path current = path;
+  for (int hops = 0; hops < 40; ++hops) {
+    struct stat st {};
+    if (::lstat(current.c_str(), &st) != 0 || !S_ISLNK(st.st_mode)) return;
+    if (st.st_uid != ::geteuid() && st.st_uid != 0)
+      throw Error(ErrorCode::io,
+                  (current == path ? std::string("is a symbolic link") : "leads through the symbolic link " + current.string()) +
+                      " of another user (uid " + std::to_string(st.st_uid) +
+                      "); mtk follows links of its own user or root only, and writes nothing there",
+                  SourceLocation{path.string()});
+    std::error_code ec;
+    fs::path link = fs::read_symlink(current, ec);
+    if (ec) return;
+    current = link.is_absolute() ? link : current.parent_path() / link;
+  }
 }
 
 }  // namespace
@@ -511,6 +598,7 @@ FileOutputSink::Pending& FileOutputSink::open(const fs::path& target) {
       throw Error(ErrorCode::usage, "standard output holds one file, and this export writes a second one", SourceLocation{name});
     p.kind = Pending::Kind::held;
   } else {
+    if (!names_process_stream(target)) refuse_foreign_links(target);
     struct stat st {};
     const bool exists = ::stat(target.c_str(), &st) == 0;
     if (exists && S_ISDIR(st.st_mode)) throw Error(ErrorCode::usage, "output is a directory, not a file", SourceLocation{name});
@@ -530,6 +618,7 @@ FileOutputSink::Pending& FileOutputSink::open(const fs::path& target) {
         created_folders_.push_back(*it);
       }
       p.resolved = follow_links(target);
+      remove_stale_temporaries(p.resolved.parent_path());
       mode_t mode = 0666 & ~current_umask();
       if (exists) mode = st.st_mode & 07777;
       for (int attempt = 0;; ++attempt) {
@@ -576,6 +665,7 @@ void FileOutputSink::finish() {
       throw_io("cannot write", p->target.string(), p->file_buffer.error() ? p->file_buffer.error() : EIO);
     const int fd = p->fd;
     p->fd = -1;
+    p->file_buffer.release();
     if (::close(fd) != 0 && errno != EINTR) throw_io("cannot write", p->target.string(), errno);
   }
 }

@@ -321,6 +321,38 @@ std::vector<Clip> Registry::synthesize(const Synthesizer& synthesizer, int frame
   return clips;
 }
 
+void Registry::synthesize_each(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed, const OptionValues& options,
+                               Diagnostics& diagnostics, const Clip* prime, const std::function<void(Clip&&, int)>& each) const {
+  Options resolved = resolve_options(synthesizer.info().options, options, "synthesizer " + synthesizer.info().name, diagnostics);
+  const std::string what = "synthesizer " + synthesizer.info().name;
+  int handed = 0;
+  SynthesisRequest request{frames, count, seed, resolved, diagnostics, this, prime};
+  // What `each` throws (a full disk) is the caller's, not the plugin's: it passes through.
+  std::exception_ptr failure;
+  request.emit = [&](Clip&& clip) {
+    if (failure) return;
+    try {
+      validate(clip, what);
+      each(std::move(clip), handed++);
+    } catch (...) {
+      failure = std::current_exception();
+      throw;
+    }
+  };
+  std::vector<Clip> rest;
+  try {
+    rest = guarded(synthesizer, std::string(), [&] { return synthesizer.synthesize(request); });
+  } catch (...) {
+    if (failure) std::rethrow_exception(failure);
+    throw;
+  }
+  for (Clip& c : rest) {
+    validate(c, what);
+    each(std::move(c), handed++);
+  }
+  if (handed != count) throw Error(ErrorCode::plugin, what + " made " + std::to_string(handed) + " clips, not " + std::to_string(count));
+}
+
 TaskInfo Registry::task(const Synthesizer& synthesizer, const std::string& name) const {
   std::vector<TaskInfo> tasks = guarded(synthesizer, std::string(), [&] { return synthesizer.tasks(); });
   auto found = std::find_if(tasks.begin(), tasks.end(), [&](const TaskInfo& t) { return t.name == name; });

@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -731,6 +732,46 @@ TEST(CarefulWrites, APlantedLinkAtEveryPossibleTemporaryNameIsNeverFollowed) {
   EXPECT_EQ(temporaries, 0);
 }
 
+TEST(CarefulWrites, AnotherUsersLinkIsNotFollowed) {
+  // In a shared folder (/tmp) a link another user planted at the output's name was
+  // followed when root wrote, and a root-owned file was replaced.
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to plant a link of another user";
+  const fs::path dir = temp_dir();
+  ::chmod(dir.c_str(), 01777);
+  write_file(dir / "precious.conf", "root's");
+  fs::create_symlink(dir / "precious.conf", dir / "out.bvh");
+  ASSERT_EQ(::lchown((dir / "out.bvh").c_str(), 65534, 65534), 0);
+  Measured m = run_measured({"convert", sample("09_06.bvh").string(), (dir / "out.bvh").string()});
+  EXPECT_EQ(m.status, 2) << m.err;
+  EXPECT_TRUE(contains(m.err, "is a symbolic link of another user (uid 65534)")) << m.err;
+  EXPECT_EQ(read_file(dir / "precious.conf"), "root's");
+  // A link of one's own is followed, as before.
+  fs::create_symlink(dir / "mine.bvh", dir / "own.bvh");
+  m = run_measured({"convert", sample("09_06.bvh").string(), (dir / "own.bvh").string()});
+  EXPECT_EQ(m.status, 0) << m.err;
+  EXPECT_TRUE(fs::exists(dir / "mine.bvh"));
+}
+
+TEST(CarefulWrites, TemporariesAKilledRunLeftAreCleanedByTheNext) {
+  const fs::path dir = temp_dir();
+  // A process number no process has now.
+  pid_t gone = 4000000;
+  while (::kill(gone, 0) == 0 || errno != ESRCH) --gone;
+  const std::string stale = ".g.bvh.mtk-" + std::to_string(gone) + "-abcdEFGH", legacy = ".g.bvh.mtk-ijklMNOP",
+                    live = ".g.bvh.mtk-" + std::to_string(::getpid()) + "-qrstUVWX", other = ".notes.txt";
+  for (const std::string& name : {stale, legacy, live, other}) {
+    write_file(dir / name, "partial");
+    const struct timespec old[2] = {{std::time(nullptr) - 3600, 0}, {std::time(nullptr) - 3600, 0}};
+    ::utimensat(AT_FDCWD, (dir / name).c_str(), old, 0);
+  }
+  Measured m = run_measured({"convert", sample("09_06.bvh").string(), (dir / "g.bvh").string()});
+  ASSERT_EQ(m.status, 0) << m.err;
+  EXPECT_FALSE(fs::exists(dir / stale)) << "its process is gone";
+  EXPECT_FALSE(fs::exists(dir / legacy)) << "mtk 0.1's naming, older than the run";
+  EXPECT_TRUE(fs::exists(dir / live)) << "its process is alive";
+  EXPECT_TRUE(fs::exists(dir / other)) << "not of mtk's naming";
+}
+
 TEST(CarefulWrites, AnInterruptedWriteLeavesNoTemporary) {
   const fs::path dir = temp_dir();
   const std::string plugins = std::string(MTK_TEST_PLUGIN_DIR) + "/hostile";
@@ -904,6 +945,43 @@ TEST(CarefulWrites, AFullDiskSaysSoAndKeepsTheOldFile) {
   for (const auto& item : fs::directory_iterator(dir)) left += item.path().filename() != "walk.bvh";
   EXPECT_EQ(left, 0) << "no temporaries left";
   std::system(("umount " + test::quote(dir.string())).c_str());
+}
+
+TEST(CarefulWrites, AFailedSynthOnAFullDiskLeavesNoFolderBehind) {
+  const fs::path dir = temp_dir() / "full";
+  fs::create_directory(dir);
+  if (::geteuid() != 0 || std::system(("mount -t tmpfs -o size=1m tmpfs " + test::quote(dir.string()) + " 2>/dev/null").c_str()) != 0)
+    GTEST_SKIP() << "needs root to mount a small tmpfs";
+  Measured m = run_measured({"synth", "vrnn", "--count", "30", "--frames", "256", "-o", (dir / "gen" / "g.bvh").string()});
+  EXPECT_EQ(m.status, 2) << m.err;
+  EXPECT_TRUE(contains(m.err, "No space left on device")) << m.err;
+  EXPECT_FALSE(fs::exists(dir / "gen")) << "the folder it made goes with its files";
+  std::system(("umount " + test::quote(dir.string())).c_str());
+}
+
+TEST(HostileInput, SynthStreamsItsClipsAndChecksItsBudgetFirst) {
+  // --count 100000 --frames 16 held every clip (90 KB each) to the end: 3.9 GB; --frames
+  // 10000000 grew past 2.7 GB before failing.
+  const fs::path dir = temp_dir();
+  Measured few = run_measured({"-q", "synth", "vrnn", "--count", "4000", "--frames", "16", "-o", (dir / "a" / "g.bvh").string()});
+  ASSERT_EQ(few.status, 0) << few.err;
+  Measured many = run_measured({"-q", "synth", "vrnn", "--count", "12000", "--frames", "16", "-o", (dir / "b" / "g.bvh").string()});
+  ASSERT_EQ(many.status, 0) << many.err;
+  EXPECT_TRUE(fs::exists(dir / "b" / "g_11999.bvh"));
+  // 8,000 clips more cost what 8,000 files waiting for their rename do, not their clips.
+  EXPECT_LT(many.peak_mb - few.peak_mb, 100) << few.peak_mb << " MB for 4000 clips, " << many.peak_mb << " MB for 12000";
+  std::printf("[ synth ] 4000 x 16 frames: %.0f MB peak, 12000: %.0f MB\n", few.peak_mb, many.peak_mb);
+  Measured long_one = run_measured({"synth", "vrnn", "--frames", "10000000", "-o", (dir / "long.bvh").string()});
+  EXPECT_EQ(long_one.status, 1) << long_one.err;
+  EXPECT_TRUE(contains(long_one.err, "over the memory budget of 2048 MB; raise it with --max-memory MB")) << long_one.err;
+  EXPECT_LT(long_one.peak_mb, 100);
+  EXPECT_FALSE(fs::exists(dir / "long.bvh"));
+  // Seeds are read exactly: 2^64 is no seed (it was taken as 2^64-1).
+  for (const char* seed : {"18446744073709551616", "-1", "1e3", ""}) {
+    Measured m = run_measured({"synth", "vrnn", "--seed", seed, "--frames", "4", "-o", (dir / "s.bvh").string()});
+    EXPECT_EQ(m.status, 1) << seed << ": " << m.err;
+  }
+  EXPECT_EQ(run_measured({"synth", "vrnn", "--seed", "18446744073709551615", "--frames", "4", "-o", (dir / "s.bvh").string()}).status, 0);
 }
 
 TEST(CarefulWrites, OutputNamesNearTheNameLimitWork) {

@@ -26,8 +26,14 @@ Clip hostile_named_clip() {
       "brace{",
       "}",
       " spaced ",
-      "\xc3\xbc" "n" "\xc3\xaf" "c" "\xc3\xb6" "d" "\xc3\xa9",  // UTF-8
-      "f\xfcr",                                                    // Latin-1, as HDM05's headers
+      "\xc3\xbc"
+      "n"
+      "\xc3\xaf"
+      "c"
+      "\xc3\xb6"
+      "d"
+      "\xc3\xa9",  // UTF-8
+      "f\xfcr",    // Latin-1, as HDM05's headers
       std::string("nul\0x", 5),
       std::string("sep\0\1Model", 10),
       std::string(2000, 'L'),
@@ -80,7 +86,15 @@ TEST(Names, EveryReadableExportReadsBackWithTheSameSkeletonAndClean) {
   const std::string bvh = test::read_file(dir / "x.bvh");
   EXPECT_EQ(bvh.find("\nMOTION\n"), bvh.rfind("\nMOTION\n")) << "a name injected lines";
   EXPECT_NE(bvh.find("JOINT a_MOTION_Frames: 1_Frame Time: 1\n"), std::string::npos);
-  EXPECT_NE(bvh.find("JOINT \xc3\xbc" "n" "\xc3\xaf" "c" "\xc3\xb6" "d" "\xc3\xa9\n"), std::string::npos) << "UTF-8 stays";
+  EXPECT_NE(bvh.find("JOINT \xc3\xbc"
+                     "n"
+                     "\xc3\xaf"
+                     "c"
+                     "\xc3\xb6"
+                     "d"
+                     "\xc3\xa9\n"),
+            std::string::npos)
+      << "UTF-8 stays";
 }
 
 TEST(Names, ExportersSayWhichNamesTheyChanged) {

@@ -33,12 +33,12 @@ int start_of(const Model& model, std::uint64_t seed, int sequence) {
 int generation_blocks(int count) { return count <= 16 ? 1 : 2 * ((count + 47) / 48); }
 
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime,
-                                  int prime_frames, double temperature, int threads) {
+                                  int prime_frames, double temperature, int threads, int first_sequence) {
   const Layout layout = model.layout();
   const Dims& d = layout.dims();
   Matrix<float> eps(count, static_cast<Eigen::Index>(frames) * d.z), row(1, static_cast<Eigen::Index>(frames) * d.z), out;
   for (int i = 0; i < count; ++i) {
-    Random rng(seed, stream_generation_noise, static_cast<std::uint64_t>(i));  // sequence i's noise alone
+    Random rng(seed, stream_generation_noise, static_cast<std::uint64_t>(first_sequence + i));  // sequence i's noise alone
     fill_normal(row, rng);
     eps.row(i) = row * static_cast<float>(temperature);
   }
@@ -59,7 +59,8 @@ Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std
     starts.resize(count, width);
     for (int i = 0; i < count; ++i)
       starts.row(i) = Eigen::Map<const RowVector<float>>(
-          model.starts.data() + static_cast<std::size_t>(start_of(model, seed, i)) * static_cast<std::size_t>(width), width);
+          model.starts.data() + static_cast<std::size_t>(start_of(model, seed, first_sequence + i)) * static_cast<std::size_t>(width),
+          width);
   }
   // Blocks of sequences on the threads; the blocks do not depend on the thread count, so
   // neither does the output.

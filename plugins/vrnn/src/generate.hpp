@@ -23,8 +23,10 @@ namespace mtk::vrnn {
 // four cores equally busy. For 36 sequences two blocks of 18 took 18.8 ms in the model on
 // 2 threads and 35.5 on one, three of 12 25.1 and 37.2 (medians of 3 interleaved runs).
 int generation_blocks(int count);
+// `first`: the index of the first sequence made (sequences first..first+count-1 of `seed`,
+// each with its own noise and start), so a long run can be made a part at a time.
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime = {},
-                                  int prime_frames = 0, double temperature = 1.0, int threads = 1);
+                                  int prime_frames = 0, double temperature = 1.0, int threads = 1, int first = 0);
 
 // Which of the model's starts sequence i of `seed` continues (-1: the model has none);
 // the first start_count() sequences of a seed start from different snippets.

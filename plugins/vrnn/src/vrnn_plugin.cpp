@@ -17,6 +17,7 @@
 #include <unistd.h>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <ostream>
 #include <thread>
@@ -124,6 +125,17 @@ void write_features(const std::vector<double>& features, int frames, const std::
   sink.commit();
 }
 
+// A long run is made this many clips at a time when they are handed on as made: as many
+// as one batch-generation call takes, so runs up to it make the same bytes as before.
+constexpr int clips_per_part = 4096;
+
+const OptionSpec max_memory_spec{"max_memory", OptionType::number,
+                                 "2048",       "megabytes the clips being made may take at once (the run is checked before it starts)",
+                                 {},           1,
+                                 1e7};
+
+double memory_budget_of(const Options& options) { return options.get_number("max_memory") * 1e6; }
+
 class VrnnSynthesizer : public Synthesizer {
  public:
   VrnnSynthesizer()
@@ -138,6 +150,7 @@ class VrnnSynthesizer : public Synthesizer {
              ground_option,
              map_option,
              generation_threads_option,
+             max_memory_spec,
              {"prime_frames", OptionType::integer, "16", "with --prime: how many of its last frames the model reads", {}, 1, 100000},
              {"keep_prime", OptionType::boolean, "true", "with --prime: the primed clip's frames start the output"}}}) {}
 
@@ -165,27 +178,46 @@ class VrnnSynthesizer : public Synthesizer {
       first = body_frames(rig)[static_cast<std::size_t>(n - kept)];
     }
     const int threads = threads_of(request.options);
-    const Eigen::MatrixXd features = generate_features(model, request.count, request.frames, request.seed, read,
-                                                       request.prime ? prime_frames : 0, temperature_of(request.options, model), threads);
-    std::vector<Decoded> decoded = decode_sequences(model, features, request.frames, first, decode, threads, prime_rows);
+    // What a part of the run holds while it is made (measured: 4.7 KB per frame of one
+    // clip, 90 KB per 16-frame clip with its file), against the budget, before any of it.
+    const int part = request.emit ? std::min(request.count, clips_per_part) : request.count;
+    const double needed = static_cast<double>(part) * (static_cast<double>(request.frames + kept) * 5000.0 + 30000.0);
+    const double budget = memory_budget_of(request.options);
+    if (needed > budget) {
+      char text[256];
+      std::snprintf(text, sizeof text, "%d clips of %d frames need about %.0f MB at once, over the memory budget of %.0f MB", part,
+                    request.frames, std::ceil(needed / 1e6), budget / 1e6);
+      throw Error(ErrorCode::usage, std::string(text) + "; raise it with --max-memory MB (or ask for fewer frames)");
+    }
     std::vector<Clip> clips;
     double worst = 0, mean = 0;
-    for (int i = 0; i < request.count; ++i) {
-      Decoded& d = decoded[static_cast<std::size_t>(i)];
-      const int total = d.clip.motion.frame_count();
-      if (request.prime && kept == 1) d.clip.motion = d.clip.motion.slice(1, total);
-      Clip& clip = d.clip;
-      clip.metadata.properties.push_back({"vrnn seed", std::to_string(request.seed)});
-      clip.metadata.properties.push_back({"vrnn sequence", std::to_string(i)});
-      if (!request.prime && model.start_count() > 0)
-        clip.metadata.properties.push_back({"vrnn start", std::to_string(start_of(model, request.seed, i))});
-      if (model.kind == FeatureKind::positions) {
-        clip.metadata.properties.push_back({"pose fit mean error (m)", std::to_string(d.fit_mean)});
-        clip.metadata.properties.push_back({"pose fit max error (m)", std::to_string(d.fit_max)});
+    for (int part_first = 0; part_first < request.count; part_first += part) {
+      const int part_count = std::min(part, request.count - part_first);
+      const Eigen::MatrixXd features =
+          generate_features(model, part_count, request.frames, request.seed, read, request.prime ? prime_frames : 0,
+                            temperature_of(request.options, model), threads, part_first);
+      std::vector<Decoded> decoded = decode_sequences(model, features, request.frames, first, decode, threads, prime_rows);
+      for (int k = 0; k < part_count; ++k) {
+        const int i = part_first + k;
+        Decoded& d = decoded[static_cast<std::size_t>(k)];
+        const int total = d.clip.motion.frame_count();
+        if (request.prime && kept == 1) d.clip.motion = d.clip.motion.slice(1, total);
+        Clip& clip = d.clip;
+        clip.metadata.properties.push_back({"vrnn seed", std::to_string(request.seed)});
+        clip.metadata.properties.push_back({"vrnn sequence", std::to_string(i)});
+        if (!request.prime && model.start_count() > 0)
+          clip.metadata.properties.push_back({"vrnn start", std::to_string(start_of(model, request.seed, i))});
+        if (model.kind == FeatureKind::positions) {
+          clip.metadata.properties.push_back({"pose fit mean error (m)", std::to_string(d.fit_mean)});
+          clip.metadata.properties.push_back({"pose fit max error (m)", std::to_string(d.fit_max)});
+        }
+        worst = std::max(worst, d.fit_max);
+        mean += d.fit_mean / request.count;
+        if (request.emit)
+          request.emit(std::move(clip));
+        else
+          clips.push_back(std::move(clip));
       }
-      worst = std::max(worst, d.fit_max);
-      mean += d.fit_mean / request.count;
-      clips.push_back(std::move(clip));
     }
     if (model.kind == FeatureKind::positions) {
       char text[160];
