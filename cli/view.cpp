@@ -85,8 +85,27 @@ void write_page(Context& context, const ViewSettings& s, OutputSink& sink) {
 
 int serve(const std::string& page, const std::string& what) {
   httplib::Server server;
+  // Idle and slow clients are cut off (16 connections sending a header line every 3 s made
+  // every other request wait), and more of them can wait at once than a page load needs.
+  server.new_task_queue = [] { return new httplib::ThreadPool(32); };
+  server.set_read_timeout(2, 0);
+  server.set_write_timeout(5, 0);
+  server.set_keep_alive_timeout(2);
+  server.set_keep_alive_max_count(20);
+  server.set_payload_max_length(64 * 1024);
+  int port = 0;
+  // Only this machine's own names for itself: a page another site's DNS names 127.0.0.1
+  // (rebinding) must not read the clips.
+  server.set_pre_routing_handler([&port](const httplib::Request& request, httplib::Response& response) {
+    const std::string host = request.get_header_value("Host");
+    const std::string at = ":" + std::to_string(port);
+    if (host == "127.0.0.1" + at || host == "localhost" + at || host == "[::1]" + at) return httplib::Server::HandlerResponse::Unhandled;
+    response.status = 403;
+    response.set_content("mtk view answers requests for 127.0.0.1" + at + " or localhost" + at + " only\n", "text/plain");
+    return httplib::Server::HandlerResponse::Handled;
+  });
   server.Get("/", [&](const httplib::Request&, httplib::Response& response) { response.set_content(page, "text/html; charset=utf-8"); });
-  const int port = server.bind_to_any_port("127.0.0.1");
+  port = server.bind_to_any_port("127.0.0.1");
   if (port <= 0) throw Error(ErrorCode::io, "cannot listen on 127.0.0.1 (no free port?)");
   // The address on standard output, flushed: scripts (and the tests) read it from there.
   std::cout << "http://127.0.0.1:" << port << "/" << std::endl;

@@ -3,13 +3,18 @@
 // screenshots at frames chosen through the page's URL, and read chromium's network log.
 #include "test_support.hpp"
 
+#include <arpa/inet.h>
 #include <cairo.h>
 #include <httplib.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include <csignal>
 #include <cstdio>
 #include <regex>
+#include <thread>
 
 namespace mtk {
 namespace {
@@ -325,6 +330,49 @@ TEST(View, ServeServesThePageOnLocalhostUntilInterrupted) {
   EXPECT_NE(response->get_header_value("Content-Type").find("text/html"), std::string::npos);
   EXPECT_NE(response->body.find("class=\"mtk-clip\""), std::string::npos);
   EXPECT_NE(response->body.find("<title>09_06.bvh - mtk view</title>"), std::string::npos);
+  // Another name for this machine (a rebinding site's) is refused; its own names work.
+  const int port = std::stoi(match[1]);
+  for (const auto& [host, expected] : std::vector<std::pair<std::string, int>>{
+           {"evil.example:" + std::to_string(port), 403}, {"127.0.0.1", 403}, {"localhost:" + std::to_string(port), 200}}) {
+    httplib::Client other("127.0.0.1", port);
+    const auto answer = other.Get("/", httplib::Headers{{"Host", host}});
+    ASSERT_TRUE(answer) << host;
+    EXPECT_EQ(answer->status, expected) << host;
+    if (expected == 403) EXPECT_EQ(answer->body.find("mtk-clip"), std::string::npos);
+  }
+  // Slow clients, each sending a header line every 3 s, do not keep others waiting.
+  std::vector<int> slow;
+  for (int k = 0; k < 16; ++k) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_port = htons(static_cast<std::uint16_t>(port));
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
+    const std::string head = "GET / HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) + "\r\n";
+    ASSERT_GT(::send(fd, head.data(), head.size(), MSG_NOSIGNAL), 0);
+    slow.push_back(fd);
+  }
+  std::thread dribble([&] {
+    for (int round = 0; round < 3; ++round) {
+      std::this_thread::sleep_for(std::chrono::seconds(3));
+      for (int fd : slow) ::send(fd, "X-Slow: 1\r\n", 11, MSG_NOSIGNAL);
+    }
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  for (int k = 0; k < 3; ++k) {
+    httplib::Client quick("127.0.0.1", port);
+    quick.set_read_timeout(3, 0);
+    const auto start = std::chrono::steady_clock::now();
+    const auto answer = quick.Get("/");
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ASSERT_TRUE(answer) << "a request behind 16 slow clients got no answer";
+    EXPECT_EQ(answer->status, 200);
+    EXPECT_LT(seconds, 1.0);
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+  }
+  dribble.join();
+  for (int fd : slow) ::close(fd);
   ::kill(pid, SIGINT);
   const int status = ::pclose(process);
   EXPECT_TRUE(WIFSIGNALED(status) || WIFEXITED(status)) << "the server stops on Ctrl-C";
