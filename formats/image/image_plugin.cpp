@@ -154,7 +154,15 @@ class GifExporter : public Exporter {
     auto specs = sheet_option_specs();
     specs.erase(specs.end() - 1);  // no grid
     specs[0].help = "frames to show (default: all, at no more than --opt fps)";
-    specs.push_back({"fps", OptionType::number, "25", "highest frame rate of the preview (frames are skipped to stay under it)"});
+    // GIF delays are whole hundredths of a second, up to 655.35 s: fps=1e-300 asked for
+    // a 95 MB file of one frame repeated.
+    specs.push_back({"fps",
+                     OptionType::number,
+                     "25",
+                     "highest frame rate of the preview (frames are skipped to stay under it), 0.01-100",
+                     {},
+                     0.01,
+                     100});
     return specs;
   }
 };

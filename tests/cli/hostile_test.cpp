@@ -228,6 +228,48 @@ TEST(HostileInput, ModelWhoseHeaderNestsDeeplyIsRefused) {
   EXPECT_FALSE(fs::exists(dir / "x.bvh"));
 }
 
+// The bundled model with its JSON header rewritten by `edit`, the checksum made right again.
+std::string model_with_header(const std::function<std::string(std::string)>& edit) {
+  const std::string model = read_file(fs::path(MTK_SOURCE_DIR) / "plugins/vrnn/models/cmu.vrnn");
+  constexpr std::size_t prefix = 28;
+  std::uint32_t header_size = 0;
+  std::memcpy(&header_size, model.data() + 12, 4);
+  const std::string header = edit(model.substr(prefix, header_size)), blobs = model.substr(prefix + header_size);
+  const std::string body = header + blobs;
+  const auto crc =
+      static_cast<std::uint32_t>(crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size())));
+  std::string file = model.substr(0, 12);
+  put_u32(file, static_cast<std::uint32_t>(header.size()));
+  file += model.substr(16, 8);
+  put_u32(file, crc);
+  return file + body;
+}
+
+TEST(HostileInput, LenientAcceptancesAreRefused) {
+  const fs::path dir = temp_dir();
+  // A model size past 32 bits was read as its low bits (4294967297 as 1).
+  write_file(dir / "wide.vrnn", model_with_header([](std::string h) {
+               const std::size_t at = h.find("\"psi\": 64");
+               return h.replace(at, 9, "\"psi\": 4294967297");
+             }));
+  // What generation reads back from the record failed later, naming no file.
+  write_file(dir / "record.vrnn", model_with_header([](std::string h) {
+               const std::size_t at = h.find("\"temperature\": 1.0");
+               return h.replace(at, 18, "\"temperature\": \"hot\"");
+             }));
+  for (const auto& [name, why] : {std::pair<std::string, std::string>{"wide.vrnn", "psi is 4294967297, outside"},
+                                  {"record.vrnn", "model record: temperature is \"hot\""}}) {
+    Measured m = run_measured({"synth", "vrnn", "--model", (dir / name).string(), "--frames", "8", "-o", (dir / "x.bvh").string()});
+    expect_clean_refusal(m, name, why);
+    EXPECT_FALSE(fs::exists(dir / "x.bvh"));
+  }
+  // A GIF at 1e-300 fps asked for a 95 MB file.
+  Measured m = run_measured({"convert", sample("07_01.amc").string(), (dir / "x.gif").string(), "--opt", "out.fps=1e-300"});
+  EXPECT_EQ(m.status, 1) << m.err;
+  EXPECT_TRUE(contains(m.err, "must be from 0.01 to 100")) << m.err;
+  EXPECT_FALSE(fs::exists(dir / "x.gif"));
+}
+
 TEST(HostileInput, ABatchOutlivesAFileThatCrashesItsConverter) {
   // Workers convert file after file: with one job, the worker that crashes on boom.crash
   // has converted a.bvh before it, and a fresh one converts the files after it.

@@ -1,9 +1,11 @@
 #include <mtk/clip.hpp>
+#include <mtk/detail/clip_bytes.hpp>
 #include <mtk/error.hpp>
 
-#include <gtest/gtest.h>
+#include "test_support.hpp"
 
 #include <cmath>
+#include <cstring>
 
 namespace mtk {
 namespace {
@@ -75,6 +77,31 @@ TEST(Motion, SliceKeepsFramesAndTracks) {
   EXPECT_TRUE(part.rotation(1, 1).coeffs().isApprox(Quat(0, 1, 0, 0).coeffs()));
   EXPECT_EQ(part.track_of(0), 0);
   EXPECT_EQ(part.track_of(1), -1);
+}
+
+TEST(ClipBytes, AClipComesBackBitForBitAndBrokenBytesAreRefused) {
+  // What a child process that read a file through Assimp hands its parent.
+  Clip clip = test::import_path(test::sample("07_01.amc"));
+  clip.contacts.joints = {"lfoot"};
+  clip.contacts.flags.assign(static_cast<std::size_t>(clip.motion.frame_count()), 1);
+  clip.metadata.properties.push_back({"key", std::string("value\0with nul", 15)});
+  const std::string bytes = encode_clip(clip);
+  const Clip back = decode_clip(bytes, "child");
+  EXPECT_EQ(encode_clip(back), bytes);
+  EXPECT_EQ(back.skeleton.size(), clip.skeleton.size());
+  EXPECT_EQ(std::memcmp(back.motion.rotations().data(), clip.motion.rotations().data(), clip.motion.rotations().size() * sizeof(Quat)), 0);
+  EXPECT_EQ(back.metadata.properties.back().second.size(), 15u);
+  // Cut anywhere, or with a byte more, it is refused.
+  for (std::size_t cut : {std::size_t{0}, std::size_t{7}, std::size_t{100}, bytes.size() / 2, bytes.size() - 1}) {
+    Error e = test::error_of([&] { decode_clip(std::string_view(bytes).substr(0, cut), "child"); });
+    EXPECT_EQ(e.code(), ErrorCode::bad_input) << cut;
+  }
+  EXPECT_NE(test::error_of([&] { decode_clip(bytes + "x", "child"); }).message().find("bytes after its end"), std::string::npos);
+  // A count the bytes cannot hold is refused before anything is allocated for it.
+  std::string huge = bytes;
+  const std::uint32_t joints = 0x7fffffff;
+  std::memcpy(huge.data() + 8, &joints, 4);
+  EXPECT_NE(test::error_of([&] { decode_clip(huge, "child"); }).message().find("more than the bytes left hold"), std::string::npos);
 }
 
 }  // namespace

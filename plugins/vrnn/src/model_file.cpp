@@ -6,8 +6,10 @@
 
 #include <zlib.h>
 
+#include <climits>
 #include <cmath>
 #include <cstring>
+#include <tuple>
 
 namespace mtk::vrnn {
 
@@ -87,6 +89,17 @@ std::string encode_model(const Model& model) {
 
 Model decode_model(std::string_view bytes, const std::string& what) {
   auto fail = [&](const std::string& why) { return Error(ErrorCode::bad_input, why, SourceLocation{what, 0, 0}); };
+  // A whole number in [low, high]: get<int>() took 4294967297 as 1.
+  auto whole = [&](const nlohmann::json& value, const char* name, long long low, long long high) {
+    if (!value.is_number_integer()) throw fail(std::string("model header: ") + name + " is not a whole number");
+    const bool negative = value.is_number_unsigned() ? false : value.get<long long>() < 0;
+    const long long v =
+        negative ? value.get<long long>() : static_cast<long long>(std::min<std::uint64_t>(value.get<std::uint64_t>(), LLONG_MAX));
+    if (v < low || v > high)
+      throw fail(std::string("model header: ") + name + " is " + value.dump() + ", outside " + std::to_string(low) + "-" +
+                 std::to_string(high));
+    return v;
+  };
   if (bytes.size() < prefix_size || std::memcmp(bytes.data(), magic, sizeof magic) != 0)
     throw fail(bytes.size() < sizeof magic ? "not an mtk VRNN model (file too short)" : "not an mtk VRNN model (bad magic number)");
   const auto version = get<std::uint32_t>(bytes, 8);
@@ -110,8 +123,9 @@ Model decode_model(std::string_view bytes, const std::string& what) {
   try {
     const auto& d = header.at("dims");
     Dims& dims = model.config.dims;
-    dims.x = d.at("x").get<int>(), dims.f1 = d.at("f1").get<int>(), dims.f2 = d.at("f2").get<int>(), dims.z = d.at("z").get<int>();
-    dims.h = d.at("h").get<int>(), dims.psi = d.at("psi").get<int>(), dims.decoder_uses_h = d.at("decoder_uses_h").get<bool>();
+    auto dim = [&](const char* name) { return static_cast<int>(whole(d.at(name), name, 1, max_dimension)); };
+    dims.x = dim("x"), dims.f1 = dim("f1"), dims.f2 = dim("f2"), dims.z = dim("z"), dims.h = dim("h"), dims.psi = dim("psi");
+    dims.decoder_uses_h = d.at("decoder_uses_h").get<bool>();
     for (int v : {dims.f1, dims.f2, dims.z, dims.h, dims.psi})
       if (v < 1 || v > max_dimension) throw fail("model has an impossible layer size " + std::to_string(v));
     const std::string kind = header.value("feature_kind", std::string("positions"));
@@ -121,9 +135,8 @@ Model decode_model(std::string_view bytes, const std::string& what) {
     if (dims.x != expected_x)
       throw fail("model expects " + std::to_string(dims.x) + " " + kind + " features per frame, mtk computes " +
                  std::to_string(expected_x));
-    model.start_frames = header.value("start_frames", 0);
-    if (model.start_frames < 0 || model.start_frames > 100000)
-      throw fail("model has an impossible start length " + std::to_string(model.start_frames));
+    model.start_frames =
+        header.contains("start_frames") ? static_cast<int>(whole(header.at("start_frames"), "start_frames", 0, 100000)) : 0;
     model.config.standard_first_prior = header.at("standard_first_prior").get<bool>();
     model.kl_weight = header.at("kl_weight").get<double>();
     model.mean = header.at("mean").get<std::vector<double>>();
@@ -142,12 +155,21 @@ Model decode_model(std::string_view bytes, const std::string& what) {
       model.rest_offsets[static_cast<std::size_t>(j)] = Vec3(v[0], v[1], v[2]);
     }
     if (header.contains("record")) model.record = header.at("record");
+    // What generation reads back from the record: a wrong one would fail later, nameless.
+    if (!model.record.is_null() && !model.record.is_object()) throw fail("model record is not an object");
+    for (const auto& [key, low, high] : {std::tuple<const char*, double, double>{"smooth_hz", 0.0, 1000.0}, {"temperature", 0.0, 10.0}})
+      if (model.record.is_object() && model.record.contains(key)) {
+        const auto& v = model.record.at(key);
+        if (!v.is_number() || !(v.get<double>() >= low) || !(v.get<double>() <= high))
+          throw fail(std::string("model record: ") + key + " is " + v.dump() + ", not a number in " + std::to_string(low).substr(0, 3) +
+                     "-" + std::to_string(static_cast<int>(high)));
+      }
     if (header.contains("state")) model.state = header.at("state");
     std::size_t offset = prefix_size + header_size;
     const std::size_t end = bytes.size();
     for (const auto& blob : header.at("blobs")) {
       const auto name = blob.at("name").get<std::string>();
-      const auto count = blob.at("count").get<std::uint64_t>();
+      const auto count = static_cast<std::uint64_t>(whole(blob.at("count"), "a blob's count", 0, LLONG_MAX));
       if (count > (end - offset) / sizeof(float)) throw fail("model blob '" + name + "' runs past the end of the file");
       Buffer<float> values(static_cast<std::size_t>(count));
       std::memcpy(values.data(), bytes.data() + offset, values.size() * sizeof(float));

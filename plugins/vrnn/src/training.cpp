@@ -204,12 +204,19 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
     adam.m = checkpoint.extra.at("adam_m");
     adam.v = checkpoint.extra.at("adam_v");
     best = checkpoint.extra.at("best");
-    adam.steps = checkpoint.state.at("adam_steps").get<std::uint64_t>();
-    first_epoch = checkpoint.state.at("epoch").get<int>();
-    best_validation = checkpoint.state.at("best_validation").get<double>();
-    best_epoch = checkpoint.state.at("best_epoch").get<int>();
-    previous_seconds = checkpoint.state.value("seconds", 0.0);
-    averaged_epochs = checkpoint.state.value("averaged_epochs", 0LL);
+    try {
+      adam.steps = checkpoint.state.at("adam_steps").get<std::uint64_t>();
+      first_epoch = checkpoint.state.at("epoch").get<int>();
+      best_validation = checkpoint.state.at("best_validation").get<double>();
+      best_epoch = checkpoint.state.at("best_epoch").get<int>();
+      previous_seconds = checkpoint.state.value("seconds", 0.0);
+      averaged_epochs = checkpoint.state.value("averaged_epochs", 0LL);
+      (void)checkpoint.state.value("average_from", 0);
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(ErrorCode::bad_input, std::string("checkpoint training state is incomplete: ") + e.what(), SourceLocation{what, 0, 0});
+    }
+    if (first_epoch < 0 || best_epoch < 0 || averaged_epochs < 0)
+      throw Error(ErrorCode::bad_input, "checkpoint training state holds negative epochs", SourceLocation{what, 0, 0});
     if (checkpoint.state.value("average_from", 0) != options.average_from)
       throw Error(ErrorCode::usage,
                   "the checkpoint averages parameters from epoch " + std::to_string(checkpoint.state.value("average_from", 0)) +
