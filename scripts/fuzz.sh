@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(bvh asf amc vrnn_model exr glb gltf)
+[ ${#targets[@]} -gt 0 ] || targets=(bvh asf amc vrnn_model exr glb gltf scene_checks)
 scripts/test-sanitized.sh --build-only >/dev/null
 
 seeds() {  # the real files of the repo each target reads
@@ -21,7 +21,7 @@ seeds() {  # the real files of the repo each target reads
     asf) ls examples/data/*.asf ;;
     amc) ls examples/data/*.amc ;;
     vrnn_model) ls plugins/vrnn/models/*.vrnn ;;
-    exr | glb | gltf) ls build-san/fuzz/seeds/*."$1" ;;
+    exr | glb | gltf | scene_checks) ls build-san/fuzz/seeds/*."$1" ;;
   esac
   ls tests/fuzz/seeds/*."${1/vrnn_model/vrnn}" 2>/dev/null || true
 }
@@ -39,6 +39,18 @@ for s in 09_06.bvh 07_01.amc; do
   build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=12 --opt mesh=none "$seed_dir/${stem}_bones.glb"
   build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=6 --opt mesh=none "$seed_dir/${stem}.gltf"
 done
+# scene_checks reads a format byte, then the file: mtk's own FBX (binary and ASCII) and glTF,
+# and small hand-made .x, B3D, OpenGEX and COLLADA files.
+build-san/bin/mtk -q convert examples/data/09_06.bvh --filter trim:end=3 --opt mesh=none "$seed_dir/tiny.fbx"
+build-san/bin/mtk -q convert examples/data/09_06.bvh --filter trim:end=3 --opt mesh=none --opt format=ascii "$seed_dir/tiny_ascii.fbx"
+{ printf '\000'; cat "$seed_dir/tiny.fbx"; } >"$seed_dir/fbx.scene_checks"
+{ printf '\000'; head -c 16384 "$seed_dir/tiny_ascii.fbx"; } >"$seed_dir/fbx_ascii.scene_checks"
+{ printf '\005'; cat "$seed_dir/09_06.gltf"; } >"$seed_dir/gltf.scene_checks"
+printf '\001xof 0303txt 0032\ntemplate Frame { <3D82AB46-62DA-11cf-AB39-0020AF71E433> [...] }\n// "a comment\nFrame root { FrameTransformMatrix { 1.0,0.0,0.0,0.0,0.0,1.0,0.0,0.0,0.0,0.0,1.0,0.0,0.0,0.0,0.0,1.0;; }\n  Frame child { }\n}\n' >"$seed_dir/x.scene_checks"
+printf '\001xof 0303bin 0032\001\000\005\000\000\000Frame\012\000\001\000\001\000\000\000a\012\000\013\000\013\000' >"$seed_dir/x_bin.scene_checks"
+printf '\002BB3D\066\000\000\000\001\000\000\000NODE\052\000\000\000n\000%040d' 0 | tr '0' '\000' >"$seed_dir/b3d.scene_checks"
+printf '\003Metric {float {1.0}} /* a */ Node $n { // x\n Node { Name {string {"a\\"}}} }\n' >"$seed_dir/ogex.scene_checks"
+printf '\004<?xml version="1.0"?><!-- c --><COLLADA version="1.4.1"><node name="/>" id=\047>\047><node/><![CDATA[<x>]]></node></COLLADA>' >"$seed_dir/dae.scene_checks"
 
 export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"

@@ -67,7 +67,7 @@ target_include_directories(vrnn_motion_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins
 
 find_package(ZLIB REQUIRED)
 mtk_add_test(fuzz_regression_tests SOURCES fuzz/regression_test.cpp fuzz/targets.cpp LIBRARIES mtk_plugin_vrnn mtk_vrnn_flags ZLIB::ZLIB)
-target_include_directories(fuzz_regression_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn/src)
+target_include_directories(fuzz_regression_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn/src ${CMAKE_SOURCE_DIR}/formats/assimp)
 target_compile_definitions(fuzz_regression_tests PRIVATE MTK_FUZZ_SKELETON="${CMAKE_SOURCE_DIR}/examples/data/01.asf")
 mtk_add_test(hostile_tests SOURCES cli/hostile_test.cpp LIBRARIES ZLIB::ZLIB)
 add_dependencies(hostile_tests mtk_test_plugins)

@@ -1,6 +1,10 @@
 #include "targets.hpp"
 
+#include "gltf_checks.hpp"
 #include "model_file.hpp"
+#include "structure_checks.hpp"
+
+#include <mtk/detail/nesting.hpp>
 
 #include <mtk/plugin/builtins.hpp>
 #include <mtk/plugin/registry.hpp>
@@ -67,11 +71,40 @@ void vrnn_model(const std::uint8_t* data, std::size_t size) {
   } catch (const Error&) {}
 }
 
+// The structure checks mtk runs on a file before Assimp sees it, which parse strangers'
+// bytes as Assimp's tokenizers do: the first byte picks the format, the rest is the file.
+void scene_checks(const std::uint8_t* data, std::size_t size) {
+  if (size == 0) return;
+  const std::string_view file = bytes(data + 1, size - 1);
+  try {
+    switch (data[0] % 6) {
+      case 0:
+        assimp::check_fbx(file, "fuzz.fbx", 64e6, "--opt max_memory=MB");
+        break;
+      case 1:
+        assimp::check_x(file, "fuzz.x", 64e6, "--opt max_memory=MB");
+        break;
+      case 2:
+        assimp::check_b3d(file, "fuzz.b3d");
+        break;
+      case 3:
+        assimp::check_opengex(file, "fuzz.ogex");
+        break;
+      case 4:
+        check_element_nesting(file, "fuzz.dae");
+        break;
+      default:
+        assimp::check_gltf(file, "fuzz.gltf");
+        break;
+    }
+  } catch (const Error&) {}
+}
+
 }  // namespace
 
 const std::vector<Target>& targets() {
-  static const std::vector<Target> all = {{"bvh", bvh}, {"asf", asf}, {"amc", amc},  {"vrnn_model", vrnn_model},
-                                          {"exr", exr}, {"glb", glb}, {"gltf", gltf}};
+  static const std::vector<Target> all = {{"bvh", bvh}, {"asf", asf}, {"amc", amc},   {"vrnn_model", vrnn_model},
+                                          {"exr", exr}, {"glb", glb}, {"gltf", gltf}, {"scene_checks", scene_checks}};
   return all;
 }
 

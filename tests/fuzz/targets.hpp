@@ -11,7 +11,7 @@
 namespace mtk::fuzz {
 
 struct Target {
-  const char* name;  // bvh, asf, amc, vrnn_model, exr, glb, gltf
+  const char* name;  // bvh, asf, amc, vrnn_model, exr, glb, gltf, scene_checks
   void (*run)(const std::uint8_t* data, std::size_t size);
 };
 
