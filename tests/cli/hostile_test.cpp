@@ -402,20 +402,19 @@ std::string deep_binary_fbx(int depth, bool wide) {
   return out;
 }
 
+// NODE chunks each holding the next: a NODE is its name, 40 bytes of transform, then its
+// children, so the file is the chunk headers one after another (written so, not by
+// wrapping strings, which took minutes under the sanitizers).
 std::string deep_b3d(int depth) {
-  std::string inner;
-  for (int d = 0; d < depth; ++d) {
-    std::string body = std::string("n") + '\0' + std::string(40, '\0') + inner;
-    inner = "NODE";
-    put_u32(inner, static_cast<std::uint32_t>(body.size()));
-    inner += body;
-  }
-  std::string body;
-  put_u32(body, 1);
-  body += inner;
   std::string out = "BB3D";
-  put_u32(out, static_cast<std::uint32_t>(body.size()));
-  return out + body;
+  put_u32(out, static_cast<std::uint32_t>(4 + 50 * depth));
+  put_u32(out, 1);
+  for (int d = 0; d < depth; ++d) {
+    out += "NODE";
+    put_u32(out, static_cast<std::uint32_t>(42 + 50 * (depth - 1 - d)));
+    out += std::string("n") + '\0' + std::string(40, '\0');
+  }
+  return out;
 }
 
 // Writes what `make` returns to `path` and gives its size, keeping nothing in this process:
