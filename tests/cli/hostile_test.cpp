@@ -1004,14 +1004,25 @@ TEST(HostileInput, SynthStreamsItsClipsAndChecksItsBudgetFirst) {
   // --count 100000 --frames 16 held every clip (90 KB each) to the end: 3.9 GB; --frames
   // 10000000 grew past 2.7 GB before failing.
   const fs::path dir = temp_dir();
-  Measured few = run_measured({"-q", "synth", "vrnn", "--count", "4000", "--frames", "16", "-o", (dir / "a" / "g.bvh").string()});
+#ifndef MTK_UNDER_ASAN
+  const int few_clips = 4000, many_clips = 12000;
+#else  // the sanitizers' memory is not mtk's, and 16,000 clips take minutes under them
+  const int few_clips = 300, many_clips = 900;
+#endif
+  Measured few =
+      run_measured({"-q", "synth", "vrnn", "--count", std::to_string(few_clips), "--frames", "16", "-o", (dir / "a" / "g.bvh").string()});
   ASSERT_EQ(few.status, 0) << few.err;
-  Measured many = run_measured({"-q", "synth", "vrnn", "--count", "12000", "--frames", "16", "-o", (dir / "b" / "g.bvh").string()});
+  Measured many =
+      run_measured({"-q", "synth", "vrnn", "--count", std::to_string(many_clips), "--frames", "16", "-o", (dir / "b" / "g.bvh").string()});
   ASSERT_EQ(many.status, 0) << many.err;
-  EXPECT_TRUE(fs::exists(dir / "b" / "g_11999.bvh"));
+  char last[32];
+  std::snprintf(last, sizeof last, "g_%03d.bvh", many_clips - 1);
+  EXPECT_TRUE(fs::exists(dir / "b" / last));
+#ifndef MTK_UNDER_ASAN
   // 8,000 clips more cost what 8,000 files waiting for their rename do, not their clips.
   EXPECT_LT(many.peak_mb - few.peak_mb, 100) << few.peak_mb << " MB for 4000 clips, " << many.peak_mb << " MB for 12000";
-  std::printf("[ synth ] 4000 x 16 frames: %.0f MB peak, 12000: %.0f MB\n", few.peak_mb, many.peak_mb);
+#endif
+  std::printf("[ synth ] %d x 16 frames: %.0f MB peak, %d: %.0f MB\n", few_clips, few.peak_mb, many_clips, many.peak_mb);
   Measured long_one = run_measured({"synth", "vrnn", "--frames", "10000000", "-o", (dir / "long.bvh").string()});
   EXPECT_EQ(long_one.status, 1) << long_one.err;
   EXPECT_TRUE(contains(long_one.err, "over the memory budget of 2048 MB; raise it with --max-memory MB")) << long_one.err;
