@@ -331,7 +331,7 @@ TEST(VrnnBundled, TheDefaultModelKeepsBonesAndFeetOnTheFloor) {
   const Eigen::MatrixXd f = generate_features(model, 8, 128, 3, {}, 0, model.record.value("temperature", 1.0));
   DecodeOptions decode;
   decode.smooth_hz = model.record.value("smooth_hz", 0.0);
-  std::vector<std::vector<Vec3>> windows;
+  std::vector<MeasuredWindow> windows;
   std::vector<Eigen::MatrixXd> none;
   std::set<int> starts;
   for (int i = 0; i < 8; ++i) {
@@ -339,7 +339,7 @@ TEST(VrnnBundled, TheDefaultModelKeepsBonesAndFeetOnTheFloor) {
     const Decoded d = decode_features(model, row.data(), 128, start_frame(), decode);
     EXPECT_LT(d.bone_max, 1e-9);
     EXPECT_EQ(d.fit_max, 0.0);
-    windows.push_back(world_positions(d.clip));
+    windows.push_back({world_positions(d.clip), 0.0});  // generated motion stands on y = 0
     none.push_back(Eigen::MatrixXd::Zero(128, 1));
     starts.insert(start_of(model, 3, i));
   }

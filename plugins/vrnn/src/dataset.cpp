@@ -245,8 +245,12 @@ Dataset load_dataset(const Registry& registry, const InputSpec& input, const Dat
     if (const double fps = rate_override(options.rates, file); fps > 0)
       clip.motion.frame_rate = fps;  // the frames stay, their timing changes
     RigMotion rig;
+    std::shared_ptr<const Clip> kept;
     try {
-      rig = to_rig(std::move(clip), options.map);
+      const std::string what = clip.metadata.source_path;
+      Clip on_rig = rig_clip(std::move(clip), options.map);
+      rig = rig_positions(on_rig, what);
+      if (options.keep_clips) kept = std::make_shared<const Clip>(std::move(on_rig));
     } catch (const Error& e) {
       if (options.map != "auto") throw;  // the user's map must fit every file
       skip(e.what());
@@ -274,6 +278,7 @@ Dataset load_dataset(const Registry& registry, const InputSpec& input, const Dat
       for (double v : c.features)
         if (!std::isfinite(v)) throw Error(ErrorCode::bad_input, "non-finite feature value", SourceLocation{file.string(), 0, 0});
       c.positions = rig.positions;
+      if (!mirrored) c.clip = kept;
       total_windows += clip_windows(0, c.frames, options.window, options.hop).size();
       data.clips.push_back(std::move(c));
     }

@@ -9,6 +9,7 @@
 #include <mtk/io.hpp>
 #include <mtk/plugin/input_spec.hpp>
 
+#include <memory>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -38,6 +39,7 @@ struct DataOptions {
   bool mirror = false;  // add every clip mirrored left to right (it stays in its source's split)
   // Sources to hold out for testing (a model's stored split); empty: draw the split.
   std::vector<std::string> test_sources, validation_sources;
+  bool keep_clips = false;  // keep each clip on the rig (ClipFeatures::clip), for the product evaluation
 };
 
 struct Dataset {
@@ -48,6 +50,7 @@ struct Dataset {
     std::vector<Vec3> positions;                   // frames x 19, metres, Y up (as to_rig gives them)
     std::vector<double> features;                  // frames x dims
     std::array<double, rig_joints> bone_length{};  // mean distance to the parent over the clip
+    std::shared_ptr<const Clip> clip;              // rig_clip of the file (keep_clips; not for mirror images)
   };
   std::vector<ClipFeatures> clips;
   // Windows as (clip, first frame), split.

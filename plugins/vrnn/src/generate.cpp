@@ -33,13 +33,21 @@ int start_of(const Model& model, std::uint64_t seed, int sequence) {
 int generation_blocks(int count) { return count <= 16 ? 1 : 2 * ((count + 47) / 48); }
 
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime,
-                                  int prime_frames, double temperature, int threads, int first_sequence) {
+                                  int prime_frames, double temperature, int threads, int first_sequence, double latent_correlation) {
   const Layout layout = model.layout();
   const Dims& d = layout.dims();
   Matrix<float> eps(count, static_cast<Eigen::Index>(frames) * d.z), row(1, static_cast<Eigen::Index>(frames) * d.z), out;
   for (int i = 0; i < count; ++i) {
     Random rng(seed, stream_generation_noise, static_cast<std::uint64_t>(first_sequence + i));  // sequence i's noise alone
     fill_normal(row, rng);
+    if (latent_correlation > 0) {
+      const float rho = static_cast<float>(latent_correlation), rest = static_cast<float>(std::sqrt(1 - latent_correlation * latent_correlation));
+      for (int t = 1; t < frames; ++t)
+        for (int k = 0; k < d.z; ++k) {
+          const Eigen::Index at = static_cast<Eigen::Index>(t) * d.z + k;
+          row(0, at) = rho * row(0, at - d.z) + rest * row(0, at);
+        }
+    }
     eps.row(i) = row * static_cast<float>(temperature);
   }
   Matrix<float> starts;

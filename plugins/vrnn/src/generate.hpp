@@ -25,8 +25,14 @@ namespace mtk::vrnn {
 int generation_blocks(int count);
 // `first`: the index of the first sequence made (sequences first..first+count-1 of `seed`,
 // each with its own noise and start), so a long run can be made a part at a time.
+// `latent_correlation` rho in [0, 1): the noise of each latent dimension follows an AR(1)
+// process, e_t = rho e_(t-1) + sqrt(1 - rho^2) n_t, so each step's draw is still a standard
+// normal (the prior's spread, so the variety, stays) but neighbouring frames draw alike:
+// the decoded motion stops jumping from one pose to another from frame to frame. 0: the
+// paper's independent draws.
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime = {},
-                                  int prime_frames = 0, double temperature = 1.0, int threads = 1, int first = 0);
+                                  int prime_frames = 0, double temperature = 1.0, int threads = 1, int first = 0,
+                                  double latent_correlation = 0.0);
 
 // Which of the model's starts sequence i of `seed` continues (-1: the model has none);
 // the first start_count() sequences of a seed start from different snippets.

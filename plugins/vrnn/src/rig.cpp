@@ -9,16 +9,20 @@
 
 namespace mtk::vrnn {
 
-RigMotion to_rig(Clip clip, const std::string& map) {
+Clip rig_clip(Clip clip, const std::string& map) {
   const std::string what = clip.metadata.source_path;
   try {
     clip = retarget(clip, joint_map(clip, map));
     if (std::abs(clip.motion.frame_rate - feature_fps) > 1e-9) clip = resample(std::move(clip), feature_fps);
-    clip = to_up_axis(to_metres(std::move(clip)), UpAxis::y);
+    return to_up_axis(to_metres(std::move(clip)), UpAxis::y);
   } catch (const Error& e) {
     throw e.with_file(what);
   }
+}
 
+namespace {
+
+RigMotion positions_of(const Clip& clip, const std::string& what, const std::string& map) {
   std::array<int, rig_joints> index{};
   std::string missing;
   for (int j = 0; j < rig_joints; ++j) {
@@ -44,5 +48,14 @@ RigMotion to_rig(Clip clip, const std::string& map) {
     }
   return out;
 }
+
+}  // namespace
+
+RigMotion to_rig(Clip clip, const std::string& map) {
+  const std::string what = clip.metadata.source_path;
+  return positions_of(rig_clip(std::move(clip), map), what, map);
+}
+
+RigMotion rig_positions(const Clip& clip, const std::string& what) { return positions_of(clip, what, "none"); }
 
 }  // namespace mtk::vrnn

@@ -38,5 +38,11 @@ struct RigMotion {
 // `map`: "auto", a retarget preset name or a map file. Throws Error naming the file and the
 // unmapped joints when the map does not fit; non-finite positions are an error too.
 RigMotion to_rig(Clip clip, const std::string& map);
+// The clip as `mtk convert --filter retarget:map=MAP --filter resample:fps=30 --filter
+// units:to=m` leaves it (Y up): what to_rig reads its positions from.
+Clip rig_clip(Clip clip, const std::string& map);
+// The rig joints' world positions of a clip whose joints carry the rig's names (a rig_clip,
+// a generated clip, either read back from a file); `what` names it in errors.
+RigMotion rig_positions(const Clip& clip, const std::string& what);
 
 }  // namespace mtk::vrnn

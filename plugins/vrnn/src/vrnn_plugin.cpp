@@ -53,6 +53,13 @@ const OptionSpec temperature_option{
     .help = "scale of the latent noise (default: the model's own; 1 samples the learned prior as it is, lower is steadier)",
     .minimum = 0,
     .maximum = 10};
+const OptionSpec latent_correlation_option{
+    .name = "latent_correlation",
+    .type = OptionType::number,
+    .help = "correlation of the latent noise from one frame to the next, 0 to 0.99 (default: the model's own; 0 draws every frame "
+            "anew, as the paper; higher is smoother, with the same variety)",
+    .minimum = 0,
+    .maximum = 0.99};
 const OptionSpec generation_threads_option{
     .name = "threads",
     .type = OptionType::integer,
@@ -86,6 +93,11 @@ double smoothing(const Options& options, const Model& model) {
 double temperature_of(const Options& options, const Model& model) {
   if (options.has("temperature")) return options.get_number("temperature");
   return model.record.value("temperature", 1.0);
+}
+
+double latent_correlation_of(const Options& options, const Model& model) {
+  if (options.has("latent_correlation")) return options.get_number("latent_correlation");
+  return model.record.value("latent_correlation", 0.0);
 }
 
 // A clip's features of the model's kind, on the rig.
@@ -147,6 +159,7 @@ class VrnnSynthesizer : public Synthesizer {
             {model_option,
              smooth_option,
              temperature_option,
+             latent_correlation_option,
              ground_option,
              map_option,
              generation_threads_option,
@@ -195,7 +208,7 @@ class VrnnSynthesizer : public Synthesizer {
       const int part_count = std::min(part, request.count - part_first);
       const Eigen::MatrixXd features =
           generate_features(model, part_count, request.frames, request.seed, read, request.prime ? prime_frames : 0,
-                            temperature_of(request.options, model), threads, part_first);
+                            temperature_of(request.options, model), threads, part_first, latent_correlation_of(request.options, model));
       std::vector<Decoded> decoded = decode_sequences(model, features, request.frames, first, decode, threads, prime_rows);
       for (int k = 0; k < part_count; ++k) {
         const int i = part_first + k;
@@ -327,19 +340,21 @@ class VrnnSynthesizer : public Synthesizer {
           {"hop", OptionType::integer, "", "hop between windows, frames (preset cmu: 16, paper: 64)", {}, 1, 100000}},
          &train_task},
         {"eval",
-         "evaluate a model on data: test-split losses and generated-vs-real motion statistics",
+         "evaluate a model on data: test-split losses, and the BVH files mtk synth writes against held-out clips converted to BVH",
          {model_option,
           map_option,
           rates_option,
           threads_option,
           smooth_option,
           temperature_option,
+          latent_correlation_option,
           ground_option,
           {"samples", OptionType::integer, "0", "generated windows (0: as many as test windows, at least 1024)", {}, 0, 1000000},
           {"window", OptionType::integer, "128", "frames per compared window", {}, 8, 100000},
           {"long_frames", OptionType::integer, "1000", "length of the long-horizon generations (0: none)", {}, 0, 1000000},
           {"long_samples", OptionType::integer, "64", "long-horizon generations", {}, 0, 100000},
           {"seed", OptionType::integer, "1", "seed of the generated windows, 0 or more", {}, 0},
+          {"save", OptionType::path, "", "keep the BVH files measured in this folder (generated/, long/, real/, train/)"},
           {"json", OptionType::boolean, "false", "one JSON line instead of a table"}},
          &eval_task},
         {"features", "the paper's 58 features per frame of a clip, as CSV or .npy", {map_option}, &features_task},
@@ -478,8 +493,17 @@ class VrnnSynthesizer : public Synthesizer {
       data_options.test_sources = model.record["split"].value("test", std::vector<std::string>{});
       data_options.validation_sources = model.record["split"].value("validation", std::vector<std::string>{});
     }
+    data_options.keep_clips = true;
     Dataset data = load_dataset(r.registry, r.input, data_options, r.diagnostics, isatty(STDERR_FILENO) ? &r.progress : nullptr);
     EvaluationOptions e;
+    e.registry = &r.registry;
+    e.synthesizer = &r.registry.synthesizer("vrnn");
+    e.diagnostics = &r.diagnostics;
+    // What `mtk synth vrnn` would be given: the same model and generation settings.
+    for (const char* key : {"model", "smooth", "temperature", "latent_correlation", "ground"})
+      if (r.options.has(key)) e.synthesis_options[key] = r.options.get(key);
+    e.synthesis_options["threads"] = std::to_string(positive(r.options, "threads", 1024));
+    if (r.options.has("save") && !r.options.get("save").empty()) e.save = r.options.get("save");
     e.threads = positive(r.options, "threads", 1024);
     e.samples = static_cast<int>(r.options.get_int("samples"));
     e.seed = static_cast<std::uint64_t>(r.options.get_int("seed"));
