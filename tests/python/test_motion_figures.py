@@ -42,7 +42,7 @@ def test_eval_figures_are_those_of_the_files_it_wrote(shared, tmp_path):
         # Within 5 %, or 1e-4 for shares near zero (a penetration share of 0.0003).
         assert abs(mine - value) <= max(0.05 * abs(value), 1e-4), f"{path}: mtk {mine}, NumPy {value}"
         compared += 1
-    assert compared >= 60, compared
+    assert compared >= 90, compared
     # The figures the targets are stated in are among those compared.
     for key in ("jerk", "jerk_legs", "jerk_spine_head", "jerk_arms", "speed", "jerk_per_speed", "jerk_per_speed_above_real_p75",
                 "high_frequency", "diversity"):

@@ -234,19 +234,22 @@ def figures(folder):
     std[~(std > 1e-8)] = 1
     standard = lambda ws: [(paper_features(w) - mean) / std for w, _ in ws]
     real_f, gen_f = standard(real), standard(generated)
-    base = frechet(np.concatenate(real_f), np.concatenate([(f - mean) / std for f in train_f]))
-    out = {"real": statistics(real, real_f), "generated": statistics(generated, gen_f)}
+    train_s = [(f - mean) / std for f in train_f]
+    base = frechet(np.concatenate(real_f), np.concatenate(train_s))
+    out = {"real": statistics(real, real_f), "training": statistics(train, train_s), "generated": statistics(generated, gen_f)}
     out["ratios"] = ratios(out["generated"], out["real"])
+    out["ratios_to_training"] = ratios(out["generated"], out["training"])
     out["frechet"] = frechet(np.concatenate(gen_f), np.concatenate(real_f))
     out["frechet_baseline"] = base
     out["frechet_ratio"] = out["frechet"] / base
     if long:
         long_f = standard(long)
         last = statistics(long, long_f)
-        out["long_horizon"] = {"last_window": last, "ratios": ratios(last, out["real"])}
+        out["long_horizon"] = {"last_window": last, "ratios": ratios(last, out["real"]),
+                               "ratios_to_training": ratios(last, out["training"])}
         out["long_horizon"]["frechet"] = frechet(np.concatenate(long_f), np.concatenate(real_f))
         out["long_horizon"]["frechet_ratio"] = out["long_horizon"]["frechet"] / base
-    for part in (out["real"], out["generated"], out.get("long_horizon", {}).get("last_window", {})):
+    for part in (out["real"], out["training"], out["generated"], out.get("long_horizon", {}).get("last_window", {})):
         part.pop("_per_speed", None)
     return out
 

@@ -354,6 +354,7 @@ Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& 
   e.distinct_starts = static_cast<int>(starts.size());
   const std::vector<Eigen::MatrixXd> generated_features = features_of(generated_positions);
   e.real = motion_statistics(real_positions, real_features, frames);
+  e.training = motion_statistics(train_positions, train_features, frames);
   e.generated = motion_statistics(generated_positions, generated_features, frames);
   e.frechet = frechet_distance(generated_features, real_features);
   e.frechet_baseline = frechet_distance(real_features, train_features);
@@ -443,7 +444,9 @@ nlohmann::json Evaluation::to_json() const {
                       {"negative_elbo", negative_elbo},
                       {"real", real.to_json()},
                       {"generated", generated.to_json()},
+                      {"training", training.to_json()},
                       {"ratios", ratios(generated, real)},
+                      {"ratios_to_training", ratios(generated, training)},
                       {"frechet", frechet},
                       {"frechet_baseline", frechet_baseline},
                       {"frechet_ratio", frechet_ratio()},
@@ -455,6 +458,7 @@ nlohmann::json Evaluation::to_json() const {
                          {"samples", long_samples},
                          {"last_window", long_horizon.to_json()},
                          {"ratios", ratios(long_horizon, real)},
+                         {"ratios_to_training", ratios(long_horizon, training)},
                          {"frechet", frechet_long},
                          {"frechet_ratio", frechet_baseline > 0 ? frechet_long / frechet_baseline : 0}};
   }
@@ -476,37 +480,42 @@ std::string Evaluation::to_table() const {
   add("reconstruction per frame   %.4f\nKL per frame               %.4f\nnegative ELBO per window   %.2f\n", reconstruction_per_frame,
       kl_per_frame, negative_elbo);
   const bool has_long = long_frames > 0;
-  const nlohmann::json r = ratios(generated, real), lr = ratios(long_horizon, real);
-  add("                              generated     real    ratio%s\n", has_long ? "   last 128 of long   ratio" : "");
-  auto row = [&](const char* name, double g, double re, double l, const char* key) {
+  const nlohmann::json r = ratios(generated, real), rt = ratios(generated, training), lr = ratios(long_horizon, real);
+  add("                              generated  held-out   ratio  training   ratio%s\n", has_long ? "  last 128 of long   ratio" : "");
+  auto row = [&](const char* name, double g, double held, double train, double l, const char* key) {
     if (key)
-      add("%-29s %9.4f %8.4f %8.3f", name, g, re, r.at(key).get<double>());
+      add("%-29s %9.4f %9.4f %7.3f %9.4f %7.3f", name, g, held, r.at(key).get<double>(), train, rt.at(key).get<double>());
     else
-      add("%-29s %9.4f %8.4f %8s", name, g, re, "");
+      add("%-29s %9.4f %9.4f %7s %9.4f %7s", name, g, held, "", train, "");
     if (has_long) {
       if (key)
-        add(" %18.4f %7.3f", l, lr.at(key).get<double>());
+        add(" %17.4f %7.3f", l, lr.at(key).get<double>());
       else
-        add(" %18.4f", l);
+        add(" %17.4f", l);
     }
     out += "\n";
   };
   const MotionStatistics& g = generated;
+  const MotionStatistics& t = training;
   const MotionStatistics& l = long_horizon;
-  row("jerk, all joints (m/s^3)", g.jerk, real.jerk, l.jerk, "jerk");
-  row("  legs", g.jerk_legs, real.jerk_legs, l.jerk_legs, "jerk_legs");
-  row("  spine and head", g.jerk_spine_head, real.jerk_spine_head, l.jerk_spine_head, "jerk_spine_head");
-  row("  arms and hands", g.jerk_arms, real.jerk_arms, l.jerk_arms, "jerk_arms");
-  row("mean joint speed (m/s)", g.speed, real.speed, l.speed, "speed");
-  row("jerk per speed, median (1/s^2)", g.jerk_per_speed_median, real.jerk_per_speed_median, l.jerk_per_speed_median, "jerk_per_speed");
-  add("  share above real 75th pct.  %9.3f%s\n", r.at("jerk_per_speed_above_real_p75").get<double>(),
-      has_long ? ("                            " + std::to_string(lr.at("jerk_per_speed_above_real_p75").get<double>()).substr(0, 5)).c_str()
-               : "");
-  row("energy share >= 5 Hz", g.high_frequency_share, real.high_frequency_share, l.high_frequency_share, "high_frequency");
-  row("diversity", g.diversity, real.diversity, l.diversity, "diversity");
-  row("foot skating share", g.foot_skating, real.foot_skating, l.foot_skating, nullptr);
-  row("floating share (> 5 cm)", g.floating, real.floating, l.floating, nullptr);
-  row("penetration share (< -2 cm)", g.penetration, real.penetration, l.penetration, nullptr);
+  row("jerk, all joints (m/s^3)", g.jerk, real.jerk, t.jerk, l.jerk, "jerk");
+  row("  legs", g.jerk_legs, real.jerk_legs, t.jerk_legs, l.jerk_legs, "jerk_legs");
+  row("  spine and head", g.jerk_spine_head, real.jerk_spine_head, t.jerk_spine_head, l.jerk_spine_head, "jerk_spine_head");
+  row("  arms and hands", g.jerk_arms, real.jerk_arms, t.jerk_arms, l.jerk_arms, "jerk_arms");
+  row("mean joint speed (m/s)", g.speed, real.speed, t.speed, l.speed, "speed");
+  row("jerk per speed, median (1/s^2)", g.jerk_per_speed_median, real.jerk_per_speed_median, t.jerk_per_speed_median,
+      l.jerk_per_speed_median, "jerk_per_speed");
+  // The share of generated windows above the reference's 75th percentile, in the ratio columns.
+  add("%-29s %9s %9s %7.3f %9s %7.3f", "  share above its 75th pct.", "", "", r.at("jerk_per_speed_above_real_p75").get<double>(), "",
+      rt.at("jerk_per_speed_above_real_p75").get<double>());
+  if (has_long) add(" %17s %7.3f", "", lr.at("jerk_per_speed_above_real_p75").get<double>());
+  out += "\n";
+  row("energy share >= 5 Hz", g.high_frequency_share, real.high_frequency_share, t.high_frequency_share, l.high_frequency_share,
+      "high_frequency");
+  row("diversity", g.diversity, real.diversity, t.diversity, l.diversity, "diversity");
+  row("foot skating share", g.foot_skating, real.foot_skating, t.foot_skating, l.foot_skating, nullptr);
+  row("floating share (> 5 cm)", g.floating, real.floating, t.floating, l.floating, nullptr);
+  row("penetration share (< -2 cm)", g.penetration, real.penetration, t.penetration, l.penetration, nullptr);
   add("Frechet distance              %.3f (held-out real vs training real: %.3f; ratio %.2f)", frechet, frechet_baseline, frechet_ratio());
   if (has_long) add("; last 128 of long: %.3f (ratio %.2f)", frechet_long, frechet_baseline > 0 ? frechet_long / frechet_baseline : 0);
   out += "\n";

@@ -42,6 +42,8 @@
 //     those positions (0 for rotation models: they are posed by forward kinematics).
 //   long horizon: the same on the last 128 frames of long generations (floor: the whole
 //     generation's).
+//   Ratios are given against the held-out clips ("ratios") and against the training
+//   clips ("ratios_to_training").
 
 #include "dataset.hpp"
 #include "model_file.hpp"
@@ -99,7 +101,10 @@ struct Evaluation {
       long_samples = 0;
   int train_real_windows = 0;  // whole windows of the training files (the Frechet baseline's)
   double reconstruction_per_frame = 0, kl_per_frame = 0, negative_elbo = 0;
-  MotionStatistics real, generated, long_horizon;
+  // real: the held-out clips (the targets' reference); training: the training clips, a
+  // larger sample of real motion (the held-out trials are few, and a set's style moves
+  // its jerk by up to 1.8x).
+  MotionStatistics real, training, generated, long_horizon;
   double frechet = 0, frechet_baseline = 0, frechet_long = 0;
   double fit_error_mean = 0, fit_error_max = 0, bone_error_mean = 0, bone_error_max = 0;
   double smooth_hz = 0, temperature = 1;
