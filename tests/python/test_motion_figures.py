@@ -5,6 +5,8 @@ import json
 import math
 import sys
 
+import numpy as np
+
 from conftest import SOURCE, run_mtk
 
 sys.path.insert(0, str(SOURCE / "tests" / "tools"))
@@ -49,3 +51,24 @@ def test_eval_figures_are_those_of_the_files_it_wrote(shared, tmp_path):
         assert key in outside["ratios"] and key in outside["long_horizon"]["ratios"], key
     for key in ("foot_skating", "floating", "penetration"):
         assert key in outside["generated"] and key in outside["real"], key
+
+
+def test_bundled_model_writes_motion_as_smooth_and_planted_as_real(tmp_path):
+    # 8 clips as a user gets them (`mtk synth vrnn --count 8`), read back by NumPy. The
+    # bounds are 1.2x the jerk of the model's 132 training windows of real CMU motion
+    # (model card: all joints 233 m/s^3, spine and head 135, arms 237) and the held-out
+    # clips' skating (0.080). The previous bundled model writes 343, 222 and 383 for this
+    # seed (with the same clean-up); this one 236, 153 and 257.
+    status, _, err = run_mtk("synth", "vrnn", "--frames", 128, "--count", 8, "--seed", 3, "-o", tmp_path / "g.bvh", "-q")
+    assert status == 0, err
+    clips = [motion_figures.rig_positions(f) for f in sorted(tmp_path.glob("g_*.bvh"))]
+    assert len(clips) == 8
+    windows = [w for p in clips for w in motion_figures.windows_of(p, last=True)]
+    figures = motion_figures.statistics(windows, [np.zeros((128, 1))] * len(windows))
+    assert figures["jerk"] < 1.2 * 233, figures["jerk"]
+    assert figures["jerk_spine_head"] < 1.2 * 135, figures["jerk_spine_head"]
+    assert figures["jerk_arms"] < 1.2 * 237, figures["jerk_arms"]
+    assert figures["foot_skating"] <= 0.080, figures["foot_skating"]
+    assert figures["penetration"] <= 0.01, figures["penetration"]
+    # Not smooth by standing still: real training windows move 0.75 m/s on average.
+    assert figures["speed"] > 0.6, figures["speed"]

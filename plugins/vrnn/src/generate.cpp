@@ -137,6 +137,42 @@ void ground_feet(Clip& clip, double floor) {
   ground_feet(clip, floor, poses);
 }
 
+namespace {
+
+// Never below the floor: where a foot would still go under it by need[f], the body is
+// raised by a smooth envelope of what is missing, not frame by frame (that would hand the
+// foot's own vertical jitter to the whole body). A running maximum over +-2k frames
+// smoothed twice by a box of +-k stays at or above every frame's need (each box average
+// only sees values that cover it) and bends over 4k frames (k = 2: a quarter second);
+// at the clip's ends, where the boxes are cut, the need itself is the floor.
+void raise_above_floor(Clip& clip, WorldPoses& poses, const std::vector<double>& need) {
+  const int frames = static_cast<int>(need.size());
+  constexpr int k = 2;
+  std::vector<double> envelope(static_cast<std::size_t>(frames)), boxed(static_cast<std::size_t>(frames));
+  for (int f = 0; f < frames; ++f) {
+    double m = 0;
+    for (int g = std::max(0, f - 2 * k); g <= std::min(frames - 1, f + 2 * k); ++g) m = std::max(m, need[static_cast<std::size_t>(g)]);
+    envelope[static_cast<std::size_t>(f)] = m;
+  }
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int f = 0; f < frames; ++f) {
+      double sum = 0;
+      int n = 0;
+      for (int g = std::max(0, f - k); g <= std::min(frames - 1, f + k); ++g) sum += envelope[static_cast<std::size_t>(g)], ++n;
+      boxed[static_cast<std::size_t>(f)] = sum / n;
+    }
+    std::swap(envelope, boxed);
+  }
+  for (int f = 0; f < frames; ++f) {
+    const double up = std::max(envelope[static_cast<std::size_t>(f)], need[static_cast<std::size_t>(f)]);
+    if (up <= 0) continue;
+    clip.motion.translation(f, 0).y() += up;
+    poses.raise(f, up);
+  }
+}
+
+}  // namespace
+
 void ground_feet(Clip& clip, double floor, WorldPoses& poses) {
   const int frames = clip.motion.frame_count();
   if (frames == 0) return;
@@ -222,11 +258,14 @@ void ground_feet(Clip& clip, double floor, WorldPoses& poses) {
     filtfilt(butterworth_lowpass(2, 3.0, feature_fps), column, feature_fps, 3.0);
     Eigen::Map<Eigen::VectorXd>(shift.data(), frames) = column;
   }
+  std::vector<double> need(static_cast<std::size_t>(frames));
   for (int f = 0; f < frames; ++f) {
-    double s = std::max(shift[static_cast<std::size_t>(f)], -low[static_cast<std::size_t>(f)]);  // never below the floor
+    const double s = shift[static_cast<std::size_t>(f)];
     clip.motion.translation(f, 0).y() += s;
     poses.raise(f, s);
+    need[static_cast<std::size_t>(f)] = -(low[static_cast<std::size_t>(f)] + s);
   }
+  raise_above_floor(clip, poses, need);
 }
 
 namespace {
@@ -344,7 +383,7 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
   auto at = [&](int f, int j) -> const Vec3& {
     return p[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)];
   };
-  constexpr int blend = 3;  // frames of ramp before and after a lock
+  constexpr int blend = 5;  // frames of ramp before and after a lock (3 put knee jerk at 1.4x real)
   for (const Leg& leg : legs) {
     const std::vector<unsigned char> contact = foot_contacts(poses, leg, frames, floor);
     // Each contact interval: the ankle and toe at their mean place over it.
@@ -431,14 +470,13 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
     }
   }
   // A leg that could not reach its planted foot may have pointed the toe below the floor.
+  std::vector<double> need(static_cast<std::size_t>(frames));
   for (int f = 0; f < frames; ++f) {
     double low = std::numeric_limits<double>::infinity();
     for (int j : foot_joints) low = std::min(low, poses.position(f, j).y() - floor);
-    if (low < 0) {
-      clip.motion.translation(f, 0).y() -= low;
-      poses.raise(f, -low);
-    }
+    need[static_cast<std::size_t>(f)] = -low;
   }
+  raise_above_floor(clip, poses, need);
 }
 
 std::pair<double, double> bone_length_error(const RestOffsets& rest, const std::vector<Vec3>& positions) {
@@ -462,7 +500,26 @@ Decoded decode_features(const Model& model, const double* rows, int frames, cons
   const int dims = model.config.dims.x;
   if (model.kind == FeatureKind::rotations) {
     std::vector<double> smoothed(rows, rows + static_cast<std::size_t>(frames) * static_cast<std::size_t>(dims));
-    smooth_features(smoothed.data(), frames, dims, options.smooth_hz);
+    if (options.trunk_smooth_hz > 0 && options.trunk_smooth_hz != options.smooth_hz && frames >= 2) {
+      // The trunk (hips, spine, chest, neck) carries the head and arms on its lever: its
+      // rotation noise moves them most, where real trunks turn slowly.
+      std::vector<bool> trunk(static_cast<std::size_t>(dims), false);
+      for (int k = 0; k < static_cast<int>(posed_joints.size()); ++k) {
+        const int j = posed_joints[static_cast<std::size_t>(k)];
+        if (j == hips || j == spine || j == spine1 || j == neck1)
+          for (int c = 0; c < 6; ++c) trunk[static_cast<std::size_t>(4 + 6 * k + c)] = true;
+      }
+      std::vector<double> low = smoothed;
+      smooth_features(low.data(), frames, dims, options.trunk_smooth_hz);
+      smooth_features(smoothed.data(), frames, dims, options.smooth_hz);
+      for (int f = 0; f < frames; ++f)
+        for (int c = 0; c < dims; ++c)
+          if (trunk[static_cast<std::size_t>(c)])
+            smoothed[static_cast<std::size_t>(f) * static_cast<std::size_t>(dims) + static_cast<std::size_t>(c)] =
+                low[static_cast<std::size_t>(f) * static_cast<std::size_t>(dims) + static_cast<std::size_t>(c)];
+    } else {
+      smooth_features(smoothed.data(), frames, dims, options.smooth_hz);
+    }
     out.clip = clip_from_rotation_features(smoothed.data(), frames, model.rest_offsets, first);
   } else {
     out.raw_positions = positions_from_features(rows, frames, first);

@@ -53,6 +53,12 @@ const OptionSpec temperature_option{
     .help = "scale of the latent noise (default: the model's own; 1 samples the learned prior as it is, lower is steadier)",
     .minimum = 0,
     .maximum = 10};
+const OptionSpec smooth_trunk_option{
+    .name = "smooth_trunk",
+    .type = OptionType::number,
+    .help = "rotation models: the low-pass cutoff of the hips, spine and neck rotations, Hz (0: as --smooth; default: the model's own)",
+    .minimum = 0,
+    .maximum = 14.9};
 const OptionSpec latent_correlation_option{
     .name = "latent_correlation",
     .type = OptionType::number,
@@ -88,6 +94,11 @@ Model model_from(const Options& options) {
 double smoothing(const Options& options, const Model& model) {
   if (options.has("smooth")) return options.get_number("smooth");
   return model.record.value("smooth_hz", model.kind == FeatureKind::positions ? 8.0 : 0.0);
+}
+
+double trunk_smoothing(const Options& options, const Model& model) {
+  if (options.has("smooth_trunk")) return options.get_number("smooth_trunk");
+  return model.record.value("trunk_smooth_hz", 0.0);
 }
 
 double temperature_of(const Options& options, const Model& model) {
@@ -158,6 +169,7 @@ class VrnnSynthesizer : public Synthesizer {
             {},
             {model_option,
              smooth_option,
+             smooth_trunk_option,
              temperature_option,
              latent_correlation_option,
              ground_option,
@@ -169,7 +181,8 @@ class VrnnSynthesizer : public Synthesizer {
 
   std::vector<Clip> synthesize(const SynthesisRequest& request) const override {
     const Model model = model_from(request.options);
-    const DecodeOptions decode{smoothing(request.options, model), request.options.get_bool("ground")};
+    DecodeOptions decode{smoothing(request.options, model), request.options.get_bool("ground")};
+    decode.trunk_smooth_hz = trunk_smoothing(request.options, model);
     const int dims = model.config.dims.x;
     // Priming: the clip on the rig, its last frames read by the model, the output placed
     // where the clip is (its own world), continuing from its last frame.
@@ -346,6 +359,7 @@ class VrnnSynthesizer : public Synthesizer {
           rates_option,
           threads_option,
           smooth_option,
+          smooth_trunk_option,
           temperature_option,
           latent_correlation_option,
           ground_option,
@@ -500,7 +514,7 @@ class VrnnSynthesizer : public Synthesizer {
     e.synthesizer = &r.registry.synthesizer("vrnn");
     e.diagnostics = &r.diagnostics;
     // What `mtk synth vrnn` would be given: the same model and generation settings.
-    for (const char* key : {"model", "smooth", "temperature", "latent_correlation", "ground"})
+    for (const char* key : {"model", "smooth", "smooth_trunk", "temperature", "latent_correlation", "ground"})
       if (r.options.has(key)) e.synthesis_options[key] = r.options.get(key);
     e.synthesis_options["threads"] = std::to_string(positive(r.options, "threads", 1024));
     if (r.options.has("save") && !r.options.get("save").empty()) e.save = r.options.get("save");
