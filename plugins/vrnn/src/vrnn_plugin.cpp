@@ -300,7 +300,7 @@ class VrnnSynthesizer : public Synthesizer {
            "standard",
            "prior at t = 0: standard N(0, I) (the paper) or network (the PyTorch reference)",
            {"standard", "network"}},
-          {"kl_weight", OptionType::number, "", "weight of the KL term (preset cmu: 0.5, paper: 1)", {}, 0, 1e6},
+          {"kl_weight", OptionType::number, "", "weight of the KL term (preset cmu: 0.75, paper: 1)", {}, 0, 1e6},
           {"kl_warmup",
            OptionType::integer,
            "",
@@ -336,7 +336,7 @@ class VrnnSynthesizer : public Synthesizer {
           {"smooth",
            OptionType::number,
            "",
-           "the low-pass cutoff (Hz) generation uses unless told, recorded in the model (preset cmu: 7, paper: 8)",
+           "the low-pass cutoff (Hz) generation uses unless told, recorded in the model (preset cmu: 6.5, paper: 8)",
            {},
            0,
            14.9},
@@ -424,7 +424,7 @@ class VrnnSynthesizer : public Synthesizer {
     t.standard_first_prior = o.get("first_prior") == "standard";
     t.epochs = integer("epochs", 200, 2000), t.batch = integer("batch", 32, 1600), t.threads = positive(o, "threads", 1024);
     t.learning_rate = o.get_number("lr");
-    t.kl_weight = number("kl_weight", 0.5, 1.0);
+    t.kl_weight = number("kl_weight", 0.75, 1.0);
     t.kl_warmup = integer("kl_warmup", 50, 0);
     t.sampling = number("sampling", 1.0, 0.0);
     t.sampling_start = integer("sampling_start", 40, 0);
@@ -475,7 +475,7 @@ class VrnnSynthesizer : public Synthesizer {
     model.record["features"] = feature_kind_name(model.kind);
     model.record["mirror"] = data_options.mirror;
     model.record["kl_weight"] = t.kl_weight;
-    model.record["smooth_hz"] = number("smooth", 7.0, 8.0);
+    model.record["smooth_hz"] = number("smooth", 6.5, 8.0);
     model.record["temperature"] = o.get_number("temperature");
     model.record["window"] = data.window;
     model.record["hop"] = data_options.hop;
