@@ -9,8 +9,8 @@
 #include <mtk/io.hpp>
 #include <mtk/plugin/input_spec.hpp>
 
-#include <memory>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 

@@ -6,8 +6,8 @@
 #include <mtk/fk.hpp>
 #include <mtk/io.hpp>
 #include <mtk/ops/frame_of_reference.hpp>
-#include <mtk/plugin/registry.hpp>
 #include <mtk/options.hpp>
+#include <mtk/plugin/registry.hpp>
 
 #include <Eigen/Eigenvalues>
 
@@ -342,15 +342,14 @@ Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& 
   e.generated_windows = options.samples > 0 ? options.samples : std::max(1024, e.test_windows);
   std::vector<MeasuredWindow> generated_positions, long_positions;
   std::set<std::string> starts;
-  registry.synthesize_each(*options.synthesizer, frames, e.generated_windows, options.seed, options.synthesis_options, quiet, nullptr,
-                           [&](Clip&& clip, int i) {
-                             for (const auto& [key, value] : clip.metadata.properties)
-                               if (key == "vrnn start") starts.insert(value);
-                             const std::vector<Vec3> p =
-                                 through_bvh(registry, clip, options.save.empty() ? options.save : options.save / "generated",
-                                             numbered("g", static_cast<std::size_t>(i)), quiet);
-                             for (MeasuredWindow& w : measured_windows(p, frames, true)) generated_positions.push_back(std::move(w));
-                           });
+  registry.synthesize_each(
+      *options.synthesizer, frames, e.generated_windows, options.seed, options.synthesis_options, quiet, nullptr, [&](Clip&& clip, int i) {
+        for (const auto& [key, value] : clip.metadata.properties)
+          if (key == "vrnn start") starts.insert(value);
+        const std::vector<Vec3> p = through_bvh(registry, clip, options.save.empty() ? options.save : options.save / "generated",
+                                                numbered("g", static_cast<std::size_t>(i)), quiet);
+        for (MeasuredWindow& w : measured_windows(p, frames, true)) generated_positions.push_back(std::move(w));
+      });
   e.distinct_starts = static_cast<int>(starts.size());
   const std::vector<Eigen::MatrixXd> generated_features = features_of(generated_positions);
   e.real = motion_statistics(real_positions, real_features, frames);
@@ -411,10 +410,11 @@ namespace {
 nlohmann::json ratios(const MotionStatistics& g, const MotionStatistics& real) {
   auto ratio = [](double a, double b) { return b != 0 ? a / b : 0.0; };
   const double real_p75 = real.jerk_per_speed_p75;
-  const double above = g.jerk_per_speed.empty() ? 0.0
-                                                : static_cast<double>(std::count_if(g.jerk_per_speed.begin(), g.jerk_per_speed.end(),
-                                                                                    [&](double v) { return v > real_p75; })) /
-                                                      static_cast<double>(g.jerk_per_speed.size());
+  const double above =
+      g.jerk_per_speed.empty()
+          ? 0.0
+          : static_cast<double>(std::count_if(g.jerk_per_speed.begin(), g.jerk_per_speed.end(), [&](double v) { return v > real_p75; })) /
+                static_cast<double>(g.jerk_per_speed.size());
   return {{"jerk", ratio(g.jerk, real.jerk)},
           {"jerk_legs", ratio(g.jerk_legs, real.jerk_legs)},
           {"jerk_spine_head", ratio(g.jerk_spine_head, real.jerk_spine_head)},

@@ -120,8 +120,7 @@ double clip_floor(const std::vector<Vec3>& positions);
 // Whole windows of `frames` (hop `frames`) of a clip, or only its last one.
 std::vector<MeasuredWindow> measured_windows(const std::vector<Vec3>& positions, int frames, bool last_only = false);
 // The statistics of windows (each frames x 19) whose features (standardized) are given.
-MotionStatistics motion_statistics(const std::vector<MeasuredWindow>& windows, const std::vector<Eigen::MatrixXd>& features,
-                                   int frames);
+MotionStatistics motion_statistics(const std::vector<MeasuredWindow>& windows, const std::vector<Eigen::MatrixXd>& features, int frames);
 
 // `data` must hold its clips (DataOptions::keep_clips); it is brought to the model's features first.
 Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& options);

@@ -41,7 +41,8 @@ Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std
     Random rng(seed, stream_generation_noise, static_cast<std::uint64_t>(first_sequence + i));  // sequence i's noise alone
     fill_normal(row, rng);
     if (latent_correlation > 0) {
-      const float rho = static_cast<float>(latent_correlation), rest = static_cast<float>(std::sqrt(1 - latent_correlation * latent_correlation));
+      const float rho = static_cast<float>(latent_correlation),
+                  rest = static_cast<float>(std::sqrt(1 - latent_correlation * latent_correlation));
       for (int t = 1; t < frames; ++t)
         for (int k = 0; k < d.z; ++k) {
           const Eigen::Index at = static_cast<Eigen::Index>(t) * d.z + k;

@@ -99,7 +99,7 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses);
 
 struct DecodeOptions {
   double smooth_hz = 0;
-  bool ground = true;  // ground_feet, anchor_root, then lock_feet
+  bool ground = true;          // ground_feet, anchor_root, then lock_feet
   double trunk_smooth_hz = 0;  // rotation models: the trunk's own cutoff (0: smooth_hz)
 };
 struct Decoded {

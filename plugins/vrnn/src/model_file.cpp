@@ -157,7 +157,10 @@ Model decode_model(std::string_view bytes, const std::string& what) {
     if (header.contains("record")) model.record = header.at("record");
     // What generation reads back from the record: a wrong one would fail later, nameless.
     if (!model.record.is_null() && !model.record.is_object()) throw fail("model record is not an object");
-    for (const auto& [key, low, high] : {std::tuple<const char*, double, double>{"smooth_hz", 0.0, 1000.0}, {"temperature", 0.0, 10.0}, {"latent_correlation", 0.0, 0.99}, {"trunk_smooth_hz", 0.0, 1000.0}})
+    for (const auto& [key, low, high] : {std::tuple<const char*, double, double>{"smooth_hz", 0.0, 1000.0},
+                                         {"temperature", 0.0, 10.0},
+                                         {"latent_correlation", 0.0, 0.99},
+                                         {"trunk_smooth_hz", 0.0, 1000.0}})
       if (model.record.is_object() && model.record.contains(key)) {
         const auto& v = model.record.at(key);
         if (!v.is_number() || !(v.get<double>() >= low) || !(v.get<double>() <= high))

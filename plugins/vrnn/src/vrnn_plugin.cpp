@@ -62,8 +62,9 @@ const OptionSpec smooth_trunk_option{
 const OptionSpec latent_correlation_option{
     .name = "latent_correlation",
     .type = OptionType::number,
-    .help = "correlation of the latent noise from one frame to the next, 0 to 0.99 (default: the model's own; 0 draws every frame "
-            "anew, as the paper; higher is smoother, with the same variety)",
+    .help =
+        "correlation of the latent noise from one frame to the next, 0 to 0.99 (default: the model's own; 0 draws every frame "
+        "anew, as the paper; higher is smoother, with the same variety)",
     .minimum = 0,
     .maximum = 0.99};
 const OptionSpec generation_threads_option{
