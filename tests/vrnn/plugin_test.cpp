@@ -268,7 +268,7 @@ TEST(VrnnGeneration, TheOutputDoesNotDependOnTheThreadCount) {
   const Model& model = bundled_model("cmu");
   const Eigen::MatrixXd one = generate_features(model, 40, 128, 9, {}, 0, 1.0, 1);
   for (int threads : {2, 3}) EXPECT_EQ(one, generate_features(model, 40, 128, 9, {}, 0, 1.0, threads)) << threads << " threads";
-  const DecodeOptions decode{7, true};
+  const DecodeOptions decode{.smooth_hz = 7, .ground = true};
   const std::vector<Decoded> serial = decode_sequences(model, one, 128, start_frame(), decode, 1);
   const std::vector<Decoded> parallel = decode_sequences(model, one, 128, start_frame(), decode, 2);
   ASSERT_EQ(serial.size(), 40u);

@@ -360,7 +360,7 @@ Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& 
 
   // The model's own output before any fit: its bone lengths and, for position models, the fit.
   {
-    const DecodeOptions decode{options.smooth_hz, options.ground};
+    const DecodeOptions decode{.smooth_hz = options.smooth_hz, .ground = options.ground};
     const Eigen::MatrixXd generated =
         generate_features(model, e.generated_windows, frames, options.seed, {}, 0, options.temperature, options.threads);
     const std::vector<Decoded> decoded = decode_sequences(model, generated, frames, start_frame(), decode, options.threads);

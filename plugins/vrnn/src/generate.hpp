@@ -97,6 +97,7 @@ void anchor_root(Clip& clip, double floor, WorldPoses& poses);
 void lock_feet(Clip& clip, double floor = 0);
 void lock_feet(Clip& clip, double floor, WorldPoses& poses);
 
+// Built with designated initializers: a member added between two others must not shift them.
 struct DecodeOptions {
   double smooth_hz = 0;
   bool ground = true;          // ground_feet, anchor_root, then lock_feet

@@ -182,7 +182,7 @@ class VrnnSynthesizer : public Synthesizer {
 
   std::vector<Clip> synthesize(const SynthesisRequest& request) const override {
     const Model model = model_from(request.options);
-    DecodeOptions decode{smoothing(request.options, model), request.options.get_bool("ground")};
+    DecodeOptions decode{.smooth_hz = smoothing(request.options, model), .ground = request.options.get_bool("ground")};
     decode.trunk_smooth_hz = trunk_smoothing(request.options, model);
     const int dims = model.config.dims.x;
     // Priming: the clip on the rig, its last frames read by the model, the output placed
@@ -597,7 +597,7 @@ class VrnnSynthesizer : public Synthesizer {
     const int threads = threads_of(r.options);
     // The model alone, and the whole path to clips (decoding, smoothing, grounding and foot
     // locking) run by run: medians of each, the first run untimed.
-    const DecodeOptions decode{smoothing(r.options, model), true};
+    const DecodeOptions decode{.smooth_hz = smoothing(r.options, model), .ground = true};
     std::vector<double> model_ms, decode_ms, whole_ms;
     for (int k = 0; k <= repeat; ++k) {
       const auto t0 = Clock::now();
