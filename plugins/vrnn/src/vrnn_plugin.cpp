@@ -91,25 +91,22 @@ Model model_from(const Options& options) {
   return load_model(name);
 }
 
+// A generation setting: the option when given, else the model's recorded value, else `fallback`.
+double setting(const Options& options, const char* option, const Model& model, const char* record_key, double fallback) {
+  if (options.has(option)) return options.get_number(option);
+  return model.record.value(record_key, fallback);
+}
+
 // The model's recommended cutoff unless one is given.
 double smoothing(const Options& options, const Model& model) {
-  if (options.has("smooth")) return options.get_number("smooth");
-  return model.record.value("smooth_hz", model.kind == FeatureKind::positions ? 8.0 : 0.0);
+  return setting(options, "smooth", model, "smooth_hz", model.kind == FeatureKind::positions ? 8.0 : 0.0);
 }
-
 double trunk_smoothing(const Options& options, const Model& model) {
-  if (options.has("smooth_trunk")) return options.get_number("smooth_trunk");
-  return model.record.value("trunk_smooth_hz", 0.0);
+  return setting(options, "smooth_trunk", model, "trunk_smooth_hz", 0.0);
 }
-
-double temperature_of(const Options& options, const Model& model) {
-  if (options.has("temperature")) return options.get_number("temperature");
-  return model.record.value("temperature", 1.0);
-}
-
+double temperature_of(const Options& options, const Model& model) { return setting(options, "temperature", model, "temperature", 1.0); }
 double latent_correlation_of(const Options& options, const Model& model) {
-  if (options.has("latent_correlation")) return options.get_number("latent_correlation");
-  return model.record.value("latent_correlation", 0.0);
+  return setting(options, "latent_correlation", model, "latent_correlation", 0.0);
 }
 
 // A clip's features of the model's kind, on the rig.
