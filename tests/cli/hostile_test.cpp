@@ -254,8 +254,8 @@ TEST(HostileInput, LenientAcceptancesAreRefused) {
              }));
   // What generation reads back from the record failed later, naming no file.
   write_file(dir / "record.vrnn", model_with_header([](std::string h) {
-               const std::size_t at = h.find("\"temperature\": 1.0");
-               return h.replace(at, 18, "\"temperature\": \"hot\"");
+               const std::size_t at = h.find("\"temperature\": "), end = h.find_first_of(",}", at);
+               return h.replace(at, end - at, "\"temperature\": \"hot\"");
              }));
   for (const auto& [name, why] : {std::pair<std::string, std::string>{"wide.vrnn", "psi is 4294967297, outside"},
                                   {"record.vrnn", "model record: temperature is \"hot\""}}) {

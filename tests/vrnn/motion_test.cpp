@@ -189,6 +189,78 @@ TEST(VrnnGrounding, APlantedFootThatJerksForTwoFramesStaysWhereItStands) {
   EXPECT_LT(bone_length_error(rest, after).second, 1e-9);
 }
 
+TEST(VrnnContacts, RealLabelsAlternateFeetInAWalkAndLeaveTheGroundInAJump) {
+  // The contact columns a model learns: in CMU 07_01's walk each foot is planted for about
+  // the stance share of a gait cycle and some foot nearly always is; in 01_01's forward
+  // jumps both feet leave the ground together.
+  auto shares = [](const RigMotion& rig) {
+    const std::vector<double> labels = foot_contact_labels(rig.positions);
+    EXPECT_EQ(labels.size(), static_cast<std::size_t>(rig.frames()) * contact_columns);
+    std::array<double, 3> out{};  // left planted, right planted, neither
+    for (int f = 0; f < rig.frames(); ++f) {
+      const double l = labels[static_cast<std::size_t>(2 * f)], r = labels[static_cast<std::size_t>(2 * f + 1)];
+      EXPECT_TRUE((l == 0 || l == 1) && (r == 0 || r == 1));
+      out[0] += l / rig.frames(), out[1] += r / rig.frames(), out[2] += (l == 0 && r == 0) / static_cast<double>(rig.frames());
+    }
+    return out;
+  };
+  const auto walk = shares(rig_of("07_01.amc")), jump = shares(rig_of("01_01.amc"));
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_GT(walk[static_cast<std::size_t>(k)], 0.45);
+    EXPECT_LT(walk[static_cast<std::size_t>(k)], 0.85);
+  }
+  EXPECT_LT(walk[2], 0.1);
+  EXPECT_GT(jump[2], 0.1);
+  // Appended after the rotations, frame by frame.
+  const RigMotion rig = rig_of("07_01.amc");
+  const std::vector<double> rotations = rotation_features(rig, sample_rest());
+  const std::vector<double> both = with_contact_columns(rotations, rotation_dims, rig.positions);
+  ASSERT_EQ(both.size(), static_cast<std::size_t>(rig.frames()) * (rotation_dims + contact_columns));
+  const std::vector<double> labels = foot_contact_labels(rig.positions);
+  for (int f : {0, 57, rig.frames() - 1}) {
+    const std::size_t row = static_cast<std::size_t>(f) * (rotation_dims + contact_columns);
+    EXPECT_EQ(both[row + 5], rotations[static_cast<std::size_t>(f) * rotation_dims + 5]);
+    EXPECT_EQ(both[row + rotation_dims + 1], labels[static_cast<std::size_t>(2 * f + 1)]);
+  }
+  EXPECT_EQ(feature_names(FeatureKind::rotations, true).back(), "right_foot_contact");
+}
+
+TEST(VrnnGrounding, AFootThePredictionPlantsStandsOnTheFloorAndOnlyThatOne) {
+  // The body glides 0.18 m/s with both feet 6 cm above the floor, knees bent. The model
+  // plants the left foot for frames 10-29 and swings the right: the left foot comes down
+  // to the floor and stands still there, though it hovers and slides; the right leg,
+  // never planted, is not locked (the heights and speeds alone would have locked both).
+  const RestOffsets rest = sample_rest();
+  Clip clip = standing(rest, 40, 1.0);
+  for (int f = 0; f < 40; ++f) {
+    clip.motion.translation(f, 0).z() += 0.006 * f;
+    for (int j : {left_up_leg, right_up_leg}) clip.motion.rotation(f, j) = Quat(Eigen::AngleAxisd(-0.5, Vec3::UnitX()));
+    for (int j : {left_leg, right_leg}) clip.motion.rotation(f, j) = Quat(Eigen::AngleAxisd(1.0, Vec3::UnitX()));
+  }
+  const double hover = 0.06 - lowest_foot(clip, 0);
+  for (int f = 0; f < 40; ++f) clip.motion.translation(f, 0).y() += hover;
+  ASSERT_NEAR(lowest_foot(clip, 20), 0.06, 1e-9);
+  PlantedFeet planted{std::vector<unsigned char>(40, 0), std::vector<unsigned char>(40, 0)};
+  for (int f = 10; f < 30; ++f) planted[0][static_cast<std::size_t>(f)] = 1;
+  WorldPoses poses = world_poses(clip);
+  ground_feet(clip, 0, poses, &planted);
+  anchor_root(clip, 0, poses, &planted);
+  const Clip unlocked = clip;
+  lock_feet(clip, 0, poses, &planted);
+  const std::vector<Vec3> after = world_positions(clip);
+  auto at = [&](int f, int j) { return after[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)]; };
+  for (int f = 10; f < 30; ++f) {
+    for (int j : {left_foot, left_toe}) EXPECT_LT((at(f, j) - at(10, j)).norm(), 0.005) << f;
+    EXPECT_LT(std::min(at(f, left_foot).y(), at(f, left_toe).y()), 0.01) << f;  // on the floor
+    EXPECT_GE(std::min(at(f, left_foot).y(), at(f, left_toe).y()), -1e-9) << f;
+  }
+  for (int f = 0; f < 40; ++f)
+    for (int j : {right_up_leg, right_leg, right_foot})
+      EXPECT_EQ(clip.motion.rotation(f, j).coeffs(), unlocked.motion.rotation(f, j).coeffs()) << f;
+  EXPECT_NE(clip.motion.rotation(20, left_leg).coeffs(), unlocked.motion.rotation(20, left_leg).coeffs());
+  EXPECT_LT(bone_length_error(rest, after).second, 1e-9);
+}
+
 TEST(VrnnGrounding, ABodyGlidingOverPlantedFeetIsBroughtBackOverThem) {
   // Standing with the feet on the floor while the whole body glides 0.24 m/s sideways:
   // anchor_root takes the glide out of the root (the feet stop sliding) once the 3 Hz
@@ -377,11 +449,15 @@ TEST(VrnnBundled, FootLocksEaseInAndOutWithoutASuddenStep) {
   double largest_step = 0, largest_correction = 0;
   for (int i = 0; i < 8; ++i) {
     const Eigen::RowVectorXd row = features.row(i);
-    Clip clip = decode_features(model, row.data(), 128, start_frame(), unlocked).clip;
-    ground_feet(clip);
-    anchor_root(clip);
+    Decoded d = decode_features(model, row.data(), 128, start_frame(), unlocked);
+    Clip& clip = d.clip;
+    // As synth does: the feet the model plants, when it predicts contacts.
+    const PlantedFeet* planted = model.contacts ? &d.planted : nullptr;
+    WorldPoses poses = world_poses(clip);
+    ground_feet(clip, 0, poses, planted);
+    anchor_root(clip, 0, poses, planted);
     const std::vector<Vec3> before = world_positions(clip);
-    lock_feet(clip);
+    lock_feet(clip, 0, poses, planted);
     const std::vector<Vec3> after = world_positions(clip);
     auto correction = [&](int f, int j) {
       const std::size_t at = static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j);

@@ -152,6 +152,23 @@ TEST(VrnnModelFile, RoundTripIsExact) {
   EXPECT_EQ(encode_model(back), bytes);
 }
 
+TEST(VrnnModelFile, AModelWithContactColumnsKeepsThemAndOnlyRotationModelsMayHaveThem) {
+  Dataset data = sample_data();
+  use_rotation_features(data, rig_rest_offsets(data), true);
+  TrainingOptions options = quick_options(1, 1);
+  options.kind = FeatureKind::rotations;
+  std::ostringstream progress;
+  const Model m = train(data, options, progress, false);
+  EXPECT_TRUE(m.contacts);
+  EXPECT_EQ(m.config.dims.x, rotation_dims + contact_columns);
+  const Model back = decode_model(encode_model(m), "c.vrnn");
+  EXPECT_TRUE(back.contacts);
+  EXPECT_EQ(back.config.dims.x, rotation_dims + contact_columns);
+  Model forged = small_model();  // positions
+  forged.contacts = true;
+  EXPECT_NE(std::string(error_of([&] { decode_model(encode_model(forged), "f.vrnn"); }).what()).find("contact"), std::string::npos);
+}
+
 TEST(VrnnModelFile, TruncatedCorruptedWrongVersionAndForeignFilesAreRefused) {
   const std::string bytes = encode_model(small_model());
   auto message = [](const std::string& b) { return std::string(error_of([&] { decode_model(b, "bad.vrnn"); }).what()); };

@@ -138,15 +138,17 @@ std::vector<std::string> Dataset::sources(const std::vector<Window>& windows) co
   return out;
 }
 
-void use_rotation_features(Dataset& data, const RestOffsets& rest) {
+void use_rotation_features(Dataset& data, const RestOffsets& rest, bool contacts) {
   for (auto& c : data.clips) {
     RigMotion rig;
     rig.source = c.source;
     rig.positions = c.positions;
     c.features = rotation_features(rig, rest);
+    if (contacts) c.features = with_contact_columns(c.features, rotation_dims, c.positions);
   }
   data.kind = FeatureKind::rotations;
-  data.dims = rotation_dims;
+  data.contacts = contacts;
+  data.dims = feature_count(FeatureKind::rotations, contacts);
 }
 
 std::vector<Vec3> mirrored_positions(const std::vector<Vec3>& positions) {

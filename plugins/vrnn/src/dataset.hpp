@@ -62,6 +62,7 @@ struct Dataset {
   std::vector<std::string> skipped;  // "file: why", for the notes
   int window = 128;
   FeatureKind kind = FeatureKind::positions;
+  bool contacts = false;  // features end in the contact columns
   int dims = feature_dims;
 
   // One window's features, frames x dims.
@@ -72,8 +73,9 @@ struct Dataset {
   std::vector<std::string> sources(const std::vector<Window>& windows) const;
 };
 
-// Recomputes every clip's features as rotations of the rig with these rest offsets.
-void use_rotation_features(Dataset& data, const RestOffsets& rest);
+// Recomputes every clip's features as rotations of the rig with these rest offsets, with
+// the contact columns after them when `contacts`.
+void use_rotation_features(Dataset& data, const RestOffsets& rest, bool contacts = false);
 
 // The clip mirrored left to right (x negated, left and right joints swapped).
 std::vector<Vec3> mirrored_positions(const std::vector<Vec3>& positions);

@@ -255,7 +255,8 @@ std::string numbered(const char* stem, std::size_t i) {
 Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& options) {
   if (!options.registry || !options.synthesizer) throw Error(ErrorCode::internal, "the evaluation needs the registry and the synthesizer");
   const Registry& registry = *options.registry;
-  if (model.kind == FeatureKind::rotations && data.kind != FeatureKind::rotations) use_rotation_features(data, model.rest_offsets);
+  if (model.kind == FeatureKind::rotations && (data.kind != FeatureKind::rotations || data.contacts != model.contacts))
+    use_rotation_features(data, model.rest_offsets, model.contacts);
   Evaluation e;
   e.window = data.window;
   e.test_windows = static_cast<int>(data.test.size());

@@ -174,7 +174,21 @@ void raise_above_floor(Clip& clip, WorldPoses& poses, const std::vector<double>&
 
 }  // namespace
 
-void ground_feet(Clip& clip, double floor, WorldPoses& poses) {
+PlantedFeet planted_feet(const double* rows, int frames, int stride, int first) {
+  PlantedFeet out;
+  for (int k = 0; k < 2; ++k) {
+    std::vector<unsigned char>& planted = out[static_cast<std::size_t>(k)];
+    planted.resize(static_cast<std::size_t>(frames));
+    for (int f = 0; f < frames; ++f)
+      planted[static_cast<std::size_t>(f)] =
+          rows[static_cast<std::size_t>(f) * static_cast<std::size_t>(stride) + static_cast<std::size_t>(first + k)] > 0.5;
+    remove_short_runs(planted, 0, 3);
+    remove_short_runs(planted, 1, 2);
+  }
+  return out;
+}
+
+void ground_feet(Clip& clip, double floor, WorldPoses& poses, const PlantedFeet* planted) {
   const int frames = clip.motion.frame_count();
   if (frames == 0) return;
   constexpr double still = 0.45;  // m/s: a planted foot joint moves slower than this
@@ -201,11 +215,23 @@ void ground_feet(Clip& clip, double floor, WorldPoses& poses) {
   // a jump is no contact.
   constexpr int reach = 15;
   constexpr double band = 0.05;
+  std::vector<double> contact_low;  // the floor clearance each contact takes away
   for (int f = 0; f < frames; ++f) {
+    if (planted) {
+      // The lowest joint of the feet the model plants goes on the floor.
+      double lowest = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < 2; ++k)
+        if ((*planted)[static_cast<std::size_t>(k)][static_cast<std::size_t>(f)])
+          for (int j : {foot_joints[static_cast<std::size_t>(2 * k)], foot_joints[static_cast<std::size_t>(2 * k + 1)]})
+            lowest = std::min(lowest, at(f, j).y() - floor);
+      if (std::isfinite(lowest)) contacts.push_back(f), contact_low.push_back(lowest);
+      continue;
+    }
     double local = low[static_cast<std::size_t>(f)];
     for (int g = std::max(0, f - reach); g < std::min(frames, f + reach + 1); ++g)
       local = std::min(local, low[static_cast<std::size_t>(g)]);
-    if (slow[static_cast<std::size_t>(f)] && low[static_cast<std::size_t>(f)] <= local + band) contacts.push_back(f);
+    if (slow[static_cast<std::size_t>(f)] && low[static_cast<std::size_t>(f)] <= local + band)
+      contacts.push_back(f), contact_low.push_back(low[static_cast<std::size_t>(f)]);
   }
   // The vertical shift: each contact's puts its foot on the floor, linear in between,
   // held before the first and after the last.
@@ -218,7 +244,7 @@ void ground_feet(Clip& clip, double floor, WorldPoses& poses) {
     for (int f = 0; f < frames_at.front(); ++f) shift[static_cast<std::size_t>(f)] = shifts.front();
   };
   std::vector<double> contact_shift;
-  for (int f : contacts) contact_shift.push_back(-low[static_cast<std::size_t>(f)]);
+  for (double l : contact_low) contact_shift.push_back(-l);
   if (contacts.empty()) {
     const double lowest = *std::min_element(low.begin(), low.end());
     std::fill(shift.begin(), shift.end(), -lowest);
@@ -304,7 +330,7 @@ void two_bone_ik(const Vec3& hip, const Vec3& knee, const Vec3& ankle, const Vec
 
 void lock_feet(Clip& clip, double floor) {
   WorldPoses poses = world_poses(clip);
-  lock_feet(clip, floor, poses);
+  lock_feet(clip, floor, poses, nullptr);
 }
 
 namespace {
@@ -331,31 +357,36 @@ std::vector<unsigned char> foot_contacts(const WorldPoses& poses, const Leg& leg
 
 }  // namespace
 
-void anchor_root(Clip& clip, double floor) {
-  WorldPoses poses = world_poses(clip);
-  anchor_root(clip, floor, poses);
+// The model's contacts of leg k when it has them, else those the feet's heights and speeds show.
+std::vector<unsigned char> leg_contacts(const WorldPoses& poses, int k, int frames, double floor, const PlantedFeet* planted) {
+  return planted ? (*planted)[static_cast<std::size_t>(k)] : foot_contacts(poses, legs[k], frames, floor);
 }
 
-void anchor_root(Clip& clip, double floor, WorldPoses& poses) {
+void anchor_root(Clip& clip, double floor) {
+  WorldPoses poses = world_poses(clip);
+  anchor_root(clip, floor, poses, nullptr);
+}
+
+void anchor_root(Clip& clip, double floor, WorldPoses& poses, const PlantedFeet* planted) {
   const int frames = clip.motion.frame_count();
   if (frames < 2) return;
-  const std::vector<unsigned char> contacts[2] = {foot_contacts(poses, legs[0], frames, floor),
-                                                  foot_contacts(poses, legs[1], frames, floor)};
+  const std::vector<unsigned char> contacts[2] = {leg_contacts(poses, 0, frames, floor, planted),
+                                                  leg_contacts(poses, 1, frames, floor, planted)};
   // The body moves against the slide of its planted feet (their mean, ankle and toe), so a
   // foot that slid stays nearer where it was put down.
   auto foot = [&](int f, const Leg& leg) { return Vec3(0.5 * (poses.position(f, leg.ankle) + poses.position(f, leg.toe))); };
   std::vector<Vec3> offset(static_cast<std::size_t>(frames), Vec3::Zero());
   for (int f = 1; f < frames; ++f) {
     Vec3 slide = Vec3::Zero();
-    int planted = 0;
+    int standing = 0;  // feet planted on this frame and the one before
     for (int k = 0; k < 2; ++k) {
       const std::vector<unsigned char>& c = contacts[k];
       if (!c[static_cast<std::size_t>(f)] || !c[static_cast<std::size_t>(f - 1)]) continue;
       slide += foot(f, legs[k]) - foot(f - 1, legs[k]);
-      ++planted;
+      ++standing;
     }
     offset[static_cast<std::size_t>(f)] = offset[static_cast<std::size_t>(f - 1)];
-    if (planted) offset[static_cast<std::size_t>(f)] -= Vec3(slide.x(), 0, slide.z()) / planted;
+    if (standing) offset[static_cast<std::size_t>(f)] -= Vec3(slide.x(), 0, slide.z()) / standing;
   }
   // Low-passed as the vertical shift is: the body's speed changes smoothly where a
   // contact begins or ends (unfiltered, the jerk ratio rose from 1.1 to 1.6).
@@ -374,7 +405,7 @@ void anchor_root(Clip& clip, double floor, WorldPoses& poses) {
   }
 }
 
-void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
+void lock_feet(Clip& clip, double floor, WorldPoses& poses, const PlantedFeet* planted) {
   const int frames = clip.motion.frame_count();
   if (frames < 3) return;
   const Skeleton& skeleton = clip.skeleton;
@@ -384,9 +415,14 @@ void lock_feet(Clip& clip, double floor, WorldPoses& poses) {
   auto at = [&](int f, int j) -> const Vec3& {
     return p[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)];
   };
-  constexpr int blend = 5;  // frames of ramp before and after a lock (3 put knee jerk at 1.4x real)
-  for (const Leg& leg : legs) {
-    const std::vector<unsigned char> contact = foot_contacts(poses, leg, frames, floor);
+  // Frames of ramp before and after a lock. Where the feet's heights and speeds find the
+  // contacts, 5 (3 put knee jerk at 1.4x real). Where the model predicts them, 4: the legs'
+  // jerk is 0.81x that of the training clips (5 took it to 0.68-0.73x), and with 3 (0.90x)
+  // the correction stepped a foot at 6.2 m/s, faster than real feet move (5.3).
+  const int blend = planted ? 4 : 5;
+  for (int k = 0; k < 2; ++k) {
+    const Leg& leg = legs[k];
+    const std::vector<unsigned char> contact = leg_contacts(poses, k, frames, floor, planted);
     // Each contact interval: the ankle and toe at their mean place over it.
     std::vector<double> weight(static_cast<std::size_t>(frames), 0.0);
     std::vector<Vec3> ankle_target(static_cast<std::size_t>(frames), Vec3::Zero()),
@@ -521,7 +557,8 @@ Decoded decode_features(const Model& model, const double* rows, int frames, cons
     } else {
       smooth_features(smoothed.data(), frames, dims, options.smooth_hz);
     }
-    out.clip = clip_from_rotation_features(smoothed.data(), frames, model.rest_offsets, first);
+    out.clip = clip_from_rotation_features(smoothed.data(), frames, model.rest_offsets, first, dims);
+    if (model.contacts) out.planted = planted_feet(smoothed.data(), frames, dims, rotation_dims);
   } else {
     out.raw_positions = positions_from_features(rows, frames, first);
     std::vector<Vec3> positions = out.raw_positions;
@@ -534,9 +571,10 @@ Decoded decode_features(const Model& model, const double* rows, int frames, cons
   if (model.kind == FeatureKind::rotations) out.raw_positions = poses.positions;
   std::tie(out.bone_mean, out.bone_max) = bone_length_error(model.rest_offsets, out.raw_positions);
   if (options.ground) {
-    ground_feet(out.clip, first.origin.y(), poses);
-    anchor_root(out.clip, first.origin.y(), poses);
-    lock_feet(out.clip, first.origin.y(), poses);
+    const PlantedFeet* planted = model.contacts && options.use_contacts ? &out.planted : nullptr;
+    ground_feet(out.clip, first.origin.y(), poses, planted);
+    anchor_root(out.clip, first.origin.y(), poses, planted);
+    lock_feet(out.clip, first.origin.y(), poses, planted);
   }
   return out;
 }

@@ -7,6 +7,7 @@
 
 #include <mtk/clip.hpp>
 
+#include <array>
 #include <span>
 #include <vector>
 
@@ -58,6 +59,16 @@ inline PoseFit fit_pose(const Model& model, const std::vector<Vec3>& positions, 
 // the floor.
 void ground_feet(Clip& clip, double floor = 0);
 
+// Which feet are planted, frame by frame (left, right; 1: planted), as a model with contact
+// columns predicts them. Given to the clean-up below, they decide where feet stand instead
+// of the heights and speeds of the generated feet: a foot the model plants is held there
+// even where it hovers or slides, and a foot it swings is never locked.
+using PlantedFeet = std::array<std::vector<unsigned char>, 2>;
+// The contact columns of `frames` rows of `stride` features (de-standardized, starting at
+// column `first`): planted where above one half, a gap of up to two frames between two
+// contacts closed and a contact of one frame dropped.
+PlantedFeet planted_feet(const double* rows, int frames, int stride, int first);
+
 // World rotations and positions of every joint of every frame, frame-major: one FK pass
 // shared by decoding, grounding and foot locking, each keeping it true to the clip.
 struct WorldPoses {
@@ -76,15 +87,17 @@ struct WorldPoses {
   }
 };
 WorldPoses world_poses(const Clip& clip);
-// The same with the clip's poses given; they are updated with it.
-void ground_feet(Clip& clip, double floor, WorldPoses& poses);
+// The same with the clip's poses given; they are updated with it. With `planted`, the
+// contacts are the frames where a foot is planted, and the lowest joint of the planted
+// feet is put on the floor there.
+void ground_feet(Clip& clip, double floor, WorldPoses& poses, const PlantedFeet* planted = nullptr);
 
 // The body moves against the horizontal slide of its planted feet (contacts as lock_feet
 // finds them; with both planted, their mean slide), the correction low-passed at 3 Hz: a
 // generated body drifting over feet that should stand is brought back over them, so the
 // lock that follows has little left to hold. Only the root translation changes.
 void anchor_root(Clip& clip, double floor = 0);
-void anchor_root(Clip& clip, double floor, WorldPoses& poses);
+void anchor_root(Clip& clip, double floor, WorldPoses& poses, const PlantedFeet* planted = nullptr);
 
 // Planted feet that slide are held still: a foot whose toe is within 5 cm of the floor
 // (or ankle within 10 cm) and moves slower than 2 m/s is in contact (a break of one or two
@@ -94,20 +107,23 @@ void anchor_root(Clip& clip, double floor, WorldPoses& poses);
 // and out over 3 frames before and after it (places blended where two locks' ramps meet).
 // A lock ends early where the leg could not reach the planted ankle without straightening
 // fully; a frame left with a foot below the floor is raised. Bone lengths stay the rig's.
+// With `planted`, a foot is in contact exactly where it is planted.
 void lock_feet(Clip& clip, double floor = 0);
-void lock_feet(Clip& clip, double floor, WorldPoses& poses);
+void lock_feet(Clip& clip, double floor, WorldPoses& poses, const PlantedFeet* planted = nullptr);
 
 // Built with designated initializers: a member added between two others must not shift them.
 struct DecodeOptions {
   double smooth_hz = 0;
   bool ground = true;          // ground_feet, anchor_root, then lock_feet
   double trunk_smooth_hz = 0;  // rotation models: the trunk's own cutoff (0: smooth_hz)
+  bool use_contacts = true;    // a model with contact columns: plant the feet where it says
 };
 struct Decoded {
   Clip clip;
   std::vector<Vec3> raw_positions;     // what the model gave, before any fit (frames x 19)
   double fit_mean = 0, fit_max = 0;    // pose fit error, metres (0 for rotation models)
   double bone_mean = 0, bone_max = 0;  // relative bone-length deviation of raw_positions from the rig
+  PlantedFeet planted;                 // a model with contact columns: its predicted contacts
 };
 // Feature rows of one sequence as a clip; the first frame placed at `first`.
 Decoded decode_features(const Model& model, const double* rows, int frames, const BodyFrame& first, const DecodeOptions& options);

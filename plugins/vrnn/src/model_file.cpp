@@ -56,13 +56,14 @@ std::string encode_model(const Model& model) {
       {"kl_weight", model.kl_weight},
       {"feature_fps", feature_fps},
       {"feature_kind", feature_kind_name(model.kind)},
-      {"features", feature_names(model.kind)},
+      {"features", feature_names(model.kind, model.contacts)},
       {"start_frames", model.start_frames},
       {"mean", model.mean},
       {"std", model.stdev},
       {"record", model.record},
       {"state", model.state},
   };
+  if (model.contacts) header["feature_contacts"] = true;  // absent in models without them: their files stay as they were
   nlohmann::json rest = nlohmann::json::array();
   for (const Vec3& v : model.rest_offsets) rest.push_back(vec(v));
   header["rest_offsets"] = rest;
@@ -131,10 +132,12 @@ Model decode_model(std::string_view bytes, const std::string& what) {
     const std::string kind = header.value("feature_kind", std::string("positions"));
     if (kind != "positions" && kind != "rotations") throw fail("model has unknown features '" + kind + "' (positions or rotations)");
     model.kind = kind == "rotations" ? FeatureKind::rotations : FeatureKind::positions;
-    const int expected_x = feature_count(model.kind);
+    model.contacts = header.contains("feature_contacts") && header.at("feature_contacts").get<bool>();
+    if (model.contacts && model.kind != FeatureKind::rotations) throw fail("model has contact columns without rotation features");
+    const int expected_x = feature_count(model.kind, model.contacts);
     if (dims.x != expected_x)
-      throw fail("model expects " + std::to_string(dims.x) + " " + kind + " features per frame, mtk computes " +
-                 std::to_string(expected_x));
+      throw fail("model expects " + std::to_string(dims.x) + " " + kind + (model.contacts ? " and contact" : "") +
+                 " features per frame, mtk computes " + std::to_string(expected_x));
     model.start_frames =
         header.contains("start_frames") ? static_cast<int>(whole(header.at("start_frames"), "start_frames", 0, 100000)) : 0;
     model.config.standard_first_prior = header.at("standard_first_prior").get<bool>();

@@ -31,6 +31,7 @@ constexpr std::uint32_t model_format_version = 1;
 struct Model {
   Config config;
   FeatureKind kind = FeatureKind::positions;  // what a frame vector holds (dims.x of them)
+  bool contacts = false;                      // the frame vector ends in the two contact columns
   double kl_weight = 1.0;
   std::vector<double> mean, stdev;              // per feature, for standardization
   std::array<Vec3, rig_joints> rest_offsets{};  // the rig skeleton generated clips use

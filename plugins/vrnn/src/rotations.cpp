@@ -1,6 +1,8 @@
 #include "rotations.hpp"
 
+#include <mtk/error.hpp>
 #include <mtk/fk.hpp>
+#include <mtk/ops/contacts.hpp>
 
 #include <Eigen/SVD>
 
@@ -27,17 +29,56 @@ Quat best_rotation(const std::vector<Vec3>& from, const std::vector<Vec3>& to) {
 
 }  // namespace
 
-int feature_count(FeatureKind kind) { return kind == FeatureKind::positions ? feature_dims : rotation_dims; }
+int feature_count(FeatureKind kind, bool contacts) {
+  return (kind == FeatureKind::positions ? feature_dims : rotation_dims) + (contacts ? contact_columns : 0);
+}
 
 std::string feature_kind_name(FeatureKind kind) { return kind == FeatureKind::positions ? "positions" : "rotations"; }
 
-std::vector<std::string> feature_names(FeatureKind kind) {
-  if (kind == FeatureKind::positions) return feature_names();
-  std::vector<std::string> names = {"root_y", "root_vx", "root_vz", "root_wy"};
-  for (int j : posed_joints)
-    for (const char* k : {".r00", ".r10", ".r20", ".r01", ".r11", ".r21"})
-      names.push_back(std::string(rig_names[static_cast<std::size_t>(j)]) + k);
+std::vector<std::string> feature_names(FeatureKind kind, bool contacts) {
+  std::vector<std::string> names;
+  if (kind == FeatureKind::positions) {
+    names = feature_names();
+  } else {
+    names = {"root_y", "root_vx", "root_vz", "root_wy"};
+    for (int j : posed_joints)
+      for (const char* k : {".r00", ".r10", ".r20", ".r01", ".r11", ".r21"})
+        names.push_back(std::string(rig_names[static_cast<std::size_t>(j)]) + k);
+  }
+  if (contacts) names.insert(names.end(), {"left_foot_contact", "right_foot_contact"});
   return names;
+}
+
+std::vector<double> foot_contact_labels(const std::vector<Vec3>& positions) {
+  const std::size_t frames = positions.size() / rig_joints;
+  std::vector<Vec3> feet;
+  feet.reserve(frames * foot_joints.size());
+  for (std::size_t f = 0; f < frames; ++f)
+    for (int j : foot_joints) feet.push_back(positions[f * rig_joints + static_cast<std::size_t>(j)]);
+  const std::vector<unsigned char> flags = contact_flags(feet, foot_joints.size(), UpAxis::y, feature_fps);
+  // foot_joints: left ankle, left toe, right ankle, right toe.
+  std::vector<double> out(frames * contact_columns);
+  for (std::size_t f = 0; f < frames; ++f) {
+    const unsigned char* c = &flags[f * foot_joints.size()];
+    out[f * contact_columns] = c[0] || c[1] ? 1.0 : 0.0;
+    out[f * contact_columns + 1] = c[2] || c[3] ? 1.0 : 0.0;
+  }
+  return out;
+}
+
+std::vector<double> with_contact_columns(const std::vector<double>& rows, int dims, const std::vector<Vec3>& positions) {
+  const std::size_t frames = rows.size() / static_cast<std::size_t>(dims);
+  const std::vector<double> labels = foot_contact_labels(positions);
+  if (labels.size() != frames * contact_columns) throw Error(ErrorCode::internal, "contact labels and features differ in frames");
+  std::vector<double> out;
+  out.reserve(frames * static_cast<std::size_t>(dims + contact_columns));
+  for (std::size_t f = 0; f < frames; ++f) {
+    out.insert(out.end(), rows.begin() + static_cast<std::ptrdiff_t>(f * static_cast<std::size_t>(dims)),
+               rows.begin() + static_cast<std::ptrdiff_t>((f + 1) * static_cast<std::size_t>(dims)));
+    out.insert(out.end(), labels.begin() + static_cast<std::ptrdiff_t>(f * contact_columns),
+               labels.begin() + static_cast<std::ptrdiff_t>((f + 1) * contact_columns));
+  }
+  return out;
 }
 
 void to_six_d(const Mat3& m, double* out) {
@@ -157,11 +198,11 @@ std::vector<double> rotation_features(const RigMotion& motion, const RestOffsets
   return out;
 }
 
-Clip clip_from_rotation_features(const double* features, int frames, const RestOffsets& rest, const BodyFrame& first) {
+Clip clip_from_rotation_features(const double* features, int frames, const RestOffsets& rest, const BodyFrame& first, int stride) {
   Clip clip = rig_clip(rest, frames);
   BodyFrame frame = first;
   for (int f = 0; f < frames; ++f) {
-    const double* row = features + static_cast<std::size_t>(f) * rotation_dims;
+    const double* row = features + static_cast<std::size_t>(f) * static_cast<std::size_t>(stride);
     if (f > 0) advance(frame, row[rotation_vx], row[rotation_vz], row[rotation_wy]);
     for (int j = 0; j < rig_joints; ++j) clip.motion.rotation(f, j) = Quat::Identity();
     for (std::size_t k = 0; k < posed_joints.size(); ++k) {

@@ -32,9 +32,20 @@ constexpr int rotation_dims = 4 + 6 * static_cast<int>(posed_joints.size());
 constexpr int rotation_root_y = 0, rotation_vx = 1, rotation_vz = 2, rotation_wy = 3;
 
 enum class FeatureKind { positions, rotations };
-int feature_count(FeatureKind kind);
+// Frame vector length: the kind's features, and with `contacts` the two contact columns.
+int feature_count(FeatureKind kind, bool contacts = false);
 std::string feature_kind_name(FeatureKind kind);
-std::vector<std::string> feature_names(FeatureKind kind);
+std::vector<std::string> feature_names(FeatureKind kind, bool contacts = false);
+
+// Contact columns, appended to a frame vector when the model learns contacts: 1 where the
+// left (then the right) foot stands on the ground, else 0, as the contacts filter labels
+// the real clip (its ankle or its toe in contact). Generation reads them back to know
+// which feet to plant, instead of guessing from where its feet happen to be.
+constexpr int contact_columns = 2;
+// frames x 2 labels of world positions on the rig (frames x 19, metres, Y up, 30 fps).
+std::vector<double> foot_contact_labels(const std::vector<Vec3>& positions);
+// `rows` (frames x dims) with each frame's two labels appended: frames x (dims + 2).
+std::vector<double> with_contact_columns(const std::vector<double>& rows, int dims, const std::vector<Vec3>& positions);
 
 // The first two columns of `m`, and back (Gram-Schmidt; a degenerate pair gives identity).
 void to_six_d(const Mat3& m, double* out);
@@ -61,6 +72,8 @@ std::vector<double> rotation_features(const RigMotion& motion, const RestOffsets
 
 // The clip on the rig skeleton that `frames` rows of rotation features describe, the first
 // frame placed at `first` (its velocities unused), later ones integrating the trajectory.
-Clip clip_from_rotation_features(const double* features, int frames, const RestOffsets& rest, const BodyFrame& first);
+// `stride`: the length of a row (more than rotation_dims when contact columns follow).
+Clip clip_from_rotation_features(const double* features, int frames, const RestOffsets& rest, const BodyFrame& first,
+                                 int stride = rotation_dims);
 
 }  // namespace mtk::vrnn

@@ -163,8 +163,10 @@ LossSummary evaluate_loss(const Model& model, const Matrix<float>& windows, int 
 Model train(const Dataset& data, const TrainingOptions& options, std::ostream& progress, bool interactive) {
   Model model;
   model.kind = options.kind;
+  model.contacts = data.contacts;
   model.config.dims = options.dims;
-  model.config.dims.x = feature_count(options.kind);
+  model.config.dims.x = feature_count(options.kind, data.contacts);
+  if (model.config.dims.x != data.dims) throw Error(ErrorCode::internal, "the data's features are not of the model's kind");
   model.config.standard_first_prior = options.standard_first_prior;
   model.kl_weight = options.kl_weight;
   fit_standardization(data, model);

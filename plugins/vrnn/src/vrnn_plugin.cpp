@@ -111,7 +111,9 @@ double latent_correlation_of(const Options& options, const Model& model) {
 
 // A clip's features of the model's kind, on the rig.
 std::vector<double> features_of(const Model& model, const RigMotion& rig) {
-  return model.kind == FeatureKind::rotations ? rotation_features(rig, model.rest_offsets) : compute_features(rig);
+  if (model.kind == FeatureKind::positions) return compute_features(rig);
+  const std::vector<double> rotations = rotation_features(rig, model.rest_offsets);
+  return model.contacts ? with_contact_columns(rotations, rotation_dims, rig.positions) : rotations;
 }
 
 int positive(const Options& o, const std::string& key, long long max = 1 << 24) {
@@ -155,6 +157,10 @@ const OptionSpec max_memory_spec{"max_memory", OptionType::number,
                                  {},           1,
                                  1e7};
 
+const OptionSpec planted_option{
+    "planted", OptionType::boolean, "true",
+    "a model that learned contacts: plant and lock the feet where it predicts contacts (false: where the generated feet "
+    "stand still near the floor)"};
 double memory_budget_of(const Options& options) { return options.get_number("max_memory") * 1e6; }
 
 class VrnnSynthesizer : public Synthesizer {
@@ -171,6 +177,7 @@ class VrnnSynthesizer : public Synthesizer {
              temperature_option,
              latent_correlation_option,
              ground_option,
+             planted_option,
              map_option,
              generation_threads_option,
              max_memory_spec,
@@ -181,6 +188,7 @@ class VrnnSynthesizer : public Synthesizer {
     const Model model = model_from(request.options);
     DecodeOptions decode{.smooth_hz = smoothing(request.options, model), .ground = request.options.get_bool("ground")};
     decode.trunk_smooth_hz = trunk_smoothing(request.options, model);
+    decode.use_contacts = request.options.get_bool("planted");
     const int dims = model.config.dims.x;
     // Priming: the clip on the rig, its last frames read by the model, the output placed
     // where the clip is (its own world), continuing from its last frame.
@@ -267,6 +275,9 @@ class VrnnSynthesizer : public Synthesizer {
            "",
            "frame features: rotations (6-D joint rotations, rigid bones; preset cmu) or positions (the paper's 58)",
            {"rotations", "positions"}},
+          {"contacts", OptionType::boolean, "",
+           "the model also learns which feet are planted (rotation features; preset cmu: true, paper: false), and generation "
+           "locks the feet it plants"},
           {"epochs", OptionType::integer, "", "epochs (preset cmu: 200, paper: 2000)", {}, 1, 10000000},
           {"batch",
            OptionType::integer,
@@ -334,11 +345,17 @@ class VrnnSynthesizer : public Synthesizer {
           {"smooth",
            OptionType::number,
            "",
-           "the low-pass cutoff (Hz) generation uses unless told, recorded in the model (preset cmu: 6.5, paper: 8)",
+           "the low-pass cutoff (Hz) generation uses unless told, recorded in the model (preset cmu: 5, paper: 8)",
            {},
            0,
            14.9},
-          {"temperature", OptionType::number, "1", "the latent noise scale generation uses unless told, recorded in the model", {}, 0, 10},
+          {"temperature",
+           OptionType::number,
+           "",
+           "the latent noise scale generation uses unless told, recorded in the model (preset cmu: 1.3, paper: 1)",
+           {},
+           0,
+           10},
           {"starts",
            OptionType::integer,
            "128",
@@ -361,6 +378,7 @@ class VrnnSynthesizer : public Synthesizer {
           temperature_option,
           latent_correlation_option,
           ground_option,
+          planted_option,
           {"samples", OptionType::integer, "0", "generated windows (0: as many as test windows, at least 1024)", {}, 0, 1000000},
           {"window", OptionType::integer, "128", "frames per compared window", {}, 8, 100000},
           {"long_frames", OptionType::integer, "1000", "length of the long-horizon generations (0: none)", {}, 0, 1000000},
@@ -417,6 +435,8 @@ class VrnnSynthesizer : public Synthesizer {
     data_options.mirror = o.has("mirror") ? o.get_bool("mirror") : !paper;
     TrainingOptions t;
     t.kind = (o.has("features") ? o.get("features") == "positions" : paper) ? FeatureKind::positions : FeatureKind::rotations;
+    const bool contacts = o.has("contacts") ? o.get_bool("contacts") : !paper && t.kind == FeatureKind::rotations;
+    if (contacts && t.kind != FeatureKind::rotations) throw Error(ErrorCode::usage, "contacts are learned with rotation features only");
     t.dims.h = integer("hidden", 128, 32), t.dims.z = integer("latent", 16, 8), t.dims.f1 = integer("feature1", 128, 48);
     t.dims.f2 = integer("feature2", 64, 32), t.dims.psi = integer("decoder", 64, 32), t.dims.decoder_uses_h = o.get_bool("decoder_uses_h");
     t.standard_first_prior = o.get("first_prior") == "standard";
@@ -454,7 +474,7 @@ class VrnnSynthesizer : public Synthesizer {
                << " frames at 30 fps, split by clip: windows " << data.train.size() << " train / " << data.validation.size()
                << " validation / " << data.test.size() << " test"
                << (data.skipped.empty() ? "" : ", " + std::to_string(data.skipped.size()) + " files skipped") << "\n";
-    if (t.kind == FeatureKind::rotations) use_rotation_features(data, rig_rest_offsets(data));
+    if (t.kind == FeatureKind::rotations) use_rotation_features(data, rig_rest_offsets(data), contacts);
     Model model = train(data, t, r.progress, isatty(STDERR_FILENO) != 0);
     pick_starts(data, model, start_count, start_length, t.seed);
     const Matrix<float> validation = window_matrix(data, data.validation, model), test = window_matrix(data, data.test, model);
@@ -471,10 +491,11 @@ class VrnnSynthesizer : public Synthesizer {
     model.record["split"] = {{"by", "clip"}, {"validation", data.sources(data.validation)}, {"test", data.sources(data.test)}};
     model.record["preset"] = o.get("preset");
     model.record["features"] = feature_kind_name(model.kind);
+    model.record["contacts"] = model.contacts;
     model.record["mirror"] = data_options.mirror;
     model.record["kl_weight"] = t.kl_weight;
-    model.record["smooth_hz"] = number("smooth", 6.5, 8.0);
-    model.record["temperature"] = o.get_number("temperature");
+    model.record["smooth_hz"] = number("smooth", 5.0, 8.0);
+    model.record["temperature"] = number("temperature", 1.3, 1.0);
     model.record["window"] = data.window;
     model.record["hop"] = data_options.hop;
     if (o.has("rates") && !o.get("rates").empty()) model.record["rates"] = o.get("rates");  // eval reads the data as training did
@@ -512,7 +533,7 @@ class VrnnSynthesizer : public Synthesizer {
     e.synthesizer = &r.registry.synthesizer("vrnn");
     e.diagnostics = &r.diagnostics;
     // What `mtk synth vrnn` would be given: the same model and generation settings.
-    for (const char* key : {"model", "smooth", "smooth_trunk", "temperature", "latent_correlation", "ground"})
+    for (const char* key : {"model", "smooth", "smooth_trunk", "temperature", "latent_correlation", "ground", "planted"})
       if (r.options.has(key)) e.synthesis_options[key] = r.options.get(key);
     e.synthesis_options["threads"] = std::to_string(positive(r.options, "threads", 1024));
     if (r.options.has("save") && !r.options.get("save").empty()) e.save = r.options.get("save");
