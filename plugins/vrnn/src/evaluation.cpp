@@ -359,8 +359,19 @@ Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& 
   e.frechet = frechet_distance(generated_features, real_features);
   e.frechet_baseline = frechet_distance(real_features, train_features);
 
-  // The model's own output before any fit: its bone lengths and, for position models, the fit.
-  {
+  // Bone lengths. A rotation model poses the rig by forward kinematics, so its own output
+  // keeps them by construction: what can go wrong is the file, so they are measured on the
+  // windows read back. A position model's own output, before the pose fit, has its own
+  // lengths, and the fit its error: those need the model's output again.
+  if (model.kind == FeatureKind::rotations) {
+    e.bones_from_files = true;
+    std::size_t windows = 0;
+    for (const MeasuredWindow& w : generated_positions) {
+      const auto [mean, max] = bone_length_error(model.rest_offsets, w.positions);
+      e.bone_error_mean += mean, e.bone_error_max = std::max(e.bone_error_max, max), ++windows;
+    }
+    if (windows) e.bone_error_mean /= static_cast<double>(windows);
+  } else {
     const DecodeOptions decode{.smooth_hz = options.smooth_hz, .ground = options.ground};
     const Eigen::MatrixXd generated =
         generate_features(model, e.generated_windows, frames, options.seed, {}, 0, options.temperature, options.threads);
@@ -430,30 +441,31 @@ nlohmann::json ratios(const MotionStatistics& g, const MotionStatistics& real) {
 }  // namespace
 
 nlohmann::json Evaluation::to_json() const {
-  nlohmann::json j = {{"test_windows", test_windows},
-                      {"test_clips", test_clips},
-                      {"train_windows", train_windows},
-                      {"train_clips", train_clips},
-                      {"train_real_windows", train_real_windows},
-                      {"generated_windows", generated_windows},
-                      {"window", window},
-                      {"smooth_hz", smooth_hz},
-                      {"ground", ground},
-                      {"temperature", temperature},
-                      {"reconstruction_per_frame", reconstruction_per_frame},
-                      {"kl_per_frame", kl_per_frame},
-                      {"negative_elbo", negative_elbo},
-                      {"real", real.to_json()},
-                      {"generated", generated.to_json()},
-                      {"training", training.to_json()},
-                      {"ratios", ratios(generated, real)},
-                      {"ratios_to_training", ratios(generated, training)},
-                      {"frechet", frechet},
-                      {"frechet_baseline", frechet_baseline},
-                      {"frechet_ratio", frechet_ratio()},
-                      {"bone_length_error", {{"mean", bone_error_mean}, {"max", bone_error_max}}},
-                      {"pose_fit_error_m", {{"mean", fit_error_mean}, {"max", fit_error_max}}},
-                      {"distinct_starts", distinct_starts}};
+  nlohmann::json j = {
+      {"test_windows", test_windows},
+      {"test_clips", test_clips},
+      {"train_windows", train_windows},
+      {"train_clips", train_clips},
+      {"train_real_windows", train_real_windows},
+      {"generated_windows", generated_windows},
+      {"window", window},
+      {"smooth_hz", smooth_hz},
+      {"ground", ground},
+      {"temperature", temperature},
+      {"reconstruction_per_frame", reconstruction_per_frame},
+      {"kl_per_frame", kl_per_frame},
+      {"negative_elbo", negative_elbo},
+      {"real", real.to_json()},
+      {"generated", generated.to_json()},
+      {"training", training.to_json()},
+      {"ratios", ratios(generated, real)},
+      {"ratios_to_training", ratios(generated, training)},
+      {"frechet", frechet},
+      {"frechet_baseline", frechet_baseline},
+      {"frechet_ratio", frechet_ratio()},
+      {"bone_length_error", {{"mean", bone_error_mean}, {"max", bone_error_max}, {"of", bones_from_files ? "files" : "model output"}}},
+      {"pose_fit_error_m", {{"mean", fit_error_mean}, {"max", fit_error_max}}},
+      {"distinct_starts", distinct_starts}};
   if (long_frames > 0) {
     j["long_horizon"] = {{"frames", long_frames},
                          {"samples", long_samples},
@@ -520,8 +532,8 @@ std::string Evaluation::to_table() const {
   add("Frechet distance              %.3f (held-out real vs training real: %.3f; ratio %.2f)", frechet, frechet_baseline, frechet_ratio());
   if (has_long) add("; last 128 of long: %.3f (ratio %.2f)", frechet_long, frechet_baseline > 0 ? frechet_long / frechet_baseline : 0);
   out += "\n";
-  add("bone-length error             mean %.2f %%, max %.2f %% (the model's own output, before any fit)\n", bone_error_mean * 100,
-      bone_error_max * 100);
+  add("bone-length error             mean %.2f %%, max %.2f %% (%s)\n", bone_error_mean * 100, bone_error_max * 100,
+      bones_from_files ? "the files read back" : "the model's own output, before any fit");
   add("pose fit error                mean %.1f mm, max %.1f mm", fit_error_mean * 1000, fit_error_max * 1000);
   return out;
 }

@@ -107,6 +107,7 @@ struct Evaluation {
   MotionStatistics real, training, generated, long_horizon;
   double frechet = 0, frechet_baseline = 0, frechet_long = 0;
   double fit_error_mean = 0, fit_error_max = 0, bone_error_mean = 0, bone_error_max = 0;
+  bool bones_from_files = false;  // rotation models: bone errors of the files read back
   double smooth_hz = 0, temperature = 1;
   bool ground = true;
   int distinct_starts = 0;  // of the generated clips
