@@ -1,5 +1,5 @@
 // CSV export: world joint positions per frame, optional local rotations, and a hierarchy
-// table beside it. Layout (see README "CSV layout"):
+// table beside it. Layout (see docs/formats.md, "CSV layout"):
 //   time,<Joint>.x,<Joint>.y,<Joint>.z,...[,<Joint>.<channel>... | ,<Joint>.qw,.qx,.qy,.qz...][,contact.<Joint>...]
 //   <stem>_hierarchy.csv: joint,parent,offset_x,offset_y,offset_z,channels,end_x,end_y,end_z
 #include <mtk/detail/fixed_number.hpp>

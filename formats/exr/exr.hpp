@@ -1,6 +1,6 @@
 #pragma once
 // EXR animation textures: the clip's world positions and local rotations as two layers of
-// one image, the skeleton in the header (layout in exr_layout.hpp and the README).
+// one image, the skeleton in the header (layout in exr_layout.hpp and docs/formats.md).
 
 #include <mtk/clip.hpp>
 #include <mtk/io.hpp>

@@ -1,5 +1,5 @@
 #pragma once
-// The animation-texture layout shared by the EXR writer and reader (README "EXR layout").
+// The animation-texture layout shared by the EXR writer and reader (docs/formats.md, "EXR layout").
 //   pixel (x = joint, y = frame); y = 0 is the first frame (top row)
 //   P.R P.G P.B P.A: world position x y z of the joint, 1
 //   Q.R Q.G Q.B Q.A: local rotation quaternion x y z w

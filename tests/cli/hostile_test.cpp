@@ -92,7 +92,7 @@ void expect_proportionate(const Measured& m, std::size_t input_bytes, const std:
   EXPECT_LE(m.peak_mb, budget) << what << ": peak RSS " << m.peak_mb << " MB for " << input_bytes << " input bytes";
   EXPECT_LE(m.seconds, 10 * std::max(mb, 1.0)) << what << ": " << m.seconds << " s";
 #endif
-  // One line per input for the README's table: build/bin/hostile_tests | grep '^\[ hostile'.
+  // One line per input for the table in docs/reliability.md: build/bin/hostile_tests | grep '^\[ hostile'.
   std::printf("[ hostile ] %-44s %9zu bytes %7.1f MB peak %6.2f s  %.3f of the bound\n", what.c_str(), input_bytes, m.peak_mb, m.seconds,
               m.peak_mb / budget);
 }

@@ -170,7 +170,7 @@ TEST(View, ACmuClipIsDrawnAndMovesBetweenFramesWithoutTheNetwork) {
   int changed = 0;
   for (std::size_t i = 0; i < first.pixels.size(); ++i) changed += first.pixels[i] != later.pixels[i];
   EXPECT_GT(changed, 500) << "frames 0 and 1200 look the same";
-  // For the README: the viewer as the test saw it.
+  // For docs/viewing.md: the viewer as the test saw it.
   fs::create_directories(fs::path(MTK_TEST_OUTPUT));
   fs::copy_file(dir / "frame1200.png", fs::path(MTK_TEST_OUTPUT) / "viewer.png", fs::copy_options::overwrite_existing);
 }
