@@ -56,12 +56,12 @@ def test_eval_figures_are_those_of_the_files_it_wrote(shared, tmp_path):
 def test_bundled_model_writes_motion_as_smooth_and_planted_as_real(tmp_path):
     # 8 clips as a user gets them (`mtk synth vrnn --count 8`), read back by NumPy. The
     # bounds are 1.2x the jerk of the model's 132 training windows of real CMU motion
-    # (model card: all joints 233 m/s^3, spine and head 135, arms 237) and the held-out
-    # clips' skating (0.080); floating at most the held-out clips' 0.007 + 0.05. Before
-    # 2026-12-20 the bundled model wrote jerk 343, 222 and 383 for this seed (with the
-    # same clean-up); the one after it 236, 153 and 257 but floated in 0.094 of the frames,
+    # (model card: all joints 233 m/s^3, spine and head 135, arms 237) and their skating
+    # (0.062); floating at most the held-out clips' 0.007 + 0.05. Before 2026-12-20 the
+    # bundled model wrote jerk 343, 222 and 383 for this seed (with the same clean-up);
+    # the one after it 236, 153 and 257, skating 0.060, but floated in 0.094 of the frames,
     # its feet put down where they happened to stand; this one, which predicts its
-    # contacts, 222, 149 and 215, floating 0.022.
+    # contacts, 215, 149 and 215, skating 0.041, floating 0.018.
     status, _, err = run_mtk("synth", "vrnn", "--frames", 128, "--count", 8, "--seed", 3, "-o", tmp_path / "g.bvh", "-q")
     assert status == 0, err
     clips = [motion_figures.rig_positions(f) for f in sorted(tmp_path.glob("g_*.bvh"))]
@@ -71,7 +71,7 @@ def test_bundled_model_writes_motion_as_smooth_and_planted_as_real(tmp_path):
     assert figures["jerk"] < 1.2 * 233, figures["jerk"]
     assert figures["jerk_spine_head"] < 1.2 * 135, figures["jerk_spine_head"]
     assert figures["jerk_arms"] < 1.2 * 237, figures["jerk_arms"]
-    assert figures["foot_skating"] <= 0.080, figures["foot_skating"]
+    assert figures["foot_skating"] <= 0.062, figures["foot_skating"]
     assert figures["penetration"] <= 0.01, figures["penetration"]
     assert figures["floating"] <= 0.007 + 0.05, figures["floating"]
     # Not smooth by standing still: real training windows move 0.75 m/s on average.

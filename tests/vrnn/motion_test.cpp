@@ -225,17 +225,20 @@ TEST(VrnnContacts, RealLabelsAlternateFeetInAWalkAndLeaveTheGroundInAJump) {
   EXPECT_EQ(feature_names(FeatureKind::rotations, true).back(), "right_foot_contact");
 }
 
-TEST(VrnnGrounding, AFootThePredictionPlantsStandsOnTheFloorAndOnlyThatOne) {
-  // The body glides 0.18 m/s with both feet 6 cm above the floor, knees bent. The model
-  // plants the left foot for frames 10-29 and swings the right: the left foot comes down
-  // to the floor and stands still there, though it hovers and slides; the right leg,
-  // never planted, is not locked (the heights and speeds alone would have locked both).
+TEST(VrnnGrounding, AFootThePredictionPlantsStandsOnTheFloorAndTheSwingingOneIsFree) {
+  // The body glides 2.4 m/s, faster than a foot the heights and speeds alone would hold,
+  // the left foot 6 cm above the floor, the right leg lifted (hip and knee bent, its foot
+  // in the air). The model plants the left foot for frames 10-29: it comes down to the
+  // floor and stands still there, though it hovered and slid; the right leg, in the air
+  // and never planted, is not locked.
   const RestOffsets rest = sample_rest();
   Clip clip = standing(rest, 40, 1.0);
   for (int f = 0; f < 40; ++f) {
-    clip.motion.translation(f, 0).z() += 0.006 * f;
-    for (int j : {left_up_leg, right_up_leg}) clip.motion.rotation(f, j) = Quat(Eigen::AngleAxisd(-0.5, Vec3::UnitX()));
-    for (int j : {left_leg, right_leg}) clip.motion.rotation(f, j) = Quat(Eigen::AngleAxisd(1.0, Vec3::UnitX()));
+    clip.motion.translation(f, 0).z() += 0.08 * f;
+    clip.motion.rotation(f, left_up_leg) = Quat(Eigen::AngleAxisd(-0.5, Vec3::UnitX()));
+    clip.motion.rotation(f, left_leg) = Quat(Eigen::AngleAxisd(1.0, Vec3::UnitX()));
+    clip.motion.rotation(f, right_up_leg) = Quat(Eigen::AngleAxisd(-1.2, Vec3::UnitX()));
+    clip.motion.rotation(f, right_leg) = Quat(Eigen::AngleAxisd(1.2, Vec3::UnitX()));
   }
   const double hover = 0.06 - lowest_foot(clip, 0);
   for (int f = 0; f < 40; ++f) clip.motion.translation(f, 0).y() += hover;
@@ -253,6 +256,7 @@ TEST(VrnnGrounding, AFootThePredictionPlantsStandsOnTheFloorAndOnlyThatOne) {
     for (int j : {left_foot, left_toe}) EXPECT_LT((at(f, j) - at(10, j)).norm(), 0.005) << f;
     EXPECT_LT(std::min(at(f, left_foot).y(), at(f, left_toe).y()), 0.01) << f;  // on the floor
     EXPECT_GE(std::min(at(f, left_foot).y(), at(f, left_toe).y()), -1e-9) << f;
+    EXPECT_GT(std::min(at(f, right_foot).y(), at(f, right_toe).y()), 0.15) << f;  // in the air
   }
   for (int f = 0; f < 40; ++f)
     for (int j : {right_up_leg, right_leg, right_foot})

@@ -107,7 +107,8 @@ void anchor_root(Clip& clip, double floor, WorldPoses& poses, const PlantedFeet*
 // and out over 3 frames before and after it (places blended where two locks' ramps meet).
 // A lock ends early where the leg could not reach the planted ankle without straightening
 // fully; a frame left with a foot below the floor is raised. Bone lengths stay the rig's.
-// With `planted`, a foot is in contact exactly where it is planted.
+// With `planted`, a foot is held where it is planted, and also where the rule above finds it
+// standing though the model did not plant it.
 void lock_feet(Clip& clip, double floor = 0);
 void lock_feet(Clip& clip, double floor, WorldPoses& poses, const PlantedFeet* planted = nullptr);
 
