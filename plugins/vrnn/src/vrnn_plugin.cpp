@@ -16,10 +16,12 @@
 
 #include <unistd.h>
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ostream>
+#include <string_view>
 #include <thread>
 
 namespace mtk::vrnn {
@@ -161,6 +163,57 @@ const OptionSpec planted_option{
     "planted", OptionType::boolean, "true",
     "a model that learned contacts: plant and lock the feet where it predicts contacts (false: where the generated feet "
     "stand still near the floor)"};
+// What an option of `mtk train vrnn` left out takes under each preset: one table, which
+// the help strings quote and train_task reads, so the two cannot disagree.
+struct PresetDefault {
+  std::string_view key, cmu, paper;
+};
+constexpr PresetDefault preset_defaults[] = {
+    {"features", "rotations", "positions"},
+    {"contacts", "true", "false"},
+    {"epochs", "200", "2000"},
+    {"batch", "32", "1600"},
+    {"hidden", "128", "32"},
+    {"latent", "16", "8"},
+    {"feature1", "128", "48"},
+    {"feature2", "64", "32"},
+    {"decoder", "64", "32"},
+    {"kl_weight", "0.75", "1"},
+    {"kl_warmup", "50", "0"},
+    {"mirror", "true", "false"},
+    {"sampling", "1", "0"},
+    {"sampling_start", "40", "0"},
+    {"sampling_ramp", "80", "1"},
+    {"keep", "last", "best"},
+    {"average_from", "150", "0"},
+    {"smooth", "5", "8"},
+    {"temperature", "1.3", "1"},
+    {"window", "64", "128"},
+    {"hop", "16", "64"},
+};
+const PresetDefault& preset_default(std::string_view key) {
+  for (const PresetDefault& d : preset_defaults)
+    if (d.key == key) return d;
+  throw Error(ErrorCode::internal, "no preset default for " + std::string(key));
+}
+// "preset cmu: 200, paper: 2000", for a help string.
+std::string preset_note(std::string_view key) {
+  const PresetDefault& d = preset_default(key);
+  return "preset cmu: " + std::string(d.cmu) + ", paper: " + std::string(d.paper);
+}
+double parse_double(std::string_view text) {
+  double value = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (error != std::errc() || end != text.data() + text.size()) throw Error(ErrorCode::internal, "not a number: " + std::string(text));
+  return value;
+}
+// The text of an option as given, else the preset's default.
+std::string preset_text(const Options& options, const std::string& key, bool paper) {
+  if (options.has(key)) return options.get(key);
+  const PresetDefault& d = preset_default(key);
+  return std::string(paper ? d.paper : d.cmu);
+}
+
 double memory_budget_of(const Options& options) { return options.get_number("max_memory") * 1e6; }
 
 class VrnnSynthesizer : public Synthesizer {
@@ -273,16 +326,16 @@ class VrnnSynthesizer : public Synthesizer {
           {"features",
            OptionType::choice,
            "",
-           "frame features: rotations (6-D joint rotations, rigid bones; preset cmu) or positions (the paper's 58)",
+           "frame features: rotations (6-D joint rotations, rigid bones) or positions (the paper's 58); " + preset_note("features"),
            {"rotations", "positions"}},
           {"contacts", OptionType::boolean, "",
-           "the model also learns which feet are planted (rotation features; preset cmu: true, paper: false), and generation "
-           "locks the feet it plants"},
-          {"epochs", OptionType::integer, "", "epochs (preset cmu: 200, paper: 2000)", {}, 1, 10000000},
+           "the model also learns which feet are planted (rotation features; " + preset_note("contacts") +
+               "), and generation locks the feet it plants"},
+          {"epochs", OptionType::integer, "", "epochs (" + preset_note("epochs") + ")", {}, 1, 10000000},
           {"batch",
            OptionType::integer,
            "",
-           "windows per batch (preset cmu: 32, paper: 1600; capped at the training set)",
+           "windows per batch, capped at the training set (" + preset_note("batch") + ")",
            {},
            1,
            10000000},
@@ -298,61 +351,73 @@ class VrnnSynthesizer : public Synthesizer {
           {"checkpoint", OptionType::path, "", "checkpoint file (default: MODEL.ckpt)"},
           {"checkpoint_every", OptionType::integer, "50", "epochs between checkpoints"},
           {"log", OptionType::path, "", "CSV training log (default: MODEL.csv)"},
-          {"hidden", OptionType::integer, "", "LSTM hidden size (preset cmu: 128, paper: 32)", {}, 1, 4096},
-          {"latent", OptionType::integer, "", "latent size (preset cmu: 16, paper: 8)", {}, 1, 4096},
-          {"feature1", OptionType::integer, "", "width of f1 and f'1 (preset cmu: 128, paper: 48)", {}, 1, 4096},
-          {"feature2", OptionType::integer, "", "width of f2, x'' (preset cmu: 64, paper: 32)", {}, 1, 4096},
-          {"decoder", OptionType::integer, "", "width of psi (preset cmu: 64, paper: 32)", {}, 1, 4096},
+          {"hidden", OptionType::integer, "", "LSTM hidden size (" + preset_note("hidden") + ")", {}, 1, 4096},
+          {"latent", OptionType::integer, "", "latent size (" + preset_note("latent") + ")", {}, 1, 4096},
+          {"feature1", OptionType::integer, "", "width of f1 and f'1 (" + preset_note("feature1") + ")", {}, 1, 4096},
+          {"feature2", OptionType::integer, "", "width of f2, x'' (" + preset_note("feature2") + ")", {}, 1, 4096},
+          {"decoder", OptionType::integer, "", "width of psi (" + preset_note("decoder") + ")", {}, 1, 4096},
           {"decoder_uses_h", OptionType::boolean, "true", "psi sees [z_t, h_{t-1}] (false: z_t only)"},
           {"first_prior",
            OptionType::choice,
            "standard",
            "prior at t = 0: standard N(0, I) (the paper) or network (the PyTorch reference)",
            {"standard", "network"}},
-          {"kl_weight", OptionType::number, "", "weight of the KL term (preset cmu: 0.75, paper: 1)", {}, 0, 1e6},
+          {"kl_weight", OptionType::number, "", "weight of the KL term (" + preset_note("kl_weight") + ")", {}, 0, 1e6},
           {"kl_warmup",
            OptionType::integer,
            "",
-           "epochs over which the KL weight ramps up from 0 (preset cmu: 50, paper: 0)",
+           "epochs over which the KL weight ramps up from 0 (" + preset_note("kl_warmup") + ")",
            {},
            0,
            10000000},
-          {"mirror", OptionType::boolean, "", "add every clip mirrored left to right (preset cmu: true, paper: false)"},
+          {"mirror", OptionType::boolean, "", "add every clip mirrored left to right (" + preset_note("mirror") + ")"},
           {"sampling",
            OptionType::number,
            "",
-           "scheduled sampling: the share of steps whose LSTM reads the model's own prediction, reached after the ramp (preset cmu: 1, "
-           "paper: 0)",
+           "scheduled sampling: the share of steps whose LSTM reads the model's own prediction, reached after the ramp (" +
+               preset_note("sampling") + ")",
            {},
            0,
            1},
-          {"sampling_start", OptionType::integer, "", "epoch where scheduled sampling starts (preset cmu: 40)", {}, 0, 10000000},
+          {"sampling_start",
+           OptionType::integer,
+           "",
+           "epoch where scheduled sampling starts (" + preset_note("sampling_start") + ")",
+           {},
+           0,
+           10000000},
           {"keep",
            OptionType::choice,
            "",
-           "parameters kept: best (epoch on validation; preset paper) or last (preset cmu: scheduled sampling raises the teacher-forced "
-           "loss)",
+           "parameters kept: best (epoch on validation) or last (scheduled sampling raises the teacher-forced loss; " +
+               preset_note("keep") + ")",
            {"best", "last"}},
-          {"sampling_ramp", OptionType::integer, "", "epochs over which it rises to its share (preset cmu: 80)", {}, 1, 10000000},
+          {"sampling_ramp",
+           OptionType::integer,
+           "",
+           "epochs over which it rises to its share (" + preset_note("sampling_ramp") + ")",
+           {},
+           1,
+           10000000},
           {"average_from",
            OptionType::integer,
            "",
-           "keep the average of the parameters at the end of every epoch from this one on (stochastic weight averaging; 0: off; "
-           "preset cmu: 150, off if training ends before it; paper: 0)",
+           "keep the average of the parameters at the end of every epoch from this one on (stochastic weight averaging; 0: off; " +
+               preset_note("average_from") + "; the preset's is off if training ends before it)",
            {},
            0,
            10000000},
           {"smooth",
            OptionType::number,
            "",
-           "the low-pass cutoff (Hz) generation uses unless told, recorded in the model (preset cmu: 5, paper: 8)",
+           "the low-pass cutoff (Hz) generation uses unless told, recorded in the model (" + preset_note("smooth") + ")",
            {},
            0,
            14.9},
           {"temperature",
            OptionType::number,
            "",
-           "the latent noise scale generation uses unless told, recorded in the model (preset cmu: 1.3, paper: 1)",
+           "the latent noise scale generation uses unless told, recorded in the model (" + preset_note("temperature") + ")",
            {},
            0,
            10},
@@ -364,8 +429,8 @@ class VrnnSynthesizer : public Synthesizer {
            0,
            100000},
           {"start_frames", OptionType::integer, "8", "frames per start snippet", {}, 1, 100000},
-          {"window", OptionType::integer, "", "window length, frames (preset cmu: 64, paper: 128)", {}, 2, 100000},
-          {"hop", OptionType::integer, "", "hop between windows, frames (preset cmu: 16, paper: 64)", {}, 1, 100000}},
+          {"window", OptionType::integer, "", "window length, frames (" + preset_note("window") + ")", {}, 2, 100000},
+          {"hop", OptionType::integer, "", "hop between windows, frames (" + preset_note("hop") + ")", {}, 1, 100000}},
          &train_task},
         {"eval",
          "evaluate a model on data: test-split losses, and the BVH files mtk synth writes against held-out clips converted to BVH",
@@ -420,35 +485,34 @@ class VrnnSynthesizer : public Synthesizer {
     const Options& o = r.options;
     if (r.output.empty()) throw Error(ErrorCode::usage, "name the model file to write: -o MODEL");
     const bool paper = o.get("preset") == "paper";
-    // An option left out takes the preset's value.
-    auto integer = [&](const char* key, long long cmu, long long paper_value) {
-      return static_cast<int>(o.has(key) ? o.get_int(key) : paper ? paper_value : cmu);
-    };
-    auto number = [&](const char* key, double cmu, double paper_value) {
-      return o.has(key) ? o.get_number(key) : paper ? paper_value : cmu;
-    };
+    // An option left out takes the preset's value (preset_defaults).
+    auto text = [&](const char* key) { return preset_text(o, key, paper); };
+    auto integer = [&](const char* key) { return static_cast<int>(o.has(key) ? o.get_int(key) : std::stoll(text(key))); };
+    auto number = [&](const char* key) { return o.has(key) ? o.get_number(key) : parse_double(text(key)); };
+    auto boolean = [&](const char* key) { return o.has(key) ? o.get_bool(key) : text(key) == "true"; };
     DataOptions data_options;
     data_options.map = o.get("map");
     data_options.rates = parse_rate_overrides(o.has("rates") ? o.get("rates") : std::string());
-    data_options.window = integer("window", 64, 128);
-    data_options.hop = integer("hop", 16, 64);
-    data_options.mirror = o.has("mirror") ? o.get_bool("mirror") : !paper;
+    data_options.window = integer("window");
+    data_options.hop = integer("hop");
+    data_options.mirror = boolean("mirror");
     TrainingOptions t;
-    t.kind = (o.has("features") ? o.get("features") == "positions" : paper) ? FeatureKind::positions : FeatureKind::rotations;
-    const bool contacts = o.has("contacts") ? o.get_bool("contacts") : !paper && t.kind == FeatureKind::rotations;
+    t.kind = text("features") == "positions" ? FeatureKind::positions : FeatureKind::rotations;
+    // The preset's contacts go with rotation features; asked for with positions, they are an error.
+    const bool contacts = o.has("contacts") ? o.get_bool("contacts") : boolean("contacts") && t.kind == FeatureKind::rotations;
     if (contacts && t.kind != FeatureKind::rotations) throw Error(ErrorCode::usage, "contacts are learned with rotation features only");
-    t.dims.h = integer("hidden", 128, 32), t.dims.z = integer("latent", 16, 8), t.dims.f1 = integer("feature1", 128, 48);
-    t.dims.f2 = integer("feature2", 64, 32), t.dims.psi = integer("decoder", 64, 32), t.dims.decoder_uses_h = o.get_bool("decoder_uses_h");
+    t.dims.h = integer("hidden"), t.dims.z = integer("latent"), t.dims.f1 = integer("feature1");
+    t.dims.f2 = integer("feature2"), t.dims.psi = integer("decoder"), t.dims.decoder_uses_h = o.get_bool("decoder_uses_h");
     t.standard_first_prior = o.get("first_prior") == "standard";
-    t.epochs = integer("epochs", 200, 2000), t.batch = integer("batch", 32, 1600), t.threads = positive(o, "threads", 1024);
+    t.epochs = integer("epochs"), t.batch = integer("batch"), t.threads = positive(o, "threads", 1024);
     t.learning_rate = o.get_number("lr");
-    t.kl_weight = number("kl_weight", 0.75, 1.0);
-    t.kl_warmup = integer("kl_warmup", 50, 0);
-    t.sampling = number("sampling", 1.0, 0.0);
-    t.sampling_start = integer("sampling_start", 40, 0);
-    t.sampling_ramp = integer("sampling_ramp", 80, 1);
-    t.keep_last = o.has("keep") ? o.get("keep") == "last" : !paper;
-    t.average_from = integer("average_from", 150, 0);
+    t.kl_weight = number("kl_weight");
+    t.kl_warmup = integer("kl_warmup");
+    t.sampling = number("sampling");
+    t.sampling_start = integer("sampling_start");
+    t.sampling_ramp = integer("sampling_ramp");
+    t.keep_last = text("keep") == "last";
+    t.average_from = integer("average_from");
     if (t.average_from > t.epochs) {
       if (o.has("average_from")) throw Error(ErrorCode::usage, "average_from is past the last epoch");
       t.average_from = 0;  // the preset's epoch, past a shorter run: no averaging
@@ -494,8 +558,8 @@ class VrnnSynthesizer : public Synthesizer {
     model.record["contacts"] = model.contacts;
     model.record["mirror"] = data_options.mirror;
     model.record["kl_weight"] = t.kl_weight;
-    model.record["smooth_hz"] = number("smooth", 5.0, 8.0);
-    model.record["temperature"] = number("temperature", 1.3, 1.0);
+    model.record["smooth_hz"] = number("smooth");
+    model.record["temperature"] = number("temperature");
     model.record["window"] = data.window;
     model.record["hop"] = data_options.hop;
     if (o.has("rates") && !o.get("rates").empty()) model.record["rates"] = o.get("rates");  // eval reads the data as training did
