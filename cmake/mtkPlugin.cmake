@@ -46,6 +46,8 @@ function(mtk_add_plugin name)
   if(ARG_LIBRARIES)
     target_link_libraries(${target} PRIVATE ${ARG_LIBRARIES})
   endif()
+  # In mtk's own tree, where each plugin lives: mtk_check_plugin_independence() reads it.
+  set_property(GLOBAL APPEND PROPERTY MTK_PLUGIN_FOLDERS "${name}=${CMAKE_CURRENT_SOURCE_DIR}")
   if(ARG_INCLUDES)
     target_include_directories(${target} PUBLIC ${ARG_INCLUDES})
   endif()

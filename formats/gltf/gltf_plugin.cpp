@@ -1,6 +1,6 @@
 // Registers the glTF exporters: "gltf" (JSON, buffers embedded or in a .bin beside it) and
 // "glb" (binary container). The extension of the output picks the container.
-#include "gltf.hpp"
+#include <mtk/gltf_writer.hpp>
 
 #include <mtk/plugin/registry.hpp>
 

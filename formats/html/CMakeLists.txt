@@ -22,5 +22,5 @@ add_custom_command(OUTPUT ${page_source}
 find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 mtk_add_plugin(html SOURCES html_plugin.cpp ${page_source}
-  LIBRARIES mtk_plugin_gltf ZLIB::ZLIB nlohmann_json::nlohmann_json)
-target_include_directories(mtk_plugin_html PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/formats/gltf)
+  LIBRARIES mtk::gltf_writer ZLIB::ZLIB nlohmann_json::nlohmann_json)
+target_include_directories(mtk_plugin_html PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -3,7 +3,7 @@
 // (Y-up metres, any source's units and axes), its bytes shuffled into four planes,
 // deflated, then base64 (the glTF writer's): mocap floats compress to well under the glb's
 // size, so the page stays smaller than the glb it holds. Opening it needs a browser only.
-#include "gltf.hpp"
+#include <mtk/gltf_writer.hpp>
 #include "viewer_page.hpp"
 
 #include <mtk/clip_ops.hpp>

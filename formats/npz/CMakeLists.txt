@@ -1,5 +1,3 @@
-# The npz exporter (NumPy archives), and the .npy/.npz writer it shares with the VRNN's
-# feature export, which links this plugin for it.
+# The npz exporter (NumPy archives), written with the mtk_npy library (formats/npy).
 find_package(ZLIB REQUIRED)
-mtk_add_plugin(npz SOURCES npz_exporter.cpp npy.cpp LIBRARIES ZLIB::ZLIB)
-target_include_directories(mtk_plugin_npz PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+mtk_add_plugin(npz SOURCES npz_exporter.cpp LIBRARIES mtk::npy ZLIB::ZLIB)

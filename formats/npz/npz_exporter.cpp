@@ -7,7 +7,7 @@
 //   root_translation (F, 3)    the root's local translation (its track, or its offset)
 //   contacts (F, K) uint8, contact_joints (K,)   after the contacts filter: 1 where joint k touches the ground
 // Lengths are in the clip's unit unless `unit` says otherwise; metres_per_unit says which.
-#include "npy.hpp"
+#include <mtk/npy.hpp>
 
 #include <mtk/fk.hpp>
 #include <mtk/plugin/registry.hpp>

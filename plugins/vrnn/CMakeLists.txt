@@ -45,7 +45,7 @@ mtk_add_plugin(vrnn SOURCES
   src/plot.cpp
   src/vrnn_plugin.cpp
   "${bundled_cpp}"
-  LIBRARIES OpenMP::OpenMP_CXX ZLIB::ZLIB PkgConfig::CAIRO mtk_plugin_npz
+  LIBRARIES OpenMP::OpenMP_CXX ZLIB::ZLIB PkgConfig::CAIRO mtk::npy
 )
 # Its rig and the retarget, resample, unit and axis steps come from the shared motion operations.
 target_link_libraries(mtk_plugin_vrnn PUBLIC nlohmann_json::nlohmann_json mtk::motion_ops)

@@ -1,9 +1,9 @@
 // The VRNN synthesizer of Murakami and Ikuzawa: `mtk synth vrnn`, and its tasks (train,
 // eval, features, bench-train, bench-generate) for `mtk train|eval|features|bench`.
+#include <mtk/npy.hpp>
 #include "dataset.hpp"
 #include "evaluation.hpp"
 #include "generate.hpp"
-#include "npy.hpp"
 #include "plot.hpp"
 #include "training.hpp"
 

@@ -1,7 +1,7 @@
 #pragma once
 // NumPy's .npy format 1.0 (numpy.lib.format): the header before an array's bytes, and a
 // writer for .npz archives (a ZIP of .npy members, as numpy.savez writes them). Shared by
-// the npz exporter and the VRNN's `mtk features -o OUT.npy`.
+// the npz exporter and the VRNN's `mtk features -o OUT.npy` (the library mtk_npy).
 
 #include <cstdint>
 #include <ostream>

@@ -1,4 +1,4 @@
-#include "npy.hpp"
+#include <mtk/npy.hpp>
 
 #include <mtk/error.hpp>
 
