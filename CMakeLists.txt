@@ -53,7 +53,11 @@ find_package(Threads REQUIRED)
 include(cmake/mtk_plugin.cmake)
 
 add_subdirectory(core)
-# Every folder under formats/ and plugins/ is a plugin; adding one needs no edit here.
+# The libraries plugins share: operations on clips, and rendering.
+add_subdirectory(ops)
+add_subdirectory(render)
+# Every folder under formats/ and plugins/ is a plugin (or a library its plugins share);
+# adding one needs no edit here.
 mtk_add_plugin_folders(formats)
 mtk_add_plugin_folders(plugins)
 mtk_generate_builtin_registry()

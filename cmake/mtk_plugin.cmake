@@ -53,7 +53,7 @@ void register_builtin_plugins(Registry& registry) {
 endfunction()
 
 # A plugin never links or includes another plugin: what two share is a library (core,
-# plugins/support). Checked when the tree is configured, so a shortcut fails the build
+# ops, render). Checked when the tree is configured, so a shortcut fails the build
 # instead of growing into a dependency: a link to another mtk_plugin_ target, or an
 # #include that resolves into another plugin's folder, is a fatal error naming both.
 function(mtk_check_plugin_independence)

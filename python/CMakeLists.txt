@@ -38,7 +38,7 @@ set_target_properties(mtk_python PROPERTIES OUTPUT_NAME _mtk LIBRARY_OUTPUT_DIRE
   # install (CMake's editing pads it with empty elements, which mean the current folder).
   INSTALL_RPATH "$ORIGIN/${MTK_PYTHON_TO_LIBDIR};$ORIGIN/../../${CMAKE_INSTALL_LIBDIR}")
 # mtk.features() calls the VRNN's feature code that libmtk carries, compiled as that plugin is.
-target_include_directories(mtk_python PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn/src ${CMAKE_SOURCE_DIR}/plugins/support/include)
+target_include_directories(mtk_python PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn/src ${CMAKE_SOURCE_DIR}/ops/include)
 target_link_libraries(mtk_python PRIVATE mtk::mtk mtk_vrnn_flags)
 # The pure-Python part of the package sits beside the extension, so one PYTHONPATH works.
 add_custom_command(TARGET mtk_python POST_BUILD

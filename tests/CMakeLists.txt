@@ -41,7 +41,7 @@ mtk_add_test(fbx_tests SOURCES formats/fbx_test.cpp LIBRARIES nlohmann_json::nlo
 find_package(OpenEXR 3 REQUIRED)
 mtk_add_test(exr_tests SOURCES formats/exr_test.cpp LIBRARIES OpenEXR::OpenEXR)
 mtk_add_test(assimp_tests SOURCES formats/assimp_test.cpp LIBRARIES assimp::assimp)
-mtk_add_test(filter_tests SOURCES filters/filters_test.cpp LIBRARIES mtk::motion_ops)
+mtk_add_test(filter_tests SOURCES filters/filters_test.cpp LIBRARIES mtk::ops)
 find_package(nlohmann_json 3 REQUIRED)
 # Tests that run `cmake --install` of this build tree take turns: concurrent installs race on
 # its install_manifest.txt (under ctest -j2 one failed in 0.05 s now and then).
@@ -115,11 +115,12 @@ mtk_add_header_checks(mtk_header_checks ROOT "${CMAKE_SOURCE_DIR}/core/include" 
 find_package(OpenMP REQUIRED)
 mtk_add_header_checks(mtk_vrnn_header_checks ROOT "${CMAKE_SOURCE_DIR}/plugins/vrnn" GLOB "model/*.hpp"
   LIBRARIES mtk::core mtk_vrnn_flags OpenMP::OpenMP_CXX)
-# The plugin-support library the filters and the VRNN share (cairo_stream needs Cairo).
-mtk_add_header_checks(mtk_support_header_checks ROOT "${CMAKE_SOURCE_DIR}/plugins/support/include" GLOB "mtk/*.hpp"
-  LIBRARIES mtk::motion_ops PkgConfig::CAIRO)
+# The libraries plugins share: the operations, and rendering (cairo_stream needs Cairo).
+mtk_add_header_checks(mtk_ops_header_checks ROOT "${CMAKE_SOURCE_DIR}/ops/include" GLOB "mtk/*.hpp" LIBRARIES mtk::ops)
+mtk_add_header_checks(mtk_render_header_checks ROOT "${CMAKE_SOURCE_DIR}/render/include" GLOB "mtk/*.hpp"
+  LIBRARIES mtk::render PkgConfig::CAIRO)
 add_test(NAME public_headers_compile_alone
-  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target mtk_header_checks mtk_vrnn_header_checks mtk_support_header_checks)
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target mtk_header_checks mtk_vrnn_header_checks mtk_ops_header_checks mtk_render_header_checks)
 
 # mtk view in headless chromium (skipped with a message when chromium is missing).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)

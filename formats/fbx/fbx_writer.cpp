@@ -4,7 +4,7 @@
 #include <mtk/detail/parallel.hpp>
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
-#include <mtk/ops/body_mesh.hpp>
+#include <mtk/render/body_mesh.hpp>
 #include <mtk/threads.hpp>
 
 #include <algorithm>

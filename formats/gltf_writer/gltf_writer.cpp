@@ -1,5 +1,5 @@
 #include <mtk/gltf_writer.hpp>
-#include <mtk/ops/body_mesh.hpp>
+#include <mtk/render/body_mesh.hpp>
 
 #include <mtk/clip_ops.hpp>
 #include <mtk/error.hpp>

@@ -5,7 +5,7 @@
 #include "sheet.hpp"
 
 #include <mtk/plugin/registry.hpp>
-#include <mtk/support/cairo_stream.hpp>
+#include <mtk/render/cairo_stream.hpp>
 
 #include <cairo-pdf.h>
 #include <cairo-svg.h>

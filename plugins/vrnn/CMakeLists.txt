@@ -48,7 +48,7 @@ mtk_add_plugin(vrnn SOURCES
   LIBRARIES OpenMP::OpenMP_CXX ZLIB::ZLIB PkgConfig::CAIRO mtk::npy
 )
 # Its rig and the retarget, resample, unit and axis steps come from the shared motion operations.
-target_link_libraries(mtk_plugin_vrnn PUBLIC nlohmann_json::nlohmann_json mtk::motion_ops)
+target_link_libraries(mtk_plugin_vrnn PUBLIC nlohmann_json::nlohmann_json mtk::ops mtk::render)
 target_include_directories(mtk_plugin_vrnn PRIVATE src PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 # How the VRNN code is compiled, shared with its tests (template code instantiated in both
 # must be compiled alike).

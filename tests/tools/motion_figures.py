@@ -14,7 +14,7 @@ import numpy as np
 
 FPS = 30.0
 WINDOW = 128
-# The rig's joints in its order (plugins/support/include/mtk/ops/feature_rig.hpp).
+# The rig's joints in its order (ops/include/mtk/ops/feature_rig.hpp).
 RIG = ["Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase", "RightUpLeg", "RightLeg", "RightFoot", "RightToeBase",
        "Spine", "Spine1", "Neck1", "Head", "LeftArm", "LeftForeArm", "LeftHand", "RightArm", "RightForeArm", "RightHand"]
 HIPS, LEFT_ARM, RIGHT_ARM = RIG.index("Hips"), RIG.index("LeftArm"), RIG.index("RightArm")

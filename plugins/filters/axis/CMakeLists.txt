@@ -1,1 +1,1 @@
-mtk_add_plugin(axis SOURCES axis.cpp LIBRARIES mtk::motion_ops)
+mtk_add_plugin(axis SOURCES axis.cpp LIBRARIES mtk::ops)

@@ -1,1 +1,1 @@
-mtk_add_plugin(contacts SOURCES contacts.cpp LIBRARIES mtk::motion_ops)
+mtk_add_plugin(contacts SOURCES contacts.cpp LIBRARIES mtk::ops)

@@ -1,1 +1,1 @@
-mtk_add_plugin(resample SOURCES resample.cpp LIBRARIES mtk::motion_ops)
+mtk_add_plugin(resample SOURCES resample.cpp LIBRARIES mtk::ops)

@@ -1,1 +1,1 @@
-mtk_add_plugin(retarget SOURCES retarget.cpp LIBRARIES mtk::motion_ops)
+mtk_add_plugin(retarget SOURCES retarget.cpp LIBRARIES mtk::ops)

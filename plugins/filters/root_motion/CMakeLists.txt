@@ -1,1 +1,1 @@
-mtk_add_plugin(root_motion SOURCES root_motion.cpp LIBRARIES mtk::motion_ops)
+mtk_add_plugin(root_motion SOURCES root_motion.cpp LIBRARIES mtk::ops)

@@ -1,1 +1,1 @@
-mtk_add_plugin(units SOURCES units.cpp LIBRARIES mtk::motion_ops)
+mtk_add_plugin(units SOURCES units.cpp LIBRARIES mtk::ops)

@@ -3,7 +3,7 @@
 #include <mtk/error.hpp>
 #include <mtk/io.hpp>
 #include <mtk/options.hpp>
-#include <mtk/support/cairo_stream.hpp>
+#include <mtk/render/cairo_stream.hpp>
 
 #include <cairo-pdf.h>
 #include <cairo-svg.h>

@@ -1,4 +1,4 @@
-#include <mtk/ops/body_mesh.hpp>
+#include <mtk/render/body_mesh.hpp>
 
 #include <algorithm>
 #include <array>
