@@ -114,14 +114,6 @@ MirrorPairs mirror_pairs(const Skeleton& skeleton) {
   return out;
 }
 
-void align_hemispheres(Motion& motion) {
-  for (int f = 1; f < motion.frame_count(); ++f)
-    for (int j = 0; j < motion.joint_count(); ++j) {
-      Quat& q = motion.rotation(f, j);
-      if (q.dot(motion.rotation(f - 1, j)) < 0) q.coeffs() = -q.coeffs();
-    }
-}
-
 Mat3 up_axis_conversion(UpAxis from, UpAxis to) {
   if (from == to) return Mat3::Identity();
   // Z-up to Y-up: rotate -90 degrees about X (z goes to y, y goes to -z).

@@ -328,6 +328,4 @@ void decompose_rotation_track(std::span<const Quat> rotations, std::span<const A
   decompose_track_group(std::span<const EulerTrack>(&track, 1));
 }
 
-char axis_letter(Axis axis) { return "XYZ"[index(axis)]; }
-
 }  // namespace mtk

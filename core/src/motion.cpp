@@ -64,12 +64,6 @@ Motion Motion::slice(int begin, int end) const {
   return out;
 }
 
-void Motion::resize_frames(int frame_count) {
-  frames_ = frame_count;
-  rotations_.resize(static_cast<std::size_t>(frames_) * static_cast<std::size_t>(joints_), Quat::Identity());
-  translations_.resize(static_cast<std::size_t>(frames_) * translated_.size(), Vec3::Zero());
-}
-
 double frame_rate_from_frame_time(double frame_time, int decimals) {
   if (!(frame_time > 0)) return 0.0;
   const double rate = 1.0 / frame_time;

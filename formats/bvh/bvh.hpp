@@ -9,7 +9,7 @@
 namespace mtk::bvh {
 
 struct ReadSettings {
-  std::string unit = "auto";  // see unit_choices() in bvh_plugin.cpp
+  std::string unit = "auto";  // m, cm, mm, in, ft, cmu, a number of metres, or auto (the plugin's "unit" option)
   std::string up = "y";
   int threads = 1;           // motion rows of large files are parsed on this many threads
   double max_memory_mb = 0;  // what the motion may take; 0: motion_budget_bytes' default

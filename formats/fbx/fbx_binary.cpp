@@ -102,11 +102,6 @@ void BinaryWriter::add_string(std::string_view s) {
   put(static_cast<std::uint32_t>(s.size()));
   bytes_.append(s);
 }
-void BinaryWriter::add_raw(std::span<const unsigned char> raw) {
-  property_header('R');
-  put(static_cast<std::uint32_t>(raw.size()));
-  bytes_.append(reinterpret_cast<const char*>(raw.data()), raw.size());
-}
 
 template <class T>
 void BinaryWriter::add_array_of(char type, std::span<const T> values) {

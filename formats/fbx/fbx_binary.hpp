@@ -77,7 +77,6 @@ class BinaryWriter final : public RecordWriter {
   void add_int64(std::int64_t v) override;
   void add_double(double v) override;
   void add_string(std::string_view s) override;
-  void add_raw(std::span<const unsigned char> bytes);
   void add_array(std::span<const float> values) override;
   void add_array(std::span<const double> values) override;
   void add_array(std::span<const std::int32_t> values) override;

@@ -24,11 +24,16 @@ TEST(FuzzRegressions, EveryKeptInputIsHandled) {
   RecordProperty("inputs", inputs);
 }
 
-// The real files themselves go through the targets without trouble (the fuzzers' seeds).
+// The real files themselves go through the targets without trouble (the fuzzers' seeds),
+// and are accepted, skeleton and frames: a seed the importer refused would start the
+// fuzzer at the first check instead of deep in the parser.
 TEST(FuzzRegressions, SeedsAreHandled) {
   for (const auto& [target, file] : {std::pair{"bvh", "09_06.bvh"}, std::pair{"asf", "01.asf"}, std::pair{"amc", "01_01.amc"}}) {
     const std::string bytes = test::read_file(test::sample(file));
     find_target(target)->run(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+    const Clip clip = test::import_path(test::sample(file));
+    EXPECT_GE(clip.skeleton.joints.size(), 20u) << file;
+    if (std::string(target) != "asf") EXPECT_GT(clip.motion.frame_count(), 100) << file;
   }
 }
 

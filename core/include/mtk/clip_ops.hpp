@@ -28,10 +28,6 @@ struct MirrorPairs {
 };
 MirrorPairs mirror_pairs(const Skeleton& skeleton);
 
-// Flips quaternion signs frame to frame so each joint's track stays in one hemisphere:
-// the continuous form filters need (q and -q are the same rotation).
-void align_hemispheres(Motion& motion);
-
 // The rotation that turns the up axis `from` into `to` (identity if equal).
 Mat3 up_axis_conversion(UpAxis from, UpAxis to);
 

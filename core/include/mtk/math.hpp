@@ -89,6 +89,4 @@ void decompose_rotation_tracks(std::span<const EulerTrack> tracks);
 // Angle in radians between two rotations (0..pi), insensitive to quaternion sign.
 double rotation_distance(const Quat& a, const Quat& b);
 
-char axis_letter(Axis axis);  // 'X', 'Y' or 'Z'
-
 }  // namespace mtk

@@ -42,8 +42,6 @@ class Motion {
 
   // Frames [begin, end) as a new motion.
   Motion slice(int begin, int end) const;
-  // Changes the number of frames; new frames are identity rotations and zero translations.
-  void resize_frames(int frame_count);
 
   // Raw storage, for bulk algorithms.
   std::vector<Quat>& rotations() { return rotations_; }
