@@ -11,7 +11,8 @@ namespace mtk::cli {
 namespace {
 struct SynthSettings {
   std::string name, output, to;
-  InputSpec prime;  // the clip to continue; --opt in.KEY reads it, out.KEY writes, KEY synthesizes
+  InputSpec prime;     // the clip to continue; --opt in.KEY reads it, out.KEY writes, KEY synthesizes
+  std::string target;  // the clip to arrive at after the generated frames (read as --prime is)
   int frames = 128, count = 1;
   bool view = false;
   std::uint64_t seed = 0;
@@ -42,9 +43,15 @@ int run_synth(Context& context, SynthSettings* s) {
   s->flags.collect(options);
   std::filesystem::path out = s->output.empty() ? std::filesystem::path(s->name + ".bvh") : std::filesystem::path(s->output);
   const Exporter& exporter = context.registry.exporter_for(out, s->to);
-  std::optional<Clip> prime;
+  std::optional<Clip> prime, target;
   if (!prime_input.paths.empty())
     prime = read_input(context.registry, prime_input, input_files(context, prime_input, true)[0].path, context.diagnostics);
+  if (!s->target.empty()) {
+    if (!prime) throw Error(ErrorCode::usage, "--target needs --prime: the motion the transition starts from");
+    InputSpec target_input = prime_input;
+    target_input.paths = {s->target};
+    target = read_input(context.registry, target_input, input_files(context, target_input, true)[0].path, context.diagnostics);
+  }
   const std::filesystem::path page = std::filesystem::path(out).replace_extension(".html");
   if (s->view && page == out)
     throw Error(ErrorCode::usage, "--view writes " + page.string() + ", which is the output itself; name the clips otherwise");
@@ -60,17 +67,19 @@ int run_synth(Context& context, SynthSettings* s) {
   } sinks;
   std::vector<Clip> kept;  // for --view's page, which shows them all
   int frames_written = 0;
-  context.registry.synthesize_each(synthesizer, s->frames, s->count, s->seed, options, context.diagnostics, prime ? &*prime : nullptr,
-                                   [&](Clip&& clip, int i) {
-                                     sinks.all.push_back(std::make_unique<FileOutputSink>(numbered(out, i, s->count)));
-                                     context.registry.write(exporter, clip, *sinks.all.back(), exporter_options, context.diagnostics);
-                                     sinks.all.back()->finish();
-                                     frames_written = clip.motion.frame_count();
-                                     if (s->view) {
-                                       clip.metadata.name = numbered(out, i, s->count).filename().string();  // the page's label
-                                       kept.push_back(std::move(clip));
-                                     }
-                                   });
+  context.registry.synthesize_each(
+      synthesizer, s->frames, s->count, s->seed, options, context.diagnostics, prime ? &*prime : nullptr,
+      [&](Clip&& clip, int i) {
+        sinks.all.push_back(std::make_unique<FileOutputSink>(numbered(out, i, s->count)));
+        context.registry.write(exporter, clip, *sinks.all.back(), exporter_options, context.diagnostics);
+        sinks.all.back()->finish();
+        frames_written = clip.motion.frame_count();
+        if (s->view) {
+          clip.metadata.name = numbered(out, i, s->count).filename().string();  // the page's label
+          kept.push_back(std::move(clip));
+        }
+      },
+      target ? &*target : nullptr);
   // The page is written with the clips and renamed with them: all or nothing.
   if (s->view) {
     sinks.all.push_back(std::make_unique<FileOutputSink>(page));
@@ -122,6 +131,10 @@ Command add_synth(CLI::App& parent, Context& context) {
                     "continue this clip (motion completion): its frames start the output, --keep-prime=false drops them")
         ->type_name("FILE")
         ->expected(1);
+    sub->add_option("--target", s->target,
+                    "in-betweening: after --prime, arrive at this clip's first frame at frame FRAMES+1 (two or more frames: also "
+                    "at its velocity); read as --prime is")
+        ->type_name("FILE");
     add_input_options(*sub, s->prime,
                       "synthesizer option KEY=VALUE (in.KEY for the primed clip's importer, out.KEY for the exporter); repeatable");
     sub->add_flag("--view", s->view, "also write OUT.html beside the clips: a 3D page that plays them all (as mtk view)");

@@ -312,21 +312,22 @@ Clip Registry::apply(const Filter& filter, Clip clip, const OptionValues& option
 }
 
 std::vector<Clip> Registry::synthesize(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed,
-                                       const OptionValues& options, Diagnostics& diagnostics, const Clip* prime) const {
+                                       const OptionValues& options, Diagnostics& diagnostics, const Clip* prime, const Clip* target) const {
   Options resolved = resolve_options(synthesizer.info().options, options, "synthesizer " + synthesizer.info().name, diagnostics);
   std::vector<Clip> clips = guarded(synthesizer, std::string(), [&] {
-    return synthesizer.synthesize(SynthesisRequest{frames, count, seed, resolved, diagnostics, this, prime});
+    return synthesizer.synthesize(SynthesisRequest{frames, count, seed, resolved, diagnostics, this, prime, target});
   });
   for (const Clip& c : clips) validate(c, "synthesizer " + synthesizer.info().name);
   return clips;
 }
 
 void Registry::synthesize_each(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed, const OptionValues& options,
-                               Diagnostics& diagnostics, const Clip* prime, const std::function<void(Clip&&, int)>& each) const {
+                               Diagnostics& diagnostics, const Clip* prime, const std::function<void(Clip&&, int)>& each,
+                               const Clip* target) const {
   Options resolved = resolve_options(synthesizer.info().options, options, "synthesizer " + synthesizer.info().name, diagnostics);
   const std::string what = "synthesizer " + synthesizer.info().name;
   int handed = 0;
-  SynthesisRequest request{frames, count, seed, resolved, diagnostics, this, prime};
+  SynthesisRequest request{frames, count, seed, resolved, diagnostics, this, prime, target};
   // What `each` throws (a full disk) is the caller's, not the plugin's: it passes through.
   std::exception_ptr failure;
   request.emit = [&](Clip&& clip) {

@@ -12,7 +12,7 @@ option(MTK_VRNN_NATIVE "Compile the VRNN for this machine's CPU (-march=native):
 # models/cmu.vrnn (the default) and models/paper.vrnn (the paper's sizes and features).
 set(bundled_cpp "${CMAKE_CURRENT_BINARY_DIR}/bundled_model.cpp")
 set(body "")
-foreach(name cmu paper)
+foreach(name cmu paper steer)
   set(file "${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.vrnn")
   if(EXISTS "${file}")
     set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${file}")
@@ -37,11 +37,14 @@ mtk_add_plugin(vrnn SOURCES
   src/rig.cpp
   src/features.cpp
   src/rotations.cpp
+  src/controls.cpp
   src/dataset.cpp
   src/model_file.cpp
   src/training.cpp
   src/generate.cpp
+  src/steer.cpp
   src/evaluation.cpp
+  src/steer_eval.cpp
   src/plot.cpp
   src/vrnn_plugin.cpp
   "${bundled_cpp}"

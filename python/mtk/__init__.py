@@ -50,14 +50,15 @@ def _restore_clip(state):
     return _mtk._clip_from_state(state)
 
 
-def synth(synthesizer="vrnn", frames=128, count=1, seed=0, model=None, prime=None, **options):
+def synth(synthesizer="vrnn", frames=128, count=1, seed=0, model=None, prime=None, target=None, **options):
     """New clips from a synthesizer: mtk.synth("vrnn", frames=128, count=36, seed=7).
 
-    model: a model file (None: the bundled one); prime: a clip to continue. Other keyword
-    options are the synthesizer's (smooth, temperature, ground, ...)."""
+    model: a model file (None: the bundled one); prime: a clip to continue; target: a clip
+    to arrive at after `frames` frames (in-betweening, with prime). Other keyword options
+    are the synthesizer's (smooth, temperature, ground, path, facing, ...)."""
     if model is not None:
         options["model"] = model
-    return _mtk.synth(synthesizer, frames, count, seed, prime, **options)
+    return _mtk.synth(synthesizer, frames, count, seed, prime, target, **options)
 
 
 def _progress_printer(progress):

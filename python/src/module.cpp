@@ -431,14 +431,16 @@ std::string run_task(const std::string& synthesizer, const std::string& task, co
   return out.str();
 }
 
-std::vector<Clip> synth(const std::string& name, int frames, int count, std::uint64_t seed, const Clip* prime, const py::kwargs& kwargs) {
+std::vector<Clip> synth(const std::string& name, int frames, int count, std::uint64_t seed, const Clip* prime, const Clip* target,
+                        const py::kwargs& kwargs) {
   const Synthesizer& s = registry().synthesizer(name);
   const OptionValues options = options_of(kwargs);
   Collected diagnostics;
   std::vector<Clip> clips;
   {
     py::gil_scoped_release release;
-    clips = registry().synthesize(s, frames, count, seed, options, diagnostics, prime);
+    if (target && !prime) throw Error(ErrorCode::usage, "target needs prime: the motion the transition starts from");
+    clips = registry().synthesize(s, frames, count, seed, options, diagnostics, prime, target);
   }
   diagnostics.report();
   return clips;
@@ -710,7 +712,7 @@ PYBIND11_MODULE(_mtk, m) {
         return refused;
       },
       "path"_a, "load an outside plugin library (or a folder of them); returns the refusals");
-  m.def("synth", &synth, "synthesizer"_a, "frames"_a = 128, "count"_a = 1, "seed"_a = 0, "prime"_a = nullptr,
+  m.def("synth", &synth, "synthesizer"_a, "frames"_a = 128, "count"_a = 1, "seed"_a = 0, "prime"_a = nullptr, "target"_a = nullptr,
         "New clips from a synthesizer; keyword options are its own (model, smooth, temperature...).");
   m.def("features", &features, "clip"_a, "map"_a = "auto", "the VRNN's 58 features per frame (30 fps), (frames, 58) float64");
   m.def(

@@ -76,6 +76,13 @@ def axis_rotation(axis, degrees):
 
 def positions(path):
     """World joint positions (frames, joints, 3) and the joint names, in the file's units."""
+    p, _, names = world_transforms(path)
+    return p, names
+
+
+def world_transforms(path):
+    """World joint positions (frames, joints, 3), rotation matrices (frames, joints, 3, 3)
+    and the joint names, in the file's units."""
     names, parents, offsets, channels, values, _ = read_bvh(path)
     frames = values.shape[0]
     world_r = np.zeros((len(names), frames, 3, 3))
@@ -97,7 +104,7 @@ def positions(path):
             p = parents[j]
             world_r[j] = world_r[p] @ local_r
             world_p[j] = world_p[p] + np.einsum("fij,fj->fi", world_r[p], local_p)
-    return np.transpose(world_p, (1, 0, 2)), names
+    return np.transpose(world_p, (1, 0, 2)), np.transpose(world_r, (1, 0, 2, 3)), names
 
 
 def rig_positions(path):

@@ -91,7 +91,9 @@ class BatchTrainer {
         for (int i = 0; i < b; ++i) {
           Random rng(seed, stream_sampling, ((step << 24) ^ static_cast<std::uint64_t>(first + i)) + 0x9e3779b97f4a7c15ull);
           for (int t = 0; t < steps_; ++t)
-            if (rng.uniform() < sampling) w.x_in.row(t * b + i) = w.predicted.row(t * b + i);
+            if (rng.uniform() < sampling) {
+              w.x_in.row(t * b + i).head(d.x - d.inputs_only) = w.predicted.row(t * b + i).head(d.x - d.inputs_only);
+            }
         }
         x_in = &w.x_in;
       }

@@ -39,6 +39,9 @@ struct Dims {
   int h = 32;                  // LSTM hidden
   int psi = 32;                // decoder layer psi
   bool decoder_uses_h = true;  // psi sees [z_t, h_{t-1}] (Chung et al.); false: z_t only
+  // The last inputs_only columns of x are read, not reconstructed: steering controls that
+  // come from outside the model (left out of the loss; their decoded values are unused).
+  int inputs_only = 0;
 
   int enc_in() const { return f2 + h; }
   int psi_in() const { return z + (decoder_uses_h ? h : 0); }

@@ -19,7 +19,8 @@ enum : std::uint64_t {
   stream_split = 5,
   stream_validation_noise = 6,
   stream_starts = 7,
-  stream_sampling = 8
+  stream_sampling = 8,
+  stream_controls = 9
 };
 
 // SplitMix64 (Steele et al.): a small, well-distributed 64-bit generator.

@@ -35,6 +35,7 @@
 #include "rng.hpp"
 
 #include <cmath>
+#include <functional>
 
 namespace mtk::vrnn {
 
@@ -172,6 +173,7 @@ class TileTrainer {
     auto mp = prior_.leftCols(zd).array(), sp = prior_.rightCols(zd).array();
     TileLoss loss;
     dxhat_ = xhat_ - x;
+    if (d.inputs_only > 0) dxhat_.rightCols(d.inputs_only).setZero();
     loss.reconstruction = static_cast<double>(dxhat_.squaredNorm()) * static_cast<double>(scale);
     loss.kl = static_cast<double>((sp.log() - sq.log() + (sq.square() + (mq - mp).square()) / (2 * sp.square()) - S(0.5)).sum()) *
               static_cast<double>(scale);
@@ -303,8 +305,10 @@ class Generator {
 
   // eps [n x T*z]: row i holds sequence i's noise, step after step. out [n x T*x].
   // prime [n x P*x]: row i holds the P frames sequence i starts after (not in `out`).
+  // feed(t, frames), when given, may change each step's decoded frames [n x x] before they
+  // are recorded and read back (steering writes its control columns there).
   void run(const S* params, const Matrix<S>& eps, int steps, bool standard_first_prior, Matrix<S>& out, const Matrix<S>* prime = nullptr,
-           int prime_steps = 0) {
+           int prime_steps = 0, const std::function<void(int, Matrix<S>&)>* feed = nullptr) {
     const Dims& d = layout_.dims();
     Views<S> p(layout_, const_cast<S*>(params));
     // No gradients in generation: the gradient views just alias the parameters.
@@ -348,6 +352,7 @@ class Generator {
       g1.forward(d1_, d2_);
       relu(d2_);
       g2.forward(d2_, xhat_);
+      if (feed) (*feed)(t, xhat_);
       out.middleCols(static_cast<Eigen::Index>(t) * d.x, d.x) = xhat_;
       extract(f1, f2, xhat_, a1_, xf_);
       recur(wx, gates_from_h, gates_from_z);

@@ -144,6 +144,7 @@ void use_rotation_features(Dataset& data, const RestOffsets& rest, bool contacts
     rig.source = c.source;
     rig.positions = c.positions;
     c.features = rotation_features(rig, rest);
+    c.bodies = body_frames(rig);
     if (contacts) c.features = with_contact_columns(c.features, rotation_dims, c.positions);
   }
   data.kind = FeatureKind::rotations;

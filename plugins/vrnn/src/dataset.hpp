@@ -49,6 +49,7 @@ struct Dataset {
     int frames = 0;
     std::vector<Vec3> positions;                   // frames x 19, metres, Y up (as to_rig gives them)
     std::vector<double> features;                  // frames x dims
+    std::vector<BodyFrame> bodies;                 // rotation features: each frame's body frame (the trajectory they integrate)
     std::array<double, rig_joints> bone_length{};  // mean distance to the parent over the clip
     std::shared_ptr<const Clip> clip;              // rig_clip of the file (keep_clips; not for mirror images)
   };

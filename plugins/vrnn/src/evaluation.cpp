@@ -224,12 +224,8 @@ MotionStatistics motion_statistics(const std::vector<MeasuredWindow>& windows, c
   return s;
 }
 
-namespace {
-
-// What a user gets from a clip written as BVH: the file's bytes (kept under `save` when
-// given), read back, its rig joints' world positions in metres, Y up.
-std::vector<Vec3> through_bvh(const Registry& registry, const Clip& clip, const std::filesystem::path& save, const std::string& name,
-                              Diagnostics& diagnostics) {
+Clip through_bvh_clip(const Registry& registry, const Clip& clip, const std::filesystem::path& save, const std::string& name,
+                      Diagnostics& diagnostics) {
   const std::filesystem::path file = save.empty() ? std::filesystem::path(name) : save / name;
   MemoryOutputSink sink(file);
   registry.write(registry.exporter_for(file, "bvh"), clip, sink, {}, diagnostics);
@@ -240,8 +236,16 @@ std::vector<Vec3> through_bvh(const Registry& registry, const Clip& clip, const 
     out.commit();
   }
   const InputSource source = InputSource::from_memory(bytes, file.string());
-  const Clip back = to_up_axis(to_metres(registry.read(registry.importer_for(source, "bvh"), source, {}, diagnostics)), UpAxis::y);
-  return rig_positions(back, file.string()).positions;
+  return to_up_axis(to_metres(registry.read(registry.importer_for(source, "bvh"), source, {}, diagnostics)), UpAxis::y);
+}
+
+namespace {
+
+// What a user gets from a clip written as BVH, read back: its rig joints' world positions.
+std::vector<Vec3> through_bvh(const Registry& registry, const Clip& clip, const std::filesystem::path& save, const std::string& name,
+                              Diagnostics& diagnostics) {
+  const std::filesystem::path file = save.empty() ? std::filesystem::path(name) : save / name;
+  return rig_positions(through_bvh_clip(registry, clip, save, name, diagnostics), file.string()).positions;
 }
 
 std::string numbered(const char* stem, std::size_t i) {

@@ -123,6 +123,11 @@ std::vector<MeasuredWindow> measured_windows(const std::vector<Vec3>& positions,
 // The statistics of windows (each frames x 19) whose features (standardized) are given.
 MotionStatistics motion_statistics(const std::vector<MeasuredWindow>& windows, const std::vector<Eigen::MatrixXd>& features, int frames);
 
+// What a user gets from a clip written as BVH: the file's bytes (kept as save/name when
+// `save` is given), read back, in metres, Y up.
+Clip through_bvh_clip(const Registry& registry, const Clip& clip, const std::filesystem::path& save, const std::string& name,
+                      Diagnostics& diagnostics);
+
 // `data` must hold its clips (DataOptions::keep_clips); it is brought to the model's features first.
 Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& options);
 

@@ -33,7 +33,8 @@ int start_of(const Model& model, std::uint64_t seed, int sequence) {
 int generation_blocks(int count) { return count <= 16 ? 1 : 2 * ((count + 47) / 48); }
 
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime,
-                                  int prime_frames, double temperature, int threads, int first_sequence, double latent_correlation) {
+                                  int prime_frames, double temperature, int threads, int first_sequence, double latent_correlation,
+                                  const FrameFeed& feed) {
   const Layout layout = model.layout();
   const Dims& d = layout.dims();
   Matrix<float> eps(count, static_cast<Eigen::Index>(frames) * d.z), row(1, static_cast<Eigen::Index>(frames) * d.z), out;
@@ -85,8 +86,11 @@ Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std
       Generator<float> generator(layout, n);
       Matrix<float> block_eps = eps.middleRows(first, n), block_out, block_starts;
       if (steps > 0) block_starts = starts.middleRows(first, n);
+      const std::function<void(int, Matrix<float>&)> block_feed = [&](int t, Matrix<float>& rows) {
+        for (int r = 0; r < n; ++r) feed(first_sequence + first + r, t, rows.row(r).data());
+      };
       generator.run(model.params.data(), block_eps, frames, model.config.standard_first_prior, block_out,
-                    steps > 0 ? &block_starts : nullptr, steps);
+                    steps > 0 ? &block_starts : nullptr, steps, feed ? &block_feed : nullptr);
       out.middleRows(first, n) = block_out;
     }
   });

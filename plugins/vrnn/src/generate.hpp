@@ -8,6 +8,7 @@
 #include <mtk/clip.hpp>
 
 #include <array>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -31,9 +32,13 @@ int generation_blocks(int count);
 // normal (the prior's spread, so the variety, stays) but neighbouring frames draw alike:
 // the decoded motion stops jumping from one pose to another from frame to frame. 0: the
 // paper's independent draws.
+// `feed(sequence, step, row)`, when given, may change each generated row (standardized, x
+// floats; sequence counted from `first`) before the model reads it back: steering writes
+// its control columns there. Sequences run in parallel, each on one thread.
+using FrameFeed = std::function<void(int sequence, int step, float* row)>;
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime = {},
                                   int prime_frames = 0, double temperature = 1.0, int threads = 1, int first = 0,
-                                  double latent_correlation = 0.0);
+                                  double latent_correlation = 0.0, const FrameFeed& feed = {});
 
 // Which of the model's starts sequence i of `seed` continues (-1: the model has none);
 // the first start_count() sequences of a seed start from different snippets.

@@ -1,4 +1,5 @@
 #include "model_file.hpp"
+#include "controls.hpp"
 
 #include <mtk/detail/nesting.hpp>
 #include <mtk/error.hpp>
@@ -64,6 +65,12 @@ std::string encode_model(const Model& model) {
       {"state", model.state},
   };
   if (model.contacts) header["feature_contacts"] = true;  // absent in models without them: their files stay as they were
+  if (model.controls) {
+    header["feature_controls"] = true;
+    std::vector<std::string> names = header["features"].get<std::vector<std::string>>(), more = control_names();
+    names.insert(names.end(), more.begin(), more.end());
+    header["features"] = names;
+  }
   nlohmann::json rest = nlohmann::json::array();
   for (const Vec3& v : model.rest_offsets) rest.push_back(vec(v));
   header["rest_offsets"] = rest;
@@ -134,10 +141,13 @@ Model decode_model(std::string_view bytes, const std::string& what) {
     model.kind = kind == "rotations" ? FeatureKind::rotations : FeatureKind::positions;
     model.contacts = header.contains("feature_contacts") && header.at("feature_contacts").get<bool>();
     if (model.contacts && model.kind != FeatureKind::rotations) throw fail("model has contact columns without rotation features");
-    const int expected_x = feature_count(model.kind, model.contacts);
+    model.controls = header.contains("feature_controls") && header.at("feature_controls").get<bool>();
+    if (model.controls && model.kind != FeatureKind::rotations) throw fail("model has steering columns without rotation features");
+    const int expected_x = feature_count(model.kind, model.contacts) + (model.controls ? control_columns : 0);
+    if (model.controls) dims.inputs_only = control_columns;
     if (dims.x != expected_x)
       throw fail("model expects " + std::to_string(dims.x) + " " + kind + (model.contacts ? " and contact" : "") +
-                 " features per frame, mtk computes " + std::to_string(expected_x));
+                 (model.controls ? " and steering" : "") + " features per frame, mtk computes " + std::to_string(expected_x));
     model.start_frames =
         header.contains("start_frames") ? static_cast<int>(whole(header.at("start_frames"), "start_frames", 0, 100000)) : 0;
     model.config.standard_first_prior = header.at("standard_first_prior").get<bool>();

@@ -32,6 +32,7 @@ struct Model {
   Config config;
   FeatureKind kind = FeatureKind::positions;  // what a frame vector holds (dims.x of them)
   bool contacts = false;                      // the frame vector ends in the two contact columns
+  bool controls = false;                      // ... then the steering columns (controls.hpp)
   double kl_weight = 1.0;
   std::vector<double> mean, stdev;              // per feature, for standardization
   std::array<Vec3, rig_joints> rest_offsets{};  // the rig skeleton generated clips use

@@ -1,6 +1,7 @@
 #include "training.hpp"
 
 #include "../model/batch.hpp"
+#include "controls.hpp"
 
 #include <mtk/error.hpp>
 #include <mtk/io.hpp>
@@ -114,16 +115,19 @@ void fit_standardization(const Dataset& data, Model& model) {
     // A constant feature would divide by zero; it carries nothing, leave it unscaled.
     model.stdev[static_cast<std::size_t>(k)] = std::sqrt(var) > 1e-8 ? std::sqrt(var) : 1.0;
   }
+  // Control columns are computed standardized (see controls.hpp): mean 0, deviation 1.
+  model.mean.resize(static_cast<std::size_t>(model.config.dims.x), 0.0);
+  model.stdev.resize(static_cast<std::size_t>(model.config.dims.x), 1.0);
 }
 
 void pick_starts(const Dataset& data, Model& model, int count, int frames, std::uint64_t seed) {
   model.starts.clear();
   model.start_frames = 0;
   if (count <= 0 || frames <= 0 || data.train.empty()) return;
-  const int dims = data.dims;
+  const int dims = data.dims, x_dims = model.config.dims.x;
   Random rng(seed, stream_starts, 0);
   model.start_frames = frames;
-  model.starts.reserve(static_cast<std::size_t>(count) * static_cast<std::size_t>(frames) * static_cast<std::size_t>(dims));
+  model.starts.reserve(static_cast<std::size_t>(count) * static_cast<std::size_t>(frames) * static_cast<std::size_t>(x_dims));
   for (int i = 0; i < count; ++i) {
     const Dataset::Window& w = data.train[static_cast<std::size_t>(rng.next() % data.train.size())];
     const int offset = static_cast<int>(rng.next() % static_cast<std::uint64_t>(std::max(1, data.window - frames + 1)));
@@ -133,21 +137,34 @@ void pick_starts(const Dataset& data, Model& model, int count, int frames, std::
         const std::size_t at = static_cast<std::size_t>(t) * static_cast<std::size_t>(dims) + static_cast<std::size_t>(k);
         model.starts.push_back(
             static_cast<float>((x[at] - model.mean[static_cast<std::size_t>(k)]) / model.stdev[static_cast<std::size_t>(k)]));
+        if (k == dims - 1) model.starts.insert(model.starts.end(), static_cast<std::size_t>(x_dims - dims), 0.0f);  // no control asked
       }
   }
 }
 
-Matrix<float> window_matrix(const Dataset& data, const std::vector<Dataset::Window>& windows, const Model& model) {
-  const int dims = data.dims;
-  Matrix<float> out(static_cast<Eigen::Index>(windows.size()), static_cast<Eigen::Index>(data.window) * dims);
+Matrix<float> window_matrix(const Dataset& data, const std::vector<Dataset::Window>& windows, const Model& model,
+                            std::uint64_t control_seed, std::uint64_t epoch) {
+  const int dims = data.dims, x_dims = model.config.dims.x;
+  Matrix<float> out(static_cast<Eigen::Index>(windows.size()), static_cast<Eigen::Index>(data.window) * x_dims);
   for (std::size_t i = 0; i < windows.size(); ++i) {
     const double* x = data.frames_of(windows[i]);
     float* row = out.row(static_cast<Eigen::Index>(i)).data();
     for (int t = 0; t < data.window; ++t)
       for (int k = 0; k < dims; ++k) {
         const std::size_t at = static_cast<std::size_t>(t) * static_cast<std::size_t>(dims) + static_cast<std::size_t>(k);
-        row[at] = static_cast<float>((x[at] - model.mean[static_cast<std::size_t>(k)]) / model.stdev[static_cast<std::size_t>(k)]);
+        row[static_cast<std::size_t>(t) * static_cast<std::size_t>(x_dims) + static_cast<std::size_t>(k)] =
+            static_cast<float>((x[at] - model.mean[static_cast<std::size_t>(k)]) / model.stdev[static_cast<std::size_t>(k)]);
       }
+    if (model.controls) {
+      // Each window's task from the seed, the epoch and the window alone.
+      const Dataset::Window& w = windows[i];
+      Random rng(control_seed, stream_controls,
+                 (epoch << 40) ^ (static_cast<std::uint64_t>(w.clip) << 20) ^ static_cast<std::uint64_t>(w.first));
+      ControlDraw draw;
+      draw.task = rng.uniform();
+      draw.pick = rng.next();
+      window_controls(data, w.clip, w.first, model, draw, row + dims, x_dims);
+    }
   }
   return out;
 }
@@ -165,8 +182,12 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
   model.kind = options.kind;
   model.contacts = data.contacts;
   model.config.dims = options.dims;
+  model.controls = options.controls;
+  if (model.controls && options.kind != FeatureKind::rotations)
+    throw Error(ErrorCode::usage, "steering controls are learned with rotation features only");
   model.config.dims.x = feature_count(options.kind, data.contacts);
   if (model.config.dims.x != data.dims) throw Error(ErrorCode::internal, "the data's features are not of the model's kind");
+  if (model.controls) model.config.dims.x += control_columns, model.config.dims.inputs_only = control_columns;
   model.config.standard_first_prior = options.standard_first_prior;
   model.kl_weight = options.kl_weight;
   fit_standardization(data, model);
@@ -279,7 +300,7 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
       chosen.clear();
       for (int i = first; i < first + batch; ++i)
         chosen.push_back(data.train[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])]);
-      batch_windows = window_matrix(data, chosen, model);
+      batch_windows = window_matrix(data, chosen, model, options.seed, static_cast<std::uint64_t>(epoch) + 1);
       TileLoss l = trainer.gradient(model.params, grads, batch_windows, options.seed, adam.steps, static_cast<float>(beta),
                                     options.standard_first_prior, sampling);
       adam.step(model.params, grads);

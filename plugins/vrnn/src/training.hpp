@@ -13,7 +13,8 @@ namespace mtk::vrnn {
 
 struct TrainingOptions {
   FeatureKind kind = FeatureKind::positions;
-  Dims dims;  // dims.x follows from kind
+  bool controls = false;  // learn steering (controls.hpp)
+  Dims dims;              // dims.x follows from kind
   bool standard_first_prior = true;
   int epochs = 2000;
   int batch = 1600;
@@ -41,8 +42,12 @@ struct TrainingOptions {
   std::string command;  // recorded in the model
 };
 
-// Standardized windows as rows (count x window*58), float.
-Matrix<float> window_matrix(const Dataset& data, const std::vector<Dataset::Window>& windows, const Model& model);
+// Standardized windows as rows (count x window*x), float. A model with controls gets each
+// window's drawn from (control_seed, epoch, the window): epoch 0 for fixed sets
+// (validation, test), the training epoch plus one in training, so a window is asked for
+// other tasks in other epochs.
+Matrix<float> window_matrix(const Dataset& data, const std::vector<Dataset::Window>& windows, const Model& model,
+                            std::uint64_t control_seed = 1, std::uint64_t epoch = 0);
 
 // The rig's rest pose from the data: the mean bone length of each limb along a fixed
 // direction (legs down, arms out to the side, feet forward), and the mean body-frame

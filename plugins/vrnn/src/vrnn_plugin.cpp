@@ -5,6 +5,8 @@
 #include "evaluation.hpp"
 #include "generate.hpp"
 #include "plot.hpp"
+#include "steer.hpp"
+#include "steer_eval.hpp"
 #include "training.hpp"
 
 #include "../model/batch.hpp"
@@ -32,7 +34,8 @@ using Clock = std::chrono::steady_clock;
 
 const OptionSpec model_option{
     "model", OptionType::path, "",
-    "model file, or a bundled model: cmu (the default: rotations, grounded) or paper (the paper's sizes and position features)"};
+    "model file, or a bundled model: cmu (the default: rotations, grounded), steer (cmu's sizes, also steered: the default with "
+    "--target or --path) or paper (the paper's sizes and position features)"};
 const OptionSpec map_option{
     "map", OptionType::string, "auto",
     "joint map: a retarget preset (" + retarget_preset_names() + ") or a map file; auto picks the preset that fits"};
@@ -86,10 +89,12 @@ int threads_of(const Options& options) {
   return n > 0 ? n : static_cast<int>(std::min(thread_budget(), 1024u));
 }
 
-Model model_from(const Options& options) {
+// `steered`: the request asks for steering, so no model named means the steerable one.
+Model model_from(const Options& options, bool steered = false) {
   const std::string name = options.has("model") ? options.get("model") : std::string();
+  if (name.empty() && steered) return bundled_model("steer");
   if (name.empty() || name == "cmu" || name == "default") return bundled_model("cmu");
-  if (name == "paper") return bundled_model("paper");
+  if (name == "paper" || name == "steer") return bundled_model(name);
   return load_model(name);
 }
 
@@ -111,11 +116,16 @@ double latent_correlation_of(const Options& options, const Model& model) {
   return setting(options, "latent_correlation", model, "latent_correlation", 0.0);
 }
 
-// A clip's features of the model's kind, on the rig.
+// A clip's features of the model's kind, on the rig (a model with steering columns reads
+// them as zeros: nothing asked).
 std::vector<double> features_of(const Model& model, const RigMotion& rig) {
-  if (model.kind == FeatureKind::positions) return compute_features(rig);
-  const std::vector<double> rotations = rotation_features(rig, model.rest_offsets);
-  return model.contacts ? with_contact_columns(rotations, rotation_dims, rig.positions) : rotations;
+  std::vector<double> rows = model_features(model, rig);
+  const int dims = feature_count(model.kind, model.contacts), x = model.config.dims.x;
+  if (x == dims) return rows;
+  std::vector<double> out(static_cast<std::size_t>(rig.frames()) * static_cast<std::size_t>(x), 0.0);
+  for (int f = 0; f < rig.frames(); ++f)
+    std::copy_n(rows.begin() + static_cast<std::ptrdiff_t>(f) * dims, dims, out.begin() + static_cast<std::ptrdiff_t>(f) * x);
+  return out;
 }
 
 int positive(const Options& o, const std::string& key, long long max = 1 << 24) {
@@ -235,9 +245,21 @@ class VrnnSynthesizer : public Synthesizer {
              generation_threads_option,
              max_memory_spec,
              {"prime_frames", OptionType::integer, "16", "with --prime: how many of its last frames the model reads", {}, 1, 100000},
-             {"keep_prime", OptionType::boolean, "true", "with --prime: the primed clip's frames start the output"}}}) {}
+             {"keep_prime", OptionType::boolean, "true", "with --prime: the primed clip's frames start the output"},
+             {"path", OptionType::path, "",
+              "follow this path: a CSV with a header t,x,z (seconds; metres on the ground of the Y-up output, absolute: the first "
+              "row is where the root starts); the model steer unless --model says"},
+             {"facing",
+              OptionType::number,
+              "0",
+              "with --path: the body faces this many degrees to the left of the direction of travel (90: strafing right)",
+              {},
+              -180,
+              180}}}) {}
 
   std::vector<Clip> synthesize(const SynthesisRequest& request) const override {
+    const bool follow = request.options.has("path") && !request.options.get("path").empty();
+    if (request.target || follow) return steered(request, follow);
     const Model model = model_from(request.options);
     DecodeOptions decode{.smooth_hz = smoothing(request.options, model), .ground = request.options.get_bool("ground")};
     decode.trunk_smooth_hz = trunk_smoothing(request.options, model);
@@ -331,6 +353,9 @@ class VrnnSynthesizer : public Synthesizer {
           {"contacts", OptionType::boolean, "",
            "the model also learns which feet are planted (rotation features; " + preset_note("contacts") +
                "), and generation locks the feet it plants"},
+          {"controls", OptionType::boolean, "false",
+           "the model also learns steering: in-betweening to a target frame and following a path (rotation features; "
+           "the bundled steer model)"},
           {"epochs", OptionType::integer, "", "epochs (" + preset_note("epochs") + ")", {}, 1, 10000000},
           {"batch",
            OptionType::integer,
@@ -450,7 +475,14 @@ class VrnnSynthesizer : public Synthesizer {
           {"long_samples", OptionType::integer, "64", "long-horizon generations", {}, 0, 100000},
           {"seed", OptionType::integer, "1", "seed of the generated windows, 0 or more", {}, 0},
           {"save", OptionType::path, "", "keep the BVH files measured in this folder (generated/, long/, real/, train/)"},
-          {"json", OptionType::boolean, "false", "one JSON line instead of a table"}},
+          {"json", OptionType::boolean, "false", "one JSON line instead of a table"},
+          {"task",
+           OptionType::choice,
+           "motion",
+           "what to measure: motion (free generation against real motion), inbetween (the LAFAN1 protocol on held-out clips, "
+           "beside zero-velocity and interpolation baselines) or path (a line and a circle followed); inbetween and path use the "
+           "model steer unless --model says",
+           {"motion", "inbetween", "path"}}},
          &eval_task},
         {"features", "the paper's 58 features per frame of a clip, as CSV or .npy", {map_option}, &features_task},
         {"plot",
@@ -481,6 +513,51 @@ class VrnnSynthesizer : public Synthesizer {
   }
 
  private:
+  // In-betweening (--prime and --target) or path following (--path).
+  std::vector<Clip> steered(const SynthesisRequest& request, bool follow) const {
+    const Options& o = request.options;
+    const Model model = model_from(o, true);
+    require_controls(model, follow ? "--path" : "--target");
+    GenerationSettings settings;
+    settings.seed = request.seed, settings.count = request.count, settings.threads = threads_of(o);
+    settings.temperature = temperature_of(o, model), settings.latent_correlation = latent_correlation_of(o, model);
+    settings.decode = DecodeOptions{.smooth_hz = smoothing(o, model), .ground = o.get_bool("ground")};
+    settings.decode.trunk_smooth_hz = trunk_smoothing(o, model);
+    settings.decode.use_contacts = o.get_bool("planted");
+    const double needed = static_cast<double>(request.count) * (static_cast<double>(request.frames + 64) * 5000.0 + 30000.0);
+    if (needed > memory_budget_of(o))
+      throw Error(ErrorCode::usage, std::to_string(request.count) + " clips of " + std::to_string(request.frames) +
+                                        " frames are over the memory budget; raise it with --max-memory MB (or ask for fewer)");
+    std::vector<Clip> clips;
+    if (follow) {
+      if (request.prime || request.target)
+        throw Error(ErrorCode::usage, "--path starts where its first row is: it takes no --prime or --target");
+      const GroundPath path = read_path(o.get("path"));
+      constexpr double pi = 3.14159265358979323846;
+      clips = follow_path(model, path_frames(path, request.frames + path_frames_beyond, o.get_number("facing") * pi / 180), request.frames,
+                          settings);
+    } else {
+      if (!request.prime) throw Error(ErrorCode::usage, "--target needs --prime: the motion the transition starts from");
+      const Skeleton &a = request.prime->skeleton, &b = request.target->skeleton;
+      bool same = a.size() == b.size();
+      for (int j = 0; same && j < a.size(); ++j) same = a[j].name == b[j].name && a[j].parent == b[j].parent;
+      if (!same)
+        throw Error(ErrorCode::bad_input,
+                    "the target is on another skeleton than the clip it continues (" + std::to_string(b.size()) + " joints against " +
+                        std::to_string(a.size()) + ", or other names): give a target cut from the same rig",
+                    SourceLocation{request.target->metadata.source_path, 0, 0});
+      const RigMotion past = to_rig(*request.prime, o.get("map")), target = to_rig(*request.target, o.get("map"));
+      clips =
+          inbetween(model, past, target, request.frames, static_cast<int>(o.get_int("prime_frames")), o.get_bool("keep_prime"), settings);
+    }
+    for (std::size_t i = 0; i < clips.size(); ++i) {
+      clips[i].metadata.properties.push_back({"vrnn seed", std::to_string(request.seed)});
+      clips[i].metadata.properties.push_back({"vrnn sequence", std::to_string(i)});
+      clips[i].metadata.properties.push_back({"vrnn steering", follow ? "path " + o.get("path") : "in-between"});
+    }
+    return clips;
+  }
+
   static void train_task(const TaskRequest& r) {
     const Options& o = r.options;
     if (r.output.empty()) throw Error(ErrorCode::usage, "name the model file to write: -o MODEL");
@@ -501,6 +578,8 @@ class VrnnSynthesizer : public Synthesizer {
     // The preset's contacts go with rotation features; asked for with positions, they are an error.
     const bool contacts = o.has("contacts") ? o.get_bool("contacts") : boolean("contacts") && t.kind == FeatureKind::rotations;
     if (contacts && t.kind != FeatureKind::rotations) throw Error(ErrorCode::usage, "contacts are learned with rotation features only");
+    t.controls = o.get_bool("controls");
+    if (t.controls && t.kind != FeatureKind::rotations) throw Error(ErrorCode::usage, "steering is learned with rotation features only");
     t.dims.h = integer("hidden"), t.dims.z = integer("latent"), t.dims.f1 = integer("feature1");
     t.dims.f2 = integer("feature2"), t.dims.psi = integer("decoder"), t.dims.decoder_uses_h = o.get_bool("decoder_uses_h");
     t.standard_first_prior = o.get("first_prior") == "standard";
@@ -556,6 +635,7 @@ class VrnnSynthesizer : public Synthesizer {
     model.record["preset"] = o.get("preset");
     model.record["features"] = feature_kind_name(model.kind);
     model.record["contacts"] = model.contacts;
+    if (model.controls) model.record["controls"] = true;
     model.record["mirror"] = data_options.mirror;
     model.record["kl_weight"] = t.kl_weight;
     model.record["smooth_hz"] = number("smooth");
@@ -576,7 +656,8 @@ class VrnnSynthesizer : public Synthesizer {
   }
 
   static void eval_task(const TaskRequest& r) {
-    const Model model = model_from(r.options);
+    const std::string task = r.options.get("task");
+    const Model model = model_from(r.options, task != "motion");
     DataOptions data_options;
     data_options.map = r.options.get("map");
     std::string rates = r.options.has("rates") ? r.options.get("rates") : std::string();
@@ -592,6 +673,23 @@ class VrnnSynthesizer : public Synthesizer {
     }
     data_options.keep_clips = true;
     Dataset data = load_dataset(r.registry, r.input, data_options, r.diagnostics, isatty(STDERR_FILENO) ? &r.progress : nullptr);
+    if (task != "motion") {
+      SteerEvaluationOptions s;
+      s.registry = &r.registry;
+      s.diagnostics = &r.diagnostics;
+      for (const char* key : {"model", "smooth", "smooth_trunk", "temperature", "latent_correlation", "ground", "planted", "map"})
+        if (r.options.has(key)) s.synthesis_options[key] = r.options.get(key);
+      if (!r.options.has("model")) s.synthesis_options["model"] = "steer";
+      s.threads = positive(r.options, "threads", 1024);
+      s.synthesis_options["threads"] = std::to_string(s.threads);
+      s.seed = static_cast<std::uint64_t>(r.options.get_int("seed"));
+      if (r.options.get_int("samples") > 0) s.samples = static_cast<int>(r.options.get_int("samples"));
+      if (r.options.has("save") && !r.options.get("save").empty()) s.save = r.options.get("save");
+      if (model.kind == FeatureKind::rotations) use_rotation_features(data, model.rest_offsets, model.contacts);
+      const nlohmann::json report = task == "inbetween" ? evaluate_inbetween(model, data, s) : evaluate_path(model, data, s);
+      r.out << (r.options.get_bool("json") ? report.dump() : steer_table(report)) << "\n";
+      return;
+    }
     EvaluationOptions e;
     e.registry = &r.registry;
     e.synthesizer = &r.registry.synthesizer("vrnn");

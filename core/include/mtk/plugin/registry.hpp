@@ -68,13 +68,15 @@ class Registry {
   void write_many(const Exporter& exporter, const std::vector<const Clip*>& clips, OutputSink& sink, const OptionValues& options,
                   Diagnostics& diagnostics) const;
   Clip apply(const Filter& filter, Clip clip, const OptionValues& options, Diagnostics& diagnostics) const;
-  // `prime`: motion the synthesizer continues, or none.
+  // `prime`: motion the synthesizer continues, or none; `target`: motion it arrives at after
+  // the frames it makes (in-betweening), or none.
   std::vector<Clip> synthesize(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed, const OptionValues& options,
-                               Diagnostics& diagnostics, const Clip* prime = nullptr) const;
+                               Diagnostics& diagnostics, const Clip* prime = nullptr, const Clip* target = nullptr) const;
   // The same clips, each validated and handed to `each` (with its index) as it is made, so
   // that a long run of them is never held at once.
   void synthesize_each(const Synthesizer& synthesizer, int frames, int count, std::uint64_t seed, const OptionValues& options,
-                       Diagnostics& diagnostics, const Clip* prime, const std::function<void(Clip&&, int)>& each) const;
+                       Diagnostics& diagnostics, const Clip* prime, const std::function<void(Clip&&, int)>& each,
+                       const Clip* target = nullptr) const;
   // A synthesizer's task by name; Error(usage) listing the tasks when it has none so named.
   TaskInfo task(const Synthesizer& synthesizer, const std::string& name) const;
   // Runs a synthesizer's task (train, eval, ...): the task must exist, options are checked.

@@ -23,6 +23,7 @@ struct SynthesisRequest {
   Diagnostics& diagnostics;
   const Registry* registry = nullptr;  // to bring `prime` to the synthesizer's skeleton
   const Clip* prime = nullptr;         // motion to continue (mtk synth --prime), or none
+  const Clip* target = nullptr;        // motion to arrive at after `prime` (mtk synth --target), or none
   // When set, the synthesizer may hand over each clip here, in order, as soon as it is
   // made, and return none: what is written need not be held (100,000 clips took 3.9 GB).
   std::function<void(Clip&&)> emit;
