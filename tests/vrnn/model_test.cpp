@@ -194,6 +194,32 @@ TEST(VrnnModel, WholeLossGradientMatchesFiniteDifferences) {
   check_whole_loss(small, true, 1.0);
   check_whole_loss(Dims{}, false, 1.0);      // the paper's sizes
   check_whole_loss(small, true, 0.5, true);  // scheduled sampling: the LSTM reads other frames
+  small.decoder_uses_h = true;
+  small.inputs_only = 2;  // steering controls: read, not reconstructed
+  check_whole_loss(small, true, 0.75);
+}
+
+TEST(VrnnModel, ControlColumnsAreReadButLeftOutOfTheReconstruction) {
+  // The loss is the squared error of the other columns alone, and the controls still
+  // steer it: other control values change the loss through what the model reads.
+  Dims dims;
+  dims.x = 7, dims.f1 = 6, dims.f2 = 5, dims.z = 3, dims.h = 4, dims.psi = 5, dims.inputs_only = 3;
+  Layout layout(dims);
+  Buffer<double> params(layout.size());
+  Random init(5);
+  initialize(layout, params.data(), init);
+  std::mt19937 rng(2);
+  const int b = 2, steps = 4;
+  Matrix<double> x = random_matrix<double>(b * steps, dims.x, rng);
+  const Matrix<double> eps = random_matrix<double>(b * steps, dims.z, rng);
+  TileTrainer<double> trainer(layout, b, steps);
+  const TileLoss loss = trainer.run(params.data(), nullptr, x, eps, 1.0, 1.0, true, false);
+  const Matrix<double> error = trainer.reconstruction() - x;
+  EXPECT_NEAR(loss.reconstruction, error.leftCols(dims.x - dims.inputs_only).squaredNorm(), 1e-12);
+  EXPECT_GT(error.rightCols(dims.inputs_only).squaredNorm(), 1e-3);  // not counted, though not reproduced
+  x.rightCols(dims.inputs_only).array() += 1.0;
+  const TileLoss moved = trainer.run(params.data(), nullptr, x, eps, 1.0, 1.0, true, false);
+  EXPECT_GT(std::abs(moved.reconstruction - loss.reconstruction), 1e-6);
 }
 
 TEST(VrnnModel, ScheduledSamplingOfRealFramesIsTeacherForcing) {

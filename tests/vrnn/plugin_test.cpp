@@ -1,10 +1,12 @@
 // The VRNN plugin end to end: features and their inverse on real clips, the model file and
 // its failure modes, training (determinism, resume, overfitting), generation to clips, and
 // the command line's errors.
+#include "controls.hpp"
 #include "dataset.hpp"
 #include "features.hpp"
 #include "generate.hpp"
 #include "model_file.hpp"
+#include "steer.hpp"
 #include "training.hpp"
 
 #include "model/batch.hpp"
@@ -513,6 +515,63 @@ TEST(VrnnCli, RateOverridesReachTheDataAndStayWithTheModel) {
   EXPECT_NE(r.err.find("1376 frames at 30 fps"), std::string::npos) << r.err;
   r = train_at("nonsense");
   EXPECT_EQ(r.status, 1) << r.err;
+}
+
+}  // namespace
+}  // namespace mtk::vrnn
+
+namespace mtk::vrnn {
+namespace {
+
+TEST(VrnnSteering, TargetControlsAreTheTargetSeenFromTheBody) {
+  const Model model = bundled_model("steer");
+  ASSERT_TRUE(model.controls);
+  BodyFrame body = start_frame();  // the origin, facing +Z, its right -X
+  BodyFrame target = start_frame();
+  advance(target, 0, 0, 0.5);  // turned by 0.5 rad
+  target.origin = Vec3(-1, 0, 2);
+  ArrivalTarget goal;
+  goal.frame = target;
+  goal.height = 0.9;
+  for (int k = 0; k < pose_columns; ++k) goal.pose[static_cast<std::size_t>(k)] = model.mean[static_cast<std::size_t>(4 + k)];
+  std::vector<float> out(control_columns, 0.0f);
+  target_controls(model, body, goal, 15, out.data());
+  EXPECT_EQ(out[control_target], 1.0f);
+  EXPECT_NEAR(out[control_seconds_left], 0.5, 1e-6);
+  EXPECT_NEAR(out[control_target_x], 1.0, 1e-6);  // a metre to its right
+  EXPECT_NEAR(out[control_target_z], 2.0, 1e-6);  // two ahead
+  EXPECT_NEAR(out[control_target_sin], std::sin(0.5), 1e-6);
+  EXPECT_NEAR(out[control_target_cos], std::cos(0.5), 1e-6);
+  EXPECT_NEAR(out[control_target_height], 0.9, 1e-6);
+  for (int k = 0; k < pose_columns; ++k) EXPECT_NEAR(out[static_cast<std::size_t>(control_target_pose + k)], 0.0, 1e-6);  // the mean pose
+  EXPECT_EQ(out[control_velocity], 0.0f);
+  EXPECT_EQ(out[control_path], 0.0f);
+  // A body that walked a metre towards it and turned the same way sees it nearer, straight on.
+  advance(body, 0, 1, 0.5);
+  target_controls(model, body, goal, 14, out.data());
+  EXPECT_NEAR(out[control_target_sin], 0.0, 1e-6);
+  EXPECT_NEAR(std::hypot(out[control_target_x], out[control_target_z]), std::hypot(1.0, 1.0), 1e-6);
+}
+
+TEST(VrnnSteering, PathFramesFaceTheWayTheyGoAndHoldWhereThePathStands) {
+  GroundPath path;
+  path.t = {0, 2, 3};
+  path.x = {0, 2, 2};  // 1 m/s along +X, then standing at (2, 0) for a second
+  path.z = {0, 0, 0};
+  const std::vector<BodyFrame> frames = path_frames(path, 120, 0);
+  ASSERT_EQ(frames.size(), 120u);
+  EXPECT_NEAR(frames[30].origin.x(), 1.0, 1e-9);
+  EXPECT_NEAR(frames[100].origin.x(), 2.0, 1e-9);  // held past its end
+  for (int f : {0, 30, 90, 119}) {
+    const Vec3 forward = frames[static_cast<std::size_t>(f)].rotation.col(2);
+    EXPECT_NEAR(forward.x(), 1.0, 1e-9) << f;  // standing keeps the direction it came in
+    // From +Z to +X is a quarter turn to the left: a negative yaw in the features' convention.
+    EXPECT_NEAR(relative_heading(start_frame(), frames[static_cast<std::size_t>(f)]), -std::acos(0.0), 1e-9) << f;
+  }
+  // 90 degrees to the left of travel: a body facing +Z has its left at +X, so one facing
+  // +X has its left at -Z.
+  const Vec3 left = path_frames(path, 10, std::acos(0.0))[5].rotation.col(2);
+  EXPECT_NEAR(left.z(), -1.0, 1e-9);
 }
 
 }  // namespace

@@ -34,8 +34,7 @@ Vec3 in_body(const BodyFrame& frame, const Vec3& world) { return frame.rotation.
 
 }  // namespace
 
-ArrivalTarget arrival_target(const double* rows, int stride, const std::vector<BodyFrame>& bodies, int frames, int at,
-                             bool with_velocity) {
+ArrivalTarget arrival_target(const double* rows, int stride, const std::vector<BodyFrame>& bodies, int frames, int at, bool with_velocity) {
   ArrivalTarget target;
   target.frame = bodies[static_cast<std::size_t>(at)];
   const double* row = rows + static_cast<std::size_t>(at) * static_cast<std::size_t>(stride);
@@ -60,13 +59,15 @@ void target_controls(const Model& model, const BodyFrame& current, const Arrival
   out[control_target_cos] = static_cast<float>(std::cos(turn));
   out[control_target_height] = static_cast<float>(target.height);
   for (int k = 0; k < pose_columns; ++k)
-    out[control_target_pose + k] = static_cast<float>((target.pose[static_cast<std::size_t>(k)] - model.mean[static_cast<std::size_t>(4 + k)]) /
-                                                      model.stdev[static_cast<std::size_t>(4 + k)]);
+    out[control_target_pose + k] =
+        static_cast<float>((target.pose[static_cast<std::size_t>(k)] - model.mean[static_cast<std::size_t>(4 + k)]) /
+                           model.stdev[static_cast<std::size_t>(4 + k)]);
   if (target.has_velocity) {
     out[control_velocity] = 1;
     for (int k = 0; k < 3; ++k)
-      out[control_target_velocity + k] = static_cast<float>((target.velocity[static_cast<std::size_t>(k)] - model.mean[static_cast<std::size_t>(1 + k)]) /
-                                                            model.stdev[static_cast<std::size_t>(1 + k)]);
+      out[control_target_velocity + k] =
+          static_cast<float>((target.velocity[static_cast<std::size_t>(k)] - model.mean[static_cast<std::size_t>(1 + k)]) /
+                             model.stdev[static_cast<std::size_t>(1 + k)]);
   }
 }
 
@@ -84,7 +85,8 @@ void path_controls(const BodyFrame& current, const std::array<BodyFrame, 3>& ahe
 
 void window_controls(const Dataset& data, int clip, int first, const Model& model, const ControlDraw& draw, float* out, int stride) {
   const Dataset::ClipFeatures& c = data.clips[static_cast<std::size_t>(clip)];
-  for (int t = 0; t < data.window; ++t) std::fill_n(out + static_cast<std::size_t>(t) * static_cast<std::size_t>(stride), control_columns, 0.0f);
+  for (int t = 0; t < data.window; ++t)
+    std::fill_n(out + static_cast<std::size_t>(t) * static_cast<std::size_t>(stride), control_columns, 0.0f);
   if (draw.task < 0.2) return;
   if (draw.task < 0.6) {
     // A target 6 to 80 frames after the window's first frame (transitions of up to 45

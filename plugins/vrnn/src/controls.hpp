@@ -31,14 +31,14 @@ namespace mtk::vrnn {
 struct Model;
 struct Dataset;
 
-constexpr int control_target = 0;            // 1: an in-between target is set
-constexpr int control_seconds_left = 1;      // time until the target frame, seconds
-constexpr int control_target_x = 2;          // target ground position in the body frame (x: right, z: forward), metres
-constexpr int control_target_z = 3;          //
-constexpr int control_target_sin = 4;        // the target's heading relative to the body's
-constexpr int control_target_cos = 5;        //
-constexpr int control_target_height = 6;     // the target's hips height above the floor, metres
-constexpr int control_target_pose = 7;       // its 84 rotation features, standardized as the model's
+constexpr int control_target = 0;         // 1: an in-between target is set
+constexpr int control_seconds_left = 1;   // time until the target frame, seconds
+constexpr int control_target_x = 2;       // target ground position in the body frame (x: right, z: forward), metres
+constexpr int control_target_z = 3;       //
+constexpr int control_target_sin = 4;     // the target's heading relative to the body's
+constexpr int control_target_cos = 5;     //
+constexpr int control_target_height = 6;  // the target's hips height above the floor, metres
+constexpr int control_target_pose = 7;    // its 84 rotation features, standardized as the model's
 constexpr int pose_columns = rotation_dims - 4;
 constexpr int control_velocity = control_target_pose + pose_columns;  // 1: its velocity is given
 constexpr int control_target_velocity = control_velocity + 1;         // vx, vz, wy after it, standardized
@@ -65,8 +65,7 @@ struct ArrivalTarget {
 };
 // From `rows` (rotation features of a clip, `stride` apart) and its body frames: frame `at`,
 // with the velocity of frame at + 1 when `with_velocity` and it exists.
-ArrivalTarget arrival_target(const double* rows, int stride, const std::vector<BodyFrame>& bodies, int frames, int at,
-                             bool with_velocity);
+ArrivalTarget arrival_target(const double* rows, int stride, const std::vector<BodyFrame>& bodies, int frames, int at, bool with_velocity);
 
 // The control columns (control_columns floats, standardized: the model reads them as they
 // are) of a frame whose body frame is `current`, `frames_left` frames before the target.
@@ -81,8 +80,8 @@ double relative_heading(const BodyFrame& from, const BodyFrame& to);
 // Training: the controls of one window of `data` (data.window rows of control_columns,
 // standardized), its task drawn by `draw` (a uniform number and a random integer).
 struct ControlDraw {
-  double task = 0;          // [0, 1): below 0.2 none, below 0.6 in-between, else path
-  std::uint64_t pick = 0;   // the target's distance and whether its velocity is given
+  double task = 0;         // [0, 1): below 0.2 none, below 0.6 in-between, else path
+  std::uint64_t pick = 0;  // the target's distance and whether its velocity is given
 };
 void window_controls(const Dataset& data, int clip, int first, const Model& model, const ControlDraw& draw, float* out, int stride);
 

@@ -29,7 +29,8 @@ namespace {
 std::vector<double> with_controls(const double* rows, int frames, int dims) {
   std::vector<double> out(static_cast<std::size_t>(frames) * static_cast<std::size_t>(dims + control_columns), 0.0);
   for (int f = 0; f < frames; ++f)
-    std::copy(rows + static_cast<std::size_t>(f) * static_cast<std::size_t>(dims), rows + static_cast<std::size_t>(f + 1) * static_cast<std::size_t>(dims),
+    std::copy(rows + static_cast<std::size_t>(f) * static_cast<std::size_t>(dims),
+              rows + static_cast<std::size_t>(f + 1) * static_cast<std::size_t>(dims),
               out.begin() + static_cast<std::ptrdiff_t>(f) * (dims + control_columns));
   return out;
 }
@@ -69,7 +70,8 @@ void join_ends(Clip& clip, int from, const Clip& past, const Clip& target) {
   for (int f = from; f <= last; ++f) {
     const double s = static_cast<double>(f - from + 1) / span, w = s * s * (3 - 2 * s);
     for (int j = 0; j < joints; ++j) {
-      const Quat bend = Quat::Identity().slerp(w, end[static_cast<std::size_t>(j)]) * Quat::Identity().slerp(1 - w, start[static_cast<std::size_t>(j)]);
+      const Quat bend =
+          Quat::Identity().slerp(w, end[static_cast<std::size_t>(j)]) * Quat::Identity().slerp(1 - w, start[static_cast<std::size_t>(j)]);
       clip.motion.rotation(f, j) = (bend * clip.motion.rotation(f, j)).normalized();
     }
     clip.motion.translation(f, 0) += w * end_shift + (1 - w) * start_shift;
@@ -85,11 +87,12 @@ void join_ends(Clip& clip, int from, const Clip& past, const Clip& target) {
 
 Clip target_pose(const Model& model, const RigMotion& target) {
   const std::vector<double> rows = model_features(model, target);
-  return clip_from_rotation_features(rows.data(), 1, model.rest_offsets, body_frames(target).front(), feature_count(model.kind, model.contacts));
+  return clip_from_rotation_features(rows.data(), 1, model.rest_offsets, body_frames(target).front(),
+                                     feature_count(model.kind, model.contacts));
 }
 
-std::vector<Clip> inbetween(const Model& model, const RigMotion& past, const RigMotion& target, int frames, int read_frames,
-                            bool keep_past, const GenerationSettings& settings) {
+std::vector<Clip> inbetween(const Model& model, const RigMotion& past, const RigMotion& target, int frames, int read_frames, bool keep_past,
+                            const GenerationSettings& settings) {
   require_controls(model, "in-betweening");
   const int n = past.frames();
   if (n < 2) throw Error(ErrorCode::bad_input, "a clip to continue needs at least 2 frames", SourceLocation{past.source, 0, 0});
@@ -100,7 +103,8 @@ std::vector<Clip> inbetween(const Model& model, const RigMotion& past, const Rig
   const ArrivalTarget goal = arrival_target(target_rows.data(), dims, target_bodies, target.frames(), 0, target.frames() >= 2);
   // What the model reads first: the last frames of `past`, each told how far the target is.
   const int read = std::clamp(read_frames, 1, n);
-  std::vector<double> primed = with_controls(past_rows.data() + static_cast<std::size_t>(n - read) * static_cast<std::size_t>(dims), read, dims);
+  std::vector<double> primed =
+      with_controls(past_rows.data() + static_cast<std::size_t>(n - read) * static_cast<std::size_t>(dims), read, dims);
   std::vector<float> column(static_cast<std::size_t>(control_columns));
   for (int p = 0; p < read; ++p) {
     const int f = n - read + p;
@@ -176,8 +180,9 @@ GroundPath read_path(const std::filesystem::path& file) {
       if (header[k] == names[c]) column[c] = static_cast<int>(k);
   for (int c = 0; c < 3; ++c)
     if (column[c] < 0)
-      path_error(path.source, std::max(number, 1), std::string("the path's header has no column '") + names[c] +
-                                                       "' (it needs t,x,z: seconds and metres on the ground of the Y-up world)");
+      path_error(path.source, std::max(number, 1),
+                 std::string("the path's header has no column '") + names[c] +
+                     "' (it needs t,x,z: seconds and metres on the ground of the Y-up world)");
   constexpr std::size_t max_rows = 10'000'000;
   while (std::getline(in, line)) {
     ++number;
@@ -195,12 +200,15 @@ GroundPath read_path(const std::filesystem::path& file) {
     }
     if (!path.t.empty()) {
       const double dt = value[0] - path.t.back();
-      if (!(dt > 0)) path_error(path.source, number, "times must increase from row to row (" + std::to_string(value[0]) + " after " + std::to_string(path.t.back()) + ")");
+      if (!(dt > 0))
+        path_error(path.source, number,
+                   "times must increase from row to row (" + std::to_string(value[0]) + " after " + std::to_string(path.t.back()) + ")");
       const double speed = std::hypot(value[1] - path.x.back(), value[2] - path.z.back()) / dt;
       if (speed > max_path_speed) {
         char text[200];
-        std::snprintf(text, sizeof text, "the path moves at %.1f m/s here; the model follows paths from standing to running, up to %.0f m/s",
-                      speed, max_path_speed);
+        std::snprintf(text, sizeof text,
+                      "the path moves at %.1f m/s here; the model follows paths from standing to running, up to %.0f m/s", speed,
+                      max_path_speed);
         path_error(path.source, number, text);
       }
     }
@@ -214,7 +222,8 @@ std::vector<BodyFrame> path_frames(const GroundPath& path, int frames, double fa
   const std::size_t rows = path.t.size();
   auto at = [&](double s) {
     s = std::clamp(s, path.t.front(), path.t.back());
-    const std::size_t k = std::min<std::size_t>(rows - 2, static_cast<std::size_t>(std::upper_bound(path.t.begin(), path.t.end(), s) - path.t.begin()) - 1);
+    const std::size_t k =
+        std::min<std::size_t>(rows - 2, static_cast<std::size_t>(std::upper_bound(path.t.begin(), path.t.end(), s) - path.t.begin()) - 1);
     const double u = (s - path.t[k]) / (path.t[k + 1] - path.t[k]);
     return Vec3(path.x[k] + u * (path.x[k + 1] - path.x[k]), 0, path.z[k] + u * (path.z[k + 1] - path.z[k]));
   };
@@ -265,8 +274,8 @@ std::vector<Clip> follow_path(const Model& model, const std::vector<BodyFrame>& 
     for (std::size_t k = 0; k < ahead.size(); ++k) ahead[k] = path[static_cast<std::size_t>(step + path_lookahead[k])];
     path_controls(b, ahead, row + controls);
   };
-  const Eigen::MatrixXd features =
-      generate_features(model, settings.count, frames, settings.seed, {}, 0, settings.temperature, settings.threads, 0, settings.latent_correlation, feed);
+  const Eigen::MatrixXd features = generate_features(model, settings.count, frames, settings.seed, {}, 0, settings.temperature,
+                                                     settings.threads, 0, settings.latent_correlation, feed);
   std::vector<Decoded> decoded = decode_sequences(model, features, frames, path.front(), settings.decode, settings.threads);
   std::vector<Clip> clips;
   for (Decoded& d : decoded) clips.push_back(std::move(d.clip));

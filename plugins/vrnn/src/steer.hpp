@@ -34,8 +34,8 @@ struct GenerationSettings {
 // (every joint's rotation, the root's position) is blended in over the transition with a
 // smoothstep, zero at the junction with `past` in value and rate. Each clip holds `past`
 // (when `keep_past`) and the transition, on the model's rig, in the clips' world.
-std::vector<Clip> inbetween(const Model& model, const RigMotion& past, const RigMotion& target, int frames, int read_frames,
-                            bool keep_past, const GenerationSettings& settings);
+std::vector<Clip> inbetween(const Model& model, const RigMotion& past, const RigMotion& target, int frames, int read_frames, bool keep_past,
+                            const GenerationSettings& settings);
 
 // The target's first frame on the model's rig (its rotation features posed by forward
 // kinematics, placed in its own world): the pose in-betweening arrives at.

@@ -49,7 +49,8 @@ ReadBack read_back(const Registry& registry, const Clip& clip, const std::filesy
   for (int f = 0; f < out.frames; ++f) {
     world_pose(back.skeleton, back.motion, f, world, where);
     for (int j = 0; j < rig_joints; ++j)
-      out.rotations[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)] = world[static_cast<std::size_t>(index[static_cast<std::size_t>(j)])];
+      out.rotations[static_cast<std::size_t>(f) * rig_joints + static_cast<std::size_t>(j)] =
+          world[static_cast<std::size_t>(index[static_cast<std::size_t>(j)])];
   }
   return out;
 }
@@ -141,7 +142,8 @@ nlohmann::json figures(const Sums& s, const Sums& real) {
                       {"npss", s.npss / n},
                       {"foot_skating", s.feet ? static_cast<double>(s.skate) / static_cast<double>(s.feet) : 0.0},
                       {"last_frame_to_target_m", s.last / n}};
-  if (real.jerk_start > 0) j["junction_jerk_ratio"] = {{"start", s.jerk_start / real.jerk_start}, {"arrival", s.jerk_arrival / real.jerk_arrival}};
+  if (real.jerk_start > 0)
+    j["junction_jerk_ratio"] = {{"start", s.jerk_start / real.jerk_start}, {"arrival", s.jerk_arrival / real.jerk_arrival}};
   return j;
 }
 
@@ -201,8 +203,7 @@ nlohmann::json evaluate_inbetween(const Model& model, Dataset& data, const Steer
         // The methods' clips: context + transition, then the real target and after.
         std::array<Clip, 3> made;
         const Clip past = frames_of(file, s, context), target = frames_of(file, s + context + L, 1);
-        std::vector<Clip> generated =
-            registry.synthesize(synthesizer, L, 1, options.seed + sequence++, synth, quiet, &past, &target);
+        std::vector<Clip> generated = registry.synthesize(synthesizer, L, 1, options.seed + sequence++, synth, quiet, &past, &target);
         made[0] = std::move(generated.at(0));
         made[1] = frames_of(rig, s, context + L);
         made[2] = made[1];
@@ -214,8 +215,7 @@ nlohmann::json evaluate_inbetween(const Model& model, Dataset& data, const Steer
             made[2].motion.rotation(context - 1 + k, j) = rig.motion.rotation(last, j).slerp(u, rig.motion.rotation(goal, j));
           }
           made[1].motion.translation(context - 1 + k, 0) = rig.motion.translation(last, 0);
-          made[2].motion.translation(context - 1 + k, 0) =
-              (1 - u) * rig.motion.translation(last, 0) + u * rig.motion.translation(goal, 0);
+          made[2].motion.translation(context - 1 + k, 0) = (1 - u) * rig.motion.translation(last, 0) + u * rig.motion.translation(goal, 0);
         }
         const double floor = clip_floor(truth.positions);
         {
@@ -266,7 +266,8 @@ nlohmann::json evaluate_inbetween(const Model& model, Dataset& data, const Steer
     clip_count += used;
   }
   if (real[0].windows == 0) throw Error(ErrorCode::bad_input, "no held-out clip is long enough for a window of 10 + 5 + 4 frames");
-  nlohmann::json report = {{"task", "inbetween"}, {"held_out_clips", clip_count}, {"context", context}, {"hop", hop}, {"lengths", nlohmann::json::array()}};
+  nlohmann::json report = {
+      {"task", "inbetween"}, {"held_out_clips", clip_count}, {"context", context}, {"hop", hop}, {"lengths", nlohmann::json::array()}};
   for (std::size_t li = 0; li < lengths.size(); ++li) {
     nlohmann::json row = {{"frames", lengths[li]}, {"windows", real[li].windows}};
     for (std::size_t m = 0; m < methods.size(); ++m) row[methods[m]] = figures(sums[li][m], real[li]);
@@ -386,10 +387,12 @@ std::string steer_table(const nlohmann::json& report) {
                       f.at("junction_jerk_ratio").at("start").get<double>(), f.at("junction_jerk_ratio").at("arrival").get<double>());
         out += line;
       }
-      std::snprintf(line, sizeof line, "%6d %7d  %-14s  %11s  %6s  %6s  %7.4f  %15.4f\n", row.at("frames").get<int>(), row.at("windows").get<int>(),
-                    "real", "", "", "", row.at("real").at("foot_skating").get<double>(), row.at("real").at("last_frame_to_target_m").get<double>());
+      std::snprintf(line, sizeof line, "%6d %7d  %-14s  %11s  %6s  %6s  %7.4f  %15.4f\n", row.at("frames").get<int>(),
+                    row.at("windows").get<int>(), "real", "", "", "", row.at("real").at("foot_skating").get<double>(),
+                    row.at("real").at("last_frame_to_target_m").get<double>());
       out += line;
-      std::snprintf(line, sizeof line, "       vrnn position / interpolation: %.3f\n", row.at("vrnn_position_over_interpolation").get<double>());
+      std::snprintf(line, sizeof line, "       vrnn position / interpolation: %.3f\n",
+                    row.at("vrnn_position_over_interpolation").get<double>());
       out += line;
     }
   } else {

@@ -49,8 +49,8 @@ struct SteerEvaluationOptions {
   OptionValues synthesis_options;  // smooth, temperature, ground, ... as `mtk synth vrnn` gets them
   std::uint64_t seed = 1;
   int threads = 1;
-  int samples = 16;                // path following: clips per path
-  std::filesystem::path save;      // keeps the measured BVH files there when set
+  int samples = 16;            // path following: clips per path
+  std::filesystem::path save;  // keeps the measured BVH files there when set
 };
 
 nlohmann::json evaluate_inbetween(const Model& model, Dataset& data, const SteerEvaluationOptions& options);
