@@ -23,6 +23,7 @@ struct GenerationSettings {
   std::uint64_t seed = 0;
   int count = 1;
   double temperature = 1.0, latent_correlation = 0.0;
+  int candidates = 1;  // in-betweening: each clip the best of this many drawn
   int threads = 1;
   DecodeOptions decode;
 };

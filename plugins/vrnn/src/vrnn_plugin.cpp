@@ -249,6 +249,13 @@ class VrnnSynthesizer : public Synthesizer {
              {"path", OptionType::path, "",
               "follow this path: a CSV with a header t,x,z (seconds; metres on the ground of the Y-up output, absolute: the first "
               "row is where the root starts); the model steer unless --model says"},
+             {"candidates",
+              OptionType::integer,
+              "1",
+              "with --target: each clip is the best of this many drawn (the one whose own arrival is nearest the target)",
+              {},
+              1,
+              1024},
              {"facing",
               OptionType::number,
               "0",
@@ -469,6 +476,7 @@ class VrnnSynthesizer : public Synthesizer {
           latent_correlation_option,
           ground_option,
           planted_option,
+          {"candidates", OptionType::integer, "", "--task inbetween: as mtk synth vrnn --candidates"},
           {"samples", OptionType::integer, "0", "generated windows (0: as many as test windows, at least 1024)", {}, 0, 1000000},
           {"window", OptionType::integer, "128", "frames per compared window", {}, 8, 100000},
           {"long_frames", OptionType::integer, "1000", "length of the long-horizon generations (0: none)", {}, 0, 1000000},
@@ -509,6 +517,13 @@ class VrnnSynthesizer : public Synthesizer {
           {"repeat", OptionType::integer, "200", "timed runs (median reported)"},
           generation_threads_option},
          &bench_generate},
+        {"bench-steer",
+         "steering latency: milliseconds for one in-between transition of FRAMES and for a 10 s path, to clips (one JSON line)",
+         {{"model", OptionType::path, "steer", "a model that learned steering (default: the bundled steer)"},
+          {"frames", OptionType::integer, "30", "transition frames"},
+          {"repeat", OptionType::integer, "200", "timed runs (median reported)"},
+          {"threads", OptionType::integer, "1", "threads", {}, 1, 1024}},
+         &bench_steer},
     };
   }
 
@@ -524,6 +539,7 @@ class VrnnSynthesizer : public Synthesizer {
     settings.decode = DecodeOptions{.smooth_hz = smoothing(o, model), .ground = o.get_bool("ground")};
     settings.decode.trunk_smooth_hz = trunk_smoothing(o, model);
     settings.decode.use_contacts = o.get_bool("planted");
+    settings.candidates = static_cast<int>(o.get_int("candidates"));
     const double needed = static_cast<double>(request.count) * (static_cast<double>(request.frames + 64) * 5000.0 + 30000.0);
     if (needed > memory_budget_of(o))
       throw Error(ErrorCode::usage, std::to_string(request.count) + " clips of " + std::to_string(request.frames) +
@@ -677,7 +693,8 @@ class VrnnSynthesizer : public Synthesizer {
       SteerEvaluationOptions s;
       s.registry = &r.registry;
       s.diagnostics = &r.diagnostics;
-      for (const char* key : {"model", "smooth", "smooth_trunk", "temperature", "latent_correlation", "ground", "planted", "map"})
+      for (const char* key :
+           {"model", "smooth", "smooth_trunk", "temperature", "latent_correlation", "ground", "planted", "map", "candidates"})
         if (r.options.has(key)) s.synthesis_options[key] = r.options.get(key);
       if (!r.options.has("model")) s.synthesis_options["model"] = "steer";
       s.threads = positive(r.options, "threads", 1024);
@@ -768,6 +785,47 @@ class VrnnSynthesizer : public Synthesizer {
                   "\"frame_steps_per_s\":%.0f}",
                   dims.x, dims.f1, dims.f2, dims.z, dims.h, dims.psi, batch, threads, tile, steps, rates.size(), median(rates));
     r.out << line << "\n";
+  }
+
+  // The past and the target are the model's own motion (a free generation on the rig), so
+  // the benchmark needs no data; the path is a 10 s line at 1.3 m/s.
+  static void bench_steer(const TaskRequest& r) {
+    const Model model = model_from(r.options, true);
+    require_controls(model, "bench-steer");
+    const int frames = positive(r.options, "frames", 100000), repeat = positive(r.options, "repeat", 1000000);
+    GenerationSettings settings;
+    settings.threads = positive(r.options, "threads", 1024);
+    settings.temperature = temperature_of(r.options, model);
+    settings.decode = DecodeOptions{.smooth_hz = smoothing(r.options, model), .ground = true};
+    const Eigen::MatrixXd free = generate_features(model, 1, frames + 12, 1, {}, 0, 1.0, 1);
+    const Clip motion = decode_features(model, free.data(), frames + 12, start_frame(), settings.decode).clip;
+    const RigMotion all = rig_positions(motion, "the benchmark's clip");
+    RigMotion past = all, target = all;
+    past.positions.assign(all.positions.begin(), all.positions.begin() + 10 * rig_joints);
+    target.positions.assign(all.positions.begin() + static_cast<std::ptrdiff_t>(10 + frames) * rig_joints,
+                            all.positions.begin() + static_cast<std::ptrdiff_t>(11 + frames) * rig_joints);
+    GroundPath line;
+    for (int k = 0; k <= 100; ++k) line.t.push_back(k / 10.0), line.x.push_back(0), line.z.push_back(0.13 * k);
+    const std::vector<BodyFrame> path = path_frames(line, 300 + path_frames_beyond, 0);
+    std::vector<double> between_ms, path_ms;
+    for (int k = 0; k <= repeat; ++k) {
+      settings.seed = static_cast<std::uint64_t>(k);
+      const auto t0 = Clock::now();
+      const std::vector<Clip> a = inbetween(model, past, target, frames, 10, false, settings);
+      const auto t1 = Clock::now();
+      const std::vector<Clip> b = follow_path(model, path, 300, settings);
+      const auto t2 = Clock::now();
+      if (a.size() != 1 || b.size() != 1) throw Error(ErrorCode::internal, "steering made no clip");
+      if (k == 0) continue;  // the first run untimed
+      between_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      path_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
+    }
+    char line_text[320];
+    std::snprintf(line_text, sizeof line_text,
+                  "{\"benchmark\":\"vrnn-steer\",\"frames\":%d,\"threads\":%d,\"repeat\":%d,\"ms_inbetween\":%.4f,"
+                  "\"ms_path_10s\":%.4f,\"path_times_real_time\":%.1f}",
+                  frames, settings.threads, repeat, median(between_ms), median(path_ms), 10000.0 / median(path_ms));
+    r.out << line_text << "\n";
   }
 
   static void bench_generate(const TaskRequest& r) {
