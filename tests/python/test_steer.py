@@ -91,6 +91,12 @@ def test_inbetween_arrives_at_the_target_of_a_clip_it_never_saw(cli, shared, tmp
     assert np.linalg.norm(made[0, HIPS] - real[a + 9, HIPS]) < 0.10
     # And it travelled: the first frame is far from the target.
     assert np.linalg.norm(made[0, HIPS, [0, 2]] - goal[HIPS, [0, 2]]) > 0.6
+    # The best of 4 draws arrives as well.
+    best = tmp_path / "best.bvh"
+    cli("synth", "vrnn", "--prime", past, "--target", target, "--frames", 30, "--keep-prime=false", "-o", best, "--seed", 3,
+        "--candidates", 4)
+    other = motion_figures.rig_positions(best)
+    assert np.linalg.norm(other[-1] - goal, axis=1).mean() < 0.10
 
 
 def test_path_is_followed_along_x(cli, tmp_path):
@@ -199,3 +205,10 @@ def test_steering_refuses_bad_input(cli, shared, sample, tmp_path):
     assert not out.exists() and not list(tmp_path.glob("never*"))
     status, _, err = run_mtk("synth", "vrnn", "--path", tmp_path / "missing.csv", "--model", "cmu", "-o", out)
     assert status != 0 and "steer" in err, err
+
+
+def test_steering_benchmark_reports_both_tasks(cli):
+    report = json.loads(cli("bench", "vrnn-steer", "--repeat", 3, "--frames", 15))
+    assert report["benchmark"] == "vrnn-steer" and report["frames"] == 15 and report["threads"] == 1
+    assert report["ms_inbetween"] > 0 and report["ms_path_10s"] > 0
+    assert abs(report["path_times_real_time"] - 10000 / report["ms_path_10s"]) < 0.1 * report["path_times_real_time"]
