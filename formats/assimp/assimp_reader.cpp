@@ -146,16 +146,28 @@ std::optional<double> key_spacing(const std::vector<double>& times) {
   for (std::size_t i = 1; i < times.size(); ++i) gaps.push_back(times[i] - times[i - 1]);
   std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
   const double typical = gaps[gaps.size() / 2];
-  if (!(typical > 0)) return std::nullopt;
+  // Reduced curves (a key where the motion needs one) keep frames on the grid but skip
+  // most: their typical gap is several frames, the shortest one frame.
+  double shortest = typical;
+  for (double g : gaps)
+    if (g > 0) shortest = std::min(shortest, g);
   const double span = times.back() - times.front();
-  const double steps = std::round(span / typical);
-  if (!(steps >= 1)) return std::nullopt;
-  const double step = span / steps;
-  for (double t : times) {
-    const double n = (t - times.front()) / step;
-    if (std::abs(n - std::round(n)) > 1e-2) return std::nullopt;
+  for (const double gap : {typical, shortest}) {
+    if (!(gap > 0)) continue;
+    const double steps = std::round(span / gap);
+    if (!(steps >= 1)) continue;
+    const double step = span / steps;
+    bool on_grid = true;
+    for (double t : times) {
+      const double n = (t - times.front()) / step;
+      if (std::abs(n - std::round(n)) > 1e-2) {
+        on_grid = false;
+        break;
+      }
+    }
+    if (on_grid) return step;
   }
-  return step;
+  return std::nullopt;
 }
 
 double ticks_per_second(const aiAnimation& animation) {

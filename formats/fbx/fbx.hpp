@@ -15,6 +15,11 @@ namespace mtk::fbx {
 struct WriteSettings {
   bool body = true;    // the box body and its skin; false: bones only
   bool ascii = false;  // ASCII FBX instead of binary
+  // > 0: keys reduced so every joint's world position stays within this many metres of the
+  // clip's at every frame, the curves' linear Euler interpolation taken into account
+  // (mtk/ops/key_reduction.hpp); a joint's three curves share their key times. 0: a key
+  // per frame.
+  double reduce_tolerance = 0;
 };
 
 void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const WriteSettings& settings = {});

@@ -4,12 +4,16 @@
 #include <mtk/detail/parallel.hpp>
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
+#include <mtk/math.hpp>
+#include <mtk/ops/key_reduction.hpp>
 #include <mtk/render/body_mesh.hpp>
 #include <mtk/threads.hpp>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numbers>
+#include <optional>
 
 namespace mtk::fbx {
 
@@ -398,7 +402,8 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
   // One curve node per animated property, three curves under it; values as float, as FBX
   // curves store them.
   const std::int32_t linear_interpolation = 0x4;
-  auto write_curve = [&](std::int64_t node, const char* component, const std::vector<float>& keys) {
+  auto write_curve = [&](std::int64_t node, const char* component, const std::vector<float>& keys,
+                         const std::vector<std::int64_t>& key_times) {
     const std::int64_t id = doc.new_id();
     w.begin("AnimationCurve");
     w.add_int64(id);
@@ -406,7 +411,7 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
     w.add_string("");
     w.node("Default", static_cast<double>(keys.front()));
     w.node("KeyVer", std::int32_t{4009});
-    w.array_node("KeyTime", std::span<const std::int64_t>(times));
+    w.array_node("KeyTime", std::span<const std::int64_t>(key_times));
     w.array_node("KeyValueFloat", std::span<const float>(keys));
     const std::array<std::int32_t, 1> flags{linear_interpolation}, counts{static_cast<std::int32_t>(keys.size())};
     const std::array<float, 4> data{0, 0, 0, 0};
@@ -416,8 +421,20 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
     w.end();
     doc.connect(id, node, std::string("d|") + component);
   };
+  // `kept`: the frames the curves key (null: every frame).
   auto write_curve_node = [&](const char* name, const char* property, int joint, const Vec3& first,
-                              const std::array<std::vector<float>, 3>& tracks) {
+                              const std::array<std::vector<float>, 3>& tracks, const std::vector<int>* kept) {
+    std::vector<std::int64_t> key_times;
+    std::array<std::vector<float>, 3> keyed;
+    if (kept) {
+      for (int f : *kept) {
+        key_times.push_back(times[static_cast<std::size_t>(f)]);
+        for (int a = 0; a < 3; ++a)
+          keyed[static_cast<std::size_t>(a)].push_back(tracks[static_cast<std::size_t>(a)][static_cast<std::size_t>(f)]);
+      }
+    }
+    const std::vector<std::int64_t>& written_times = kept ? key_times : times;
+    const std::array<std::vector<float>, 3>& written = kept ? keyed : tracks;
     const std::int64_t id = doc.new_id();
     w.begin("AnimationCurveNode");
     w.add_int64(id);
@@ -431,7 +448,7 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
     w.end();
     doc.connect(id, layer_id);
     doc.connect(id, model_ids[static_cast<std::size_t>(joint)], property);
-    for (int a = 0; a < 3; ++a) write_curve(id, a == 0 ? "X" : a == 1 ? "Y" : "Z", tracks[static_cast<std::size_t>(a)]);
+    for (int a = 0; a < 3; ++a) write_curve(id, a == 0 ? "X" : a == 1 ? "Y" : "Z", written[static_cast<std::size_t>(a)], written_times);
   };
 
   // The curves' values, joint by joint on the thread budget (the Euler solve is most of
@@ -479,13 +496,32 @@ void write(const Clip& clip, std::ostream& out, Diagnostics& diagnostics, const 
     for (int j = static_cast<int>(part); j < joints; j += static_cast<int>(parts)) mine.push_back(j);
     solve_joints(mine);
   });
+  // Reduced keys: between two kept frames an FBX reader interpolates each Euler curve
+  // linearly, so the reduction measures that, from the angles as written.
+  std::optional<KeyReduction> keys;
+  if (settings.reduce_tolerance > 0) {
+    const RotationBetween between = [&](int j, int a, int b, int f) {
+      const EulerPlan& plan = plans[static_cast<std::size_t>(j)];
+      const auto& curve = rotation_curves[static_cast<std::size_t>(j)];
+      const double u = static_cast<double>(f - a) / (b - a);
+      std::array<double, 3> radians{};
+      for (int axis = 0; axis < 3; ++axis) {
+        const auto& c = curve[static_cast<std::size_t>(axis)];
+        const double degrees = (1 - u) * c[static_cast<std::size_t>(a)] + u * c[static_cast<std::size_t>(b)];
+        radians[static_cast<std::size_t>(plan.slot_of_axis[static_cast<std::size_t>(axis)])] = degrees * (std::numbers::pi / 180.0);
+      }
+      return compose_rotation(plan.outermost_first, radians);
+    };
+    keys = reduce_keys(skeleton, motion, settings.reduce_tolerance / clip.metadata.metres_per_unit, between);
+  }
   for (int j = 0; j < joints; ++j) {
     const auto& rotation = rotation_curves[static_cast<std::size_t>(j)];
     const Vec3 first_rotation(rotation[0][0], rotation[1][0], rotation[2][0]);
-    write_curve_node("R", "Lcl Rotation", j, first_rotation, rotation);
+    write_curve_node("R", "Lcl Rotation", j, first_rotation, rotation, keys ? &keys->rotation_keys[static_cast<std::size_t>(j)] : nullptr);
     if (motion.track_of(j) >= 0) {
       const Vec3 first = local_translation(skeleton, motion, 0, j);
-      write_curve_node("T", "Lcl Translation", j, first, translation_curves[static_cast<std::size_t>(j)]);
+      write_curve_node("T", "Lcl Translation", j, first, translation_curves[static_cast<std::size_t>(j)],
+                       keys ? &keys->translation_keys[static_cast<std::size_t>(motion.track_of(j))] : nullptr);
     }
   }
   w.end();  // Objects

@@ -4,6 +4,7 @@
 #include <mtk/clip_ops.hpp>
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
+#include <mtk/ops/key_reduction.hpp>
 
 #include <tiny_gltf.h>
 #include <nlohmann/json.hpp>
@@ -12,6 +13,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <map>
+#include <optional>
 #include <sstream>
 
 namespace mtk::gltf {
@@ -144,18 +147,30 @@ void add_body(tinygltf::Model& model, BufferBuilder& buffer, const Skeleton& ske
   model.scenes[0].nodes.push_back(static_cast<int>(model.nodes.size()) - 1);
 }
 
-void add_animation(tinygltf::Model& model, BufferBuilder& buffer, const Clip& clip) {
+// `keys`: null for a key per frame (one time accessor shared by every channel), else the
+// frames each channel keeps (each its own time accessor, times shared between channels
+// that keep the same frames).
+void add_animation(tinygltf::Model& model, BufferBuilder& buffer, const Clip& clip, const KeyReduction* keys) {
   const Motion& motion = clip.motion;
   const int frames = motion.frame_count();
-  std::vector<float> times(static_cast<std::size_t>(frames));
-  for (int f = 0; f < frames; ++f) times[static_cast<std::size_t>(f)] = static_cast<float>(f / motion.frame_rate);
-  const int input = buffer.accessor(times, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR, 1, 0, true);
+  std::vector<int> every(static_cast<std::size_t>(frames));
+  for (int f = 0; f < frames; ++f) every[static_cast<std::size_t>(f)] = f;
+  std::map<std::vector<int>, int> inputs;
+  auto input_of = [&](const std::vector<int>& kept) {
+    auto [it, added] = inputs.try_emplace(kept, -1);
+    if (added) {
+      std::vector<float> times(kept.size());
+      for (std::size_t i = 0; i < kept.size(); ++i) times[i] = static_cast<float>(kept[i] / motion.frame_rate);
+      it->second = buffer.accessor(times, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR, 1, 0, true);
+    }
+    return it->second;
+  };
 
   tinygltf::Animation animation;
   animation.name = clip.metadata.name.empty() ? "motion" : clip.metadata.name;
-  auto channel = [&](int node, const char* path, int output) {
+  auto channel = [&](int node, const char* path, const std::vector<int>& kept, int output) {
     tinygltf::AnimationSampler sampler;
-    sampler.input = input;
+    sampler.input = input_of(kept);
     sampler.output = output;
     sampler.interpolation = "LINEAR";
     animation.samplers.push_back(sampler);
@@ -167,30 +182,31 @@ void add_animation(tinygltf::Model& model, BufferBuilder& buffer, const Clip& cl
   };
   std::vector<float> values;
   for (int j = 0; j < clip.skeleton.size(); ++j) {
-    values.assign(4 * static_cast<std::size_t>(frames), 0.0f);
+    const std::vector<int>& kept = keys ? keys->rotation_keys[static_cast<std::size_t>(j)] : every;
+    values.assign(4 * kept.size(), 0.0f);
     Quat previous = Quat::Identity();
-    for (int f = 0; f < frames; ++f) {
-      Quat q = motion.rotation(f, j).normalized();
+    for (std::size_t i = 0; i < kept.size(); ++i) {
+      Quat q = motion.rotation(kept[i], j).normalized();
       // LINEAR rotation is slerp between stored values: keep neighbours in one hemisphere
       // so no viewer takes the long way round.
-      if (f > 0 && q.dot(previous) < 0) q.coeffs() = -q.coeffs();
+      if (i > 0 && q.dot(previous) < 0) q.coeffs() = -q.coeffs();
       previous = q;
-      float* out = &values[4 * static_cast<std::size_t>(f)];
+      float* out = &values[4 * i];
       out[0] = static_cast<float>(q.x());
       out[1] = static_cast<float>(q.y());
       out[2] = static_cast<float>(q.z());
       out[3] = static_cast<float>(q.w());
     }
-    channel(j, "rotation", buffer.accessor(values, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, 4, 0));
+    channel(j, "rotation", kept, buffer.accessor(values, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, 4, 0));
   }
   const auto& translated = motion.translated_joints();
   for (std::size_t t = 0; t < translated.size(); ++t) {
-    values.assign(3 * static_cast<std::size_t>(frames), 0.0f);
-    for (int f = 0; f < frames; ++f)
+    const std::vector<int>& kept = keys ? keys->translation_keys[t] : every;
+    values.assign(3 * kept.size(), 0.0f);
+    for (std::size_t i = 0; i < kept.size(); ++i)
       for (int k = 0; k < 3; ++k)
-        values[3 * static_cast<std::size_t>(f) + static_cast<std::size_t>(k)] =
-            static_cast<float>(motion.translation(f, static_cast<int>(t))[k]);
-    channel(translated[t], "translation", buffer.accessor(values, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, 3, 0));
+        values[3 * i + static_cast<std::size_t>(k)] = static_cast<float>(motion.translation(kept[i], static_cast<int>(t))[k]);
+    channel(translated[t], "translation", kept, buffer.accessor(values, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, 3, 0));
   }
   model.animations.push_back(std::move(animation));
 }
@@ -266,7 +282,9 @@ void write(const Clip& source, OutputSink& sink, const WriteSettings& settings, 
   if (settings.body) {
     add_body(model, buffer, skeleton, rest_positions(skeleton));
   }
-  add_animation(model, buffer, clip);
+  std::optional<KeyReduction> keys;
+  if (settings.reduce_tolerance > 0) keys = reduce_keys(clip.skeleton, clip.motion, settings.reduce_tolerance);
+  add_animation(model, buffer, clip, keys ? &*keys : nullptr);
 
   // tinygltf serializes the scene; the buffer and the container are written here, so the
   // binary data is copied once (tinygltf's stream writer copies it and base64-encodes a

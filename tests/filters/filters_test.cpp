@@ -2,6 +2,7 @@
 #include <mtk/fk.hpp>
 #include <mtk/io.hpp>
 #include <mtk/ops/frame_of_reference.hpp>
+#include <mtk/ops/key_reduction.hpp>
 #include <mtk/ops/retarget.hpp>
 #include <mtk/ops/root_motion.hpp>
 #include <mtk/signal.hpp>
@@ -816,6 +817,42 @@ TEST(FilterBadOptions, ClearUsageErrors) {
   EXPECT_NE(window.message().find("window must be odd"), std::string::npos);
   Error unknown_filter = code_and_message([] { test::registry().filter("blur"); });
   EXPECT_NE(unknown_filter.message().find("no filter named 'blur' (known: "), std::string::npos);
+}
+
+// Key reduction (exporters' keys=reduce): the kept keys rebuild every joint within the
+// tolerance at every frame (checked here by FK of the rebuilt motion, independently of the
+// reduction's own check), a still pose needs its ends alone, and a tighter tolerance keeps
+// more keys.
+TEST(KeyReduction, KeepsEveryJointWithinTheToleranceAndNoMoreKeysThanNeeded) {
+  const Clip clip = test::import_path(test::sample("09_06.bvh"));
+  const int frames = clip.motion.frame_count();
+  const std::vector<Vec3> exact = world_positions(clip);
+  std::size_t previous = 0;
+  for (double tolerance : {10.0, 1.0, 0.1}) {  // the clip's units (BVH: inches here)
+    const KeyReduction keys = reduce_keys(clip.skeleton, clip.motion, tolerance);
+    const std::vector<Vec3> rebuilt = world_positions(clip.skeleton, expand_keys(clip.motion, keys), 0, frames);
+    double worst = 0;
+    for (std::size_t i = 0; i < exact.size(); ++i) worst = std::max(worst, (rebuilt[i] - exact[i]).norm());
+    EXPECT_LE(worst, tolerance);
+    EXPECT_NEAR(worst, keys.max_error, 1e-9);
+    for (const auto& k : keys.rotation_keys) {
+      ASSERT_GE(k.size(), 2u);
+      EXPECT_EQ(k.front(), 0);
+      EXPECT_EQ(k.back(), frames - 1);
+      EXPECT_TRUE(std::is_sorted(k.begin(), k.end()));
+    }
+    EXPECT_GT(keys.kept(), previous);  // tighter: more keys
+    EXPECT_LT(keys.kept(), static_cast<std::size_t>(frames) * (clip.skeleton.size() + 1));
+    previous = keys.kept();
+  }
+  Clip still = clip;
+  for (int f = 0; f < frames; ++f)
+    for (int j = 0; j < still.skeleton.size(); ++j) still.motion.rotation(f, j) = clip.motion.rotation(0, j);
+  for (int f = 0; f < frames; ++f) still.motion.translation(f, 0) = clip.motion.translation(0, 0);
+  const KeyReduction none = reduce_keys(still.skeleton, still.motion, 0.01);
+  EXPECT_EQ(none.kept(), 2u * (still.skeleton.size() + 1));
+  EXPECT_EQ(test::error_of([&] { reduce_keys(clip.skeleton, clip.motion, 0); }).code(), ErrorCode::usage);
+  EXPECT_EQ(test::error_of([&] { reduce_keys(clip.skeleton, clip.motion, std::nan("")); }).code(), ErrorCode::usage);
 }
 
 }  // namespace

@@ -226,5 +226,32 @@ TEST(FbxExport, BlenderImportsOneArmatureWithEveryBoneAndTheFrameRange) {
   }
 }
 
+// keys=reduce, read back by Assimp and by mtk: within the tolerance at every frame, the
+// curves' linear Euler interpolation included; a whole CMU trial over 3x smaller at 1 cm.
+TEST(FbxExport, ReducedKeysStayWithinTheToleranceAtEveryFrame) {
+  const fs::path dir = test::temp_dir();
+  for (const char* file : {"01_01.amc", "09_06.bvh"}) {
+    SCOPED_TRACE(file);
+    const Clip clip = test::import_path(test::sample(file));
+    const auto all = fs::file_size(test::export_path(clip, dir / "all.fbx", {{"mesh", "none"}}));
+    for (const char* tolerance : {"0.001", "0.01"}) {
+      SCOPED_TRACE(tolerance);
+      const fs::path path = test::export_path(clip, dir / "reduced.fbx", {{"mesh", "none"}, {"keys", "reduce"}, {"tolerance", tolerance}});
+      const double units = std::stod(tolerance) / clip.metadata.metres_per_unit;  // the tolerance in the clip's units
+      const test::AssimpComparison assimp = test::compare_with_assimp_at_frame_times(path, clip);
+      ASSERT_TRUE(assimp.read) << assimp.error;
+      EXPECT_EQ(assimp.joints_compared, clip.skeleton.size());
+      EXPECT_LE(assimp.max_error, units * (1 + 1e-3)) << "worst " << assimp.worst;
+      const Clip back = test::import_path(path);
+      ASSERT_EQ(back.motion.frame_count(), clip.motion.frame_count());
+      EXPECT_DOUBLE_EQ(back.motion.frame_rate, clip.motion.frame_rate);
+      const WorldError e = world_position_error(clip, back);
+      EXPECT_EQ(e.compared_joints, clip.skeleton.size());
+      EXPECT_LE(e.max, units * (1 + 1e-3)) << e.joint << " @ " << e.frame;
+      if (std::string(file) == "01_01.amc" && std::string(tolerance) == "0.01") EXPECT_GT(all, 3 * fs::file_size(path));
+    }
+  }
+}
+
 }  // namespace
 }  // namespace mtk

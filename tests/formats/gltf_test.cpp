@@ -46,6 +46,7 @@ TEST(GltfExport, KhronosValidatorReportsNoErrorsForEverySample) {
     files.push_back(test::export_path(clip, dir / (stem + ".gltf")));
     files.push_back(test::export_path(clip, dir / (stem + " bin.gltf"), {{"buffer", "bin"}}));  // a space: the .bin URI is escaped
     files.push_back(test::export_path(clip, dir / (stem + "_bones.glb"), {{"mesh", "none"}}));
+    files.push_back(test::export_path(clip, dir / (stem + "_reduced.glb"), {{"keys", "reduce"}, {"tolerance", "0.01"}}));
   }
   // The shared glTF files read through Assimp and written back (skeletons glTF-born:
   // rest rotations folded into the motion, one with every joint on one point).
@@ -163,6 +164,36 @@ TEST(GltfExport, AnEmptyClipIsRefusedAndNoFileIsLeft) {
   Error e = test::error_of([&] { test::export_path(clip, path); });
   EXPECT_NE(e.message().find("no frames"), std::string::npos) << e.what();
   EXPECT_FALSE(fs::exists(path));
+}
+
+// keys=reduce: each channel keeps the keys that hold every joint within the tolerance. Read
+// back by Assimp (its keys interpolated by the test at the clip's frame times) and by mtk
+// (which finds the clip's rate from the keys), every joint stays within it at every frame;
+// a whole CMU trial shrinks over 3x at 1 cm.
+TEST(GltfExport, ReducedKeysStayWithinTheToleranceAtEveryFrame) {
+  const fs::path dir = test::temp_dir();
+  for (const char* file : {"01_01.amc", "09_06.bvh"}) {
+    SCOPED_TRACE(file);
+    const Clip clip = test::import_path(test::sample(file));
+    const Clip expected = in_gltf_space(clip);
+    const auto all = fs::file_size(test::export_path(clip, dir / "all.glb", {{"mesh", "none"}}));
+    for (const char* tolerance : {"0.001", "0.01"}) {
+      SCOPED_TRACE(tolerance);
+      const fs::path path = test::export_path(clip, dir / "reduced.glb", {{"mesh", "none"}, {"keys", "reduce"}, {"tolerance", tolerance}});
+      const test::AssimpComparison assimp = test::compare_with_assimp_at_frame_times(path, expected);
+      ASSERT_TRUE(assimp.read) << assimp.error;
+      EXPECT_EQ(assimp.joints_compared, clip.skeleton.size());
+      EXPECT_LE(assimp.max_error, std::stod(tolerance) + 1e-5) << "worst " << assimp.worst;
+      const Clip back = test::import_path(path);
+      ASSERT_EQ(back.motion.frame_count(), clip.motion.frame_count());
+      EXPECT_DOUBLE_EQ(back.motion.frame_rate, clip.motion.frame_rate);
+      const WorldError e = world_position_error(expected, back);
+      EXPECT_EQ(e.compared_joints, clip.skeleton.size());
+      EXPECT_LE(e.max, std::stod(tolerance) + 1e-5) << e.joint << " @ " << e.frame;
+      EXPECT_LT(fs::file_size(path), all);
+      if (std::string(file) == "01_01.amc" && std::string(tolerance) == "0.01") EXPECT_GT(all, 3 * fs::file_size(path));
+    }
+  }
 }
 
 }  // namespace

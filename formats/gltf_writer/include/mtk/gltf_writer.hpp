@@ -17,6 +17,10 @@ enum class Container { gltf_embedded, gltf_with_bin, glb };
 struct WriteSettings {
   Container container = Container::gltf_embedded;
   bool body = true;  // false: skeleton only
+  // > 0: keys reduced so every joint's world position stays within this many metres of the
+  // clip's at every frame (mtk/ops/key_reduction.hpp); each channel then has its own key
+  // times. 0: a key per joint per frame.
+  double reduce_tolerance = 0;
 };
 
 // Joint names are written as valid UTF-8 without control characters (renamed ones warned).
