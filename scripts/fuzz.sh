@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(bvh asf amc vrnn_model exr glb gltf scene_checks)
+[ ${#targets[@]} -gt 0 ] || targets=(bvh asf amc vrnn_model exr glb gltf scene_checks positions)
 scripts/test-sanitized.sh --build-only >/dev/null
 
 seeds() {  # the real files of the repo each target reads
@@ -22,6 +22,7 @@ seeds() {  # the real files of the repo each target reads
     amc) ls examples/data/*.amc ;;
     vrnn_model) ls plugins/vrnn/models/*.vrnn ;;
     exr | glb | gltf | scene_checks) ls build-san/fuzz/seeds/*."$1" ;;
+    positions) ls tests/fuzz/seeds/*.npy ;;
   esac
   ls tests/fuzz/seeds/*."${1/vrnn_model/vrnn}" 2>/dev/null || true
 }
@@ -37,6 +38,7 @@ for s in 09_06.bvh 07_01.amc; do
   build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=24 --opt compression=piz "$seed_dir/${stem}_piz.exr"
   build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=12 "$seed_dir/$stem.glb"
   build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=12 --opt mesh=none "$seed_dir/${stem}_bones.glb"
+  build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=12 --opt mesh=none --opt keys=reduce --opt tolerance=0.01 "$seed_dir/${stem}_reduced.glb"
   build-san/bin/mtk -q convert examples/data/"$s" --filter trim:end=6 --opt mesh=none "$seed_dir/${stem}.gltf"
 done
 # scene_checks reads a format byte, then the file: mtk's own FBX (binary and ASCII) and glTF,

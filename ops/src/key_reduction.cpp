@@ -61,8 +61,7 @@ Motion expand_keys(const Motion& motion, const KeyReduction& keys, const Rotatio
   for (int j = 0; j < joints; ++j) {
     const auto& k = keys.rotation_keys[static_cast<std::size_t>(j)];
     for (std::size_t i = 0; i + 1 < k.size(); ++i)
-      for (int f = k[i] + 1; f < k[i + 1]; ++f)
-        out.rotation(f, j) = between(j, k[i], k[i + 1], f);
+      for (int f = k[i] + 1; f < k[i + 1]; ++f) out.rotation(f, j) = between(j, k[i], k[i + 1], f);
   }
   for (std::size_t t = 0; t < motion.translated_joints().size(); ++t) {
     const auto& k = keys.translation_keys[t];
@@ -102,13 +101,15 @@ KeyReduction reduce_keys(const Skeleton& skeleton, const Motion& motion, double 
   std::vector<int> depth(static_cast<std::size_t>(joints), 0), below(static_cast<std::size_t>(joints), 0);
   for (int j = 0; j < joints; ++j) {  // parents come before their children
     const int p = skeleton[j].parent;
-    depth[static_cast<std::size_t>(j)] = (p < 0 ? 0 : depth[static_cast<std::size_t>(p)]) + 1 + (track_of[static_cast<std::size_t>(j)] >= 0);
+    depth[static_cast<std::size_t>(j)] =
+        (p < 0 ? 0 : depth[static_cast<std::size_t>(p)]) + 1 + (track_of[static_cast<std::size_t>(j)] >= 0);
   }
   for (int j = joints - 1; j >= 0; --j) {
     below[static_cast<std::size_t>(j)] = std::max(below[static_cast<std::size_t>(j)], depth[static_cast<std::size_t>(j)]);
     const int p = skeleton[j].parent;
     if (p < 0) continue;
-    reach[static_cast<std::size_t>(p)] = std::max(reach[static_cast<std::size_t>(p)], bone[static_cast<std::size_t>(j)] + reach[static_cast<std::size_t>(j)]);
+    reach[static_cast<std::size_t>(p)] =
+        std::max(reach[static_cast<std::size_t>(p)], bone[static_cast<std::size_t>(j)] + reach[static_cast<std::size_t>(j)]);
     below[static_cast<std::size_t>(p)] = std::max(below[static_cast<std::size_t>(p)], below[static_cast<std::size_t>(j)]);
   }
   const std::vector<Vec3> exact = world_positions(skeleton, motion, 0, frames);

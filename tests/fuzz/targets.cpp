@@ -48,6 +48,8 @@ void asf(const std::uint8_t* data, std::size_t size) { import("asf", "fuzz.asf",
 void amc(const std::uint8_t* data, std::size_t size) {
   import("amc", "fuzz.amc", data, size, {{ "skeleton", MTK_FUZZ_SKELETON }});
 }
+// Joint positions: the .npy header and data, the layout, the solve.
+void positions(const std::uint8_t* data, std::size_t size) { import("positions", "fuzz.npy", data, size); }
 // EXR animation textures: OpenEXR's header and block parsing, then mtk's layout checks.
 void exr(const std::uint8_t* data, std::size_t size) { import("exr", "fuzz.exr", data, size); }
 // Binary glTF through the Assimp importer, from memory: mtk's container check, Assimp's
@@ -104,7 +106,8 @@ void scene_checks(const std::uint8_t* data, std::size_t size) {
 
 const std::vector<Target>& targets() {
   static const std::vector<Target> all = {{"bvh", bvh}, {"asf", asf}, {"amc", amc},   {"vrnn_model", vrnn_model},
-                                          {"exr", exr}, {"glb", glb}, {"gltf", gltf}, {"scene_checks", scene_checks}};
+                                          {"exr", exr}, {"glb", glb}, {"gltf", gltf}, {"scene_checks", scene_checks},
+                                          {"positions", positions}};
   return all;
 }
 
