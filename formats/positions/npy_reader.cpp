@@ -38,7 +38,8 @@ std::string dict_value(const std::string& header, const std::string& key) {
 NpyArray read_npy(const InputSource& source, double budget_bytes) {
   auto fail = [&](const std::string& why) { return Error(ErrorCode::bad_input, why, SourceLocation{source.name(), 0, 0}); };
   const std::string_view bytes = source.bytes();
-  if (bytes.size() < 10 || bytes.substr(0, 6) != std::string_view("\x93NUMPY", 6)) throw fail("not a NumPy .npy file (no \\x93NUMPY magic)");
+  if (bytes.size() < 10 || bytes.substr(0, 6) != std::string_view("\x93NUMPY", 6))
+    throw fail("not a NumPy .npy file (no \\x93NUMPY magic)");
   const auto major = static_cast<unsigned char>(bytes[6]);
   std::size_t header_length = 0, offset = 0;
   if (major == 1) {
@@ -53,7 +54,8 @@ NpyArray read_npy(const InputSource& source, double budget_bytes) {
   }
   if (header_length > 1 << 16 || offset + header_length > bytes.size()) throw fail("the .npy header is cut short or implausibly long");
   const std::string header(bytes.substr(offset, header_length));
-  const std::string descr = dict_value(header, "descr"), order = dict_value(header, "fortran_order"), shape_text = dict_value(header, "shape");
+  const std::string descr = dict_value(header, "descr"), order = dict_value(header, "fortran_order"),
+                    shape_text = dict_value(header, "shape");
   if (descr.find('O') != std::string::npos)
     throw fail("the .npy holds Python objects (pickled): mtk never unpickles a file; save the array itself (np.save(path, array))");
   std::size_t item = 0;
@@ -85,7 +87,8 @@ NpyArray read_npy(const InputSource& source, double budget_bytes) {
     throw fail("the .npy shape " + shape_text + " needs " + std::to_string(count * item) + " bytes of data, the file holds " +
                std::to_string(bytes.size() - data));
   if (static_cast<double>(count) * sizeof(double) > budget_bytes)
-    throw fail("the array needs " + std::to_string(count * sizeof(double) / 1000000) + " MB, over the memory budget; raise it with --opt max_memory=MB");
+    throw fail("the array needs " + std::to_string(count * sizeof(double) / 1000000) +
+               " MB, over the memory budget; raise it with --opt max_memory=MB");
   array.values.resize(count);
   const char* at = bytes.data() + data;
   for (std::size_t i = 0; i < count; ++i) {

@@ -37,8 +37,8 @@ Clip clip_from_positions(const std::vector<Vec3>& positions, int frames, const P
                std::to_string(joints) + " joints");
   for (std::size_t i = 0; i < positions.size(); ++i)
     if (!positions[i].allFinite())
-      throw fail("joint " + layout.names[i % static_cast<std::size_t>(joints)] + " at frame " + std::to_string(i / static_cast<std::size_t>(joints)) +
-                 " is not a finite position");
+      throw fail("joint " + layout.names[i % static_cast<std::size_t>(joints)] + " at frame " +
+                 std::to_string(i / static_cast<std::size_t>(joints)) + " is not a finite position");
   auto at = [&](int f, int j) -> const Vec3& {
     return positions[static_cast<std::size_t>(f) * static_cast<std::size_t>(joints) + static_cast<std::size_t>(j)];
   };

@@ -105,8 +105,14 @@ void scene_checks(const std::uint8_t* data, std::size_t size) {
 }  // namespace
 
 const std::vector<Target>& targets() {
-  static const std::vector<Target> all = {{"bvh", bvh}, {"asf", asf}, {"amc", amc},   {"vrnn_model", vrnn_model},
-                                          {"exr", exr}, {"glb", glb}, {"gltf", gltf}, {"scene_checks", scene_checks},
+  static const std::vector<Target> all = {{"bvh", bvh},
+                                          {"asf", asf},
+                                          {"amc", amc},
+                                          {"vrnn_model", vrnn_model},
+                                          {"exr", exr},
+                                          {"glb", glb},
+                                          {"gltf", gltf},
+                                          {"scene_checks", scene_checks},
                                           {"positions", positions}};
   return all;
 }
