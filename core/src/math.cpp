@@ -2,6 +2,8 @@
 
 #include "cpu_features.hpp"
 
+#include <Eigen/SVD>
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
@@ -155,6 +157,16 @@ void half_angle_sincos(const double* radians, double* sines, double* cosines, st
   }
 #endif
   for (; i < n; ++i) ::sincos(0.5 * radians[i], &sines[i], &cosines[i]);
+}
+
+Quat best_rotation(std::span<const Vec3> from, std::span<const Vec3> to) {
+  Mat3 h = Mat3::Zero();
+  for (std::size_t i = 0; i < from.size(); ++i) h += from[i] * to[i].transpose();
+  Eigen::JacobiSVD<Mat3> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 v = svd.matrixV(), u = svd.matrixU();
+  Mat3 fix = Mat3::Identity();
+  fix(2, 2) = (v * u.transpose()).determinant() < 0 ? -1 : 1;
+  return Quat(Mat3(v * fix * u.transpose())).normalized();
 }
 
 Quat axis_rotation(Axis axis, double radians) {

@@ -1,10 +1,17 @@
 // Registers the "fbx" exporter.
 #include "fbx.hpp"
 
+#include <mtk/ops/key_reduction.hpp>
 #include <mtk/plugin/registry.hpp>
 
 namespace mtk::fbx {
 namespace {
+
+// `a` then `b`: the exporter's own options, then the shared ones.
+std::vector<OptionSpec> with(std::vector<OptionSpec> a, std::vector<OptionSpec> b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
 
 class FbxExporter final : public Exporter {
  public:
@@ -14,25 +21,13 @@ class FbxExporter final : public Exporter {
             "binary FBX 7.4 for Unity, Unreal, Maya, MotionBuilder, Blender: a LimbNode skeleton, its animation curves and a "
             "skinned box body",
             {"fbx"},
-            {{"mesh", OptionType::choice, "box", "body to skin: a box per bone, or none (skeleton only)", {"box", "none"}},
-             {"format", OptionType::choice, "binary", "binary FBX, or ascii (text, for reading and diffing)", {"binary", "ascii"}},
-             {"keys",
-              OptionType::choice,
-              "all",
-              "all: a key per joint per frame; reduce: only the keys that keep every joint within --opt tolerance of the clip at "
-              "every frame",
-              {"all", "reduce"}},
-             {"tolerance",
-              OptionType::number,
-              "0.001",
-              "with keys=reduce: the largest world-position error allowed, metres",
-              {},
-              1e-6,
-              10}}}) {}
+            with({{"mesh", OptionType::choice, "box", "body to skin: a box per bone, or none (skeleton only)", {"box", "none"}},
+                  {"format", OptionType::choice, "binary", "binary FBX, or ascii (text, for reading and diffing)", {"binary", "ascii"}}},
+                 key_reduction_options())}) {}
 
   void write(const Clip& clip, const ExportContext& context) const override {
     WriteSettings settings{context.options.get("mesh") == "box", context.options.get("format") == "ascii"};
-    if (context.options.get("keys") == "reduce") settings.reduce_tolerance = context.options.get_number("tolerance");
+    settings.reduce_tolerance = key_reduction_tolerance(context.options);
     fbx::write(clip, context.sink.stream(), context.diagnostics, settings);
   }
 };

@@ -2,6 +2,7 @@
 // "glb" (binary container). The extension of the output picks the container.
 #include <mtk/gltf_writer.hpp>
 
+#include <mtk/ops/key_reduction.hpp>
 #include <mtk/plugin/registry.hpp>
 
 namespace mtk::gltf {
@@ -14,14 +15,8 @@ class GltfExporter final : public Exporter {
 
   static std::vector<OptionSpec> options(bool binary) {
     std::vector<OptionSpec> out{
-        {"mesh", OptionType::choice, "box", "body to skin: a box per bone, or none (skeleton only)", {"box", "none"}},
-        {"keys",
-         OptionType::choice,
-         "all",
-         "all: a key per joint per frame; reduce: only the keys that keep every joint within --opt tolerance of the clip at "
-         "every frame",
-         {"all", "reduce"}},
-        {"tolerance", OptionType::number, "0.001", "with keys=reduce: the largest world-position error allowed, metres", {}, 1e-6, 10}};
+        {"mesh", OptionType::choice, "box", "body to skin: a box per bone, or none (skeleton only)", {"box", "none"}}};
+    for (OptionSpec& spec : key_reduction_options()) out.push_back(std::move(spec));
     if (!binary)
       out.push_back({"buffer",
                      OptionType::choice,
@@ -34,7 +29,7 @@ class GltfExporter final : public Exporter {
   void write(const Clip& clip, const ExportContext& context) const override {
     WriteSettings settings;
     settings.body = context.options.get("mesh") == "box";
-    if (context.options.get("keys") == "reduce") settings.reduce_tolerance = context.options.get_number("tolerance");
+    settings.reduce_tolerance = key_reduction_tolerance(context.options);
     // The file name decides the container when it says .glb or .gltf, whatever --to said.
     const std::string ext = lower_extension(context.sink.path());
     const bool binary = ext == "glb" || (ext != "gltf" && binary_);

@@ -4,9 +4,8 @@
 
 #include <mtk/ops/positions_solve.hpp>
 #include <mtk/plugin/registry.hpp>
+#include <mtk/units.hpp>
 
-#include <charconv>
-#include <cmath>
 #include <cstdio>
 
 namespace mtk::positions {
@@ -61,7 +60,7 @@ class PositionsImporter final : public Importer {
                        {{"layout", OptionType::string, "auto",
                          "joint layout: " + layout_names() + ", or auto (by the joint count, where only one layout has it)"},
                         {"fps", OptionType::number, "0", "frame rate (0: the layout's own: smpl22 20, smpl24 30, h36m17 50)", {}, 0, 10000},
-                        {"unit", OptionType::string, "m", "length unit of the positions: m, cm, mm, in, or metres per unit"},
+                        {"unit", OptionType::string, "m", "length unit of the positions: m, cm, mm, in, ft, cmu, or metres per unit"},
                         {"up", OptionType::choice, "y", "up axis of the positions", {"y", "z"}},
                         max_memory_option()}}) {}
 
@@ -108,28 +107,19 @@ class PositionsImporter final : public Importer {
     Clip clip = clip_from_positions(positions, frames, layout->joints, fps, source.name(), &fit);
     clip.metadata.source_format = "positions";
     clip.metadata.up = context.options.get("up") == "z" ? UpAxis::z : UpAxis::y;
-    clip.metadata.metres_per_unit = parse_unit(context.options.get("unit"), source.name());
-    clip.metadata.unit_name = context.options.get("unit");
+    const std::optional<LengthUnit> unit = parse_length_unit(context.options.get("unit"));
+    if (!unit)
+      throw Error(ErrorCode::usage,
+                  "unit must be m, cm, mm, in, ft, cmu or a positive number of metres per unit (got '" + context.options.get("unit") + "')",
+                  SourceLocation{source.name(), 0, 0});
+    clip.metadata.metres_per_unit = unit->metres;
+    clip.metadata.unit_name = unit->name.empty() ? length_unit_name(unit->metres) : unit->name;
     char text[200];
     std::snprintf(text, sizeof text,
                   "%s: solved onto the %s skeleton; joint positions reproduced within %.3g mean, %.3g max (the file's units)",
                   source.name().c_str(), layout->name, fit.mean_error, fit.max_error);
     context.diagnostics.note(text);
     return clip;
-  }
-
- private:
-  static double parse_unit(const std::string& unit, const std::string& file) {
-    if (unit == "m") return 1;
-    if (unit == "cm") return 0.01;
-    if (unit == "mm") return 0.001;
-    if (unit == "in") return 0.0254;
-    double v = 0;
-    const auto [end, ec] = std::from_chars(unit.data(), unit.data() + unit.size(), v);
-    if (ec != std::errc() || end != unit.data() + unit.size() || !(v > 0) || !std::isfinite(v))
-      throw Error(ErrorCode::usage, "unit must be m, cm, mm, in or a positive number of metres per unit (got '" + unit + "')",
-                  SourceLocation{file, 0, 0});
-    return v;
   }
 };
 

@@ -52,6 +52,18 @@ double angle_between(const Quat& a, const Quat& b) { return 2 * std::acos(std::m
 
 }  // namespace
 
+std::vector<OptionSpec> key_reduction_options() {
+  return {{"keys",
+           OptionType::choice,
+           "all",
+           "all: a key per joint per frame; reduce: only the keys that keep every joint within --opt tolerance of the clip at "
+           "every frame",
+           {"all", "reduce"}},
+          {"tolerance", OptionType::number, "0.001", "with keys=reduce: the largest world-position error allowed, metres", {}, 1e-6, 10}};
+}
+
+double key_reduction_tolerance(const Options& options) { return options.get("keys") == "reduce" ? options.get_number("tolerance") : 0.0; }
+
 Motion expand_keys(const Motion& motion, const KeyReduction& keys, const RotationBetween& given) {
   const RotationBetween between = given ? given : [&](int j, int a, int b, int f) {
     return motion.rotation(a, j).slerp(static_cast<double>(f - a) / (b - a), motion.rotation(b, j));

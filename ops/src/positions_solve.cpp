@@ -1,27 +1,12 @@
 #include <mtk/error.hpp>
 #include <mtk/fk.hpp>
+#include <mtk/math.hpp>
 #include <mtk/ops/positions_solve.hpp>
-
-#include <Eigen/SVD>
 
 #include <algorithm>
 #include <cmath>
 
 namespace mtk {
-
-namespace {
-
-// The rotation R minimizing sum |R a_i - b_i|^2 (Kabsch, reflection excluded).
-Quat best_rotation(const std::vector<Vec3>& from, const std::vector<Vec3>& to) {
-  Mat3 h = Mat3::Zero();
-  for (std::size_t i = 0; i < from.size(); ++i) h += from[i] * to[i].transpose();
-  const Eigen::JacobiSVD<Mat3> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Mat3 d = Mat3::Identity();
-  if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0) d(2, 2) = -1;
-  return Quat(svd.matrixV() * d * svd.matrixU().transpose()).normalized();
-}
-
-}  // namespace
 
 Clip clip_from_positions(const std::vector<Vec3>& positions, int frames, const PositionsLayout& layout, double fps,
                          const std::string& source, PositionsFit* fit) {

@@ -24,6 +24,10 @@ constexpr double radians_to_degrees(double radians) { return radians * (180.0 / 
 // Rotation by `radians` about a coordinate axis (right-handed, column vectors).
 Quat axis_rotation(Axis axis, double radians);
 
+// The proper rotation R minimizing sum |R from_i - to_i|^2 (Kabsch): a joint's rotation from
+// where its children should be and where they are.
+Quat best_rotation(std::span<const Vec3> from, std::span<const Vec3> to);
+
 // R = R(axes[0], angles[0]) * R(axes[1], angles[1]) * ...: the first axis is the outermost,
 // i.e. applied last to a column vector. This is the BVH reading of a channel list.
 Quat compose_rotation(std::span<const Axis> axes, std::span<const double> radians);

@@ -275,14 +275,7 @@ Evaluation evaluate(const Model& model, Dataset& data, const EvaluationOptions& 
   e.kl_per_frame = loss.kl / frames;
   e.negative_elbo = loss.reconstruction + loss.kl;
 
-  // The files are mtk's own: their notes (units guessed, pose fits) are not the user's; a
-  // warning (a renamed joint) would be.
-  struct WarningsOnly : Diagnostics {
-    Diagnostics* to = nullptr;
-    void warning(const std::string& message) override {
-      if (to) to->warning(message);
-    }
-  } quiet;
+  WarningsOnly quiet;
   quiet.to = options.diagnostics;
   // Real clips: every held-out and every training file as converted to the rig, through BVH,
   // in whole windows (mirror images are not files anyone has).

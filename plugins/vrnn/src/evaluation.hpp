@@ -123,6 +123,16 @@ std::vector<MeasuredWindow> measured_windows(const std::vector<Vec3>& positions,
 // The statistics of windows (each frames x 19) whose features (standardized) are given.
 MotionStatistics motion_statistics(const std::vector<MeasuredWindow>& windows, const std::vector<Eigen::MatrixXd>& features, int frames);
 
+// What the evaluations tell of writing and reading their files: the files are mtk's own,
+// so their notes (units guessed, pose fits) are not the user's; a warning (a renamed
+// joint) would be, and goes on to `to`.
+struct WarningsOnly : Diagnostics {
+  Diagnostics* to = nullptr;
+  void warning(const std::string& message) override {
+    if (to) to->warning(message);
+  }
+};
+
 // What a user gets from a clip written as BVH: the file's bytes (kept as save/name when
 // `save` is given), read back, in metres, Y up.
 Clip through_bvh_clip(const Registry& registry, const Clip& clip, const std::filesystem::path& save, const std::string& name,

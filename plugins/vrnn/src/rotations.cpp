@@ -4,8 +4,6 @@
 #include <mtk/fk.hpp>
 #include <mtk/ops/contacts.hpp>
 
-#include <Eigen/SVD>
-
 #include <cmath>
 
 namespace mtk::vrnn {
@@ -15,17 +13,6 @@ namespace {
 // The proper rotation of the heading: columns left, up, forward (the body frame's x axis
 // points to the right, which makes the frame a reflection).
 Mat3 heading(const BodyFrame& frame) { return frame.rotation * Vec3(-1, 1, 1).asDiagonal(); }
-
-// The rotation R minimizing sum |R a_i - b_i|^2 (a proper rotation).
-Quat best_rotation(const std::vector<Vec3>& from, const std::vector<Vec3>& to) {
-  Mat3 h = Mat3::Zero();
-  for (std::size_t i = 0; i < from.size(); ++i) h += from[i] * to[i].transpose();
-  Eigen::JacobiSVD<Mat3> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Mat3 v = svd.matrixV(), u = svd.matrixU();
-  Mat3 fix = Mat3::Identity();
-  fix(2, 2) = (v * u.transpose()).determinant() < 0 ? -1 : 1;
-  return Quat(Mat3(v * fix * u.transpose())).normalized();
-}
 
 }  // namespace
 

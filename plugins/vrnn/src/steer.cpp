@@ -23,9 +23,6 @@ void require_controls(const Model& model, const std::string& what) {
     throw Error(ErrorCode::usage, what + " needs a model that learned steering: --model steer (bundled) or one trained with --controls");
 }
 
-namespace {
-
-// Rows of `dims` features with the control columns after them (zeros), as doubles.
 std::vector<double> with_controls(const double* rows, int frames, int dims) {
   std::vector<double> out(static_cast<std::size_t>(frames) * static_cast<std::size_t>(dims + control_columns), 0.0);
   for (int f = 0; f < frames; ++f)
@@ -34,6 +31,8 @@ std::vector<double> with_controls(const double* rows, int frames, int dims) {
               out.begin() + static_cast<std::ptrdiff_t>(f) * (dims + control_columns));
   return out;
 }
+
+namespace {
 
 double destandardized(const Model& model, const float* row, int k) {
   return row[k] * model.stdev[static_cast<std::size_t>(k)] + model.mean[static_cast<std::size_t>(k)];
@@ -85,11 +84,16 @@ void join_ends(Clip& clip, int from, const Clip& past, const Clip& target) {
 
 }  // namespace
 
-Clip target_pose(const Model& model, const RigMotion& target) {
-  const std::vector<double> rows = model_features(model, target);
-  return clip_from_rotation_features(rows.data(), 1, model.rest_offsets, body_frames(target).front(),
-                                     feature_count(model.kind, model.contacts));
+namespace {
+
+// The first of `rows` (the target's features) posed on the model's rig at its body frame.
+Clip pose_of(const Model& model, const std::vector<double>& rows, const std::vector<BodyFrame>& bodies) {
+  return clip_from_rotation_features(rows.data(), 1, model.rest_offsets, bodies.front(), feature_count(model.kind, model.contacts));
 }
+
+}  // namespace
+
+Clip target_pose(const Model& model, const RigMotion& target) { return pose_of(model, model_features(model, target), body_frames(target)); }
 
 std::vector<Clip> inbetween(const Model& model, const RigMotion& past, const RigMotion& target, int frames, int read_frames, bool keep_past,
                             const GenerationSettings& settings) {

@@ -16,6 +16,10 @@ namespace mtk::vrnn {
 // paper's positions); no control columns.
 std::vector<double> model_features(const Model& model, const RigMotion& rig);
 
+// `frames` rows of `dims` features with the control columns after them, zero (nothing
+// asked), as a steerable model reads them.
+std::vector<double> with_controls(const double* rows, int frames, int dims);
+
 // Throws Error(usage) unless the model learned steering.
 void require_controls(const Model& model, const std::string& what);
 

@@ -2,6 +2,7 @@
 
 #include "evaluation.hpp"
 #include "rig.hpp"
+#include "steer.hpp"
 
 #include <mtk/fk.hpp>
 #include <mtk/io.hpp>
@@ -147,14 +148,6 @@ nlohmann::json figures(const Sums& s, const Sums& real) {
   return j;
 }
 
-// Warnings only: the files are mtk's own (see evaluation.cpp).
-struct WarningsOnly : Diagnostics {
-  Diagnostics* to = nullptr;
-  void warning(const std::string& message) override {
-    if (to) to->warning(message);
-  }
-};
-
 std::set<int> held_out_clips(const Dataset& data) {
   std::set<int> out;
   for (const auto& w : data.test)
@@ -166,7 +159,7 @@ std::set<int> held_out_clips(const Dataset& data) {
 
 nlohmann::json evaluate_inbetween(const Model& model, Dataset& data, const SteerEvaluationOptions& options) {
   if (!options.registry) throw Error(ErrorCode::internal, "the evaluation needs the registry");
-  if (!model.controls) throw Error(ErrorCode::usage, "--task inbetween needs a model that learned steering: --model steer");
+  require_controls(model, "--task inbetween");
   const Registry& registry = *options.registry;
   const Synthesizer& synthesizer = registry.synthesizer("vrnn");
   WarningsOnly quiet;
@@ -282,7 +275,7 @@ nlohmann::json evaluate_inbetween(const Model& model, Dataset& data, const Steer
 
 nlohmann::json evaluate_path(const Model& model, Dataset& data, const SteerEvaluationOptions& options) {
   if (!options.registry) throw Error(ErrorCode::internal, "the evaluation needs the registry");
-  if (!model.controls) throw Error(ErrorCode::usage, "--task path needs a model that learned steering: --model steer");
+  require_controls(model, "--task path");
   const Registry& registry = *options.registry;
   const Synthesizer& synthesizer = registry.synthesizer("vrnn");
   WarningsOnly quiet;

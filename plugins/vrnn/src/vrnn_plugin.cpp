@@ -120,12 +120,7 @@ double latent_correlation_of(const Options& options, const Model& model) {
 // them as zeros: nothing asked).
 std::vector<double> features_of(const Model& model, const RigMotion& rig) {
   std::vector<double> rows = model_features(model, rig);
-  const int dims = feature_count(model.kind, model.contacts), x = model.config.dims.x;
-  if (x == dims) return rows;
-  std::vector<double> out(static_cast<std::size_t>(rig.frames()) * static_cast<std::size_t>(x), 0.0);
-  for (int f = 0; f < rig.frames(); ++f)
-    std::copy_n(rows.begin() + static_cast<std::ptrdiff_t>(f) * dims, dims, out.begin() + static_cast<std::ptrdiff_t>(f) * x);
-  return out;
+  return model.controls ? with_controls(rows.data(), rig.frames(), feature_count(model.kind, model.contacts)) : rows;
 }
 
 int positive(const Options& o, const std::string& key, long long max = 1 << 24) {
@@ -702,7 +697,6 @@ class VrnnSynthesizer : public Synthesizer {
       s.seed = static_cast<std::uint64_t>(r.options.get_int("seed"));
       if (r.options.get_int("samples") > 0) s.samples = static_cast<int>(r.options.get_int("samples"));
       if (r.options.has("save") && !r.options.get("save").empty()) s.save = r.options.get("save");
-      if (model.kind == FeatureKind::rotations) use_rotation_features(data, model.rest_offsets, model.contacts);
       const nlohmann::json report = task == "inbetween" ? evaluate_inbetween(model, data, s) : evaluate_path(model, data, s);
       r.out << (r.options.get_bool("json") ? report.dump() : steer_table(report)) << "\n";
       return;

@@ -9,6 +9,7 @@
 // the reduction redone.
 
 #include <mtk/clip.hpp>
+#include <mtk/options.hpp>
 
 #include <functional>
 #include <vector>
@@ -29,6 +30,12 @@ using RotationBetween = std::function<Quat(int joint, int a, int b, int f)>;
 
 // `tolerance` in the skeleton's units (positive and finite, else Error(usage)).
 KeyReduction reduce_keys(const Skeleton& skeleton, const Motion& motion, double tolerance, const RotationBetween& between = {});
+
+// The exporter options that ask for it, the same for every format that offers it:
+// keys=all|reduce and tolerance=METRES.
+std::vector<OptionSpec> key_reduction_options();
+// The tolerance in metres those options ask for, 0 for a key per frame.
+double key_reduction_tolerance(const Options& options);
 
 // The motion the reduction describes: every frame interpolated from the kept keys (what an
 // importer sampling the reduced file at the clip's rate rebuilds).
