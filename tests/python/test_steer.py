@@ -97,6 +97,13 @@ def test_inbetween_arrives_at_the_target_of_a_clip_it_never_saw(cli, shared, tmp
         "--candidates", 4)
     other = motion_figures.rig_positions(best)
     assert np.linalg.norm(other[-1] - goal, axis=1).mean() < 0.10
+    # Choosing among 16 draws picks other transitions than the first draw for some of 3
+    # clips (the seed fixes which: the chance that draw 0 wins all three is 1 in 4,096).
+    cli("synth", "vrnn", "--prime", past, "--target", target, "--frames", 30, "-o", tmp_path / "one.bvh", "--seed", 3, "--count", 3)
+    cli("synth", "vrnn", "--prime", past, "--target", target, "--frames", 30, "-o", tmp_path / "many.bvh", "--seed", 3, "--count", 3,
+        "--candidates", 16)
+    assert any(np.abs(motion_figures.rig_positions(tmp_path / f"one_{i:03d}.bvh")
+                      - motion_figures.rig_positions(tmp_path / f"many_{i:03d}.bvh")).max() > 1e-3 for i in range(3))
 
 
 def test_path_is_followed_along_x(cli, tmp_path):

@@ -3,11 +3,13 @@
 #include "controls.hpp"
 
 #include <mtk/error.hpp>
+#include <mtk/fk.hpp>
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace mtk::vrnn {
@@ -117,15 +119,33 @@ std::vector<Clip> inbetween(const Model& model, const RigMotion& past, const Rig
     std::copy(column.begin(), column.end(), primed.begin() + static_cast<std::ptrdiff_t>(p) * x + controls);
   }
   // The generated frames 0..frames-1 are the transition, frame `frames` the model's arrival.
-  std::vector<BodyFrame> body(static_cast<std::size_t>(settings.count), past_bodies.back());
+  // Each clip is the best of `candidates` drawn: the one whose own arrival frame is nearest
+  // the target (mean joint distance), so the least of it is bent.
+  const int candidates = std::max(1, settings.candidates), drawn = settings.count * candidates;
+  std::vector<BodyFrame> body(static_cast<std::size_t>(drawn), past_bodies.back());
   const FrameFeed feed = [&](int sequence, int step, float* row) {
     BodyFrame& b = body[static_cast<std::size_t>(sequence)];
     step_body(model, row, b);
     std::fill_n(row + controls, control_columns, 0.0f);
     if (frames - step > 0) target_controls(model, b, goal, frames - step, row + controls);
   };
-  const Eigen::MatrixXd features = generate_features(model, settings.count, frames + 1, settings.seed, primed, read, settings.temperature,
-                                                     settings.threads, 0, settings.latent_correlation, feed);
+  const Eigen::MatrixXd all = generate_features(model, drawn, frames + 1, settings.seed, primed, read, settings.temperature,
+                                                settings.threads, 0, settings.latent_correlation, feed);
+  const Clip arrival = pose_of(model, target_rows, target_bodies);
+  const std::vector<Vec3> goal_pose = world_positions(arrival);
+  Eigen::MatrixXd features(settings.count, all.cols());
+  for (int i = 0; i < settings.count; ++i) {
+    double best = std::numeric_limits<double>::infinity();
+    for (int c = 0; c < candidates; ++c) {
+      const int s = i * candidates + c;
+      const Eigen::RowVectorXd row = all.row(s).segment(static_cast<Eigen::Index>(frames) * x, x);
+      const std::vector<Vec3> pose =
+          world_positions(clip_from_rotation_features(row.data(), 1, model.rest_offsets, body[static_cast<std::size_t>(s)], x));
+      double distance = 0;
+      for (int j = 0; j < rig_joints; ++j) distance += (pose[static_cast<std::size_t>(j)] - goal_pose[static_cast<std::size_t>(j)]).norm();
+      if (distance < best) best = distance, features.row(i) = all.row(s);
+    }
+  }
   // Decoded after the rows of `past` the output keeps (its last one alone without it: the
   // continuation's velocities are relative to it).
   const int kept = keep_past ? n : 1;
@@ -133,7 +153,7 @@ std::vector<Clip> inbetween(const Model& model, const RigMotion& past, const Rig
       with_controls(past_rows.data() + static_cast<std::size_t>(n - kept) * static_cast<std::size_t>(dims), kept, dims);
   std::vector<Decoded> decoded = decode_sequences(model, features, frames + 1, past_bodies[static_cast<std::size_t>(n - kept)],
                                                   settings.decode, settings.threads, before);
-  const Clip arrival = target_pose(model, target), real_past = fit_pose(model.rest_offsets, past.positions, n).clip;
+  const Clip real_past = fit_pose(model.rest_offsets, past.positions, n).clip;
   std::vector<Clip> clips;
   for (Decoded& d : decoded) {
     Clip clip = std::move(d.clip);
