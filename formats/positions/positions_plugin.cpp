@@ -1,124 +1,235 @@
-// Registers the "positions" importer: joint positions from .npy (what HumanML3D, MDM, pose
-// estimators and most motion-ML code save), solved onto a skeleton of the named layout.
-#include "npy_reader.hpp"
+// Registers the "positions" importer: joint positions from .npy or .npz (what HumanML3D,
+// MDM, pose estimators and most motion-ML code save, and what mtk's npz exporter writes),
+// solved onto a skeleton of the named layout.
+#include "layouts.hpp"
 
+#include <mtk/npy.hpp>
 #include <mtk/ops/positions_solve.hpp>
 #include <mtk/plugin/registry.hpp>
 #include <mtk/units.hpp>
 
+#include <algorithm>
+#include <cctype>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace mtk::positions {
 namespace {
 
-struct NamedLayout {
-  const char* name;
-  const char* description;
-  double default_fps;  // what the datasets that use it are stored at
-  PositionsLayout joints;
-};
-
-// SMPL's kinematic tree (its kintree_table), joint names as the SMPL papers give them;
-// HumanML3D and MDM keep its first 22 joints (no hands), at 20 fps.
-const std::vector<std::string> smpl_names = {"pelvis",     "left_hip",    "right_hip",    "spine1",      "left_knee",     "right_knee",
-                                             "spine2",     "left_ankle",  "right_ankle",  "spine3",      "left_foot",     "right_foot",
-                                             "neck",       "left_collar", "right_collar", "head",        "left_shoulder", "right_shoulder",
-                                             "left_elbow", "right_elbow", "left_wrist",   "right_wrist", "left_hand",     "right_hand"};
-const std::vector<int> smpl_parents = {-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21};
-
-const std::vector<NamedLayout>& layouts() {
-  static const std::vector<NamedLayout> all = {
-      {"smpl22",
-       "HumanML3D / MDM / T2M: SMPL's first 22 joints, 20 fps",
-       20,
-       {{smpl_names.begin(), smpl_names.begin() + 22}, {smpl_parents.begin(), smpl_parents.begin() + 22}}},
-      {"smpl24", "SMPL's 24 joints (AMASS, VIBE, 4DHumans joint outputs)", 30, {smpl_names, smpl_parents}},
-      // Human3.6M's 17-joint subset as VideoPose3D and most 3D pose estimators write it.
-      {"h36m17",
-       "Human3.6M 17 (VideoPose3D, MotionBERT, most 3D pose lifters), 50 fps",
-       50,
-       {{"hip", "right_hip", "right_knee", "right_foot", "left_hip", "left_knee", "left_foot", "spine", "thorax", "neck", "head",
-         "left_shoulder", "left_elbow", "left_wrist", "right_shoulder", "right_elbow", "right_wrist"},
-        {-1, 0, 1, 2, 0, 4, 5, 0, 7, 8, 9, 8, 11, 12, 8, 14, 15}}},
-  };
-  return all;
+std::string format(const char* pattern, double a, double b = 0, double c = 0) {
+  char text[256];
+  std::snprintf(text, sizeof text, pattern, a, b, c);
+  return text;
 }
 
-std::string layout_names() {
-  std::string out;
-  for (const NamedLayout& l : layouts()) out += (out.empty() ? "" : ", ") + std::string(l.name);
-  return out;
+// What the file holds: the positions and, from a .npz, what mtk's exporter writes beside them.
+struct Contents {
+  npy::Array positions;
+  std::optional<Layout> layout;  // from `parents` and `joint_names`
+  std::optional<double> fps, metres_per_unit;
+  std::string up;
+};
+
+Contents read_contents(const InputSource& source, double budget) {
+  Contents contents;
+  if (!npy::looks_like_npz(source.bytes())) {
+    contents.positions = npy::read_array(source.bytes(), source.name(), budget);
+    return contents;
+  }
+  const npy::ArchiveReader archive(source.bytes(), source.name(), budget);
+  if (!archive.has("positions")) {
+    std::string names;
+    for (const std::string& n : archive.names()) names += (names.empty() ? "" : ", ") + n;
+    throw Error(ErrorCode::bad_input, "the archive has no 'positions' array (it holds: " + (names.empty() ? "nothing" : names) + ")",
+                SourceLocation{source.name(), 0, 0});
+  }
+  contents.positions = archive.array("positions");
+  auto scalar = [&](const std::string& name) -> std::optional<double> {
+    if (!archive.has(name)) return std::nullopt;
+    const npy::Array a = archive.array(name);
+    if (a.kind == 'U' || a.size() != 1)
+      throw Error(ErrorCode::bad_input, "'" + name + "' must be one number, not " + a.shape_text(), SourceLocation{source.name(), 0, 0});
+    return a.numbers[0];
+  };
+  contents.fps = scalar("fps");
+  contents.metres_per_unit = scalar("metres_per_unit");
+  if (archive.has("up")) {
+    const npy::Array up = archive.array("up");
+    if (up.kind == 'U' && up.size() == 1)
+      for (char c : up.texts[0]) contents.up += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));  // mtk writes "Y"
+  }
+  if (archive.has("parents") != archive.has("joint_names"))
+    throw Error(ErrorCode::bad_input,
+                "the archive has '" + std::string(archive.has("parents") ? "parents" : "joint_names") + "' without '" +
+                    (archive.has("parents") ? "joint_names" : "parents") + "': give both or neither",
+                SourceLocation{source.name(), 0, 0});
+  if (archive.has("parents")) {
+    const npy::Array parents = archive.array("parents"), names = archive.array("joint_names");
+    if (parents.kind == 'U' || parents.kind == 'f' || parents.shape.size() != 1 || names.kind != 'U' || names.shape.size() != 1 ||
+        names.size() != parents.size())
+      throw Error(ErrorCode::bad_input, "'parents' must be integers and 'joint_names' text, one of each per joint",
+                  SourceLocation{source.name(), 0, 0});
+    Layout layout;
+    layout.name = "file's own";
+    layout.names = names.texts;
+    for (double p : parents.numbers) layout.parents.push_back(p < 0 ? -1 : p > 1e6 ? 1000000 : static_cast<int>(p));
+    contents.layout = std::move(layout);
+  }
+  return contents;
 }
 
 class PositionsImporter final : public Importer {
  public:
   PositionsImporter()
-      : Importer(
-            PluginInfo{"positions",
-                       "joint positions (.npy, frames x joints x 3) in a named layout, solved onto a skeleton",
-                       {"npy"},
-                       {{"layout", OptionType::string, "auto",
-                         "joint layout: " + layout_names() + ", or auto (by the joint count, where only one layout has it)"},
-                        {"fps", OptionType::number, "0", "frame rate (0: the layout's own: smpl22 20, smpl24 30, h36m17 50)", {}, 0, 10000},
-                        {"unit", OptionType::string, "m", "length unit of the positions: m, cm, mm, in, ft, cmu, or metres per unit"},
-                        {"up", OptionType::choice, "y", "up axis of the positions", {"y", "z"}},
-                        max_memory_option()}}) {}
+      : Importer(PluginInfo{
+            "positions",
+            "joint positions (.npy frames x joints x 3 or 4, .npz with 'positions') in a named layout, solved onto a skeleton",
+            {"npy", "npz"},
+            {{"layout", OptionType::string, "auto",
+              "joint layout: " + layout_names() + "; auto: the .npz's own parents and joint_names, or the layout with that joint count"},
+             {"fps", OptionType::number, "0", "frame rate (0: the .npz's, or the layout's own)", {}, 0, 10000},
+             {"unit", OptionType::string, "auto",
+              "length unit of the positions: m, cm, mm, in, ft, cmu, or metres per unit (auto: the .npz's metres_per_unit, or m)"},
+             {"up",
+              OptionType::choice,
+              "auto",
+              "up axis of the positions (-y: camera coordinates, y down and z forward, turned upright)",
+              {"auto", "y", "z", "-y"}},
+             {"smooth", OptionType::string, "auto",
+              "auto (smooth only positions whose bone lengths vary, by the noise that shows), off, or the noise in the file's units"},
+             {"min_confidence",
+              OptionType::number,
+              "0.3",
+              "in a fourth channel (x, y, z, confidence), points below this count as missing",
+              {},
+              0,
+              1},
+             max_memory_option()}}) {}
 
-  bool can_read(std::string_view head) const override { return head.substr(0, 6) == std::string_view("\x93NUMPY", 6); }
+  bool can_read(std::string_view head) const override {
+    return head.substr(0, 6) == std::string_view("\x93NUMPY", 6) || npy::looks_like_npz(head);
+  }
 
   Clip read(const ImportContext& context) const override {
     const InputSource& source = context.source;
     auto fail = [&](const std::string& why) { return Error(ErrorCode::bad_input, why, SourceLocation{source.name(), 0, 0}); };
-    const NpyArray array = read_npy(source, motion_budget_bytes(context.options.get_number("max_memory"), source.bytes().size()));
-    // (frames, joints, 3), or one pose (joints, 3).
+    const Contents contents = read_contents(source, motion_budget_bytes(context.options.get_number("max_memory"), source.bytes().size()));
+    const npy::Array& array = contents.positions;
+    if (array.kind == 'U') throw fail("the positions are text, not numbers");
+    // (frames, joints, 3 or 4), or one pose (joints, 3 or 4).
     std::vector<std::size_t> shape = array.shape;
     if (shape.size() == 2) shape.insert(shape.begin(), 1);
-    if (shape.size() != 3 || shape[2] != 3) {
-      std::string text;
-      for (std::size_t n : array.shape) text += (text.empty() ? "" : ", ") + std::to_string(n);
-      throw fail("positions are (frames, joints, 3); this array is (" + text + ")");
-    }
-    const int frames = static_cast<int>(shape[0]), joints = static_cast<int>(shape[1]);
-    const NamedLayout* layout = nullptr;
+    if (shape.size() != 3 || (shape[2] != 3 && shape[2] != 4))
+      throw fail("positions are (frames, joints, 3), or (frames, joints, 4) with a confidence; this array is " + array.shape_text());
+    if (shape[0] < 1) throw fail("the array holds no frame");
+    if (shape[1] > 100000) throw fail("the array has " + std::to_string(shape[1]) + " joints");
+    const int frames = static_cast<int>(shape[0]), columns = static_cast<int>(shape[1]), channels = static_cast<int>(shape[2]);
+
     const std::string wanted = context.options.get("layout");
-    for (const NamedLayout& l : layouts())
-      if (wanted == "auto" ? static_cast<int>(l.joints.names.size()) == joints : wanted == l.name) layout = &l;
-    if (!layout)
-      throw Error(wanted == "auto" ? ErrorCode::bad_input : ErrorCode::usage,
-                  wanted == "auto"
-                      ? "no layout has " + std::to_string(joints) + " joints (" + layout_names() + "): name one with --opt layout="
-                      : "unknown layout '" + wanted + "' (" + layout_names() + ")",
-                  SourceLocation{source.name(), 0, 0});
-    if (static_cast<int>(layout->joints.names.size()) != joints)
-      throw fail("layout " + std::string(layout->name) + " has " + std::to_string(layout->joints.names.size()) + " joints, the array " +
-                 std::to_string(joints));
-    if (frames < 1) throw fail("the array holds no frame");
-    const double fps = context.options.get_number("fps") > 0 ? context.options.get_number("fps") : layout->default_fps;
-    if (context.options.get_number("fps") <= 0) {
-      char text[160];
-      std::snprintf(text, sizeof text, "%s: %s positions taken at %g fps, the layout's own (--opt fps= to say otherwise)",
-                    source.name().c_str(), layout->name, fps);
-      context.diagnostics.note(text);
+    Layout layout;
+    if (wanted == "auto" && contents.layout) {
+      layout = *contents.layout;
+      if (static_cast<int>(layout.names.size()) != columns)
+        throw fail("the archive names " + std::to_string(layout.names.size()) + " joints, its positions hold " + std::to_string(columns));
+    } else {
+      layout = find_layout(wanted, columns, source.name());
     }
-    std::vector<Vec3> positions(static_cast<std::size_t>(frames) * static_cast<std::size_t>(joints));
-    for (std::size_t i = 0; i < positions.size(); ++i)
-      positions[i] = Vec3(array.values[3 * i], array.values[3 * i + 1], array.values[3 * i + 2]);
+    if (channels == 4 && !layout.confidence)
+      throw fail("a fourth channel (confidence) is read for layouts that have one (coco17, blazepose33, body25), not " + layout.name);
+    const OrderedLayout ordered = order_layout(layout, source.name());
+
+    // The file's points, missing ones (NaN, or below the confidence asked) as NaN.
+    const double min_confidence = context.options.get_number("min_confidence");
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    std::size_t low_confidence = 0;
+    std::vector<Vec3> points(static_cast<std::size_t>(frames) * static_cast<std::size_t>(columns));
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const double* v = array.numbers.data() + static_cast<std::size_t>(channels) * i;
+      points[i] = Vec3(v[0], v[1], v[2]);
+      if (channels == 4 && !(v[3] >= min_confidence)) points[i] = Vec3::Constant(nan), ++low_confidence;
+    }
+    const std::string up = context.options.get("up") == "auto" ? (contents.up.empty() ? "y" : contents.up) : context.options.get("up");
+    if (up != "y" && up != "z" && up != "-y") throw fail("the archive's 'up' is '" + up + "' (y or z)");
+    if (up == "-y")
+      for (Vec3& p : points) p = Vec3(p.x(), -p.y(), -p.z());  // half a turn about x
+    PositionsLayout joints;
+    for (const OrderedJoint& j : ordered.joints) joints.names.push_back(j.name), joints.parents.push_back(j.parent);
+    // Missing points are filled per file column first, then the midpoint joints made from them.
+    PositionsLayout file_columns;
+    file_columns.names = layout.names;
+    file_columns.parents.assign(layout.names.size(), -1);
+    const std::size_t filled = fill_missing_positions(points, frames, file_columns, source.name());
+    std::vector<Vec3> positions = ordered_positions(ordered, points, frames, columns);
+
+    const double noise_in_file = estimate_position_noise(positions, frames, joints);
+    double smoothing_noise = 0;
+    const std::string smooth = context.options.get("smooth");
+    if (smooth == "auto") {
+      // Positions of a rigid skeleton (mocap solved, SMPL FK, HumanML3D) have bones of
+      // constant length and are left exactly as they are; noisy ones are smoothed by it.
+      if (noise_in_file > 1e-3 * typical_bone_length(positions, frames, joints.parents)) smoothing_noise = noise_in_file;
+    } else if (smooth != "off") {
+      char* end = nullptr;
+      smoothing_noise = std::strtod(smooth.c_str(), &end);
+      if (end == smooth.c_str() || *end != '\0' || !(smoothing_noise >= 0) || !std::isfinite(smoothing_noise))
+        throw Error(ErrorCode::usage, "smooth must be auto, off or a noise level of 0 or more (got '" + smooth + "')",
+                    SourceLocation{source.name(), 0, 0});
+    }
+    const std::vector<Vec3> unsmoothed = smoothing_noise > 0 ? positions : std::vector<Vec3>();
+    const double strength = smooth_positions(positions, frames, static_cast<int>(joints.names.size()), smoothing_noise);
+
+    const double fps = context.options.get_number("fps") > 0                               ? context.options.get_number("fps")
+                       : contents.fps && *contents.fps > 0 && std::isfinite(*contents.fps) ? *contents.fps
+                                                                                           : layout.default_fps;
+    if (context.options.get_number("fps") <= 0 && !(contents.fps && *contents.fps > 0))
+      context.diagnostics.note(source.name() + ": " + layout.name + " positions taken at " + format("%g", fps) +
+                               " fps, the layout's own (--opt fps= to say otherwise)");
     PositionsFit fit;
-    Clip clip = clip_from_positions(positions, frames, layout->joints, fps, source.name(), &fit);
+    Clip clip = clip_from_positions(positions, frames, joints, fps, source.name(), &fit);
     clip.metadata.source_format = "positions";
-    clip.metadata.up = context.options.get("up") == "z" ? UpAxis::z : UpAxis::y;
-    const std::optional<LengthUnit> unit = parse_length_unit(context.options.get("unit"));
-    if (!unit)
-      throw Error(ErrorCode::usage,
-                  "unit must be m, cm, mm, in, ft, cmu or a positive number of metres per unit (got '" + context.options.get("unit") + "')",
-                  SourceLocation{source.name(), 0, 0});
-    clip.metadata.metres_per_unit = unit->metres;
-    clip.metadata.unit_name = unit->name.empty() ? length_unit_name(unit->metres) : unit->name;
-    char text[200];
-    std::snprintf(text, sizeof text,
-                  "%s: solved onto the %s skeleton; joint positions reproduced within %.3g mean, %.3g max (the file's units)",
-                  source.name().c_str(), layout->name, fit.mean_error, fit.max_error);
-    context.diagnostics.note(text);
+    clip.metadata.up = up == "z" ? UpAxis::z : UpAxis::y;
+    const std::string unit_text = context.options.get("unit");
+    if (unit_text == "auto" && contents.metres_per_unit && *contents.metres_per_unit > 0 && std::isfinite(*contents.metres_per_unit)) {
+      clip.metadata.metres_per_unit = *contents.metres_per_unit;
+      clip.metadata.unit_name = length_unit_name(*contents.metres_per_unit);
+    } else {
+      const std::optional<LengthUnit> unit = parse_length_unit(unit_text == "auto" ? "m" : unit_text);
+      if (!unit)
+        throw Error(ErrorCode::usage,
+                    "unit must be auto, m, cm, mm, in, ft, cmu or a positive number of metres per unit (got '" + unit_text + "')",
+                    SourceLocation{source.name(), 0, 0});
+      clip.metadata.metres_per_unit = unit->metres;
+      clip.metadata.unit_name = unit->name.empty() ? length_unit_name(unit->metres) : unit->name;
+    }
+
+    if (filled > 0)
+      context.diagnostics.note(
+          source.name() + ": " + std::to_string(filled) + " missing points (" +
+          (low_confidence ? std::to_string(low_confidence) + " below confidence " + format("%g", min_confidence) + ", " : std::string()) +
+          "the rest NaN) filled in time from their joint's nearest known frames");
+    if (strength > 0) {
+      double moved = 0;
+      for (std::size_t i = 0; i < positions.size(); ++i) moved += (positions[i] - unsmoothed[i]).norm();
+      context.diagnostics.note(source.name() + ": bone lengths vary by a noise of " + format("%.3g", noise_in_file) +
+                               " (the file's units); smoothed to that level (" +
+                               format("%.3g", moved / static_cast<double>(positions.size())) +
+                               " mean change; --opt smooth=off keeps them as they are)");
+    }
+    // The fit, and the joints that fit worst: those where the file's skeleton is not rigid.
+    std::vector<int> worst(joints.names.size());
+    for (std::size_t j = 0; j < worst.size(); ++j) worst[j] = static_cast<int>(j);
+    std::sort(worst.begin(), worst.end(), [&](int a, int b) {
+      return fit.joint_max_error[static_cast<std::size_t>(a)] > fit.joint_max_error[static_cast<std::size_t>(b)];
+    });
+    std::string worst_text;
+    for (std::size_t k = 0; k < std::min<std::size_t>(3, worst.size()); ++k)
+      if (fit.joint_max_error[static_cast<std::size_t>(worst[k])] > 1e-6 * typical_bone_length(positions, frames, joints.parents))
+        worst_text += (worst_text.empty() ? "; worst " : ", ") + joints.names[static_cast<std::size_t>(worst[k])] + " " +
+                      format("%.3g", fit.joint_max_error[static_cast<std::size_t>(worst[k])]);
+    context.diagnostics.note(source.name() + ": solved onto the " + layout.name + " skeleton; joint positions reproduced within " +
+                             format("%.3g mean, %.3g max", fit.mean_error, fit.max_error) + (strength > 0 ? " of the smoothed ones" : "") +
+                             " (the file's units" + worst_text + ")");
     return clip;
   }
 };

@@ -50,6 +50,34 @@ def _restore_clip(state):
     return _mtk._clip_from_state(state)
 
 
+def _from_positions(positions, parents=None, joint_names=None, fps=0, layout="auto", **options):
+    """A clip from joint positions, (frames, joints, 3) or a (joints, 3) pose, solved onto a skeleton.
+
+    parents and joint_names give the hierarchy (-1 for the root, any order); without them
+    `layout` names one (smpl22, smpl24, smplh52, h36m17, coco17, blazepose33, body25,
+    kinect25), or the joint count picks it. fps 0 takes the layout's own. Other keyword
+    options are the positions importer's: unit, up, smooth ("auto", "off" or a noise
+    level), min_confidence (with a fourth, confidence, channel). NaN marks missing points."""
+    import io
+    import numpy as np
+    if (parents is None) != (joint_names is None):
+        raise UsageError("Clip.from_positions: give parents and joint_names together, or neither (then layout=)")
+    arrays = {"positions": np.ascontiguousarray(positions, dtype=np.float64)}
+    if parents is not None:
+        arrays["parents"] = np.asarray(parents, dtype=np.int32)
+        arrays["joint_names"] = np.asarray([str(n) for n in joint_names])
+    if fps:
+        arrays["fps"] = np.float64(fps)
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    if layout != "auto":
+        options["layout"] = layout
+    return _mtk._read_bytes(buffer.getvalue(), "positions", "positions", **options)
+
+
+Clip.from_positions = staticmethod(_from_positions)
+
+
 def synth(synthesizer="vrnn", frames=128, count=1, seed=0, model=None, prime=None, target=None, **options):
     """New clips from a synthesizer: mtk.synth("vrnn", frames=128, count=36, seed=7).
 

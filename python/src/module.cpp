@@ -95,6 +95,25 @@ Clip read_clip(const py::object& path, const py::object& skeleton, const std::st
   return clip;
 }
 
+// A clip from a file's bytes held in memory (Clip.from_positions hands the positions
+// importer an .npz it made), `name` standing for the file in messages.
+Clip read_bytes(const py::bytes& data, const std::string& name, const std::string& format, const py::kwargs& kwargs) {
+  const InputSource source = InputSource::from_memory(std::string(data), name);
+  const Importer& importer = registry().importer_for(source, format);
+  std::vector<std::string> assignments;
+  for (const auto& [key, value] : options_of(kwargs)) assignments.push_back(key + "=" + value);
+  OptionValues options, unused;
+  route_options(assignments, &importer, nullptr, options, unused, &registry());
+  Collected diagnostics;
+  Clip clip;
+  {
+    py::gil_scoped_release release;
+    clip = registry().read(importer, source, options, diagnostics);
+  }
+  diagnostics.report();
+  return clip;
+}
+
 void write_clip(const Clip& clip, const py::object& path, const std::string& format, const py::kwargs& kwargs) {
   const std::string file = path_text(path);
   const Exporter& exporter = registry().exporter_for(file, format);
@@ -688,6 +707,8 @@ PYBIND11_MODULE(_mtk, m) {
   m.def("read", &read_clip, "path"_a, "skeleton"_a = py::none(), "format"_a = "",
         "Read a motion file with the importer its extension (or its content, or `format`) picks; keyword options are the "
         "importer's own (mtk.plugins()). skeleton: the ASF of an AMC file.");
+  m.def("_read_bytes", &read_bytes, "data"_a, "name"_a, "format"_a = "",
+        "a clip from a file's bytes in memory (what Clip.from_positions calls)");
   m.def("write", &write_clip, "clip"_a, "path"_a, "format"_a = "",
         "Write a clip with the exporter the extension (or `format`) picks, atomically.");
   m.def("convert", &convert, "source"_a, "output"_a, "filters"_a = std::vector<std::string>{}, "skeleton"_a = py::none(),

@@ -48,7 +48,8 @@ void asf(const std::uint8_t* data, std::size_t size) { import("asf", "fuzz.asf",
 void amc(const std::uint8_t* data, std::size_t size) {
   import("amc", "fuzz.amc", data, size, {{ "skeleton", MTK_FUZZ_SKELETON }});
 }
-// Joint positions: the .npy header and data, the layout, the solve.
+// Joint positions: the .npy header and data, or the .npz archive around them (by content,
+// whatever the name), the layout, gap filling, smoothing, the solve.
 void positions(const std::uint8_t* data, std::size_t size) { import("positions", "fuzz.npy", data, size); }
 // EXR animation textures: OpenEXR's header and block parsing, then mtk's layout checks.
 void exr(const std::uint8_t* data, std::size_t size) { import("exr", "fuzz.exr", data, size); }

@@ -1,5 +1,11 @@
-"""Joint positions in (.npy, the positions importer): positions made by an independent FK in
-NumPy, solved onto a skeleton by mtk, written as BVH and read back by NumPy again."""
+"""Joint positions in (.npy and .npz, the positions importer; Clip.from_positions): positions
+made by an independent FK in NumPy, solved onto a skeleton by mtk, written as BVH and read
+back by NumPy again."""
+import io
+import struct
+import zipfile
+import zlib
+
 import numpy as np
 import pytest
 
@@ -13,6 +19,9 @@ SMPL22_OFFSETS = np.array([
     [0, 0.14, 0.01], [-0.01, -0.40, -0.04], [0.01, -0.40, -0.04], [0, 0.06, 0.02], [0.02, -0.06, 0.12], [-0.02, -0.06, 0.12],
     [0, 0.21, -0.03], [0.08, 0.12, -0.01], [-0.08, 0.12, -0.01], [0, 0.09, 0.05], [0.12, 0.05, -0.02], [-0.12, 0.05, -0.02],
     [0.26, -0.01, -0.03], [-0.26, -0.01, -0.03], [0.25, 0.01, 0.0], [-0.25, 0.01, 0.0]])
+SMPL22_NAMES = ["pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2", "left_ankle", "right_ankle", "spine3",
+                "left_foot", "right_foot", "neck", "left_collar", "right_collar", "head", "left_shoulder", "right_shoulder", "left_elbow",
+                "right_elbow", "left_wrist", "right_wrist"]
 # Which joint of the daz conversion of CMU 09_06 lends each SMPL joint its local rotation.
 DAZ_FOR_SMPL22 = ["hip", "lThigh", "rThigh", "abdomen", "lShin", "rShin", "chest", "lFoot", "rFoot", "chest", "lFoot", "rFoot",
                   "neck", "lCollar", "rCollar", "head", "lShldr", "rShldr", "lForeArm", "rForeArm", "lHand", "rHand"]
@@ -51,16 +60,14 @@ def test_clean_positions_come_back_within_a_millimetre(sample, tmp_path):
     status, _, err = run_mtk("convert", npy, out, "--opt", "in.fps=30")
     assert status == 0, err
     assert "smpl22" in err and "solved" in err
+    assert "smoothed" not in err  # a rigid skeleton's positions are left exactly as they are
     back, names = motion_figures.positions(out)
     assert back.shape == positions.shape
-    smpl = ["pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2", "left_ankle", "right_ankle", "spine3",
-            "left_foot", "right_foot", "neck", "left_collar", "right_collar", "head", "left_shoulder", "right_shoulder", "left_elbow",
-            "right_elbow", "left_wrist", "right_wrist"]
-    back = back[:, [names.index(n) for n in smpl]]  # BVH lists joints depth first
+    back = back[:, [names.index(n) for n in SMPL22_NAMES]]  # BVH lists joints depth first
     error = np.linalg.norm(back - positions, axis=2)
     assert error.mean() <= 0.001 and error.max() <= 0.005, (error.mean(), error.max())
     # Bone lengths: the skeleton's, constant by construction; they are the layout's.
-    offsets = motion_figures.read_bvh(out)[2][[names.index(n) for n in smpl]]
+    offsets = motion_figures.read_bvh(out)[2][[names.index(n) for n in SMPL22_NAMES]]
     assert np.allclose(np.linalg.norm(offsets[1:], axis=1), np.linalg.norm(SMPL22_OFFSETS[1:], axis=1), atol=1e-5)
     # The frame rate asked for, and the layout's own (HumanML3D's 20) without it.
     assert abs(motion_figures.read_bvh(out)[5] - 1 / 30) < 1e-6
@@ -81,7 +88,7 @@ def test_bad_positions_are_refused_with_the_file_named(case, tmp_path):
     wants = {
         "two_columns": "(frames, joints, 3)",
         "thirteen_joints": "no layout has 13 joints",
-        "nan": "not a finite position",
+        "nan": "no position in any frame",
         "pickled": "never unpickles",
         "fortran": "Fortran order",
         "short": "needs",
@@ -94,7 +101,7 @@ def test_bad_positions_are_refused_with_the_file_named(case, tmp_path):
         np.save(path, np.zeros((4, 13, 3)))
     elif case == "nan":
         a = np.random.default_rng(1).normal(size=(4, 22, 3))
-        a[2, 5] = np.nan
+        a[:, 5] = np.nan
         np.save(path, a)
     elif case == "pickled":
         np.save(path, np.array([{"motion": 1}], dtype=object), allow_pickle=True)
@@ -109,3 +116,258 @@ def test_bad_positions_are_refused_with_the_file_named(case, tmp_path):
     status, _, err = run_mtk("convert", path, out, *args)
     assert status != 0 and wants in err and path.name in err, err
     assert not out.exists()
+
+
+def jerk(p, fps):
+    return np.linalg.norm(np.diff(p, 3, axis=0), axis=2).mean() * fps ** 3
+
+
+def rotation_steps(path, joints):
+    """Degrees each joint's world orientation turns between frames, read back from the BVH.
+    The first 10 frames are left out: CMU's trial snaps there from its calibration pose."""
+    _, world_r, names = motion_figures.world_transforms(path)
+    out = {}
+    for name in joints:
+        r = world_r[10:, names.index(name)]
+        turn = np.einsum("fji,fjk->fik", r[:-1], r[1:])
+        out[name] = np.degrees(np.arccos(np.clip((np.trace(turn, axis1=1, axis2=2) - 1) / 2, -1, 1)))
+    return out
+
+
+def test_noisy_positions_are_smoothed_to_within_a_centimetre(sample, tmp_path):
+    """1 cm of Gaussian noise per coordinate (a pose estimator's), on a real run at CMU's 120 fps."""
+    clean = smpl22_positions(sample, tmp_path)
+    noisy = clean + np.random.default_rng(7).normal(0, 0.01, clean.shape)
+    npy = tmp_path / "noisy.npy"
+    np.save(npy, noisy)
+    out = tmp_path / "noisy.bvh"
+    status, _, err = run_mtk("convert", npy, out, "--opt", "in.fps=120")
+    assert status == 0, err
+    assert "smoothed" in err and "noise of 0.0" in err, err  # estimated from the bone lengths: about 0.01
+    back, names = motion_figures.positions(out)
+    back = back[:, [names.index(n) for n in SMPL22_NAMES]]
+    error = np.linalg.norm(back - clean, axis=2).mean()
+    raw = np.linalg.norm(noisy - clean, axis=2).mean()
+    assert error <= 0.01 < raw, (error, raw)
+    assert jerk(back, 120) <= 1.5 * jerk(clean, 120), (jerk(back, 120), jerk(clean, 120))
+    # Bones keep one length through the clip: the output is a skeleton.
+    assert np.ptp(np.linalg.norm(back[:, 1:] - back[:, SMPL22_PARENTS[1:]], axis=2), axis=0).max() < 1e-4
+    # No flipped twist: hands and feet turn smoothly, frame to frame.
+    for name, steps in rotation_steps(out, ["left_wrist", "right_wrist", "left_ankle", "right_ankle"]).items():
+        assert steps.max() < 15, (name, steps.max())
+    # Without smoothing the error stays the noise's.
+    status, _, err = run_mtk("convert", npy, tmp_path / "raw.bvh", "--opt", "in.fps=120", "--opt", "in.smooth=off")
+    assert status == 0 and "smoothed" not in err, err
+    back, names = motion_figures.positions(tmp_path / "raw.bvh")
+    assert np.linalg.norm(back[:, [names.index(n) for n in SMPL22_NAMES]] - clean, axis=2).mean() > 0.012
+
+
+def test_missing_points_are_filled_in_time(sample, tmp_path):
+    clean = smpl22_positions(sample, tmp_path)
+    holed = clean.copy()
+    rng = np.random.default_rng(3)
+    holed[rng.random(holed.shape[:2]) < 0.05] = np.nan  # 5 % of the points
+    holed[40:52, 20] = np.nan  # the left wrist for 0.1 s
+    npy = tmp_path / "holed.npy"
+    np.save(npy, holed)
+    status, _, err = run_mtk("convert", npy, tmp_path / "holed.bvh", "--opt", "in.fps=120")
+    assert status == 0, err
+    missing = int(np.isnan(holed[..., 0]).sum())
+    assert f"{missing} missing points" in err, err
+    back, names = motion_figures.positions(tmp_path / "holed.bvh")
+    error = np.linalg.norm(back[:, [names.index(n) for n in SMPL22_NAMES]] - clean, axis=2)
+    assert error.mean() < 0.002 and error[40:52, 20].max() < 0.05, (error.mean(), error[40:52, 20].max())
+
+
+# Each named layout's tree as its own project documents it (file column order; -1 the root;
+# "pelvis"/"neck" the midpoints of the hips and the shoulders where a layout has none).
+LAYOUTS = {
+    "smpl24": ([-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21], {}),
+    "smplh52": ([-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19]
+                + [p for wrist in (20, 21) for f in range(5) for p in (wrist, 22 + (wrist - 20) * 15 + 3 * f,
+                                                                        23 + (wrist - 20) * 15 + 3 * f)], {}),
+    "h36m17": ([-1, 0, 1, 2, 0, 4, 5, 0, 7, 8, 9, 8, 11, 12, 8, 14, 15], {}),
+    "coco17": ([18, 0, 0, 0, 0, 18, 18, 5, 6, 7, 8, 17, 17, 11, 12, 13, 14], {17: (11, 12, -1), 18: (5, 6, 17)}),
+    "blazepose33": ([34, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 34, 34, 11, 12, 13, 14, 15, 16, 15, 16, 15, 16, 33, 33, 23, 24, 25, 26, 27, 28,
+                     27, 28], {33: (23, 24, -1), 34: (11, 12, 33)}),
+    "body25": ([1, 8, 1, 2, 3, 1, 5, 6, -1, 8, 9, 10, 8, 12, 13, 0, 0, 15, 16, 14, 14, 14, 11, 11, 11], {}),
+    "kinect25": ([-1, 0, 20, 2, 20, 4, 5, 6, 20, 8, 9, 10, 0, 12, 13, 14, 0, 16, 17, 18, 1, 7, 6, 11, 10], {}),
+}
+
+
+def random_rotations(rng, frames, joints):
+    """Smoothly varying local rotations (frames, joints, 3, 3): a random axis per joint, a sine angle."""
+    axis = rng.normal(size=(joints, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    angle = 0.6 * np.sin(np.linspace(0, 3, frames)[:, None] + rng.uniform(0, 6, joints))
+    k = np.zeros((joints, 3, 3))
+    k[:, [2, 0, 1], [1, 2, 0]] = axis
+    k[:, [1, 2, 0], [2, 0, 1]] = -axis
+    return np.eye(3) + np.sin(angle)[..., None, None] * k + (1 - np.cos(angle))[..., None, None] * (k @ k)
+
+
+def layout_positions(layout, frames=40, seed=0):
+    """(frames, columns, 3) by NumPy FK of a random skeleton on the layout's tree; midpoint
+    joints get a mirrored pair of children, so they are the midpoint the layout says."""
+    parents, midpoints = LAYOUTS[layout]
+    columns = len(parents)
+    every = parents + [m[2] for m in midpoints.values()]
+    rng = np.random.default_rng(seed)
+    offsets = rng.uniform(-0.3, 0.3, (len(every), 3))
+    for k, (a, b, _) in midpoints.items():
+        offsets[b] = -offsets[a]
+    rotations = random_rotations(rng, frames, len(every))
+    world_r = np.zeros((frames, len(every), 3, 3))
+    world_p = np.zeros((frames, len(every), 3))
+    done = set()
+    while len(done) < len(every):
+        for j, p in enumerate(every):
+            if j in done or (p >= 0 and p not in done):
+                continue
+            if p < 0:
+                world_r[:, j] = rotations[:, j]
+                world_p[:, j] = np.array([0, 1, 0]) + np.linspace(0, 1, frames)[:, None] * [1, 0, 0.5]
+            else:
+                world_r[:, j] = world_r[:, p] @ rotations[:, j]
+                world_p[:, j] = world_p[:, p] + np.einsum("fij,j->fi", world_r[:, p], offsets[j])
+            done.add(j)
+    for k, (a, b, _) in midpoints.items():
+        assert np.allclose(world_p[:, k], 0.5 * (world_p[:, a] + world_p[:, b]))
+    return world_p[:, :columns]
+
+
+@pytest.mark.parametrize("layout", sorted(LAYOUTS))
+def test_every_layout_solves_its_own_tree(layout, tmp_path):
+    positions = layout_positions(layout)
+    npy = tmp_path / f"{layout}.npy"
+    np.save(npy, positions)
+    out = tmp_path / f"{layout}.bvh"
+    status, _, err = run_mtk("convert", npy, out, "--opt", f"in.layout={layout}", "--opt", "in.fps=30")
+    assert status == 0, err
+    back, names = motion_figures.positions(out)
+    midpoints = LAYOUTS[layout][1]
+    assert len(names) == len(positions[0]) + len(midpoints)
+    assert all(m in names for m in (["pelvis", "neck"] if midpoints else []))
+    # Every file column comes back where it was, by the name the layout gives it.
+    import mtk
+    clip = mtk.Clip.from_positions(positions, layout=layout, fps=30)
+    solved = clip.positions()
+    # Clip.from_positions and the file give the same skeleton.
+    assert np.allclose(solved[:, [clip.joint_names.index(n) for n in names]], back, atol=1e-5)
+    columns = column_names(layout)
+    error = np.linalg.norm(solved[:, [clip.joint_names.index(n) for n in columns]] - positions, axis=2)
+    assert error.max() < 1e-9, error.max()
+
+
+def column_names(layout):
+    """The file columns' names, as mtk reports them: read back from a one-frame solve."""
+    import mtk
+    parents, midpoints = LAYOUTS[layout]
+    clip = mtk.Clip.from_positions(layout_positions(layout, frames=2), layout=layout, fps=30)
+    # The skeleton is the columns in depth-first order plus the midpoints; recover the file
+    # order from the positions, which are distinct per column.
+    p = layout_positions(layout, frames=2)[0]
+    solved = clip.positions()[0]
+    return [clip.joint_names[int(np.argmin(np.linalg.norm(solved - q, axis=1)))] for q in p]
+
+
+def test_a_confidence_channel_marks_missing_points(tmp_path):
+    positions = layout_positions("coco17", frames=30)
+    confidence = np.ones(positions.shape[:2] + (1,))
+    confidence[10:14, 9] = 0.1  # the left wrist, unsure for four frames
+    npy = tmp_path / "coco.npy"
+    np.save(npy, np.concatenate([positions, confidence], axis=2))
+    out = tmp_path / "coco.bvh"
+    status, _, err = run_mtk("convert", npy, out, "--opt", "in.layout=coco17", "--opt", "in.fps=30")
+    assert status == 0, err
+    assert "4 missing points (4 below confidence 0.3" in err, err
+    # A layout without a confidence channel refuses a fourth column.
+    np.save(npy, np.zeros((3, 24, 4)))
+    status, _, err = run_mtk("convert", npy, out, "--opt", "in.layout=smpl24")
+    assert status != 0 and "fourth channel" in err, err
+
+
+def test_mtk_npz_reads_back_as_positions(sample, tmp_path):
+    """mtk's own .npz export (positions, parents, joint_names, fps, metres_per_unit, up)
+    reads back: the same joints at the same places, at the same rate and unit."""
+    npz = tmp_path / "run.npz"
+    status, _, err = run_mtk("convert", sample("09_06.bvh"), npz)
+    assert status == 0, err
+    out = tmp_path / "back.bvh"
+    status, _, err = run_mtk("convert", npz, out)
+    assert status == 0, err
+    assert "taken at" not in err  # the archive's own fps
+    with np.load(npz) as arrays:
+        positions, names_in = arrays["positions"], list(arrays["joint_names"])
+        fps = float(arrays["fps"])
+    back, names = motion_figures.positions(out)
+    back = back[:, [names.index(n) for n in names_in]]
+    scale = motion_figures.read_bvh(out)[2]  # offsets, for the unit check below
+    assert np.abs(back - positions).max() < 1e-4 * np.abs(positions).max()
+    assert abs(motion_figures.read_bvh(out)[5] - 1 / fps) < 1e-9 and scale.shape[0] == len(names)
+    status, info, _ = run_mtk("info", npz)
+    assert "format:      positions" in info and "120 fps" in info
+
+
+def test_clip_from_positions_takes_any_parent_order():
+    import mtk
+    # A chain given leaf first: 2 -> 0 -> 1 (root 2).
+    positions = np.array([[[0.0, 1, 0], [0, 1.5, 0], [0, 0.5, 0]], [[0.1, 1, 0], [0.1, 1.4, 0.3], [0.1, 0.5, 0]]])  # bones of 0.5 in both
+    clip = mtk.Clip.from_positions(positions, parents=[2, 0, -1], joint_names=["mid", "tip", "root"], fps=25)
+    assert clip.joint_names == ["root", "mid", "tip"] and clip.fps == 25
+    assert np.allclose(clip.positions(), positions[:, [2, 0, 1]])
+    with pytest.raises(mtk.BadInputError, match="both have no parent"):
+        mtk.Clip.from_positions(positions, parents=[-1, 0, -1], joint_names=["a", "b", "c"])
+    with pytest.raises(mtk.BadInputError, match="one tree"):
+        mtk.Clip.from_positions(positions, parents=[1, 0, -1], joint_names=["a", "b", "c"])
+    with pytest.raises(mtk.UsageError, match="together"):
+        mtk.Clip.from_positions(positions, parents=[2, 0, -1])
+
+
+def npz_bytes(**arrays):
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **arrays)
+    return buffer.getvalue()
+
+
+@pytest.mark.parametrize("case", ["no_positions", "parents_alone", "ambiguous", "bomb", "damaged", "budget"])
+def test_bad_archives_are_refused_with_the_file_named(case, tmp_path):
+    path = tmp_path / f"{case}.npz"
+    args = []
+    if case == "no_positions":
+        path.write_bytes(npz_bytes(rotations=np.zeros((2, 3, 4))))
+        wants = "no 'positions' array (it holds: rotations)"
+    elif case == "parents_alone":
+        path.write_bytes(npz_bytes(positions=np.zeros((2, 3, 3)), parents=np.array([-1, 0, 1])))
+        wants = "without 'joint_names'"
+    elif case == "ambiguous":
+        path.write_bytes(npz_bytes(positions=np.zeros((2, 17, 3))))
+        wants = "17 joints fit h36m17 and coco17"
+    elif case == "bomb":
+        # 64 MB of zeros deflate to 64 KB; the directory claims they inflate to 1 KB.
+        data = zipfile.ZipFile(io.BytesIO(npz_bytes(positions=np.zeros((4, 22, 3)))))
+        member = b"\x93NUMPY" + b"\0" * (64 << 20)
+        stored = zlib.compressobj(9, zlib.DEFLATED, -15)
+        deflated = stored.compress(member) + stored.flush()
+        name = b"positions.npy"
+        crc = zlib.crc32(member)
+        local = struct.pack("<IHHHHHIIIHH", 0x04034b50, 20, 0, 8, 0, 33, crc, len(deflated), 1024, len(name), 0) + name
+        central = struct.pack("<IHHHHHHIIIHHHHHII", 0x02014b50, 20, 20, 0, 8, 0, 33, crc, len(deflated), 1024, len(name), 0, 0, 0, 0,
+                              0, 0) + name
+        end = struct.pack("<IHHHHIIH", 0x06054b50, 0, 0, 1, 1, len(central), len(local) + len(deflated), 0)
+        path.write_bytes(local + deflated + central + end)
+        del data
+        wants = "do not inflate to the 1024 bytes"
+    elif case == "damaged":
+        raw = bytearray(npz_bytes(positions=np.arange(22 * 3 * 50, dtype=float).reshape(50, 22, 3)))
+        raw[200] ^= 0xFF  # inside the deflated data
+        path.write_bytes(bytes(raw))
+        wants = "positions.npy"
+    elif case == "budget":
+        path.write_bytes(npz_bytes(positions=np.zeros((40000, 22, 3))))
+        args = ["--opt", "in.max_memory=1"]
+        wants = "over the memory budget"
+    out = tmp_path / "out.bvh"
+    status, _, err = run_mtk("convert", path, out, *args)
+    assert status != 0 and wants in err and path.name in err, err
+    assert "Traceback" not in err and not out.exists()

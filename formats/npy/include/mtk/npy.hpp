@@ -1,11 +1,14 @@
 #pragma once
-// NumPy's .npy format 1.0 (numpy.lib.format): the header before an array's bytes, and a
-// writer for .npz archives (a ZIP of .npy members, as numpy.savez writes them). Shared by
-// the npz exporter and the VRNN's `mtk features -o OUT.npy` (the library mtk_npy).
+// NumPy's .npy format (numpy.lib.format) and .npz archives (a ZIP of .npy members, as
+// numpy.savez and savez_compressed write them): a writer, shared by the npz exporter and
+// the VRNN's `mtk features -o OUT.npy`, and a reader, used by the positions importer.
+// The reader never unpickles: an array of Python objects is refused, so a file cannot run
+// code, and every size is checked against the bytes present and a memory budget first.
 
 #include <cstdint>
 #include <ostream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace mtk::npy {
@@ -35,5 +38,48 @@ class ArchiveWriter {
   bool compress_;
   std::vector<Member> members_;
 };
+
+// One array read from a .npy: numbers (floats, integers, booleans) as doubles, or text.
+struct Array {
+  char kind = 'f';  // NumPy's kind: 'f' float, 'i' signed, 'u' unsigned, 'b' bool, 'U' text
+  std::vector<std::size_t> shape;
+  std::vector<double> numbers;     // C order, for every kind but 'U'
+  std::vector<std::string> texts;  // C order, UTF-8, for 'U'
+  std::size_t size() const { return kind == 'U' ? texts.size() : numbers.size(); }
+  std::string shape_text() const;  // "(4, 22, 3)", as NumPy prints it
+};
+
+// Parses the bytes of one .npy (format 1-3, C order; little- or big-endian numbers of 1-8
+// bytes, booleans, "<U" text). `source` names the file in messages; `budget_bytes` bounds
+// what the parsed array may take. Throws Error(bad_input) naming the file, and what it
+// found, for anything else.
+Array read_array(std::string_view bytes, const std::string& source, double budget_bytes);
+
+// The members of a .npz archive (stored or deflated, ZIP64 as numpy.savez writes it),
+// read on demand. Sizes come from the central directory, are checked against the file and
+// the budget before anything is inflated, and inflating stops at the stated size (a
+// "zip bomb" is refused, not expanded); each member's CRC-32 is checked.
+class ArchiveReader {
+ public:
+  ArchiveReader(std::string_view bytes, std::string source, double budget_bytes);
+  const std::vector<std::string>& names() const { return names_; }  // without ".npy"
+  bool has(const std::string& name) const;
+  Array array(const std::string& name) const;  // throws Error(bad_input) if absent
+
+ private:
+  struct Entry {
+    std::uint64_t offset = 0, stored_size = 0, size = 0;
+    std::uint32_t crc = 0;
+    int method = 0;
+  };
+  std::string_view bytes_;
+  std::string source_;
+  double budget_;
+  std::vector<std::string> names_;
+  std::vector<Entry> entries_;
+};
+
+// True for bytes that begin as a ZIP archive whose first member is a .npy.
+bool looks_like_npz(std::string_view head);
 
 }  // namespace mtk::npy

@@ -8,8 +8,13 @@
 // child offsets onto the observed ones (Kabsch: the hip line and the shoulder line fix the
 // pelvis' and chest's twist); a joint with one child the smallest rotation from its
 // parent's orientation that points its bone at the child (no twist of its own, so it is
-// continuous in time); a leaf its parent's. The root carries the translation. On positions
-// of a real skeleton (constant bone lengths) the clip reproduces them exactly.
+// continuous in time); a leaf its parent's. Each bone is aimed from where the solve put
+// its joint, so noise does not add up along a chain. The root carries the translation. On
+// positions of a real skeleton (constant bone lengths) the clip reproduces them exactly.
+//
+// Before the solve, a caller may fill missing positions (fill_missing_positions) and
+// smooth noisy ones (estimate_position_noise, then smooth_positions): a real skeleton's
+// bones keep their length, so how much the lengths vary says how noisy the positions are.
 
 #include <mtk/clip.hpp>
 
@@ -33,5 +38,22 @@ struct PositionsFit {
 // that are not finite.
 Clip clip_from_positions(const std::vector<Vec3>& positions, int frames, const PositionsLayout& layout, double fps,
                          const std::string& source, PositionsFit* fit = nullptr);
+
+// Fills each joint's missing (non-finite) positions by linear interpolation in time between
+// its nearest known frames, holding the first and last known ones. Returns how many points
+// were filled. Throws Error(bad_input) naming `source` and the joint when a joint has no
+// known position in any frame.
+std::size_t fill_missing_positions(std::vector<Vec3>& positions, int frames, const PositionsLayout& layout, const std::string& source);
+
+// The noise per coordinate of the positions, estimated from the spread of each bone's length
+// over the clip (the median over bones of 1.4826 MAD / sqrt 2, as a bone's length varies by
+// the two ends' noise along it). 0 for positions of a rigid skeleton.
+double estimate_position_noise(const std::vector<Vec3>& positions, int frames, const PositionsLayout& layout);
+
+// Smooths every joint's track with a Whittaker smoother (least squares with a penalty on
+// third differences, so velocity and acceleration are kept), its strength chosen so that
+// the smoothed tracks differ from the input by `noise` per coordinate (the discrepancy
+// principle). Returns the strength (0 when `noise` is 0 or the clip too short).
+double smooth_positions(std::vector<Vec3>& positions, int frames, int joints, double noise);
 
 }  // namespace mtk
