@@ -2,6 +2,8 @@
 #include <mtk/error.hpp>
 #include <mtk/npy.hpp>
 
+#include "npy_detail.hpp"
+
 #include <zlib.h>
 
 #include <algorithm>
@@ -71,7 +73,9 @@ std::string Array::shape_text() const {
   return "(" + text + (shape.size() == 1 ? ",)" : ")");
 }
 
-Array read_array(std::string_view bytes, const std::string& source, double budget_bytes) {
+namespace detail {
+
+Header parse_header(std::string_view bytes, const std::string& source) {
   auto fail = [&](const std::string& why) { return bad(source, why); };
   if (bytes.size() < 10 || bytes.substr(0, 6) != std::string_view("\x93NUMPY", 6))
     throw fail("not a NumPy .npy array (no \\x93NUMPY magic)");
@@ -89,12 +93,32 @@ Array read_array(std::string_view bytes, const std::string& source, double budge
   }
   if (header_length > 1 << 16 || offset + header_length > bytes.size()) throw fail("the .npy header is cut short or implausibly long");
   const std::string header(bytes.substr(offset, header_length));
-  const std::string descr = dict_value(header, "descr"), order = dict_value(header, "fortran_order"),
-                    shape_text = dict_value(header, "shape");
-  if (descr.find('O') != std::string::npos)
-    throw fail("the .npy holds Python objects (pickled): mtk never unpickles a file; save the array itself (np.save(path, array))");
+  Header h;
+  h.descr = dict_value(header, "descr");
+  h.fortran_order = dict_value(header, "fortran_order") != "False";
+  const std::string shape_text = dict_value(header, "shape");
+  if (shape_text.size() < 2 || shape_text.front() != '(') throw fail("the .npy header has no shape");
+  const char* p = shape_text.data() + 1;
+  const char* end = shape_text.data() + shape_text.size() - 1;
+  while (p < end) {
+    while (p < end && (*p == ' ' || *p == ',')) ++p;
+    if (p >= end) break;
+    std::size_t n = 0;
+    const auto [next, ec] = std::from_chars(p, end, n);
+    if (ec != std::errc()) throw fail("the .npy shape " + shape_text + " is not a list of whole numbers");
+    p = next;
+    h.shape.push_back(n);
+  }
+  h.data = offset + header_length;
+  return h;
+}
+
+Array decode(const std::string& descr, const std::vector<std::size_t>& shape, std::string_view data, const std::string& source,
+             double budget_bytes) {
+  auto fail = [&](const std::string& why) { return bad(source, why); };
   // descr: byte order ('<', '>', '=' native, '|' not applicable), kind, item size.
   Array array;
+  array.shape = shape;
   std::size_t item = 0;
   bool swap = false;
   {
@@ -111,32 +135,20 @@ Array read_array(std::string_view bytes, const std::string& source, double budge
     swap = order_mark == '>';
     item = array.kind == 'U' ? 4 * n : n;
   }
-  if (order != "False") throw fail("the .npy is in Fortran order; save it in C order (np.ascontiguousarray)");
-  if (shape_text.size() < 2 || shape_text.front() != '(') throw fail("the .npy header has no shape");
   std::size_t count = 1;
-  const char* p = shape_text.data() + 1;
-  const char* end = shape_text.data() + shape_text.size() - 1;
-  while (p < end) {
-    while (p < end && (*p == ' ' || *p == ',')) ++p;
-    if (p >= end) break;
-    std::size_t n = 0;
-    const auto [next, ec] = std::from_chars(p, end, n);
-    if (ec != std::errc()) throw fail("the .npy shape " + shape_text + " is not a list of whole numbers");
-    p = next;
-    if (n != 0 && count > std::numeric_limits<std::size_t>::max() / n) throw fail("the .npy shape " + shape_text + " is too large");
+  for (std::size_t n : shape) {
+    if (n != 0 && count > std::numeric_limits<std::size_t>::max() / n) throw fail("the shape " + array.shape_text() + " is too large");
     count *= n;
-    array.shape.push_back(n);
   }
-  const std::size_t data = offset + header_length;
-  if (count > (bytes.size() - data) / item || bytes.size() - data != count * item)
-    throw fail("the .npy shape " + shape_text + " needs " + std::to_string(count) + " x " + std::to_string(item) +
-               " bytes of data, the file holds " + std::to_string(bytes.size() - data));
+  if (count > data.size() / item || data.size() != count * item)
+    throw fail("the shape " + array.shape_text() + " needs " + std::to_string(count) + " x " + std::to_string(item) +
+               " bytes of data, the file holds " + std::to_string(data.size()));
   const double cost =
       array.kind == 'U' ? static_cast<double>(count) * (item + sizeof(std::string)) : static_cast<double>(count) * sizeof(double);
   if (cost > budget_bytes)
     throw fail("the array needs " + std::to_string(static_cast<long long>(cost / 1e6)) +
                " MB, over the memory budget; raise it with --opt max_memory=MB");
-  const char* at = bytes.data() + data;
+  const char* at = data.data();
   if (array.kind == 'U') {
     array.texts.resize(count);
     for (std::size_t i = 0; i < count; ++i) {
@@ -173,6 +185,26 @@ Array read_array(std::string_view bytes, const std::string& source, double budge
     }
   }
   return array;
+}
+
+}  // namespace detail
+
+Array read_array(std::string_view bytes, const std::string& source, double budget_bytes) {
+  const detail::Header h = detail::parse_header(bytes, source);
+  if (h.descr.find('O') != std::string::npos)
+    throw bad(source,
+              "the .npy holds Python objects (pickled): mtk reads only the dict of arrays np.save writes (as MDM's results.npy), "
+              "and this is not one; save the array itself (np.save(path, array))");
+  if (h.fortran_order) throw bad(source, "the .npy is in Fortran order; save it in C order (np.ascontiguousarray)");
+  return detail::decode(h.descr, h.shape, bytes.substr(h.data), source, budget_bytes);
+}
+
+bool holds_objects(std::string_view bytes) {
+  try {
+    return detail::parse_header(bytes, "").descr.find('O') != std::string::npos;
+  } catch (const Error&) {
+    return false;
+  }
 }
 
 bool looks_like_npz(std::string_view head) {

@@ -108,6 +108,14 @@ const std::vector<Layout>& layouts() {
 
 }  // namespace
 
+std::vector<std::string> smpl_family_names(std::size_t count) {
+  if (count == 22 || count == 24) return {smpl_names.begin(), smpl_names.begin() + static_cast<std::ptrdiff_t>(count)};
+  if (count != 52 && count != 55) return {};
+  std::vector<std::string> names = smplh52().names;  // the body's 22, then both hands
+  if (count == 55) names.insert(names.begin() + 22, {"jaw", "left_eye_smplhf", "right_eye_smplhf"});
+  return names;
+}
+
 std::string layout_names() {
   std::string out;
   for (const Layout& l : layouts()) out += (out.empty() ? "" : ", ") + l.name;

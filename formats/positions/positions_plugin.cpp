@@ -1,6 +1,7 @@
 // Registers the "positions" importer: joint positions from .npy or .npz (what HumanML3D,
 // MDM, pose estimators and most motion-ML code save, and what mtk's npz exporter writes),
 // solved onto a skeleton of the named layout.
+#include "amass.hpp"
 #include "layouts.hpp"
 
 #include <mtk/npy.hpp>
@@ -29,10 +30,54 @@ struct Contents {
   std::optional<Layout> layout;  // from `parents` and `joint_names`
   std::optional<double> fps, metres_per_unit;
   std::string up;
+  std::string prompt;  // MDM: the text the motion was generated from
 };
 
-Contents read_contents(const InputSource& source, double budget) {
+// MDM's results.npy: a pickled dict whose 'motion' is (samples, joints, 3, frames), with
+// 'lengths' (the frames of each sample) and 'text' (each sample's prompt). One sample is
+// read, by `sample`; the note says how many there are.
+Contents read_mdm_results(const InputSource& source, double budget, int sample, Diagnostics& diagnostics) {
+  auto fail = [&](const std::string& why) { return Error(ErrorCode::bad_input, why, SourceLocation{source.name(), 0, 0}); };
+  const npy::PickledDict dict = npy::read_pickled_dict(source.bytes(), source.name(), budget);
+  const npy::Array* motion = dict.array("motion");
+  if (!motion) {
+    std::string keys;
+    for (const auto& [k, a] : dict.arrays) keys += (keys.empty() ? "" : ", ") + k;
+    throw fail("the pickled dict has no 'motion' array (as MDM's results.npy holds; its arrays: " + (keys.empty() ? "none" : keys) + ")");
+  }
+  if (motion->kind == 'U' || motion->shape.size() != 4 || motion->shape[2] != 3)
+    throw fail("'motion' is (samples, joints, 3, frames) in MDM's results.npy; this one is " + motion->shape_text());
+  const std::size_t samples = motion->shape[0], joints = motion->shape[1], frames = motion->shape[3];
+  if (samples == 0 || frames == 0) throw fail("'motion' holds no sample or no frame");
+  if (sample < 0 || static_cast<std::size_t>(sample) >= samples)
+    throw Error(ErrorCode::usage,
+                "sample " + std::to_string(sample) + " of " + std::to_string(samples) + " (0 to " + std::to_string(samples - 1) + ")",
+                SourceLocation{source.name(), 0, 0});
+  std::size_t length = frames;
+  if (const npy::Array* lengths = dict.array("lengths"); lengths && lengths->kind != 'U' && lengths->size() == samples) {
+    const double l = lengths->numbers[static_cast<std::size_t>(sample)];
+    if (l >= 1 && l <= static_cast<double>(frames)) length = static_cast<std::size_t>(l);
+  }
   Contents contents;
+  contents.positions.kind = 'f';
+  contents.positions.shape = {length, joints, 3};
+  contents.positions.numbers.resize(length * joints * 3);
+  for (std::size_t f = 0; f < length; ++f)
+    for (std::size_t j = 0; j < joints; ++j)
+      for (std::size_t c = 0; c < 3; ++c)
+        contents.positions.numbers[(f * joints + j) * 3 + c] =
+            motion->numbers[((static_cast<std::size_t>(sample) * joints + j) * 3 + c) * frames + f];
+  if (const auto* text = dict.text("text"); text && static_cast<std::size_t>(sample) < text->size())
+    contents.prompt = (*text)[static_cast<std::size_t>(sample)];
+  diagnostics.note(source.name() + ": MDM results with " + std::to_string(samples) + " samples; read sample " + std::to_string(sample) +
+                   (contents.prompt.empty() ? std::string() : " (\"" + contents.prompt + "\")") + ", " + std::to_string(length) +
+                   " frames (--opt sample= picks another)");
+  return contents;
+}
+
+Contents read_contents(const InputSource& source, double budget, int sample, Diagnostics& diagnostics) {
+  Contents contents;
+  if (npy::holds_objects(source.bytes())) return read_mdm_results(source, budget, sample, diagnostics);
   if (!npy::looks_like_npz(source.bytes())) {
     contents.positions = npy::read_array(source.bytes(), source.name(), budget);
     return contents;
@@ -84,7 +129,8 @@ class PositionsImporter final : public Importer {
   PositionsImporter()
       : Importer(PluginInfo{
             "positions",
-            "joint positions (.npy frames x joints x 3 or 4, .npz with 'positions') in a named layout, solved onto a skeleton",
+            "joint positions (.npy frames x joints x 3 or 4, .npz with 'positions', MDM's results.npy) in a named layout, solved onto a "
+            "skeleton; AMASS .npz (SMPL-family poses) on the user's body model",
             {"npy", "npz"},
             {{"layout", OptionType::string, "auto",
               "joint layout: " + layout_names() + "; auto: the .npz's own parents and joint_names, or the layout with that joint count"},
@@ -98,6 +144,8 @@ class PositionsImporter final : public Importer {
               {"auto", "y", "z", "-y"}},
              {"smooth", OptionType::string, "auto",
               "auto (smooth only positions whose bone lengths vary, by the noise that shows), off, or the noise in the file's units"},
+             {"body_model", OptionType::path, "", "for AMASS .npz (SMPL, SMPL-H, SMPL-X parameters): the body model's model.npz"},
+             {"sample", OptionType::integer, "0", "which sample of MDM's results.npy (a pickled dict of samples) to read", {}, 0, 1000000},
              {"min_confidence",
               OptionType::number,
               "0.3",
@@ -114,7 +162,18 @@ class PositionsImporter final : public Importer {
   Clip read(const ImportContext& context) const override {
     const InputSource& source = context.source;
     auto fail = [&](const std::string& why) { return Error(ErrorCode::bad_input, why, SourceLocation{source.name(), 0, 0}); };
-    const Contents contents = read_contents(source, motion_budget_bytes(context.options.get_number("max_memory"), source.bytes().size()));
+    const double budget = motion_budget_bytes(context.options.get_number("max_memory"), source.bytes().size());
+    if (npy::looks_like_npz(source.bytes())) {
+      const npy::ArchiveReader archive(source.bytes(), source.name(), budget);
+      if (is_amass(archive)) {
+        Clip clip = read_amass(archive, source.name(),
+                               context.options.has("body_model") ? context.options.get("body_model") : std::string(), context.diagnostics);
+        clip.metadata.source_format = "positions";
+        return clip;
+      }
+    }
+    const Contents contents = read_contents(source, motion_budget_bytes(context.options.get_number("max_memory"), source.bytes().size()),
+                                            static_cast<int>(context.options.get_number("sample")), context.diagnostics);
     const npy::Array& array = contents.positions;
     if (array.kind == 'U') throw fail("the positions are text, not numbers");
     // (frames, joints, 3 or 4), or one pose (joints, 3 or 4).
@@ -188,6 +247,7 @@ class PositionsImporter final : public Importer {
     PositionsFit fit;
     Clip clip = clip_from_positions(positions, frames, joints, fps, source.name(), &fit);
     clip.metadata.source_format = "positions";
+    if (!contents.prompt.empty()) clip.metadata.properties.emplace_back("text", contents.prompt);
     clip.metadata.up = up == "z" ? UpAxis::z : UpAxis::y;
     const std::string unit_text = context.options.get("unit");
     if (unit_text == "auto" && contents.metres_per_unit && *contents.metres_per_unit > 0 && std::isfinite(*contents.metres_per_unit)) {

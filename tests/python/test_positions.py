@@ -89,7 +89,7 @@ def test_bad_positions_are_refused_with_the_file_named(case, tmp_path):
         "two_columns": "(frames, joints, 3)",
         "thirteen_joints": "no layout has 13 joints",
         "nan": "no position in any frame",
-        "pickled": "never unpickles",
+        "pickled": "no 'motion' array",
         "fortran": "Fortran order",
         "short": "needs",
         "unknown_layout": "unknown layout",
@@ -370,4 +370,147 @@ def test_bad_archives_are_refused_with_the_file_named(case, tmp_path):
     out = tmp_path / "out.bvh"
     status, _, err = run_mtk("convert", path, out, *args)
     assert status != 0 and wants in err and path.name in err, err
+    assert "Traceback" not in err and not out.exists()
+
+
+def test_mdm_results_read_sample_by_sample(sample, tmp_path):
+    """MDM's results.npy: np.save of a dict (a pickle) with 'motion' (samples, 22, 3, frames)
+    padded to the longest, 'lengths' and 'text'; each sample reads as its own clip."""
+    run = smpl22_positions(sample, tmp_path)[::6]  # 120 fps to HumanML3D's 20
+    frames = len(run)
+    motion = np.zeros((2, 22, 3, frames), dtype=np.float32)
+    motion[0] = run.transpose(1, 2, 0)
+    motion[1, :, :, : frames - 5] = (run[5:] * [-1, 1, 1]).transpose(1, 2, 0)  # mirrored, shorter
+    results = tmp_path / "results.npy"
+    np.save(results, {"motion": motion, "text": ["a person runs", "a person runs, mirrored"], "lengths": np.array([frames, frames - 5]),
+                      "num_samples": 2, "num_repetitions": 1}, allow_pickle=True)
+    for k, expected in enumerate([run, run[5:] * [-1, 1, 1]]):
+        out = tmp_path / f"sample{k}.bvh"
+        status, _, err = run_mtk("convert", results, out, "--opt", f"in.sample={k}")
+        assert status == 0, err
+        assert f"2 samples; read sample {k}" in err and "a person runs" in err, err
+        back, names = motion_figures.positions(out)
+        back = back[:, [names.index(n) for n in SMPL22_NAMES]]
+        assert back.shape == expected.shape  # the sample's own length, not the padding
+        assert np.abs(back - expected).max() < 1e-5  # float32 in the file
+        assert abs(motion_figures.read_bvh(out)[5] - 1 / 20) < 1e-6
+    status, _, err = run_mtk("convert", results, tmp_path / "none.bvh", "--opt", "in.sample=2")
+    assert status != 0 and "sample 2 of 2" in err and not (tmp_path / "none.bvh").exists(), err
+
+
+def test_a_pickle_that_calls_code_is_refused_and_nothing_runs(tmp_path):
+    import pickle
+
+    witness = tmp_path / "ran"
+
+    class Payload:
+        def __reduce__(self):
+            import os
+            return (os.system, (f"touch {witness}",))
+
+    body = pickle.dumps({"motion": Payload()}, protocol=3)
+    header = "{'descr': '|O', 'fortran_order': False, 'shape': (), }"
+    header += " " * (63 - (len(header) + 10) % 64) + "\n"
+    path = tmp_path / "results.npy"
+    path.write_bytes(b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little") + header.encode() + body)
+    out = tmp_path / "out.bvh"
+    status, _, err = run_mtk("convert", path, out)
+    assert status != 0 and "results.npy" in err and "system" in err and "calls nothing" in err, err
+    assert not witness.exists() and not out.exists()
+
+
+# SMPL-H's kintree (the body's 22 joints, then 15 per hand: three per finger from the wrist).
+SMPLH_PARENTS = LAYOUTS["smplh52"][0]
+
+
+def synthetic_body_model(path, rng, vertices=60, shapes=16):
+    """A body model of SMPL-H's layout (the real ones may not be shipped): a random template,
+    shape directions and a joint regressor whose rows are convex weights over vertices."""
+    template = rng.normal(0, 0.3, (vertices, 3)) + [0, 0.9, 0]
+    shapedirs = rng.normal(0, 0.01, (vertices, 3, shapes))
+    regressor = rng.random((52, vertices)) * (rng.random((52, vertices)) < 0.2)
+    regressor /= regressor.sum(axis=1, keepdims=True)
+    kintree = np.array([[2 ** 32 - 1] + SMPLH_PARENTS[1:], list(range(52))], dtype=np.uint32)  # as the SMPL-H files store it
+    np.savez(path, v_template=template, shapedirs=shapedirs, J_regressor=regressor, kintree_table=kintree,
+             weights=rng.random((vertices, 52)), f=np.zeros((1, 3), dtype=np.uint32))
+    return template, shapedirs, regressor
+
+
+def axis_angle_matrices(aa):
+    angle = np.linalg.norm(aa, axis=-1, keepdims=True)
+    axis = aa / np.maximum(angle, 1e-12)
+    k = np.zeros(aa.shape[:-1] + (3, 3))
+    k[..., 0, 1], k[..., 0, 2], k[..., 1, 2] = -axis[..., 2], axis[..., 1], -axis[..., 0]
+    k = k - np.swapaxes(k, -1, -2)
+    s, c = np.sin(angle)[..., None], np.cos(angle)[..., None]
+    return np.eye(3) + s * k + (1 - c) * (k @ k)
+
+
+def test_amass_motion_on_a_body_model_matches_numpy_fk(tmp_path):
+    rng = np.random.default_rng(11)
+    model = tmp_path / "model.npz"
+    template, shapedirs, regressor = synthetic_body_model(model, rng)
+    frames = 50
+    betas = rng.normal(0, 1, 16)
+    t = np.linspace(0, 2, frames)[:, None]
+    poses = 0.4 * np.sin(3 * t + rng.uniform(0, 6, 156))
+    trans = np.concatenate([t, 0 * t, 0.1 * np.sin(t)], axis=1)
+    amass = tmp_path / "walk_poses.npz"
+    np.savez(amass, poses=poses, trans=trans, betas=betas, gender=np.array("female"), mocap_framerate=np.array(120.0),
+             dmpls=np.zeros((frames, 8)))
+    out = tmp_path / "walk.bvh"
+    status, _, err = run_mtk("convert", amass, out, "--opt", f"in.body_model={model}")
+    assert status == 0, err
+    assert "AMASS SMPL-H motion" in err and "52 joints, 16 betas, 50 frames at 120 fps" in err, err
+    # NumPy: joints from the shaped template, then FK with the root at trans + J[0].
+    shaped = template + shapedirs @ betas
+    rest = regressor @ shaped
+    local = axis_angle_matrices(poses.reshape(frames, 52, 3))
+    world_r = np.zeros((frames, 52, 3, 3))
+    expected = np.zeros((frames, 52, 3))
+    for j, p in enumerate(SMPLH_PARENTS):
+        if p < 0:
+            world_r[:, j] = local[:, j]
+            expected[:, j] = trans + rest[0]
+        else:
+            world_r[:, j] = world_r[:, p] @ local[:, j]
+            expected[:, j] = expected[:, p] + np.einsum("fij,j->fi", world_r[:, p], rest[j] - rest[p])
+    import mtk
+    clip = mtk.read(amass, body_model=str(model))
+    assert clip.up == "z" and clip.fps == 120 and clip.joint_names[:2] == ["pelvis", "left_hip"] and clip.joint_names[22] == "left_index1"
+    assert np.abs(clip.positions() - expected).max() < 1e-9
+    # The file written (BVH keeps AMASS's axes): the same joints at the same places, up to
+    # BVH's printed digits.
+    back, names = motion_figures.positions(out)
+    back = back[:, [names.index(n) for n in clip.joint_names]]
+    assert np.abs(back - expected).max() < 1e-4, np.abs(back - expected).max()
+
+
+@pytest.mark.parametrize("case", ["no_model", "pickle_model", "missing_key", "other_model"])
+def test_amass_without_a_usable_body_model_says_what_it_needs(case, tmp_path):
+    rng = np.random.default_rng(2)
+    amass = tmp_path / "motion.npz"
+    np.savez(amass, poses=np.zeros((4, 156)), trans=np.zeros((4, 3)), betas=np.zeros(16), gender=np.array("male"),
+             mocap_framerate=np.array(60.0))
+    model = tmp_path / "model.npz"
+    synthetic_body_model(model, rng)
+    args = []
+    if case == "no_model":
+        wants = "needs the SMPL-H body model of that gender"
+    elif case == "pickle_model":
+        args = ["--opt", f"in.body_model={tmp_path / 'model.pkl'}"]
+        wants = "is a Python pickle"
+    elif case == "missing_key":
+        with np.load(model) as m:
+            arrays = {k: m[k] for k in m.files if k != "J_regressor"}
+        np.savez(model, **arrays)
+        args = ["--opt", f"in.body_model={model}"]
+        wants = "the body model has no 'J_regressor'"
+    else:  # an SMPL (24-joint) motion on the SMPL-H model
+        np.savez(amass, poses=np.zeros((4, 72)), trans=np.zeros((4, 3)), mocap_framerate=np.array(60.0))
+        args = ["--opt", f"in.body_model={model}"]
+        wants = "it is another model than the motion's"
+    out = tmp_path / "out.bvh"
+    status, _, err = run_mtk("convert", amass, out, *args)
+    assert status != 0 and wants in err and ("model.npz" if case == "missing_key" else "motion.npz") in err, err
     assert "Traceback" not in err and not out.exists()

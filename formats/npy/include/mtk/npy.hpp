@@ -79,6 +79,22 @@ class ArchiveReader {
   std::vector<Entry> entries_;
 };
 
+// What np.save(path, {"motion": ..., "text": [...]}) writes, as MDM's results.npy: a dict
+// pickled inside an object array. It is read by a restricted unpickler that builds
+// NumPy arrays and dtypes, numbers, text, lists, tuples and dicts, and calls nothing: any
+// other global the pickle names is refused, named. The dict's arrays, numbers and lists
+// of text come back by key; other values are left out.
+struct PickledDict {
+  std::vector<std::pair<std::string, Array>> arrays;
+  std::vector<std::pair<std::string, double>> numbers;
+  std::vector<std::pair<std::string, std::vector<std::string>>> texts;
+  const Array* array(const std::string& key) const;
+  const std::vector<std::string>* text(const std::string& key) const;
+};
+// True for a .npy whose values are Python objects (descr 'O').
+bool holds_objects(std::string_view bytes);
+PickledDict read_pickled_dict(std::string_view bytes, const std::string& source, double budget_bytes);
+
 // True for bytes that begin as a ZIP archive whose first member is a .npy.
 bool looks_like_npz(std::string_view head);
 
