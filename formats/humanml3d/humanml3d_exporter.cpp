@@ -7,30 +7,11 @@
 #include <mtk/npy.hpp>
 #include <mtk/ops/humanml3d.hpp>
 #include <mtk/ops/resample.hpp>
+#include <mtk/ops/smpl_rig.hpp>
 #include <mtk/plugin/registry.hpp>
-
-#include <cctype>
-#include <cstring>
 
 namespace mtk::humanml3d {
 namespace {
-
-// SMPL's joint names as mtk's importers give them (the positions layouts, AMASS).
-const char* const smpl_names[joint_count] = {"pelvis",     "left_hip",    "right_hip",    "spine1",     "left_knee",     "right_knee",
-                                             "spine2",     "left_ankle",  "right_ankle",  "spine3",     "left_foot",     "right_foot",
-                                             "neck",       "left_collar", "right_collar", "head",       "left_shoulder", "right_shoulder",
-                                             "left_elbow", "right_elbow", "left_wrist",   "right_wrist"};
-
-// A joint name as SMPL's own files spell it ("L_Hip", "m_avg_L_Hip", "Left_Hip") brought
-// to mtk's ("left_hip").
-std::string canonical(std::string name) {
-  for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (name.rfind("m_avg_", 0) == 0) name = name.substr(6);
-  if (name.rfind("f_avg_", 0) == 0) name = name.substr(6);
-  if (name.rfind("l_", 0) == 0) name = "left_" + name.substr(2);
-  if (name.rfind("r_", 0) == 0) name = "right_" + name.substr(2);
-  return name;
-}
 
 class HumanML3DExporter final : public Exporter {
  public:
@@ -45,13 +26,14 @@ class HumanML3DExporter final : public Exporter {
 
   void write(const Clip& input, const ExportContext& context) const override {
     // The 22 joints, by name.
+    const std::vector<std::string> names = smpl::joint_names(joint_count);
     int index[joint_count];
     std::string missing;
     for (int k = 0; k < joint_count; ++k) {
       index[k] = -1;
       for (int j = 0; j < input.skeleton.size(); ++j)
-        if (canonical(input.skeleton[j].name) == smpl_names[k]) index[k] = j;
-      if (index[k] < 0) missing += (missing.empty() ? "" : ", ") + std::string(smpl_names[k]);
+        if (smpl::canonical_name(input.skeleton[j].name) == names[static_cast<std::size_t>(k)]) index[k] = j;
+      if (index[k] < 0) missing += (missing.empty() ? "" : ", ") + names[static_cast<std::size_t>(k)];
     }
     if (!missing.empty())
       throw Error(ErrorCode::usage,

@@ -1,9 +1,8 @@
 #include "amass.hpp"
 
-#include "layouts.hpp"
-
 #include <mtk/error.hpp>
 #include <mtk/io.hpp>
+#include <mtk/ops/smpl_rig.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -139,7 +138,7 @@ Clip read_amass(const npy::ArchiveReader& archive, const std::string& source, co
       if (w != 0) rest[j] += w * Vec3(shaped[3 * v], shaped[3 * v + 1], shaped[3 * v + 2]);
     }
 
-  const std::vector<std::string> names = smpl_family_names(joints);
+  const std::vector<std::string> names = smpl::joint_names(joints);
   Clip clip;
   for (std::size_t j = 0; j < joints; ++j) {
     const double p = tree.numbers[j];  // the first row: parents; the root's is -1 or 2^32 - 1
@@ -180,7 +179,15 @@ Clip read_amass(const npy::ArchiveReader& archive, const std::string& source, co
   clip.metadata.up = UpAxis::z;
   clip.metadata.metres_per_unit = 1;
   clip.metadata.unit_name = "m";
+  // What the AMASS exporter writes back: the body's shape and gender.
   if (!gender.empty()) clip.metadata.properties.emplace_back("gender", gender);
+  std::string shape;
+  for (double b : betas) {
+    char number[32];
+    std::snprintf(number, sizeof number, "%.17g", b);
+    shape += (shape.empty() ? "" : " ") + std::string(number);
+  }
+  if (!shape.empty()) clip.metadata.properties.emplace_back("betas", shape);
   char text[96];
   std::snprintf(text, sizeof text, ", %zu joints, %zu betas, %zu frames at %g fps", joints, betas.size(), frames, fps);
   diagnostics.note(source + ": AMASS " + family + " motion on the body model " + model_file.name() + text);

@@ -1,6 +1,7 @@
 #include "layouts.hpp"
 
 #include <mtk/error.hpp>
+#include <mtk/ops/smpl_rig.hpp>
 
 #include <algorithm>
 #include <functional>
@@ -8,46 +9,15 @@
 namespace mtk::positions {
 namespace {
 
-// SMPL's kinematic tree (its kintree_table), joint names as the SMPL papers give them;
-// HumanML3D and MDM keep its first 22 joints (no hands), at 20 fps.
-const std::vector<std::string> smpl_names = {"pelvis",     "left_hip",    "right_hip",    "spine1",      "left_knee",     "right_knee",
-                                             "spine2",     "left_ankle",  "right_ankle",  "spine3",      "left_foot",     "right_foot",
-                                             "neck",       "left_collar", "right_collar", "head",        "left_shoulder", "right_shoulder",
-                                             "left_elbow", "right_elbow", "left_wrist",   "right_wrist", "left_hand",     "right_hand"};
-const std::vector<int> smpl_parents = {-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21};
-
-// SMPL-H: SMPL's 22 body joints, then 15 per hand (index, middle, pinky, ring, thumb; three
-// each, from the wrist out), left hand first, as smplx's joint_names lists them.
-Layout smplh52() {
-  Layout l{"smplh52",
-           "SMPL-H / SMPL+H 52 (AMASS with hands, MANO fingers), 30 fps",
-           30,
-           {smpl_names.begin(), smpl_names.begin() + 22},
-           {smpl_parents.begin(), smpl_parents.begin() + 22},
-           {},
-           false};
-  for (const char* side : {"left", "right"}) {
-    const int wrist = std::string(side) == "left" ? 20 : 21;
-    for (const char* finger : {"index", "middle", "pinky", "ring", "thumb"})
-      for (int k = 1; k <= 3; ++k) {
-        l.names.push_back(std::string(side) + "_" + finger + std::to_string(k));
-        l.parents.push_back(k == 1 ? wrist : static_cast<int>(l.names.size()) - 2);
-      }
-  }
-  return l;
+Layout smpl_layout(const char* name, const char* description, double fps, std::size_t joints) {
+  return {name, description, fps, smpl::joint_names(joints), smpl::parents(joints), {}, false};
 }
 
 const std::vector<Layout>& layouts() {
   static const std::vector<Layout> all = {
-      {"smpl22",
-       "HumanML3D / MDM / T2M: SMPL's first 22 joints, 20 fps",
-       20,
-       {smpl_names.begin(), smpl_names.begin() + 22},
-       {smpl_parents.begin(), smpl_parents.begin() + 22},
-       {},
-       false},
-      {"smpl24", "SMPL's 24 joints (AMASS, VIBE, 4DHumans joint outputs), 30 fps", 30, smpl_names, smpl_parents, {}, false},
-      smplh52(),
+      smpl_layout("smpl22", "HumanML3D / MDM / T2M: SMPL's first 22 joints, 20 fps", 20, 22),
+      smpl_layout("smpl24", "SMPL's 24 joints (AMASS, VIBE, 4DHumans joint outputs), 30 fps", 30, 24),
+      smpl_layout("smplh52", "SMPL-H / SMPL+H 52 (AMASS with hands, MANO fingers), 30 fps", 30, 52),
       // Human3.6M's 17-joint subset as VideoPose3D and most 3D pose estimators write it.
       {"h36m17",
        "Human3.6M 17 (VideoPose3D, MotionBERT, most 3D pose lifters), 50 fps",
@@ -107,14 +77,6 @@ const std::vector<Layout>& layouts() {
 }
 
 }  // namespace
-
-std::vector<std::string> smpl_family_names(std::size_t count) {
-  if (count == 22 || count == 24) return {smpl_names.begin(), smpl_names.begin() + static_cast<std::ptrdiff_t>(count)};
-  if (count != 52 && count != 55) return {};
-  std::vector<std::string> names = smplh52().names;  // the body's 22, then both hands
-  if (count == 55) names.insert(names.begin() + 22, {"jaw", "left_eye_smplhf", "right_eye_smplhf"});
-  return names;
-}
 
 std::string layout_names() {
   std::string out;

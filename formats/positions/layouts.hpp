@@ -28,10 +28,6 @@ struct Layout {
   bool confidence = false;  // a fourth channel (x, y, z, confidence) is read
 };
 
-// The joint names of an SMPL-family body model of `count` joints (SMPL 24, SMPL-H 52,
-// SMPL-X 55, or SMPL's first 22), in the model's order; empty for another count.
-std::vector<std::string> smpl_family_names(std::size_t count);
-
 // "smpl22, smpl24, ..." for messages and help.
 std::string layout_names();
 // The layout named `wanted`, or for "auto" the only one with `columns` joints. Throws

@@ -1,13 +1,12 @@
 #include <mtk/error.hpp>
 #include <mtk/ops/humanml3d.hpp>
+#include <mtk/ops/smpl_rig.hpp>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 
 namespace mtk::humanml3d {
-
-const int parents[joint_count] = {-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19};
 
 namespace {
 
@@ -68,6 +67,7 @@ std::vector<double> features(const std::vector<Vec3>& input, int frames) {
   const auto F = static_cast<std::size_t>(frames);
   auto at = [](std::vector<Vec3>& p, std::size_t f, int j) -> Vec3& { return p[f * joint_count + static_cast<std::size_t>(j)]; };
   std::vector<Vec3> p = input;
+  const std::vector<int> parents = smpl::parents(joint_count);
 
   // 1. uniform_skeleton: inverse then forward kinematics onto the target's bone lengths is
   // each bone at its target length along its observed direction; the root scaled by legs.

@@ -514,3 +514,45 @@ def test_amass_without_a_usable_body_model_says_what_it_needs(case, tmp_path):
     status, _, err = run_mtk("convert", amass, out, *args)
     assert status != 0 and wants in err and ("model.npz" if case == "missing_key" else "motion.npz") in err, err
     assert "Traceback" not in err and not out.exists()
+
+
+def test_amass_round_trip_keeps_poses_trans_and_shape(tmp_path):
+    """AMASS in, AMASS out (--to amass): the same rotations, translation, betas, gender and rate,
+    directly and through a BVH (whose Euler text keeps the rotations to 1e-6)."""
+    rng = np.random.default_rng(5)
+    model = tmp_path / "model.npz"
+    synthetic_body_model(model, rng)
+    frames = 30
+    t = np.linspace(0, 1, frames)[:, None]
+    poses = 0.5 * np.sin(2 * t + rng.uniform(0, 6, 156))
+    trans = np.concatenate([t, 0.9 + 0 * t, 0.2 * t], axis=1)
+    betas = rng.normal(0, 1, 10)
+    source = tmp_path / "dance_poses.npz"
+    np.savez(source, poses=poses, trans=trans, betas=betas, gender=np.array("male"), mocap_framerate=np.array(60.0))
+    out = tmp_path / "back.npz"
+    status, _, err = run_mtk("convert", source, out, "--to", "amass", "--opt", f"in.body_model={model}")
+    assert status == 0, err
+    assert "not read from AMASS" not in err, err
+    with np.load(out) as back:
+        assert back["poses"].shape == (frames, 156) and str(back["gender"]) == "male" and float(back["mocap_framerate"]) == 60
+        assert np.allclose(back["trans"], trans, atol=1e-12) and np.allclose(back["betas"], betas, atol=1e-15)
+        assert np.allclose(axis_angle_matrices(back["poses"].reshape(frames, 52, 3)), axis_angle_matrices(poses.reshape(frames, 52, 3)),
+                           atol=1e-12)
+    # Through a BVH, which keeps AMASS's Z up but cannot say so (in.up=z says it): the shape is
+    # not in a BVH either, so mtk says so and writes the mean shape.
+    bvh = tmp_path / "dance.bvh"
+    status, _, err = run_mtk("convert", source, bvh, "--opt", f"in.body_model={model}")
+    assert status == 0, err
+    status, _, err = run_mtk("convert", bvh, out, "--to", "amass", "--opt", "in.up=z")
+    assert status == 0 and "not read from AMASS" in err, err
+    with np.load(out) as back:
+        assert np.allclose(axis_angle_matrices(back["poses"].reshape(frames, 52, 3)), axis_angle_matrices(poses.reshape(frames, 52, 3)),
+                           atol=1e-5)
+        assert np.allclose(back["trans"], trans, atol=1e-5) and not back["betas"].any()
+
+
+def test_amass_out_needs_the_smpl_joints(sample, tmp_path):
+    out = tmp_path / "out.npz"
+    status, _, err = run_mtk("convert", sample("09_06.bvh"), out, "--to", "amass")
+    assert status != 0 and "no pelvis, left_hip" in err and "retarget" in err, err
+    assert not out.exists()

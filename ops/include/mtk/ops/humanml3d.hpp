@@ -24,9 +24,6 @@ constexpr int joint_count = 22;  // SMPL's first 22, in SMPL's order
 constexpr int feature_count = 263;
 constexpr double frame_rate = 20;  // what the dataset and its evaluators assume
 
-// The dataset's parents, in SMPL order.
-extern const int parents[joint_count];
-
 // `positions`: frames x 22 joints (frame-major) in metres, Y up, 20 fps. Returns
 // (frames - 1) x 263 values, row-major. Throws Error(usage) for fewer than 2 frames.
 std::vector<double> features(const std::vector<Vec3>& positions, int frames);
