@@ -22,7 +22,7 @@ seeds() {  # the real files of the repo each target reads
     amc) ls examples/data/*.amc ;;
     vrnn_model) ls plugins/vrnn/models/*.vrnn ;;
     exr | glb | gltf | scene_checks) ls build-san/fuzz/seeds/*."$1" ;;
-    positions) ls tests/fuzz/seeds/*.npy tests/fuzz/seeds/*.npz ;;
+    positions) ls tests/fuzz/seeds/*.npy tests/fuzz/seeds/*.npz tests/fuzz/seeds/*.csv ;;
   esac
   ls tests/fuzz/seeds/*."${1/vrnn_model/vrnn}" 2>/dev/null || true
 }

@@ -2,10 +2,13 @@
 // MDM, pose estimators and most motion-ML code save, and what mtk's npz exporter writes),
 // solved onto a skeleton of the named layout.
 #include "amass.hpp"
+#include "csv_positions.hpp"
 #include "layouts.hpp"
 
+#include <mtk/fk.hpp>
 #include <mtk/npy.hpp>
 #include <mtk/ops/positions_solve.hpp>
+#include <mtk/ops/retarget.hpp>
 #include <mtk/plugin/registry.hpp>
 #include <mtk/units.hpp>
 
@@ -30,8 +33,23 @@ struct Contents {
   std::optional<Layout> layout;  // from `parents` and `joint_names`
   std::optional<double> fps, metres_per_unit;
   std::string up;
-  std::string prompt;  // MDM: the text the motion was generated from
+  std::string prompt;         // MDM: the text the motion was generated from
+  bool unit_unknown = false;  // a CSV: the unit is guessed from the body's height
 };
+
+Contents read_csv(const InputSource& source, const std::string& hierarchy, double budget, Diagnostics& diagnostics) {
+  CsvPositions csv = read_positions_csv(source, hierarchy, budget);
+  Contents contents;
+  contents.positions.kind = 'f';
+  contents.positions.shape = {static_cast<std::size_t>(csv.frames), csv.names.size(), 3};
+  contents.positions.numbers.reserve(csv.points.size() * 3);
+  for (const Vec3& p : csv.points) contents.positions.numbers.insert(contents.positions.numbers.end(), {p.x(), p.y(), p.z()});
+  if (csv.fps > 0) contents.fps = csv.fps;
+  contents.layout = std::move(csv.layout);
+  contents.unit_unknown = true;
+  if (!csv.hierarchy_file.empty()) diagnostics.note(source.name() + ": the joints' tree from " + csv.hierarchy_file);
+  return contents;
+}
 
 // MDM's results.npy: a pickled dict whose 'motion' is (samples, joints, 3, frames), with
 // 'lengths' (the frames of each sample) and 'text' (each sample's prompt). One sample is
@@ -75,8 +93,9 @@ Contents read_mdm_results(const InputSource& source, double budget, int sample, 
   return contents;
 }
 
-Contents read_contents(const InputSource& source, double budget, int sample, Diagnostics& diagnostics) {
+Contents read_contents(const InputSource& source, double budget, int sample, const std::string& hierarchy, Diagnostics& diagnostics) {
   Contents contents;
+  if (source.extension() == "csv" || looks_like_positions_csv(source.head())) return read_csv(source, hierarchy, budget, diagnostics);
   if (npy::holds_objects(source.bytes())) return read_mdm_results(source, budget, sample, diagnostics);
   if (!npy::looks_like_npz(source.bytes())) {
     contents.positions = npy::read_array(source.bytes(), source.name(), budget);
@@ -129,9 +148,10 @@ class PositionsImporter final : public Importer {
   PositionsImporter()
       : Importer(PluginInfo{
             "positions",
-            "joint positions (.npy frames x joints x 3 or 4, .npz with 'positions', MDM's results.npy) in a named layout, solved onto a "
+            "joint positions (.npy frames x joints x 3 or 4, .npz with 'positions', MDM's results.npy, mtk's positions CSV) in a named "
+            "layout or the file's own tree, solved onto a "
             "skeleton; AMASS .npz (SMPL-family poses) on the user's body model",
-            {"npy", "npz"},
+            {"npy", "npz", "csv"},
             {{"layout", OptionType::string, "auto",
               "joint layout: " + layout_names() + "; auto: the .npz's own parents and joint_names, or the layout with that joint count"},
              {"fps", OptionType::number, "0", "frame rate (0: the .npz's, or the layout's own)", {}, 0, 10000},
@@ -145,6 +165,13 @@ class PositionsImporter final : public Importer {
              {"smooth", OptionType::string, "auto",
               "auto (smooth only positions whose bone lengths vary, by the noise that shows), off, or the noise in the file's units"},
              {"body_model", OptionType::path, "", "for AMASS .npz (SMPL, SMPL-H, SMPL-X parameters): the body model's model.npz"},
+             {"feet",
+              OptionType::choice,
+              "auto",
+              "lock: hold planted ankles and toes still (two-bone IK on the legs); off; auto: lock when the positions were smoothed",
+              {"auto", "lock", "off"}},
+             {"hierarchy_file", OptionType::path, "",
+              "for a positions CSV: its hierarchy file (default: <stem>_hierarchy.csv beside it, as mtk writes it)"},
              {"sample", OptionType::integer, "0", "which sample of MDM's results.npy (a pickled dict of samples) to read", {}, 0, 1000000},
              {"min_confidence",
               OptionType::number,
@@ -156,7 +183,7 @@ class PositionsImporter final : public Importer {
              max_memory_option()}}) {}
 
   bool can_read(std::string_view head) const override {
-    return head.substr(0, 6) == std::string_view("\x93NUMPY", 6) || npy::looks_like_npz(head);
+    return head.substr(0, 6) == std::string_view("\x93NUMPY", 6) || npy::looks_like_npz(head) || looks_like_positions_csv(head);
   }
 
   Clip read(const ImportContext& context) const override {
@@ -172,8 +199,10 @@ class PositionsImporter final : public Importer {
         return clip;
       }
     }
-    const Contents contents = read_contents(source, motion_budget_bytes(context.options.get_number("max_memory"), source.bytes().size()),
-                                            static_cast<int>(context.options.get_number("sample")), context.diagnostics);
+    const Contents contents =
+        read_contents(source, motion_budget_bytes(context.options.get_number("max_memory"), source.bytes().size()),
+                      static_cast<int>(context.options.get_number("sample")),
+                      context.options.has("hierarchy_file") ? context.options.get("hierarchy_file") : std::string(), context.diagnostics);
     const npy::Array& array = contents.positions;
     if (array.kind == 'U') throw fail("the positions are text, not numbers");
     // (frames, joints, 3 or 4), or one pose (joints, 3 or 4).
@@ -250,7 +279,13 @@ class PositionsImporter final : public Importer {
     if (!contents.prompt.empty()) clip.metadata.properties.emplace_back("text", contents.prompt);
     clip.metadata.up = up == "z" ? UpAxis::z : UpAxis::y;
     const std::string unit_text = context.options.get("unit");
-    if (unit_text == "auto" && contents.metres_per_unit && *contents.metres_per_unit > 0 && std::isfinite(*contents.metres_per_unit)) {
+    if (unit_text == "auto" && contents.unit_unknown) {
+      const LengthUnit unit = guess_length_unit(standing_height(clip));
+      clip.metadata.metres_per_unit = unit.metres;
+      clip.metadata.unit_name = unit.name;
+      clip.metadata.unit_guessed = true;
+    } else if (unit_text == "auto" && contents.metres_per_unit && *contents.metres_per_unit > 0 &&
+               std::isfinite(*contents.metres_per_unit)) {
       clip.metadata.metres_per_unit = *contents.metres_per_unit;
       clip.metadata.unit_name = length_unit_name(*contents.metres_per_unit);
     } else {
@@ -290,6 +325,27 @@ class PositionsImporter final : public Importer {
     context.diagnostics.note(source.name() + ": solved onto the " + layout.name + " skeleton; joint positions reproduced within " +
                              format("%.3g mean, %.3g max", fit.mean_error, fit.max_error) + (strength > 0 ? " of the smoothed ones" : "") +
                              " (the file's units" + worst_text + ")");
+
+    // Feet: smoothing leaves a noisy estimate's planted foot drifting a little; where the
+    // contacts detector finds the ankles or toes planted, two-bone IK on the legs holds
+    // them still (the retarget onto the clip's own skeleton, its feet locked).
+    const std::string feet = context.options.get("feet");
+    if (feet == "lock" || (feet == "auto" && strength > 0)) {
+      try {
+        CharacterSettings lock;
+        lock.plant_feet = FootPlanting::lock;
+        lock.scale_root = false;
+        lock.character_name = source.name();
+        CharacterReport report;
+        Clip planted = retarget_to_character(clip, clip, lock, &report);
+        planted.metadata = clip.metadata;
+        clip = std::move(planted);
+        context.diagnostics.note(source.name() + ": feet held still where they are planted (--opt feet=off leaves them)");
+      } catch (const Error& e) {
+        if (feet == "lock") throw;
+        context.diagnostics.note(source.name() + ": feet not planted: " + e.message());
+      }
+    }
     return clip;
   }
 };

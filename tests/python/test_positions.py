@@ -144,6 +144,7 @@ def test_noisy_positions_are_smoothed_to_within_a_centimetre(sample, tmp_path):
     status, _, err = run_mtk("convert", npy, out, "--opt", "in.fps=120")
     assert status == 0, err
     assert "smoothed" in err and "noise of 0.0" in err, err  # estimated from the bone lengths: about 0.01
+    assert "feet held still" in err, err
     back, names = motion_figures.positions(out)
     back = back[:, [names.index(n) for n in SMPL22_NAMES]]
     error = np.linalg.norm(back - clean, axis=2).mean()
@@ -155,6 +156,23 @@ def test_noisy_positions_are_smoothed_to_within_a_centimetre(sample, tmp_path):
     # No flipped twist: hands and feet turn smoothly, frame to frame.
     for name, steps in rotation_steps(out, ["left_wrist", "right_wrist", "left_ankle", "right_ankle"]).items():
         assert steps.max() < 15, (name, steps.max())
+    # Planted feet held still (feet=auto locks them on smoothed input): where the clean run's
+    # toes stand, the output's slide less than with feet=off.
+    status, _, err = run_mtk("convert", npy, tmp_path / "loose.bvh", "--opt", "in.fps=120", "--opt", "in.feet=off")
+    assert status == 0 and "feet held still" not in err, err
+    loose, loose_names = motion_figures.positions(tmp_path / "loose.bvh")
+    loose = loose[:, [loose_names.index(n) for n in SMPL22_NAMES]]
+
+    def toe_slide(p):
+        slides = []
+        for toe in (10, 11):  # left_foot, right_foot
+            ground = np.percentile(clean[:, toe, 1], 5) + 0.05
+            speed_clean = np.linalg.norm(np.diff(clean[:, toe][:, [0, 2]], axis=0), axis=1) * 120
+            planted = (speed_clean < 0.6) & (clean[:-1, toe, 1] < ground)
+            slides.append(np.linalg.norm(np.diff(p[:, toe][:, [0, 2]], axis=0), axis=1)[planted] * 120)
+        return np.concatenate(slides).mean()
+
+    assert toe_slide(back) < 0.8 * toe_slide(loose), (toe_slide(back), toe_slide(loose))
     # Without smoothing the error stays the noise's.
     status, _, err = run_mtk("convert", npy, tmp_path / "raw.bvh", "--opt", "in.fps=120", "--opt", "in.smooth=off")
     assert status == 0 and "smoothed" not in err, err
@@ -556,3 +574,31 @@ def test_amass_out_needs_the_smpl_joints(sample, tmp_path):
     status, _, err = run_mtk("convert", sample("09_06.bvh"), out, "--to", "amass")
     assert status != 0 and "no pelvis, left_hip" in err and "retarget" in err, err
     assert not out.exists()
+
+
+def test_mtk_positions_csv_reads_back_with_its_hierarchy(sample, tmp_path):
+    """mtk's CSV (time, <Joint>.x/.y/.z; rotations too here, skipped) and the hierarchy file
+    beside it read back: the same joints at the same places, at the CSV's rate."""
+    csv = tmp_path / "run.csv"
+    status, _, err = run_mtk("convert", sample("09_06.bvh"), csv, "--opt", "rotations=quaternion")
+    assert status == 0 and (tmp_path / "run_hierarchy.csv").exists(), err
+    out = tmp_path / "back.bvh"
+    status, _, err = run_mtk("convert", csv, out)
+    assert status == 0 and "run_hierarchy.csv" in err, err
+    source, names = motion_figures.positions(sample("09_06.bvh"))
+    back, back_names = motion_figures.positions(out)
+    assert back_names == names  # the same tree, in the same order
+    assert np.abs(back - source).max() < 1e-5 * np.abs(source).max()  # six digits in the CSV
+    assert abs(motion_figures.read_bvh(out)[5] - 1 / 120) < 1e-9
+    # Without its hierarchy it needs a layout; a cell that is not a number is named by line.
+    (tmp_path / "run_hierarchy.csv").unlink()
+    status, _, err = run_mtk("convert", csv, tmp_path / "none.bvh")
+    assert status != 0 and "no layout has 43 joints" in err and not (tmp_path / "none.bvh").exists(), err
+    lines = csv.read_text().splitlines()
+    fields = lines[5].split(",")
+    fields[1] = "1.2.3"  # hip.x
+    lines[5] = ",".join(fields)
+    (tmp_path / "bad.csv").write_text("\n".join(lines) + "\n")
+    status, _, err = run_mtk("convert", tmp_path / "bad.csv", tmp_path / "bad.bvh")
+    assert status != 0 and "bad.csv:6" in err and "hip.x: '1.2.3' is not a number" in err, err
+    assert not (tmp_path / "bad.bvh").exists()
