@@ -40,11 +40,19 @@ set_target_properties(mtk_python PROPERTIES OUTPUT_NAME _mtk LIBRARY_OUTPUT_DIRE
 # mtk.features() calls the VRNN's feature code that libmtk carries, compiled as that plugin is.
 target_include_directories(mtk_python PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vrnn/src ${CMAKE_SOURCE_DIR}/ops/include)
 target_link_libraries(mtk_python PRIVATE mtk::mtk mtk_vrnn_flags)
-# The pure-Python part of the package sits beside the extension, so one PYTHONPATH works.
-add_custom_command(TARGET mtk_python POST_BUILD
-  COMMAND ${CMAKE_COMMAND} -E copy_if_different "${CMAKE_CURRENT_SOURCE_DIR}/mtk/__init__.py" "${package_dir}/__init__.py")
+target_compile_definitions(mtk_python PRIVATE MTK_VERSION="${PROJECT_VERSION}")
+# The pure-Python part of the package, its type stubs and their marker (PEP 561) sit beside
+# the extension, so one PYTHONPATH works; copied again whenever one of them changes.
+set(package_files "")
+foreach(file __init__.py __init__.pyi py.typed)
+  add_custom_command(OUTPUT "${package_dir}/${file}" COMMAND ${CMAKE_COMMAND} -E copy "${CMAKE_CURRENT_SOURCE_DIR}/mtk/${file}" "${package_dir}/${file}"
+                     DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/mtk/${file}")
+  list(APPEND package_files "${package_dir}/${file}")
+endforeach()
+add_custom_target(mtk_python_files ALL DEPENDS ${package_files})
+add_dependencies(mtk_python mtk_python_files)
 set(MTK_PYTHON_EXECUTABLE "${Python3_EXECUTABLE}" CACHE INTERNAL "the interpreter the module is built for")
 set(MTK_PYTHON_VERSION "${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}" CACHE INTERNAL "its version (the .deb depends on it)")
 
 install(TARGETS mtk_python LIBRARY DESTINATION "${python_dir}/mtk")
-install(FILES mtk/__init__.py DESTINATION "${python_dir}/mtk")
+install(FILES mtk/__init__.py mtk/__init__.pyi mtk/py.typed DESTINATION "${python_dir}/mtk")

@@ -8,8 +8,8 @@
 
 Every format, filter and synthesizer of the mtk command is here (outside plugins on
 MTK_PLUGIN_PATH too); keyword options are the plugins' own, listed by mtk.plugins().
-Errors raise mtk.Error (mtk.BadInputError, mtk.UsageError, mtk.IOError,
-mtk.UnsupportedError) with the CLI's message, "walk.bvh:57:12: ...".
+Errors raise mtk.Error (mtk.BadInputError, mtk.UsageError, mtk.FileError (an OSError
+too), mtk.UnsupportedError) with the CLI's message, "walk.bvh:57:12: ...".
 """
 
 import json as _json
@@ -24,7 +24,8 @@ from ._mtk import (  # noqa: E402
     BadInputError,
     Clip,
     Error,
-    IOError,
+    FileError,
+    IOError,  # noqa: A004 - the deprecated name of FileError; not in __all__, so * imports keep the builtin
     UnsupportedError,
     UsageError,
     convert,
@@ -38,8 +39,10 @@ from ._mtk import (  # noqa: E402
 )
 from . import _mtk  # noqa: E402
 
+__version__ = _mtk.__version__
+
 __all__ = [
-    "BadInputError", "Clip", "Error", "IOError", "UnsupportedError", "UsageError", "Warning",
+    "BadInputError", "Clip", "Error", "FileError", "UnsupportedError", "UsageError", "Warning",
     "convert", "evaluate", "feature_names", "features", "load_plugins", "motion_files", "plugins", "read",
     "synth", "train", "write",
 ]

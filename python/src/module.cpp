@@ -569,15 +569,34 @@ Clip clip_from_state(const py::tuple& state) {
 
 }  // namespace
 
+// Messages are the CLI's; in Python the advice names keywords: format= for --from, KEY=
+// for --opt KEY= (in./out. prefixes dropped: each call has one side).
+std::string python_wording(std::string message) {
+  auto replace_all = [&](const std::string& from, const std::string& to) {
+    for (std::size_t at = message.find(from); at != std::string::npos; at = message.find(from, at + to.size()))
+      message.replace(at, from.size(), to);
+  };
+  replace_all("--from assimp", "format=\"assimp\"");
+  replace_all("--from", "format=");
+  replace_all("--opt in.", "");
+  replace_all("--opt out.", "");
+  replace_all("--opt ", "");
+  return message;
+}
+
 void translate_errors(py::module_& m) {
   static py::exception<Error> base(m, "Error", PyExc_RuntimeError);
   static py::object usage = py::reinterpret_steal<py::object>(PyErr_NewException("mtk._mtk.UsageError", base.ptr(), nullptr));
   static py::object bad_input = py::reinterpret_steal<py::object>(PyErr_NewException("mtk._mtk.BadInputError", base.ptr(), nullptr));
-  static py::object io = py::reinterpret_steal<py::object>(PyErr_NewException("mtk._mtk.IOError", base.ptr(), nullptr));
+  // A file that cannot be read or written: an mtk.Error and an OSError (what Python code
+  // catches for files), named FileError so that `from mtk import *` shadows no builtin.
+  static py::tuple io_bases = py::make_tuple(base, py::handle(PyExc_OSError));
+  static py::object io = py::reinterpret_steal<py::object>(PyErr_NewException("mtk._mtk.FileError", io_bases.ptr(), nullptr));
   static py::object unsupported = py::reinterpret_steal<py::object>(PyErr_NewException("mtk._mtk.UnsupportedError", base.ptr(), nullptr));
   m.attr("UsageError") = usage;
   m.attr("BadInputError") = bad_input;
-  m.attr("IOError") = io;
+  m.attr("FileError") = io;
+  m.attr("IOError") = io;  // deprecated name (mtk 0.1), the same class
   m.attr("UnsupportedError") = unsupported;
   py::register_exception_translator([](std::exception_ptr p) {
     try {
@@ -600,7 +619,7 @@ void translate_errors(py::module_& m) {
         default:
           break;
       }
-      py::object error = py::reinterpret_borrow<py::object>(type)(e.what());
+      py::object error = py::reinterpret_borrow<py::object>(type)(python_wording(e.what()));
       error.attr("code") = to_string(e.code());
       error.attr("file") = e.where().file.empty() ? py::object(py::none()) : py::object(py::str(e.where().file));
       error.attr("line") = e.where().line > 0 ? py::object(py::int_(e.where().line)) : py::object(py::none());
@@ -616,6 +635,7 @@ PYBIND11_MODULE(_mtk, m) {
   using namespace mtk;
   using namespace mtk::python;
   m.doc() = "mtk's C++ core: the registry of formats, filters and synthesizers, and clips as arrays";
+  m.attr("__version__") = MTK_VERSION;
   translate_errors(m);
   registry();  // plugins load at import, so a refused outside plugin shows at once
 

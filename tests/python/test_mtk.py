@@ -6,6 +6,8 @@ import threading
 import time
 import warnings
 
+import pathlib
+
 import numpy as np
 import pytest
 
@@ -214,8 +216,18 @@ def test_bad_input_raises_naming_the_file_and_line(tmp_path):
     assert str(caught.value).startswith(f"{bad}:4:12: ")
     assert (caught.value.file, caught.value.line, caught.value.column) == (str(bad), 4, 12)
     assert isinstance(caught.value, mtk.Error)
-    with pytest.raises(mtk.IOError, match="missing.bvh"):
+    with pytest.raises(mtk.FileError, match="missing.bvh") as caught:
         mtk.read(tmp_path / "missing.bvh")
+    # A FileError is an OSError too (what Python code catches for files); mtk.IOError is its
+    # deprecated name, and `from mtk import *` no longer shadows the builtin IOError.
+    assert isinstance(caught.value, OSError) and isinstance(caught.value, mtk.Error) and mtk.IOError is mtk.FileError
+    assert "IOError" not in mtk.__all__
+    # Advice names Python's keywords, not the CLI's flags.
+    unknown = tmp_path / "motion.xyz"
+    unknown.write_text("nothing a reader knows")
+    with pytest.raises(mtk.BadInputError) as caught:
+        mtk.read(unknown)
+    assert "format=" in str(caught.value) and "--from" not in str(caught.value), caught.value
     out = tmp_path / "out.bvh"
     with pytest.raises(mtk.Error):
         mtk.convert(bad, out)
@@ -418,3 +430,32 @@ def test_outside_plugins_load_into_the_module(sample, tmp_path):
     refused = mtk.load_plugins(os.path.join(plugins, "wrong_abi_plugin.so"))
     assert len(refused) == 1 and "plugin ABI version" in refused[0]
     assert mtk.read(sample("09_06.bvh")).frames == 142
+
+
+def test_version_and_type_stubs_name_what_the_module_has():
+    import ast
+    import inspect
+    import subprocess
+    from conftest import MTK
+
+    assert subprocess.run([MTK, "--version"], capture_output=True, text=True).stdout.split() == ["mtk", mtk.__version__]
+    stub = pathlib.Path(mtk.__file__).with_name("__init__.pyi")
+    assert stub.exists() and stub.with_name("py.typed").exists()
+    tree = ast.parse(stub.read_text())
+    names = {node.name for node in tree.body if isinstance(node, (ast.FunctionDef, ast.ClassDef))}
+    assert set(mtk.__all__) <= names, set(mtk.__all__) - names
+    for name in names:
+        assert hasattr(mtk, name), name
+    clip = next(node for node in tree.body if isinstance(node, ast.ClassDef) and node.name == "Clip")
+    members = {n.name for n in clip.body if isinstance(n, ast.FunctionDef)} | {
+        n.target.id for n in clip.body if isinstance(n, ast.AnnAssign)}
+    for member in members:
+        assert hasattr(mtk.Clip, member), member
+    public = {m for m in dir(mtk.Clip) if not m.startswith("_")}
+    assert public <= members, public - members
+    # The Python functions' parameters are the stub's.
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef) and inspect.isfunction(getattr(mtk, node.name)):
+            stubbed = [a.arg for a in node.args.args + node.args.kwonlyargs]
+            actual = [p.name for p in inspect.signature(getattr(mtk, node.name)).parameters.values() if p.kind != p.VAR_KEYWORD]
+            assert stubbed == actual, (node.name, stubbed, actual)
