@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import run_mtk
-from test_positions import SMPL22_NAMES, smpl22_positions
+from test_positions import smpl22_positions
 
 RAW_OFFSETS = np.array([[0, 0, 0], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, -1, 0], [0, 1, 0], [0, -1, 0], [0, -1, 0],
                         [0, 1, 0], [0, 0, 1], [0, 0, 1], [0, 1, 0], [1, 0, 0], [-1, 0, 0], [0, 0, 1], [0, -1, 0], [0, -1, 0],
