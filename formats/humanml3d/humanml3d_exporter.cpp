@@ -10,6 +10,8 @@
 #include <mtk/ops/smpl_rig.hpp>
 #include <mtk/plugin/registry.hpp>
 
+#include <cmath>
+
 namespace mtk::humanml3d {
 namespace {
 
@@ -59,6 +61,12 @@ class HumanML3DExporter final : public Exporter {
       }
     }
     const std::vector<double> values = features(positions, frames);
+    for (double v : values)
+      if (!std::isfinite(v))
+        throw Error(ErrorCode::bad_input,
+                    "HumanML3D features are not defined for this clip: two of its joints coincide, or its hips and shoulders give "
+                    "no facing direction",
+                    SourceLocation{input.metadata.source_path, 0, 0});
     const std::vector<std::size_t> shape = {static_cast<std::size_t>(frames - 1), static_cast<std::size_t>(feature_count)};
     std::ostream& out = context.sink.stream();
     if (context.options.get("dtype") == "float64") {

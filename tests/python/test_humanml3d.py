@@ -181,3 +181,12 @@ def test_a_clip_off_the_smpl_rig_is_refused_with_the_joints_named(sample, tmp_pa
     status, _, err = run_mtk("convert", sample("09_06.bvh"), out, "--to", "humanml3d")
     assert status != 0 and "no pelvis, left_hip" in err and "retarget" in err, err
     assert not out.exists()
+
+
+def test_a_clip_with_no_facing_direction_is_refused(tmp_path):
+    npy = tmp_path / "collapsed.npy"
+    np.save(npy, np.zeros((5, 22, 3)))  # every joint at one point: no bone has a direction
+    out = tmp_path / "features.npy"
+    status, _, err = run_mtk("convert", npy, out, "--to", "humanml3d")
+    assert status != 0 and "not defined for this clip" in err and "collapsed.npy" in err, err
+    assert not out.exists()
