@@ -34,6 +34,7 @@ struct Contents {
   std::optional<double> fps, metres_per_unit;
   std::string up;
   std::string prompt;         // MDM: the text the motion was generated from
+  int samples = 0;            // MDM: how many samples the file holds (each read by --opt sample=)
   bool unit_unknown = false;  // a CSV: the unit is guessed from the body's height
 };
 
@@ -85,6 +86,7 @@ Contents read_mdm_results(const InputSource& source, double budget, int sample, 
       for (std::size_t c = 0; c < 3; ++c)
         contents.positions.numbers[(f * joints + j) * 3 + c] =
             motion->numbers[((static_cast<std::size_t>(sample) * joints + j) * 3 + c) * frames + f];
+  contents.samples = static_cast<int>(samples);
   if (const auto* text = dict.text("text"); text && static_cast<std::size_t>(sample) < text->size())
     contents.prompt = (*text)[static_cast<std::size_t>(sample)];
   diagnostics.note(source.name() + ": MDM results with " + std::to_string(samples) + " samples; read sample " + std::to_string(sample) +
@@ -277,6 +279,7 @@ class PositionsImporter final : public Importer {
     Clip clip = clip_from_positions(positions, frames, joints, fps, source.name(), &fit);
     clip.metadata.source_format = "positions";
     if (!contents.prompt.empty()) clip.metadata.properties.emplace_back("text", contents.prompt);
+    if (contents.samples > 0) clip.metadata.properties.emplace_back("samples", std::to_string(contents.samples));
     clip.metadata.up = up == "z" ? UpAxis::z : UpAxis::y;
     const std::string unit_text = context.options.get("unit");
     if (unit_text == "auto" && contents.unit_unknown) {

@@ -43,7 +43,7 @@ __version__ = _mtk.__version__
 
 __all__ = [
     "BadInputError", "Clip", "Error", "FileError", "UnsupportedError", "UsageError", "Warning",
-    "convert", "evaluate", "feature_names", "features", "load_plugins", "motion_files", "plugins", "read",
+    "convert", "evaluate", "feature_names", "features", "load_plugins", "motion_files", "plugins", "read", "read_samples",
     "synth", "train", "write",
 ]
 
@@ -79,6 +79,14 @@ def _from_positions(positions, parents=None, joint_names=None, fps=0, layout="au
 
 
 Clip.from_positions = staticmethod(_from_positions)
+
+
+def read_samples(path, **options):
+    """Every clip of a file that holds several, as a list: MDM's results.npy (one per sample,
+    each at its own length, its prompt in clip.properties). A file of one clip gives [clip]."""
+    first = read(path, **options)
+    count = int(dict(first.properties).get("samples", 1))
+    return [first] + [read(path, sample=k, **options) for k in range(1, count)]
 
 
 def synth(synthesizer="vrnn", frames=128, count=1, seed=0, model=None, prime=None, target=None, **options):

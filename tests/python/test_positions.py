@@ -412,6 +412,12 @@ def test_mdm_results_read_sample_by_sample(sample, tmp_path):
         assert back.shape == expected.shape  # the sample's own length, not the padding
         assert np.abs(back - expected).max() < 1e-5  # float32 in the file
         assert abs(motion_figures.read_bvh(out)[5] - 1 / 20) < 1e-6
+    # Python reads them all at once, each at its own length with its prompt.
+    import mtk
+    clips = mtk.read_samples(results)
+    assert [len(c) for c in clips] == [frames, frames - 5]
+    assert [dict(c.properties)["text"] for c in clips] == ["a person runs", "a person runs, mirrored"]
+    assert len(mtk.read_samples(sample("09_06.bvh"))) == 1
     status, _, err = run_mtk("convert", results, tmp_path / "none.bvh", "--opt", "in.sample=2")
     assert status != 0 and "sample 2 of 2" in err and not (tmp_path / "none.bvh").exists(), err
 
