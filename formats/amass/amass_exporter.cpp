@@ -15,19 +15,6 @@
 namespace mtk::amass {
 namespace {
 
-void add_doubles(npy::ArchiveWriter& archive, const std::string& name, const std::vector<std::size_t>& shape,
-                 const std::vector<double>& values) {
-  archive.add(name, "<f8", shape, values.data(), values.size() * sizeof(double));
-}
-
-// A short ASCII text as NumPy's 0-d "<U" array (UTF-32); other bytes become '?'.
-void add_text(npy::ArchiveWriter& archive, const std::string& name, const std::string& text) {
-  std::vector<char32_t> cells;
-  for (char c : text) cells.push_back(static_cast<unsigned char>(c) < 0x80 ? static_cast<char32_t>(c) : U'?');
-  if (cells.empty()) cells.push_back(U'\0');
-  archive.add(name, "<U" + std::to_string(cells.size()), {}, cells.data(), cells.size() * sizeof(char32_t));
-}
-
 std::string property(const Clip& clip, const std::string& key) {
   for (const auto& [k, v] : clip.metadata.properties)
     if (k == key) return v;
@@ -127,12 +114,12 @@ class AmassExporter final : public Exporter {
     if (gender.empty()) gender = "neutral";
 
     npy::ArchiveWriter archive(false);
-    add_doubles(archive, "poses", {F, count * 3}, poses);
-    add_doubles(archive, "trans", {F, 3}, trans);
-    add_doubles(archive, "betas", {betas.size()}, betas);
-    add_text(archive, "gender", gender);
-    add_text(archive, "surface_model_type", model);
-    add_doubles(archive, model == "smplx" ? "mocap_frame_rate" : "mocap_framerate", {}, {clip.motion.frame_rate});
+    archive.add_doubles("poses", {F, count * 3}, poses);
+    archive.add_doubles("trans", {F, 3}, trans);
+    archive.add_doubles("betas", {betas.size()}, betas);
+    archive.add_texts("gender", {gender}, true);
+    archive.add_texts("surface_model_type", {model}, true);
+    archive.add_doubles(model == "smplx" ? "mocap_frame_rate" : "mocap_framerate", {}, {clip.motion.frame_rate});
     if (model == "smplx") {  // AMASS's SMPL-X files also split the poses by body part
       const std::pair<const char*, std::pair<std::size_t, std::size_t>> parts[] = {
           {"root_orient", {0, 1}}, {"pose_body", {1, 22}}, {"pose_jaw", {22, 23}}, {"pose_eye", {23, 25}}, {"pose_hand", {25, 55}}};
@@ -141,7 +128,7 @@ class AmassExporter final : public Exporter {
         for (std::size_t f = 0; f < F; ++f)
           part.insert(part.end(), poses.begin() + static_cast<std::ptrdiff_t>((f * count + range.first) * 3),
                       poses.begin() + static_cast<std::ptrdiff_t>((f * count + range.second) * 3));
-        add_doubles(archive, name, {F, (range.second - range.first) * 3}, part);
+        archive.add_doubles(name, {F, (range.second - range.first) * 3}, part);
       }
     }
     archive.write(context.sink.stream());

@@ -4,6 +4,7 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <limits>
 
 namespace mtk::npy {
@@ -52,7 +53,43 @@ std::string deflate_raw(const std::string& in) {
 
 constexpr std::uint64_t zip32_limit = std::numeric_limits<std::uint32_t>::max();
 
+// UTF-8 to the UTF-32 code units NumPy's "<U" strings hold; a malformed byte becomes U+FFFD.
+std::u32string utf32(const std::string& text) {
+  std::u32string out;
+  for (std::size_t i = 0; i < text.size();) {
+    const auto byte = static_cast<unsigned char>(text[i]);
+    const int length = byte < 0x80 ? 1 : (byte >> 5) == 0x6 ? 2 : (byte >> 4) == 0xe ? 3 : (byte >> 3) == 0x1e ? 4 : 0;
+    char32_t code = length == 1 ? byte : length == 2 ? byte & 0x1f : length == 3 ? byte & 0x0f : byte & 0x07;
+    bool valid = length > 0 && i + static_cast<std::size_t>(length) <= text.size();
+    for (int k = 1; valid && k < length; ++k) {
+      const auto next = static_cast<unsigned char>(text[i + static_cast<std::size_t>(k)]);
+      valid = (next & 0xc0) == 0x80;
+      code = (code << 6) | (next & 0x3f);
+    }
+    out += valid ? code : U'\uFFFD';
+    i += valid ? static_cast<std::size_t>(length) : 1;
+  }
+  return out;
+}
+
 }  // namespace
+
+void ArchiveWriter::add_doubles(const std::string& name, const std::vector<std::size_t>& shape, const std::vector<double>& values) {
+  add(name, "<f8", shape, values.data(), values.size() * sizeof(double));
+}
+
+// Little-endian UTF-32, as x86 stores it.
+void ArchiveWriter::add_texts(const std::string& name, const std::vector<std::string>& texts, bool scalar) {
+  std::vector<std::u32string> wide;
+  std::size_t width = 1;
+  for (const auto& t : texts) width = std::max(width, wide.emplace_back(utf32(t)).size());
+  std::vector<char32_t> cells(width * wide.size(), U'\0');
+  for (std::size_t k = 0; k < wide.size(); ++k)
+    std::copy(wide[k].begin(), wide[k].end(), cells.begin() + static_cast<std::ptrdiff_t>(k * width));
+  std::vector<std::size_t> shape;
+  if (!scalar) shape.push_back(texts.size());
+  add(name, "<U" + std::to_string(width), shape, cells.data(), cells.size() * sizeof(char32_t));
+}
 
 void ArchiveWriter::add(const std::string& name, const std::string& descr, const std::vector<std::size_t>& shape, const void* data,
                         std::size_t bytes) {

@@ -3,7 +3,14 @@
 
 #include <mtk/npy.hpp>
 
+#include <cstdint>
+
 namespace mtk::npy::detail {
+
+// An unsigned little-endian integer of `bytes` (0 to 8) bytes.
+std::uint64_t little(const char* p, int bytes);
+// A two's-complement little-endian integer of `bytes` (0 to 8) bytes.
+std::int64_t little_signed(const char* p, int bytes);
 
 struct Header {
   std::string descr;

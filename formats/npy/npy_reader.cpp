@@ -13,6 +13,8 @@
 
 namespace mtk::npy {
 
+using detail::little;
+
 namespace {
 
 Error bad(const std::string& source, const std::string& why) { return Error(ErrorCode::bad_input, why, SourceLocation{source, 0, 0}); }
@@ -37,12 +39,6 @@ std::string dict_value(const std::string& header, const std::string& key) {
   std::size_t end = i;
   while (end < header.size() && header[end] != ',' && header[end] != '}') ++end;
   return header.substr(i, end - i);
-}
-
-std::uint64_t little(const char* p, int bytes) {
-  std::uint64_t v = 0;
-  for (int k = 0; k < bytes; ++k) v |= static_cast<std::uint64_t>(static_cast<unsigned char>(p[k])) << (8 * k);
-  return v;
 }
 
 // One UTF-32 code unit as UTF-8; what is not a character becomes U+FFFD.
@@ -74,6 +70,18 @@ std::string Array::shape_text() const {
 }
 
 namespace detail {
+
+std::uint64_t little(const char* p, int bytes) {
+  std::uint64_t v = 0;
+  for (int k = 0; k < bytes; ++k) v |= static_cast<std::uint64_t>(static_cast<unsigned char>(p[k])) << (8 * k);
+  return v;
+}
+
+std::int64_t little_signed(const char* p, int bytes) {
+  std::uint64_t raw = little(p, bytes);
+  if (bytes > 0 && bytes < 8 && (raw >> (8 * bytes - 1)) != 0) raw |= ~std::uint64_t{0} << (8 * bytes);
+  return static_cast<std::int64_t>(raw);
+}
 
 Header parse_header(std::string_view bytes, const std::string& source) {
   auto fail = [&](const std::string& why) { return bad(source, why); };
@@ -177,11 +185,8 @@ Array decode(const std::string& descr, const std::vector<std::size_t>& shape, st
       std::memcpy(&f, cell, 4);
       v = f;
     } else {
-      const std::uint64_t raw = little(cell, static_cast<int>(item));
-      if (array.kind == 'i' && item < 8 && (raw >> (8 * item - 1)) != 0)
-        v = static_cast<double>(static_cast<std::int64_t>(raw | (~std::uint64_t{0} << (8 * item))));
-      else
-        v = array.kind == 'i' ? static_cast<double>(static_cast<std::int64_t>(raw)) : static_cast<double>(raw);
+      v = array.kind == 'i' ? static_cast<double>(little_signed(cell, static_cast<int>(item)))
+                            : static_cast<double>(little(cell, static_cast<int>(item)));
     }
   }
   return array;

@@ -70,11 +70,7 @@ class Unpickler {
         case 0x8a: {  // LONG1: a little-endian two's complement of n bytes
           const std::size_t n = unsigned_int(1);
           if (n > 8) fail("an integer of " + std::to_string(n) + " bytes");
-          std::uint64_t raw = 0;
-          const std::string_view b = take(n);
-          for (std::size_t k = 0; k < n; ++k) raw |= static_cast<std::uint64_t>(static_cast<unsigned char>(b[k])) << (8 * k);
-          if (n > 0 && n < 8 && (raw >> (8 * n - 1)) != 0) raw |= ~std::uint64_t{0} << (8 * n);
-          push(number(Value::Kind::integer, static_cast<double>(static_cast<std::int64_t>(raw))));
+          push(number(Value::Kind::integer, static_cast<double>(detail::little_signed(take(n).data(), static_cast<int>(n)))));
           break;
         }
         case 'G': {  // BINFLOAT, big-endian
@@ -207,12 +203,7 @@ class Unpickler {
     position_ += n;
     return out;
   }
-  std::uint64_t unsigned_int(std::size_t bytes) {
-    const std::string_view b = take(bytes);
-    std::uint64_t v = 0;
-    for (std::size_t k = 0; k < bytes; ++k) v |= static_cast<std::uint64_t>(static_cast<unsigned char>(b[k])) << (8 * k);
-    return v;
-  }
+  std::uint64_t unsigned_int(std::size_t bytes) { return detail::little(take(bytes).data(), static_cast<int>(bytes)); }
   std::string line() {
     const std::size_t end = in_.find('\n', position_);
     if (end == std::string_view::npos || end - position_ > 256) fail("a GLOBAL name is not a short line");

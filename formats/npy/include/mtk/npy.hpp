@@ -25,6 +25,11 @@ class ArchiveWriter {
   explicit ArchiveWriter(bool compress) : compress_(compress) {}
   // `name` without ".npy"; `data` is the array's bytes in C order.
   void add(const std::string& name, const std::string& descr, const std::vector<std::size_t>& shape, const void* data, std::size_t bytes);
+  // Doubles as "<f8".
+  void add_doubles(const std::string& name, const std::vector<std::size_t>& shape, const std::vector<double>& values);
+  // UTF-8 texts as one fixed-width "<U{n}" array of UTF-32 (a malformed byte becomes
+  // U+FFFD); `scalar`: a 0-d array holding texts[0].
+  void add_texts(const std::string& name, const std::vector<std::string>& texts, bool scalar = false);
   // Throws Error(usage) when the archive would need ZIP64 (a member or the whole over 4 GB).
   void write(std::ostream& out) const;
 
