@@ -1,6 +1,7 @@
-// Registers the "positions" importer: joint positions from .npy or .npz (what HumanML3D,
-// MDM, pose estimators and most motion-ML code save, and what mtk's npz exporter writes),
-// solved onto a skeleton of the named layout.
+// Registers the "positions" importer: joint positions from .npy, .npz, MDM's results.npy or
+// mtk's positions CSV (what HumanML3D, MDM, pose estimators and most motion-ML code save,
+// and what mtk's npz and csv exporters write), solved onto a skeleton of the named layout
+// or the file's own tree; and AMASS .npz (SMPL-family parameters) on the user's body model.
 #include "amass.hpp"
 #include "csv_positions.hpp"
 #include "layouts.hpp"
@@ -95,15 +96,9 @@ Contents read_mdm_results(const InputSource& source, double budget, int sample, 
   return contents;
 }
 
-Contents read_contents(const InputSource& source, double budget, int sample, const std::string& hierarchy, Diagnostics& diagnostics) {
+// An .npz of positions: `positions`, and what mtk's npz exporter writes beside them.
+Contents read_npz(const npy::ArchiveReader& archive, const InputSource& source) {
   Contents contents;
-  if (source.extension() == "csv" || looks_like_positions_csv(source.head())) return read_csv(source, hierarchy, budget, diagnostics);
-  if (npy::holds_objects(source.bytes())) return read_mdm_results(source, budget, sample, diagnostics);
-  if (!npy::looks_like_npz(source.bytes())) {
-    contents.positions = npy::read_array(source.bytes(), source.name(), budget);
-    return contents;
-  }
-  const npy::ArchiveReader archive(source.bytes(), source.name(), budget);
   if (!archive.has("positions")) {
     std::string names;
     for (const std::string& n : archive.names()) names += (names.empty() ? "" : ", ") + n;
@@ -192,7 +187,13 @@ class PositionsImporter final : public Importer {
     const InputSource& source = context.source;
     auto fail = [&](const std::string& why) { return Error(ErrorCode::bad_input, why, SourceLocation{source.name(), 0, 0}); };
     const double budget = motion_budget_bytes(context.options.get_number("max_memory"), source.bytes().size());
-    if (npy::looks_like_npz(source.bytes())) {
+    Contents contents;
+    if (source.extension() == "csv" || looks_like_positions_csv(source.head())) {
+      contents = read_csv(source, context.options.has("hierarchy_file") ? context.options.get("hierarchy_file") : std::string(), budget,
+                          context.diagnostics);
+    } else if (npy::holds_objects(source.bytes())) {
+      contents = read_mdm_results(source, budget, static_cast<int>(context.options.get_number("sample")), context.diagnostics);
+    } else if (npy::looks_like_npz(source.bytes())) {
       const npy::ArchiveReader archive(source.bytes(), source.name(), budget);
       if (is_amass(archive)) {
         Clip clip = read_amass(archive, source.name(),
@@ -200,11 +201,10 @@ class PositionsImporter final : public Importer {
         clip.metadata.source_format = "positions";
         return clip;
       }
+      contents = read_npz(archive, source);
+    } else {
+      contents.positions = npy::read_array(source.bytes(), source.name(), budget);
     }
-    const Contents contents =
-        read_contents(source, motion_budget_bytes(context.options.get_number("max_memory"), source.bytes().size()),
-                      static_cast<int>(context.options.get_number("sample")),
-                      context.options.has("hierarchy_file") ? context.options.get("hierarchy_file") : std::string(), context.diagnostics);
     const npy::Array& array = contents.positions;
     if (array.kind == 'U') throw fail("the positions are text, not numbers");
     // (frames, joints, 3 or 4), or one pose (joints, 3 or 4).
@@ -246,10 +246,7 @@ class PositionsImporter final : public Importer {
     PositionsLayout joints;
     for (const OrderedJoint& j : ordered.joints) joints.names.push_back(j.name), joints.parents.push_back(j.parent);
     // Missing points are filled per file column first, then the midpoint joints made from them.
-    PositionsLayout file_columns;
-    file_columns.names = layout.names;
-    file_columns.parents.assign(layout.names.size(), -1);
-    const std::size_t filled = fill_missing_positions(points, frames, file_columns, source.name());
+    const std::size_t filled = fill_missing_positions(points, frames, layout.names, source.name());
     std::vector<Vec3> positions = ordered_positions(ordered, points, frames, columns);
 
     const double noise_in_file = estimate_position_noise(positions, frames, joints);
@@ -269,10 +266,11 @@ class PositionsImporter final : public Importer {
     const std::vector<Vec3> unsmoothed = smoothing_noise > 0 ? positions : std::vector<Vec3>();
     const double strength = smooth_positions(positions, frames, static_cast<int>(joints.names.size()), smoothing_noise);
 
-    const double fps = context.options.get_number("fps") > 0                               ? context.options.get_number("fps")
-                       : contents.fps && *contents.fps > 0 && std::isfinite(*contents.fps) ? *contents.fps
-                                                                                           : layout.default_fps;
-    if (context.options.get_number("fps") <= 0 && !(contents.fps && *contents.fps > 0))
+    const bool file_rate = contents.fps && *contents.fps > 0 && std::isfinite(*contents.fps);
+    const double fps = context.options.get_number("fps") > 0 ? context.options.get_number("fps")
+                       : file_rate                           ? *contents.fps
+                                                             : layout.default_fps;
+    if (context.options.get_number("fps") <= 0 && !file_rate)
       context.diagnostics.note(source.name() + ": " + layout.name + " positions taken at " + format("%g", fps) +
                                " fps, the layout's own (--opt fps= to say otherwise)");
     PositionsFit fit;
@@ -321,8 +319,9 @@ class PositionsImporter final : public Importer {
       return fit.joint_max_error[static_cast<std::size_t>(a)] > fit.joint_max_error[static_cast<std::size_t>(b)];
     });
     std::string worst_text;
+    const double negligible = 1e-6 * typical_bone_length(positions, frames, joints.parents);
     for (std::size_t k = 0; k < std::min<std::size_t>(3, worst.size()); ++k)
-      if (fit.joint_max_error[static_cast<std::size_t>(worst[k])] > 1e-6 * typical_bone_length(positions, frames, joints.parents))
+      if (fit.joint_max_error[static_cast<std::size_t>(worst[k])] > negligible)
         worst_text += (worst_text.empty() ? "; worst " : ", ") + joints.names[static_cast<std::size_t>(worst[k])] + " " +
                       format("%.3g", fit.joint_max_error[static_cast<std::size_t>(worst[k])]);
     context.diagnostics.note(source.name() + ": solved onto the " + layout.name + " skeleton; joint positions reproduced within " +
@@ -339,8 +338,7 @@ class PositionsImporter final : public Importer {
         lock.plant_feet = FootPlanting::lock;
         lock.scale_root = false;
         lock.character_name = source.name();
-        CharacterReport report;
-        Clip planted = retarget_to_character(clip, clip, lock, &report);
+        Clip planted = retarget_to_character(clip, clip, lock);
         planted.metadata = clip.metadata;
         clip = std::move(planted);
         context.diagnostics.note(source.name() + ": feet held still where they are planted (--opt feet=off leaves them)");

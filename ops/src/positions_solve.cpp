@@ -121,8 +121,9 @@ Clip clip_from_positions(const std::vector<Vec3>& positions, int frames, const P
   return clip;
 }
 
-std::size_t fill_missing_positions(std::vector<Vec3>& positions, int frames, const PositionsLayout& layout, const std::string& source) {
-  const int joints = static_cast<int>(layout.names.size());
+std::size_t fill_missing_positions(std::vector<Vec3>& positions, int frames, const std::vector<std::string>& joint_names,
+                                   const std::string& source) {
+  const int joints = static_cast<int>(joint_names.size());
   if (frames < 1 || positions.size() != static_cast<std::size_t>(frames) * static_cast<std::size_t>(joints))
     throw Error(ErrorCode::bad_input,
                 "the positions do not hold " + std::to_string(frames) + " frames of " + std::to_string(joints) + " joints",
@@ -136,7 +137,7 @@ std::size_t fill_missing_positions(std::vector<Vec3>& positions, int frames, con
     for (int f = 0; f <= frames; ++f) {
       if (f < frames && !at(f, j).allFinite()) continue;
       if (f == frames && last < 0)
-        throw Error(ErrorCode::bad_input, "joint " + layout.names[static_cast<std::size_t>(j)] + " has no position in any frame",
+        throw Error(ErrorCode::bad_input, "joint " + joint_names[static_cast<std::size_t>(j)] + " has no position in any frame",
                     SourceLocation{source, 0, 0});
       // Frames last+1 .. f-1 are missing: between two known ones, or at an end.
       for (int g = last + 1; g < f; ++g, ++filled) {

@@ -39,11 +39,12 @@ struct PositionsFit {
 Clip clip_from_positions(const std::vector<Vec3>& positions, int frames, const PositionsLayout& layout, double fps,
                          const std::string& source, PositionsFit* fit = nullptr);
 
-// Fills each joint's missing (non-finite) positions by linear interpolation in time between
-// its nearest known frames, holding the first and last known ones. Returns how many points
-// were filled. Throws Error(bad_input) naming `source` and the joint when a joint has no
+// Fills each joint's missing (non-finite) positions (frames x joint_names, frame-major) by
+// linear interpolation in time between its nearest known frames, holding the first and last
+// known ones. Returns how many points were filled. Throws Error(bad_input) naming `source` and the joint when a joint has no
 // known position in any frame.
-std::size_t fill_missing_positions(std::vector<Vec3>& positions, int frames, const PositionsLayout& layout, const std::string& source);
+std::size_t fill_missing_positions(std::vector<Vec3>& positions, int frames, const std::vector<std::string>& joint_names,
+                                   const std::string& source);
 
 // The noise per coordinate of the positions, estimated from the spread of each bone's length
 // over the clip (the median over bones of 1.4826 MAD / sqrt 2, as a bone's length varies by
