@@ -112,6 +112,7 @@ std::string describe(Context& context, const InfoSettings& s, const std::filesys
         << "\",\"rest_height\":" << rest_height(sk, md.up);
     if (const std::string* t = property(md, "frame time")) out << ",\"stated_frame_time\":\"" << json_escape(*t) << "\"";
     if (const std::string* t = property(md, "frame rate source")) out << ",\"frame_rate_source\":\"" << json_escape(*t) << "\"";
+    if (const std::string* t = property(md, "takes")) out << ",\"takes\":\"" << json_escape(*t) << "\"";
     out << ",\"layout\":[";
     for (std::size_t g = 0; g < groups.size(); ++g)
       out << (g ? "," : "") << "{\"channels\":\"" << groups[g].first << "\",\"joints\":" << groups[g].second.size() << "}";
@@ -139,8 +140,11 @@ std::string describe(Context& context, const InfoSettings& s, const std::filesys
     // Names and texts from the file and its path are shown escaped: a hostile one must not
     // drive the terminal.
     out << "file:        " << printable(name) << "\n"
-        << "format:      " << importer.info().name << (md.name.empty() ? "" : " (" + printable(md.name) + ")") << "\n"
-        << "joints:      " << sk.size() << " (" << animated << " animated, " << end_sites << " end sites)\n"
+        << "format:      " << importer.info().name << (md.name.empty() ? "" : " (" + printable(md.name) + ")") << "\n";
+    // Files that hold several animations (FBX takes) say which one was read.
+    if (const std::string* takes = property(md, "takes"))
+      out << "takes:       " << printable(*takes) << "; read: " << printable(*property(md, "take")) << " (choose with --opt take=NAME)\n";
+    out << "joints:      " << sk.size() << " (" << animated << " animated, " << end_sites << " end sites)\n"
         << "frames:      " << m.frame_count() << "\n"
         << "frame rate:  " << m.frame_rate << " fps" << stated_rate(md) << "\n"
         << std::fixed << std::setprecision(3) << "duration:    " << m.duration() << " s\n"

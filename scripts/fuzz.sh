@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(bvh asf amc vrnn_model exr glb gltf scene_checks positions)
+[ ${#targets[@]} -gt 0 ] || targets=(bvh asf amc vrnn_model exr glb gltf scene_checks positions fbx)
 scripts/test-sanitized.sh --build-only >/dev/null
 
 seeds() {  # the real files of the repo each target reads
@@ -23,6 +23,7 @@ seeds() {  # the real files of the repo each target reads
     vrnn_model) ls plugins/vrnn/models/*.vrnn ;;
     exr | glb | gltf | scene_checks) ls build-san/fuzz/seeds/*."$1" ;;
     positions) ls tests/fuzz/seeds/*.npy tests/fuzz/seeds/*.npz tests/fuzz/seeds/*.csv ;;
+    fbx) ls build-san/fuzz/seeds/tiny*.fbx tests/data/fbx/*.fbx ;;
   esac
   ls tests/fuzz/seeds/*."${1/vrnn_model/vrnn}" 2>/dev/null || true
 }

@@ -14,7 +14,7 @@ class AssimpImporter final : public Importer {
   AssimpImporter()
       : Importer(PluginInfo{
             "assimp",
-            "animated skeletons from FBX, COLLADA, glTF/GLB, X, MD5, ... through Assimp (any Assimp format with --from assimp)",
+            "animated skeletons from COLLADA, glTF/GLB, X, MD5, ... through Assimp (any Assimp format, FBX too, with --from assimp)",
             animated_extensions(),
             {
                 {"animation", OptionType::string, "0", "which animation of the file: its index or its name"},

@@ -374,8 +374,8 @@ bool claimed_by_its_importers(Assimp::Importer& importer, const std::string& ext
 }  // namespace
 
 const std::vector<std::string>& animated_extensions() {
-  static const std::vector<std::string> extensions{"fbx",     "dae",  "gltf", "glb", "x",    "md5mesh",
-                                                   "md5anim", "ms3d", "b3d",  "smd", "ogex", "3ds"};
+  // FBX has mtk's own importer; Assimp still reads it with --from assimp.
+  static const std::vector<std::string> extensions{"dae", "gltf", "glb", "x", "md5mesh", "md5anim", "ms3d", "b3d", "smd", "ogex", "3ds"};
   return extensions;
 }
 

@@ -1,3 +1,7 @@
-# Binary FBX 7.4 export, written here (the node-record layout is documented by the open
-# readers and writers: Blender's io_scene_fbx, Assimp's FBX parser).
-mtk_add_plugin(fbx SOURCES fbx_plugin.cpp fbx_binary.cpp fbx_writer.cpp LIBRARIES mtk::render mtk::ops)
+# FBX in (binary 6100-7700 and ASCII) and out (binary or ASCII 7.4), both written here; the
+# record layout is documented by the open readers and writers (Blender's io_scene_fbx,
+# Assimp's and ufbx's parsers). Deflated arrays are inflated with libdeflate.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+mtk_add_plugin(fbx SOURCES fbx_plugin.cpp fbx_binary.cpp fbx_writer.cpp fbx_document.cpp fbx_scene.cpp fbx_curve.cpp fbx_transform.cpp
+               fbx_reader.cpp LIBRARIES mtk::render mtk::ops PkgConfig::LIBDEFLATE)

@@ -1,8 +1,11 @@
-// Registers the "fbx" exporter.
+// Registers the "fbx" importer and exporter.
 #include "fbx.hpp"
+#include "fbx_document.hpp"
 
 #include <mtk/ops/key_reduction.hpp>
 #include <mtk/plugin/registry.hpp>
+
+#include <algorithm>
 
 namespace mtk::fbx {
 namespace {
@@ -12,6 +15,47 @@ std::vector<OptionSpec> with(std::vector<OptionSpec> a, std::vector<OptionSpec> 
   a.insert(a.end(), b.begin(), b.end());
   return a;
 }
+
+class FbxImporter final : public Importer {
+ public:
+  FbxImporter()
+      : Importer(PluginInfo{
+            "fbx",
+            "FBX 6100-7700, binary or ASCII, read by mtk: the skeleton and one take, every transform term, curves as the FBX SDK "
+            "evaluates them (Assimp's reading: --from assimp)",
+            {"fbx"},
+            {
+                {"take", OptionType::string, "auto", "animation stack (take) by name; auto: the file's current take, else its first"},
+                {"fps", OptionType::string, "auto", "frame rate to sample the curves at; auto: the file's time mode"},
+                {"unit", OptionType::string, "auto",
+                 "length unit: m, cm, mm, in, ft, cmu, a number of metres, or auto (the file's UnitScaleFactor)"},
+                {"threads", OptionType::integer, "0",
+                 "threads for reading and sampling the curves (0: the thread budget: every core unless MTK_THREADS or convert -j "
+                 "says less)"},
+                max_memory_option(),
+            }}) {}
+
+  bool can_read(std::string_view head) const override { return looks_like_fbx(head); }
+
+  Clip read(const ImportContext& context) const override {
+    ReadSettings settings;
+    settings.take = context.options.get("take");
+    if (settings.take == "auto") settings.take.clear();
+    settings.unit = context.options.get("unit");
+    settings.max_memory_mb = context.options.get_number("max_memory");
+    const long long threads = context.options.get_int("threads");
+    if (threads < 0) throw Error(ErrorCode::usage, "threads must not be negative");
+    settings.threads = static_cast<int>(std::min(threads, 64LL));
+    if (const std::string& fps = context.options.get("fps"); fps != "auto") {
+      Options probe;
+      probe.set("fps", fps);
+      settings.fps = probe.get_number("fps");
+      if (!(settings.fps > 0) || settings.fps > 10000)
+        throw Error(ErrorCode::usage, "fps must be auto or a rate in (0, 10000], got '" + fps + "'");
+    }
+    return fbx::read(context.source, settings, context.diagnostics);
+  }
+};
 
 class FbxExporter final : public Exporter {
  public:
@@ -35,4 +79,7 @@ class FbxExporter final : public Exporter {
 }  // namespace
 }  // namespace mtk::fbx
 
-MTK_PLUGIN(fbx, "1.0.0") { registry.add(std::make_shared<mtk::fbx::FbxExporter>()); }
+MTK_PLUGIN(fbx, "1.0.0") {
+  registry.add(std::make_shared<mtk::fbx::FbxImporter>());
+  registry.add(std::make_shared<mtk::fbx::FbxExporter>());
+}

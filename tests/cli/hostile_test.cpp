@@ -462,10 +462,21 @@ TEST(HostileInput, FilesThatWouldCrashAssimpAreRefusedByName) {
   };
   for (const auto& [name, make, why] : cases) {
     const std::size_t size = write_generated(dir / name, make);
-    Measured m = run_measured({"convert", (dir / name).string(), (dir / "out.bvh").string()});
+    // FBX has mtk's own reader now; Assimp's still reads it with --from assimp, behind the
+    // same checks. Both refuse.
+    const bool fbx = name.ends_with(".fbx");
+    Measured m =
+        run_measured(fbx ? std::vector<std::string>{"convert", (dir / name).string(), (dir / "out.bvh").string(), "--from", "assimp"}
+                         : std::vector<std::string>{"convert", (dir / name).string(), (dir / "out.bvh").string()});
     expect_clean_refusal(m, name, why);
     expect_proportionate(m, size, name);
     EXPECT_FALSE(fs::exists(dir / "out.bvh"));
+    if (fbx) {
+      m = run_measured({"convert", (dir / name).string(), (dir / "out.bvh").string()});
+      expect_clean_refusal(m, name, "nested more than 64 deep");
+      expect_proportionate(m, size, name + " (mtk's reader)");
+      EXPECT_FALSE(fs::exists(dir / "out.bvh"));
+    }
   }
 }
 
@@ -585,9 +596,16 @@ TEST(HostileInput, DeclaredSizesAreCountedAgainstTheBudgetBeforeAnythingUnpacks)
   };
   for (const auto& [file, make, why] : cases) {
     const std::size_t size = write_generated(dir / file, make);
-    Measured m = run_measured({"info", (dir / file).string()});
+    const bool fbx = file.ends_with(".fbx");
+    Measured m = run_measured(fbx ? std::vector<std::string>{"info", (dir / file).string(), "--from", "assimp"}
+                                  : std::vector<std::string>{"info", (dir / file).string()});
     expect_clean_refusal(m, file, why);
     expect_proportionate(m, size, file);
+    if (fbx) {  // mtk's reader inflates only the curves it samples: the bomb stays packed
+      m = run_measured({"info", (dir / file).string()});
+      expect_clean_refusal(m, file, "no skeleton in the file");
+      expect_proportionate(m, size, file + " (mtk's reader)");
+    }
   }
   // 15 MB of empty JSON objects: read as a stream, nothing is kept of them.
   for (const std::string& where : {std::string("extras"), std::string("nodes")}) {
@@ -621,10 +639,14 @@ TEST(HostileInput, KeysThatGoBackInTimeAreRefused) {
   const std::int64_t wrapped = std::numeric_limits<std::int64_t>::min() + 5;
   std::memcpy(fbx.data() + array + 13 + 8 * 3, &wrapped, 8);  // the fourth key
   write_file(dir / "wrapped.fbx", fbx);
-  m = run_measured({"info", (dir / "wrapped.fbx").string()});
+  m = run_measured({"info", (dir / "wrapped.fbx").string(), "--from", "assimp"});
   EXPECT_EQ(m.status, 2) << m.err;
   EXPECT_TRUE(contains(m.err, "wrapped.fbx")) << m.err;
   EXPECT_TRUE(contains(m.err, "go back at key 3 (769769300 then -9223372036854775803 ticks)")) << m.err;
+  m = run_measured({"info", (dir / "wrapped.fbx").string()});  // mtk's own reader
+  EXPECT_EQ(m.status, 2) << m.err;
+  EXPECT_TRUE(contains(m.err, "wrapped.fbx")) << m.err;
+  EXPECT_TRUE(contains(m.err, "key times do not increase (key 4)")) << m.err;
 }
 
 TEST(HostileInput, AGlbBufferLongerThanItsBinChunkIsRefused) {

@@ -45,8 +45,9 @@ TEST(FbxExport, AssimpReadsEveryJointAndFrameAtMtksWorldPositions) {
     EXPECT_EQ(assimp.frames, clip.motion.frame_count()) << s.file;
     EXPECT_EQ(assimp.joints_compared, clip.skeleton.size()) << s.file;
     EXPECT_LT(assimp.max_error, 1e-4 * height) << s.file << ": worst " << assimp.worst;
-    // mtk reading it back (through Assimp): the same skeleton, rate, unit and up axis.
-    const Clip back = test::import_path(path);
+    // mtk reading it back through Assimp: the same skeleton, rate, unit and up axis. (mtk's
+    // own reader, which brings every file to Y up, is checked in test_fbx_import.py.)
+    const Clip back = test::import_path_from(path, "assimp");
     ASSERT_EQ(back.skeleton.size(), clip.skeleton.size()) << s.file;
     for (int j = 0; j < clip.skeleton.size(); ++j) {
       EXPECT_EQ(back.skeleton[j].name, clip.skeleton[j].name);

@@ -51,6 +51,11 @@ void amc(const std::uint8_t* data, std::size_t size) {
 // Joint positions: the .npy header and data, or the .npz archive around them (by content,
 // whatever the name), the layout, gap filling, smoothing, the solve.
 void positions(const std::uint8_t* data, std::size_t size) { import("positions", "fuzz.npy", data, size); }
+// FBX through mtk's own reader (binary or ASCII by content): records, deflated arrays, the
+// object graph, curves, transforms and the frame budget.
+void fbx(const std::uint8_t* data, std::size_t size) {
+  import("fbx", "fuzz.fbx", data, size, {{ "threads", "1" }});
+}
 // EXR animation textures: OpenEXR's header and block parsing, then mtk's layout checks.
 void exr(const std::uint8_t* data, std::size_t size) { import("exr", "fuzz.exr", data, size); }
 // Binary glTF through the Assimp importer, from memory: mtk's container check, Assimp's
@@ -114,7 +119,8 @@ const std::vector<Target>& targets() {
                                           {"glb", glb},
                                           {"gltf", gltf},
                                           {"scene_checks", scene_checks},
-                                          {"positions", positions}};
+                                          {"positions", positions},
+                                          {"fbx", fbx}};
   return all;
 }
 

@@ -44,6 +44,11 @@ Clip import_path(const fs::path& path, const OptionValues& options, std::vector<
   return clip;
 }
 
+Clip import_path_from(const fs::path& path, const std::string& from) {
+  CollectedDiagnostics diagnostics;
+  return registry().import_file(path, from, {}, diagnostics);
+}
+
 std::string export_text(const Clip& clip, const std::string& exporter, const OptionValues& options, std::vector<std::string>* warnings) {
   MemoryOutputSink sink("out." + exporter);
   CollectedDiagnostics diagnostics;

@@ -23,6 +23,8 @@ const Registry& registry();                // all built-in plugins
 Clip import_text(const std::string& text, const std::string& name, const OptionValues& options = {},
                  std::vector<std::string>* warnings = nullptr);
 Clip import_path(const fs::path& path, const OptionValues& options = {}, std::vector<std::string>* warnings = nullptr);
+// The same through the importer named `from` (as --from names it).
+Clip import_path_from(const fs::path& path, const std::string& from);
 std::string export_text(const Clip& clip, const std::string& exporter, const OptionValues& options = {},
                         std::vector<std::string>* warnings = nullptr);
 // Writes the clip to a file, the exporter chosen by its extension; returns the path.
