@@ -3,10 +3,18 @@
 #include <mtk/error.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 
 namespace mtk::fbx {
+
+// The keys' Bezier handles from FBX 7's key attributes: flags, four floats (slopes, packed
+// weights as float bits) and run lengths; key times in ticks.
+void build_keys(const Document& document, const Node& node, const std::vector<std::int64_t>& times, const std::vector<double>& values,
+                const std::vector<std::int64_t>& flags, const std::vector<double>& data, const std::vector<std::int64_t>& counts,
+                Curve& curve);
+
 namespace {
 
 // KeyAttrFlags bits (the FBX SDK's FbxAnimCurveDef).
@@ -190,6 +198,13 @@ Curve read_curve(const Document& document, const Node& node, std::uint64_t max_k
       }
   }
 
+  build_keys(document, node, times, values, flags, data, counts, curve);
+  return curve;
+}
+
+void build_keys(const Document& document, const Node& node, const std::vector<std::int64_t>& times, const std::vector<double>& values,
+                const std::vector<std::int64_t>& flags, const std::vector<double>& data, const std::vector<std::int64_t>& counts,
+                Curve& curve) {
   const std::size_t n = times.size();
   curve.keys.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
@@ -274,6 +289,120 @@ Curve read_curve(const Document& document, const Node& node, std::uint64_t max_k
     slope_left = next_slope_left;
     weight_left = next_weight_left;
   }
+}
+
+Curve read_legacy_curve(const Document& document, const Node& channel, std::uint64_t max_keys) {
+  Curve curve;
+  if (const Node* d = document.child(&channel, "Default"); d && d->property_count > 0)
+    curve.default_value = document.properties(*d)[0].number;
+  const Node* key_node = document.child(&channel, "Key");
+  if (!key_node) return curve;
+  int version = 4005;
+  if (const Node* v = document.child(&channel, "KeyVer"); v && v->property_count > 0)
+    version = static_cast<int>(document.properties(*v)[0].integer);
+  // "Key: time, value, mode[, parameters], time, value, ...": numbers and one-letter words
+  // (binary files store the letters as numbers).
+  std::vector<const Property*> tokens;
+  for (const Property& p : document.properties(*key_node)) {
+    if (p.is_array()) {
+      document.fail(*key_node, "a 6.x Key list holds an array");
+    }
+    tokens.push_back(&p);
+  }
+  std::size_t at = 0;
+  const auto fail = [&](const std::string& message) -> void { document.fail(*key_node, "a 6.x Key list " + message); };
+  const auto number = [&]() -> double {
+    if (at >= tokens.size()) fail("ends inside a key");
+    const Property* p = tokens[at++];
+    if (!p->is_number()) fail("has '" + printable(p->text) + "' where a number belongs");
+    return p->number;
+  };
+  const auto letter = [&]() -> char {
+    if (at >= tokens.size()) fail("ends inside a key");
+    const Property* p = tokens[at++];
+    if (p->type == 'S' && p->text.size() == 1) return p->text[0];
+    if (p->is_number() && p->number >= 32 && p->number < 127) return static_cast<char>(p->number);
+    fail("has a key mode that is not a letter");
+    return 0;
+  };
+  std::vector<std::int64_t> times, flags, counts;
+  std::vector<double> values, data;
+  const auto packed = [](double right, double next_left) {
+    const auto r = static_cast<std::uint32_t>(std::clamp(right, 0.0, 6.5535) * 10000 + 0.5),
+               l = static_cast<std::uint32_t>(std::clamp(next_left, 0.0, 6.5535) * 10000 + 0.5);
+    const std::uint32_t bits = (r & 0xffff) | ((l & 0xffff) << 16);
+    float f;
+    std::memcpy(&f, &bits, 4);
+    return static_cast<double>(f);
+  };
+  while (at < tokens.size()) {
+    if (times.size() >= max_keys) fail("holds more keys than the memory budget allows");
+    const double time = number(), value = number();
+    if (!(std::abs(time) < 9.2e18)) fail("has a key time out of range");
+    times.push_back(static_cast<std::int64_t>(time));
+    values.push_back(value);
+    std::int64_t f = interpolation_linear;
+    std::array<double, 4> attr{0, 0, 0, 0};
+    const char mode = letter();
+    if (mode == 'C') {
+      f = interpolation_constant;
+      if (version >= 4004 && letter() == 'n') f |= constant_next;
+    } else if (mode == 'U') {
+      f = interpolation_cubic;
+      const char slopes = letter();
+      int weight_groups = 1;
+      if (slopes == 's' || slopes == 'b') {  // two explicit slopes: right, next left
+        f |= tangent_user | (slopes == 'b' ? tangent_break : 0);
+        attr[0] = number();
+        attr[1] = number();
+        if (version == 4003) weight_groups = 0;
+      } else {
+        // Auto-like modes ('a' in baked files; 'p', 'q', 't', 'd' whose parameters no
+        // documentation explains): auto tangents, clamped so nothing overshoots.
+        f |= tangent_clamp_progressive | tangent_time_independent;
+        int skip = 0;
+        if (slopes == 'a')
+          weight_groups = version <= 4004 ? 0 : 1;
+        else if (slopes == 'p' || slopes == 'q')
+          skip = 2, weight_groups = version <= 4004 ? 1 : 2;
+        else if (slopes == 't')
+          skip = 3, weight_groups = 0;
+        else if (slopes == 'd')
+          skip = 1;
+        else
+          fail(std::string("has an unknown slope mode '") + printable(std::string_view(&slopes, 1)) + "'");
+        for (int k = 0; k < skip; ++k) number();
+      }
+      double right = default_weight, next_left = default_weight;
+      bool weighted = false;
+      for (int g = 0; g < weight_groups; ++g) {
+        const char w = letter();
+        if (w == 'a')
+          right = number(), next_left = number(), weighted = true;
+        else if (w == 'l')
+          next_left = number(), weighted = true;
+        else if (w == 'r')
+          right = number(), weighted = true;
+        else if (w != 'n' && w != 'c')
+          fail(std::string("has an unknown weight mode '") + printable(std::string_view(&w, 1)) + "'");
+      }
+      if (weighted) {
+        f |= weighted_right | weighted_next_left;
+        attr[2] = packed(right, next_left);
+      }
+    } else if (mode != 'L') {
+      fail(std::string("has an unknown key mode '") + printable(std::string_view(&mode, 1)) + "'");
+    }
+    flags.push_back(f);
+    data.insert(data.end(), attr.begin(), attr.end());
+    counts.push_back(1);
+  }
+  if (const Node* count = document.child(&channel, "KeyCount");
+      count && count->property_count > 0 && document.properties(*count)[0].integer != static_cast<std::int64_t>(times.size()))
+    document.fail(*key_node, "a 6.x Key list holds " + std::to_string(times.size()) + " keys, not the " +
+                                 std::to_string(document.properties(*count)[0].integer) + " KeyCount states");
+  curve.single_precision = false;
+  if (!times.empty()) build_keys(document, *key_node, times, values, flags, data, counts, curve);
   return curve;
 }
 

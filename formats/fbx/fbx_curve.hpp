@@ -39,4 +39,9 @@ struct Curve {
 // AnimationCurve node; at most `max_keys` keys. Throws Error(bad_input) naming the node.
 Curve read_curve(const Document& document, const Node& node, std::uint64_t max_keys);
 
+// The same from an FBX 6.x take's channel ("Channel: "X" { Default, KeyVer, KeyCount, Key }):
+// keys listed as time, value, mode (L linear, C constant, U cubic with its slope and
+// weight modes).
+Curve read_legacy_curve(const Document& document, const Node& channel, std::uint64_t max_keys);
+
 }  // namespace mtk::fbx

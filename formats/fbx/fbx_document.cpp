@@ -30,6 +30,7 @@ std::size_t element_size(char type) {
     case 'l':
       return 8;
     case 'b':
+    case 'c':
       return 1;
     default:
       return 0;
@@ -76,6 +77,9 @@ void Document::parse_binary(std::string_view bytes) {
     throw Error(ErrorCode::bad_input, at_byte(at) + ": " + message, SourceLocation{file_, 0, 0});
   };
   if (bytes.size() < binary_header_bytes) bad(bytes.size(), "the file ends inside the binary FBX header");
+  if (bytes[22] != 0)
+    throw Error(ErrorCode::unsupported, "big-endian binary FBX (mtk reads the little-endian files every current writer makes)",
+                SourceLocation{file_, 0, 0});
   version_ = load<std::uint32_t>(bytes.data() + 23);
   if (version_ < 6100 || version_ >= 8000)
     throw Error(ErrorCode::unsupported, "binary FBX version " + std::to_string(version_) + " (mtk reads 6100 to 7700)",
@@ -105,21 +109,30 @@ void Document::parse_binary(std::string_view bytes) {
       const std::uint64_t property_count = read_field(at + (wide ? 8 : 4));
       const std::uint64_t property_bytes = read_field(at + (wide ? 16 : 8));
       const auto name_length = static_cast<unsigned char>(data[at + header - 1]);
-      if (end == 0) {  // null record: the list ends
-        at += header;
-        break;
+      std::uint64_t end_of_record = end;
+      if (end == 0) {
+        if (property_count == 0 && property_bytes == 0 && name_length == 0) {  // null record: the list ends
+          at += header;
+          break;
+        }
+        // A record whose end was never written (some FBX SDK versions): it ends after its
+        // properties and has no children.
+        if (property_bytes > limit - at) bad(at, "a node's properties run past its parent");
+        end_of_record = at + header + name_length + property_bytes;
       }
-      if (end <= at || end > limit)
-        bad(at, "a node record ends at byte " + std::to_string(end) + ", outside its parent (which ends at " + std::to_string(limit) + ")");
+      const std::uint64_t end_at = end_of_record;
+      if (end_at <= at || end_at > limit)
+        bad(at,
+            "a node record ends at byte " + std::to_string(end_at) + ", outside its parent (which ends at " + std::to_string(limit) + ")");
       if (depth >= max_node_depth) bad(at, "nodes are nested more than " + std::to_string(max_node_depth) + " deep");
       const std::size_t record = at;
       std::size_t p = at + header;
-      if (name_length > end - p) bad(record, "a node's name runs past its record");
+      if (name_length > end_at - p) bad(record, "a node's name runs past its record");
       Node node;
       node.offset = record;
       node.name = bytes.substr(p, name_length);
       p += name_length;
-      if (property_bytes > end - p) bad(record, "the properties of '" + printable(node.name) + "' run past its record");
+      if (property_bytes > end_at - p) bad(record, "the properties of '" + printable(node.name) + "' run past its record");
       const std::size_t properties_end = p + property_bytes;
       if (property_count > property_bytes) bad(record, "'" + printable(node.name) + "' states more properties than its bytes hold");
       node.first_property = static_cast<std::uint32_t>(properties_.size());
@@ -140,8 +153,10 @@ void Document::parse_binary(std::string_view bytes) {
             value.number = static_cast<double>(value.integer);
             break;
           case 'C':
+          case 'B':
+          case 'Z':  // one-byte numbers (bool, byte)
             need(1);
-            value.integer = data[p] != 0, p += 1;
+            value.integer = static_cast<unsigned char>(data[p]), p += 1;  // a bool (nonzero), or a 6.x key mode letter
             value.number = static_cast<double>(value.integer);
             break;
           case 'I':
@@ -176,7 +191,8 @@ void Document::parse_binary(std::string_view bytes) {
           case 'd':
           case 'l':
           case 'i':
-          case 'b': {
+          case 'b':
+          case 'c': {
             need(12);
             value.count = load<std::uint32_t>(data + p);
             value.encoding = load<std::uint32_t>(data + p + 4);
@@ -200,13 +216,13 @@ void Document::parse_binary(std::string_view bytes) {
       }
       if (p != properties_end) bad(p, "the properties of '" + printable(node.name) + "' do not fill the bytes stated for them");
       at = p;
-      const auto [first, count] = self(self, at, end, depth + 1);
-      if (at != end) bad(at, "the children of '" + printable(node.name) + "' do not end where its record does");
+      const auto [first, count] = self(self, at, end_at, depth + 1);
+      if (at != end_at) bad(at, "the children of '" + printable(node.name) + "' do not end where its record does");
       node.first_child = first;
       node.child_count = count;
       pending.push_back(static_cast<std::uint32_t>(nodes_.size()));
       nodes_.push_back(node);
-      at = end;
+      at = end_at;
     }
     // This list's nodes, placed together so a node's children are one span.
     const auto first = static_cast<std::uint32_t>(children_.size());
@@ -279,6 +295,20 @@ void Document::parse_ascii(std::string_view text) {
       bool children = false;
       while (true) {
         skip(false);
+        if (at < text.size() && text[at] == '\n') {
+          // 6.x writers continue long lists on the next line, starting it with a comma
+          // ("0,1,\n ,2,3"), or put a node's values all on the line after its name.
+          std::size_t next = at + 1;
+          while (next < text.size() && (text[next] == ' ' || text[next] == '\t' || text[next] == '\r')) ++next;
+          const char first = next < text.size() ? text[next] : '\0';
+          const bool number_next = (first >= '0' && first <= '9') || first == '-' || first == '+' || first == '.';
+          if (first == ',' || (number_next && properties_.size() == node.first_property)) {
+            ++line;
+            at = next;
+            if (first == ',') ++at;
+            continue;
+          }
+        }
         if (at >= text.size() || text[at] == '\n') break;
         const char c = text[at];
         if (c == '{') {

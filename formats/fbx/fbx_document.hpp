@@ -13,8 +13,8 @@
 
 namespace mtk::fbx {
 
-// One property of a node. Binary types: Y int16, C bool, I int32, L int64, F float,
-// D double, S string, R raw bytes, f/d/i/l/b arrays. ASCII gives numbers as 'D' (with a
+// One property of a node. Binary types: Y int16, C/B bool, Z byte, I int32, L int64,
+// F float, D double, S string, R raw bytes, f/d/i/l/b/c arrays. ASCII gives numbers as 'D' (with a
 // fraction or exponent) or 'L', strings as 'S' and arrays as '*'.
 struct Property {
   char type = 0;
@@ -28,8 +28,10 @@ struct Property {
   std::string_view payload;
   std::size_t offset = 0;  // where it starts in the file, for messages
 
-  bool is_array() const { return type == 'f' || type == 'd' || type == 'i' || type == 'l' || type == 'b' || type == '*'; }
-  bool is_number() const { return type == 'Y' || type == 'C' || type == 'I' || type == 'L' || type == 'F' || type == 'D'; }
+  bool is_array() const { return type == 'f' || type == 'd' || type == 'i' || type == 'l' || type == 'b' || type == 'c' || type == '*'; }
+  bool is_number() const {
+    return type == 'Y' || type == 'C' || type == 'B' || type == 'Z' || type == 'I' || type == 'L' || type == 'F' || type == 'D';
+  }
 };
 
 struct Node {

@@ -60,7 +60,8 @@ Vec3& term(TransformTerms& t, int slot) {
 // One animated property of one model in one layer: a curve per component (or none, then the
 // curve node's own value). Curves are read when sampled, one at a time.
 struct AnimatedProperty {
-  std::array<const Node*, 3> curve{};
+  std::array<const Node*, 3> curve{};  // AnimationCurve objects, or 6.x take channels
+  bool legacy = false;
   Vec3 node_value = Vec3::Zero();
   bool has_node_value = false;
 };
@@ -118,6 +119,13 @@ std::optional<std::pair<double, double>> key_range(const Document& document, con
     for (const auto& [key, property] : layer.properties)
       for (const Node* node : property.curve) {
         if (!node) continue;
+        if (property.legacy) {
+          const Curve curve = read_legacy_curve(document, *node, max_keys);
+          if (curve.keys.empty()) continue;
+          const double a = curve.keys.front().time, b = curve.keys.back().time;
+          range = range ? std::pair{std::min(range->first, a), std::max(range->second, b)} : std::pair{a, b};
+          continue;
+        }
         const Node* times = document.child(node, "KeyTime");
         if (!times || times->property_count == 0) continue;
         const std::vector<std::int64_t> t = document.integers(document.properties(*times)[0], max_keys);
@@ -141,25 +149,95 @@ struct SampledComponent {
 
 bool moves_translation(int slot) { return slot == 0 || slot >= 5; }
 
-struct StackInfo {
-  const Object* stack;
-  std::int64_t start = 0, stop = 0;
+// A take: a 7.x AnimationStack, or a 6.x "Take" of the Takes section.
+struct Take {
+  std::string name;
+  std::int64_t start = 0, stop = 0;  // ticks
   bool has_span = false;
+  const Object* stack = nullptr;
+  const Node* legacy = nullptr;
 };
 
-StackInfo stack_info(const Object& stack) {
-  StackInfo info{&stack};
-  for (const char* prefix : {"Local", "Reference"}) {
-    const std::string a = std::string(prefix) + "Start", b = std::string(prefix) + "Stop";
-    const auto start = stack.properties.values(a), stop = stack.properties.values(b);
-    if (!start.empty() && !stop.empty() && stop[0].integer > start[0].integer) {
-      info.start = start[0].integer;
-      info.stop = stop[0].integer;
-      info.has_span = true;
-      break;
+std::vector<Take> list_takes(const Scene& scene) {
+  std::vector<Take> takes;
+  for (const Object* stack : scene.of_class("AnimationStack")) {
+    Take take{stack->name};
+    take.stack = stack;
+    for (const char* prefix : {"Local", "Reference"}) {
+      const std::string a = std::string(prefix) + "Start", b = std::string(prefix) + "Stop";
+      const auto start = stack->properties.values(a), stop = stack->properties.values(b);
+      if (!start.empty() && !stop.empty() && stop[0].integer > start[0].integer) {
+        take.start = start[0].integer;
+        take.stop = stop[0].integer;
+        take.has_span = true;
+        break;
+      }
+    }
+    takes.push_back(take);
+  }
+  if (!takes.empty()) return takes;
+  const Document& document = scene.document();
+  const Node* section = document.child(nullptr, "Takes");
+  if (!section) return takes;
+  for (std::uint32_t i : document.children(*section)) {
+    const Node& node = document.node(i);
+    if (node.name != "Take" || node.property_count == 0) continue;
+    Take take{document.text(document.properties(node)[0])};
+    take.legacy = &node;
+    for (const char* span : {"LocalTime", "ReferenceTime"})
+      if (const Node* t = document.child(&node, span); t && t->property_count >= 2) {
+        const auto p = document.properties(*t);
+        if (p[1].integer > p[0].integer) {
+          take.start = p[0].integer, take.stop = p[1].integer, take.has_span = true;
+          break;
+        }
+      }
+    takes.push_back(take);
+  }
+  return takes;
+}
+
+// A 6.x take's curves: "Model: "Model::name" { Channel: "Transform" { Channel: "T" {
+// Channel: "X" { Default, Key } } } }", as one layer.
+std::vector<Layer> read_legacy_layers(const Scene& scene, const Node& take) {
+  const Document& document = scene.document();
+  Layer layer;
+  for (std::uint32_t i : document.children(take)) {
+    const Node& model_node = document.node(i);
+    if (model_node.name != "Model" || model_node.property_count == 0) continue;
+    const Object* model = scene.find_named(document.text(document.properties(model_node)[0]));
+    if (!model || model->class_name != "Model") continue;
+    const Node* transform = nullptr;
+    for (std::uint32_t c : document.children(model_node)) {
+      const Node& channel = document.node(c);
+      if (channel.name == "Channel" && channel.property_count > 0 && document.properties(channel)[0].text == "Transform")
+        transform = &channel;
+    }
+    if (!transform) continue;
+    for (std::uint32_t c : document.children(*transform)) {
+      const Node& channel = document.node(c);
+      if (channel.name != "Channel" || channel.property_count == 0) continue;
+      const std::string_view which = document.properties(channel)[0].text;
+      const int slot = which == "T" ? 0 : which == "R" ? 1 : which == "S" ? 2 : -1;
+      if (slot < 0) continue;
+      AnimatedProperty animated;
+      animated.legacy = true;
+      for (std::uint32_t a : document.children(channel)) {
+        const Node& axis = document.node(a);
+        if (axis.name != "Channel" || axis.property_count == 0) continue;
+        const std::string_view name = document.properties(axis)[0].text;
+        const int k = name == "X" ? 0 : name == "Y" ? 1 : name == "Z" ? 2 : -1;
+        if (k < 0) continue;
+        animated.curve[static_cast<std::size_t>(k)] = &axis;
+        if (const Node* d = document.child(&axis, "Default"); d && d->property_count > 0) {
+          animated.node_value[k] = document.properties(*d)[0].number;
+          animated.has_node_value = true;
+        }
+      }
+      layer.properties[{model->id, slot}] = animated;
     }
   }
-  return info;
+  return {layer};
 }
 
 bool is_skeleton_type(std::string_view subclass) {
@@ -235,33 +313,32 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   }
 
   // The take.
-  const std::vector<const Object*> stacks = scene.of_class("AnimationStack");
-  const Object* stack = nullptr;
+  const std::vector<Take> takes = list_takes(scene);
+  const Take* take = nullptr;
   if (!settings.take.empty()) {
-    for (const Object* s : stacks)
-      if (s->name == settings.take) stack = s;
-    if (!stack) {
+    for (const Take& t : takes)
+      if (t.name == settings.take) take = &t;
+    if (!take) {
       std::string names;
-      for (const Object* s : stacks) names += (names.empty() ? "'" : ", '") + printable(s->name) + "'";
+      for (const Take& t : takes) names += (names.empty() ? "'" : ", '") + printable(t.name) + "'";
       throw Error(ErrorCode::usage,
                   "take '" + printable(settings.take) + "' is not in the file (its takes: " + (names.empty() ? "none" : names) + ")",
                   SourceLocation{file, 0, 0});
     }
-  } else if (!stacks.empty()) {
-    stack = stacks.front();
+  } else if (!takes.empty()) {
+    take = &takes.front();
     // The take the file was saved with, where it says.
-    if (const Node* takes = document.child(nullptr, "Takes"))
-      if (const Node* current = document.child(takes, "Current"); current && current->property_count > 0) {
+    if (const Node* section = document.child(nullptr, "Takes"))
+      if (const Node* current = document.child(section, "Current"); current && current->property_count > 0) {
         const std::string name = document.text(document.properties(*current)[0]);
-        for (const Object* s : stacks)
-          if (s->name == name) stack = s;
+        for (const Take& t : takes)
+          if (t.name == name) take = &t;
       }
   }
-  if (!stack && document.child(nullptr, "Takes") && document.version() < 7000)
-    diagnostics.warning(file + ": FBX " + std::to_string(document.version()) +
-                        " keeps its animation in Takes, which mtk does not read; the scene's pose is read as one frame");
   const auto max_keys = static_cast<std::uint64_t>(std::max(1.0, budget / sizeof(CurveKey)));
-  const std::vector<Layer> layers = stack ? read_layers(scene, *stack) : std::vector<Layer>{};
+  const std::vector<Layer> layers = !take         ? std::vector<Layer>{}
+                                    : take->stack ? read_layers(scene, *take->stack)
+                                                  : read_legacy_layers(scene, *take->legacy);
 
   std::set<std::int64_t> animated_models;
   for (const Layer& layer : layers)
@@ -353,13 +430,12 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   double fps = settings.fps > 0 ? settings.fps : scene.settings().frame_rate;
   if (!(fps > 0)) {
     fps = 30;
-    diagnostics.warning(file + ": the file states no frame rate; 30 fps assumed (set one with --opt fps=)");
+    if (!animated_models.empty()) diagnostics.warning(file + ": the file states no frame rate; 30 fps assumed (set one with --opt fps=)");
   }
   double start = 0, stop = 0;
-  if (stack) {
-    const StackInfo info = stack_info(*stack);
-    if (info.has_span) {
-      start = static_cast<double>(info.start), stop = static_cast<double>(info.stop);
+  if (take) {
+    if (take->has_span) {
+      start = static_cast<double>(take->start), stop = static_cast<double>(take->stop);
     } else if (const auto range = key_range(document, layers, max_keys)) {
       start = range->first, stop = range->second;
     }
@@ -407,12 +483,15 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
         const int slot = item.slot, k = item.component;
         bool varies = false, single = true, first = true;
         double constant = item.constant;
-        for (const auto& [layer, property] : *item.entries) {
+        for (const auto& entry : *item.entries) {
+          const Layer* layer = entry.first;  // named, not bound: lambdas below capture it
+          const AnimatedProperty* property = entry.second;
           const Node* curve_node = property->curve[static_cast<std::size_t>(k)];
           double layer_constant = property->has_node_value ? property->node_value[k] : constant;
           bool layer_varies = false;
           if (curve_node) {
-            const Curve curve = read_curve(document, *curve_node, max_keys);
+            const Curve curve =
+                property->legacy ? read_legacy_curve(document, *curve_node, max_keys) : read_curve(document, *curve_node, max_keys);
             single = single && curve.single_precision;
             if (curve.keys.size() > 1) {
               curve.sample(start, frame_ticks, frames, sampled.data());
@@ -538,6 +617,16 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
     skeleton.joints.push_back(std::move(joint));
   }
   if (skeleton.size() == 0) fail("no joints left in the file's skeleton");
+  // Joint names must be unique; FBX names need not be (a LOD group's copies, an empty name).
+  {
+    std::set<std::string> taken;
+    for (Joint& joint : skeleton.joints) {
+      if (joint.name.empty()) joint.name = "joint";
+      std::string name = joint.name;
+      for (int k = 2; !taken.insert(name).second; ++k) name = joint.name + "_" + std::to_string(k);
+      joint.name = name;
+    }
+  }
   const int joint_count = skeleton.size();
   std::vector<int> translated;
   // Rotation channels in each model's order, outermost first as BVH lists them.
@@ -659,7 +748,7 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   Metadata& meta = clip.metadata;
   meta.source_path = source.path() ? source.path()->string() : std::string();
   meta.source_format = "fbx";
-  meta.name = stack && !stack->name.empty() ? stack->name : std::filesystem::path(file).stem().string();
+  meta.name = take && !take->name.empty() ? take->name : std::filesystem::path(file).stem().string();
   meta.up = UpAxis::y;
   if (settings.unit != "auto" && !settings.unit.empty()) {
     const auto unit = parse_length_unit(settings.unit);
@@ -671,15 +760,13 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
     meta.metres_per_unit = scene.settings().unit_scale_factor * 0.01;  // FBX: centimetres per unit
     meta.unit_name = length_unit_name(meta.metres_per_unit);
   }
-  if (!stacks.empty()) {
+  if (!takes.empty()) {
     std::string list;
-    for (const Object* s : stacks) {
-      const StackInfo info = stack_info(*s);
-      list += (list.empty() ? "" : ", ") + s->name +
-              (info.has_span ? " (" + seconds_text(static_cast<double>(info.stop - info.start) / ticks_per_second) + ")" : "");
-    }
+    for (const Take& t : takes)
+      list += (list.empty() ? "" : ", ") + t.name +
+              (t.has_span ? " (" + seconds_text(static_cast<double>(t.stop - t.start) / ticks_per_second) + ")" : "");
     meta.properties.emplace_back("takes", list);
-    meta.properties.emplace_back("take", stack->name);
+    meta.properties.emplace_back("take", take->name);
   }
   meta.properties.emplace_back("fbx version", std::to_string(document.version()) + (document.binary() ? " binary" : " ascii"));
   return clip;

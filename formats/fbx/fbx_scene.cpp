@@ -69,6 +69,11 @@ const Object* Scene::find(std::int64_t id) const {
   return it == by_id_.end() ? nullptr : &objects_[it->second];
 }
 
+const Object* Scene::find_named(const std::string& key) const {
+  auto it = name_ids_.find(key);
+  return it == name_ids_.end() ? nullptr : find(it->second);
+}
+
 std::vector<const Object*> Scene::of_class(std::string_view class_name) const {
   std::vector<const Object*> out;
   for (const Object& o : objects_)

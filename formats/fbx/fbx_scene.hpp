@@ -67,6 +67,8 @@ class Scene {
   const GlobalSettings& settings() const { return settings_; }
 
   const Object* find(std::int64_t id) const;
+  // A 6.x object by its "Class::Name", as takes and connections name it; null if none.
+  const Object* find_named(const std::string& key) const;
   // Objects of a class (Model, AnimationStack...), in file order.
   std::vector<const Object*> of_class(std::string_view class_name) const;
   // What connects to `parent` (its children, curve nodes, curves...), and to what `child`

@@ -619,9 +619,11 @@ void translate_errors(py::module_& m) {
         default:
           break;
       }
-      py::object error = py::reinterpret_borrow<py::object>(type)(python_wording(e.what()));
+      // Messages quote file contents (names, bytes), which need not be UTF-8: Python gets
+      // them as valid text, never a UnicodeDecodeError in place of the error.
+      py::object error = py::reinterpret_borrow<py::object>(type)(python_wording(valid_utf8(e.what())));
       error.attr("code") = to_string(e.code());
-      error.attr("file") = e.where().file.empty() ? py::object(py::none()) : py::object(py::str(e.where().file));
+      error.attr("file") = e.where().file.empty() ? py::object(py::none()) : py::object(py::str(valid_utf8(e.where().file)));
       error.attr("line") = e.where().line > 0 ? py::object(py::int_(e.where().line)) : py::object(py::none());
       error.attr("column") = e.where().column > 0 ? py::object(py::int_(e.where().column)) : py::object(py::none());
       PyErr_SetObject(type, error.ptr());

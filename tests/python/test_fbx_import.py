@@ -3,10 +3,14 @@ whose answer NumPy computes from the FBX SDK's formula, curves (linear, constant
 weighted user tangents) against a NumPy Bezier, the reference values other applications
 give for real Maya and MotionBuilder curves, takes, the files of mtk's own writer and of
 Blender, and bad files."""
+import io
 import json
+import os
 import pathlib
 import shutil
 import subprocess
+import tarfile
+import warnings
 
 import numpy as np
 import pytest
@@ -252,8 +256,10 @@ MOTIONBUILDER_TCB = [
     0.875000, -0.791667, -1.642361, -1.000000, -0.069444, 2.354167, 4.000000]
 
 
-@pytest.mark.parametrize("name", ["maya_interpolation_modes_7500_binary.fbx", "maya_interpolation_modes_7500_ascii.fbx"])
+@pytest.mark.parametrize("name", ["maya_interpolation_modes_7500_binary.fbx", "maya_interpolation_modes_7500_ascii.fbx",
+                                  "maya_interpolation_modes_6100_binary.fbx", "maya_interpolation_modes_6100_ascii.fbx"])
 def test_maya_cubic_linear_and_stepped_keys_match_mayas_values(name):
+    # FBX 7 curves and FBX 6 takes (a key list of time, value, mode, parameters) alike.
     # The take starts at frame 1. ufbx samples just after each frame time, so on the two
     # frames that sit exactly on a "constant next" key it has already stepped; mtk gives the
     # key's own value there, as a key's time should.
@@ -333,13 +339,18 @@ bpy.ops.export_scene.fbx(filepath=dst, bake_anim=True, bake_anim_simplify_factor
 """
 
 
-def blender_fbx(tmp_path, bvh, simplify):
+def blender_fbx(tmp_path, source, simplify):
     if not shutil.which("blender"):
         pytest.skip("Blender not installed (Debian package blender)")
     script = tmp_path / "export.py"
-    script.write_text(BLENDER_EXPORT)
+    text = BLENDER_EXPORT
+    if str(source).endswith(".gltf"):  # Blender 3.4's glTF importer needs numpy.bool on NumPy 1.24
+        text = text.replace("import bpy\n", "import numpy\nnumpy.bool = numpy.bool_\nimport bpy\n").replace(
+            "bpy.ops.import_anim.bvh(filepath=src, global_scale=0.01, update_scene_fps=True, update_scene_duration=True)",
+            "bpy.ops.import_scene.gltf(filepath=src)")
+    script.write_text(text)
     out = tmp_path / f"blender_{simplify}.fbx"
-    subprocess.run(["blender", "-b", "--factory-startup", "--python", script, "--", bvh, out, str(simplify)],
+    subprocess.run(["blender", "-b", "--factory-startup", "--python", script, "--", source, out, str(simplify)],
                    check=True, capture_output=True, cwd=tmp_path)
     return out
 
@@ -357,11 +368,14 @@ def test_blenders_fbx_keeps_the_root_motion_and_every_joint(tmp_path, shared):
     assert travel > 2.5
 
 
-def test_blenders_simplified_curves_read_as_blender_reads_them(tmp_path, shared):
-    # With Blender's default key reduction the file no longer holds the source exactly;
-    # mtk's evaluation of its cubic curves must agree with Blender's own importer.
-    fbx = blender_fbx(tmp_path, shared("cmu-bvh/cgspeed-daz/02/02_01.bvh"), 1.0)
-    frames = list(range(0, 344, 7))
+@pytest.mark.parametrize("source,simplify", [("cmu-bvh/cgspeed-daz/02/02_01.bvh", 1.0), ("gltf/CesiumMan.gltf", 0.0)])
+def test_blenders_fbx_reads_as_blenders_own_importer_reads_it(tmp_path, shared, source, simplify):
+    # With Blender's default key reduction the file no longer holds the source exactly, and
+    # a skinned glTF (CesiumMan: an armature object, bones reoriented) comes out 0.5 mm
+    # from Assimp's reading of the glTF by Blender's own conversion; either way mtk's
+    # evaluation of the FBX must agree with Blender's own FBX importer.
+    fbx = blender_fbx(tmp_path, shared(source), simplify)
+    frames = list(range(0, len(mtk.read(fbx)), 3))
     check = SOURCE / "tests" / "tools" / "blender_check.py"
     done = subprocess.run(["blender", "-b", "--factory-startup", "--python", check, "--", fbx, *map(str, frames)],
                           capture_output=True, text=True, cwd=tmp_path)
@@ -370,6 +384,7 @@ def test_blenders_simplified_curves_read_as_blender_reads_them(tmp_path, shared)
     p = world_metres(clip)
     height = np.ptp(p[0, :, 1])
     worst = 0
+    assert set(report["heads"]) >= set(clip.joint_names)
     for name, heads in report["heads"].items():
         if name not in clip.joint_names:
             continue
@@ -430,3 +445,31 @@ def test_a_deflated_array_that_inflates_past_its_stated_size_is_refused(tmp_path
     bad.write_bytes(bytes(data))
     status, _, err = run_mtk("info", bad)
     assert status == 2 and "bomb.fbx" in err and "inflates to more than" in err
+
+
+def test_every_file_of_ufbxs_corpus_reads_or_is_refused_by_name(tmp_path):
+    # ufbx's 1,455 FBX files (Maya, 3ds Max, MotionBuilder, Blender, ZBrush exports, its
+    # synthetic edge cases and its fuzz finds), from the fetched repository when present.
+    repo = pathlib.Path(os.environ.get("MTK_UFBX_REPO", "/work/.mirror/ufbx+ufbx/repo"))
+    if not repo.exists():
+        pytest.skip(f"{repo} is not there (fetch github:ufbx/ufbx to run this)")
+    archive = subprocess.run(["git", "-C", repo, "archive", "HEAD", "data"], check=True, capture_output=True).stdout
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(tmp_path, members=[m for m in tar.getmembers() if m.name.endswith(".fbx")])
+    files = sorted((tmp_path / "data").rglob("*.fbx"))
+    assert len(files) > 1000
+    refused = []
+    for path in files:
+        try:
+            with warnings.catch_warnings():  # files without a frame rate say so; not the point here
+                warnings.simplefilter("ignore")
+                clip = mtk.read(path)
+            assert len(clip) >= 1 and clip.source_format == "fbx"
+        except mtk.Error as error:
+            assert path.name in str(error), error
+            if "fuzz" not in path.name and "fuzz" not in path.parent.name:
+                refused.append(path.name)
+    # The refusals of real files were checked by hand: FBX 2000-5800, big-endian files,
+    # takes longer than the memory budget, files with no model, ufbx's deliberately broken
+    # "_fail" files: 32 of its 707 files that are not fuzz finds.
+    assert len(refused) <= 32, refused
