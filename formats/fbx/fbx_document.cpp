@@ -49,7 +49,12 @@ bool looks_like_fbx(std::string_view head) {
 }
 
 Document::Document(std::string_view bytes, std::string file) : file_(std::move(file)) {
-  if (bytes.substr(0, binary_magic.size()) == binary_magic) {
+  // The magic's text alone decides: a file whose header bytes after it were damaged is a
+  // damaged binary file, not ASCII.
+  if (bytes.starts_with("Kaydara FBX Binary")) {
+    if (bytes.substr(0, binary_magic.size()) != binary_magic || bytes.size() < binary_header_bytes || bytes[21] != '\x1a')
+      throw Error(ErrorCode::bad_input, "a binary FBX header that is damaged (the bytes after 'Kaydara FBX Binary' are not the format's)",
+                  SourceLocation{file_, 0, 0});
     binary_ = true;
     parse_binary(bytes);
   } else {

@@ -345,10 +345,14 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
     for (const auto& [key, value] : layer.properties) animated_models.insert(key.first);
 
   // Joints: the skeleton and what it hangs from; a file without one gives its animated
-  // models (a prop, a camera rig), else every model.
+  // models (a prop, a camera rig).
   std::vector<char> kept(static_cast<std::size_t>(model_count), 0);
   bool any = false;
-  for (int pass = 0; pass < 3 && !any; ++pass)
+  // A scene with neither (a mesh, a static prop) holds no motion: refused as Assimp's
+  // reading refuses it, not read as a one-frame pose of its meshes.
+  if (model_count > 0 && animated_models.empty() && std::none_of(skeletal.begin(), skeletal.end(), [](char c) { return c != 0; }))
+    fail("no skeleton and no animation in this file (" + std::to_string(model_count) + " models): mtk reads animated skeletons");
+  for (int pass = 0; pass < 2 && !any; ++pass)
     for (int i = 0; i < model_count; ++i) {
       const bool take = pass == 0   ? skeletal[static_cast<std::size_t>(i)] != 0
                         : pass == 1 ? animated_models.count(models[static_cast<std::size_t>(i)]->id) != 0

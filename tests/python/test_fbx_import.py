@@ -458,18 +458,22 @@ def test_every_file_of_ufbxs_corpus_reads_or_is_refused_by_name(tmp_path):
         tar.extractall(tmp_path, members=[m for m in tar.getmembers() if m.name.endswith(".fbx")])
     files = sorted((tmp_path / "data").rglob("*.fbx"))
     assert len(files) > 1000
-    refused = []
+    read, refused = 0, []
     for path in files:
         try:
             with warnings.catch_warnings():  # files without a frame rate say so; not the point here
                 warnings.simplefilter("ignore")
                 clip = mtk.read(path)
             assert len(clip) >= 1 and clip.source_format == "fbx"
+            read += "fuzz" not in path.name and "fuzz" not in path.parent.name
         except mtk.Error as error:
             assert path.name in str(error), error
             if "fuzz" not in path.name and "fuzz" not in path.parent.name:
-                refused.append(path.name)
-    # The refusals of real files were checked by hand: FBX 2000-5800, big-endian files,
-    # takes longer than the memory budget, files with no model, ufbx's deliberately broken
-    # "_fail" files: 32 of its 707 files that are not fuzz finds.
-    assert len(refused) <= 32, refused
+                refused.append((path.name, str(error)))
+    # What a real file may be refused for: no motion in it (a static mesh: no skeleton and
+    # no animation), FBX 2000-5800, big-endian, a take longer than the memory budget.
+    # Beyond those only ufbx's deliberately broken synthetic files (5 of them).
+    expected = ("no skeleton and no animation", "no Model objects", "binary FBX version", "big-endian", "memory budget")
+    other = [(name, message) for name, message in refused if not any(e in message for e in expected)]
+    assert len(other) <= 5 and all(name.startswith("synthetic_") for name, _ in other), other
+    assert read >= 240, read  # of its 707 real files; the rest hold no motion
