@@ -126,7 +126,8 @@ void Document::parse_binary(std::string_view bytes) {
         end_of_record = at + header + name_length + property_bytes;
       }
       const std::uint64_t end_at = end_of_record;
-      if (end_at <= at || end_at > limit)
+      if (end_at < at + header) bad(at, "a node record ends at byte " + std::to_string(end_at) + ", inside its own header");
+      if (end_at > limit)
         bad(at,
             "a node record ends at byte " + std::to_string(end_at) + ", outside its parent (which ends at " + std::to_string(limit) + ")");
       if (depth >= max_node_depth) bad(at, "nodes are nested more than " + std::to_string(max_node_depth) + " deep");
