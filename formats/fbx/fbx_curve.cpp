@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
-#include <cstring>
 
 namespace mtk::fbx {
 
@@ -70,12 +70,6 @@ double auto_slope_one_side(double ta, double tb, double va, double vb, double bi
   return slope;
 }
 
-std::uint32_t bits_of(float f) {
-  std::uint32_t bits;
-  std::memcpy(&bits, &f, 4);
-  return bits;
-}
-
 // The Bezier parameter at which a segment's time reaches `x` (0..1 of the segment), for
 // handles at x1 and x2 (0..1): Newton's method, kept inside a shrinking bracket.
 double bezier_parameter(double x1, double x2, double x) {
@@ -95,10 +89,6 @@ double bezier_parameter(double x1, double x2, double x) {
   }
   return s;
 }
-
-}  // namespace
-
-namespace {
 
 // Keys at a frame are matched despite the rounding of their ticks through floats
 // (Blender's run 1e-6 s early by the end of a clip); 10 microseconds is far below a frame.
@@ -126,14 +116,6 @@ double between(const CurveKey& a, const CurveKey& b, double time) {
 }
 
 }  // namespace
-
-double Curve::evaluate(double time) const {
-  if (keys.empty()) return default_value;
-  if (time <= keys.front().time + snap) return keys.front().value;
-  if (time >= keys.back().time - snap) return keys.back().value;
-  auto next = std::upper_bound(keys.begin(), keys.end(), time, [](double t, const CurveKey& k) { return t < k.time; });
-  return between(*(next - 1), *next, time);
-}
 
 void Curve::sample(double start, double step, int count, double* out) const {
   if (keys.empty()) {
@@ -190,12 +172,7 @@ Curve read_curve(const Document& document, const Node& node, std::uint64_t max_k
     const bool bits =
         std::all_of(data.begin(), data.end(), [](double v) { return v == std::floor(v) && v >= -2147483648.0 && v <= 2147483647.0; });
     if (bits)
-      for (double& v : data) {
-        const auto i = static_cast<std::uint32_t>(static_cast<std::int32_t>(v));
-        float f;
-        std::memcpy(&f, &i, 4);
-        v = f;
-      }
+      for (double& v : data) v = std::bit_cast<float>(static_cast<std::int32_t>(v));
   }
 
   build_keys(document, node, times, values, flags, data, counts, curve);
@@ -236,7 +213,7 @@ void build_keys(const Document& document, const Node& node, const std::vector<st
     double slope_right = attr[0], next_slope_left = attr[1];
     double weight_right = default_weight, next_weight_left = default_weight;
     if (f & (weighted_right | weighted_next_left)) {
-      const std::uint32_t packed = bits_of(static_cast<float>(attr[2]));
+      const std::uint32_t packed = std::bit_cast<std::uint32_t>(static_cast<float>(attr[2]));
       if (f & weighted_right) weight_right = static_cast<double>(packed & 0xffff) * 1e-4;
       if (f & weighted_next_left) next_weight_left = static_cast<double>(packed >> 16) * 1e-4;
     }
@@ -330,10 +307,7 @@ Curve read_legacy_curve(const Document& document, const Node& channel, std::uint
   const auto packed = [](double right, double next_left) {
     const auto r = static_cast<std::uint32_t>(std::clamp(right, 0.0, 6.5535) * 10000 + 0.5),
                l = static_cast<std::uint32_t>(std::clamp(next_left, 0.0, 6.5535) * 10000 + 0.5);
-    const std::uint32_t bits = (r & 0xffff) | ((l & 0xffff) << 16);
-    float f;
-    std::memcpy(&f, &bits, 4);
-    return static_cast<double>(f);
+    return static_cast<double>(std::bit_cast<float>((r & 0xffff) | ((l & 0xffff) << 16)));
   };
   while (at < tokens.size()) {
     if (times.size() >= max_keys) fail("holds more keys than the memory budget allows");

@@ -29,9 +29,8 @@ struct Curve {
   double default_value = 0;      // when there are no keys
   bool single_precision = true;  // values stored as floats (KeyValueFloat in a binary file)
 
-  // The value at `time` (ticks): the first key's before it, the last key's after it.
-  double evaluate(double time) const;
-  // The values at start, start + step, ... (`count` times, ticks, increasing), in one pass.
+  // The values at start, start + step, ... (`count` times, ticks, increasing), in one pass:
+  // the first key's before the keys, the last key's after them.
   void sample(double start, double step, int count, double* out) const;
 };
 

@@ -500,50 +500,45 @@ void widen(const std::vector<unsigned char>& bytes, std::vector<Out>& out) {
 
 }  // namespace
 
-std::vector<double> Document::numbers(const Property& array, std::uint64_t max_elements) const {
-  if (array.type == '*') return ascii_values<double>(array.payload, array.count, max_elements, file_, array.offset);
-  std::vector<double> out;
+template <class T>
+std::vector<T> Document::decoded(const Property& array, std::uint64_t max_elements) const {
+  if (array.type == '*') return ascii_values<T>(array.payload, array.count, max_elements, file_, array.offset);
+  std::vector<T> out;
   switch (array.type) {
     case 'f':
-      widen<float>(array_bytes(array, 4, max_elements), out);
-      break;
     case 'd':
-      widen<double>(array_bytes(array, 8, max_elements), out);
-      break;
+      // Real arrays are numbers, never integers (a time or an index stored as a float).
+      if constexpr (std::is_integral_v<T>) break;
+      if (array.type == 'f')
+        widen<float>(array_bytes(array, 4, max_elements), out);
+      else
+        widen<double>(array_bytes(array, 8, max_elements), out);
+      return out;
     case 'i':
       widen<std::int32_t>(array_bytes(array, 4, max_elements), out);
-      break;
+      return out;
     case 'l':
       widen<std::int64_t>(array_bytes(array, 8, max_elements), out);
-      break;
+      return out;
     case 'b':
+    case 'c':
       widen<std::uint8_t>(array_bytes(array, 1, max_elements), out);
-      break;
+      return out;
     default:
-      if (array.is_number()) return {array.number};
-      throw Error(ErrorCode::bad_input, at_byte(array.offset) + ": expected an array of numbers", SourceLocation{file_, 0, 0});
+      if (array.is_number()) return {std::is_integral_v<T> ? static_cast<T>(array.integer) : static_cast<T>(array.number)};
+      break;
   }
-  return out;
+  throw Error(ErrorCode::bad_input,
+              at_byte(array.offset) + (std::is_integral_v<T> ? ": expected an array of integers" : ": expected an array of numbers"),
+              SourceLocation{file_, 0, 0});
+}
+
+std::vector<double> Document::numbers(const Property& array, std::uint64_t max_elements) const {
+  return decoded<double>(array, max_elements);
 }
 
 std::vector<std::int64_t> Document::integers(const Property& array, std::uint64_t max_elements) const {
-  if (array.type == '*') return ascii_values<std::int64_t>(array.payload, array.count, max_elements, file_, array.offset);
-  std::vector<std::int64_t> out;
-  switch (array.type) {
-    case 'i':
-      widen<std::int32_t>(array_bytes(array, 4, max_elements), out);
-      break;
-    case 'l':
-      widen<std::int64_t>(array_bytes(array, 8, max_elements), out);
-      break;
-    case 'b':
-      widen<std::uint8_t>(array_bytes(array, 1, max_elements), out);
-      break;
-    default:
-      if (array.is_number()) return {array.integer};
-      throw Error(ErrorCode::bad_input, at_byte(array.offset) + ": expected an array of integers", SourceLocation{file_, 0, 0});
-  }
-  return out;
+  return decoded<std::int64_t>(array, max_elements);
 }
 
 std::string Document::text(const Property& property) const {

@@ -78,6 +78,9 @@ class Document {
   void parse_binary(std::string_view bytes);
   void parse_ascii(std::string_view bytes);
   std::vector<unsigned char> array_bytes(const Property& array, std::size_t element_size, std::uint64_t max_elements) const;
+  // numbers() and integers(): one decoder for every array type.
+  template <class T>
+  std::vector<T> decoded(const Property& array, std::uint64_t max_elements) const;
 
   std::string file_;
   bool binary_ = false;
