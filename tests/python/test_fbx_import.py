@@ -327,29 +327,11 @@ def test_mtks_own_fbx_reads_back_at_every_joint_and_frame(tmp_path, sample, cli,
     assert error < 1e-6, error  # the writer's curves hold floats
 
 
-BLENDER_EXPORT = """
-import builtins, sys
-_open = builtins.open
-builtins.open = lambda f, m="r", *a, **k: _open(f, m.replace("U", "") if isinstance(m, str) else m, *a, **k)
-import bpy
-src, dst, simplify = sys.argv[sys.argv.index("--") + 1:]
-bpy.ops.wm.read_factory_settings(use_empty=True)
-bpy.ops.import_anim.bvh(filepath=src, global_scale=0.01, update_scene_fps=True, update_scene_duration=True)
-bpy.ops.export_scene.fbx(filepath=dst, bake_anim=True, bake_anim_simplify_factor=float(simplify))
-"""
-
-
 def blender_fbx(tmp_path, source, simplify):
     if not shutil.which("blender"):
         pytest.skip("Blender not installed (Debian package blender)")
-    script = tmp_path / "export.py"
-    text = BLENDER_EXPORT
-    if str(source).endswith(".gltf"):  # Blender 3.4's glTF importer needs numpy.bool on NumPy 1.24
-        text = text.replace("import bpy\n", "import numpy\nnumpy.bool = numpy.bool_\nimport bpy\n").replace(
-            "bpy.ops.import_anim.bvh(filepath=src, global_scale=0.01, update_scene_fps=True, update_scene_duration=True)",
-            "bpy.ops.import_scene.gltf(filepath=src)")
-    script.write_text(text)
     out = tmp_path / f"blender_{simplify}.fbx"
+    script = SOURCE / "tests" / "tools" / "blender_export_fbx.py"
     subprocess.run(["blender", "-b", "--factory-startup", "--python", script, "--", source, out, str(simplify)],
                    check=True, capture_output=True, cwd=tmp_path)
     return out
