@@ -99,6 +99,16 @@ void check_value(const OptionSpec& spec, const std::string& value, const std::st
 
 }  // namespace
 
+double frame_rate_option(const Options& options) {
+  const std::string& fps = options.get("fps");
+  if (fps == "auto") return 0;
+  Options probe;
+  probe.set("fps", fps);
+  const double rate = probe.get_number("fps");
+  if (!(rate > 0) || rate > 10000) throw Error(ErrorCode::usage, "fps must be auto or a rate in (0, 10000], got '" + fps + "'");
+  return rate;
+}
+
 std::string number_text(double v) {
   char text[32];
   std::snprintf(text, sizeof text, "%g", v);

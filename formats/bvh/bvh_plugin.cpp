@@ -40,13 +40,7 @@ class BvhImporter final : public Importer {
     settings.unit = context.options.get("unit");
     settings.up = context.options.get("up");
     settings.max_memory_mb = context.options.get_number("max_memory");
-    if (const std::string& fps = context.options.get("fps"); fps != "auto") {
-      Options probe;
-      probe.set("fps", fps);
-      settings.fps = probe.get_number("fps");
-      if (!(settings.fps > 0) || settings.fps > 10000)
-        throw Error(ErrorCode::usage, "fps must be auto or a rate in (0, 10000], got '" + fps + "'");
-    }
+    settings.fps = frame_rate_option(context.options);
     long long threads = context.options.get_int("threads");
     if (threads < 0) throw Error(ErrorCode::usage, "threads must not be negative");
     settings.threads = threads > 0 ? static_cast<int>(std::min(threads, 64LL)) : static_cast<int>(std::min(thread_budget(), 64u));

@@ -46,13 +46,7 @@ class FbxImporter final : public Importer {
     const long long threads = context.options.get_int("threads");
     if (threads < 0) throw Error(ErrorCode::usage, "threads must not be negative");
     settings.threads = static_cast<int>(std::min(threads, 64LL));
-    if (const std::string& fps = context.options.get("fps"); fps != "auto") {
-      Options probe;
-      probe.set("fps", fps);
-      settings.fps = probe.get_number("fps");
-      if (!(settings.fps > 0) || settings.fps > 10000)
-        throw Error(ErrorCode::usage, "fps must be auto or a rate in (0, 10000], got '" + fps + "'");
-    }
+    settings.fps = frame_rate_option(context.options);
     return fbx::read(context.source, settings, context.diagnostics);
   }
 };

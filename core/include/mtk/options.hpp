@@ -62,6 +62,10 @@ class Options {
   std::map<std::string, std::string> values_;
 };
 
+// The "fps" option of importers that can override the file's rate: 0 for "auto", else a
+// frame rate in (0, 10000]. Throws Error(usage) for anything else.
+double frame_rate_option(const Options& options);
+
 // A number as messages and option values show it: %g ("30", "0.0083", "1e+300").
 std::string number_text(double value);
 
