@@ -22,39 +22,29 @@
 namespace mtk::fbx {
 namespace {
 
-// The properties a model's transform is made of, as curve nodes name them.
-constexpr std::array<std::string_view, 9> transform_properties = {"Lcl Translation", "Lcl Rotation",  "Lcl Scaling",
-                                                                  "PreRotation",     "PostRotation",  "RotationOffset",
-                                                                  "RotationPivot",   "ScalingOffset", "ScalingPivot"};
+// The properties a model's transform is made of, as curve nodes name them, and the terms
+// they set; a property's index is its "slot".
+struct TermProperty {
+  std::string_view name;
+  Vec3 TransformTerms::*term;
+};
+constexpr std::array<TermProperty, 9> transform_properties = {{{"Lcl Translation", &TransformTerms::translation},
+                                                               {"Lcl Rotation", &TransformTerms::rotation},
+                                                               {"Lcl Scaling", &TransformTerms::scaling},
+                                                               {"PreRotation", &TransformTerms::pre_rotation},
+                                                               {"PostRotation", &TransformTerms::post_rotation},
+                                                               {"RotationOffset", &TransformTerms::rotation_offset},
+                                                               {"RotationPivot", &TransformTerms::rotation_pivot},
+                                                               {"ScalingOffset", &TransformTerms::scaling_offset},
+                                                               {"ScalingPivot", &TransformTerms::scaling_pivot}}};
 
 int property_slot(std::string_view name) {
   for (std::size_t k = 0; k < transform_properties.size(); ++k)
-    if (transform_properties[k] == name) return static_cast<int>(k);
+    if (transform_properties[k].name == name) return static_cast<int>(k);
   return -1;
 }
 
-Vec3& term(TransformTerms& t, int slot) {
-  switch (slot) {
-    case 0:
-      return t.translation;
-    case 1:
-      return t.rotation;
-    case 2:
-      return t.scaling;
-    case 3:
-      return t.pre_rotation;
-    case 4:
-      return t.post_rotation;
-    case 5:
-      return t.rotation_offset;
-    case 6:
-      return t.rotation_pivot;
-    case 7:
-      return t.scaling_offset;
-    default:
-      return t.scaling_pivot;
-  }
-}
+Vec3& term(TransformTerms& t, int slot) { return t.*transform_properties[static_cast<std::size_t>(slot)].term; }
 
 // One animated property of one model in one layer: a curve per component (or none, then the
 // One animated property of one model in one layer: a curve per component (or none, then the
@@ -657,20 +647,12 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   const bool axes_identity = axes == Mat3::Identity();
   Motion& motion = clip.motion;
   motion = Motion(frames, joint_count, fps, translated);
-  std::vector<LocalTransform> still_local(static_cast<std::size_t>(node_count));
   std::vector<RotationSpace> spaces(static_cast<std::size_t>(node_count));
+  std::vector<LocalTransform> still_local(static_cast<std::size_t>(node_count));
   constexpr int pre_post_bits = (1 << 3) | (1 << 4);
   for (int n = 0; n < node_count; ++n) {
-    still_local[static_cast<std::size_t>(n)] = local_transform(terms[static_cast<std::size_t>(n)]);
     spaces[static_cast<std::size_t>(n)] = rotation_space(terms[static_cast<std::size_t>(n)]);
-  }
-  // Nodes whose changing terms are only T and R, with no pivot or offset to carry.
-  std::vector<char> plain(static_cast<std::size_t>(node_count), 0);
-  for (int n = 0; n < node_count; ++n) {
-    const TransformTerms& t = terms[static_cast<std::size_t>(n)];
-    plain[static_cast<std::size_t>(n)] = (animated_slots[static_cast<std::size_t>(n)] & ~3) == 0 && t.rotation_offset == Vec3::Zero() &&
-                                         t.rotation_pivot == Vec3::Zero() && t.scaling_offset == Vec3::Zero() &&
-                                         t.scaling_pivot == Vec3::Zero();
+    still_local[static_cast<std::size_t>(n)] = local_transform(terms[static_cast<std::size_t>(n)], spaces[static_cast<std::size_t>(n)]);
   }
   const auto frames_of = [&](int begin, int end) {
     std::vector<WorldTransform> world(static_cast<std::size_t>(node_count));
@@ -681,21 +663,6 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
       for (int n = 0; n < node_count; ++n) {
         if (components_of[static_cast<std::size_t>(n)].empty()) {
           place_in(world, local_scaling, n, still_local[static_cast<std::size_t>(n)]);
-        } else if (plain[static_cast<std::size_t>(n)]) {
-          // Only translation and rotation change, no pivots: the local transform directly.
-          const TransformTerms& t = terms[static_cast<std::size_t>(n)];
-          Vec3 translation = t.translation, rotation = t.rotation;
-          for (std::size_t c : components_of[static_cast<std::size_t>(n)]) {
-            const SampledComponent& sc = sampled_components[c];
-            (sc.slot == 0 ? translation : rotation)[sc.component] = sc.at(f);
-          }
-          const RotationSpace& space = spaces[static_cast<std::size_t>(n)];
-          LocalTransform local;
-          const Quat r = euler_rotation(rotation, space.order);
-          local.rotation = space.framed ? Quat(space.pre * r * space.post_inverse) : r;
-          local.translation = translation;
-          local.scaling = t.scaling;
-          place_in(world, local_scaling, n, local);
         } else {
           TransformTerms t = terms[static_cast<std::size_t>(n)];
           for (std::size_t c : components_of[static_cast<std::size_t>(n)])

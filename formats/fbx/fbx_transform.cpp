@@ -70,7 +70,10 @@ LocalTransform local_transform(const TransformTerms& t, const RotationSpace& spa
   out.rotation = space.framed ? Quat(space.pre * r * space.post_inverse) : r;
   out.scaling = t.scaling;
   // T * Roff * Rp * R * Rp^-1 * Soff * Sp * S * Sp^-1 applied to the origin.
-  out.translation = t.translation + t.rotation_offset + t.rotation_pivot;
+  // T itself when there is no offset or pivot to add (the common joint).
+  out.translation = t.rotation_offset == Vec3::Zero() && t.rotation_pivot == Vec3::Zero()
+                        ? t.translation
+                        : Vec3(t.translation + t.rotation_offset + t.rotation_pivot);
   const Vec3 inner = -t.rotation_pivot + t.scaling_offset + t.scaling_pivot - t.scaling.cwiseProduct(t.scaling_pivot);
   if (inner != Vec3::Zero()) out.translation += out.rotation * inner;
   return out;
