@@ -1,8 +1,11 @@
 #include <mtk/clip.hpp>
 #include <mtk/error.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string_view>
+#include <unordered_set>
 
 namespace mtk {
 
@@ -16,10 +19,55 @@ Contacts Contacts::slice(int begin, int end) const {
   return out;
 }
 
+Markers Markers::slice(int begin, int end) const {
+  Markers out{names, descriptions, {}};
+  const std::size_t n = names.size();
+  out.positions.assign(positions.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(begin) * n),
+                       positions.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(end) * n));
+  return out;
+}
+
+namespace {
+
+void add_marker_problems(const Clip& clip, std::vector<std::string>& out) {
+  const Markers& markers = clip.markers;
+  const std::size_t frames = static_cast<std::size_t>(clip.motion.frame_count());
+  if (markers.positions.size() != frames * markers.count()) {
+    out.push_back("markers hold " + std::to_string(markers.positions.size()) + " positions, not " + std::to_string(frames) + " frames x " +
+                  std::to_string(markers.count()) + " markers");
+    return;
+  }
+  if (!markers.descriptions.empty() && markers.descriptions.size() != markers.count())
+    out.push_back("markers have " + std::to_string(markers.descriptions.size()) + " descriptions for " + std::to_string(markers.count()) +
+                  " names");
+  std::unordered_set<std::string_view> names;
+  for (std::size_t k = 0; k < markers.count(); ++k) {
+    if (markers.names[k].empty()) out.push_back("marker " + std::to_string(k) + " has no name");
+    if (!names.insert(markers.names[k]).second)
+      out.push_back("marker " + std::to_string(k) + " '" + markers.names[k] + "': duplicate name");
+  }
+  // A gap is NaN in all three coordinates; anything else must be a finite length.
+  for (std::size_t i = 0; i < markers.positions.size(); ++i) {
+    const Vec3& p = markers.positions[i];
+    const bool gap = std::isnan(p.x()) && std::isnan(p.y()) && std::isnan(p.z());
+    if (gap) continue;
+    if (!p.allFinite() || p.cwiseAbs().maxCoeff() > max_length_value) {
+      out.push_back("frame " + std::to_string(i / markers.count()) + ", marker '" + markers.names[i % markers.count()] + "': position is " +
+                    (p.allFinite() ? "beyond " + max_length_text() : std::string("not finite (a gap is NaN in all three)")));
+      return;
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<std::string> problems(const Clip& clip) {
   const Skeleton& skeleton = clip.skeleton;
   const Motion& motion = clip.motion;
   std::vector<std::string> out = skeleton.problems();
+  // Markers alone make a clip: a capture before any skeleton is solved from it.
+  if (!clip.has_skeleton() && !clip.markers.empty()) std::erase(out, std::string("skeleton has no joints"));
+  if (!clip.markers.empty()) add_marker_problems(clip, out);
   if (!(motion.frame_rate > 0) || !std::isfinite(motion.frame_rate))
     out.push_back("frame rate must be positive and finite");
   else if (motion.frame_rate < min_frame_rate || motion.frame_rate > max_frame_rate) {

@@ -124,6 +124,13 @@ std::string encode_clip(const Clip& clip) {
   for (const std::string& name : clip.contacts.joints) w.text(name);
   w.u32(static_cast<std::uint32_t>(clip.contacts.flags.size()));
   w.raw(clip.contacts.flags.data(), clip.contacts.flags.size());
+  const Markers& markers = clip.markers;
+  w.u32(static_cast<std::uint32_t>(markers.count()));
+  for (const std::string& name : markers.names) w.text(name);
+  w.u32(static_cast<std::uint32_t>(markers.descriptions.size()));
+  for (const std::string& text : markers.descriptions) w.text(text);
+  w.u32(static_cast<std::uint32_t>(markers.positions.size()));
+  for (const Vec3& p : markers.positions) vec3(w, p);
   return w.take();
 }
 
@@ -189,6 +196,11 @@ Clip decode_clip(std::string_view bytes, const std::string& what) {
   const std::size_t flags = r.count(1);
   const std::string_view flag_bytes = r.take(flags);
   clip.contacts.flags.assign(flag_bytes.begin(), flag_bytes.end());
+  Markers& markers = clip.markers;
+  for (std::size_t k = r.count(4); k > 0; --k) markers.names.push_back(r.text());
+  for (std::size_t k = r.count(4); k > 0; --k) markers.descriptions.push_back(r.text());
+  markers.positions.resize(r.count(24));
+  for (Vec3& p : markers.positions) p = vec3(r);
   if (r.at() != bytes.size()) r.fail("bytes after its end");
   validate(clip, what);
   return clip;

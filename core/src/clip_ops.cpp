@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <string>
+#include <string_view>
+#include <unordered_map>
 
 namespace mtk {
 
@@ -41,6 +43,7 @@ void change_basis(Clip& clip, const Mat3& m) {
     for (Quat& q : clip.motion.rotations()) q = conjugated(m, q);
   }
   for (Vec3& t : clip.motion.translations()) t = m * t;
+  for (Vec3& p : clip.markers.positions) p = m * p;  // a gap (NaN) stays one
 }
 
 void scale_lengths(Clip& clip, double factor) {
@@ -50,10 +53,24 @@ void scale_lengths(Clip& clip, double factor) {
     if (j.end_site) *j.end_site *= factor;
   }
   for (Vec3& t : clip.motion.translations()) t *= factor;
+  for (Vec3& p : clip.markers.positions) p *= factor;
 }
 
 MirrorPairs mirror_pairs(const Skeleton& skeleton) {
-  const auto n = static_cast<std::size_t>(skeleton.size());
+  std::vector<std::string> names;
+  names.reserve(skeleton.joints.size());
+  for (const Joint& j : skeleton.joints) names.push_back(j.name);
+  return mirror_pairs(names);
+}
+
+MirrorPairs mirror_pairs(const std::vector<std::string>& names) {
+  const std::size_t n = names.size();
+  std::unordered_map<std::string_view, int> index;
+  for (std::size_t j = 0; j < n; ++j) index.emplace(names[j], static_cast<int>(j));
+  auto find = [&](const std::string& name) {
+    const auto found = index.find(name);
+    return found == index.end() ? -1 : found->second;
+  };
   MirrorPairs out{std::vector<int>(n), std::vector<int>(n, 0)};
   for (std::size_t j = 0; j < n; ++j) out.partner[j] = static_cast<int>(j);
   struct Candidate {
@@ -89,11 +106,11 @@ MirrorPairs mirror_pairs(const Skeleton& skeleton) {
     return out;
   };
   for (std::size_t j = 0; j < n; ++j) {
-    const std::string& full = skeleton.joints[j].name;
+    const std::string& full = names[j];
     std::size_t colon = full.rfind(':');
     std::string prefix = colon == std::string::npos ? "" : full.substr(0, colon + 1);
     for (const Candidate& c : candidates(full.substr(prefix.size()))) {
-      int k = skeleton.find(prefix + c.name);
+      int k = find(prefix + c.name);
       if (k >= 0 && static_cast<std::size_t>(k) != j) {
         out.partner[j] = k;
         out.side[j] = c.side;

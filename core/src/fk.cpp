@@ -85,6 +85,8 @@ Bounds world_bounds(const Clip& clip) {
     world_pose(clip.skeleton, clip.motion, f, rotations, positions);
     for (const Vec3& p : positions) b.add(p);
   }
+  for (const Vec3& p : clip.markers.positions)
+    if (!std::isnan(p.x())) b.add(p);
   return b;
 }
 

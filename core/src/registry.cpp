@@ -285,10 +285,41 @@ Clip Registry::read(const Importer& importer, const InputSource& source, const O
   return clip;
 }
 
+namespace {
+
+std::string marker_count_text(const Clip& clip) {
+  return std::to_string(clip.markers.count()) + (clip.markers.count() == 1 ? " marker" : " markers");
+}
+
+std::string names_supporting(const Registry& registry, PluginKind kind, std::string_view feature) {
+  std::string out;
+  for (const PluginRecord& record : registry.plugins())
+    if (record.plugin->kind() == kind && record.plugin->supports(feature)) out += (out.empty() ? "" : ", ") + record.plugin->info().name;
+  return out.empty() ? "none" : out;
+}
+
+// A clip of markers alone reaches only plugins that handle markers; markers reaching one
+// that does not are left out, and the user is told.
+void check_markers_for_export(const Registry& registry, const Exporter& exporter, const Clip& clip, const std::string& what,
+                              Diagnostics& diagnostics) {
+  if (clip.markers.empty() || exporter.supports("markers")) return;
+  if (!clip.has_skeleton())
+    throw Error(ErrorCode::usage,
+                "the clip holds markers only (" + marker_count_text(clip) + ", no skeleton); the " + exporter.info().name +
+                    " exporter writes joints: write " + names_supporting(registry, PluginKind::exporter, "markers") +
+                    ", or solve a skeleton from the markers first (docs/formats.md, \"Markers\")",
+                SourceLocation{what, 0, 0});
+  diagnostics.note("the " + exporter.info().name + " exporter does not write markers: the clip's " + marker_count_text(clip) +
+                   " are left out of " + what);
+}
+
+}  // namespace
+
 void Registry::write(const Exporter& exporter, const Clip& clip, OutputSink& sink, const OptionValues& options,
                      Diagnostics& diagnostics) const {
   Options resolved = resolve_options(exporter.info().options, options, "exporter " + exporter.info().name, diagnostics);
   validate(clip, clip.metadata.source_path.empty() ? sink.path().string() : clip.metadata.source_path);
+  check_markers_for_export(*this, exporter, clip, sink.path().string(), diagnostics);
   guarded(exporter, sink.path().string(), [&] { exporter.write(clip, ExportContext{sink, resolved, diagnostics}); });
 }
 
@@ -299,14 +330,29 @@ void Registry::write_many(const Exporter& exporter, const std::vector<const Clip
                 SourceLocation{sink.path().string(), 0, 0});
   if (clips.empty()) throw Error(ErrorCode::usage, "no clips to write", SourceLocation{sink.path().string(), 0, 0});
   Options resolved = resolve_options(exporter.info().options, options, "exporter " + exporter.info().name, diagnostics);
-  for (const Clip* c : clips) validate(*c, c->metadata.source_path.empty() ? sink.path().string() : c->metadata.source_path);
+  for (const Clip* c : clips) {
+    validate(*c, c->metadata.source_path.empty() ? sink.path().string() : c->metadata.source_path);
+    check_markers_for_export(*this, exporter, *c, sink.path().string(), diagnostics);
+  }
   guarded(exporter, sink.path().string(), [&] { exporter.write_many(clips, ExportContext{sink, resolved, diagnostics}); });
 }
 
 Clip Registry::apply(const Filter& filter, Clip clip, const OptionValues& options, Diagnostics& diagnostics) const {
   Options resolved = resolve_options(filter.info().options, options, "filter " + filter.info().name, diagnostics);
   std::string what = clip.metadata.source_path;
+  const bool keeps_markers = filter.supports("markers");
+  if (!clip.has_skeleton() && !clip.markers.empty() && !keeps_markers)
+    throw Error(ErrorCode::usage,
+                "filter " + filter.info().name + " works on joints, and the clip holds markers only (" + marker_count_text(clip) +
+                    "); filters for markers: " + names_supporting(*this, PluginKind::filter, "markers"),
+                SourceLocation{what, 0, 0});
+  const std::size_t markers_in = clip.markers.count();
   Clip out = guarded(filter, what, [&] { return filter.apply(std::move(clip), FilterContext{resolved, diagnostics, this}); });
+  // A filter that does not know markers may have moved the frames or the space under them.
+  if (markers_in > 0 && !keeps_markers && !out.markers.empty()) {
+    diagnostics.note("filter " + filter.info().name + " does not keep markers: the clip's " + marker_count_text(out) + " are dropped");
+    out.markers = Markers{};
+  }
   validate(out, what.empty() ? "filter " + filter.info().name : what);
   return out;
 }

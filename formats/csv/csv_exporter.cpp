@@ -1,6 +1,7 @@
 // CSV export: world joint positions per frame, optional local rotations, and a hierarchy
 // table beside it. Layout (see docs/formats.md, "CSV layout"):
 //   time,<Joint>.x,<Joint>.y,<Joint>.z,...[,<Joint>.<channel>... | ,<Joint>.qw,.qx,.qy,.qz...][,contact.<Joint>...]
+//        [,marker.<Name>.x,.y,.z...]   (a marker's gap: three empty fields)
 //   <stem>_hierarchy.csv: joint,parent,offset_x,offset_y,offset_z,channels,end_x,end_y,end_z
 #include <mtk/detail/fixed_number.hpp>
 #include <mtk/fk.hpp>
@@ -73,7 +74,9 @@ class CsvExporter final : public Exporter {
                            {"hierarchy", OptionType::boolean, "true", "write <stem>_hierarchy.csv beside the output"},
                            {"unit", OptionType::string, "source", "length unit of positions and offsets: source, m, cm, mm, in"},
                            {"precision", OptionType::integer, "6", "decimal places (0-17)"},
-                       }}) {}
+                       },
+                       true,
+                       {"markers"}}) {}
 
   void write(const Clip& clip, const ExportContext& context) const override {
     const Skeleton& skeleton = clip.skeleton;
@@ -98,6 +101,8 @@ class CsvExporter final : public Exporter {
         for (const char* q : {".qw", ".qx", ".qy", ".qz"}) row.text(field(j.name + q));
     }
     for (const std::string& name : clip.contacts.joints) row.text(field("contact." + name));
+    for (const std::string& name : clip.markers.names)
+      for (const char* axis : {".x", ".y", ".z"}) row.text(field("marker." + name + axis));
     row.end();
     write_text(out, header);
 
@@ -140,7 +145,8 @@ class CsvExporter final : public Exporter {
       // Threads pay off from some ten thousand joint-frames on.
       const std::size_t parts = std::clamp<std::size_t>(static_cast<std::size_t>(count) * joints / 10000, 1, threads);
       // A time, three coordinates per joint and the rotation columns, each "-123.456789,".
-      const std::size_t bytes_per_frame = (1 + 3 * joints + std::max<std::size_t>(angles_per_frame, 4 * joints)) * (precision + 6) + 1;
+      const std::size_t bytes_per_frame =
+          (1 + 3 * joints + 3 * clip.markers.count() + std::max<std::size_t>(angles_per_frame, 4 * joints)) * (precision + 6) + 1;
       detail::format_in_parts(texts, parts, begin, count, bytes_per_frame, [&](detail::NumberText& text, int from, int to) {
         // A frame's numbers gathered into one row, then written at once (write_fixed_row).
         const std::size_t numbers = 1 + 3 * joints + angles_per_frame + (rotations == "quaternion" ? 4 * joints : 0);
@@ -164,6 +170,15 @@ class CsvExporter final : public Exporter {
             }
           text.numbers(row.data(), numbers, static_cast<int>(precision), ',');
           for (std::size_t k = 0; k < clip.contacts.joints.size(); ++k) text.put(clip.contacts.at(f, k) ? ",1" : ",0");
+          for (std::size_t k = 0; k < clip.markers.count(); ++k) {
+            text.put(',');
+            if (!clip.markers.seen(f, k)) {
+              text.put(",,");
+              continue;
+            }
+            const Vec3 p = clip.markers.at(f, k) * scale;
+            text.numbers(p.data(), 3, static_cast<int>(precision), ',');
+          }
           text.put('\n');
         }
       });
@@ -173,7 +188,7 @@ class CsvExporter final : public Exporter {
       context.diagnostics.warning("some joints rotate beyond what their channels express; Euler columns are approximate (up to " +
                                   std::to_string(radians_to_degrees(worst_residual)) + " degrees off); use rotations=quaternion");
 
-    if (context.options.get_bool("hierarchy")) {
+    if (context.options.get_bool("hierarchy") && clip.has_skeleton()) {
       std::filesystem::path main = context.sink.path();
       std::filesystem::path table = main.parent_path() / (main.stem().string() + "_hierarchy.csv");
       std::ostream& h = context.sink.sibling(table);

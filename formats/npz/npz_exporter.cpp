@@ -6,6 +6,7 @@
 //   rotations_world (F, J, 4)
 //   root_translation (F, 3)    the root's local translation (its track, or its offset)
 //   contacts (F, K) uint8, contact_joints (K,)   after the contacts filter: 1 where joint k touches the ground
+//   markers (F, M, 3), marker_names (M,)         when the clip has markers (C3D): NaN where a marker was not seen
 // Lengths are in the clip's unit unless `unit` says otherwise; metres_per_unit says which.
 #include <mtk/npy.hpp>
 
@@ -27,7 +28,9 @@ class NpzExporter final : public Exporter {
                 {"unit", OptionType::string, "source", "length unit of positions, offsets and root translation: source, m, cm, mm, in"},
                 {"compress", OptionType::boolean, "false",
                  "deflate the arrays (numpy.savez_compressed); stored as numpy.savez does otherwise"},
-            }}) {}
+            },
+            true,
+            {"markers"}}) {}
 
   void write(const Clip& clip, const ExportContext& context) const override {
     const Skeleton& skeleton = clip.skeleton;
@@ -76,6 +79,14 @@ class NpzExporter final : public Exporter {
     if (!clip.contacts.empty()) {
       archive.add_texts("contact_joints", clip.contacts.joints, false);
       archive.add("contacts", "|u1", {frames, clip.contacts.joints.size()}, clip.contacts.flags.data(), clip.contacts.flags.size());
+    }
+    if (!clip.markers.empty()) {
+      archive.add_texts("marker_names", clip.markers.names, false);
+      std::vector<double> markers;
+      markers.reserve(clip.markers.positions.size() * 3);
+      for (const Vec3& p : clip.markers.positions)
+        for (int a = 0; a < 3; ++a) markers.push_back(p[a] * scale);
+      archive.add_doubles("markers", {frames, clip.markers.count(), 3}, markers);
     }
     archive.write(context.sink.stream());
   }

@@ -20,8 +20,10 @@ Clip resample(Clip clip, double out_rate, double max_memory_mb, const std::strin
   // Output frame k is at time k / out_rate, i.e. input frame position k * in_rate / out_rate.
   const double last = in.frame_count() - 1;
   const double frame_estimate = std::floor(last * out_rate / in_rate + 1e-9) + 1;
-  const double in_bytes = motion_bytes(in.frame_count(), in.joint_count(), static_cast<double>(in.translated_joints().size()));
-  check_motion_budget(frame_estimate, in.joint_count(), static_cast<double>(in.translated_joints().size()),
+  // A marker track costs what a translation track does (a Vec3 per frame).
+  const double tracks_and_markers = static_cast<double>(in.translated_joints().size() + clip.markers.count());
+  const double in_bytes = motion_bytes(in.frame_count(), in.joint_count(), tracks_and_markers);
+  check_motion_budget(frame_estimate, in.joint_count(), tracks_and_markers,
                       motion_budget_bytes(max_memory_mb, static_cast<std::size_t>(in_bytes)),
                       "resample to " + number_text(out_rate) + " fps", budget_hint);
   if (frame_estimate > std::numeric_limits<int>::max())
@@ -51,6 +53,25 @@ Clip resample(Clip clip, double out_rate, double max_memory_mb, const std::strin
       std::copy_n(clip.contacts.flags.begin() + static_cast<std::ptrdiff_t>(i * n), n, flags.begin() + static_cast<std::ptrdiff_t>(k * n));
     }
     clip.contacts.flags = std::move(flags);
+  }
+  // Markers are interpolated linearly; a frame next to a gap is a gap, unless it falls on a
+  // seen input frame.
+  if (!clip.markers.empty()) {
+    const std::size_t n = clip.markers.count();
+    std::vector<Vec3> positions(static_cast<std::size_t>(frames) * n);
+    for (int k = 0; k < frames; ++k) {
+      const double u = k * in_rate / out_rate;
+      int i = static_cast<int>(std::floor(u));
+      double a = u - i;
+      if (i >= in.frame_count() - 1) {
+        i = in.frame_count() - 1;
+        a = 0;
+      }
+      for (std::size_t m = 0; m < n; ++m)
+        positions[static_cast<std::size_t>(k) * n + m] =
+            a == 0 ? clip.markers.at(i, m) : Vec3((1 - a) * clip.markers.at(i, m) + a * clip.markers.at(i + 1, m));
+    }
+    clip.markers.positions = std::move(positions);
   }
   clip.motion = std::move(out);
   return clip;

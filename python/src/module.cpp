@@ -240,6 +240,17 @@ py::array contacts(const Clip& clip) {
   return out;
 }
 
+// Markers (C3D) as float64 (frames, M, 3) in the clip's unit, NaN where not seen.
+py::array markers(const Clip& clip) {
+  const auto frames = static_cast<py::ssize_t>(clip.motion.frame_count());
+  const auto m = static_cast<py::ssize_t>(clip.markers.count());
+  py::array_t<double> out({frames, m, py::ssize_t{3}});
+  double* data = out.mutable_data();
+  for (const Vec3& p : clip.markers.positions)
+    for (int a = 0; a < 3; ++a) *data++ = p[a];
+  return out;
+}
+
 py::array rotations(py::object self, const std::string& space, const std::string& order) {
   const Clip& clip = self.cast<const Clip&>();
   const bool first = scalar_first(order);
@@ -386,6 +397,7 @@ Clip slice(const Clip& clip, const py::slice& range) {
   out.metadata = clip.metadata;
   out.motion = clip.motion.slice(static_cast<int>(start), static_cast<int>(std::max(start, stop)));
   if (!clip.contacts.empty()) out.contacts = clip.contacts.slice(static_cast<int>(start), static_cast<int>(std::max(start, stop)));
+  if (!clip.markers.empty()) out.markers = clip.markers.slice(static_cast<int>(start), static_cast<int>(std::max(start, stop)));
   return out;
 }
 
@@ -499,13 +511,15 @@ py::tuple clip_state(const Clip& c) {
   py::tuple metadata = py::make_tuple(d.source_path, d.source_format, d.name, d.metres_per_unit, d.unit_name, d.unit_guessed,
                                       static_cast<int>(d.up), d.properties);
   const py::bytes contact_flags(reinterpret_cast<const char*>(c.contacts.flags.data()), c.contacts.flags.size());
+  const py::bytes marker_positions(reinterpret_cast<const char*>(c.markers.positions.data()), c.markers.positions.size() * sizeof(Vec3));
   return py::make_tuple(1, joints, m.frame_rate, m.frame_count(), m.translated_joints(), rotations, translations, metadata,
-                        py::make_tuple(c.contacts.joints, contact_flags));
+                        py::make_tuple(c.contacts.joints, contact_flags),
+                        py::make_tuple(c.markers.names, c.markers.descriptions, marker_positions));
 }
 
 Clip clip_from_state(const py::tuple& state) {
-  // Version 1 pickles have 8 fields; contacts came as a ninth.
-  if ((state.size() != 8 && state.size() != 9) || state[0].cast<int>() != 1)
+  // Version 1 pickles have 8 fields; contacts came as a ninth, markers as a tenth.
+  if (state.size() < 8 || state.size() > 10 || state[0].cast<int>() != 1)
     throw Error(ErrorCode::usage, "not a pickled mtk.Clip of this version");
   Clip c;
   for (auto item : state[1].cast<py::list>()) {
@@ -557,11 +571,22 @@ Clip clip_from_state(const py::tuple& state) {
   c.metadata.unit_guessed = d[5].cast<bool>();
   c.metadata.up = d[6].cast<int>() == static_cast<int>(UpAxis::z) ? UpAxis::z : UpAxis::y;
   c.metadata.properties = d[7].cast<std::vector<std::pair<std::string, std::string>>>();
-  if (state.size() == 9) {
+  if (state.size() >= 9) {
     const auto contact = state[8].cast<py::tuple>();
     c.contacts.joints = contact[0].cast<std::vector<std::string>>();
     const std::string flags = contact[1].cast<std::string>();
     c.contacts.flags.assign(flags.begin(), flags.end());
+  }
+  if (state.size() == 10) {
+    const auto markers = state[9].cast<py::tuple>();
+    c.markers.names = markers[0].cast<std::vector<std::string>>();
+    c.markers.descriptions = markers[1].cast<std::vector<std::string>>();
+    const py::bytes position_bytes = markers[2].cast<py::bytes>();
+    const auto size = static_cast<std::size_t>(PyBytes_Size(position_bytes.ptr()));
+    if (size != static_cast<std::size_t>(frames) * c.markers.count() * sizeof(Vec3))
+      throw Error(ErrorCode::usage, "a pickled mtk.Clip whose marker array does not match its shape");
+    c.markers.positions.resize(size / sizeof(Vec3));
+    std::memcpy(static_cast<void*>(c.markers.positions.data()), PyBytes_AsString(position_bytes.ptr()), size);
   }
   validate(c, "a pickled mtk.Clip");
   return c;
@@ -694,6 +719,11 @@ PYBIND11_MODULE(_mtk, m) {
                              "the ground; (frames, 0) before (a new array)")
       .def_property_readonly(
           "contact_joints", [](const Clip& c) { return c.contacts.joints; }, "the joints `contacts` has a column for")
+      .def_property_readonly("markers", &markers,
+                             "markers (C3D): float64 (frames, M, 3) in the clip's unit and axes, NaN where a marker was not seen; "
+                             "(frames, 0, 3) when the clip has none (a new array)")
+      .def_property_readonly(
+          "marker_names", [](const Clip& c) { return c.markers.names; }, "the names of `markers`, in order")
       .def("positions", &positions, "world joint positions, (frames, joints, 3) float64, in the clip's unit (a new array)")
       .def("rotations", &rotations, "space"_a = "local", "order"_a = "xyzw",
            "joint rotations as quaternions, (frames, joints, 4): local (to the parent) or world; order \"xyzw\" (scalar last) "
@@ -719,9 +749,10 @@ PYBIND11_MODULE(_mtk, m) {
       .def("__getitem__", &slice, "frames [start:stop] as a new clip")
       .def("__repr__", [](const Clip& c) {
         char text[256];
-        std::snprintf(text, sizeof text, "<mtk.Clip %s: %d joints, %d frames at %g fps, %s>",
-                      c.metadata.name.empty() ? "(unnamed)" : printable(c.metadata.name).c_str(), c.skeleton.size(), c.motion.frame_count(),
-                      c.motion.frame_rate, c.metadata.unit_name.c_str());
+        const std::string markers = c.markers.empty() ? std::string() : ", " + std::to_string(c.markers.count()) + " markers";
+        std::snprintf(text, sizeof text, "<mtk.Clip %s: %d joints%s, %d frames at %g fps, %s>",
+                      c.metadata.name.empty() ? "(unnamed)" : printable(c.metadata.name).c_str(), c.skeleton.size(), markers.c_str(),
+                      c.motion.frame_count(), c.motion.frame_rate, c.metadata.unit_name.c_str());
         return std::string(text);
       });
 

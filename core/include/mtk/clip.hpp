@@ -5,6 +5,7 @@
 #include <mtk/motion.hpp>
 #include <mtk/skeleton.hpp>
 
+#include <cmath>
 #include <cstddef>
 #include <string>
 #include <utility>
@@ -39,11 +40,32 @@ struct Contacts {
   Contacts slice(int begin, int end) const;
 };
 
+// Named points tracked over the frames, beside the joints: optical markers as a C3D file
+// holds them. A position per frame per marker, in the clip's unit and axes; NaN where the
+// marker was not seen (a gap). Filters that change the frames or the space keep them in
+// step; the others drop them (Plugin::supports("markers")).
+struct Markers {
+  std::vector<std::string> names;
+  std::vector<std::string> descriptions;  // empty, or one per name
+  std::vector<Vec3> positions;            // frame-major: positions[frame * names.size() + k]
+
+  bool empty() const { return names.empty(); }
+  std::size_t count() const { return names.size(); }
+  Vec3& at(int frame, std::size_t k) { return positions[static_cast<std::size_t>(frame) * names.size() + k]; }
+  const Vec3& at(int frame, std::size_t k) const { return positions[static_cast<std::size_t>(frame) * names.size() + k]; }
+  bool seen(int frame, std::size_t k) const { return !std::isnan(at(frame, k).x()); }
+  // Frames [begin, end) of them.
+  Markers slice(int begin, int end) const;
+};
+
 struct Clip {
-  Skeleton skeleton;
+  Skeleton skeleton;  // may be empty when the clip holds markers
   Motion motion;
   Metadata metadata;
   Contacts contacts;
+  Markers markers;
+
+  bool has_skeleton() const { return !skeleton.joints.empty(); }
 };
 
 // The frame rates a clip may have: beyond them no capture is sampled, and frame times or
@@ -51,7 +73,8 @@ struct Clip {
 inline constexpr double min_frame_rate = 0.001, max_frame_rate = 100000;
 
 // Everything wrong with a clip: hierarchy problems, sizes that disagree, non-finite
-// values, non-unit quaternions, a frame rate that is not positive. Empty if none.
+// values, non-unit quaternions, a frame rate that is not positive, no joints and no
+// markers. Empty if none.
 std::vector<std::string> problems(const Clip& clip);
 
 // Throws Error(bad_input) listing the first problems, if any. `what` names the clip

@@ -4,18 +4,19 @@
 
 #include <mtk/clip.hpp>
 
+#include <string>
 #include <vector>
 
 namespace mtk {
 
-// Expresses the clip in another basis: every offset, end site and translation becomes
+// Expresses the clip in another basis: every offset, end site, translation and marker becomes
 // M * v, every local rotation M * R * M^T. M must be orthogonal: a rotation (axis
 // conversion; Acclaim axis frames turn along, so dof values are unchanged) or a
 // reflection (mirroring; rotations stay proper because they are conjugated). World
 // positions become M * p exactly.
 void change_basis(Clip& clip, const Mat3& m);
 
-// Multiplies every length (offsets, end sites, translations) by `factor`.
+// Multiplies every length (offsets, end sites, translations, markers) by `factor`.
 void scale_lengths(Clip& clip, double factor);
 
 // For every joint, the index of its left/right counterpart (itself if it has none), found
@@ -27,6 +28,8 @@ struct MirrorPairs {
   std::vector<int> side;     // per joint: +1 left, -1 right, 0 centre (unpaired)
 };
 MirrorPairs mirror_pairs(const Skeleton& skeleton);
+// The same pairing for any list of names (markers: LASI and RASI).
+MirrorPairs mirror_pairs(const std::vector<std::string>& names);
 
 // The rotation that turns the up axis `from` into `to` (identity if equal).
 Mat3 up_axis_conversion(UpAxis from, UpAxis to);

@@ -41,7 +41,7 @@ struct Bounds {
   Vec3 size() const { return empty() ? Vec3::Zero() : Vec3(max - min); }
 };
 
-// Bounding box of all joint positions over all frames.
+// Bounding box of all joint positions and seen markers over all frames.
 Bounds world_bounds(const Clip& clip);
 
 // Height of the rest pose along the up axis, joints and end sites included; the

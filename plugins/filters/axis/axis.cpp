@@ -12,7 +12,9 @@ class AxisFilter final : public Filter {
       : Filter(PluginInfo{"axis",
                           "convert between Z-up and Y-up (right-handed; Z-up to Y-up turns -90 degrees about X)",
                           {},
-                          {{"up", OptionType::choice, "y", "up axis wanted", {"y", "z"}}}}) {}
+                          {{"up", OptionType::choice, "y", "up axis wanted", {"y", "z"}}},
+                          true,
+                          {"markers"}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
     return to_up_axis(std::move(clip), context.options.get("up") == "z" ? UpAxis::z : UpAxis::y);

@@ -14,7 +14,9 @@ class Mirror final : public Filter {
       : Filter(PluginInfo{"mirror",
                           "mirror left/right: joints swapped by name, motion reflected across the plane normal to axis",
                           {},
-                          {{"axis", OptionType::choice, "x", "axis normal to the mirror plane", {"x", "y", "z"}}}}) {}
+                          {{"axis", OptionType::choice, "x", "axis normal to the mirror plane", {"x", "y", "z"}}},
+                          true,
+                          {"markers"}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
     const Skeleton& skeleton = clip.skeleton;
@@ -69,6 +71,11 @@ class Mirror final : public Filter {
       for (std::size_t f = 0; f < static_cast<std::size_t>(in.frame_count()); ++f)
         out.contacts.flags[f * columns + c] = contacts.flags[f * columns + from];
     }
+    // A marker takes its counterpart's track (LASI takes RASI's), then is reflected.
+    const std::vector<int> marker_partner = mirror_pairs(clip.markers.names).partner;
+    for (int f = 0; f < in.frame_count(); ++f)
+      for (std::size_t k = 0; k < clip.markers.count(); ++k)
+        out.markers.at(f, k) = clip.markers.at(f, static_cast<std::size_t>(marker_partner[k]));
     Mat3 reflection = Mat3::Identity();
     const std::string& axis = context.options.get("axis");
     reflection(axis == "x" ? 0 : axis == "y" ? 1 : 2, axis == "x" ? 0 : axis == "y" ? 1 : 2) = -1;

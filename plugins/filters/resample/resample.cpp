@@ -19,7 +19,9 @@ class Resample final : public Filter {
       : Filter(PluginInfo{"resample",
                           "change the frame rate (rotations slerped, translations linear; coincident frames copied exactly)",
                           {},
-                          {fps_option(), max_memory_option()}}) {}
+                          {fps_option(), max_memory_option()},
+                          true,
+                          {"markers"}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
     if (!context.options.has("fps")) throw Error(ErrorCode::usage, "resample needs fps=F");

@@ -12,7 +12,9 @@ class Scale final : public Filter {
       : Filter(PluginInfo{"scale",
                           "multiply every length by a factor (the unit stays; see units to convert)",
                           {},
-                          {{"factor", OptionType::number, "", "scale factor, positive (required)"}}}) {}
+                          {{"factor", OptionType::number, "", "scale factor, positive (required)"}},
+                          true,
+                          {"markers"}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
     if (!context.options.has("factor")) throw Error(ErrorCode::usage, "scale needs factor=F");

@@ -16,7 +16,9 @@ class Trim final : public Filter {
                           {{"start", OptionType::integer, "", "first frame kept (0-based)"},
                            {"end", OptionType::integer, "", "first frame dropped after the kept range (default: the end)"},
                            {"start_time", OptionType::number, "", "first time kept, seconds"},
-                           {"end_time", OptionType::number, "", "time at which the kept range ends, seconds"}}}) {}
+                           {"end_time", OptionType::number, "", "time at which the kept range ends, seconds"}},
+                          true,
+                          {"markers"}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
     const Options& o = context.options;
@@ -38,6 +40,7 @@ class Trim final : public Filter {
       throw Error(ErrorCode::usage, "trim keeps no frames (start " + std::to_string(start) + ", end " + std::to_string(end) + ")");
     clip.motion = clip.motion.slice(static_cast<int>(start), static_cast<int>(end));
     if (!clip.contacts.empty()) clip.contacts = clip.contacts.slice(static_cast<int>(start), static_cast<int>(end));
+    if (!clip.markers.empty()) clip.markers = clip.markers.slice(static_cast<int>(start), static_cast<int>(end));
     return clip;
   }
 };

@@ -12,7 +12,9 @@ class Units final : public Filter {
       : Filter(PluginInfo{"units",
                           "convert lengths to another unit (the clip knows its own: CMU ASF units are 0.056444 m)",
                           {},
-                          {{"to", OptionType::string, "m", "target unit: m, cm, mm, in, ft, cmu, or metres per unit"}}}) {}
+                          {{"to", OptionType::string, "m", "target unit: m, cm, mm, in, ft, cmu, or metres per unit"}},
+                          true,
+                          {"markers"}}) {}
 
   Clip apply(Clip clip, const FilterContext& context) const override {
     auto unit = parse_length_unit(context.options.get("to"));

@@ -6,6 +6,7 @@
 #include <mtk/options.hpp>
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace mtk {
@@ -20,6 +21,10 @@ struct PluginInfo {
   std::vector<OptionSpec> options;
   // False for importers of skeleton-only files (ASF): directory conversion skips them.
   bool has_motion = true;
+  // What the plugin handles beyond a skeleton's motion, asked with Plugin::supports():
+  //   "markers"  a filter keeps a clip's markers in step (and works on a clip of markers
+  //              alone); an exporter writes them.
+  std::vector<std::string> features;
 };
 
 class Plugin {
@@ -31,6 +36,11 @@ class Plugin {
 
   const PluginInfo& info() const { return info_; }
   virtual PluginKind kind() const = 0;
+  bool supports(std::string_view feature) const {
+    for (const std::string& f : info_.features)
+      if (f == feature) return true;
+    return false;
+  }
 
  private:
   PluginInfo info_;
