@@ -3,6 +3,8 @@
 
 #include <mtk/fk.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <iomanip>
 #include <map>
 #include <sstream>
@@ -75,6 +77,12 @@ std::string stated_rate(const Metadata& md) {
   return "";
 }
 
+std::size_t marker_gaps(const Markers& markers) {
+  std::size_t gaps = 0;
+  for (const Vec3& p : markers.positions) gaps += std::isnan(p.x()) ? 1 : 0;
+  return gaps;
+}
+
 // One file's description: text, or one line of JSON.
 std::string describe(Context& context, const InfoSettings& s, const std::filesystem::path& file) {
   Timings& timings = context.timings;
@@ -113,6 +121,17 @@ std::string describe(Context& context, const InfoSettings& s, const std::filesys
     if (const std::string* t = property(md, "frame time")) out << ",\"stated_frame_time\":\"" << json_escape(*t) << "\"";
     if (const std::string* t = property(md, "frame rate source")) out << ",\"frame_rate_source\":\"" << json_escape(*t) << "\"";
     if (const std::string* t = property(md, "takes")) out << ",\"takes\":\"" << json_escape(*t) << "\"";
+    if (!clip.markers.empty()) {
+      out << ",\"markers\":[";
+      for (std::size_t k = 0; k < clip.markers.count(); ++k) out << (k ? "," : "") << "\"" << json_escape(clip.markers.names[k]) << "\"";
+      out << "],\"marker_gaps\":" << marker_gaps(clip.markers);
+    }
+    for (const char* key : {"analog channels", "events"})
+      if (const std::string* t = property(md, key)) {
+        std::string json_key = key;
+        std::replace(json_key.begin(), json_key.end(), ' ', '_');
+        out << ",\"" << json_key << "\":\"" << json_escape(*t) << "\"";
+      }
     out << ",\"layout\":[";
     for (std::size_t g = 0; g < groups.size(); ++g)
       out << (g ? "," : "") << "{\"channels\":\"" << groups[g].first << "\",\"joints\":" << groups[g].second.size() << "}";
@@ -144,15 +163,30 @@ std::string describe(Context& context, const InfoSettings& s, const std::filesys
     // Files that hold several animations (FBX takes) say which one was read.
     if (const std::string* takes = property(md, "takes"))
       out << "takes:       " << printable(*takes) << "; read: " << printable(*property(md, "take")) << " (choose with --opt take=NAME)\n";
-    out << "joints:      " << sk.size() << " (" << animated << " animated, " << end_sites << " end sites)\n"
-        << "frames:      " << m.frame_count() << "\n"
+    out << "joints:      " << sk.size() << " (" << animated << " animated, " << end_sites << " end sites)\n";
+    // Optical captures (C3D) list their markers, how much of them was seen, what else they hold.
+    if (!clip.markers.empty()) {
+      std::vector<std::string> names;
+      for (std::size_t k = 0; k < clip.markers.count() && k < 12; ++k) names.push_back(printable(clip.markers.names[k]));
+      std::string list;
+      for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+      if (clip.markers.count() > names.size()) list += ", ...";
+      const std::size_t gaps = marker_gaps(clip.markers), samples = clip.markers.positions.size();
+      out << "markers:     " << clip.markers.count() << " (" << list << "); " << gaps << " of " << samples << " samples missing"
+          << (samples ? " (" + number_text(std::round(1000.0 * static_cast<double>(gaps) / static_cast<double>(samples)) / 10) + " %)" : "")
+          << "\n";
+    }
+    if (const std::string* t = property(md, "analog channels")) out << "analog:      " << printable(*t) << "\n";
+    if (const std::string* t = property(md, "events")) out << "events:      " << printable(*t) << "\n";
+    out << "frames:      " << m.frame_count() << "\n"
         << "frame rate:  " << m.frame_rate << " fps" << stated_rate(md) << "\n"
         << std::fixed << std::setprecision(3) << "duration:    " << m.duration() << " s\n"
         << std::defaultfloat << std::setprecision(6) << "units:       " << printable(md.unit_name) << " (" << md.metres_per_unit
         << " m per unit" << (md.unit_guessed ? ", guessed from the standing height; set with --opt unit=..." : "") << ")\n"
-        << "up axis:     " << to_string(md.up) << "\n"
-        << "rest height: " << rest_height(sk, md.up) << " units\n"
-        << "channels:    " << sk.channel_count() << " per frame, " << composition << "\n";
+        << "up axis:     " << to_string(md.up) << "\n";
+    if (clip.has_skeleton())
+      out << "rest height: " << rest_height(sk, md.up) << " units\n"
+          << "channels:    " << sk.channel_count() << " per frame, " << composition << "\n";
     for (const auto& [layout, names] : groups) {
       out << "  " << std::setw(22) << std::left << layout << std::right << " x" << names.size();
       if (names.size() <= 3) {

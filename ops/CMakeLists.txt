@@ -6,7 +6,7 @@
 # looked up at run time.
 add_library(mtk_ops STATIC src/feature_rig.cpp src/resample.cpp src/retarget.cpp src/frame_of_reference.cpp src/root_motion.cpp
                            src/contacts.cpp src/character.cpp src/rig_matching.cpp src/key_reduction.cpp src/positions_solve.cpp
-                           src/humanml3d.cpp src/smpl_rig.cpp)
+                           src/humanml3d.cpp src/smpl_rig.cpp src/marker_sets.cpp)
 add_library(mtk::ops ALIAS mtk_ops)
 target_include_directories(mtk_ops PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(mtk_ops PUBLIC mtk::core)

@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(bvh asf amc vrnn_model exr glb gltf scene_checks positions fbx)
+[ ${#targets[@]} -gt 0 ] || targets=(bvh asf amc vrnn_model exr glb gltf scene_checks positions fbx c3d)
 scripts/test-sanitized.sh --build-only >/dev/null
 
 seeds() {  # the real files of the repo each target reads
@@ -24,6 +24,7 @@ seeds() {  # the real files of the repo each target reads
     exr | glb | gltf | scene_checks) ls build-san/fuzz/seeds/*."$1" ;;
     positions) ls tests/fuzz/seeds/*.npy tests/fuzz/seeds/*.npz tests/fuzz/seeds/*.csv ;;
     fbx) ls build-san/fuzz/seeds/tiny*.fbx tests/data/fbx/*.fbx ;;
+    c3d) ls tests/data/c3d/*.c3d ;;
   esac
   ls tests/fuzz/seeds/*."${1/vrnn_model/vrnn}" 2>/dev/null || true
 }

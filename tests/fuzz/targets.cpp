@@ -56,6 +56,20 @@ void positions(const std::uint8_t* data, std::size_t size) { import("positions",
 void fbx(const std::uint8_t* data, std::size_t size) {
   import("fbx", "fuzz.fbx", data, size, {{ "threads", "1" }});
 }
+// C3D: the header, the parameter records in three number formats, the frames; a clip that
+// is read is written as CSV too (hostile marker names and gaps through an exporter).
+void c3d(const std::uint8_t* data, std::size_t size) {
+  const Registry& r = registry();
+  CollectedDiagnostics diagnostics;
+  try {
+    InputSource source = InputSource::from_memory(bytes(data, size), "fuzz.c3d");
+    const Clip clip = r.read(static_cast<const Importer&>(*r.find(PluginKind::importer, "c3d")->plugin), source, {}, diagnostics);
+    MemoryOutputSink sink("fuzz.csv");
+    r.write(static_cast<const Exporter&>(*r.find(PluginKind::exporter, "csv")->plugin), clip, sink, {}, diagnostics);
+  } catch (const Error&) {
+    // A clear refusal is the right answer to a bad file.
+  }
+}
 // EXR animation textures: OpenEXR's header and block parsing, then mtk's layout checks.
 void exr(const std::uint8_t* data, std::size_t size) { import("exr", "fuzz.exr", data, size); }
 // Binary glTF through the Assimp importer, from memory: mtk's container check, Assimp's
@@ -120,7 +134,8 @@ const std::vector<Target>& targets() {
                                           {"gltf", gltf},
                                           {"scene_checks", scene_checks},
                                           {"positions", positions},
-                                          {"fbx", fbx}};
+                                          {"fbx", fbx},
+                                          {"c3d", c3d}};
   return all;
 }
 
