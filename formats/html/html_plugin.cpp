@@ -2,7 +2,9 @@
 // in step (what `mtk view` writes). Each clip goes in as the glb the glTF exporter makes
 // (Y-up metres, any source's units and axes), its bytes shuffled into four planes,
 // deflated, then base64 (the glTF writer's): mocap floats compress to well under the glb's
-// size, so the page stays smaller than the glb it holds. Opening it needs a browser only.
+// size, so the page stays smaller than the glb it holds. Markers (C3D) go beside it as
+// float32 positions per frame, Y-up metres, NaN where not seen, packed the same way; a clip
+// of markers alone has no glb. Opening the page needs a browser only.
 #include <mtk/gltf_writer.hpp>
 #include "viewer_page.hpp"
 
@@ -12,6 +14,7 @@
 #include <zlib.h>
 #include <nlohmann/json.hpp>
 
+#include <cstring>
 #include <filesystem>
 #include <ostream>
 
@@ -68,6 +71,24 @@ std::string label_of(const Clip& clip, std::size_t index) {
   return "clip " + std::to_string(index + 1);
 }
 
+// The clip's markers as the page draws them: float32 x, y, z per marker per frame, in
+// Y-up metres as the glb's joints are, NaN where a marker was not seen.
+std::string marker_floats(const Clip& clip) {
+  Clip points;
+  points.motion = Motion(clip.motion.frame_count(), 0, clip.motion.frame_rate, {});
+  points.markers = clip.markers;
+  change_basis(points, up_axis_conversion(clip.metadata.up, UpAxis::y));
+  scale_lengths(points, clip.metadata.metres_per_unit);
+  std::string out(points.markers.positions.size() * 12, '\0');
+  char* at = out.data();
+  for (const Vec3& p : points.markers.positions)
+    for (int a = 0; a < 3; ++a, at += 4) {
+      const float v = static_cast<float>(p[a]);
+      std::memcpy(at, &v, 4);
+    }
+  return out;
+}
+
 class HtmlExporter final : public Exporter {
  public:
   HtmlExporter()
@@ -76,7 +97,9 @@ class HtmlExporter final : public Exporter {
             "3D viewer page (.html): plays the clips side by side in any browser, self-contained (three.js inside, no network)",
             {"html", "htm"},
             {{"mesh", OptionType::choice, "box", "body the page can show over the skeleton: a box per bone, or none", {"box", "none"}},
-             {"title", OptionType::string, "", "page title (default: the clips' names)"}}}) {}
+             {"title", OptionType::string, "", "page title (default: the clips' names)"}},
+            true,
+            {"markers"}}) {}
 
   bool writes_many() const override { return true; }
   void write(const Clip& clip, const ExportContext& context) const override { write_many({&clip}, context); }
@@ -97,9 +120,12 @@ class HtmlExporter final : public Exporter {
     out << head;
     for (std::size_t i = 0; i < clips.size(); ++i) {
       const Clip& clip = *clips[i];
-      MemoryOutputSink glb_sink("clip.glb");
-      gltf::write(clip, glb_sink, settings, context.diagnostics);
-      const std::string glb = glb_sink.text();
+      std::string glb;
+      if (clip.has_skeleton()) {
+        MemoryOutputSink glb_sink("clip.glb");
+        gltf::write(clip, glb_sink, settings, context.diagnostics);
+        glb = glb_sink.text();
+      }
       // Side of every glb node the page draws: joint j is node j, then the end-site tips in
       // joint order (as the glTF writer lays them out), each on its joint's side.
       const MirrorPairs pairs = mirror_pairs(clip.skeleton);
@@ -107,13 +133,20 @@ class HtmlExporter final : public Exporter {
       for (int j = 0; j < clip.skeleton.size(); ++j) sides.push_back(pairs.side[static_cast<std::size_t>(j)]);
       for (int j = 0; j < clip.skeleton.size(); ++j)
         if (clip.skeleton[j].end_site) sides.push_back(pairs.side[static_cast<std::size_t>(j)]);
+      nlohmann::json marker_sides = nlohmann::json::array();
+      for (int side : mirror_pairs(clip.markers.names).side) marker_sides.push_back(side);
+      const std::string markers = marker_floats(clip);
       const nlohmann::json meta = {{"label", label_of(clip, i)},
                                    {"fps", clip.motion.frame_rate},
                                    {"frames", clip.motion.frame_count()},
                                    {"glbBytes", glb.size()},
-                                   {"sides", sides}};
+                                   {"sides", sides},
+                                   {"markerSides", marker_sides},
+                                   {"markerBytes", markers.size()}};
       out << "<script type=\"application/json\" class=\"mtk-meta\">" << script_safe(meta) << "</script>\n";
       out << "<script type=\"application/octet-stream\" class=\"mtk-clip\">" << gltf::base64(deflated(shuffled(glb))) << "</script>\n";
+      out << "<script type=\"application/octet-stream\" class=\"mtk-markers\">" << gltf::base64(deflated(shuffled(markers)))
+          << "</script>\n";
     }
     out << page_tail();
   }

@@ -212,6 +212,29 @@ TEST(View, ClipsFromEveryReaderDrawSideBySide) {
   }
 }
 
+// Markers alone (a C3D capture, no skeleton) play too: a sphere per marker, coloured by
+// side, that moves from frame to frame; gaps are hidden, not drawn at the origin.
+TEST(View, MarkersOfACaptureAreDrawnAndMove) {
+  REQUIRE_CHROMIUM();
+  const fs::path dir = test::temp_dir();
+  const fs::path c3d = fs::path(MTK_SOURCE_DIR) / "tests" / "data" / "c3d" / "dec_integer.c3d";
+  const fs::path page = write_view({c3d.string()}, dir / "markers.html");
+  const auto dom = browse(page, "?frame=100", "--dump-dom");
+  EXPECT_NE(dom.out.find("data-ready=\"true\""), std::string::npos) << dom.out.substr(0, 600) << dom.err;
+  EXPECT_EQ(dom.out.find("data-error"), std::string::npos) << dom.out.substr(0, 600);
+  EXPECT_NE(dom.out.find("frame 100 / 669"), std::string::npos);
+  const Picture first = screenshot(page, 0, "m0.png");
+  const Picture later = screenshot(page, 300, "m300.png");
+  ASSERT_FALSE(first.pixels.empty());
+  // 23 markers of radius 14 mm, about a third of them on each side: a few hundred pixels.
+  const int all = figure_pixels(first, 0, 960, 0, 550);
+  EXPECT_GT(all, 150);
+  EXPECT_GT(figure_pixels(first, 200, 760, 60, 520), 0.95 * all) << "the markers are framed in the middle of the stage";
+  int changed = 0;
+  for (std::size_t i = 0; i < first.pixels.size(); ++i) changed += first.pixels[i] != later.pixels[i];
+  EXPECT_GT(changed, 200) << "frames 0 and 300 look the same";
+}
+
 // The detector of page requests can fail: a page that does fetch is caught.
 TEST(View, ANetworkRequestOfAPageIsSeenInTheLog) {
   REQUIRE_CHROMIUM();

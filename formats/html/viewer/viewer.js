@@ -1,6 +1,8 @@
 // The page `mtk view` writes: plays the clips embedded in it (each a glb, byte-shuffled and
 // deflated, in base64) side by side and in step, with three.js. Everything it needs is in
-// the page: it makes no network request.
+// the page: it makes no network request. Markers (C3D) come beside each clip as float32
+// positions per frame (Y-up metres, NaN where not seen), packed the same way; a clip of
+// markers alone has no glb.
 //
 // URL parameters: frame=N (open paused at frame N), play=0|1, speed=S, follow=0|1,
 // body=0|1, loop=0|1, bench=N (play N display frames, then set data-draw-ms and
@@ -16,6 +18,7 @@ import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 const SIDE_COLOURS = new Map([[1, 0x2159cc], [-1, 0xd12e26], [0, 0x383838]]);
 const JOINT_RADIUS = 0.022;  // metres
 const BONE_RADIUS = 0.012;
+const MARKER_RADIUS = 0.014;
 const GAP = 0.6;             // metres between clips side by side
 
 const params = new URLSearchParams(location.search);
@@ -51,12 +54,24 @@ function unshuffle(planes) {
   return out;
 }
 
-async function decodeClip(element, meta) {
+async function unpack(element, bytes, label) {
   const packed = base64ToBytes(element.textContent.trim());
   const stream = new Blob([packed]).stream().pipeThrough(new DecompressionStream('deflate'));
-  const glb = unshuffle(new Uint8Array(await new Response(stream).arrayBuffer()));
-  if (glb.length !== meta.glbBytes) throw new Error(meta.label + ': the embedded clip is damaged');
+  const out = unshuffle(new Uint8Array(await new Response(stream).arrayBuffer()));
+  if (out.length !== bytes) throw new Error(label + ': the embedded clip is damaged');
+  return out;
+}
+
+async function decodeClip(element, meta) {
+  if (!meta.glbBytes) return null;  // markers alone
+  const glb = await unpack(element, meta.glbBytes, meta.label);
   return new Promise((resolve, reject) => new GLTFLoader().parse(glb.buffer, '', resolve, reject));
+}
+
+async function decodeMarkers(element, meta) {
+  if (!meta.markerBytes) return new Float32Array(0);
+  const bytes = await unpack(element, meta.markerBytes, meta.label);
+  return new Float32Array(bytes.buffer, bytes.byteOffset, bytes.length / 4);
 }
 
 function labelSprite(text) {
@@ -89,24 +104,27 @@ const scratch = {
 // One clip: its glTF scene (joints, animation, the box body when it has one) and the
 // figure drawn over it, a sphere per joint and a cylinder per bone.
 class Figure {
-  constructor(gltf, meta) {
+  constructor(gltf, meta, markers) {
     this.meta = meta;
     this.holder = new THREE.Group();
-    this.holder.add(gltf.scene);
     this.nodes = new Array(meta.sides.length);
-    gltf.scene.traverse((object) => {
-      const association = gltf.parser.associations.get(object);
-      if (association && association.nodes !== undefined && association.nodes < this.nodes.length) this.nodes[association.nodes] = object;
-    });
+    this.bodies = [];
+    this.duration = meta.frames > 1 ? (meta.frames - 1) / meta.fps : 0;
+    if (gltf) {
+      this.holder.add(gltf.scene);
+      gltf.scene.traverse((object) => {
+        const association = gltf.parser.associations.get(object);
+        if (association && association.nodes !== undefined && association.nodes < this.nodes.length) this.nodes[association.nodes] = object;
+      });
+      gltf.scene.traverse((object) => { if (object.isMesh) this.bodies.push(object); });
+    }
     if (this.nodes.some((n) => !n)) throw new Error(meta.label + ': the embedded clip lacks joints');
     const index = new Map(this.nodes.map((n, i) => [n, i]));
     this.parents = this.nodes.map((n) => (index.has(n.parent) ? index.get(n.parent) : -1));
-    this.bodies = [];
-    gltf.scene.traverse((object) => { if (object.isMesh) this.bodies.push(object); });
 
-    this.mixer = new THREE.AnimationMixer(gltf.scene);
-    this.duration = 0;
-    if (gltf.animations.length) {
+    this.mixer = gltf ? new THREE.AnimationMixer(gltf.scene) : null;
+    if (gltf) this.duration = 0;
+    if (gltf && gltf.animations.length) {
       const action = this.mixer.clipAction(gltf.animations[0]);
       action.setLoop(THREE.LoopOnce, 1);
       action.clampWhenFinished = true;
@@ -130,14 +148,53 @@ class Figure {
       mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
       this.holder.add(mesh);
     }
+    // Markers: a small sphere each, coloured by side as the joints are; a gap hides it.
+    this.markerCount = meta.markerSides ? meta.markerSides.length : 0;
+    this.markerData = markers;
+    if (this.markerCount) {
+      this.markers = new THREE.InstancedMesh(new THREE.SphereGeometry(MARKER_RADIUS, 10, 6), material, this.markerCount);
+      meta.markerSides.forEach((side, k) => this.markers.setColorAt(k, colour.setHex(SIDE_COLOURS.get(side) ?? 0x383838)));
+      this.markers.frustumCulled = false;
+      this.markers.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
+      this.holder.add(this.markers);
+    }
+    this.markerPositions = [];
     this.label = labelSprite(meta.label);
     this.holder.add(this.label);
     this.positions = this.nodes.map(() => new THREE.Vector3());
   }
 
+  // The markers at time t (the nearest frame); those not seen are hidden.
+  poseMarkers(t) {
+    this.markerPositions.length = 0;
+    if (!this.markerCount) return;
+    const { matrix } = scratch;
+    const frame = Math.max(0, Math.min(this.meta.frames - 1, Math.round(t * this.meta.fps)));
+    const data = this.markerData, base = frame * this.markerCount * 3;
+    for (let k = 0; k < this.markerCount; ++k) {
+      const x = data[base + 3 * k], y = data[base + 3 * k + 1], z = data[base + 3 * k + 2];
+      if (Number.isNaN(x) || Number.isNaN(y) || Number.isNaN(z)) {
+        this.markers.setMatrixAt(k, matrix.makeScale(0, 0, 0));
+        continue;
+      }
+      this.markers.setMatrixAt(k, matrix.makeTranslation(x, y, z));
+      this.markerPositions.push(new THREE.Vector3(x, y, z));
+    }
+    this.markers.instanceMatrix.needsUpdate = true;
+  }
+
+  // Where the figure is: its root joint, else the middle of the markers seen.
+  anchor() {
+    if (this.positions.length) return this.positions[0];
+    const middle = new THREE.Vector3();
+    for (const p of this.markerPositions) middle.add(p);
+    return this.markerPositions.length ? middle.divideScalar(this.markerPositions.length) : middle;
+  }
+
   // Poses the clip at time t (held at its last frame past its end) and updates the figure.
   pose(t) {
-    this.mixer.setTime(Math.min(t, this.duration));
+    if (this.mixer) this.mixer.setTime(Math.min(t, this.duration));
+    this.poseMarkers(Math.min(t, this.duration));
     this.holder.updateMatrixWorld(true);
     const { inverse, matrix, rotation, scale, up, direction, middle } = scratch;
     inverse.copy(this.holder.matrixWorld).invert();
@@ -155,7 +212,7 @@ class Figure {
     });
     this.joints.instanceMatrix.needsUpdate = true;
     this.bones.instanceMatrix.needsUpdate = true;
-    const root = this.positions[0];
+    const root = this.anchor();
     this.label.position.set(root.x, this.top + 0.22, root.z);
   }
 
@@ -166,6 +223,7 @@ class Figure {
     for (let s = 0; s <= samples; ++s) {
       this.pose((this.duration * s) / samples);
       for (const p of this.positions) box.expandByPoint(p);
+      for (const p of this.markerPositions) box.expandByPoint(p);
     }
     this.box = box;
     this.top = box.max.y;
@@ -173,7 +231,7 @@ class Figure {
   }
 
   root() {
-    return this.positions[0].clone().applyMatrix4(this.holder.matrixWorld);
+    return this.anchor().clone().applyMatrix4(this.holder.matrixWorld);
   }
 }
 
@@ -182,6 +240,8 @@ async function main() {
   const metas = [...document.querySelectorAll('script.mtk-meta')].map((e) => JSON.parse(e.textContent));
   if (!elements.length || elements.length !== metas.length) throw new Error('this page holds no clips');
   const gltfs = await Promise.all(elements.map((e, i) => decodeClip(e, metas[i])));
+  const markerElements = [...document.querySelectorAll('script.mtk-markers')];
+  const markers = await Promise.all(metas.map((m, i) => (markerElements[i] ? decodeMarkers(markerElements[i], m) : new Float32Array(0))));
   performance.mark('mtk-decoded');
 
   const renderer = new THREE.WebGLRenderer({ antialias: true });
@@ -195,7 +255,7 @@ async function main() {
   sun.position.set(3, 6, 4);
   scene.add(sun);
 
-  const figures = gltfs.map((g, i) => new Figure(g, metas[i]));
+  const figures = gltfs.map((g, i) => new Figure(g, metas[i], markers[i]));
   performance.mark('mtk-figures');
   // Side by side across the way the clips travel, each keeping its own place along it; more
   // than three clips (a batch of generated ones) in a grid, each centred in its cell.
