@@ -35,6 +35,7 @@ struct ReadSettings {
   double fps = 0;             // 0: the file's TimeMode (or CustomFrameRate)
   double max_memory_mb = 0;   // 0: the default motion budget
   int threads = 0;            // for reading and sampling the curves; 0: the thread budget
+  bool bind_pose = false;     // one frame: the pose the skin was bound in, not the take
 };
 
 Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& diagnostics);

@@ -26,6 +26,11 @@ class FbxImporter final : public Importer {
             {"fbx"},
             {
                 {"take", OptionType::string, "auto", "animation stack (take) by name; auto: the file's current take, else its first"},
+                {"pose",
+                 OptionType::choice,
+                 "take",
+                 "take: the animation; bind: one frame, the pose the skin was bound in (BindPose, else the clusters)",
+                 {"take", "bind"}},
                 {"fps", OptionType::string, "auto", "frame rate to sample the curves at; auto: the file's time mode"},
                 {"unit", OptionType::string, "auto",
                  "length unit: m, cm, mm, in, ft, cmu, a number of metres, or auto (the file's UnitScaleFactor)"},
@@ -42,6 +47,7 @@ class FbxImporter final : public Importer {
     settings.take = context.options.get("take");
     if (settings.take == "auto") settings.take.clear();
     settings.unit = context.options.get("unit");
+    settings.bind_pose = context.options.get("pose") == "bind";
     settings.max_memory_mb = context.options.get_number("max_memory");
     const long long threads = context.options.get_int("threads");
     if (threads < 0) throw Error(ErrorCode::usage, "threads must not be negative");

@@ -259,6 +259,63 @@ std::string seconds_text(double seconds) {
 
 }  // namespace
 
+// The pose each model was bound in, as a world matrix in the file's axes and unit (FBX
+// stores 4x4 matrices column by column, the translation last): the BindPose's PoseNodes,
+// else the skin clusters' TransformLink, which the SDK writes alike.
+std::unordered_map<std::int64_t, WorldTransform> bind_transforms(const Scene& scene) {
+  const Document& document = scene.document();
+  std::unordered_map<std::int64_t, WorldTransform> out;
+  const auto matrix_of = [&](const Node* node) -> std::optional<Eigen::Matrix4d> {
+    if (!node) return std::nullopt;
+    const auto properties = document.properties(*node);
+    if (properties.empty() || !properties[0].is_array()) return std::nullopt;
+    const std::vector<double> values = document.numbers(properties[0], 16);
+    if (values.size() != 16) document.fail(*node, "a bind matrix has " + std::to_string(values.size()) + " numbers, not 16");
+    Eigen::Matrix4d m;
+    for (int k = 0; k < 16; ++k) m(k % 4, k / 4) = values[static_cast<std::size_t>(k)];
+    if (!m.allFinite()) document.fail(*node, "a bind matrix holds a number that is not finite");
+    return m;
+  };
+  const auto transform_of = [&](const Node& at, const Eigen::Matrix4d& m) {
+    WorldTransform w;
+    w.position = m.block<3, 1>(0, 3);
+    w.linear = m.block<3, 3>(0, 0);
+    const Eigen::JacobiSVD<Mat3> svd(w.linear, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Mat3 d = Mat3::Identity();
+    d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
+    const Mat3 rotation = svd.matrixU() * d * svd.matrixV().transpose();
+    if (!(svd.singularValues().minCoeff() > 0)) document.fail(at, "a bind matrix is singular");
+    w.rotation = Quat(rotation).normalized();
+    w.scale = (rotation.transpose() * w.linear).diagonal();
+    w.uniform = w.scale.mean();
+    w.similar = (w.linear - w.uniform * rotation).norm() <= 1e-9 * std::max(1.0, w.linear.norm());
+    return w;
+  };
+  for (const Object* deformer : scene.of_class("Deformer")) {
+    if (deformer->subclass != "Cluster") continue;
+    const Node* link = document.child(deformer->node, "TransformLink");
+    const auto m = matrix_of(link);
+    if (!m) continue;
+    for (const Connection* c : scene.sources(deformer->id))
+      if (const Object* o = scene.find(c->child); o && o->class_name == "Model") out[o->id] = transform_of(*link, *m);
+  }
+  // The BindPose wins where both speak: it holds every bone, clusters only the deforming ones.
+  for (const Object* pose : scene.of_class("Pose")) {
+    if (pose->subclass != "BindPose") continue;
+    for (std::uint32_t index : document.children(*pose->node)) {
+      const Node& pose_node = document.node(index);
+      if (pose_node.name != "PoseNode") continue;
+      const Node* id_node = document.child(&pose_node, "Node");
+      const auto m = matrix_of(document.child(&pose_node, "Matrix"));
+      if (!id_node || !m || document.properties(*id_node).empty()) continue;
+      const Property& id = document.properties(*id_node)[0];
+      const Object* model = id.is_number() ? scene.find(id.integer) : scene.find_named(document.text(id));
+      if (model) out[model->id] = transform_of(pose_node, *m);
+    }
+  }
+  return out;
+}
+
 Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& diagnostics) {
   const std::string& file = source.name();
   const std::string_view bytes = source.bytes();
@@ -439,7 +496,17 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
   if (!(span_frames >= 0) || span_frames > 1e9) fail("the take's time span is not a usable range");
   // Writers round key and span times to ticks through floats (Blender's last frame ends
   // 1e-4 frames early): a hundredth of a frame still counts as the whole frame.
-  const int frames = static_cast<int>(std::floor(span_frames + 0.01)) + 1;
+  const int frames = settings.bind_pose ? 1 : static_cast<int>(std::floor(span_frames + 0.01)) + 1;
+  // The bind pose: the bound models' world transforms, the others placed under them.
+  std::vector<std::optional<WorldTransform>> bound(static_cast<std::size_t>(node_count));
+  if (settings.bind_pose) {
+    const auto binds = bind_transforms(scene);
+    std::size_t found = 0;
+    for (int n = 0; n < node_count; ++n)
+      if (auto it = binds.find(models[static_cast<std::size_t>(order[static_cast<std::size_t>(n)])]->id); it != binds.end())
+        bound[static_cast<std::size_t>(n)] = it->second, ++found;
+    if (found == 0) fail("no bind pose in this file (no BindPose and no skin clusters): read its take, without --opt pose=bind");
+  }
   check_motion_budget(frames, node_count, node_count, budget, file, "--opt max_memory=MB");
 
   // Every animated component sampled at the frames, layers combined in order; what turns
@@ -661,7 +728,10 @@ Clip read(const InputSource& source, const ReadSettings& settings, Diagnostics& 
     std::vector<Vec3> position(static_cast<std::size_t>(node_count));
     for (int f = begin; f < end; ++f) {
       for (int n = 0; n < node_count; ++n) {
-        if (components_of[static_cast<std::size_t>(n)].empty()) {
+        if (const auto& b = bound[static_cast<std::size_t>(n)]; b) {
+          world[static_cast<std::size_t>(n)] = *b;
+          local_scaling[static_cast<std::size_t>(n)] = terms[static_cast<std::size_t>(n)].scaling;
+        } else if (settings.bind_pose || components_of[static_cast<std::size_t>(n)].empty()) {
           place_in(world, local_scaling, n, still_local[static_cast<std::size_t>(n)]);
         } else {
           TransformTerms t = terms[static_cast<std::size_t>(n)];

@@ -55,6 +55,7 @@ void positions(const std::uint8_t* data, std::size_t size) { import("positions",
 // object graph, curves, transforms and the frame budget.
 void fbx(const std::uint8_t* data, std::size_t size) {
   import("fbx", "fuzz.fbx", data, size, {{ "threads", "1" }});
+  import("fbx", "fuzz.fbx", data, size, {{"threads", "1"}, { "pose", "bind" }});  // the BindPose and cluster matrices
 }
 // C3D: the header, the parameter records in three number formats, the frames; a clip that
 // is read is written as CSV too (hostile marker names and gaps through an exporter).

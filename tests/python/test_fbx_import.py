@@ -29,7 +29,8 @@ def _vec(v):
     return ",".join(repr(float(x)) for x in v)
 
 
-def fbx_text(models, curves=(), stacks=(("Take 001", 0.0, 1.0),), fps_mode=11, unit=1.0, axes=(1, 1, 2, 1, 0, 1), current=None):
+def fbx_text(models, curves=(), stacks=(("Take 001", 0.0, 1.0),), fps_mode=11, unit=1.0, axes=(1, 1, 2, 1, 0, 1), current=None,
+             extra_objects=(), extra_links=()):
     """models: (id, name, type, parent id or 0, {property: value}); curves: (stack index,
     model id, property, component, times s, values, flags, data (4 floats per key)).
     Times in seconds; TimeMode 11 is 24 fps."""
@@ -79,6 +80,8 @@ def fbx_text(models, curves=(), stacks=(("Take 001", 0.0, 1.0),), fps_mode=11, u
                 f"\t\tKeyAttrDataFloat: *{len(bits)} {{", "\t\t\ta: " + ",".join(str(int(b)) for b in bits), "\t\t}",
                 f"\t\tKeyAttrRefCount: *{len(flags)} {{", "\t\t\ta: " + ",".join("1" for _ in flags), "\t\t}", "\t}"]
         links.append(f'\tC: "OP",{cid},{nodes[key]}, "d|{"XYZ"[component]}"')
+    out += list(extra_objects)
+    links += list(extra_links)
     out.append("}")
     if current:
         out += ["Takes:  {", f'\tCurrent: "{current}"', "}"]
@@ -374,6 +377,66 @@ def test_blenders_fbx_reads_as_blenders_own_importer_reads_it(tmp_path, shared, 
         blender = np.asarray(heads)  # Blender: Z up
         worst = max(worst, np.linalg.norm(np.stack([q[:, 0], -q[:, 2], q[:, 1]], -1) - blender, axis=-1).max())
     assert worst / height < 1e-4, worst
+
+
+def test_the_bind_pose_comes_from_the_bindpose_else_the_clusters(tmp_path):
+    # Two bones whose Lcl pose (bent) is not the pose they were bound in (straight, apart).
+    models = [(1, "Hips", "LimbNode", 0, {"Lcl Translation": (0, 1, 0), "Lcl Rotation": (0, 0, 30)}),
+              (2, "Leg", "LimbNode", 1, {"Lcl Translation": (0, -0.5, 0), "Lcl Rotation": (40, 0, 0)}),
+              (3, "Foot", "LimbNode", 2, {"Lcl Translation": (0, -0.4, 0)})]
+    hips_bind = translate((0.2, 1.1, 0.0)) @ rot(1, 90)
+    leg_bind = translate((0.2, 0.6, 0.05)) @ rot(1, 90) @ rot(0, -10)
+    leg_cluster = translate((9, 9, 9))  # the BindPose speaks for Leg: it wins
+    foot_cluster = translate((0.25, 0.15, 0.1)) @ rot(1, 90)  # only a cluster speaks for Foot
+    pose = ['\tPose: 700000, "Pose::BIND_POSES", "BindPose" {', '\t\tType: "BindPose"', "\t\tNbPoseNodes: 2"]
+    for mid, m in ((1, hips_bind), (2, leg_bind)):
+        pose += ["\t\tPoseNode:  {", f"\t\t\tNode: {mid}", "\t\t\tMatrix: *16 {",
+                 "\t\t\t\ta: " + ",".join(repr(float(v)) for v in np.asarray(m).T.reshape(-1)), "\t\t\t}", "\t\t}"]
+    pose.append("\t}")
+    clusters, links = [], []
+    for cid, mid, m in ((710000, 2, leg_cluster), (710001, 3, foot_cluster)):
+        clusters += [f'\tDeformer: {cid}, "SubDeformer::", "Cluster" {{', "\t\tTransformLink: *16 {",
+                     "\t\t\ta: " + ",".join(repr(float(v)) for v in np.asarray(m).T.reshape(-1)), "\t\t}", "\t}"]
+        links.append(f'\tC: "OO",{mid},{cid}')
+    path = tmp_path / "bound.fbx"
+    path.write_text(fbx_text(models, extra_objects=pose + clusters, extra_links=links))
+    bound = mtk.read(path, pose="bind")
+    assert len(bound) == 1
+    p = bound.positions()[0]
+    np.testing.assert_allclose(p[bound.joint_index("Hips")], hips_bind[:3, 3], atol=1e-9)
+    np.testing.assert_allclose(p[bound.joint_index("Leg")], leg_bind[:3, 3], atol=1e-9)
+    np.testing.assert_allclose(p[bound.joint_index("Foot")], foot_cluster[:3, 3], atol=1e-9)
+    world = bound.rotations(space="world", order="wxyz")[0]
+    for name, m in (("Hips", hips_bind), ("Leg", leg_bind)):
+        w, x, y, z = world[bound.joint_index(name)]
+        r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        np.testing.assert_allclose(r, m[:3, :3], atol=1e-9)
+    # The take is the Lcl pose, elsewhere.
+    assert np.linalg.norm(mtk.read(path).positions()[0, 1] - leg_bind[:3, 3]) > 0.05
+    plain = tmp_path / "plain.fbx"
+    plain.write_text(fbx_text(models))
+    status, _, err = run_mtk("info", plain, "--opt", "pose=bind")
+    assert status != 0 and "no bind pose in this file (no BindPose and no skin clusters)" in err
+
+
+def test_blenders_bind_pose_is_blenders_rest_pose(tmp_path, shared):
+    # CesiumMan through Blender: the armature's rest pose, as Blender's own FBX importer
+    # rebuilds it from the file, is where mtk's --opt pose=bind puts every bone.
+    fbx = blender_fbx(tmp_path, shared("gltf/CesiumMan.gltf"), 0.0)
+    check = SOURCE / "tests" / "tools" / "blender_check.py"
+    done = subprocess.run(["blender", "-b", "--factory-startup", "--python", check, "--", fbx],
+                          capture_output=True, text=True, cwd=tmp_path)
+    report = json.loads(next(l for l in done.stdout.splitlines() if l.startswith("MTK_BLENDER "))[12:])
+    worst = {}
+    for pose in ("bind", "take"):
+        clip = mtk.read(fbx, pose=pose)
+        p = clip.positions()[0] * clip.metres_per_unit
+        worst[pose] = max(np.linalg.norm(np.array([p[clip.joint_index(n), 0], -p[clip.joint_index(n), 2], p[clip.joint_index(n), 1]]) -
+                                         np.asarray(h)) for n, h in report["rest_heads"].items() if n in clip.joint_names)
+    assert worst["bind"] < 1e-5, worst  # 3.2e-7 m measured
+    assert worst["take"] > 0.1, worst   # the take's first frame is another pose
 
 
 # ---------------------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 # Imports a .glb or .fbx into an empty Blender scene and prints one JSON line: the armatures, their
-# bone counts, the animation's frame range and, at the frames listed after the file, every
-# bone's head in world space (Blender's: metres, Z up). Run headless:
+# bone counts, the animation's frame range, every bone's head at rest (the armature's rest
+# pose, which Blender's FBX importer builds from the file's bind pose) and, at the frames
+# listed after the file, every bone's head in world space (Blender's: metres, Z up). Run headless:
 #   blender -b --factory-startup --python blender_check.py -- FILE.glb|FILE.fbx [FRAME ...]
 # Debian 12's Blender 3.4 add-ons predate Python 3.11 and NumPy 1.24; two shims let the
 # glTF importer run there (the test applies them, not mtk).
@@ -38,6 +39,10 @@ armatures = [o for o in bpy.data.objects if o.type == "ARMATURE"]
 actions = [a for a in bpy.data.actions]
 ranges = [list(a.frame_range) for a in actions]
 heads = {}
+rest_heads = {}
+if armatures:
+    for bone in armatures[0].data.bones:
+        rest_heads[bone.name] = list(armatures[0].matrix_world @ bone.head_local)
 if armatures and sampled_frames:
     armature = armatures[0]
     start = int(round(ranges[0][0])) if ranges else 0
@@ -53,4 +58,5 @@ print("MTK_BLENDER " + json.dumps({
     "frame_ranges": ranges,
     "fps": bpy.context.scene.render.fps / bpy.context.scene.render.fps_base,
     "heads": heads,
+    "rest_heads": rest_heads,
 }))
