@@ -70,8 +70,7 @@ TEST(C3d, MarkersSurviveTheFiltersThatKeepThemAndTheWorkerBytes) {
 TEST(C3d, PluginsWithoutMarkersDropThemOrRefuseMarkersAlone) {
   const Clip with_skeleton = test::import_path(c3d_file("cmu_01_01_2s.c3d"));
   CollectedDiagnostics diagnostics;
-  const Clip smoothed =
-      test::registry().apply(test::registry().filter("lowpass"), with_skeleton, {{"cutoff", "6"}}, diagnostics);
+  const Clip smoothed = test::registry().apply(test::registry().filter("lowpass"), with_skeleton, {{"cutoff", "6"}}, diagnostics);
   EXPECT_TRUE(smoothed.markers.empty());
   ASSERT_FALSE(diagnostics.notes.empty());
   EXPECT_NE(diagnostics.notes.back().find("does not keep markers"), std::string::npos);
