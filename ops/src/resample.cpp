@@ -31,6 +31,10 @@ Clip resample(Clip clip, double out_rate, double max_memory_mb, const std::strin
   const int frames = static_cast<int>(frame_estimate);
   Motion out(static_cast<int>(frames), in.joint_count(), out_rate, in.translated_joints());
   const int tracks = static_cast<int>(in.translated_joints().size());
+  // Markers are interpolated linearly, in the same pass; a frame next to a gap is a gap,
+  // unless it falls on a seen input frame.
+  const std::size_t markers = clip.markers.count();
+  std::vector<Vec3> marker_positions(static_cast<std::size_t>(frames) * markers);
   for (int k = 0; k < out.frame_count(); ++k) {
     const double u = k * in_rate / out_rate;
     int i = static_cast<int>(std::floor(u));
@@ -43,6 +47,9 @@ Clip resample(Clip clip, double out_rate, double max_memory_mb, const std::strin
       out.rotation(k, j) = a == 0 ? in.rotation(i, j) : in.rotation(i, j).slerp(a, in.rotation(i + 1, j)).normalized();
     for (int t = 0; t < tracks; ++t)
       out.translation(k, t) = a == 0 ? in.translation(i, t) : Vec3((1 - a) * in.translation(i, t) + a * in.translation(i + 1, t));
+    for (std::size_t m = 0; m < markers; ++m)
+      marker_positions[static_cast<std::size_t>(k) * markers + m] =
+          a == 0 ? clip.markers.at(i, m) : Vec3((1 - a) * clip.markers.at(i, m) + a * clip.markers.at(i + 1, m));
   }
   // Contacts are flags: each output frame takes the nearest input frame's.
   if (!clip.contacts.empty()) {
@@ -54,25 +61,7 @@ Clip resample(Clip clip, double out_rate, double max_memory_mb, const std::strin
     }
     clip.contacts.flags = std::move(flags);
   }
-  // Markers are interpolated linearly; a frame next to a gap is a gap, unless it falls on a
-  // seen input frame.
-  if (!clip.markers.empty()) {
-    const std::size_t n = clip.markers.count();
-    std::vector<Vec3> positions(static_cast<std::size_t>(frames) * n);
-    for (int k = 0; k < frames; ++k) {
-      const double u = k * in_rate / out_rate;
-      int i = static_cast<int>(std::floor(u));
-      double a = u - i;
-      if (i >= in.frame_count() - 1) {
-        i = in.frame_count() - 1;
-        a = 0;
-      }
-      for (std::size_t m = 0; m < n; ++m)
-        positions[static_cast<std::size_t>(k) * n + m] =
-            a == 0 ? clip.markers.at(i, m) : Vec3((1 - a) * clip.markers.at(i, m) + a * clip.markers.at(i + 1, m));
-    }
-    clip.markers.positions = std::move(positions);
-  }
+  if (markers > 0) clip.markers.positions = std::move(marker_positions);
   clip.motion = std::move(out);
   return clip;
 }
