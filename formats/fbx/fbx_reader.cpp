@@ -280,11 +280,9 @@ std::unordered_map<std::int64_t, WorldTransform> bind_transforms(const Scene& sc
     WorldTransform w;
     w.position = m.block<3, 1>(0, 3);
     w.linear = m.block<3, 3>(0, 0);
-    const Eigen::JacobiSVD<Mat3> svd(w.linear, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Mat3 d = Mat3::Identity();
-    d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
-    const Mat3 rotation = svd.matrixU() * d * svd.matrixV().transpose();
-    if (!(svd.singularValues().minCoeff() > 0)) document.fail(at, "a bind matrix is singular");
+    const PolarFactor polar = polar_factor(w.linear);
+    const Mat3& rotation = polar.rotation;
+    if (!(polar.singular_values.minCoeff() > 0)) document.fail(at, "a bind matrix is singular");
     w.rotation = Quat(rotation).normalized();
     w.scale = (rotation.transpose() * w.linear).diagonal();
     w.uniform = w.scale.mean();

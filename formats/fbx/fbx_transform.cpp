@@ -79,10 +79,7 @@ LocalTransform local_transform(const TransformTerms& t, const RotationSpace& spa
   return out;
 }
 
-namespace {
-
-// The rotation nearest a linear map (its polar factor), for maps with scale or shear.
-Quat rotation_of(const Mat3& linear) {
+PolarFactor polar_factor(const Mat3& linear) {
   Eigen::JacobiSVD<Mat3> svd(linear, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Mat3 r = svd.matrixU() * svd.matrixV().transpose();
   if (r.determinant() < 0) {  // a mirroring scale: keep a rotation, the mirror goes to the scale
@@ -90,10 +87,8 @@ Quat rotation_of(const Mat3& linear) {
     u.col(2) = -u.col(2);
     r = u * svd.matrixV().transpose();
   }
-  return Quat(r).normalized();
+  return {r, svd.singularValues()};
 }
-
-}  // namespace
 
 WorldTransform world_transform(const WorldTransform& parent, const Vec3& parent_scaling, const LocalTransform& local, int inherit_type) {
   WorldTransform w;
@@ -127,7 +122,7 @@ WorldTransform world_transform(const WorldTransform& parent, const Vec3& parent_
     }
     w.linear = linear * local.rotation.toRotationMatrix() * local.scaling.asDiagonal();
     const bool plain = (w.linear.transpose() * w.linear - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-12;
-    w.rotation = plain ? Quat(w.linear).normalized() : rotation_of(w.linear);
+    w.rotation = plain ? Quat(w.linear).normalized() : Quat(polar_factor(w.linear).rotation).normalized();
     for (int k = 0; k < 3; ++k) w.scale[k] = w.linear.col(k).norm();
   }
   return w;

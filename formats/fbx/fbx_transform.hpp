@@ -56,6 +56,14 @@ struct WorldTransform {
   bool similar = true;
   double uniform = 1;
 };
+// A linear map's polar factor, the rotation nearest it (a mirroring scale keeps a
+// rotation, the mirror goes to the scale), and its singular values.
+struct PolarFactor {
+  Mat3 rotation;
+  Vec3 singular_values;
+};
+PolarFactor polar_factor(const Mat3& linear);
+
 // `parent`, and the parent's local scaling (what Rrs takes back out).
 WorldTransform world_transform(const WorldTransform& parent, const Vec3& parent_scaling, const LocalTransform& local, int inherit_type);
 
