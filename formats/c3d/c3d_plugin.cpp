@@ -27,12 +27,6 @@ std::string joined(const std::vector<std::string>& items, const std::string& sep
   return out;
 }
 
-std::string number_text_short(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", v);
-  return text;
-}
-
 // Frames in the file: the header's first and last frame (16-bit), or TRIAL's 32-bit
 // ACTUAL_START_FIELD and ACTUAL_END_FIELD when a long trial needs them.
 long long frame_count(const File& file) {
@@ -122,8 +116,7 @@ Clip read_c3d(const InputSource& source, const Settings& settings, Diagnostics& 
     if (header.frame_rate > 0 && std::isfinite(header.frame_rate))
       rate = header.frame_rate;
     else
-      throw Error(ErrorCode::bad_input,
-                  "the file states no point rate (POINT:RATE and the header's rate are " + number_text_short(rate) + ")",
+      throw Error(ErrorCode::bad_input, "the file states no point rate (POINT:RATE and the header's rate are " + number_text(rate) + ")",
                   SourceLocation{name, 0, 0});
   }
   long long frames = frame_count(file);
@@ -131,7 +124,7 @@ Clip read_c3d(const InputSource& source, const Settings& settings, Diagnostics& 
   double data_block = file.number("POINT", "DATA_START", true).value_or(0);
   if (data_block < 2) data_block = header.data_block;
   if (!(data_block >= 2))
-    throw Error(ErrorCode::bad_input, "the data section is said to start in block " + number_text_short(data_block) + ", inside the header",
+    throw Error(ErrorCode::bad_input, "the data section is said to start in block " + number_text(data_block) + ", inside the header",
                 SourceLocation{name, 0, 0});
   const std::size_t data_start = static_cast<std::size_t>(data_block - 1) * block_bytes;
 
@@ -244,7 +237,7 @@ Clip read_c3d(const InputSource& source, const Settings& settings, Diagnostics& 
 
   auto& properties = m.properties;
   properties.emplace_back("c3d number format", std::string(to_string(file.format())) + (floats ? ", floats" : ", integers"));
-  properties.emplace_back("markers", std::to_string(marker_count) + " at " + number_text_short(rate) + " Hz" +
+  properties.emplace_back("markers", std::to_string(marker_count) + " at " + number_text(rate) + " Hz" +
                                          (gaps ? ", " + std::to_string(gaps) + " samples missing" : std::string()));
   if (header.first_frame > 0) properties.emplace_back("first frame", std::to_string(header.first_frame));
   // Analog channels: named and described, not kept.
@@ -261,7 +254,7 @@ Clip read_c3d(const InputSource& source, const Settings& settings, Diagnostics& 
       if (c < units.size() && !units[c].empty()) labels[c] += " (" + units[c] + ")";
       labels[c] = replace_control_characters(labels[c], '_');
     }
-    properties.emplace_back("analog channels", std::to_string(analog_channels) + " at " + number_text_short(analog_rate) +
+    properties.emplace_back("analog channels", std::to_string(analog_channels) + " at " + number_text(analog_rate) +
                                                    " Hz (not kept): " + joined(labels, ", ", 64));
   }
   // Events: EVENT:LABELS at EVENT:TIMES (minutes, seconds pairs), with their contexts.
@@ -273,11 +266,11 @@ Clip read_c3d(const InputSource& source, const Settings& settings, Diagnostics& 
     const double seconds = times[2 * e] * 60 + times[2 * e + 1];
     std::string context = e < contexts.size() ? contexts[e] : std::string();
     events.push_back(replace_control_characters((context.empty() ? "" : context + " ") + event_labels[e], '_') + " at " +
-                     number_text_short(seconds) + " s");
+                     number_text(seconds) + " s");
   }
   if (events.empty())
     for (const auto& [label, time] : header.events)
-      events.push_back(replace_control_characters(label, '_') + " at " + number_text_short(time) + " s");
+      events.push_back(replace_control_characters(label, '_') + " at " + number_text(time) + " s");
   if (!events.empty()) properties.emplace_back("events", joined(events, ", ", 64));
   for (const char* key : {"COMPANY", "SOFTWARE", "VERSION_LABEL"})
     if (auto value = file.text("MANUFACTURER", key); value && !value->empty())
