@@ -158,7 +158,10 @@ class Figure {
       this.markers.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
       this.holder.add(this.markers);
     }
+    // The markers seen at the frame posed: vectors made once (posing runs every frame).
+    this.markerPoints = Array.from({ length: this.markerCount }, () => new THREE.Vector3());
     this.markerPositions = [];
+    this.middle = new THREE.Vector3();
     this.label = labelSprite(meta.label);
     this.holder.add(this.label);
     this.positions = this.nodes.map(() => new THREE.Vector3());
@@ -178,7 +181,7 @@ class Figure {
         continue;
       }
       this.markers.setMatrixAt(k, matrix.makeTranslation(x, y, z));
-      this.markerPositions.push(new THREE.Vector3(x, y, z));
+      this.markerPositions.push(this.markerPoints[k].set(x, y, z));
     }
     this.markers.instanceMatrix.needsUpdate = true;
   }
@@ -186,7 +189,7 @@ class Figure {
   // Where the figure is: its root joint, else the middle of the markers seen.
   anchor() {
     if (this.positions.length) return this.positions[0];
-    const middle = new THREE.Vector3();
+    const middle = this.middle.set(0, 0, 0);  // reused: callers copy what they keep
     for (const p of this.markerPositions) middle.add(p);
     return this.markerPositions.length ? middle.divideScalar(this.markerPositions.length) : middle;
   }
