@@ -12,7 +12,7 @@ option(MTK_VRNN_NATIVE "Compile the VRNN for this machine's CPU (-march=native):
 # models/cmu.vrnn (the default) and models/paper.vrnn (the paper's sizes and features).
 set(bundled_cpp "${CMAKE_CURRENT_BINARY_DIR}/bundled_model.cpp")
 set(body "")
-foreach(name cmu paper steer)
+foreach(name cmu paper steer action)
   set(file "${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.vrnn")
   if(EXISTS "${file}")
     set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${file}")
@@ -38,6 +38,7 @@ mtk_add_plugin(vrnn SOURCES
   src/features.cpp
   src/rotations.cpp
   src/controls.cpp
+  src/actions.cpp
   src/dataset.cpp
   src/model_file.cpp
   src/training.cpp

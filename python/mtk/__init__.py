@@ -94,7 +94,7 @@ def synth(synthesizer="vrnn", frames=128, count=1, seed=0, model=None, prime=Non
 
     model: a model file (None: the bundled one); prime: a clip to continue; target: a clip
     to arrive at after `frames` frames (in-betweening, with prime). Other keyword options
-    are the synthesizer's (smooth, temperature, ground, path, facing, ...)."""
+    are the synthesizer's (smooth, temperature, ground, path, facing, action, ...)."""
     if model is not None:
         options["model"] = model
     return _mtk.synth(synthesizer, frames, count, seed, prime, target, **options)

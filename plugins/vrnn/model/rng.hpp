@@ -20,7 +20,8 @@ enum : std::uint64_t {
   stream_validation_noise = 6,
   stream_starts = 7,
   stream_sampling = 8,
-  stream_controls = 9
+  stream_controls = 9,
+  stream_actions = 10
 };
 
 // SplitMix64 (Steele et al.): a small, well-distributed 64-bit generator.

@@ -16,12 +16,6 @@ namespace mtk::vrnn {
 
 namespace fs = std::filesystem;
 
-namespace {
-
-// A source as the split knows it. CMU trials named SS_TT (01_01.amc, 01_01.bvh,
-// 60_05_scaled.bvh) are one trial in every conversion: the trial is the key, so no
-// conversion of a held-out trial is trained on. Other files: their folder and name, so a
-// model's split still names the same files when the data folder is reached by another path.
 std::string source_key(const std::string& path) {
   const fs::path p(path);
   const std::string stem = p.stem().string();
@@ -32,6 +26,8 @@ std::string source_key(const std::string& path) {
   if (i > 0 && i < stem.size() && stem[i] == '_' && j > i + 1) return "cmu trial " + stem.substr(0, j);
   return (p.parent_path().filename() / p.filename()).string();
 }
+
+namespace {
 
 // Whole sources to test, validation and training: the stored lists when they name loaded
 // sources, else a tenth each drawn by file name and seed (at least one source each).

@@ -46,6 +46,7 @@ struct Dataset {
   struct ClipFeatures {
     std::string source;
     bool mirrored = false;
+    int action = -1;  // labelled by label_clips (actions.hpp); -1: none
     int frames = 0;
     std::vector<Vec3> positions;                   // frames x 19, metres, Y up (as to_rig gives them)
     std::vector<double> features;                  // frames x dims
@@ -90,6 +91,12 @@ Dataset load_dataset(const Registry& registry, const InputSpec& input, const Dat
 // The same for plain paths (files, folders, patterns), read with their default options.
 Dataset load_dataset(const Registry& registry, const std::vector<std::filesystem::path>& paths, const DataOptions& options,
                      Diagnostics& diagnostics, std::ostream* progress);
+
+// A source as the split knows it. CMU trials named SS_TT (01_01.amc, 01_01.bvh,
+// 60_05_scaled.bvh) are one trial in every conversion: "cmu trial SS_TT", so no conversion
+// of a held-out trial is trained on. Other files: their folder and name, so a model's split
+// still names the same files when the data folder is reached by another path.
+std::string source_key(const std::string& path);
 
 // Windows of one clip's features.
 std::vector<Dataset::Window> clip_windows(int clip, int frames, int window, int hop);

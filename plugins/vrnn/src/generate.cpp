@@ -18,23 +18,24 @@ namespace {
 constexpr double lockable_speed = 2.0;
 }  // namespace
 
-int start_of(const Model& model, std::uint64_t seed, int sequence) {
-  const int n = model.start_count();
-  if (n == 0) return -1;
+int start_of(const Model& model, std::uint64_t seed, int sequence, const std::vector<int>& start_pool) {
+  const int n = start_pool.empty() ? model.start_count() : static_cast<int>(start_pool.size());
+  if (model.start_count() == 0) return -1;
   // A shuffle of the starts by the seed: sequences 0..n-1 of one seed all start
   // differently, and sequence i's start does not depend on how many are drawn.
   std::vector<int> order(static_cast<std::size_t>(n));
   for (int k = 0; k < n; ++k) order[static_cast<std::size_t>(k)] = k;
   Random rng(seed, stream_starts, 1);
   for (std::size_t k = order.size() - 1; k > 0; --k) std::swap(order[k], order[static_cast<std::size_t>(rng.next() % (k + 1))]);
-  return order[static_cast<std::size_t>(sequence % n)];
+  const int k = order[static_cast<std::size_t>(sequence % n)];
+  return start_pool.empty() ? k : start_pool[static_cast<std::size_t>(k)];
 }
 
 int generation_blocks(int count) { return count <= 16 ? 1 : 2 * ((count + 47) / 48); }
 
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime,
                                   int prime_frames, double temperature, int threads, int first_sequence, double latent_correlation,
-                                  const FrameFeed& feed) {
+                                  const FrameFeed& feed, const std::vector<int>& start_pool) {
   const Layout layout = model.layout();
   const Dims& d = layout.dims();
   Matrix<float> eps(count, static_cast<Eigen::Index>(frames) * d.z), row(1, static_cast<Eigen::Index>(frames) * d.z), out;
@@ -69,7 +70,8 @@ Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std
     starts.resize(count, width);
     for (int i = 0; i < count; ++i)
       starts.row(i) = Eigen::Map<const RowVector<float>>(
-          model.starts.data() + static_cast<std::size_t>(start_of(model, seed, first_sequence + i)) * static_cast<std::size_t>(width),
+          model.starts.data() +
+              static_cast<std::size_t>(start_of(model, seed, first_sequence + i, start_pool)) * static_cast<std::size_t>(width),
           width);
   }
   // Blocks of sequences on the threads; the blocks do not depend on the thread count, so

@@ -35,14 +35,16 @@ int generation_blocks(int count);
 // `feed(sequence, step, row)`, when given, may change each generated row (standardized, x
 // floats; sequence counted from `first`) before the model reads it back: steering writes
 // its control columns there. Sequences run in parallel, each on one thread.
+// `start_pool`, when not empty, holds the starts sequences may begin from (an action's).
 using FrameFeed = std::function<void(int sequence, int step, float* row)>;
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime = {},
                                   int prime_frames = 0, double temperature = 1.0, int threads = 1, int first = 0,
-                                  double latent_correlation = 0.0, const FrameFeed& feed = {});
+                                  double latent_correlation = 0.0, const FrameFeed& feed = {}, const std::vector<int>& start_pool = {});
 
 // Which of the model's starts sequence i of `seed` continues (-1: the model has none);
-// the first start_count() sequences of a seed start from different snippets.
-int start_of(const Model& model, std::uint64_t seed, int sequence);
+// the first start_count() sequences of a seed start from different snippets. With a pool,
+// one of its starts, the first pool-size sequences each from another.
+int start_of(const Model& model, std::uint64_t seed, int sequence, const std::vector<int>& start_pool = {});
 
 // Zero-phase Butterworth (order 2) on every coordinate of world positions (frames x 19),
 // cutoff in Hz at 30 fps; 0 leaves them as they are.

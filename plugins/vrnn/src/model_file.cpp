@@ -7,6 +7,7 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <climits>
 #include <cmath>
 #include <cstring>
@@ -69,6 +70,13 @@ std::string encode_model(const Model& model) {
     header["feature_controls"] = true;
     std::vector<std::string> names = header["features"].get<std::vector<std::string>>(), more = control_names();
     names.insert(names.end(), more.begin(), more.end());
+    header["features"] = names;
+  }
+  if (!model.actions.empty()) {  // absent in models without them, as above
+    header["feature_actions"] = model.actions;
+    header["start_actions"] = model.start_actions;
+    std::vector<std::string> names = header["features"].get<std::vector<std::string>>();
+    for (const std::string& a : model.actions) names.push_back("action_" + a);
     header["features"] = names;
   }
   nlohmann::json rest = nlohmann::json::array();
@@ -143,11 +151,27 @@ Model decode_model(std::string_view bytes, const std::string& what) {
     if (model.contacts && model.kind != FeatureKind::rotations) throw fail("model has contact columns without rotation features");
     model.controls = header.contains("feature_controls") && header.at("feature_controls").get<bool>();
     if (model.controls && model.kind != FeatureKind::rotations) throw fail("model has steering columns without rotation features");
-    const int expected_x = feature_count(model.kind, model.contacts) + (model.controls ? control_columns : 0);
-    if (model.controls) dims.inputs_only = control_columns;
+    if (header.contains("feature_actions")) {
+      model.actions = header.at("feature_actions").get<std::vector<std::string>>();
+      if (model.actions.empty() || model.actions.size() > 256) throw fail("model has an empty or oversized action list");
+      for (std::size_t a = 0; a < model.actions.size(); ++a) {
+        const std::string& name = model.actions[a];
+        if (name.empty() || name.size() > 64 ||
+            std::find(model.actions.begin(), model.actions.begin() + static_cast<std::ptrdiff_t>(a), name) !=
+                model.actions.begin() + static_cast<std::ptrdiff_t>(a))
+          throw fail("model action names must be unique and 1-64 characters");
+      }
+      model.start_actions = header.at("start_actions").get<std::vector<int>>();
+      for (int a : model.start_actions)
+        if (a < -1 || a >= static_cast<int>(model.actions.size())) throw fail("model start action is out of range");
+    }
+    const int action_count = static_cast<int>(model.actions.size());
+    const int expected_x = feature_count(model.kind, model.contacts) + (model.controls ? control_columns : 0) + action_count;
+    dims.inputs_only = (model.controls ? control_columns : 0) + action_count;
     if (dims.x != expected_x)
       throw fail("model expects " + std::to_string(dims.x) + " " + kind + (model.contacts ? " and contact" : "") +
-                 (model.controls ? " and steering" : "") + " features per frame, mtk computes " + std::to_string(expected_x));
+                 (model.controls ? " and steering" : "") + (action_count ? " and action" : "") + " features per frame, mtk computes " +
+                 std::to_string(expected_x));
     model.start_frames =
         header.contains("start_frames") ? static_cast<int>(whole(header.at("start_frames"), "start_frames", 0, 100000)) : 0;
     model.config.standard_first_prior = header.at("standard_first_prior").get<bool>();
@@ -206,6 +230,8 @@ Model decode_model(std::string_view bytes, const std::string& what) {
   const std::size_t snippet = static_cast<std::size_t>(model.start_frames) * static_cast<std::size_t>(model.config.dims.x);
   if ((model.start_frames == 0) != model.starts.empty() || (snippet > 0 && model.starts.size() % snippet != 0))
     throw fail("model start snippets do not fit their length of " + std::to_string(model.start_frames) + " frames");
+  if (!model.actions.empty() && model.start_actions.size() != static_cast<std::size_t>(model.start_count()))
+    throw fail("model start actions do not match its starts");
   const std::size_t expected = model.layout().size();
   if (model.params.size() != expected)
     throw fail("model has " + std::to_string(model.params.size()) + " parameters, its sizes need " + std::to_string(expected));

@@ -33,6 +33,7 @@ struct Model {
   FeatureKind kind = FeatureKind::positions;  // what a frame vector holds (dims.x of them)
   bool contacts = false;                      // the frame vector ends in the two contact columns
   bool controls = false;                      // ... then the steering columns (controls.hpp)
+  std::vector<std::string> actions;           // ... then one column per action learned (actions.hpp)
   double kl_weight = 1.0;
   std::vector<double> mean, stdev;              // per feature, for standardization
   std::array<Vec3, rig_joints> rest_offsets{};  // the rig skeleton generated clips use
@@ -42,6 +43,7 @@ struct Model {
   // real poses. Empty: every sequence starts from the zero state.
   Buffer<float> starts;
   int start_frames = 0;
+  std::vector<int> start_actions;  // a model with actions: each start's (-1: unlabelled)
   int start_count() const {
     return start_frames > 0
                ? static_cast<int>(starts.size() / (static_cast<std::size_t>(start_frames) * static_cast<std::size_t>(config.dims.x)))

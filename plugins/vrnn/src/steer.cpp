@@ -1,5 +1,6 @@
 #include "steer.hpp"
 
+#include "actions.hpp"
 #include "controls.hpp"
 
 #include <mtk/error.hpp>
@@ -25,13 +26,19 @@ void require_controls(const Model& model, const std::string& what) {
     throw Error(ErrorCode::usage, what + " needs a model that learned steering: --model steer (bundled) or one trained with --controls");
 }
 
-std::vector<double> with_controls(const double* rows, int frames, int dims) {
-  std::vector<double> out(static_cast<std::size_t>(frames) * static_cast<std::size_t>(dims + control_columns), 0.0);
+std::vector<double> with_controls(const Model& model, const double* rows, int frames) {
+  const int dims = feature_count(model.kind, model.contacts), x = model.config.dims.x;
+  std::vector<double> out(static_cast<std::size_t>(frames) * static_cast<std::size_t>(x), 0.0);
   for (int f = 0; f < frames; ++f)
     std::copy(rows + static_cast<std::size_t>(f) * static_cast<std::size_t>(dims),
-              rows + static_cast<std::size_t>(f + 1) * static_cast<std::size_t>(dims),
-              out.begin() + static_cast<std::ptrdiff_t>(f) * (dims + control_columns));
+              rows + static_cast<std::size_t>(f + 1) * static_cast<std::size_t>(dims), out.begin() + static_cast<std::ptrdiff_t>(f) * x);
   return out;
+}
+
+void with_action(const Model& model, int action, std::vector<double>& rows) {
+  const int offset = action_offset(model), x = model.config.dims.x;
+  if (offset < 0 || action < 0) return;
+  for (std::size_t at = static_cast<std::size_t>(offset + action); at < rows.size(); at += static_cast<std::size_t>(x)) rows[at] = 1.0;
 }
 
 namespace {
@@ -110,7 +117,8 @@ std::vector<Clip> inbetween(const Model& model, const RigMotion& past, const Rig
   // What the model reads first: the last frames of `past`, each told how far the target is.
   const int read = std::clamp(read_frames, 1, n);
   std::vector<double> primed =
-      with_controls(past_rows.data() + static_cast<std::size_t>(n - read) * static_cast<std::size_t>(dims), read, dims);
+      with_controls(model, past_rows.data() + static_cast<std::size_t>(n - read) * static_cast<std::size_t>(dims), read);
+  with_action(model, settings.action, primed);
   std::vector<float> column(static_cast<std::size_t>(control_columns));
   for (int p = 0; p < read; ++p) {
     const int f = n - read + p;
@@ -128,6 +136,7 @@ std::vector<Clip> inbetween(const Model& model, const RigMotion& past, const Rig
     step_body(model, row, b);
     std::fill_n(row + controls, control_columns, 0.0f);
     if (frames - step > 0) target_controls(model, b, goal, frames - step, row + controls);
+    write_action(model, settings.action, row);
   };
   const Eigen::MatrixXd all = generate_features(model, drawn, frames + 1, settings.seed, primed, read, settings.temperature,
                                                 settings.threads, 0, settings.latent_correlation, feed);
@@ -150,7 +159,7 @@ std::vector<Clip> inbetween(const Model& model, const RigMotion& past, const Rig
   // continuation's velocities are relative to it).
   const int kept = keep_past ? n : 1;
   const std::vector<double> before =
-      with_controls(past_rows.data() + static_cast<std::size_t>(n - kept) * static_cast<std::size_t>(dims), kept, dims);
+      with_controls(model, past_rows.data() + static_cast<std::size_t>(n - kept) * static_cast<std::size_t>(dims), kept);
   std::vector<Decoded> decoded = decode_sequences(model, features, frames + 1, past_bodies[static_cast<std::size_t>(n - kept)],
                                                   settings.decode, settings.threads, before);
   const Clip real_past = fit_pose(model.rest_offsets, past.positions, n).clip;
@@ -297,9 +306,11 @@ std::vector<Clip> follow_path(const Model& model, const std::vector<BodyFrame>& 
     std::array<BodyFrame, 3> ahead;
     for (std::size_t k = 0; k < ahead.size(); ++k) ahead[k] = path[static_cast<std::size_t>(step + path_lookahead[k])];
     path_controls(b, ahead, row + controls);
+    write_action(model, settings.action, row);
   };
   const Eigen::MatrixXd features = generate_features(model, settings.count, frames, settings.seed, {}, 0, settings.temperature,
-                                                     settings.threads, 0, settings.latent_correlation, feed);
+                                                     settings.threads, 0, settings.latent_correlation, feed,
+                                                     settings.action >= 0 ? starts_of_action(model, settings.action) : std::vector<int>{});
   std::vector<Decoded> decoded = decode_sequences(model, features, frames, path.front(), settings.decode, settings.threads);
   std::vector<Clip> clips;
   for (Decoded& d : decoded) clips.push_back(std::move(d.clip));

@@ -16,9 +16,12 @@ namespace mtk::vrnn {
 // paper's positions); no control columns.
 std::vector<double> model_features(const Model& model, const RigMotion& rig);
 
-// `frames` rows of `dims` features with the control columns after them, zero (nothing
-// asked), as a steerable model reads them.
-std::vector<double> with_controls(const double* rows, int frames, int dims);
+// `frames` rows of the model's features (model_features) with its control and action
+// columns after them, zero (nothing asked), as the model reads them.
+std::vector<double> with_controls(const Model& model, const double* rows, int frames);
+// Sets `action`'s column in every one of such rows (de-standardized; nothing for -1 or a
+// model without actions).
+void with_action(const Model& model, int action, std::vector<double>& rows);
 
 // Throws Error(usage) unless the model learned steering.
 void require_controls(const Model& model, const std::string& what);
@@ -29,6 +32,7 @@ struct GenerationSettings {
   double temperature = 1.0, latent_correlation = 0.0;
   int candidates = 1;  // in-betweening: each clip the best of this many drawn
   int threads = 1;
+  int action = -1;  // a model with actions: the one asked (actions.hpp), -1 none
   DecodeOptions decode;
 };
 

@@ -1,5 +1,6 @@
 #include "steer_eval.hpp"
 
+#include "actions.hpp"
 #include "evaluation.hpp"
 #include "rig.hpp"
 #include "steer.hpp"
@@ -15,6 +16,7 @@
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <set>
 
@@ -363,9 +365,170 @@ nlohmann::json evaluate_path(const Model& model, Dataset& data, const SteerEvalu
   return report;
 }
 
+nlohmann::json evaluate_actions(const Model& model, Dataset& data, const SteerEvaluationOptions& options) {
+  if (!options.registry) throw Error(ErrorCode::internal, "the evaluation needs the registry");
+  if (model.actions.empty()) action_index(model, "");  // throws: the model learned no action
+  const Registry& registry = *options.registry;
+  const Synthesizer& synthesizer = registry.synthesizer("vrnn");
+  WarningsOnly quiet;
+  quiet.to = options.diagnostics;
+  // The labels the model trained with, by source (its record), so the classifier learns
+  // the same actions from the same clips' neighbours.
+  // By source_key, as the split matches them: the data may be reached by another path.
+  std::map<std::string, int> labelled;
+  if (model.record.contains("actions") && model.record["actions"].contains("sources"))
+    for (const auto& [source, name] : model.record["actions"]["sources"].items()) {
+      const auto it =
+          name.is_string() ? std::find(model.actions.begin(), model.actions.end(), name.get<std::string>()) : model.actions.end();
+      if (it != model.actions.end()) labelled[source_key(source)] = static_cast<int>(it - model.actions.begin());
+    }
+  auto label_of = [&](const Dataset::ClipFeatures& c) {
+    const auto it = labelled.find(source_key(c.source));
+    return it == labelled.end() ? -1 : it->second;
+  };
+  std::set<int> train_clips, held_out;
+  for (const auto& w : data.train) train_clips.insert(w.clip);
+  for (const auto* set : {&data.test, &data.validation})
+    for (const auto& w : *set) held_out.insert(w.clip);
+  const std::filesystem::path save = options.save;
+  // Real clips as a user converts them, read back; the classifier learns from the training
+  // clips' windows and is checked on the held-out clips.
+  std::vector<Descriptors> windows;
+  std::vector<int> labels;
+  struct RealClip {
+    std::vector<Vec3> positions;
+    int frames, action;
+  };
+  std::vector<RealClip> real;
+  nlohmann::json real_files = nlohmann::json::array();
+  for (int pass = 0; pass < 2; ++pass)
+    for (int c : pass == 0 ? train_clips : held_out) {
+      const auto& clip = data.clips[static_cast<std::size_t>(c)];
+      const int action = label_of(clip);
+      if (clip.mirrored || !clip.clip || action < 0) continue;
+      const std::string name = std::string(pass == 0 ? "train_" : "held_out_") + std::to_string(c) + ".bvh";
+      const ReadBack r = read_back(registry, *clip.clip, save.empty() ? save : save / "real", name, quiet);
+      if (r.frames < classifier_window) continue;
+      real_files.push_back(
+          {{"file", "real/" + name}, {"action", model.actions[static_cast<std::size_t>(action)]}, {"trained_on", pass == 0}});
+      if (pass == 0)
+        for (int first = 0; first + classifier_window <= r.frames; first += classifier_hop)
+          windows.push_back(window_descriptors(r.positions, first, classifier_window)), labels.push_back(action);
+      else
+        real.push_back({r.positions, r.frames, action});
+    }
+  if (windows.empty())
+    throw Error(ErrorCode::bad_input, "no labelled training clip of the model is in the data to train the classifier on");
+  const ActionClassifier classifier = train_classifier(windows, labels, model.actions);
+  const std::size_t k = model.actions.size();
+  nlohmann::json report = {{"task", "action"}, {"classifier", classifier.to_json()}, {"samples", options.samples}};
+  // The classifier's own accuracy: on the training windows, and on the held-out clips.
+  int right = 0;
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    const std::vector<double> p = classifier.probabilities(windows[i]);
+    right += static_cast<int>(std::max_element(p.begin(), p.end()) - p.begin()) == labels[i];
+  }
+  report["classifier_train_windows"] = windows.size();
+  report["classifier_train_accuracy"] = static_cast<double>(right) / static_cast<double>(windows.size());
+  std::vector<int> real_right(k, 0), real_count(k, 0);
+  for (const RealClip& c : real) {
+    ++real_count[static_cast<std::size_t>(c.action)];
+    real_right[static_cast<std::size_t>(c.action)] += classifier.classify(c.positions, c.frames) == c.action;
+  }
+  // Generated clips of each action, as `mtk synth vrnn --action A --frames 128` makes them;
+  // and as many unasked, the share of which shows each action by chance.
+  constexpr int frames = 128;
+  nlohmann::json rows = nlohmann::json::array();
+  nlohmann::json files = nlohmann::json::array();
+  double accuracy_sum = 0;
+  int asked = 0;
+  std::vector<int> unasked(k, 0);
+  int unasked_total = 0;
+  for (int a = -1; a < static_cast<int>(k); ++a) {
+    OptionValues synth = options.synthesis_options;
+    if (a >= 0) synth["action"] = model.actions[static_cast<std::size_t>(a)];
+    const std::string stem = a >= 0 ? model.actions[static_cast<std::size_t>(a)] : std::string("unasked");
+    const std::vector<Clip> clips = registry.synthesize(synthesizer, frames, options.samples, options.seed, synth, quiet);
+    std::vector<int> confusion(k, 0);
+    long skate = 0, feet = 0;
+    for (std::size_t i = 0; i < clips.size(); ++i) {
+      const std::string name = stem + "_" + std::to_string(i) + ".bvh";
+      const ReadBack r = read_back(registry, clips[i], save.empty() ? save : save / "generated", name, quiet);
+      const std::vector<double> probabilities = classifier.clip_probabilities(r.positions, r.frames);
+      const int label = probabilities.empty()
+                            ? -1
+                            : static_cast<int>(std::max_element(probabilities.begin(), probabilities.end()) - probabilities.begin());
+      if (label >= 0) ++confusion[static_cast<std::size_t>(label)];
+      const auto [sk, ft] = skating(r, 1, r.frames, clip_floor(r.positions));
+      skate += sk, feet += ft;
+      files.push_back(
+          {{"file", "generated/" + name},
+           {"asked", a >= 0 ? nlohmann::json(stem) : nlohmann::json(nullptr)},
+           {"classified", label >= 0 ? nlohmann::json(model.actions[static_cast<std::size_t>(label)]) : nlohmann::json(nullptr)},
+           {"probabilities", probabilities}});
+    }
+    if (a < 0) {
+      unasked = confusion, unasked_total = static_cast<int>(clips.size());
+      continue;
+    }
+    nlohmann::json by_label;
+    for (std::size_t c = 0; c < k; ++c) by_label[model.actions[c]] = confusion[c];
+    const double accuracy =
+        clips.empty() ? 0.0 : static_cast<double>(confusion[static_cast<std::size_t>(a)]) / static_cast<double>(clips.size());
+    accuracy_sum += accuracy, ++asked;
+    rows.push_back({{"action", stem},
+                    {"generated", clips.size()},
+                    {"accuracy", accuracy},
+                    {"classified_as", by_label},
+                    {"unasked_share", unasked_total ? static_cast<double>(unasked[static_cast<std::size_t>(a)]) / unasked_total : 0.0},
+                    {"real_held_out_clips", real_count[static_cast<std::size_t>(a)]},
+                    {"real_held_out_accuracy", real_count[static_cast<std::size_t>(a)]
+                                                   ? nlohmann::json(static_cast<double>(real_right[static_cast<std::size_t>(a)]) /
+                                                                    real_count[static_cast<std::size_t>(a)])
+                                                   : nlohmann::json(nullptr)},
+                    {"foot_skating", feet ? static_cast<double>(skate) / static_cast<double>(feet) : 0.0}});
+  }
+  int real_total = 0, real_hits = 0;
+  for (std::size_t c = 0; c < k; ++c) real_total += real_count[c], real_hits += real_right[c];
+  report["actions"] = rows;
+  report["mean_accuracy"] = asked ? accuracy_sum / asked : 0.0;
+  report["real_held_out_clips"] = real_total;
+  report["real_held_out_accuracy"] = real_total ? static_cast<double>(real_hits) / real_total : 0.0;
+  if (!save.empty()) {
+    std::ofstream out(save / "classifier.json");
+    out << nlohmann::json({{"classifier", classifier.to_json()}, {"files", files}, {"real", real_files}}).dump(1) << "\n";
+    if (!out) throw Error(ErrorCode::io, "cannot write the classifier", SourceLocation{(save / "classifier.json").string(), 0, 0});
+  }
+  return report;
+}
+
 std::string steer_table(const nlohmann::json& report) {
   std::string out;
   char line[256];
+  if (report.at("task") == "action") {
+    std::snprintf(line, sizeof line,
+                  "actions, %d clips of 128 frames each, files read back; classifier (softmax on %zu window descriptors): %.0f %% of its "
+                  "training windows, %.0f %% of %d held-out real clips\n",
+                  report.at("samples").get<int>(), static_cast<std::size_t>(descriptor_count),
+                  100 * report.at("classifier_train_accuracy").get<double>(), 100 * report.at("real_held_out_accuracy").get<double>(),
+                  report.at("real_held_out_clips").get<int>());
+    out += line;
+    out += "action         classified as asked  unasked share  held-out real  skating\n";
+    for (const auto& row : report.at("actions")) {
+      const auto& real = row.at("real_held_out_accuracy");
+      std::snprintf(line, sizeof line, "%-13s  %18.1f %%  %11.1f %%  %s  %7.4f\n", row.at("action").get<std::string>().c_str(),
+                    100 * row.at("accuracy").get<double>(), 100 * row.at("unasked_share").get<double>(),
+                    real.is_null() ? "         none"
+                                   : (std::to_string(static_cast<int>(std::lround(100 * real.get<double>()))) + " % of " +
+                                      std::to_string(row.at("real_held_out_clips").get<int>()))
+                                         .c_str(),
+                    row.at("foot_skating").get<double>());
+      out += line;
+    }
+    std::snprintf(line, sizeof line, "mean: %.1f %% classified as asked\n", 100 * report.at("mean_accuracy").get<double>());
+    out += line;
+    return out;
+  }
   if (report.at("task") == "inbetween") {
     std::snprintf(line, sizeof line, "in-betweening on %d held-out clips (context %d frames, windows every %d), files read back\n",
                   report.at("held_out_clips").get<int>(), report.at("context").get<int>(), report.at("hop").get<int>());

@@ -55,6 +55,11 @@ struct SteerEvaluationOptions {
 
 nlohmann::json evaluate_inbetween(const Model& model, Dataset& data, const SteerEvaluationOptions& options);
 nlohmann::json evaluate_path(const Model& model, Dataset& data, const SteerEvaluationOptions& options);
+// Actions: a classifier (actions.hpp) trained on the model's labelled training clips, as
+// converted and read back, labels `samples` generated clips of 128 frames per action (as
+// `mtk synth vrnn --action A` makes them, read back) and as many unasked; its accuracy on the
+// held-out real clips beside. `data` is loaded in 64-frame windows.
+nlohmann::json evaluate_actions(const Model& model, Dataset& data, const SteerEvaluationOptions& options);
 // A report as a table.
 std::string steer_table(const nlohmann::json& report);
 

@@ -1,6 +1,7 @@
 #include "training.hpp"
 
 #include "../model/batch.hpp"
+#include "actions.hpp"
 #include "controls.hpp"
 
 #include <mtk/error.hpp>
@@ -128,17 +129,35 @@ void pick_starts(const Dataset& data, Model& model, int count, int frames, std::
   Random rng(seed, stream_starts, 0);
   model.start_frames = frames;
   model.starts.reserve(static_cast<std::size_t>(count) * static_cast<std::size_t>(frames) * static_cast<std::size_t>(x_dims));
+  // A model with actions: the training windows of each action, drawn from in turn.
+  std::vector<std::vector<Dataset::Window>> by_action(model.actions.size());
+  for (const auto& w : data.train)
+    if (const int a = data.clips[static_cast<std::size_t>(w.clip)].action; a >= 0 && !model.actions.empty())
+      by_action[static_cast<std::size_t>(a)].push_back(w);
+  model.start_actions.clear();
   for (int i = 0; i < count; ++i) {
-    const Dataset::Window& w = data.train[static_cast<std::size_t>(rng.next() % data.train.size())];
+    int action = -1;
+    const std::vector<Dataset::Window>* pool = &data.train;
+    if (!model.actions.empty()) {
+      action = i % static_cast<int>(model.actions.size());
+      if (by_action[static_cast<std::size_t>(action)].empty())
+        action = -1;
+      else
+        pool = &by_action[static_cast<std::size_t>(action)];
+      model.start_actions.push_back(action);
+    }
+    const Dataset::Window& w = (*pool)[static_cast<std::size_t>(rng.next() % pool->size())];
     const int offset = static_cast<int>(rng.next() % static_cast<std::uint64_t>(std::max(1, data.window - frames + 1)));
     const double* x = data.frames_of(w) + static_cast<std::size_t>(offset) * static_cast<std::size_t>(dims);
-    for (int t = 0; t < frames; ++t)
+    for (int t = 0; t < frames; ++t) {
       for (int k = 0; k < dims; ++k) {
         const std::size_t at = static_cast<std::size_t>(t) * static_cast<std::size_t>(dims) + static_cast<std::size_t>(k);
         model.starts.push_back(
             static_cast<float>((x[at] - model.mean[static_cast<std::size_t>(k)]) / model.stdev[static_cast<std::size_t>(k)]));
-        if (k == dims - 1) model.starts.insert(model.starts.end(), static_cast<std::size_t>(x_dims - dims), 0.0f);  // no control asked
       }
+      model.starts.insert(model.starts.end(), static_cast<std::size_t>(x_dims - dims), 0.0f);  // no control asked
+      write_action(model, action, model.starts.data() + model.starts.size() - static_cast<std::size_t>(x_dims));
+    }
   }
 }
 
@@ -165,6 +184,16 @@ Matrix<float> window_matrix(const Dataset& data, const std::vector<Dataset::Wind
       draw.pick = rng.next();
       window_controls(data, w.clip, w.first, model, draw, row + dims, x_dims);
     }
+    if (!model.actions.empty()) {
+      // Its own stream, so a model without actions trains on the draws it always had.
+      const Dataset::Window& w = windows[i];
+      Random rng(control_seed, stream_actions,
+                 (epoch << 40) ^ (static_cast<std::uint64_t>(w.clip) << 20) ^ static_cast<std::uint64_t>(w.first));
+      const int clip_action = data.clips[static_cast<std::size_t>(w.clip)].action;
+      const int action = rng.uniform() < unasked_action_share ? -1 : clip_action;
+      for (int t = 0; t < data.window; ++t)
+        write_action(model, action, row + static_cast<std::size_t>(t) * static_cast<std::size_t>(x_dims));
+    }
   }
   return out;
 }
@@ -188,6 +217,9 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
   model.config.dims.x = feature_count(options.kind, data.contacts);
   if (model.config.dims.x != data.dims) throw Error(ErrorCode::internal, "the data's features are not of the model's kind");
   if (model.controls) model.config.dims.x += control_columns, model.config.dims.inputs_only = control_columns;
+  model.actions = options.actions;
+  model.config.dims.x += static_cast<int>(model.actions.size());
+  model.config.dims.inputs_only += static_cast<int>(model.actions.size());
   model.config.standard_first_prior = options.standard_first_prior;
   model.kl_weight = options.kl_weight;
   fit_standardization(data, model);

@@ -14,7 +14,9 @@ namespace mtk::vrnn {
 struct TrainingOptions {
   FeatureKind kind = FeatureKind::positions;
   bool controls = false;  // learn steering (controls.hpp)
-  Dims dims;              // dims.x follows from kind
+  // Learn these actions (actions.hpp; the data's clips labelled by label_clips).
+  std::vector<std::string> actions;
+  Dims dims;  // dims.x follows from kind
   bool standard_first_prior = true;
   int epochs = 2000;
   int batch = 1600;
@@ -59,7 +61,8 @@ RestOffsets rig_rest_offsets(const Dataset& data);
 void fit_standardization(const Dataset& data, Model& model);
 
 // `count` snippets of `frames` standardized training frames, drawn with `seed`, as the
-// model's starts.
+// model's starts. A model with actions draws them action by action in turn (each start
+// reading its action), so every action has starts of its own.
 void pick_starts(const Dataset& data, Model& model, int count, int frames, std::uint64_t seed);
 
 struct LossSummary {

@@ -1,6 +1,7 @@
 // The VRNN synthesizer of Murakami and Ikuzawa: `mtk synth vrnn`, and its tasks (train,
 // eval, features, bench-train, bench-generate) for `mtk train|eval|features|bench`.
 #include <mtk/npy.hpp>
+#include "actions.hpp"
 #include "dataset.hpp"
 #include "evaluation.hpp"
 #include "generate.hpp"
@@ -35,7 +36,8 @@ using Clock = std::chrono::steady_clock;
 const OptionSpec model_option{
     "model", OptionType::path, "",
     "model file, or a bundled model: cmu (the default: rotations, grounded), steer (cmu's sizes, also steered: the default with "
-    "--target or --path) or paper (the paper's sizes and position features)"};
+    "--target or --path), action (steer's, also actions: the default with --action) or paper (the paper's sizes and position "
+    "features)"};
 const OptionSpec map_option{
     "map", OptionType::string, "auto",
     "joint map: a retarget preset (" + retarget_preset_names() + ") or a map file; auto picks the preset that fits"};
@@ -89,14 +91,19 @@ int threads_of(const Options& options) {
   return n > 0 ? n : static_cast<int>(std::min(thread_budget(), 1024u));
 }
 
-// `steered`: the request asks for steering, so no model named means the steerable one.
-Model model_from(const Options& options, bool steered = false) {
+// `fallback`: the bundled model a request without --model gets (steer for steering, action
+// for an action).
+Model model_from(const Options& options, const char* fallback = "cmu") {
   const std::string name = options.has("model") ? options.get("model") : std::string();
-  if (name.empty() && steered) return bundled_model("steer");
-  if (name.empty() || name == "cmu" || name == "default") return bundled_model("cmu");
-  if (name == "paper" || name == "steer") return bundled_model(name);
+  if (name.empty()) return bundled_model(fallback);
+  if (name == "cmu" || name == "default") return bundled_model("cmu");
+  if (name == "paper" || name == "steer" || name == "action") return bundled_model(name);
   return load_model(name);
 }
+
+bool asks_action(const Options& options) { return options.has("action") && !options.get("action").empty(); }
+// The bundled model a request without --model gets.
+const char* default_model(const Options& options, bool steered) { return asks_action(options) ? "action" : steered ? "steer" : "cmu"; }
 
 // A generation setting: the option when given, else the model's recorded value, else `fallback`.
 double setting(const Options& options, const char* option, const Model& model, const char* record_key, double fallback) {
@@ -120,7 +127,7 @@ double latent_correlation_of(const Options& options, const Model& model) {
 // them as zeros: nothing asked).
 std::vector<double> features_of(const Model& model, const RigMotion& rig) {
   std::vector<double> rows = model_features(model, rig);
-  return model.controls ? with_controls(rows.data(), rig.frames(), feature_count(model.kind, model.contacts)) : rows;
+  return model.controls || !model.actions.empty() ? with_controls(model, rows.data(), rig.frames()) : rows;
 }
 
 int positive(const Options& o, const std::string& key, long long max = 1 << 24) {
@@ -244,6 +251,9 @@ class VrnnSynthesizer : public Synthesizer {
              {"path", OptionType::path, "",
               "follow this path: a CSV with a header t,x,z (seconds; metres on the ground of the Y-up output, absolute: the first "
               "row is where the root starts); the model steer unless --model says"},
+             {"action", OptionType::string, "",
+              "generate this action, one the model learned (the bundled action model: walk, jump, kick, dance, martial_arts, "
+              "balance); the model action unless --model says"},
              {"candidates",
               OptionType::integer,
               "1",
@@ -262,7 +272,21 @@ class VrnnSynthesizer : public Synthesizer {
   std::vector<Clip> synthesize(const SynthesisRequest& request) const override {
     const bool follow = request.options.has("path") && !request.options.get("path").empty();
     if (request.target || follow) return steered(request, follow);
-    const Model model = model_from(request.options);
+    const Model model = model_from(request.options, default_model(request.options, false));
+    const int action = asks_action(request.options) ? action_index(model, request.options.get("action")) : -1;
+    const std::vector<int> start_pool = action >= 0 ? starts_of_action(model, action) : std::vector<int>{};
+    if (action >= 0 && start_pool.empty() && !request.prime)
+      throw Error(ErrorCode::usage, "the model keeps no start of the action '" + model.actions[static_cast<std::size_t>(action)] +
+                                        "' to begin from: give --prime");
+    // A model with actions reads the asked one at every frame; unasked, a clip continues the
+    // action of the start it begins from (a primed one reads none).
+    FrameFeed feed;
+    if (!model.actions.empty())
+      feed = [&](int sequence, int, float* row) {
+        const int a =
+            action >= 0 || request.prime ? action : model.start_actions[static_cast<std::size_t>(start_of(model, request.seed, sequence))];
+        write_action(model, a, row);
+      };
     DecodeOptions decode{.smooth_hz = smoothing(request.options, model), .ground = request.options.get_bool("ground")};
     decode.trunk_smooth_hz = trunk_smoothing(request.options, model);
     decode.use_contacts = request.options.get_bool("planted");
@@ -280,6 +304,7 @@ class VrnnSynthesizer : public Synthesizer {
       const std::vector<double> all = features_of(model, rig);
       prime_frames = std::min<int>(n, static_cast<int>(request.options.get_int("prime_frames")));
       read.assign(all.end() - static_cast<std::ptrdiff_t>(prime_frames) * dims, all.end());
+      with_action(model, action, read);
       // Without the clip in the output, decode from its last frame (the continuation's
       // velocities are relative to it) and drop that frame afterwards.
       kept = request.options.get_bool("keep_prime") ? n : 1;
@@ -302,9 +327,9 @@ class VrnnSynthesizer : public Synthesizer {
     double worst = 0, mean = 0;
     for (int part_first = 0; part_first < request.count; part_first += part) {
       const int part_count = std::min(part, request.count - part_first);
-      const Eigen::MatrixXd features =
-          generate_features(model, part_count, request.frames, request.seed, read, request.prime ? prime_frames : 0,
-                            temperature_of(request.options, model), threads, part_first, latent_correlation_of(request.options, model));
+      const Eigen::MatrixXd features = generate_features(model, part_count, request.frames, request.seed, read,
+                                                         request.prime ? prime_frames : 0, temperature_of(request.options, model), threads,
+                                                         part_first, latent_correlation_of(request.options, model), feed, start_pool);
       std::vector<Decoded> decoded = decode_sequences(model, features, request.frames, first, decode, threads, prime_rows);
       for (int k = 0; k < part_count; ++k) {
         const int i = part_first + k;
@@ -315,7 +340,8 @@ class VrnnSynthesizer : public Synthesizer {
         clip.metadata.properties.push_back({"vrnn seed", std::to_string(request.seed)});
         clip.metadata.properties.push_back({"vrnn sequence", std::to_string(i)});
         if (!request.prime && model.start_count() > 0)
-          clip.metadata.properties.push_back({"vrnn start", std::to_string(start_of(model, request.seed, i))});
+          clip.metadata.properties.push_back({"vrnn start", std::to_string(start_of(model, request.seed, i, start_pool))});
+        if (action >= 0) clip.metadata.properties.push_back({"vrnn action", model.actions[static_cast<std::size_t>(action)]});
         if (model.kind == FeatureKind::positions) {
           clip.metadata.properties.push_back({"pose fit mean error (m)", std::to_string(d.fit_mean)});
           clip.metadata.properties.push_back({"pose fit max error (m)", std::to_string(d.fit_max)});
@@ -358,6 +384,9 @@ class VrnnSynthesizer : public Synthesizer {
           {"controls", OptionType::boolean, "false",
            "the model also learns steering: in-betweening to a target frame and following a path (rotation features; "
            "the bundled steer model)"},
+          {"actions", OptionType::path, "",
+           "the model also learns actions: a table of trial or folder -> action (tab-separated key, action; "
+           "plugins/vrnn/models/cmu_actions.tsv labels CMU's trials from their descriptions); generation then takes --action"},
           {"epochs", OptionType::integer, "", "epochs (" + preset_note("epochs") + ")", {}, 1, 10000000},
           {"batch",
            OptionType::integer,
@@ -484,8 +513,9 @@ class VrnnSynthesizer : public Synthesizer {
            "motion",
            "what to measure: motion (free generation against real motion), inbetween (the LAFAN1 protocol on held-out clips, "
            "beside zero-velocity and interpolation baselines) or path (a line and a circle followed); inbetween and path use the "
-           "model steer unless --model says",
-           {"motion", "inbetween", "path"}}},
+           "model steer unless --model says; action (generated clips of each action labelled by a classifier trained on real "
+           "clips; the model action unless --model says)",
+           {"motion", "inbetween", "path", "action"}}},
          &eval_task},
         {"features", "the paper's 58 features per frame of a clip, as CSV or .npy", {map_option}, &features_task},
         {"plot",
@@ -526,7 +556,7 @@ class VrnnSynthesizer : public Synthesizer {
   // In-betweening (--prime and --target) or path following (--path).
   std::vector<Clip> steered(const SynthesisRequest& request, bool follow) const {
     const Options& o = request.options;
-    const Model model = model_from(o, true);
+    const Model model = model_from(o, default_model(o, true));
     require_controls(model, follow ? "--path" : "--target");
     GenerationSettings settings;
     settings.seed = request.seed, settings.count = request.count, settings.threads = threads_of(o);
@@ -535,6 +565,9 @@ class VrnnSynthesizer : public Synthesizer {
     settings.decode.trunk_smooth_hz = trunk_smoothing(o, model);
     settings.decode.use_contacts = o.get_bool("planted");
     settings.candidates = static_cast<int>(o.get_int("candidates"));
+    settings.action = asks_action(o) ? action_index(model, o.get("action")) : -1;
+    if (follow && settings.action >= 0 && starts_of_action(model, settings.action).empty())
+      throw Error(ErrorCode::usage, "the model keeps no start of the action '" + o.get("action") + "' to begin the path from");
     const double needed = static_cast<double>(request.count) * (static_cast<double>(request.frames + 64) * 5000.0 + 30000.0);
     if (needed > memory_budget_of(o))
       throw Error(ErrorCode::usage, std::to_string(request.count) + " clips of " + std::to_string(request.frames) +
@@ -565,6 +598,7 @@ class VrnnSynthesizer : public Synthesizer {
       clips[i].metadata.properties.push_back({"vrnn seed", std::to_string(request.seed)});
       clips[i].metadata.properties.push_back({"vrnn sequence", std::to_string(i)});
       clips[i].metadata.properties.push_back({"vrnn steering", follow ? "path " + o.get("path") : "in-between"});
+      if (settings.action >= 0) clips[i].metadata.properties.push_back({"vrnn action", o.get("action")});
     }
     return clips;
   }
@@ -629,6 +663,26 @@ class VrnnSynthesizer : public Synthesizer {
                << " validation / " << data.test.size() << " test"
                << (data.skipped.empty() ? "" : ", " + std::to_string(data.skipped.size()) + " files skipped") << "\n";
     if (t.kind == FeatureKind::rotations) use_rotation_features(data, rig_rest_offsets(data), contacts);
+    nlohmann::json action_record;
+    if (o.has("actions") && !o.get("actions").empty()) {
+      const ActionTable table = read_action_table(o.get("actions"));
+      t.actions = label_clips(data, table, minimum_action_windows);
+      if (t.actions.empty())
+        throw Error(ErrorCode::bad_input,
+                    "no action has " + std::to_string(minimum_action_windows) + " training windows among the labelled clips",
+                    SourceLocation{table.source.string(), 0, 0});
+      action_record = {{"labels", table.source.filename().string()}, {"actions", t.actions}};
+      for (std::size_t a = 0; a < t.actions.size(); ++a) {
+        int clip_count = 0, windows = 0;
+        for (const auto& c : data.clips) clip_count += c.action == static_cast<int>(a) && !c.mirrored;
+        for (const auto& w : data.train) windows += data.clips[static_cast<std::size_t>(w.clip)].action == static_cast<int>(a);
+        action_record["clips"][t.actions[a]] = clip_count;
+        action_record["train_windows"][t.actions[a]] = windows;
+      }
+      for (const auto& c : data.clips)  // eval's classifier learns from the same labels
+        if (c.action >= 0 && !c.mirrored) action_record["sources"][c.source] = t.actions[static_cast<std::size_t>(c.action)];
+      r.progress << "actions: " << nlohmann::json(action_record["train_windows"]).dump() << " training windows\n";
+    }
     Model model = train(data, t, r.progress, isatty(STDERR_FILENO) != 0);
     pick_starts(data, model, start_count, start_length, t.seed);
     const Matrix<float> validation = window_matrix(data, data.validation, model), test = window_matrix(data, data.test, model);
@@ -647,6 +701,7 @@ class VrnnSynthesizer : public Synthesizer {
     model.record["features"] = feature_kind_name(model.kind);
     model.record["contacts"] = model.contacts;
     if (model.controls) model.record["controls"] = true;
+    if (!model.actions.empty()) model.record["actions"] = action_record;
     model.record["mirror"] = data_options.mirror;
     model.record["kl_weight"] = t.kl_weight;
     model.record["smooth_hz"] = number("smooth");
@@ -668,7 +723,7 @@ class VrnnSynthesizer : public Synthesizer {
 
   static void eval_task(const TaskRequest& r) {
     const std::string task = r.options.get("task");
-    const Model model = model_from(r.options, task != "motion");
+    const Model model = model_from(r.options, task == "action" ? "action" : task != "motion" ? "steer" : "cmu");
     DataOptions data_options;
     data_options.map = r.options.get("map");
     std::string rates = r.options.has("rates") ? r.options.get("rates") : std::string();
@@ -678,6 +733,7 @@ class VrnnSynthesizer : public Synthesizer {
     // Every model is measured on the same windows, whatever it trained on.
     data_options.window = positive(r.options, "window", 100000);
     data_options.hop = data_options.window / 2;
+    if (task == "action") data_options.window = classifier_window, data_options.hop = classifier_hop;  // every clip the classifier reads
     if (model.record.contains("split") && model.record["split"].is_object()) {
       data_options.test_sources = model.record["split"].value("test", std::vector<std::string>{});
       data_options.validation_sources = model.record["split"].value("validation", std::vector<std::string>{});
@@ -691,13 +747,15 @@ class VrnnSynthesizer : public Synthesizer {
       for (const char* key :
            {"model", "smooth", "smooth_trunk", "temperature", "latent_correlation", "ground", "planted", "map", "candidates"})
         if (r.options.has(key)) s.synthesis_options[key] = r.options.get(key);
-      if (!r.options.has("model")) s.synthesis_options["model"] = "steer";
+      if (!r.options.has("model")) s.synthesis_options["model"] = task == "action" ? "action" : "steer";
       s.threads = positive(r.options, "threads", 1024);
       s.synthesis_options["threads"] = std::to_string(s.threads);
       s.seed = static_cast<std::uint64_t>(r.options.get_int("seed"));
       if (r.options.get_int("samples") > 0) s.samples = static_cast<int>(r.options.get_int("samples"));
       if (r.options.has("save") && !r.options.get("save").empty()) s.save = r.options.get("save");
-      const nlohmann::json report = task == "inbetween" ? evaluate_inbetween(model, data, s) : evaluate_path(model, data, s);
+      const nlohmann::json report = task == "inbetween" ? evaluate_inbetween(model, data, s)
+                                    : task == "path"    ? evaluate_path(model, data, s)
+                                                        : evaluate_actions(model, data, s);
       r.out << (r.options.get_bool("json") ? report.dump() : steer_table(report)) << "\n";
       return;
     }
@@ -784,7 +842,7 @@ class VrnnSynthesizer : public Synthesizer {
   // The past and the target are the model's own motion (a free generation on the rig), so
   // the benchmark needs no data; the path is a 10 s line at 1.3 m/s.
   static void bench_steer(const TaskRequest& r) {
-    const Model model = model_from(r.options, true);
+    const Model model = model_from(r.options, "steer");
     require_controls(model, "bench-steer");
     const int frames = positive(r.options, "frames", 100000), repeat = positive(r.options, "repeat", 1000000);
     GenerationSettings settings;
