@@ -101,3 +101,12 @@ def test_the_bundled_action_model_records_its_labels(name):
     record = header["record"]["actions"]
     assert record["labels"] == "cmu_actions.tsv" and all(record["train_windows"][a] >= 8 for a in actions)
     assert len(header["start_actions"]) > 0 and set(header["start_actions"]) == set(range(len(actions)))
+
+
+def test_guidance_one_is_the_model_alone_and_more_changes_the_motion(cli, tmp_path):
+    def clip(name, *options):
+        cli("synth", "vrnn", "--action", "dance", "--frames", 64, "--seed", 2, *options, "-o", tmp_path / name)
+        return (tmp_path / name).read_bytes()
+    alone = clip("alone.bvh")
+    assert clip("one.bvh", "--guidance", 1) == alone and clip("zero.bvh", "--guidance", 0) == alone
+    assert clip("three.bvh", "--guidance", 3) != alone

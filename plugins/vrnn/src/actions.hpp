@@ -29,6 +29,9 @@ struct Dataset;
 constexpr double unasked_action_share = 0.2;
 // An action with fewer training windows than this is not learned (too little to learn from).
 constexpr int minimum_action_windows = 8;
+// The classifier-free guidance of an asked action (generate.hpp) unless the model records
+// its own ("action_guidance") or the request says.
+constexpr double default_action_guidance = 1.0;
 
 // Trial (SS_TT, as CMU's file names start) or folder name -> action.
 struct ActionTable {

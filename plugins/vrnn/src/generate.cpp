@@ -1,5 +1,7 @@
 #include "generate.hpp"
 
+#include "actions.hpp"
+
 #include "../model/batch.hpp"
 
 #include <mtk/detail/parallel.hpp>
@@ -35,7 +37,7 @@ int generation_blocks(int count) { return count <= 16 ? 1 : 2 * ((count + 47) / 
 
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime,
                                   int prime_frames, double temperature, int threads, int first_sequence, double latent_correlation,
-                                  const FrameFeed& feed, const std::vector<int>& start_pool) {
+                                  const FrameFeed& feed, const std::vector<int>& start_pool, double action_guidance) {
   const Layout layout = model.layout();
   const Dims& d = layout.dims();
   Matrix<float> eps(count, static_cast<Eigen::Index>(frames) * d.z), row(1, static_cast<Eigen::Index>(frames) * d.z), out;
@@ -80,20 +82,47 @@ Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std
   // Block k holds sequences [k count / blocks, (k + 1) count / blocks): sizes differ by one
   // at most and none is empty.
   const int blocks = generation_blocks(count);
+  const bool guided = action_guidance > 0 && action_guidance != 1 && !model.actions.empty();  // 1: u + (c - u) is c
+  const float guidance = static_cast<float>(action_guidance);
+  const int action_columns = action_offset(model), predicted = d.x - d.inputs_only;
   const int parts = std::clamp(threads, 1, blocks);
   run_parts(static_cast<std::size_t>(parts), [&](std::size_t part) {
     for (int k = static_cast<int>(part); k < blocks; k += parts) {
       const int first = static_cast<int>(static_cast<long long>(k) * count / blocks);
       const int n = static_cast<int>(static_cast<long long>(k + 1) * count / blocks) - first;
-      Generator<float> generator(layout, n);
-      Matrix<float> block_eps = eps.middleRows(first, n), block_out, block_starts;
-      if (steps > 0) block_starts = starts.middleRows(first, n);
-      const std::function<void(int, Matrix<float>&)> block_feed = [&](int t, Matrix<float>& rows) {
-        for (int r = 0; r < n; ++r) feed(first_sequence + first + r, t, rows.row(r).data());
+      // Guided: rows n..2n-1 are the same sequences reading no action.
+      const int rows = guided ? 2 * n : n;
+      Generator<float> generator(layout, rows);
+      Matrix<float> block_eps(rows, eps.cols()), block_out, block_starts;
+      block_eps.topRows(n) = eps.middleRows(first, n);
+      if (guided) block_eps.bottomRows(n) = eps.middleRows(first, n);
+      if (steps > 0) {
+        block_starts.resize(rows, starts.cols());
+        block_starts.topRows(n) = starts.middleRows(first, n);
+        if (guided) {
+          block_starts.bottomRows(n) = starts.middleRows(first, n);
+          for (int t = 0; t < steps; ++t)
+            block_starts.block(n, static_cast<Eigen::Index>(t) * d.x + action_columns, n, static_cast<Eigen::Index>(model.actions.size()))
+                .setZero();
+        }
+      }
+      const std::function<void(int, Matrix<float>&)> block_feed = [&](int t, Matrix<float>& m) {
+        if (guided)
+          for (int r = 0; r < n; ++r) {
+            auto asked = m.row(r).head(predicted);
+            asked = m.row(r + n).head(predicted) + guidance * (asked - m.row(r + n).head(predicted));
+          }
+        if (feed)
+          for (int r = 0; r < n; ++r) feed(first_sequence + first + r, t, m.row(r).data());
+        if (guided)
+          for (int r = 0; r < n; ++r) {
+            m.row(r + n) = m.row(r);
+            m.row(r + n).segment(action_columns, static_cast<Eigen::Index>(model.actions.size())).setZero();
+          }
       };
       generator.run(model.params.data(), block_eps, frames, model.config.standard_first_prior, block_out,
-                    steps > 0 ? &block_starts : nullptr, steps, feed ? &block_feed : nullptr);
-      out.middleRows(first, n) = block_out;
+                    steps > 0 ? &block_starts : nullptr, steps, feed || guided ? &block_feed : nullptr);
+      out.middleRows(first, n) = block_out.topRows(n);
     }
   });
   // De-standardized, frame by frame of each sequence.

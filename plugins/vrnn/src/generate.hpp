@@ -36,10 +36,16 @@ int generation_blocks(int count);
 // floats; sequence counted from `first`) before the model reads it back: steering writes
 // its control columns there. Sequences run in parallel, each on one thread.
 // `start_pool`, when not empty, holds the starts sequences may begin from (an action's).
+// `action_guidance` w > 0, for a model with actions (actions.hpp): classifier-free guidance
+// (Ho and Salimans 2022, as MDM generates actions): each sequence runs twice on the same
+// noise, reading its action and reading none, and each step's frame is the unasked one
+// plus w times the difference, read back by both; 1 is the asked model alone, more follows
+// the action more strongly (twice the work).
 using FrameFeed = std::function<void(int sequence, int step, float* row)>;
 Eigen::MatrixXd generate_features(const Model& model, int count, int frames, std::uint64_t seed, const std::vector<double>& prime = {},
                                   int prime_frames = 0, double temperature = 1.0, int threads = 1, int first = 0,
-                                  double latent_correlation = 0.0, const FrameFeed& feed = {}, const std::vector<int>& start_pool = {});
+                                  double latent_correlation = 0.0, const FrameFeed& feed = {}, const std::vector<int>& start_pool = {},
+                                  double action_guidance = 0.0);
 
 // Which of the model's starts sequence i of `seed` continues (-1: the model has none);
 // the first start_count() sequences of a seed start from different snippets. With a pool,

@@ -138,8 +138,9 @@ std::vector<Clip> inbetween(const Model& model, const RigMotion& past, const Rig
     if (frames - step > 0) target_controls(model, b, goal, frames - step, row + controls);
     write_action(model, settings.action, row);
   };
-  const Eigen::MatrixXd all = generate_features(model, drawn, frames + 1, settings.seed, primed, read, settings.temperature,
-                                                settings.threads, 0, settings.latent_correlation, feed);
+  const Eigen::MatrixXd all =
+      generate_features(model, drawn, frames + 1, settings.seed, primed, read, settings.temperature, settings.threads, 0,
+                        settings.latent_correlation, feed, {}, settings.action >= 0 ? settings.action_guidance : 0);
   const Clip arrival = pose_of(model, target_rows, target_bodies);
   const std::vector<Vec3> goal_pose = world_positions(arrival);
   Eigen::MatrixXd features(settings.count, all.cols());
@@ -310,7 +311,8 @@ std::vector<Clip> follow_path(const Model& model, const std::vector<BodyFrame>& 
   };
   const Eigen::MatrixXd features = generate_features(model, settings.count, frames, settings.seed, {}, 0, settings.temperature,
                                                      settings.threads, 0, settings.latent_correlation, feed,
-                                                     settings.action >= 0 ? starts_of_action(model, settings.action) : std::vector<int>{});
+                                                     settings.action >= 0 ? starts_of_action(model, settings.action) : std::vector<int>{},
+                                                     settings.action >= 0 ? settings.action_guidance : 0);
   std::vector<Decoded> decoded = decode_sequences(model, features, frames, path.front(), settings.decode, settings.threads);
   std::vector<Clip> clips;
   for (Decoded& d : decoded) clips.push_back(std::move(d.clip));

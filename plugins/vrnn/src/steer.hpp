@@ -32,7 +32,8 @@ struct GenerationSettings {
   double temperature = 1.0, latent_correlation = 0.0;
   int candidates = 1;  // in-betweening: each clip the best of this many drawn
   int threads = 1;
-  int action = -1;  // a model with actions: the one asked (actions.hpp), -1 none
+  int action = -1;             // a model with actions: the one asked (actions.hpp), -1 none
+  double action_guidance = 0;  // generate_features' classifier-free guidance of the action
   DecodeOptions decode;
 };
 

@@ -119,6 +119,9 @@ double trunk_smoothing(const Options& options, const Model& model) {
   return setting(options, "smooth_trunk", model, "trunk_smooth_hz", 0.0);
 }
 double temperature_of(const Options& options, const Model& model) { return setting(options, "temperature", model, "temperature", 1.0); }
+double action_guidance_of(const Options& options, const Model& model) {
+  return setting(options, "guidance", model, "action_guidance", default_action_guidance);
+}
 double latent_correlation_of(const Options& options, const Model& model) {
   return setting(options, "latent_correlation", model, "latent_correlation", 0.0);
 }
@@ -254,6 +257,13 @@ class VrnnSynthesizer : public Synthesizer {
              {"action", OptionType::string, "",
               "generate this action, one the model learned (the bundled action model: walk, jump, kick, dance, martial_arts, "
               "balance); the model action unless --model says"},
+             {.name = "guidance",
+              .type = OptionType::number,
+              .help = "with --action: how strongly generation follows it (classifier-free guidance; 1: the model as it is, 0: "
+                      "none, the same; default: the model's own, else " +
+                      number_text(default_action_guidance) + ")",
+              .minimum = 0,
+              .maximum = 20},
              {"candidates",
               OptionType::integer,
               "1",
@@ -327,9 +337,10 @@ class VrnnSynthesizer : public Synthesizer {
     double worst = 0, mean = 0;
     for (int part_first = 0; part_first < request.count; part_first += part) {
       const int part_count = std::min(part, request.count - part_first);
-      const Eigen::MatrixXd features = generate_features(model, part_count, request.frames, request.seed, read,
-                                                         request.prime ? prime_frames : 0, temperature_of(request.options, model), threads,
-                                                         part_first, latent_correlation_of(request.options, model), feed, start_pool);
+      const Eigen::MatrixXd features =
+          generate_features(model, part_count, request.frames, request.seed, read, request.prime ? prime_frames : 0,
+                            temperature_of(request.options, model), threads, part_first, latent_correlation_of(request.options, model),
+                            feed, start_pool, action >= 0 ? action_guidance_of(request.options, model) : 0.0);
       std::vector<Decoded> decoded = decode_sequences(model, features, request.frames, first, decode, threads, prime_rows);
       for (int k = 0; k < part_count; ++k) {
         const int i = part_first + k;
@@ -501,6 +512,11 @@ class VrnnSynthesizer : public Synthesizer {
           ground_option,
           planted_option,
           {"candidates", OptionType::integer, "", "--task inbetween: as mtk synth vrnn --candidates"},
+          {.name = "guidance",
+           .type = OptionType::number,
+           .help = "--task action: as mtk synth vrnn --guidance",
+           .minimum = 0,
+           .maximum = 20},
           {"samples", OptionType::integer, "0", "generated windows (0: as many as test windows, at least 1024)", {}, 0, 1000000},
           {"window", OptionType::integer, "128", "frames per compared window", {}, 8, 100000},
           {"long_frames", OptionType::integer, "1000", "length of the long-horizon generations (0: none)", {}, 0, 1000000},
@@ -566,6 +582,7 @@ class VrnnSynthesizer : public Synthesizer {
     settings.decode.use_contacts = o.get_bool("planted");
     settings.candidates = static_cast<int>(o.get_int("candidates"));
     settings.action = asks_action(o) ? action_index(model, o.get("action")) : -1;
+    settings.action_guidance = action_guidance_of(o, model);
     if (follow && settings.action >= 0 && starts_of_action(model, settings.action).empty())
       throw Error(ErrorCode::usage, "the model keeps no start of the action '" + o.get("action") + "' to begin the path from");
     const double needed = static_cast<double>(request.count) * (static_cast<double>(request.frames + 64) * 5000.0 + 30000.0);
@@ -745,7 +762,7 @@ class VrnnSynthesizer : public Synthesizer {
       s.registry = &r.registry;
       s.diagnostics = &r.diagnostics;
       for (const char* key :
-           {"model", "smooth", "smooth_trunk", "temperature", "latent_correlation", "ground", "planted", "map", "candidates"})
+           {"model", "smooth", "smooth_trunk", "temperature", "latent_correlation", "ground", "planted", "map", "candidates", "guidance"})
         if (r.options.has(key)) s.synthesis_options[key] = r.options.get(key);
       if (!r.options.has("model")) s.synthesis_options["model"] = task == "action" ? "action" : "steer";
       s.threads = positive(r.options, "threads", 1024);
