@@ -47,6 +47,9 @@ mtk_add_plugin(vrnn SOURCES
   src/evaluation.cpp
   src/steer_eval.cpp
   src/plot.cpp
+  src/settings.cpp
+  src/synthesis.cpp
+  src/tasks.cpp
   src/vrnn_plugin.cpp
   "${bundled_cpp}"
   LIBRARIES OpenMP::OpenMP_CXX ZLIB::ZLIB PkgConfig::CAIRO mtk::npy
