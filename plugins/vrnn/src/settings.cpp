@@ -64,6 +64,12 @@ const OptionSpec ground_option{
     "ground", OptionType::boolean, "true",
     "put the feet on the floor (y = 0) where they stand still, never below it, and hold planted feet that slide (two-bone IK)"};
 
+const std::vector<OptionSpec>& generation_options() {
+  static const std::vector<OptionSpec> options = {smooth_option, smooth_trunk_option, temperature_option, latent_correlation_option,
+                                                  ground_option, planted_option};
+  return options;
+}
+
 int threads_of(const Options& options) {
   const int n = static_cast<int>(options.get_int("threads"));
   return n > 0 ? n : static_cast<int>(std::min(thread_budget(), 1024u));

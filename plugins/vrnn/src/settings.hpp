@@ -17,6 +17,11 @@ namespace mtk::vrnn {
 extern const OptionSpec model_option, map_option, threads_option, rates_option, smooth_option, temperature_option, smooth_trunk_option,
     latent_correlation_option, generation_threads_option, ground_option, max_memory_spec, planted_option;
 
+// How generated motion is made and cleaned up (smooth, smooth_trunk, temperature,
+// latent_correlation, ground, planted): synth's options, which eval takes too, to measure
+// what synth makes.
+const std::vector<OptionSpec>& generation_options();
+
 // The `threads` option, 0 meaning the thread budget.
 int threads_of(const Options& options);
 // The --model named, else the bundled `fallback` (default_model's).

@@ -70,45 +70,43 @@ std::vector<Clip> steered(const SynthesisRequest& request, bool follow) {
 }  // namespace
 
 std::vector<OptionSpec> synthesis_options() {
-  return {model_option,
-          smooth_option,
-          smooth_trunk_option,
-          temperature_option,
-          latent_correlation_option,
-          ground_option,
-          planted_option,
-          map_option,
-          generation_threads_option,
-          max_memory_spec,
-          {"prime_frames", OptionType::integer, "16", "with --prime: how many of its last frames the model reads", {}, 1, 100000},
-          {"keep_prime", OptionType::boolean, "true", "with --prime: the primed clip's frames start the output"},
-          {"path", OptionType::path, "",
-           "follow this path: a CSV with a header t,x,z (seconds; metres on the ground of the Y-up output, absolute: the first "
-           "row is where the root starts); the model steer unless --model says"},
-          {"action", OptionType::string, "",
-           "generate this action, one the model learned (the bundled action model: walk, jump, kick, dance, martial_arts, "
-           "balance); the model action unless --model says"},
-          {.name = "guidance",
-           .type = OptionType::number,
-           .help = "with --action: how strongly generation follows it (classifier-free guidance; 1: the model as it is, 0: "
-                   "none, the same; default: the model's own, else " +
-                   number_text(default_action_guidance) + ")",
-           .minimum = 0,
-           .maximum = 20},
-          {"candidates",
-           OptionType::integer,
-           "1",
-           "with --target: each clip is the best of this many drawn (the one whose own arrival is nearest the target)",
-           {},
-           1,
-           1024},
-          {"facing",
-           OptionType::number,
-           "0",
-           "with --path: the body faces this many degrees to the left of the direction of travel (90: strafing right)",
-           {},
-           -180,
-           180}};
+  std::vector<OptionSpec> options = {model_option};
+  options.insert(options.end(), generation_options().begin(), generation_options().end());
+  const std::vector<OptionSpec> more = {
+      map_option,
+      generation_threads_option,
+      max_memory_spec,
+      {"prime_frames", OptionType::integer, "16", "with --prime: how many of its last frames the model reads", {}, 1, 100000},
+      {"keep_prime", OptionType::boolean, "true", "with --prime: the primed clip's frames start the output"},
+      {"path", OptionType::path, "",
+       "follow this path: a CSV with a header t,x,z (seconds; metres on the ground of the Y-up output, absolute: the first "
+       "row is where the root starts); the model steer unless --model says"},
+      {"action", OptionType::string, "",
+       "generate this action, one the model learned (the bundled action model: walk, jump, kick, dance, martial_arts, "
+       "balance); the model action unless --model says"},
+      {.name = "guidance",
+       .type = OptionType::number,
+       .help = "with --action: how strongly generation follows it (classifier-free guidance; 1: the model as it is, 0: "
+               "none, the same; default: the model's own, else " +
+               number_text(default_action_guidance) + ")",
+       .minimum = 0,
+       .maximum = 20},
+      {"candidates",
+       OptionType::integer,
+       "1",
+       "with --target: each clip is the best of this many drawn (the one whose own arrival is nearest the target)",
+       {},
+       1,
+       1024},
+      {"facing",
+       OptionType::number,
+       "0",
+       "with --path: the body faces this many degrees to the left of the direction of travel (90: strafing right)",
+       {},
+       -180,
+       180}};
+  options.insert(options.end(), more.begin(), more.end());
+  return options;
 }
 
 std::vector<Clip> synthesize_clips(const SynthesisRequest& request) {

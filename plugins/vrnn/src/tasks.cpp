@@ -32,6 +32,16 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// What `mtk synth vrnn` is to be given by an evaluation: the model and generation options
+// it was given, and `more`.
+void pass_generation_options(const Options& given, OptionValues& synthesis, std::initializer_list<const char*> more) {
+  std::vector<std::string> keys = {"model"};
+  for (const OptionSpec& spec : generation_options()) keys.push_back(spec.name);
+  keys.insert(keys.end(), more.begin(), more.end());
+  for (const std::string& key : keys)
+    if (given.has(key)) synthesis[key] = given.get(key);
+}
+
 void write_features(const std::vector<double>& features, int frames, const std::filesystem::path& path) {
   const std::string ext = lower_extension(path);
   if (ext != "csv" && ext != "npy")
@@ -198,9 +208,7 @@ void eval_task(const TaskRequest& r) {
     SteerEvaluationOptions s;
     s.registry = &r.registry;
     s.diagnostics = &r.diagnostics;
-    for (const char* key :
-         {"model", "smooth", "smooth_trunk", "temperature", "latent_correlation", "ground", "planted", "map", "candidates", "guidance"})
-      if (r.options.has(key)) s.synthesis_options[key] = r.options.get(key);
+    pass_generation_options(r.options, s.synthesis_options, {"map", "candidates", "guidance"});
     if (!r.options.has("model")) s.synthesis_options["model"] = task == "action" ? "action" : "steer";
     s.threads = positive(r.options, "threads", 1024);
     s.synthesis_options["threads"] = std::to_string(s.threads);
@@ -218,8 +226,7 @@ void eval_task(const TaskRequest& r) {
   e.synthesizer = &r.registry.synthesizer("vrnn");
   e.diagnostics = &r.diagnostics;
   // What `mtk synth vrnn` would be given: the same model and generation settings.
-  for (const char* key : {"model", "smooth", "smooth_trunk", "temperature", "latent_correlation", "ground", "planted"})
-    if (r.options.has(key)) e.synthesis_options[key] = r.options.get(key);
+  pass_generation_options(r.options, e.synthesis_options, {});
   e.synthesis_options["threads"] = std::to_string(positive(r.options, "threads", 1024));
   if (r.options.has("save") && !r.options.get("save").empty()) e.save = r.options.get("save");
   e.threads = positive(r.options, "threads", 1024);
@@ -363,6 +370,32 @@ void bench_generate(const TaskRequest& r) {
   r.out << line << "\n";
 }
 
+// eval's options: synth's generation options among its own.
+std::vector<OptionSpec> eval_options() {
+  std::vector<OptionSpec> options = {model_option, map_option, rates_option, threads_option};
+  options.insert(options.end(), generation_options().begin(), generation_options().end());
+  const std::vector<OptionSpec> more = {
+      {"candidates", OptionType::integer, "", "--task inbetween: as mtk synth vrnn --candidates"},
+      {.name = "guidance", .type = OptionType::number, .help = "--task action: as mtk synth vrnn --guidance", .minimum = 0, .maximum = 20},
+      {"samples", OptionType::integer, "0", "generated windows (0: as many as test windows, at least 1024)", {}, 0, 1000000},
+      {"window", OptionType::integer, "128", "frames per compared window", {}, 8, 100000},
+      {"long_frames", OptionType::integer, "1000", "length of the long-horizon generations (0: none)", {}, 0, 1000000},
+      {"long_samples", OptionType::integer, "64", "long-horizon generations", {}, 0, 100000},
+      {"seed", OptionType::integer, "1", "seed of the generated windows, 0 or more", {}, 0},
+      {"save", OptionType::path, "", "keep the BVH files measured in this folder (generated/, long/, real/, train/)"},
+      {"json", OptionType::boolean, "false", "one JSON line instead of a table"},
+      {"task",
+       OptionType::choice,
+       "motion",
+       "what to measure: motion (free generation against real motion), inbetween (the LAFAN1 protocol on held-out clips, "
+       "beside zero-velocity and interpolation baselines) or path (a line and a circle followed); inbetween and path use the "
+       "model steer unless --model says; action (generated clips of each action labelled by a classifier trained on real "
+       "clips; the model action unless --model says)",
+       {"motion", "inbetween", "path", "action"}}};
+  options.insert(options.end(), more.begin(), more.end());
+  return options;
+}
+
 }  // namespace
 
 std::vector<TaskInfo> vrnn_tasks() {
@@ -479,40 +512,8 @@ std::vector<TaskInfo> vrnn_tasks() {
         {"window", OptionType::integer, "", "window length, frames (" + preset_note("window") + ")", {}, 2, 100000},
         {"hop", OptionType::integer, "", "hop between windows, frames (" + preset_note("hop") + ")", {}, 1, 100000}},
        &train_task},
-      {"eval",
-       "evaluate a model on data: test-split losses, and the BVH files mtk synth writes against held-out clips converted to BVH",
-       {model_option,
-        map_option,
-        rates_option,
-        threads_option,
-        smooth_option,
-        smooth_trunk_option,
-        temperature_option,
-        latent_correlation_option,
-        ground_option,
-        planted_option,
-        {"candidates", OptionType::integer, "", "--task inbetween: as mtk synth vrnn --candidates"},
-        {.name = "guidance",
-         .type = OptionType::number,
-         .help = "--task action: as mtk synth vrnn --guidance",
-         .minimum = 0,
-         .maximum = 20},
-        {"samples", OptionType::integer, "0", "generated windows (0: as many as test windows, at least 1024)", {}, 0, 1000000},
-        {"window", OptionType::integer, "128", "frames per compared window", {}, 8, 100000},
-        {"long_frames", OptionType::integer, "1000", "length of the long-horizon generations (0: none)", {}, 0, 1000000},
-        {"long_samples", OptionType::integer, "64", "long-horizon generations", {}, 0, 100000},
-        {"seed", OptionType::integer, "1", "seed of the generated windows, 0 or more", {}, 0},
-        {"save", OptionType::path, "", "keep the BVH files measured in this folder (generated/, long/, real/, train/)"},
-        {"json", OptionType::boolean, "false", "one JSON line instead of a table"},
-        {"task",
-         OptionType::choice,
-         "motion",
-         "what to measure: motion (free generation against real motion), inbetween (the LAFAN1 protocol on held-out clips, "
-         "beside zero-velocity and interpolation baselines) or path (a line and a circle followed); inbetween and path use the "
-         "model steer unless --model says; action (generated clips of each action labelled by a classifier trained on real "
-         "clips; the model action unless --model says)",
-         {"motion", "inbetween", "path", "action"}}},
-       &eval_task},
+      {"eval", "evaluate a model on data: test-split losses, and the BVH files mtk synth writes against held-out clips converted to BVH",
+       eval_options(), &eval_task},
       {"features", "the paper's 58 features per frame of a clip, as CSV or .npy", {map_option}, &features_task},
       {"plot",
        "training curves of a training log (CSV) as PNG, SVG or PDF",
