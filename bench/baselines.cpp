@@ -1,7 +1,9 @@
 #include "baselines.hpp"
 
+#include <assimp/cimport.h>
 #include <assimp/scene.h>
-#include <assimp/Importer.hpp>
+
+#include <dlfcn.h>
 
 #include <charconv>
 #include <chrono>
@@ -23,22 +25,61 @@ long status_field(const char* key) {
 }
 }  // namespace
 
+namespace {
+
+// Assimp's C entry points, looked up when a benchmark first asks for them: mtk links no
+// Assimp of its own for the baseline (the assimp plugin's library is already loaded, so
+// this finds it).
+struct AssimpEntryPoints {
+  decltype(&aiImportFile) import_file = nullptr;
+  decltype(&aiReleaseImport) release_import = nullptr;
+  decltype(&aiGetErrorString) error_string = nullptr;
+  decltype(&aiIsExtensionSupported) extension_supported = nullptr;
+  std::string missing;
+};
+
+const AssimpEntryPoints& assimp() {
+  static const AssimpEntryPoints entry = [] {
+    AssimpEntryPoints e;
+    void* library = dlopen(MTK_ASSIMP_LIBRARY, RTLD_NOW | RTLD_LOCAL);
+    if (!library) {
+      e.missing = std::string("cannot load ") + MTK_ASSIMP_LIBRARY + ": " + dlerror();
+      return e;
+    }
+    e.import_file = reinterpret_cast<decltype(&aiImportFile)>(dlsym(library, "aiImportFile"));
+    e.release_import = reinterpret_cast<decltype(&aiReleaseImport)>(dlsym(library, "aiReleaseImport"));
+    e.error_string = reinterpret_cast<decltype(&aiGetErrorString)>(dlsym(library, "aiGetErrorString"));
+    e.extension_supported = reinterpret_cast<decltype(&aiIsExtensionSupported)>(dlsym(library, "aiIsExtensionSupported"));
+    if (!e.import_file || !e.release_import || !e.error_string || !e.extension_supported)
+      e.missing = std::string(MTK_ASSIMP_LIBRARY) + " lacks Assimp's C entry points";
+    return e;
+  }();
+  return entry;
+}
+
+}  // namespace
+
 double assimp_read_seconds(const std::string& path, std::string& error) {
-  Assimp::Importer importer;
-  double start = now();
-  const aiScene* scene = importer.ReadFile(path, 0);
-  double seconds = now() - start;
-  if (!scene) {
-    error = importer.GetErrorString();
+  const AssimpEntryPoints& a = assimp();
+  if (!a.missing.empty()) {
+    error = a.missing;
     return -1;
   }
+  double start = now();
+  const aiScene* scene = a.import_file(path.c_str(), 0);
+  double seconds = now() - start;
+  if (!scene) {
+    error = a.error_string();
+    return -1;
+  }
+  a.release_import(scene);
   return seconds;
 }
 
 bool assimp_reads_extension(const std::string& path) {
-  Assimp::Importer importer;
+  const AssimpEntryPoints& a = assimp();
   auto dot = path.rfind('.');
-  return dot != std::string::npos && importer.IsExtensionSupported(path.substr(dot));
+  return a.missing.empty() && dot != std::string::npos && a.extension_supported(path.substr(dot).c_str()) == AI_TRUE;
 }
 
 double from_chars_scan_seconds(std::string_view bytes, std::size_t& numbers) {

@@ -8,8 +8,9 @@
 
 namespace mtk::bench {
 
-// Seconds for Assimp::Importer::ReadFile(path, 0) (no post-processing). Returns a negative
-// value and fills `error` if Assimp cannot read the file.
+// Seconds for Assimp's aiImportFile(path, 0) (no post-processing; the library loaded at
+// run time, not linked). Returns a negative value and fills `error` if Assimp cannot read
+// the file or is not there.
 double assimp_read_seconds(const std::string& path, std::string& error);
 
 // True if Assimp has an importer for this file's extension.
