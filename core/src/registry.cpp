@@ -413,11 +413,12 @@ TaskInfo Registry::task(const Synthesizer& synthesizer, const std::string& name)
 }
 
 void Registry::run_task(const Synthesizer& synthesizer, const std::string& task_name, InputSpec input, fs::path output,
-                        const OptionValues& options, Diagnostics& diagnostics, std::ostream& out, std::ostream& progress) const {
+                        const OptionValues& options, Diagnostics& diagnostics, std::ostream& out, std::ostream& progress,
+                        TaskObserver* observer) const {
   const TaskInfo task = this->task(synthesizer, task_name);
   Options resolved = resolve_options(task.options, options, synthesizer.info().name + " " + task_name, diagnostics);
   guarded(synthesizer, std::string(), [&] {
-    task.run(TaskRequest{*this, std::move(input), std::move(output), resolved, diagnostics, out, progress});
+    task.run(TaskRequest{*this, std::move(input), std::move(output), resolved, diagnostics, out, progress, observer});
   });
 }
 

@@ -101,40 +101,38 @@ def synth(synthesizer="vrnn", frames=128, count=1, seed=0, model=None, prime=Non
 
 
 def _progress_printer(progress):
-    """A line callback: the caller's own, a tqdm bar over epochs when tqdm is there, or none."""
+    """Callbacks for a task: (line callback, step callback, bar): the caller's own callable
+    gets the printed lines; True gives a tqdm bar driven by the task's steps when tqdm is
+    there, else the lines on stderr; False neither."""
     if callable(progress):
-        return progress, None
+        return progress, None, None
     if not progress:
-        return None, None
+        return None, None, None
     try:
         from tqdm import tqdm
     except ImportError:
         import sys
-        return (lambda line: print(line, file=sys.stderr)), None
-    bar = tqdm(unit="epoch")
+        return (lambda line: print(line, file=sys.stderr)), None, None
+    bar = tqdm()
 
-    def update(line):
-        # Training reports "epoch N/M ..."; other lines become the bar's description.
-        words = line.split()
-        if len(words) >= 2 and words[0] == "epoch" and "/" in words[1]:
-            done, total = words[1].split("/", 1)
-            if done.isdigit() and total.isdigit():
-                bar.total = int(total)
-                bar.update(int(done) - bar.n)
-                bar.set_postfix_str(" ".join(words[2:])[:60])
-                return
-        bar.set_description_str(line[:60])
+    def step(stage, done, total, summary):
+        bar.unit = stage
+        bar.total = total
+        bar.update(done - bar.n)
+        bar.set_postfix_str(summary[:60])
 
-    return update, bar
+    return (lambda line: bar.set_description_str(line[:60])), step, bar
 
 
 def _run(synthesizer, task, data, output, progress, options):
-    callback, bar = _progress_printer(progress)
+    """The task's result (a dict) when it gives one, else the text it printed."""
+    lines, step, bar = _progress_printer(progress)
     try:
-        return _mtk.run_task(synthesizer, task, data, output, callback, **options)
+        printed, result = _mtk.run_task(synthesizer, task, data, output, lines, step, **options)
     finally:
         if bar is not None:
             bar.close()
+    return _json.loads(result) if result is not None else printed
 
 
 def train(data, output, synthesizer="vrnn", progress=True, **options):
@@ -142,12 +140,11 @@ def train(data, output, synthesizer="vrnn", progress=True, **options):
 
     progress: True (a tqdm bar when tqdm is installed, else lines on stderr), False, or a
     callable given each progress line. Other keyword options are the task's (epochs,
-    preset, threads, ...); returns what the task reported."""
+    preset, threads, ...); returns what the task found (the model's path, the epoch kept,
+    its losses) as a dict."""
     return _run(synthesizer, "train", data, output, progress, options)
 
 
 def evaluate(data, synthesizer="vrnn", progress=False, **options):
     """Evaluate a model as `mtk eval` does; returns its figures as a dict."""
-    options["json"] = True
-    text = _run(synthesizer, "eval", data, None, progress, options)
-    return _json.loads(text)
+    return _run(synthesizer, "eval", data, None, progress, options)

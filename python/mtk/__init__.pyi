@@ -128,7 +128,7 @@ def train(
     synthesizer: str = "vrnn",
     progress: Union[bool, Callable[[str], None]] = True,
     **options: _Option,
-) -> Any: ...
+) -> dict[str, Any]: ...
 def evaluate(
     data: Union[_Path, Iterable[_Path]],
     synthesizer: str = "vrnn",

@@ -18,6 +18,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <sstream>
 #include <streambuf>
 
@@ -442,9 +443,28 @@ std::vector<std::filesystem::path> paths_of(const py::object& data) {
   return out;
 }
 
-// Runs a synthesizer's task (train, eval, ...) as the CLI does; returns what it printed.
-std::string run_task(const std::string& synthesizer, const std::string& task, const py::object& data, const py::object& output,
-                     const py::object& progress, const py::kwargs& kwargs) {
+// A task's structured progress to a Python callable (stage, done, total, summary), and its
+// result kept: Python reads these, not the lines the task prints.
+class StepObserver : public TaskObserver {
+ public:
+  explicit StepObserver(py::object steps) : steps_(std::move(steps)) {}
+  void progress(std::string_view stage, long done, long total, std::string_view summary) override {
+    if (steps_.is_none()) return;
+    py::gil_scoped_acquire acquire;
+    steps_(std::string(stage), done, total, std::string(summary));
+  }
+  void result(std::string_view json) override { result_ = json; }
+  const std::optional<std::string>& result_json() const { return result_; }
+
+ private:
+  py::object steps_;
+  std::optional<std::string> result_;
+};
+
+// Runs a synthesizer's task (train, eval, ...) as the CLI does: `progress` gets its printed
+// lines, `steps` its structured progress; returns (printed text, result JSON or None).
+py::tuple run_task(const std::string& synthesizer, const std::string& task, const py::object& data, const py::object& output,
+                   const py::object& progress, const py::object& steps, const py::kwargs& kwargs) {
   const Synthesizer& s = registry().synthesizer(synthesizer);
   const OptionValues options = options_of(kwargs);  // an unknown task or option is refused by the registry
   InputSpec inputs;
@@ -452,14 +472,15 @@ std::string run_task(const std::string& synthesizer, const std::string& task, co
   const std::filesystem::path out_path = output.is_none() ? std::filesystem::path() : std::filesystem::path(path_text(output));
   std::ostringstream out;
   Collected diagnostics;
+  StepObserver observer(steps);
   {
     LineCallback lines(progress);
     std::ostream progress_stream(&lines);
     py::gil_scoped_release release;
-    registry().run_task(s, task, inputs, out_path, options, diagnostics, out, progress_stream);
+    registry().run_task(s, task, inputs, out_path, options, diagnostics, out, progress_stream, &observer);
   }
   diagnostics.report();
-  return out.str();
+  return py::make_tuple(out.str(), observer.result_json() ? py::object(py::str(*observer.result_json())) : py::object(py::none()));
 }
 
 std::vector<Clip> synth(const std::string& name, int frames, int count, std::uint64_t seed, const Clip* prime, const Clip* target,
@@ -792,5 +813,7 @@ PYBIND11_MODULE(_mtk, m) {
   m.def(
       "feature_names", [] { return vrnn::feature_names(); }, "the 58 feature columns' names");
   m.def("run_task", &run_task, "synthesizer"_a, "task"_a, "data"_a = py::none(), "output"_a = py::none(), "progress"_a = py::none(),
-        "Run a synthesizer's task (train, eval, ...) as the CLI does; returns what it printed.");
+        "steps"_a = py::none(),
+        "Run a synthesizer's task (train, eval, ...) as the CLI does; progress(line) gets its printed lines, steps(stage, done, "
+        "total, summary) its progress; returns (printed text, result JSON or None).");
 }

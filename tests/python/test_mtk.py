@@ -1,5 +1,6 @@
 """mtk from Python, as a researcher uses it: the same files and numbers as the CLI."""
 import gc
+import json
 import math
 import sys
 import threading
@@ -388,7 +389,16 @@ def test_training_and_evaluation_run_as_the_cli_does(sample, tmp_path):
     assert (tmp_path / "tiny.vrnn").exists()
     assert any(line.startswith("epoch") for line in lines), lines
     assert any("wrote" in line for line in lines)
-    assert isinstance(report, str)
+    assert report["model"] == str(tmp_path / "tiny.vrnn") and report["kept"] == "last epoch", report
+    assert report["losses_per_sequence"]["train"]["loss"] > 0
+    # The structured progress: every epoch, counted, without reading the printed lines.
+    steps = []
+    printed, result = mtk._mtk.run_task("vrnn", "train", data, tmp_path / "again.vrnn", None,
+                                        lambda *step: steps.append(step), epochs=3, hidden=8, latent=2, feature1=8,
+                                        feature2=8, decoder=8, window=16, hop=8, starts=2, threads=1)
+    assert [(s[0], s[1], s[2]) for s in steps] == [("epoch", 1, 3), ("epoch", 2, 3), ("epoch", 3, 3)]
+    assert all(s[3].startswith("epoch ") for s in steps)
+    assert json.loads(result)["model"] == str(tmp_path / "again.vrnn")
     figures = mtk.evaluate(data, model=tmp_path / "tiny.vrnn", samples=4, long_frames=0, window=16)
     assert figures["test_windows"] > 0 and math.isfinite(figures["frechet_ratio"]), figures
     clips = mtk.synth("vrnn", frames=16, count=2, model=tmp_path / "tiny.vrnn")

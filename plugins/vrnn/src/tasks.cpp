@@ -108,6 +108,7 @@ void train_task(const TaskRequest& r) {
   t.seed = static_cast<std::uint64_t>(o.get_int("seed"));
   t.checkpoint_every = static_cast<int>(o.get_int("checkpoint_every"));
   t.output = r.output;
+  t.observer = r.observer;
   t.checkpoint = o.has("checkpoint") && !o.get("checkpoint").empty() ? std::filesystem::path(o.get("checkpoint"))
                                                                      : std::filesystem::path(r.output.string() + ".ckpt");
   t.log = o.has("log") && !o.get("log").empty() ? std::filesystem::path(o.get("log"))
@@ -183,6 +184,12 @@ void train_task(const TaskRequest& r) {
   std::snprintf(line, sizeof line, "kept the %s (best on validation: %d): loss per window train %.2f, validation %.2f, test %.2f\n",
                 model.record["kept"].get<std::string>().c_str(), model.record["best_epoch"].get<int>(), trn.loss, val.loss, tst.loss);
   r.progress << line << "wrote " << r.output.string() << "\n";
+  if (r.observer)
+    r.observer->result(nlohmann::json({{"model", r.output.string()},
+                                       {"kept", model.record["kept"]},
+                                       {"best_epoch", model.record["best_epoch"]},
+                                       {"losses_per_sequence", model.record["losses_per_sequence"]}})
+                           .dump());
 }
 
 void eval_task(const TaskRequest& r) {
@@ -219,6 +226,7 @@ void eval_task(const TaskRequest& r) {
                                   : task == "path"    ? evaluate_path(model, data, s)
                                                       : evaluate_actions(model, data, s);
     r.out << (r.options.get_bool("json") ? report.dump() : steer_table(report)) << "\n";
+    if (r.observer) r.observer->result(report.dump());
     return;
   }
   EvaluationOptions e;
@@ -239,6 +247,7 @@ void eval_task(const TaskRequest& r) {
   e.long_samples = static_cast<int>(r.options.get_int("long_samples"));
   const Evaluation result = evaluate(model, data, e);
   r.out << (r.options.get_bool("json") ? result.to_json().dump() : result.to_table()) << "\n";
+  if (r.observer) r.observer->result(result.to_json().dump());
 }
 
 void features_task(const TaskRequest& r) {
@@ -298,6 +307,7 @@ void bench_train(const TaskRequest& r) {
                 "\"frame_steps_per_s\":%.0f}",
                 dims.x, dims.f1, dims.f2, dims.z, dims.h, dims.psi, batch, threads, tile, steps, rates.size(), median(rates));
   r.out << line << "\n";
+  if (r.observer) r.observer->result(line);
 }
 
 // The past and the target are the model's own motion (a free generation on the rig), so
@@ -339,6 +349,7 @@ void bench_steer(const TaskRequest& r) {
                 "\"ms_path_10s\":%.4f,\"path_times_real_time\":%.1f}",
                 frames, settings.threads, repeat, median(between_ms), median(path_ms), 10000.0 / median(path_ms));
   r.out << line_text << "\n";
+  if (r.observer) r.observer->result(line_text);
 }
 
 void bench_generate(const TaskRequest& r) {
@@ -368,6 +379,7 @@ void bench_generate(const TaskRequest& r) {
                 "\"ms_to_clips\":%.4f}",
                 count, frames, threads, repeat, median(model_ms), median(decode_ms), median(whole_ms));
   r.out << line << "\n";
+  if (r.observer) r.observer->result(line);
 }
 
 // eval's options: synth's generation options among its own.

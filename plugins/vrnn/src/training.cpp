@@ -365,11 +365,12 @@ Model train(const Dataset& data, const TrainingOptions& options, std::ostream& p
     const int done = epoch + 1 - first_epoch;
     const double eta = std::chrono::duration<double>(Clock::now() - start).count() / done * (options.epochs - epoch - 1);
     const bool show = interactive || done == 1 || (epoch + 1) % std::max(1, options.epochs / 20) == 0 || epoch + 1 == options.epochs;
-    if (show) {
+    if (show || options.observer) {
       char line[256];
       std::snprintf(line, sizeof line, "epoch %d/%d  loss %.2f  rec %.2f  kl %.2f  val %.2f  %.0fk frames/s  ETA %s", epoch + 1,
                     options.epochs, last.loss, last.reconstruction, last.kl, val.loss, fps / 1000, duration_text(eta).c_str());
-      progress << (interactive ? "\r" : "") << line << (interactive ? "  " : "\n") << std::flush;
+      if (show) progress << (interactive ? "\r" : "") << line << (interactive ? "  " : "\n") << std::flush;
+      if (options.observer) options.observer->progress("epoch", epoch + 1, options.epochs, line);
     }
     if (options.checkpoint_every > 0 && (epoch + 1) % options.checkpoint_every == 0) save_checkpoint(epoch + 1, elapsed);
   }

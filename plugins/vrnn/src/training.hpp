@@ -5,6 +5,8 @@
 #include "dataset.hpp"
 #include "model_file.hpp"
 
+#include <mtk/plugin/synthesizer.hpp>
+
 #include <filesystem>
 #include <iosfwd>
 #include <optional>
@@ -41,7 +43,8 @@ struct TrainingOptions {
   std::filesystem::path output;  // the model (best on validation)
   std::filesystem::path checkpoint, log;
   std::optional<std::filesystem::path> resume;
-  std::string command;  // recorded in the model
+  std::string command;               // recorded in the model
+  TaskObserver* observer = nullptr;  // told every epoch, when given
 };
 
 // Standardized windows as rows (count x window*x), float. A model with controls gets each

@@ -14,7 +14,7 @@ class Registry;
 }
 
 // Bumped whenever a header a plugin compiles against changes incompatibly.
-#define MTK_PLUGIN_ABI_VERSION 8u
+#define MTK_PLUGIN_ABI_VERSION 9u
 
 extern "C" {
 struct MtkPluginEntry {

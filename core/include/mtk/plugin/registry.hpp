@@ -81,7 +81,8 @@ class Registry {
   TaskInfo task(const Synthesizer& synthesizer, const std::string& name) const;
   // Runs a synthesizer's task (train, eval, ...): the task must exist, options are checked.
   void run_task(const Synthesizer& synthesizer, const std::string& task, InputSpec input, std::filesystem::path output,
-                const OptionValues& options, Diagnostics& diagnostics, std::ostream& out, std::ostream& progress) const;
+                const OptionValues& options, Diagnostics& diagnostics, std::ostream& out, std::ostream& progress,
+                TaskObserver* observer = nullptr) const;
 
   // Convenience: select, read (validated) / validate, write atomically to a file.
   Clip import_file(const std::filesystem::path& path, const std::string& from, const OptionValues& options, Diagnostics& diagnostics) const;

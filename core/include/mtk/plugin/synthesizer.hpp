@@ -9,6 +9,7 @@
 #include <functional>
 #include <iosfwd>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace mtk {
@@ -29,14 +30,29 @@ struct SynthesisRequest {
   std::function<void(Clip&&)> emit;
 };
 
+// What a task reports besides its printed lines, for front ends that are not a terminal:
+// Python reads these, never the text. Both are optional for a task to call.
+class TaskObserver {
+ public:
+  virtual ~TaskObserver() = default;
+  // `done` of `total` steps of `stage` ("epoch"), with the one-line summary it prints.
+  virtual void progress(std::string_view stage, long done, long total, std::string_view summary) {
+    (void)stage, (void)done, (void)total, (void)summary;
+  }
+  // The task's result, a JSON object (what `--json` prints, or what a task that prints no
+  // JSON found: a trained model's path and losses).
+  virtual void result(std::string_view json) { (void)json; }
+};
+
 struct TaskRequest {
   const Registry& registry;      // to read data through the importers and filters
   InputSpec input;               // the data (--data, repeatable), read with read_input()
   std::filesystem::path output;  // -o, empty if not given
   const Options& options;        // checked against the task's options
   Diagnostics& diagnostics;
-  std::ostream& out;       // results (JSON lines, reports)
-  std::ostream& progress;  // progress lines (a terminal, usually)
+  std::ostream& out;                 // results (JSON lines, reports)
+  std::ostream& progress;            // progress lines (a terminal, usually)
+  TaskObserver* observer = nullptr;  // structured progress and result, when a front end asks
 };
 
 // A job a synthesizer offers besides synthesis: a trainable model trains, evaluates and
