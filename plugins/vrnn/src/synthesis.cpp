@@ -120,12 +120,15 @@ std::vector<Clip> synthesize_clips(const SynthesisRequest& request) {
                                       "' to begin from: give --prime");
   // A model with actions reads the asked one at every frame; unasked, a clip continues the
   // action of the start it begins from (a primed one reads none).
+  // Each clip's action is found once, not at every frame (start_of shuffles the starts).
+  std::vector<int> clip_actions;
+  if (!model.actions.empty() && action < 0 && !request.prime)
+    for (int i = 0; i < request.count; ++i)
+      clip_actions.push_back(model.start_actions[static_cast<std::size_t>(start_of(model, request.seed, i))]);
   FrameFeed feed;
   if (!model.actions.empty())
     feed = [&](int sequence, int, float* row) {
-      const int a =
-          action >= 0 || request.prime ? action : model.start_actions[static_cast<std::size_t>(start_of(model, request.seed, sequence))];
-      write_action(model, a, row);
+      write_action(model, clip_actions.empty() ? action : clip_actions[static_cast<std::size_t>(sequence)], row);
     };
   DecodeOptions decode{.smooth_hz = smoothing(request.options, model), .ground = request.options.get_bool("ground")};
   decode.trunk_smooth_hz = trunk_smoothing(request.options, model);
