@@ -21,16 +21,10 @@ ANKLES = [J["LeftFoot"], J["RightFoot"]]
 LEGS = [(J["LeftUpLeg"], J["LeftLeg"], J["LeftFoot"]), (J["RightUpLeg"], J["RightLeg"], J["RightFoot"])]
 
 
-def order_statistic(values, share):
-    """The element at index floor(n * share) of the sorted values (mtk's percentile)."""
-    v = np.sort(np.ravel(values))
-    return v[int(len(v) * share)]
-
-
 def descriptors(w):
     """The 16 descriptors of a window (frames x 19 x 3, metres, Y up, 30 fps)."""
     n = len(w)
-    floor = order_statistic(w[:, mf.FEET, 1], 1 / 20)
+    floor = mf.clip_floor(w)
     hips = w[:, J["Hips"]]
     v = np.diff(hips, axis=0) * FPS
     speed = np.hypot(v[:, 0], v[:, 2])
@@ -53,7 +47,7 @@ def descriptors(w):
     return np.array([
         speed.mean(), speed.std(), height.mean(), height.std(), np.abs(v[:, 1]).mean(), turn.mean(), sideways.mean(),
         hand_speed.mean(), foot_speed.mean(), (w[:, HANDS, 1] - hips[:, None, 1]).mean(),
-        (w[:, HANDS, 1] - w[:, J["Neck1"], 1][:, None]).max(), order_statistic(w[:, ANKLES, 1] - floor, 0.9),
+        (w[:, HANDS, 1] - w[:, J["Neck1"], 1][:, None]).max(), np.percentile(w[:, ANKLES, 1] - floor, 90),
         (lowest > 0.08).mean(), tilt.mean(), np.linalg.norm(w[:, HANDS[0]] - w[:, HANDS[1]], axis=1).mean(), bend.mean()])
 
 

@@ -2,6 +2,7 @@
 
 #include "controls.hpp"
 #include "dataset.hpp"
+#include "evaluation.hpp"
 #include "rig.hpp"
 
 #include <mtk/error.hpp>
@@ -134,16 +135,11 @@ Descriptors window_descriptors(const std::vector<Vec3>& positions, int first, in
     return positions[static_cast<std::size_t>(first + f) * rig_joints + static_cast<std::size_t>(j)];
   };
   constexpr std::array<int, 2> hands = {left_hand, right_hand}, ankles = {left_foot, right_foot};
-  // The window's floor: the 5th percentile of its foot joints' heights (as evaluation.hpp).
-  std::vector<double> heights;
-  for (int f = 0; f < frames; ++f)
-    for (int j : foot_joints) heights.push_back(p(f, j).y());
-  std::sort(heights.begin(), heights.end());
-  const double floor = heights[heights.size() / 20];
-  auto heading = [&](int f) {
-    const Vec3 across = p(f, left_up_leg) - p(f, right_up_leg);
-    return std::atan2(-across.z(), across.x());  // of forward = up x across, on the ground
-  };
+  const double floor = clip_floor(std::span<const Vec3>(positions).subspan(static_cast<std::size_t>(first) * rig_joints,
+                                                                           static_cast<std::size_t>(frames) * rig_joints));
+  auto across = [&](int f) -> Vec3 { return p(f, left_up_leg) - p(f, right_up_leg); };
+  // Of forward = up x across, on the ground.
+  auto heading = [](const Vec3& side) { return std::atan2(-side.z(), side.x()); };
   Descriptors d{};
   std::vector<double> speeds, ankle_heights;
   double vertical = 0, turn = 0, sideways = 0, hand_speed = 0, foot_speed = 0;
@@ -151,12 +147,12 @@ Descriptors window_descriptors(const std::vector<Vec3>& positions, int first, in
     const Vec3 v = (p(f, hips) - p(f - 1, hips)) * feature_fps;
     speeds.push_back(std::hypot(v.x(), v.z()));
     vertical += std::abs(v.y());
-    double dh = heading(f) - heading(f - 1);
+    const Vec3 side = across(f);
+    double dh = heading(side) - heading(across(f - 1));
     dh = std::remainder(dh, 2 * std::numbers::pi);
     turn += std::abs(dh) * feature_fps;
-    const Vec3 across = (p(f, left_up_leg) - p(f, right_up_leg));
-    const double norm = std::hypot(across.x(), across.z());
-    if (norm > 0) sideways += std::abs((v.x() * across.x() + v.z() * across.z()) / norm);
+    const double norm = std::hypot(side.x(), side.z());
+    if (norm > 0) sideways += std::abs((v.x() * side.x() + v.z() * side.z()) / norm);
     for (int j : hands) hand_speed += ((p(f, j) - p(f, hips)) - (p(f - 1, j) - p(f - 1, hips))).norm() * feature_fps / 2;
     for (int j : ankles) foot_speed += ((p(f, j) - p(f, hips)) - (p(f - 1, j) - p(f - 1, hips))).norm() * feature_fps / 2;
   }
@@ -186,7 +182,6 @@ Descriptors window_descriptors(const std::vector<Vec3>& positions, int first, in
       bend += (chain > 0 ? (p(f, foot) - p(f, up)).norm() / chain : 1.0) / (2.0 * frames);
     }
   }
-  std::sort(ankle_heights.begin(), ankle_heights.end());
   d = {mean_speed,
        std::sqrt(speed_var),
        hip_height,
@@ -198,7 +193,7 @@ Descriptors window_descriptors(const std::vector<Vec3>& positions, int first, in
        foot_speed / steps,
        hand_height,
        hand_max,
-       ankle_heights[ankle_heights.size() * 9 / 10],
+       quantile(std::move(ankle_heights), 0.9),
        flight,
        tilt,
        spread,
@@ -236,9 +231,13 @@ std::vector<double> ActionClassifier::clip_probabilities(const std::vector<Vec3>
   return total;
 }
 
+int most_likely(const std::vector<double>& probabilities) {
+  return probabilities.empty() ? -1
+                               : static_cast<int>(std::max_element(probabilities.begin(), probabilities.end()) - probabilities.begin());
+}
+
 int ActionClassifier::classify(const std::vector<Vec3>& positions, int frames) const {
-  const std::vector<double> p = clip_probabilities(positions, frames);
-  return p.empty() ? -1 : static_cast<int>(std::max_element(p.begin(), p.end()) - p.begin());
+  return most_likely(clip_probabilities(positions, frames));
 }
 
 nlohmann::json ActionClassifier::to_json() const {

@@ -82,6 +82,8 @@ struct ActionClassifier {
   std::vector<double> clip_probabilities(const std::vector<Vec3>& positions, int frames) const;
   nlohmann::json to_json() const;
 };
+// The index of the highest probability (-1 for none).
+int most_likely(const std::vector<double>& probabilities);
 // Softmax regression with an L2 penalty on standardized descriptors, classes weighted by the
 // inverse of their window counts so a rare action counts as much as walking; deterministic.
 ActionClassifier train_classifier(const std::vector<Descriptors>& windows, const std::vector<int>& labels,

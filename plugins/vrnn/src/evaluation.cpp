@@ -111,15 +111,6 @@ double mean_speed(const Window& p, int frames) {
   return n ? sum / n * feature_fps : 0;
 }
 
-// The q-th quantile of `v`, linearly interpolated between order statistics (NumPy's default).
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double at = q * static_cast<double>(v.size() - 1);
-  const std::size_t low = static_cast<std::size_t>(std::floor(at)), high = std::min(low + 1, v.size() - 1);
-  return v[low] + (v[high] - v[low]) * (at - static_cast<double>(low));
-}
-
 // The paper's features of a window's positions, standardized by `mean` and `stdev`.
 Eigen::MatrixXd paper_features(const Window& positions, int frames, const Eigen::RowVectorXd& mean, const Eigen::RowVectorXd& stdev) {
   RigMotion rig;
@@ -159,11 +150,20 @@ double frechet_distance(const std::vector<Eigen::MatrixXd>& a, const std::vector
 
 }  // namespace
 
-double clip_floor(const std::vector<Vec3>& positions) {
+// The q-th quantile of `v`, linearly interpolated between order statistics (NumPy's default).
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double at = q * static_cast<double>(v.size() - 1);
+  const std::size_t low = static_cast<std::size_t>(std::floor(at)), high = std::min(low + 1, v.size() - 1);
+  return v[low] + (v[high] - v[low]) * (at - static_cast<double>(low));
+}
+
+double clip_floor(std::span<const Vec3> positions) {
   std::vector<double> heights;
-  const int frames = static_cast<int>(positions.size() / rig_joints);
-  for (int t = 0; t < frames; ++t)
-    for (int j : foot_joints) heights.push_back(at(positions, t, j).y());
+  const std::size_t frames = positions.size() / rig_joints;
+  for (std::size_t t = 0; t < frames; ++t)
+    for (int j : foot_joints) heights.push_back(positions[t * rig_joints + static_cast<std::size_t>(j)].y());
   return quantile(std::move(heights), 0.05);
 }
 

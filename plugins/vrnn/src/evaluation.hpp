@@ -53,6 +53,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <span>
 
 namespace mtk {
 class Registry;
@@ -116,8 +117,11 @@ struct Evaluation {
   std::string to_table() const;
 };
 
-// The floor of a clip (frames x 19 positions): the 5th percentile of its foot joints' heights.
-double clip_floor(const std::vector<Vec3>& positions);
+// The q-th quantile of `v`, linearly interpolated between order statistics (NumPy's default).
+double quantile(std::vector<double> v, double q);
+// The floor of a clip or window (frames x 19 positions): the 5th percentile of its foot
+// joints' heights.
+double clip_floor(std::span<const Vec3> positions);
 // Whole windows of `frames` (hop `frames`) of a clip, or only its last one.
 std::vector<MeasuredWindow> measured_windows(const std::vector<Vec3>& positions, int frames, bool last_only = false);
 // The statistics of windows (each frames x 19) whose features (standardized) are given.

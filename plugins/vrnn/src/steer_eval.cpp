@@ -425,8 +425,7 @@ nlohmann::json evaluate_actions(const Model& model, Dataset& data, const SteerEv
   // The classifier's own accuracy: on the training windows, and on the held-out clips.
   int right = 0;
   for (std::size_t i = 0; i < windows.size(); ++i) {
-    const std::vector<double> p = classifier.probabilities(windows[i]);
-    right += static_cast<int>(std::max_element(p.begin(), p.end()) - p.begin()) == labels[i];
+    right += most_likely(classifier.probabilities(windows[i])) == labels[i];
   }
   report["classifier_train_windows"] = windows.size();
   report["classifier_train_accuracy"] = static_cast<double>(right) / static_cast<double>(windows.size());
@@ -455,9 +454,7 @@ nlohmann::json evaluate_actions(const Model& model, Dataset& data, const SteerEv
       const std::string name = stem + "_" + std::to_string(i) + ".bvh";
       const ReadBack r = read_back(registry, clips[i], save.empty() ? save : save / "generated", name, quiet);
       const std::vector<double> probabilities = classifier.clip_probabilities(r.positions, r.frames);
-      const int label = probabilities.empty()
-                            ? -1
-                            : static_cast<int>(std::max_element(probabilities.begin(), probabilities.end()) - probabilities.begin());
+      const int label = most_likely(probabilities);
       if (label >= 0) ++confusion[static_cast<std::size_t>(label)];
       const auto [sk, ft] = skating(r, 1, r.frames, clip_floor(r.positions));
       skate += sk, feet += ft;
@@ -495,9 +492,9 @@ nlohmann::json evaluate_actions(const Model& model, Dataset& data, const SteerEv
   report["real_held_out_clips"] = real_total;
   report["real_held_out_accuracy"] = real_total ? static_cast<double>(real_hits) / real_total : 0.0;
   if (!save.empty()) {
-    std::ofstream out(save / "classifier.json");
-    out << nlohmann::json({{"classifier", classifier.to_json()}, {"files", files}, {"real", real_files}}).dump(1) << "\n";
-    if (!out) throw Error(ErrorCode::io, "cannot write the classifier", SourceLocation{(save / "classifier.json").string(), 0, 0});
+    FileOutputSink out(save / "classifier.json");
+    out.stream() << nlohmann::json({{"classifier", classifier.to_json()}, {"files", files}, {"real", real_files}}).dump(1) << "\n";
+    out.commit();
   }
   return report;
 }
