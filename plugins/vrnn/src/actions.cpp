@@ -81,15 +81,19 @@ int action_of(const ActionTable& table, const std::string& source) {
   return -1;
 }
 
-std::vector<std::string> label_clips(Dataset& data, const ActionTable& table, int min_windows) {
+LearnedActions label_clips(Dataset& data, const ActionTable& table, int min_windows) {
   std::vector<int> label(data.clips.size(), -1), windows(table.actions.size(), 0);
   for (std::size_t c = 0; c < data.clips.size(); ++c) label[c] = action_of(table, data.clips[c].source);
   for (const auto& w : data.train)
     if (const int a = label[static_cast<std::size_t>(w.clip)]; a >= 0) ++windows[static_cast<std::size_t>(a)];
   std::vector<int> index(table.actions.size(), -1);
-  std::vector<std::string> kept;
+  LearnedActions kept;
   for (std::size_t a = 0; a < table.actions.size(); ++a)
-    if (windows[a] >= min_windows) index[a] = static_cast<int>(kept.size()), kept.push_back(table.actions[a]);
+    if (windows[a] >= min_windows) {
+      index[a] = static_cast<int>(kept.names.size());
+      kept.names.push_back(table.actions[a]);
+      kept.train_windows.push_back(windows[a]);
+    }
   for (std::size_t c = 0; c < data.clips.size(); ++c) data.clips[c].action = label[c] >= 0 ? index[static_cast<std::size_t>(label[c])] : -1;
   return kept;
 }

@@ -47,9 +47,14 @@ ActionTable read_action_table(const std::filesystem::path& file);
 int action_of(const ActionTable& table, const std::string& source);
 
 // Labels every clip of `data` (mirror images with their source) and returns the actions the
-// model learns: those with at least `min_windows` training windows, in table order; clips of
-// other actions are unlabelled (Dataset::ClipFeatures::action -1), indices into the result.
-std::vector<std::string> label_clips(Dataset& data, const ActionTable& table, int min_windows);
+// model learns: those with at least `min_windows` training windows, in table order, with
+// their window counts; clips of other actions are unlabelled (Dataset::ClipFeatures::action
+// -1), indices into the result.
+struct LearnedActions {
+  std::vector<std::string> names;
+  std::vector<int> train_windows;
+};
+LearnedActions label_clips(Dataset& data, const ActionTable& table, int min_windows);
 
 // Where a model's action columns start in its frame vector (-1: it learned none).
 int action_offset(const Model& model);

@@ -131,18 +131,18 @@ void train_task(const TaskRequest& r) {
   nlohmann::json action_record;
   if (o.has("actions") && !o.get("actions").empty()) {
     const ActionTable table = read_action_table(o.get("actions"));
-    t.actions = label_clips(data, table, minimum_action_windows);
+    const LearnedActions learned = label_clips(data, table, minimum_action_windows);
+    t.actions = learned.names;
     if (t.actions.empty())
       throw Error(ErrorCode::bad_input,
                   "no action has " + std::to_string(minimum_action_windows) + " training windows among the labelled clips",
                   SourceLocation{table.source.string(), 0, 0});
     action_record = {{"labels", table.source.filename().string()}, {"actions", t.actions}};
     for (std::size_t a = 0; a < t.actions.size(); ++a) {
-      int clip_count = 0, windows = 0;
+      int clip_count = 0;
       for (const auto& c : data.clips) clip_count += c.action == static_cast<int>(a) && !c.mirrored;
-      for (const auto& w : data.train) windows += data.clips[static_cast<std::size_t>(w.clip)].action == static_cast<int>(a);
       action_record["clips"][t.actions[a]] = clip_count;
-      action_record["train_windows"][t.actions[a]] = windows;
+      action_record["train_windows"][t.actions[a]] = learned.train_windows[a];
     }
     for (const auto& c : data.clips)  // eval's classifier learns from the same labels
       if (c.action >= 0 && !c.mirrored) action_record["sources"][c.source] = t.actions[static_cast<std::size_t>(c.action)];
